@@ -1,0 +1,65 @@
+//! Error values of the flight algorithms: bad input is named, non-convergence is reported, and
+//! nothing here panics or returns a NaN.
+
+/// An input that is not finite or outside its physical bound.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[error("invalid argument `{name}` = {value}: must be {bound}")]
+pub struct GncError {
+    /// Name of the offending argument or parameter.
+    pub name: &'static str,
+    /// The value that was given.
+    pub value: f64,
+    /// The bound it violates, in words ("finite", "> 0", ...).
+    pub bound: &'static str,
+}
+
+impl GncError {
+    /// Checks that `value` is finite.
+    pub fn finite(name: &'static str, value: f64) -> Result<f64, GncError> {
+        if value.is_finite() {
+            Ok(value)
+        } else {
+            Err(GncError { name, value, bound: "finite" })
+        }
+    }
+
+    /// Checks that `value` is finite and strictly positive.
+    pub fn positive(name: &'static str, value: f64) -> Result<f64, GncError> {
+        if value.is_finite() && value > 0.0 {
+            Ok(value)
+        } else {
+            Err(GncError { name, value, bound: "finite and > 0" })
+        }
+    }
+
+    /// Checks that `value` is finite and not negative.
+    pub fn non_negative(name: &'static str, value: f64) -> Result<f64, GncError> {
+        if value.is_finite() && value >= 0.0 {
+            Ok(value)
+        } else {
+            Err(GncError { name, value, bound: "finite and >= 0" })
+        }
+    }
+}
+
+/// Why a flat-guidance solve produced no solution.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum GuidanceError {
+    /// An argument is non-finite or out of its bound.
+    #[error(transparent)]
+    InvalidInput(#[from] GncError),
+    /// The globalised Newton iteration did not reach the tolerance.
+    #[error("flat guidance did not converge after {iterations} iterations (residual {residual:e})")]
+    NoConvergence {
+        /// Iterations spent.
+        iterations: u32,
+        /// Final residual (max-abs, m and m/s).
+        residual: f64,
+    },
+    /// The iteration reached a point where the closed form is not defined or t_go <= 0.
+    #[error("flat guidance diverged: {reason}")]
+    Diverged {
+        /// What went wrong.
+        reason: &'static str,
+    },
+}

@@ -1,0 +1,37 @@
+//! Flight algorithms of Pontani, Celani & Carletta (2022), "Explicit Near-Optimal Guidance and
+//! Pulse-Modulated Control for Lunar Descent and Touchdown".
+//!
+//! Every function here takes measurements and returns commands; none of it knows the simulator.
+//!
+//! - [`flat`]: phase (a), locally-flat minimum-time guidance with closed-form costates
+//!   (paper Eqs. 3-20), solved by a globalised Newton method.
+//! - [`bang_off_bang`]: phase (b), predictive bang-off-bang guidance of the main engine and
+//!   allocation of the side jets (paper Sect. 3.2).
+//! - [`adaptive`]: adaptive attitude tracking that does not know the inertia (paper Eqs. 21-24).
+//! - [`pwm`]: pulse-width modulation of the side jets (paper Eq. 25).
+//!
+//! The crate is `no_std` without its default `std` feature; floating-point functions then come
+//! from `libm`.
+#![cfg_attr(not(feature = "std"), no_std)]
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+pub mod adaptive;
+pub mod bang_off_bang;
+pub mod error;
+pub mod flat;
+pub mod math;
+pub mod pwm;
+
+pub use adaptive::{AdaptiveAttitude, AdaptiveGains};
+pub use bang_off_bang::{
+    BangOffBang, BangOffBangCommand, BangOffBangParams, DescentMeasurement, JetAllocation,
+    JetRule, MainEngineRule,
+};
+pub use error::{GncError, GuidanceError};
+pub use flat::{
+    mean_thrust_acceleration, FlatGuess, FlatGuidance, FlatProblem, FlatSolution, FlatSolverSettings,
+    FlatState,
+};
+pub use math::AttitudeCommand;
+pub use pwm::{Pwm, PwmPulse};

@@ -1,0 +1,1 @@
+//! Lunar descent simulator.
