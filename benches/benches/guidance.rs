@@ -1,1 +1,78 @@
-fn main() {}
+//! Phase (a) guidance solve times (SPEC 3.1): cold (paper's guess, Eq. 19) and warm (the
+//! previous sample's solution shifted by dt_a = 5 s), at periselenium and mid-descent.
+//!
+//! The warm cases are built as in flight: solve the problem at sample k-1, propagate the state
+//! 5 s along that solution with the closed form, update g = mu / r^2 and the mean thrust
+//! acceleration for the lighter vehicle, and solve sample k from the shifted solution.
+//! The cold case of the same id solves the same sample-k problem from the paper's guess.
+
+use std::hint::black_box;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use gnc_core::flat::{FlatGuess, FlatGuidance, FlatProblem, mean_thrust_acceleration};
+
+const MU: f64 = 4.902800066e12;
+const R_M: f64 = 1_737_400.0;
+const OMEGA_M: f64 = 2.6617e-6;
+const THRUST: f64 = 4730.0;
+const M0: f64 = 1283.0;
+const C_M: f64 = 3000.0;
+const DT: f64 = 5.0;
+
+/// Flat problem at state (r, v_r, v_t) for the vehicle mass after `t` s of burn.
+fn problem(r: f64, vr: f64, vt: f64, t: f64) -> FlatProblem {
+    let mass = M0 - THRUST / C_M * t;
+    let a = mean_thrust_acceleration(THRUST, mass, C_M, DT).unwrap();
+    FlatProblem::new(r, vr, vt, MU / (r * r), a, R_M + 50.0, OMEGA_M * R_M).unwrap()
+}
+
+/// Sample k at time `t_k` along a descent from the nominal periselenium, and the warm start
+/// from sample k-1 (re-solved every 5 s up to there).
+fn sample(gd: &FlatGuidance, t_k: f64) -> (FlatProblem, FlatGuess) {
+    let rp = R_M + 15_000.0;
+    let v_p = (MU * (2.0 / rp - 1.0 / (R_M + 57_500.0))).sqrt();
+    let mut p = problem(rp, 0.0, v_p, 0.0);
+    let mut sol = gd.solve(&p, None).unwrap();
+    let mut t = 0.0;
+    loop {
+        let s = p.state(sol.lambda1, sol.lambda3, DT);
+        t += DT;
+        let next = problem(s.x, s.vx, s.vy, t);
+        let guess = sol.shifted(DT);
+        if t >= t_k {
+            return (next, guess);
+        }
+        sol = gd.solve(&next, Some(guess)).unwrap();
+        p = next;
+    }
+}
+
+fn flat_guidance(c: &mut Criterion) {
+    let gd = FlatGuidance::default();
+    let mut group = c.benchmark_group("flat_guidance");
+    for (name, t_k) in [("periselenium", DT), ("mid_descent", 200.0)] {
+        let (p, guess) = sample(&gd, t_k);
+        let warm = gd.solve(&p, Some(guess)).unwrap();
+        let cold = gd.solve(&p, None).unwrap();
+        assert!((warm.t_go - cold.t_go).abs() < 1e-9 * cold.t_go);
+        eprintln!(
+            "{name}: t_go {:.3} s, iterations cold {} / warm {}",
+            cold.t_go, cold.iterations, warm.iterations
+        );
+        group.bench_function(format!("{name}/cold"), |b| {
+            b.iter(|| gd.solve(black_box(&p), black_box(None)).unwrap())
+        });
+        group.bench_function(format!("{name}/warm"), |b| {
+            b.iter(|| gd.solve(black_box(&p), black_box(Some(guess))).unwrap())
+        });
+    }
+    // One closed-form evaluation with the Jacobian (the unit of work of an iteration).
+    let (p, guess) = sample(&gd, DT);
+    group.bench_function("residuals_and_jacobian", |b| {
+        b.iter(|| black_box(&p).residuals_and_jacobian(black_box(&guess)))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, flat_guidance);
+criterion_main!(benches);

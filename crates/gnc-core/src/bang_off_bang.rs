@@ -1,6 +1,15 @@
 //! Phase (b): predictive bang-off-bang guidance (paper Sect. 3.2, SPEC 3.2 steps 1-6).
 //!
-//! API CONTRACT (bodies to be implemented).
+//! At each sample t_k (every dt_b = 0.2 s) [`BangOffBang::command`] predicts the vertical motion
+//! (steps 1-2), measures the alignment (steps 3-4), allocates the side jets (step 5) and decides
+//! the main engine with a hysteresis (step 6) for the whole interval [t_k, t_k+1].
+//!
+//! Geometry: `r_hat = (cos xi, sin xi)`, `t_hat = (-sin xi, cos xi)`; the body axes in the
+//! inertial plane are `x_b = (cos psi, sin psi)`, `y_b = (-sin psi, cos psi)`, so that
+//! `x_b . r_hat = cos(psi - xi)`, `x_b . t_hat = sin(psi - xi)`, `y_b . t_hat = cos(psi - xi)`.
+//!
+//! Predictions (SPEC 9): constant mass, g = mu / r_k^2 constant, flat ground, vertical motion and
+//! vertical thrust; altitude h = r - R_M, touchdown when h reaches `touchdown_altitude`.
 
 use crate::error::GncError;
 
@@ -21,6 +30,16 @@ pub struct BangOffBangParams {
     pub rate_gate: Option<f64>,
     /// eta_M with the surface-relative velocity (true) or the inertial one (false).
     pub surface_relative_eta: bool,
+    /// Lever of the outermost in-plane pad from the body axis, m (this project's addition; 0 is
+    /// the paper's rule). Step 6 then uses the lower threshold v_r,th + pad_lever |psi'|, so that
+    /// the pads, which land at v_r -/+ psi' * lever, stay above v_r,th and not only the centre of
+    /// mass.
+    pub pad_lever: f64,
+    /// Guard band of step 6, m/s (this project's addition; 0 is the paper's rule): the lower
+    /// threshold is raised by it to absorb the errors of the flight software's prediction model
+    /// (constant g without J2, flat ground, vertical thrust, constant mass). Seen in the paper's
+    /// campaign: those errors reach a few 1e-5 m/s over the last interval.
+    pub v_r_guard: f64,
 }
 
 /// Vehicle and body constants the predictions use.
@@ -131,10 +150,321 @@ pub struct BangOffBangCommand {
     pub eta_m: f64,
 }
 
-impl BangOffBang {
-    /// Steps 1-6 for the measured state and the previous engine command.
-    pub fn command(&self, m: &DescentMeasurement, engine_was_on: bool) -> Result<BangOffBangCommand, GncError> {
-        let _ = (m, engine_was_on);
-        unimplemented!()
+impl BangOffBangParams {
+    /// The paper's / SPEC's parameters: dt = 0.2 s, v_r,th = -1 m/s, R11 thresholds 0.9 and 0.999,
+    /// |v_t,R| tolerance 0.1 m/s, rate gate 2 deg/s (this project's addition, SPEC 3.2 step 5),
+    /// surface-relative eta_M.
+    pub const fn paper() -> Self {
+        BangOffBangParams {
+            dt: 0.2,
+            v_r_threshold: -1.0,
+            r11_attitude: 0.9,
+            r11_vertical: 0.999,
+            v_t_rel_tolerance: 0.1,
+            rate_gate: Some(2.0 * core::f64::consts::PI / 180.0),
+            surface_relative_eta: true,
+            pad_lever: 0.0,
+            v_r_guard: 0.0,
+        }
     }
+
+    /// Checks the parameters; the error names the field:
+    /// `dt > 0`; `v_r_threshold < 0`; `-1 <= r11_attitude < r11_vertical <= 1`;
+    /// `v_t_rel_tolerance >= 0`; `rate_gate`, when set, `>= 0`; all finite.
+    pub fn validate(&self) -> Result<(), GncError> {
+        GncError::positive("dt", self.dt)?;
+        GncError::finite("v_r_threshold", self.v_r_threshold)?;
+        if self.v_r_threshold >= 0.0 {
+            return Err(GncError {
+                name: "v_r_threshold",
+                value: self.v_r_threshold,
+                bound: "< 0",
+            });
+        }
+        GncError::finite("r11_attitude", self.r11_attitude)?;
+        GncError::finite("r11_vertical", self.r11_vertical)?;
+        if self.r11_vertical > 1.0 {
+            return Err(GncError {
+                name: "r11_vertical",
+                value: self.r11_vertical,
+                bound: "<= 1",
+            });
+        }
+        if self.r11_attitude < -1.0 {
+            return Err(GncError {
+                name: "r11_attitude",
+                value: self.r11_attitude,
+                bound: ">= -1",
+            });
+        }
+        if self.r11_attitude >= self.r11_vertical {
+            return Err(GncError {
+                name: "r11_attitude",
+                value: self.r11_attitude,
+                bound: "< r11_vertical",
+            });
+        }
+        GncError::non_negative("v_t_rel_tolerance", self.v_t_rel_tolerance)?;
+        if let Some(gate) = self.rate_gate {
+            GncError::non_negative("rate_gate", gate)?;
+        }
+        GncError::non_negative("pad_lever", self.pad_lever)?;
+        GncError::non_negative("v_r_guard", self.v_r_guard)?;
+        Ok(())
+    }
+}
+
+impl Default for BangOffBangParams {
+    fn default() -> Self {
+        Self::paper()
+    }
+}
+
+/// Main-engine thrust of the paper's vehicle, N (SPEC 2).
+const PAPER_THRUST: f64 = 4730.0;
+/// Lunar gravitational parameter, m^3/s^2 (SPEC 1).
+const PAPER_MU: f64 = 4.902800066e12;
+/// Lunar equatorial radius, m (SPEC 1).
+const PAPER_RADIUS: f64 = 1_737_400.0;
+/// Altitude of the centre of mass at touchdown, m (SPEC 2).
+const PAPER_TOUCHDOWN_ALTITUDE: f64 = 0.95;
+/// Lunar rotation rate, rad/s (SPEC 1).
+const PAPER_OMEGA_MOON: f64 = 2.6617e-6;
+
+impl Default for BangOffBang {
+    fn default() -> Self {
+        Self::paper()
+    }
+}
+
+impl BangOffBang {
+    /// The paper's scheme and vehicle: [`BangOffBangParams::paper`], T = 4730 N,
+    /// mu = 4.902800066e12 m^3/s^2, R_M = 1 737 400 m, touchdown altitude 0.95 m,
+    /// omega_M = 2.6617e-6 rad/s.
+    pub const fn paper() -> Self {
+        BangOffBang {
+            params: BangOffBangParams::paper(),
+            thrust: PAPER_THRUST,
+            mu: PAPER_MU,
+            surface_radius: PAPER_RADIUS,
+            touchdown_altitude: PAPER_TOUCHDOWN_ALTITUDE,
+            omega_moon: PAPER_OMEGA_MOON,
+        }
+    }
+
+    /// Validated constructor (see [`BangOffBang::validate`]).
+    pub fn new(
+        params: BangOffBangParams,
+        thrust: f64,
+        mu: f64,
+        surface_radius: f64,
+        touchdown_altitude: f64,
+        omega_moon: f64,
+    ) -> Result<Self, GncError> {
+        let s = BangOffBang {
+            params,
+            thrust,
+            mu,
+            surface_radius,
+            touchdown_altitude,
+            omega_moon,
+        };
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// Checks the parameters ([`BangOffBangParams::validate`]) and the constants: `thrust > 0`,
+    /// `mu > 0`, `surface_radius > 0`, `touchdown_altitude >= 0`, `omega_moon` finite. The error
+    /// names the field.
+    pub fn validate(&self) -> Result<(), GncError> {
+        self.params.validate()?;
+        GncError::positive("thrust", self.thrust)?;
+        GncError::positive("mu", self.mu)?;
+        GncError::positive("surface_radius", self.surface_radius)?;
+        GncError::non_negative("touchdown_altitude", self.touchdown_altitude)?;
+        GncError::finite("omega_moon", self.omega_moon)?;
+        Ok(())
+    }
+
+    /// Steps 1-6 of paper Sect. 3.2 (SPEC 3.2) for the measured state and the previous engine
+    /// command (`engine_was_on`: the main engine was on over [t_k-1, t_k]).
+    ///
+    /// Errors: a parameter that fails [`BangOffBang::validate`], or a measurement field that is
+    /// not finite (`r`, `xi`, `v_r`, `v_t`, `psi`, `psi_dot`, `mass`) or not > 0 (`r`, `mass`),
+    /// named. Never a NaN in the result.
+    pub fn command(
+        &self,
+        m: &DescentMeasurement,
+        engine_was_on: bool,
+    ) -> Result<BangOffBangCommand, GncError> {
+        self.validate()?;
+        validate_measurement(m)?;
+        let p = &self.params;
+
+        let g = self.mu / (m.r * m.r);
+        let h = m.r - self.surface_radius;
+        let h_td = self.touchdown_altitude;
+        let dt = p.dt;
+
+        // Step 1: coast (no propulsion, vertical) over [t_k, t_k+1].
+        let v_e1 = m.v_r - g * dt;
+        let h1 = h + m.v_r * dt - 0.5 * g * dt * dt;
+
+        // Step 2: expected radial velocity at touchdown.
+        let v_ef = if h1 <= h_td {
+            // The coast reaches the touchdown altitude by t_k+1. The ballistic arc is a concave
+            // parabola: starting above h_td and ending at or below it, it crosses h_td exactly
+            // once, descending (also when it climbs first, v_r > 0), with the speed given by
+            // energy conservation. If h <= h_td already, the same formula gives the arc's
+            // descending crossing (0 when its apex stays below h_td).
+            let s = m.v_r * m.v_r + 2.0 * g * (h - h_td);
+            -libm::sqrt(if s > 0.0 { s } else { 0.0 })
+        } else {
+            // From (h1, v_E1) with the engine on and vertical: constant net deceleration.
+            let a_net = self.thrust / m.mass - g;
+            let dh = h1 - h_td; // > 0
+            if a_net > 0.0 {
+                // Climbing at t_k+1, or braking to a stop strictly above h_td: the altitude then
+                // increases and touchdown never occurs. Stopping exactly at h_td (equality) is a
+                // touchdown at zero speed, v_Ef = -0.
+                if v_e1 >= 0.0 || v_e1 * v_e1 < 2.0 * a_net * dh {
+                    f64::INFINITY
+                } else {
+                    -libm::sqrt(v_e1 * v_e1 - 2.0 * a_net * dh)
+                }
+            } else if v_e1 > 0.0 || (v_e1 == 0.0 && a_net == 0.0) {
+                // Engine weaker than gravity (not the paper's vehicle): the altitude increases
+                // at t_k+1 (paper: "the altitude starts increasing" -> infinity), or it hovers.
+                f64::INFINITY
+            } else {
+                // Falling with non-positive net deceleration: never stops; the argument is
+                // >= v_E1^2 >= 0.
+                -libm::sqrt(v_e1 * v_e1 - 2.0 * a_net * dh)
+            }
+        };
+
+        // Step 3: R11 = x_b . r_hat_k.
+        let dpsi = m.psi - m.xi;
+        let (sin_d, cos_d) = (libm::sin(dpsi), libm::cos(dpsi));
+        let r11 = cos_d;
+
+        // Step 4: eta_M = x_b . v_k, v_k in (r_hat, t_hat), surface-relative by default.
+        let v_t_rel = m.v_t - self.omega_moon * m.r;
+        let v_t_eta = if p.surface_relative_eta {
+            v_t_rel
+        } else {
+            m.v_t
+        };
+        let eta_m = m.v_r * cos_d + v_t_eta * sin_d;
+
+        if !(v_e1.is_finite() && !v_ef.is_nan() && eta_m.is_finite() && v_t_rel.is_finite()) {
+            return Err(GncError {
+                name: "v_r",
+                value: m.v_r,
+                bound: "small enough for finite predictions",
+            });
+        }
+
+        let (jets, jet_rule) = self.allocate_jets(r11, v_t_rel, m.psi_dot);
+        let threshold = p.v_r_threshold + p.v_r_guard + p.pad_lever * libm::fabs(m.psi_dot);
+        let (main_engine_on, main_rule) = self.main_engine(engine_was_on, v_ef, threshold, r11, eta_m);
+
+        Ok(BangOffBangCommand {
+            main_engine_on,
+            main_rule,
+            jets,
+            jet_rule,
+            v_e1,
+            v_ef,
+            r11,
+            eta_m,
+        })
+    }
+
+    /// Step 5, checked in order.
+    ///
+    /// Translation direction: the pair fires a force `direction * 2 F_SJ * y_b`. In 5(b) and 5(c)
+    /// R11 = y_b . t_hat = cos(psi - xi) >= r11_attitude > 0 (0.9: y_b within 26 deg of t_hat),
+    /// so the force opposes v_t,R when `direction = -signum(v_t,R)`.
+    fn allocate_jets(&self, r11: f64, v_t_rel: f64, psi_dot: f64) -> (JetAllocation, JetRule) {
+        let p = &self.params;
+        let vt_abs = libm::fabs(v_t_rel);
+        let tol = p.v_t_rel_tolerance;
+        let direction = if v_t_rel > 0.0 { -1.0 } else { 1.0 };
+        // 5(a), the paper's two conditions.
+        if r11 < p.r11_attitude || vt_abs < tol {
+            return (JetAllocation::Attitude, JetRule::Rule5a);
+        }
+        // 5(a), the rate gate (SPEC 3.2 step 5): |psi'| as measured (inertial rate), not the rate
+        // relative to the local vertical (they differ by v_t / r, ~1e-3 deg/s in phase (b)).
+        if let Some(gate) = p.rate_gate
+            && libm::fabs(psi_dot) > gate
+        {
+            return (JetAllocation::Attitude, JetRule::Rule5aRateGate);
+        }
+        // 5(b).
+        if r11 > p.r11_vertical && vt_abs > tol {
+            return (JetAllocation::Translation { direction }, JetRule::Rule5b);
+        }
+        // 5(c): attitude first for (r11_vertical - R11) / (r11_vertical - r11_attitude) of dt.
+        if r11 >= p.r11_attitude && r11 <= p.r11_vertical && vt_abs > tol {
+            let f = (p.r11_vertical - r11) / (p.r11_vertical - p.r11_attitude);
+            let attitude_fraction = f.clamp(0.0, 1.0);
+            return (
+                JetAllocation::Split {
+                    attitude_fraction,
+                    direction,
+                },
+                JetRule::Rule5c,
+            );
+        }
+        // 5(d).
+        if r11 > p.r11_vertical && vt_abs <= tol {
+            return (JetAllocation::Off, JetRule::Rule5d);
+        }
+        // Here R11 >= r11_attitude and |v_t,R| >= tol failed (b)-(d): only |v_t,R| == tol with
+        // r11_attitude <= R11 <= r11_vertical. Attitude is the safe choice.
+        (JetAllocation::Attitude, JetRule::Fallback)
+    }
+
+    /// Step 6, the first rule that holds decides. They cover every case (v_Ef is never NaN and
+    /// eta_M is finite): if R11 < r11_attitude, eta_M >= 0 gives 6(a) and eta_M < 0 gives 6(b);
+    /// if R11 >= r11_attitude, either v_r,th <= v_Ef <= 0 (6(a) if the engine was off, 6(b) if
+    /// it was on), or v_Ef < v_r,th (6(c)), or v_Ef > 0, including +infinity (6(d)).
+    /// The paper's 0.9 of step 6 is the same threshold as step 5(a), `r11_attitude`.
+    /// `threshold` is v_r,th raised by the guard band and the pad margin (see
+    /// [`BangOffBangParams::v_r_guard`] and [`BangOffBangParams::pad_lever`]).
+    fn main_engine(
+        &self,
+        engine_was_on: bool,
+        v_ef: f64,
+        threshold: f64,
+        r11: f64,
+        eta_m: f64,
+    ) -> (bool, MainEngineRule) {
+        let p = &self.params;
+        let in_window = threshold <= v_ef && v_ef <= 0.0;
+        let tilted = r11 < p.r11_attitude;
+        if (!engine_was_on && in_window) || (tilted && eta_m >= 0.0) {
+            (false, MainEngineRule::Rule6a)
+        } else if (engine_was_on && in_window) || (tilted && eta_m < 0.0) {
+            (true, MainEngineRule::Rule6b)
+        } else if v_ef < threshold && !tilted {
+            (true, MainEngineRule::Rule6c)
+        } else {
+            debug_assert!(v_ef > 0.0 && !tilted);
+            (false, MainEngineRule::Rule6d)
+        }
+    }
+}
+
+fn validate_measurement(m: &DescentMeasurement) -> Result<(), GncError> {
+    GncError::positive("r", m.r)?;
+    GncError::finite("xi", m.xi)?;
+    GncError::finite("v_r", m.v_r)?;
+    GncError::finite("v_t", m.v_t)?;
+    GncError::finite("psi", m.psi)?;
+    GncError::finite("psi_dot", m.psi_dot)?;
+    GncError::positive("mass", m.mass)?;
+    Ok(())
 }

@@ -1,4 +1,16 @@
-//! Pulse-width modulation of the side jets (paper Eq. 25, SPEC 5). API CONTRACT.
+//! Pulse-width modulation of the side jets (paper Eq. 25, SPEC 5).
+//!
+//! Every duty cycle the commanded torque `M_c` becomes an on-time of one pair of side jets fired
+//! as a couple:
+//!
+//! ```text
+//! t_on = DC                    if |M_c| >= M_max
+//! t_on = DC |M_c| / M_max      if M_min < |M_c| < M_max
+//! t_on = 0                     if |M_c| <= M_min
+//! ```
+//!
+//! with `M_max = D F_SJ` (here `arm * jet_thrust`) and `M_min = M_max t_on,min / DC`. The sign of
+//! `M_c` picks the pair.
 
 use crate::error::GncError;
 
@@ -22,15 +34,118 @@ pub struct PwmPulse {
     pub sign: i8,
 }
 
-impl Pwm {
-    /// Validated constructor.
-    pub fn new(duty_cycle: f64, min_on_time: f64, arm: f64) -> Result<Self, GncError> {
-        let _ = (duty_cycle, min_on_time, arm);
-        unimplemented!()
+impl PwmPulse {
+    /// No pulse in this cycle.
+    pub const NONE: PwmPulse = PwmPulse {
+        on_time: 0.0,
+        sign: 0,
+    };
+
+    /// Whether a pair fires in this cycle.
+    pub fn fires(&self) -> bool {
+        self.sign != 0 && self.on_time > 0.0
     }
-    /// Eq. 25 for commanded torque and current jet thrust.
+}
+
+impl Default for Pwm {
+    fn default() -> Self {
+        Self::paper()
+    }
+}
+
+impl Pwm {
+    /// The paper's modulator (Sect. 5-6): DC = 0.1 s, t_on,min = 0.01 s, arm D = 2 m.
+    pub const fn paper() -> Self {
+        Pwm {
+            duty_cycle: 0.1,
+            min_on_time: 0.01,
+            arm: 2.0,
+        }
+    }
+
+    /// Validated constructor: `duty_cycle > 0`, `0 <= min_on_time < duty_cycle`, `arm > 0`, all
+    /// finite. The error names the offending field.
+    pub fn new(duty_cycle: f64, min_on_time: f64, arm: f64) -> Result<Self, GncError> {
+        let pwm = Pwm {
+            duty_cycle,
+            min_on_time,
+            arm,
+        };
+        pwm.validate()?;
+        Ok(pwm)
+    }
+
+    /// Checks the fields as [`Pwm::new`] does (useful after building the struct by hand).
+    pub fn validate(&self) -> Result<(), GncError> {
+        GncError::positive("duty_cycle", self.duty_cycle)?;
+        GncError::non_negative("min_on_time", self.min_on_time)?;
+        if self.min_on_time >= self.duty_cycle {
+            return Err(GncError {
+                name: "min_on_time",
+                value: self.min_on_time,
+                bound: "< duty_cycle",
+            });
+        }
+        GncError::positive("arm", self.arm)?;
+        Ok(())
+    }
+
+    /// M_max = D F_SJ (Eq. 25): the torque of a pair firing for the whole cycle, N m.
+    pub fn max_torque(&self, jet_thrust: f64) -> f64 {
+        self.arm * jet_thrust
+    }
+
+    /// M_min = M_max t_on,min / DC (Eq. 25): commanded torques up to this give no pulse, N m.
+    pub fn min_torque(&self, jet_thrust: f64) -> f64 {
+        self.max_torque(jet_thrust) * self.min_on_time / self.duty_cycle
+    }
+
+    /// Eq. 25 for commanded torque `torque` (N m) and current jet thrust `jet_thrust` (N, each
+    /// jet; SPEC 9: F_SJ at the cycle's start).
+    ///
+    /// Never panics and never returns a NaN: a non-finite torque, a jet thrust that is not finite
+    /// and > 0, or invalid modulator fields give no pulse ([`PwmPulse::NONE`]). Use
+    /// [`Pwm::try_modulate`] to get those cases as errors instead.
     pub fn modulate(&self, torque: f64, jet_thrust: f64) -> PwmPulse {
-        let _ = (torque, jet_thrust);
-        unimplemented!()
+        self.try_modulate(torque, jet_thrust)
+            .unwrap_or(PwmPulse::NONE)
+    }
+
+    /// Eq. 25 as [`Pwm::modulate`], but bad input is an error naming `torque`, `jet_thrust` or
+    /// the modulator field.
+    pub fn try_modulate(&self, torque: f64, jet_thrust: f64) -> Result<PwmPulse, GncError> {
+        self.validate()?;
+        GncError::finite("torque", torque)?;
+        GncError::positive("jet_thrust", jet_thrust)?;
+        let m_max = self.max_torque(jet_thrust);
+        let m_min = self.min_torque(jet_thrust);
+        let magnitude = libm::fabs(torque);
+        let on_time = if magnitude >= m_max {
+            self.duty_cycle
+        } else if magnitude > m_min {
+            // magnitude < m_max here, so the on-time stays below DC.
+            self.duty_cycle * magnitude / m_max
+        } else {
+            0.0
+        };
+        if on_time > 0.0 {
+            Ok(PwmPulse {
+                on_time,
+                sign: if torque > 0.0 { 1 } else { -1 },
+            })
+        } else {
+            Ok(PwmPulse::NONE)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_is_valid_and_default() {
+        assert!(Pwm::paper().validate().is_ok());
+        assert_eq!(Pwm::default(), Pwm::paper());
     }
 }

@@ -1,1 +1,30 @@
-//! Lunar descent simulator.
+//! Lunar descent simulator for the flight algorithms of `gnc-core` (Pontani, Celani & Carletta
+//! 2022): truth dynamics with J2, mass depletion and side-jet blow-down, event-driven RK4 flight,
+//! the paper's scenario, and Monte Carlo campaigns with per-run streams.
+//!
+//! ```no_run
+//! use lander_sim::{Config, montecarlo::{run_campaign, CampaignOptions}};
+//! let campaign = run_campaign(&Config::paper(), 1, 100, &CampaignOptions::default()).unwrap();
+//! println!("{} / {} soft", campaign.summary.soft_touchdowns, campaign.summary.runs);
+//! ```
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+pub mod config;
+pub mod dynamics;
+pub mod error;
+pub mod flight;
+pub mod montecarlo;
+pub mod reference;
+pub mod report;
+pub mod sim;
+pub mod stats;
+pub mod table;
+
+pub use config::Config;
+pub use error::{ConfigError, FailureReason};
+pub use montecarlo::{
+    Campaign, CampaignError, CampaignOptions, dispersed_initial, fly_run, run_campaign, run_range,
+};
+pub use sim::{Flight, HistoryRow, InitialState, RunRecord, Touchdown, fly};
+pub use stats::Summary;

@@ -1,1 +1,34 @@
-//! Python bindings (built by maturin).
+//! Python bindings of the lunar descent GNC simulator (built by maturin as `pylander._pylander`;
+//! the Python package `pylander` re-exports it).
+//!
+//! - [`config`]: `Config` with validated section attributes.
+//! - [`flat`]: phase (a) flat guidance, `solve_flat_guidance`, `mean_thrust_acceleration`.
+//! - [`sim`]: one descent, `simulate` and `Run`.
+//! - [`campaign`]: Monte Carlo campaigns, `monte_carlo`, `Campaign`, `run_chunk`, `summarize`.
+//! - [`errors`]: the one mapping from Rust errors to Python exceptions.
+
+pub mod campaign;
+pub mod config;
+pub mod convert;
+pub mod errors;
+pub mod flat;
+pub mod sim;
+
+use pyo3::prelude::*;
+
+use lander_sim::table::{HISTORY_COLUMNS, RUN_COLUMNS};
+
+/// Lunar descent GNC simulator (Pontani, Celani & Carletta 2022): native extension.
+#[pymodule]
+fn _pylander(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("GuidanceError", py.get_type::<errors::GuidanceError>())?;
+    config::register(m)?;
+    flat::register(m)?;
+    sim::register(m)?;
+    campaign::register(m)?;
+    m.add("HISTORY_COLUMNS", convert::column_names(HISTORY_COLUMNS))?;
+    m.add("RUN_COLUMNS", convert::column_names(RUN_COLUMNS))?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

@@ -1,1 +1,158 @@
-fn main() {}
+//! `montecarlo`: fly the paper's Monte Carlo campaign (or any other) and print Tables 1 and 2.
+//!
+//! Exit codes: 0 done, 1 an output file could not be written, 2 bad arguments or configuration.
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Duration;
+
+use clap::Parser;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+use lander_sim::report::{tables, write_campaign, write_history};
+use lander_sim::{CampaignError, CampaignOptions, Config, fly_run, run_campaign};
+
+/// Monte Carlo campaign of the lunar descent of Pontani, Celani & Carletta (2022).
+#[derive(Parser, Debug)]
+#[command(version, about)]
+struct Args {
+    /// Number of dispersed descents.
+    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..))]
+    runs: u64,
+    /// Campaign seed: run i draws from stream i of this seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Worker threads (default: all cores).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..1025))]
+    threads: Option<u64>,
+    /// TOML configuration; absent fields take the paper's values.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Output directory.
+    #[arg(long, default_value = "montecarlo-out")]
+    out: PathBuf,
+    /// Scale factor on every dispersion (1 = the paper's).
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    dispersion_scale: f64,
+    /// Re-fly run I of the campaign alone and write its full time history.
+    #[arg(long)]
+    run_index: Option<u64>,
+    /// No progress bar and no tables on stdout (files are still written).
+    #[arg(long)]
+    quiet: bool,
+    /// Write the configuration in use (the paper's, or FILE's merged with it) as TOML and exit.
+    #[arg(long)]
+    print_config: bool,
+}
+
+fn usage_error(msg: impl std::fmt::Display) -> ExitCode {
+    eprintln!("montecarlo: {msg}");
+    ExitCode::from(2)
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    let cfg = match &args.config {
+        Some(path) => match Config::from_toml_file(path) {
+            Ok(cfg) => cfg,
+            Err(e) => return usage_error(e),
+        },
+        None => Config::paper(),
+    };
+    if !(args.dispersion_scale.is_finite() && args.dispersion_scale >= 0.0) {
+        return usage_error(format!(
+            "invalid value '{}' for '--dispersion-scale': must be finite and >= 0",
+            args.dispersion_scale
+        ));
+    }
+    if args.print_config {
+        print!("{}", cfg.to_toml_string());
+        return ExitCode::SUCCESS;
+    }
+    if let Some(index) = args.run_index {
+        return single_run(&args, &cfg, index);
+    }
+
+    let show_progress = !args.quiet && std::io::stderr().is_terminal();
+    let bar = if show_progress {
+        let bar = ProgressBar::with_draw_target(Some(args.runs), ProgressDrawTarget::stderr());
+        bar.set_style(
+            ProgressStyle::with_template("{bar:40} {pos}/{len} runs, {per_sec}, eta {eta}")
+                .expect("a valid progress template"),
+        );
+        bar.enable_steady_tick(Duration::from_millis(200));
+        bar
+    } else {
+        ProgressBar::hidden()
+    };
+    let progress = |done: usize| bar.set_position(done as u64);
+    let opts = CampaignOptions {
+        dispersion_scale: args.dispersion_scale,
+        threads: args.threads.map(|k| k as usize),
+        progress: Some(&progress),
+        cancel: None,
+    };
+    let campaign = match run_campaign(&cfg, args.seed, args.runs, &opts) {
+        Ok(c) => c,
+        Err(CampaignError::Config(e)) => return usage_error(e),
+        Err(e) => {
+            eprintln!("montecarlo: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    bar.finish_and_clear();
+    if let Err(e) = write_campaign(&args.out, &campaign) {
+        eprintln!("montecarlo: cannot write {}: {e}", args.out.display());
+        return ExitCode::FAILURE;
+    }
+    if !args.quiet {
+        println!(
+            "{} runs, seed {}, dispersion scale {}",
+            campaign.summary.runs, args.seed, args.dispersion_scale
+        );
+        print!("{}", tables(&campaign.summary));
+        println!("wrote {}/summary.json and {}/runs.csv", args.out.display(), args.out.display());
+    }
+    ExitCode::SUCCESS
+}
+
+fn single_run(args: &Args, cfg: &Config, index: u64) -> ExitCode {
+    let flight = match fly_run(cfg, args.seed, index, args.dispersion_scale, true) {
+        Ok(f) => f,
+        Err(e) => return usage_error(e),
+    };
+    let history = flight.history.as_deref().unwrap_or_default();
+    let path = match write_history(&args.out, index, history) {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("montecarlo: cannot write {}: {e}", args.out.display());
+            return ExitCode::FAILURE;
+        }
+    };
+    if !args.quiet {
+        let r = &flight.record;
+        println!(
+            "run {index} of seed {}: {}",
+            args.seed,
+            if r.success { "soft touchdown" } else { "FAILED" }
+        );
+        if let Some(f) = &r.failure {
+            println!("  {f}");
+        }
+        if let Some(pc) = r.phase_change {
+            println!(
+                "  phase change at t = {:.2} s, altitude {:.2} m, v_r {:.3} m/s, v_t,R {:.3} m/s, tilt {:.1} deg",
+                pc.time, pc.altitude, pc.v_r, pc.v_t_rel, pc.tilt_deg
+            );
+        }
+        if let Some(td) = r.touchdown {
+            println!(
+                "  touchdown at t = {:.2} s: v_r {:.4} m/s, v_t,R {:.4} m/s, tilt {:.3} deg, rate {:.3} deg/s, propellant {:.1} kg",
+                td.time, td.v_r, td.v_t_rel, td.tilt_deg, td.rate_deg_s, td.propellant_kg
+            );
+        }
+        println!("wrote {} ({} rows)", path.display(), history.len());
+    }
+    ExitCode::SUCCESS
+}

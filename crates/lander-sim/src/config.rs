@@ -1,0 +1,604 @@
+//! The one configuration of a simulation or campaign: every parameter of SPEC sections 1-9.
+//!
+//! [`Config::paper`] is the paper's scenario (the embedded default). A TOML file that gives only
+//! some fields takes the rest from it; unknown keys are rejected. Angles are in degrees at this
+//! interface (field names end in `_deg` or `_deg_s`) and in radians everywhere inside.
+
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+use crate::error::ConfigError;
+
+/// Moon constants (SPEC 1).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Moon {
+    /// Gravitational parameter mu, m^3/s^2.
+    pub mu: f64,
+    /// Equatorial radius R_M, m.
+    pub radius: f64,
+    /// Oblateness J2 (0 switches the J2 term off).
+    pub j2: f64,
+    /// Rotation rate omega_M, rad/s.
+    pub rotation_rate: f64,
+}
+
+/// Vehicle, main engine and side jets (SPEC 2).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Vehicle {
+    /// Initial mass m0, kg.
+    pub mass: f64,
+    /// Dry mass, kg: a run whose mass falls to it has exhausted its propellant and fails.
+    pub dry_mass: f64,
+    /// Initial moment of inertia about z_b, I_zz,0, kg m^2 (J_z scales with the mass).
+    pub inertia_zz: f64,
+    /// Cylinder diameter D, m: the lever of the side-jet couple (M = D F_SJ).
+    pub diameter: f64,
+    /// Height of the centre of mass above the pads, m (touchdown altitude of the CM).
+    pub cm_height: f64,
+    /// Half-distance of the in-plane pads 3 and 4 from the axis, m.
+    pub pad_offset: f64,
+    /// Main-engine thrust T, N (constant).
+    pub thrust: f64,
+    /// Main-engine effective exhaust velocity c_M, m/s.
+    pub main_exhaust_velocity: f64,
+    /// Thrust of one side jet at t = 0, N.
+    pub jet_thrust: f64,
+    /// Blow-down time constant of the side jets, s: F_SJ(t) = F_SJ,0 exp(-t / tau).
+    pub jet_blowdown_time: f64,
+    /// Side-jet effective exhaust velocity c_SJ, m/s.
+    pub jet_exhaust_velocity: f64,
+}
+
+/// The initial orbit and nominal attitude at periselenium (paper Sect. 6).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Orbit {
+    /// Periselenium altitude, m.
+    pub periselenium_altitude: f64,
+    /// Aposelenium altitude, m.
+    pub aposelenium_altitude: f64,
+    /// Nominal initial attitude psi_0, deg (-90: against the velocity).
+    pub psi0_deg: f64,
+    /// Nominal initial rate, deg/s.
+    pub rate0_deg_s: f64,
+}
+
+/// Phase (a) guidance (SPEC 3.1).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PhaseA {
+    /// Altitude of the hover point that ends phase (a), H_int, m.
+    pub hover_altitude: f64,
+    /// Guidance sampling interval dt_a, s.
+    pub dt: f64,
+    /// theta_0^(G) of the first guess (Eq. 19), deg.
+    pub theta0_guess_deg: f64,
+    /// theta_f^(G) of the first guess (Eq. 19), deg.
+    pub thetaf_guess_deg: f64,
+    /// Newton tolerance on the max-abs residual, m and m/s.
+    pub tolerance: f64,
+    /// Newton iteration limit.
+    pub max_iterations: u32,
+}
+
+/// Phase (b) guidance (SPEC 3.2).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PhaseB {
+    /// Guidance sampling interval dt_b, s.
+    pub dt: f64,
+    /// v_r,th, m/s (negative).
+    pub v_r_threshold: f64,
+    /// R11 below which attitude has priority.
+    pub r11_attitude: f64,
+    /// R11 above which the body counts as vertical.
+    pub r11_vertical: f64,
+    /// |v_t,R| tolerance, m/s.
+    pub v_t_rel_tolerance: f64,
+    /// Rate gate of step 5(a), deg/s; a negative value switches it off.
+    pub rate_gate_deg_s: f64,
+    /// eta_M with the surface-relative velocity (true) or the inertial one.
+    pub surface_relative_eta: bool,
+    /// Pad margin of step 6, m: the lower threshold becomes v_r,th + pad_lever |psi'| so that the
+    /// in-plane pads land above v_r,th too (this project's addition; 0 is the paper's rule).
+    pub pad_lever: f64,
+    /// Guard band of step 6, m/s: the lower threshold is raised by it to absorb the errors of the
+    /// flight software's prediction model (this project's addition; 0 is the paper's rule).
+    pub v_r_guard: f64,
+}
+
+/// Adaptive attitude control (SPEC 4).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Control {
+    /// Damping ratio zeta of the error dynamics.
+    pub damping: f64,
+    /// Natural frequency omega_n, 1/s.
+    pub natural_frequency: f64,
+    /// Adaptation gain gamma.
+    pub gamma: f64,
+    /// Initial estimate of J_z as a fraction of the true I_zz,0 (1 = exact at t = 0).
+    pub inertia_estimate_factor: f64,
+    /// Initial estimate of J_z', kg m^2/s.
+    pub inertia_rate_estimate: f64,
+    /// Anti-windup (this project's addition): skip the adaptation update in a control cycle whose
+    /// torque command saturates the side jets (|M_c| >= M_max), where the law's premise M_z = M_c
+    /// fails. `false` gives the paper's law.
+    pub freeze_adaptation_when_saturated: bool,
+}
+
+/// Pulse-width modulation (SPEC 5).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PwmConfig {
+    /// Duty cycle DC (also the control and adaptation period), s.
+    pub duty_cycle: f64,
+    /// Minimum on-time t_on,min, s.
+    pub min_on_time: f64,
+}
+
+/// Monte Carlo dispersions, 1-sigma, zero mean (SPEC 7).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Dispersions {
+    /// Initial radius, m.
+    pub r0_sigma: f64,
+    /// Magnitude of the initial velocity error, m/s (direction uniform in the plane).
+    pub v0_sigma: f64,
+    /// Initial attitude, deg.
+    pub psi0_sigma_deg: f64,
+    /// Initial rate, deg/s.
+    pub rate0_sigma_deg_s: f64,
+}
+
+/// The soft-touchdown envelope used to count successes (SPEC 9). Every pad must meet the
+/// velocity bounds too.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Envelope {
+    /// Lowest radial velocity, m/s.
+    pub v_r_min: f64,
+    /// Highest radial velocity, m/s.
+    pub v_r_max: f64,
+    /// Largest |v_t,R|, m/s.
+    pub v_t_rel_max: f64,
+    /// Largest tilt from vertical, deg.
+    pub tilt_max_deg: f64,
+    /// Largest |psi'|, deg/s.
+    pub rate_max_deg_s: f64,
+}
+
+/// Integration and run limits (SPEC 6).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Integrator {
+    /// Largest RK4 step between events, s.
+    pub max_step: f64,
+    /// A run that has not touched down by then fails, s.
+    pub time_limit: f64,
+    /// Touchdown root-finding tolerance on the altitude, m.
+    pub touchdown_tolerance: f64,
+}
+
+/// Every parameter of a simulation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(default, deny_unknown_fields)]
+pub struct Config {
+    /// Moon constants.
+    pub moon: Moon,
+    /// Vehicle.
+    pub vehicle: Vehicle,
+    /// Initial orbit and attitude.
+    pub orbit: Orbit,
+    /// Phase (a) guidance.
+    pub phase_a: PhaseA,
+    /// Phase (b) guidance.
+    pub phase_b: PhaseB,
+    /// Attitude control.
+    pub control: Control,
+    /// PWM.
+    pub pwm: PwmConfig,
+    /// Monte Carlo dispersions.
+    pub dispersions: Dispersions,
+    /// Soft-touchdown envelope.
+    pub envelope: Envelope,
+    /// Integrator.
+    pub integrator: Integrator,
+}
+
+impl Default for Moon {
+    fn default() -> Self {
+        Self { mu: 4.902800066e12, radius: 1_737_400.0, j2: 2.0330e-4, rotation_rate: 2.6617e-6 }
+    }
+}
+
+impl Default for Vehicle {
+    fn default() -> Self {
+        Self {
+            mass: 1283.0,
+            dry_mass: 0.0,
+            inertia_zz: 819.0,
+            diameter: 2.0,
+            cm_height: 0.95,
+            pad_offset: 1.0,
+            thrust: 4730.0,
+            main_exhaust_velocity: 3000.0,
+            jet_thrust: 200.0,
+            jet_blowdown_time: 7027.0,
+            jet_exhaust_velocity: 2158.0,
+        }
+    }
+}
+
+impl Default for Orbit {
+    fn default() -> Self {
+        Self {
+            periselenium_altitude: 15_000.0,
+            aposelenium_altitude: 100_000.0,
+            psi0_deg: -90.0,
+            rate0_deg_s: 0.0,
+        }
+    }
+}
+
+impl Default for PhaseA {
+    fn default() -> Self {
+        Self {
+            hover_altitude: 50.0,
+            dt: 5.0,
+            theta0_guess_deg: 180.0,
+            thetaf_guess_deg: 120.0,
+            tolerance: gnc_core::FlatSolverSettings::default().tolerance,
+            max_iterations: gnc_core::FlatSolverSettings::default().max_iterations,
+        }
+    }
+}
+
+impl Default for PhaseB {
+    fn default() -> Self {
+        Self {
+            dt: 0.2,
+            v_r_threshold: -1.0,
+            r11_attitude: 0.9,
+            r11_vertical: 0.999,
+            v_t_rel_tolerance: 0.1,
+            rate_gate_deg_s: 2.0,
+            surface_relative_eta: true,
+            pad_lever: 1.0,
+            v_r_guard: 0.005,
+        }
+    }
+}
+
+impl Default for Control {
+    fn default() -> Self {
+        Self {
+            damping: 0.7,
+            natural_frequency: 4.0,
+            gamma: 100.0,
+            inertia_estimate_factor: 1.0,
+            inertia_rate_estimate: 0.0,
+            freeze_adaptation_when_saturated: true,
+        }
+    }
+}
+
+impl Default for PwmConfig {
+    fn default() -> Self {
+        Self { duty_cycle: 0.1, min_on_time: 0.01 }
+    }
+}
+
+impl Default for Dispersions {
+    fn default() -> Self {
+        Self { r0_sigma: 2000.0, v0_sigma: 50.0, psi0_sigma_deg: 30.0, rate0_sigma_deg_s: 10.0 }
+    }
+}
+
+impl Default for Envelope {
+    fn default() -> Self {
+        Self { v_r_min: -1.0, v_r_max: 0.0, v_t_rel_max: 0.3, tilt_max_deg: 2.0, rate_max_deg_s: 2.0 }
+    }
+}
+
+impl Default for Integrator {
+    fn default() -> Self {
+        // max_step: chosen by the convergence study in tests/convergence.rs and the README.
+        Self { max_step: 0.05, time_limit: 1000.0, touchdown_tolerance: 1e-8 }
+    }
+}
+
+struct Check<'a> {
+    errors: &'a mut Vec<String>,
+}
+
+impl Check<'_> {
+    fn finite(&mut self, name: &str, v: f64) -> bool {
+        if v.is_finite() {
+            true
+        } else {
+            self.errors.push(format!("{name} = {v}: must be finite"));
+            false
+        }
+    }
+    fn positive(&mut self, name: &str, v: f64) {
+        if self.finite(name, v) && v <= 0.0 {
+            self.errors.push(format!("{name} = {v}: must be > 0"));
+        }
+    }
+    fn non_negative(&mut self, name: &str, v: f64) {
+        if self.finite(name, v) && v < 0.0 {
+            self.errors.push(format!("{name} = {v}: must be >= 0"));
+        }
+    }
+    fn range(&mut self, name: &str, v: f64, lo: f64, hi: f64) {
+        if self.finite(name, v) && !(lo..=hi).contains(&v) {
+            self.errors.push(format!("{name} = {v}: must be in [{lo}, {hi}]"));
+        }
+    }
+    fn require(&mut self, ok: bool, msg: impl FnOnce() -> String) {
+        if !ok {
+            self.errors.push(msg());
+        }
+    }
+}
+
+impl Config {
+    /// The paper's scenario: Peregrine-like lander from a 15 x 100 km orbit (paper Sect. 6).
+    pub fn paper() -> Self {
+        Self::default()
+    }
+
+    /// Parses a TOML document; absent fields take the paper's values. The result is validated.
+    pub fn from_toml_str(text: &str) -> Result<Self, ConfigError> {
+        let cfg: Config = toml::from_str(text).map_err(|e| ConfigError::Parse(e.to_string()))?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// Loads and validates a TOML file.
+    pub fn from_toml_file(path: &Path) -> Result<Self, ConfigError> {
+        let text =
+            std::fs::read_to_string(path).map_err(|e| ConfigError::Io(format!("{}: {e}", path.display())))?;
+        Self::from_toml_str(&text).map_err(|e| match e {
+            ConfigError::Parse(m) => ConfigError::Parse(format!("{}: {m}", path.display())),
+            other => other,
+        })
+    }
+
+    /// The whole configuration as TOML.
+    pub fn to_toml_string(&self) -> String {
+        toml::to_string_pretty(self).expect("a Config always serialises to TOML")
+    }
+
+    /// Checks every value for physical sense; the error lists each offending field with its bound.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let mut errors = Vec::new();
+        let mut c = Check { errors: &mut errors };
+        let m = &self.moon;
+        c.positive("moon.mu", m.mu);
+        c.positive("moon.radius", m.radius);
+        c.non_negative("moon.j2", m.j2);
+        c.finite("moon.rotation_rate", m.rotation_rate);
+
+        let v = &self.vehicle;
+        c.positive("vehicle.mass", v.mass);
+        c.non_negative("vehicle.dry_mass", v.dry_mass);
+        c.require(!(v.dry_mass >= v.mass), || {
+            format!("vehicle.dry_mass = {}: must be < vehicle.mass = {}", v.dry_mass, v.mass)
+        });
+        c.positive("vehicle.inertia_zz", v.inertia_zz);
+        c.positive("vehicle.diameter", v.diameter);
+        c.positive("vehicle.cm_height", v.cm_height);
+        c.non_negative("vehicle.pad_offset", v.pad_offset);
+        c.positive("vehicle.thrust", v.thrust);
+        c.positive("vehicle.main_exhaust_velocity", v.main_exhaust_velocity);
+        c.positive("vehicle.jet_thrust", v.jet_thrust);
+        c.positive("vehicle.jet_blowdown_time", v.jet_blowdown_time);
+        c.positive("vehicle.jet_exhaust_velocity", v.jet_exhaust_velocity);
+        if [v.thrust, v.mass, m.mu, m.radius].iter().all(|x| x.is_finite() && *x > 0.0) {
+            let g_surface = m.mu / (m.radius * m.radius);
+            let accel = v.thrust / v.mass;
+            c.require(accel > g_surface, || {
+                format!(
+                    "vehicle.thrust = {}: too weak to hover, thrust/mass = {accel:.4} m/s^2 must exceed \
+                     surface gravity mu/R_M^2 = {g_surface:.4} m/s^2",
+                    v.thrust
+                )
+            });
+        }
+
+        let o = &self.orbit;
+        c.positive("orbit.periselenium_altitude", o.periselenium_altitude);
+        c.finite("orbit.aposelenium_altitude", o.aposelenium_altitude);
+        c.require(!(o.aposelenium_altitude < o.periselenium_altitude), || {
+            format!(
+                "orbit.aposelenium_altitude = {}: must be >= orbit.periselenium_altitude = {}",
+                o.aposelenium_altitude, o.periselenium_altitude
+            )
+        });
+        c.finite("orbit.psi0_deg", o.psi0_deg);
+        c.finite("orbit.rate0_deg_s", o.rate0_deg_s);
+
+        let a = &self.phase_a;
+        c.positive("phase_a.hover_altitude", a.hover_altitude);
+        c.require(!(a.hover_altitude <= v.cm_height), || {
+            format!(
+                "phase_a.hover_altitude = {}: must be > vehicle.cm_height = {}",
+                a.hover_altitude, v.cm_height
+            )
+        });
+        c.require(!(a.hover_altitude >= o.periselenium_altitude), || {
+            format!(
+                "phase_a.hover_altitude = {}: must be < orbit.periselenium_altitude = {}",
+                a.hover_altitude, o.periselenium_altitude
+            )
+        });
+        c.positive("phase_a.dt", a.dt);
+        c.range("phase_a.theta0_guess_deg", a.theta0_guess_deg, 90.0, 270.0);
+        c.range("phase_a.thetaf_guess_deg", a.thetaf_guess_deg, 90.0, 270.0);
+        c.require(
+            (a.theta0_guess_deg - a.thetaf_guess_deg).abs() > 1e-9
+                && a.theta0_guess_deg > 90.0
+                && a.thetaf_guess_deg > 90.0,
+            || {
+                "phase_a.theta0_guess_deg and phase_a.thetaf_guess_deg: must differ and lie in (90, 270] deg"
+                    .to_string()
+            },
+        );
+        c.positive("phase_a.tolerance", a.tolerance);
+        c.require(a.max_iterations >= 1, || "phase_a.max_iterations = 0: must be >= 1".into());
+        if [v.thrust, v.mass, v.main_exhaust_velocity, a.dt].iter().all(|x| x.is_finite() && *x > 0.0) {
+            c.require(v.thrust / v.mass * a.dt < v.main_exhaust_velocity, || {
+                format!(
+                    "phase_a.dt = {}: thrust/mass * dt must be < vehicle.main_exhaust_velocity (Eq. 20)",
+                    a.dt
+                )
+            });
+        }
+
+        let b = &self.phase_b;
+        c.positive("phase_b.dt", b.dt);
+        c.finite("phase_b.v_r_threshold", b.v_r_threshold);
+        c.require(!(b.v_r_threshold >= 0.0), || {
+            format!("phase_b.v_r_threshold = {}: must be < 0", b.v_r_threshold)
+        });
+        c.range("phase_b.r11_attitude", b.r11_attitude, -1.0, 1.0);
+        c.range("phase_b.r11_vertical", b.r11_vertical, -1.0, 1.0);
+        c.require(!(b.r11_attitude >= b.r11_vertical), || {
+            format!(
+                "phase_b.r11_attitude = {}: must be < phase_b.r11_vertical = {}",
+                b.r11_attitude, b.r11_vertical
+            )
+        });
+        c.non_negative("phase_b.v_t_rel_tolerance", b.v_t_rel_tolerance);
+        c.finite("phase_b.rate_gate_deg_s", b.rate_gate_deg_s);
+        c.non_negative("phase_b.pad_lever", b.pad_lever);
+        c.non_negative("phase_b.v_r_guard", b.v_r_guard);
+
+        let k = &self.control;
+        c.range("control.damping", k.damping, 1e-6, 1e6);
+        c.positive("control.natural_frequency", k.natural_frequency);
+        c.non_negative("control.gamma", k.gamma);
+        c.positive("control.inertia_estimate_factor", k.inertia_estimate_factor);
+        c.finite("control.inertia_rate_estimate", k.inertia_rate_estimate);
+
+        let p = &self.pwm;
+        c.positive("pwm.duty_cycle", p.duty_cycle);
+        c.non_negative("pwm.min_on_time", p.min_on_time);
+        c.require(!(p.min_on_time >= p.duty_cycle), || {
+            format!("pwm.min_on_time = {}: must be < pwm.duty_cycle = {}", p.min_on_time, p.duty_cycle)
+        });
+        if p.duty_cycle > 0.0 && p.duty_cycle.is_finite() {
+            for (name, dt) in [("phase_a.dt", a.dt), ("phase_b.dt", b.dt)] {
+                let n = dt / p.duty_cycle;
+                c.require(n.is_finite() && n >= 1.0 && (n - n.round()).abs() < 1e-9, || {
+                    format!(
+                        "{name} = {dt}: must be a whole multiple of pwm.duty_cycle = {} (samples fall on control cycles)",
+                        p.duty_cycle
+                    )
+                });
+            }
+        }
+
+        let d = &self.dispersions;
+        c.non_negative("dispersions.r0_sigma", d.r0_sigma);
+        c.non_negative("dispersions.v0_sigma", d.v0_sigma);
+        c.non_negative("dispersions.psi0_sigma_deg", d.psi0_sigma_deg);
+        c.non_negative("dispersions.rate0_sigma_deg_s", d.rate0_sigma_deg_s);
+
+        let e = &self.envelope;
+        c.finite("envelope.v_r_min", e.v_r_min);
+        c.finite("envelope.v_r_max", e.v_r_max);
+        c.require(!(e.v_r_min > e.v_r_max), || {
+            format!("envelope.v_r_min = {}: must be <= envelope.v_r_max = {}", e.v_r_min, e.v_r_max)
+        });
+        c.non_negative("envelope.v_t_rel_max", e.v_t_rel_max);
+        c.non_negative("envelope.tilt_max_deg", e.tilt_max_deg);
+        c.non_negative("envelope.rate_max_deg_s", e.rate_max_deg_s);
+
+        let i = &self.integrator;
+        c.range("integrator.max_step", i.max_step, 1e-6, 1.0);
+        c.positive("integrator.time_limit", i.time_limit);
+        c.range("integrator.touchdown_tolerance", i.touchdown_tolerance, 1e-9, 1e-3);
+
+        if errors.is_empty() { Ok(()) } else { Err(ConfigError::Invalid(errors)) }
+    }
+
+    /// The nominal periselenium speed from vis-viva, m/s.
+    pub fn periselenium_speed(&self) -> f64 {
+        let r_p = self.moon.radius + self.orbit.periselenium_altitude;
+        let r_a = self.moon.radius + self.orbit.aposelenium_altitude;
+        let sma = 0.5 * (r_p + r_a);
+        (self.moon.mu * (2.0 / r_p - 1.0 / sma)).sqrt()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_config_is_valid_and_round_trips_through_toml() {
+        let cfg = Config::paper();
+        cfg.validate().unwrap();
+        let text = cfg.to_toml_string();
+        assert_eq!(Config::from_toml_str(&text).unwrap(), cfg);
+    }
+
+    #[test]
+    fn partial_toml_takes_the_rest_from_the_paper() {
+        let cfg =
+            Config::from_toml_str("[vehicle]\nthrust = 5000.0\n[integrator]\nmax_step = 0.02\n").unwrap();
+        assert_eq!(cfg.vehicle.thrust, 5000.0);
+        assert_eq!(cfg.integrator.max_step, 0.02);
+        assert_eq!(cfg.vehicle.mass, 1283.0);
+        assert_eq!(cfg.moon, Moon::default());
+    }
+
+    #[test]
+    fn unknown_keys_are_rejected_with_their_name() {
+        let err = Config::from_toml_str("[vehicle]\nthrust_n = 5000.0\n").unwrap_err().to_string();
+        assert!(err.contains("thrust_n"), "{err}");
+        let err = Config::from_toml_str("[vehicel]\n").unwrap_err().to_string();
+        assert!(err.contains("vehicel"), "{err}");
+    }
+
+    fn invalid(edit: impl FnOnce(&mut Config)) -> String {
+        let mut cfg = Config::paper();
+        edit(&mut cfg);
+        cfg.validate().unwrap_err().to_string()
+    }
+
+    #[test]
+    fn non_physical_values_name_the_field_and_the_bound() {
+        let cases: Vec<(Box<dyn FnOnce(&mut Config)>, &str, &str)> = vec![
+            (Box::new(|c| c.vehicle.mass = 0.0), "vehicle.mass", "> 0"),
+            (Box::new(|c| c.vehicle.mass = -5.0), "vehicle.mass", "> 0"),
+            (Box::new(|c| c.vehicle.thrust = f64::NAN), "vehicle.thrust", "finite"),
+            (Box::new(|c| c.vehicle.thrust = 1500.0), "vehicle.thrust", "too weak to hover"),
+            (Box::new(|c| c.vehicle.inertia_zz = 0.0), "vehicle.inertia_zz", "> 0"),
+            (Box::new(|c| c.vehicle.jet_thrust = f64::INFINITY), "vehicle.jet_thrust", "finite"),
+            (Box::new(|c| c.dispersions.r0_sigma = -1.0), "dispersions.r0_sigma", ">= 0"),
+            (Box::new(|c| c.phase_a.dt = 0.0), "phase_a.dt", "> 0"),
+            (Box::new(|c| c.phase_b.dt = 0.25), "phase_b.dt", "multiple"),
+            (Box::new(|c| c.pwm.min_on_time = 0.2), "pwm.min_on_time", "< pwm.duty_cycle"),
+            (Box::new(|c| c.integrator.max_step = 0.0), "integrator.max_step", "[0.000001, 1]"),
+            (Box::new(|c| c.phase_b.r11_attitude = 0.9995), "phase_b.r11_attitude", "< phase_b.r11_vertical"),
+            (Box::new(|c| c.control.natural_frequency = -4.0), "control.natural_frequency", "> 0"),
+            (Box::new(|c| c.envelope.v_r_min = 1.0), "envelope.v_r_min", "<= envelope.v_r_max"),
+        ];
+        for (edit, field, bound) in cases {
+            let msg = invalid(edit);
+            assert!(msg.contains(field) && msg.contains(bound), "expected {field} / {bound} in: {msg}");
+        }
+    }
+
+    #[test]
+    fn periselenium_speed_matches_vis_viva() {
+        let v = Config::paper().periselenium_speed();
+        assert!((v - 1692.338352097378).abs() < 1e-6, "{v}");
+    }
+}

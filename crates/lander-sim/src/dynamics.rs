@@ -1,0 +1,299 @@
+//! Truth dynamics (SPEC 2, paper Eqs. 1-2) and the fixed-step RK4 that integrates them.
+//!
+//! The model knows nothing of the flight software: it takes the actuator state (main engine on or
+//! off, side jets off, in torque mode or in translation mode) and returns derivatives.
+
+use std::ops::{Add, Mul};
+
+use crate::config::Config;
+
+/// Truth state: position (r, xi), velocity (v_r, v_t), attitude (psi, psi'), mass.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct State {
+    /// Radius, m.
+    pub r: f64,
+    /// Right ascension, rad.
+    pub xi: f64,
+    /// Radial velocity, m/s.
+    pub v_r: f64,
+    /// Transverse (inertial) velocity, m/s.
+    pub v_t: f64,
+    /// Attitude of x_b, rad, counter-clockwise from c1.
+    pub psi: f64,
+    /// Attitude rate psi', rad/s.
+    pub psi_dot: f64,
+    /// Mass, kg.
+    pub m: f64,
+}
+
+impl Add for State {
+    type Output = State;
+    fn add(self, o: State) -> State {
+        State {
+            r: self.r + o.r,
+            xi: self.xi + o.xi,
+            v_r: self.v_r + o.v_r,
+            v_t: self.v_t + o.v_t,
+            psi: self.psi + o.psi,
+            psi_dot: self.psi_dot + o.psi_dot,
+            m: self.m + o.m,
+        }
+    }
+}
+
+impl Mul<f64> for State {
+    type Output = State;
+    fn mul(self, k: f64) -> State {
+        State {
+            r: self.r * k,
+            xi: self.xi * k,
+            v_r: self.v_r * k,
+            v_t: self.v_t * k,
+            psi: self.psi * k,
+            psi_dot: self.psi_dot * k,
+            m: self.m * k,
+        }
+    }
+}
+
+impl State {
+    /// True when every component is finite.
+    pub fn is_finite(&self) -> bool {
+        [self.r, self.xi, self.v_r, self.v_t, self.psi, self.psi_dot, self.m].iter().all(|x| x.is_finite())
+    }
+}
+
+/// What the side jets do over a segment (SPEC 2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Jets {
+    /// No jet fires.
+    Off,
+    /// A pair fires as a couple: torque `sign` * D F_SJ, no net force.
+    Torque(i8),
+    /// The pair on one side fires: force 2 F_SJ along `sign` * y_b, no torque.
+    Translation(i8),
+}
+
+impl Jets {
+    /// Integer code used in history files: 0 off, +/-1 torque pair, +/-2 translation along +/-y_b.
+    pub fn code(self) -> i8 {
+        match self {
+            Jets::Off => 0,
+            Jets::Torque(s) => s.signum(),
+            Jets::Translation(s) => 2 * s.signum(),
+        }
+    }
+}
+
+/// Actuator state held constant over an integration segment.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Actuators {
+    /// Main engine burning.
+    pub main_engine: bool,
+    /// Side jets.
+    pub jets: Jets,
+}
+
+impl Actuators {
+    /// Everything off (a coasting arc).
+    pub const COAST: Actuators = Actuators { main_engine: false, jets: Jets::Off };
+}
+
+/// The truth model's constants, taken from a [`Config`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Model {
+    /// mu, m^3/s^2.
+    pub mu: f64,
+    /// R_M, m.
+    pub radius: f64,
+    /// J2.
+    pub j2: f64,
+    /// m0, kg.
+    pub m0: f64,
+    /// I_zz,0, kg m^2.
+    pub izz0: f64,
+    /// D, m.
+    pub diameter: f64,
+    /// T, N.
+    pub thrust: f64,
+    /// c_M, m/s.
+    pub c_main: f64,
+    /// F_SJ at t = 0, N.
+    pub jet_thrust0: f64,
+    /// Blow-down time constant, s.
+    pub jet_tau: f64,
+    /// c_SJ, m/s.
+    pub c_jet: f64,
+}
+
+impl Model {
+    /// The truth model of a configuration.
+    pub fn new(cfg: &Config) -> Self {
+        Self {
+            mu: cfg.moon.mu,
+            radius: cfg.moon.radius,
+            j2: cfg.moon.j2,
+            m0: cfg.vehicle.mass,
+            izz0: cfg.vehicle.inertia_zz,
+            diameter: cfg.vehicle.diameter,
+            thrust: cfg.vehicle.thrust,
+            c_main: cfg.vehicle.main_exhaust_velocity,
+            jet_thrust0: cfg.vehicle.jet_thrust,
+            jet_tau: cfg.vehicle.jet_blowdown_time,
+            c_jet: cfg.vehicle.jet_exhaust_velocity,
+        }
+    }
+
+    /// Thrust of one side jet at time t (pressurant blow-down), N.
+    #[inline]
+    pub fn jet_thrust(&self, t: f64) -> f64 {
+        self.jet_thrust0 * (-t / self.jet_tau).exp()
+    }
+
+    /// Mass flow out of the vehicle, kg/s (positive): main engine plus every firing jet.
+    #[inline]
+    pub fn mass_flow(&self, t: f64, act: Actuators) -> f64 {
+        let main = if act.main_engine { self.thrust / self.c_main } else { 0.0 };
+        let jets = match act.jets {
+            Jets::Off => 0.0,
+            Jets::Torque(_) | Jets::Translation(_) => 2.0 * self.jet_thrust(t) / self.c_jet,
+        };
+        main + jets
+    }
+
+    /// Time derivative of the state (paper Eq. 1 with J2, Eq. 2 with J_z = I_zz,0 m / m0).
+    #[inline]
+    pub fn derivative(&self, t: f64, s: &State, act: Actuators) -> State {
+        let inv_r = 1.0 / s.r;
+        let inv_r2 = inv_r * inv_r;
+        let (sin_d, cos_d) = (s.psi - s.xi).sin_cos();
+        // Body axes in the (r_hat, t_hat) frame: x_b = (cos d, sin d), y_b = (-sin d, cos d).
+        let mut f_r = 0.0;
+        let mut f_t = 0.0;
+        let mut torque = 0.0;
+        if act.main_engine {
+            f_r += self.thrust * cos_d;
+            f_t += self.thrust * sin_d;
+        }
+        let f_jet = self.jet_thrust(t);
+        match act.jets {
+            Jets::Off => {}
+            Jets::Torque(sign) => torque = f64::from(sign) * self.diameter * f_jet,
+            Jets::Translation(sign) => {
+                let f = 2.0 * f_jet * f64::from(sign);
+                f_r -= f * sin_d;
+                f_t += f * cos_d;
+            }
+        }
+        let inv_m = 1.0 / s.m;
+        let m_dot = -self.mass_flow(t, act);
+        let j = self.izz0 * s.m / self.m0;
+        let j_dot = self.izz0 * m_dot / self.m0;
+        State {
+            r: s.v_r,
+            xi: s.v_t * inv_r,
+            v_r: -self.mu * inv_r2 + s.v_t * s.v_t * inv_r + f_r * inv_m
+                - 1.5 * self.mu * inv_r2 * inv_r2 * self.radius * self.radius * self.j2,
+            v_t: -s.v_r * s.v_t * inv_r + f_t * inv_m,
+            psi: s.psi_dot,
+            psi_dot: (torque - j_dot * s.psi_dot) / j,
+            m: m_dot,
+        }
+    }
+
+    /// One classical RK4 step of length h from (t, s) with the actuators held.
+    #[inline]
+    pub fn rk4_step(&self, t: f64, s: &State, act: Actuators, h: f64) -> State {
+        let k1 = self.derivative(t, s, act);
+        let k2 = self.derivative(t + 0.5 * h, &(*s + k1 * (0.5 * h)), act);
+        let k3 = self.derivative(t + 0.5 * h, &(*s + k2 * (0.5 * h)), act);
+        let k4 = self.derivative(t + h, &(*s + k3 * h), act);
+        *s + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0)
+    }
+
+    /// Specific mechanical energy with the J2 potential (equatorial plane), J/kg: conserved on
+    /// coasting arcs.
+    pub fn specific_energy(&self, s: &State) -> f64 {
+        0.5 * (s.v_r * s.v_r + s.v_t * s.v_t)
+            - self.mu / s.r
+            - 0.5 * self.mu * self.radius * self.radius * self.j2 / (s.r * s.r * s.r)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn model() -> Model {
+        Model::new(&Config::paper())
+    }
+
+    fn start() -> State {
+        let cfg = Config::paper();
+        State {
+            r: cfg.moon.radius + 15_000.0,
+            xi: 0.0,
+            v_r: 0.0,
+            v_t: cfg.periselenium_speed(),
+            psi: -0.5 * std::f64::consts::PI,
+            psi_dot: 0.01,
+            m: cfg.vehicle.mass,
+        }
+    }
+
+    #[test]
+    fn energy_and_angular_momentum_are_conserved_on_a_coasting_arc() {
+        let m = model();
+        let mut s = start();
+        let e0 = m.specific_energy(&s);
+        let h0 = s.r * s.v_t;
+        let mut t = 0.0;
+        for _ in 0..6000 {
+            s = m.rk4_step(t, &s, Actuators::COAST, 0.5);
+            t += 0.5;
+        }
+        let de = (m.specific_energy(&s) - e0).abs() / e0.abs();
+        let dh = (s.r * s.v_t - h0).abs() / h0;
+        assert!(de < 1e-11, "relative energy drift {de:e}");
+        assert!(dh < 1e-11, "relative angular momentum drift {dh:e}");
+        // Coasting: no mass flow, and the body spins at constant rate (J_z' = 0, no torque).
+        assert_eq!(s.m, start().m);
+        assert!((s.psi_dot - 0.01).abs() < 1e-15);
+    }
+
+    #[test]
+    fn torque_mode_gives_no_force_and_translation_mode_no_torque() {
+        let m = model();
+        let s = start();
+        let coast = m.derivative(0.0, &s, Actuators::COAST);
+        let torque = m.derivative(0.0, &s, Actuators { main_engine: false, jets: Jets::Torque(1) });
+        assert_eq!((torque.v_r, torque.v_t), (coast.v_r, coast.v_t));
+        let j = m.izz0;
+        let jdot = -m.izz0 * 2.0 * 200.0 / m.c_jet / m.m0;
+        assert!((torque.psi_dot - (2.0 * 200.0 - jdot * s.psi_dot) / j).abs() < 1e-12);
+        let tr = m.derivative(0.0, &s, Actuators { main_engine: false, jets: Jets::Translation(1) });
+        // psi = -90 deg at xi = 0: y_b = +c1 = +r_hat, so +y_b force is radial outward.
+        assert!((tr.v_r - coast.v_r - 400.0 / s.m).abs() < 1e-12);
+        assert!((tr.v_t - coast.v_t).abs() < 1e-12);
+        assert!((tr.psi_dot + jdot * s.psi_dot / j).abs() < 1e-12);
+    }
+
+    #[test]
+    fn main_engine_thrusts_along_the_body_axis() {
+        let m = model();
+        let s = start();
+        let coast = m.derivative(0.0, &s, Actuators::COAST);
+        let burn = m.derivative(0.0, &s, Actuators { main_engine: true, jets: Jets::Off });
+        // psi = -90 deg at xi = 0: x_b = -c2 = -t_hat, against the velocity.
+        assert!((burn.v_t - coast.v_t + 4730.0 / s.m).abs() < 1e-12);
+        assert!((burn.v_r - coast.v_r).abs() < 1e-9);
+        assert!((burn.m + 4730.0 / 3000.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn blow_down_follows_the_exponential() {
+        let m = model();
+        assert_eq!(m.jet_thrust(0.0), 200.0);
+        assert!((m.jet_thrust(7027.0) - 200.0 / std::f64::consts::E).abs() < 1e-12);
+    }
+}

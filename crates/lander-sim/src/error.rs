@@ -1,0 +1,86 @@
+//! Errors of the simulator: a bad configuration or argument (caller's fault, reported before any
+//! run starts) and the reasons a single run can fail (recorded per run, never aborting a campaign).
+
+use std::fmt;
+
+/// A configuration that cannot be used.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ConfigError {
+    /// The TOML text does not parse or has unknown keys.
+    #[error("invalid configuration: {0}")]
+    Parse(String),
+    /// The file cannot be read.
+    #[error("cannot read configuration {0}")]
+    Io(String),
+    /// One or more values are out of their physical bounds (each message names the field).
+    #[error("invalid configuration: {}", .0.join("; "))]
+    Invalid(Vec<String>),
+    /// A campaign or run argument is out of its bound.
+    #[error("invalid argument `{name}` = {value}: {bound}")]
+    Argument {
+        /// Argument name.
+        name: &'static str,
+        /// The given value, as text.
+        value: String,
+        /// The bound it violates.
+        bound: &'static str,
+    },
+}
+
+impl From<gnc_core::GncError> for ConfigError {
+    /// A flight-software parameter rejected by gnc-core (it names the parameter).
+    fn from(e: gnc_core::GncError) -> Self {
+        ConfigError::Invalid(vec![e.to_string()])
+    }
+}
+
+/// Why a run did not end in a soft touchdown.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "code", content = "detail", rename_all = "snake_case")]
+pub enum FailureReason {
+    /// Touched down outside the soft envelope; lists the violated bounds.
+    Crash(String),
+    /// Still flying at the time limit.
+    TimeLimit(f64),
+    /// Phase (a) guidance could not solve at the given time.
+    Guidance {
+        /// Simulation time of the failed sample, s.
+        t: f64,
+        /// The solver's message.
+        message: String,
+    },
+    /// The state or a command became non-finite.
+    NonFinite(f64),
+    /// Propellant exhausted (mass fell to the dry mass).
+    MassDepleted(f64),
+    /// The dispersed start is not a valid initial state (e.g. below the hover altitude).
+    InvalidInitial(String),
+}
+
+impl FailureReason {
+    /// A short machine-readable code: crash, time_limit, guidance, non_finite, mass_depleted,
+    /// invalid_initial.
+    pub fn code(&self) -> &'static str {
+        match self {
+            FailureReason::Crash(_) => "crash",
+            FailureReason::TimeLimit(_) => "time_limit",
+            FailureReason::Guidance { .. } => "guidance",
+            FailureReason::NonFinite(_) => "non_finite",
+            FailureReason::MassDepleted(_) => "mass_depleted",
+            FailureReason::InvalidInitial(_) => "invalid_initial",
+        }
+    }
+}
+
+impl fmt::Display for FailureReason {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            FailureReason::Crash(why) => write!(f, "crash: {why}"),
+            FailureReason::TimeLimit(t) => write!(f, "time_limit: still flying at t = {t} s"),
+            FailureReason::Guidance { t, message } => write!(f, "guidance: at t = {t:.3} s: {message}"),
+            FailureReason::NonFinite(t) => write!(f, "non_finite: state became non-finite at t = {t:.3} s"),
+            FailureReason::MassDepleted(t) => write!(f, "mass_depleted: at t = {t:.3} s"),
+            FailureReason::InvalidInitial(why) => write!(f, "invalid_initial: {why}"),
+        }
+    }
+}

@@ -1,0 +1,117 @@
+//! The campaign report: the paper's Tables 1 and 2 beside this campaign's numbers, and the files
+//! of a campaign directory.
+
+use std::fmt::Write as _;
+use std::fs;
+use std::io::BufWriter;
+use std::path::Path;
+
+use crate::montecarlo::Campaign;
+use crate::sim::HistoryRow;
+use crate::stats::{Stats, Summary};
+use crate::table::{HISTORY_COLUMNS, RUN_COLUMNS, write_csv};
+
+/// The paper's Table 1: (quantity, unit, mean error, std).
+pub const PAPER_TABLE_1: [(&str, &str, f64, f64); 5] = [
+    ("v_r,f", "m/s", -0.603, 0.182),
+    ("v_t,R,f", "m/s", 1.14e-2, 5.86e-2),
+    ("psi_f err", "deg", -2.82e-3, 0.195),
+    ("psi'_f", "deg/s", 1.29e-2, 0.385),
+    ("t_f", "s", 378.3, 5.8),
+];
+
+/// The paper's Table 2: per pad (mean v_r,f, std v_r,f, mean v_t,R,f, std v_t,R,f).
+pub const PAPER_TABLE_2: [(f64, f64, f64, f64); 4] = [
+    (-0.603, 0.182, 1.12e-2, 5.84e-2),
+    (-0.603, 0.182, 1.12e-2, 5.84e-2),
+    (-0.603, 0.184, 1.12e-2, 5.85e-2),
+    (-0.603, 0.181, 1.12e-2, 5.84e-2),
+];
+
+fn cell(s: Option<Stats>, f: impl Fn(&Stats) -> f64) -> String {
+    s.map(|s| format!("{:>10.4}", f(&s))).unwrap_or_else(|| format!("{:>10}", "-"))
+}
+
+/// Text tables in the layout of the paper's Tables 1 and 2, with the paper's values beside.
+pub fn tables(summary: &Summary) -> String {
+    let mut out = String::new();
+    let t = &summary.touchdown;
+    let ours = [t.v_r, t.v_t_rel, t.tilt_deg, t.rate_deg_s, t.time_of_flight_s];
+    let _ = writeln!(
+        out,
+        "Table 1: touchdown statistics, {} of {} runs touched down ({} soft)",
+        summary.touchdowns, summary.runs, summary.soft_touchdowns
+    );
+    let _ = writeln!(
+        out,
+        "{:<12}{:>7} {:>10} {:>10} {:>10} {:>10} {:>10} {:>10}",
+        "quantity", "unit", "mean", "paper", "std", "paper", "min", "max"
+    );
+    for ((name, unit, pm, ps), s) in PAPER_TABLE_1.iter().zip(ours) {
+        let _ = writeln!(
+            out,
+            "{name:<12}{unit:>7} {} {pm:>10.4} {} {ps:>10.4} {} {}",
+            cell(s, |s| s.mean),
+            cell(s, |s| s.std),
+            cell(s, |s| s.min),
+            cell(s, |s| s.max)
+        );
+    }
+    let _ = writeln!(out, "\nTable 2: pad velocities at touchdown (m/s)");
+    let _ = writeln!(
+        out,
+        "{:<6} {:>10} {:>10} {:>10} {:>10} | {:>10} {:>10} {:>10} {:>10}",
+        "pad", "v_r mean", "paper", "v_r std", "paper", "v_tR mean", "paper", "v_tR std", "paper"
+    );
+    for (i, (p, (prm, prs, ptm, pts))) in summary.pads.iter().zip(PAPER_TABLE_2).enumerate() {
+        let _ = writeln!(
+            out,
+            "{:<6} {} {prm:>10.4} {} {prs:>10.4} | {} {ptm:>10.4} {} {pts:>10.4}",
+            i + 1,
+            cell(p.v_r, |s| s.mean),
+            cell(p.v_r, |s| s.std),
+            cell(p.v_t_rel, |s| s.mean),
+            cell(p.v_t_rel, |s| s.std)
+        );
+    }
+    let [lo, hi] = summary.success_ci95;
+    let _ = writeln!(
+        out,
+        "\nsoft touchdowns: {}/{} (95% Wilson interval on P(soft): [{lo:.4}, {hi:.4}])",
+        summary.soft_touchdowns, summary.runs
+    );
+    if let Some(p) = summary.touchdown.propellant_kg {
+        let _ = writeln!(out, "propellant: {:.1} +/- {:.1} kg", p.mean, p.std);
+    }
+    if let (Some(d), Some(h)) = (summary.phase_change.duration_s, summary.phase_change.altitude_m) {
+        let _ = writeln!(
+            out,
+            "phase (a): {:.1} +/- {:.1} s, ends at {:.2} +/- {:.2} m",
+            d.mean, d.std, h.mean, h.std
+        );
+    }
+    if !summary.failed_runs.is_empty() {
+        let _ = writeln!(out, "failed runs: {:?} ({:?})", summary.failed_runs, summary.failures_by_reason);
+    }
+    let _ = writeln!(out, "wall time {:.3} s, {:.1} runs/s", summary.wall_time_s, summary.runs_per_s);
+    out
+}
+
+/// Writes `summary.json` and `runs.csv` of a campaign into `dir` (created if needed).
+pub fn write_campaign(dir: &Path, campaign: &Campaign) -> std::io::Result<()> {
+    fs::create_dir_all(dir)?;
+    let json = serde_json::to_string_pretty(&campaign.summary).map_err(std::io::Error::other)?;
+    fs::write(dir.join("summary.json"), json + "\n")?;
+    let mut f = BufWriter::new(fs::File::create(dir.join("runs.csv"))?);
+    write_csv(&mut f, RUN_COLUMNS, &campaign.records)?;
+    Ok(())
+}
+
+/// Writes `history_<index>.csv` into `dir`.
+pub fn write_history(dir: &Path, index: u64, history: &[HistoryRow]) -> std::io::Result<std::path::PathBuf> {
+    fs::create_dir_all(dir)?;
+    let path = dir.join(format!("history_{index}.csv"));
+    let mut f = BufWriter::new(fs::File::create(&path)?);
+    write_csv(&mut f, HISTORY_COLUMNS, history)?;
+    Ok(path)
+}

@@ -1,0 +1,595 @@
+//! One descent: the truth model integrated by fixed-step RK4 between events (SPEC 6), with the
+//! flight software sampled at its rates.
+//!
+//! Events: every control/PWM cycle start (the guidance samples fall on them), every PWM switch-off
+//! instant and the end of an attitude window of step 5(c) (exact, never rounded to a step), the
+//! phase change, and touchdown (found by root finding inside the last step).
+
+use serde::{Deserialize, Serialize};
+
+use gnc_core::JetAllocation;
+use gnc_core::math::wrap_pi;
+
+use crate::config::Config;
+use crate::dynamics::{Actuators, Jets, Model, State};
+use crate::error::{ConfigError, FailureReason};
+use crate::flight::{FlightSoftware, Measurement, PhaseASample};
+
+/// Where a run starts: the (dispersed) state at periselenium, SI units and radians. The mass is
+/// always the configured initial mass.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct InitialState {
+    /// Radius, m.
+    pub r: f64,
+    /// Right ascension, rad.
+    pub xi: f64,
+    /// Radial velocity, m/s.
+    pub v_r: f64,
+    /// Transverse velocity, m/s.
+    pub v_t: f64,
+    /// Attitude, rad.
+    pub psi: f64,
+    /// Attitude rate, rad/s.
+    pub rate: f64,
+}
+
+impl InitialState {
+    /// The undispersed start of a configuration: periselenium, against the velocity.
+    pub fn nominal(cfg: &Config) -> Self {
+        Self {
+            r: cfg.moon.radius + cfg.orbit.periselenium_altitude,
+            xi: 0.0,
+            v_r: 0.0,
+            v_t: cfg.periselenium_speed(),
+            psi: cfg.orbit.psi0_deg.to_radians(),
+            rate: cfg.orbit.rate0_deg_s.to_radians(),
+        }
+    }
+
+    /// Rejects non-finite values and starts below the touchdown altitude, naming the field.
+    pub fn validate(&self, cfg: &Config) -> Result<(), ConfigError> {
+        for (name, v) in [
+            ("initial.r", self.r),
+            ("initial.xi", self.xi),
+            ("initial.v_r", self.v_r),
+            ("initial.v_t", self.v_t),
+            ("initial.psi", self.psi),
+            ("initial.rate", self.rate),
+        ] {
+            if !v.is_finite() {
+                return Err(ConfigError::Argument { name, value: v.to_string(), bound: "must be finite" });
+            }
+        }
+        let floor = cfg.moon.radius + cfg.phase_a.hover_altitude;
+        if self.r <= floor {
+            return Err(ConfigError::Argument {
+                name: "initial.r",
+                value: self.r.to_string(),
+                bound: "must be above R_M + phase_a.hover_altitude",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Velocity of one pad relative to the surface at touchdown.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PadVelocity {
+    /// Radial component, m/s.
+    pub v_r: f64,
+    /// Transverse component relative to the surface, m/s.
+    pub v_t_rel: f64,
+}
+
+/// The state at touchdown (centre of mass at `vehicle.cm_height`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Touchdown {
+    /// Time of flight from periselenium, s.
+    pub time: f64,
+    /// Radial velocity of the centre of mass, m/s.
+    pub v_r: f64,
+    /// Transverse velocity relative to the surface, v_t - omega_M r, m/s.
+    pub v_t_rel: f64,
+    /// Tilt of x_b from the local vertical, psi - xi wrapped to (-180, 180], deg.
+    pub tilt_deg: f64,
+    /// Attitude rate psi', deg/s.
+    pub rate_deg_s: f64,
+    /// Propellant used since periselenium, kg.
+    pub propellant_kg: f64,
+    /// The four pads (SPEC 2): 1 and 2 out of the plane, 3 at +y_b, 4 at -y_b.
+    pub pads: [PadVelocity; 4],
+}
+
+/// The state at the switch from phase (a) to phase (b).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PhaseChange {
+    /// Time, s (the duration of phase (a)).
+    pub time: f64,
+    /// Altitude of the centre of mass, m.
+    pub altitude: f64,
+    /// Radial velocity, m/s.
+    pub v_r: f64,
+    /// Transverse velocity relative to the surface, m/s.
+    pub v_t_rel: f64,
+    /// Tilt from vertical, deg.
+    pub tilt_deg: f64,
+}
+
+/// Everything a run reports (one row of `runs.csv`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunRecord {
+    /// Run index in its campaign.
+    pub index: u64,
+    /// The (dispersed) start.
+    pub initial: InitialState,
+    /// Soft touchdown inside the envelope.
+    pub success: bool,
+    /// Why it failed, if it did.
+    pub failure: Option<FailureReason>,
+    /// The touchdown state, when the vehicle reached the ground.
+    pub touchdown: Option<Touchdown>,
+    /// The phase change, when phase (a) ended.
+    pub phase_change: Option<PhaseChange>,
+    /// Time at which the run ended, s.
+    pub end_time: f64,
+    /// Propellant used until the end of the run, kg.
+    pub propellant_kg: f64,
+    /// Propellant of the side jets, kg (integrated in closed form, for bookkeeping).
+    pub jet_propellant_kg: f64,
+    /// Main-engine burn time, s.
+    pub main_burn_time: f64,
+    /// Phase (a) guidance solves.
+    pub guidance_solves: u32,
+    /// Main-engine switches (on-off or off-on) in phase (b).
+    pub engine_switches: u32,
+    /// The controller's estimate of J_z at the end of the run, kg m^2.
+    pub inertia_estimate: f64,
+    /// The controller's estimate of J_z' at the end of the run, kg m^2/s.
+    pub inertia_rate_estimate: f64,
+    /// True J_z at the end of the run, kg m^2.
+    pub inertia: f64,
+}
+
+/// One row of a run's time history (SI units, radians).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct HistoryRow {
+    /// Time, s.
+    pub t: f64,
+    /// Phase: 0 = (a), 1 = (b).
+    pub phase: u8,
+    /// Altitude of the centre of mass, m.
+    pub altitude: f64,
+    /// Radial velocity, m/s.
+    pub v_r: f64,
+    /// Transverse velocity relative to the surface, m/s.
+    pub v_t_rel: f64,
+    /// Attitude, rad.
+    pub psi: f64,
+    /// Commanded attitude of the current control cycle, rad.
+    pub psi_c: f64,
+    /// Attitude rate, rad/s.
+    pub rate: f64,
+    /// Commanded torque of the current control cycle, N m.
+    pub torque: f64,
+    /// Main engine burning.
+    pub main_engine: bool,
+    /// Side jets: 0 off, +/-1 torque pair, +/-2 translation along +/-y_b.
+    pub jet_mode: i8,
+    /// Mass, kg.
+    pub mass: f64,
+    /// Right ascension, rad.
+    pub xi: f64,
+}
+
+/// A flown run: its record, and its history when asked for.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Flight {
+    /// The run's results.
+    pub record: RunRecord,
+    /// Every step and event, when recorded.
+    pub history: Option<Vec<HistoryRow>>,
+}
+
+enum Stop {
+    Touchdown,
+    Failed(FailureReason),
+}
+
+struct Sim<'a> {
+    cfg: &'a Config,
+    model: Model,
+    fsw: FlightSoftware,
+    t: f64,
+    s: State,
+    r_touchdown: f64,
+    history: Option<Vec<HistoryRow>>,
+    phase: u8,
+    psi_c: f64,
+    torque: f64,
+    main_burn_time: f64,
+    jet_propellant: f64,
+}
+
+impl Sim<'_> {
+    fn measurement(&self) -> Measurement {
+        let s = &self.s;
+        Measurement { r: s.r, xi: s.xi, v_r: s.v_r, v_t: s.v_t, psi: s.psi, psi_dot: s.psi_dot, mass: s.m }
+    }
+
+    fn record(&mut self, act: Actuators) {
+        if let Some(h) = self.history.as_mut() {
+            let s = &self.s;
+            h.push(HistoryRow {
+                t: self.t,
+                phase: self.phase,
+                altitude: s.r - self.model.radius,
+                v_r: s.v_r,
+                v_t_rel: s.v_t - self.cfg.moon.rotation_rate * s.r,
+                psi: s.psi,
+                psi_c: self.psi_c,
+                rate: s.psi_dot,
+                torque: self.torque,
+                main_engine: act.main_engine,
+                jet_mode: act.jets.code(),
+                mass: s.m,
+                xi: s.xi,
+            });
+        }
+    }
+
+    /// Closed-form bookkeeping of what the actuators spent over [t0, t0 + h].
+    fn account(&mut self, t0: f64, h: f64, act: Actuators) {
+        if act.main_engine {
+            self.main_burn_time += h;
+        }
+        if act.jets != Jets::Off {
+            let tau = self.model.jet_tau;
+            let impulse = self.model.jet_thrust0 * tau * ((-t0 / tau).exp() - (-(t0 + h) / tau).exp());
+            self.jet_propellant += 2.0 * impulse / self.model.c_jet;
+        }
+    }
+
+    /// Integrates to `t_end` with the actuators held, in equal RK4 steps no longer than the
+    /// configured maximum; stops early at touchdown or on a failure.
+    fn advance(&mut self, t_end: f64, act: Actuators) -> Result<(), Stop> {
+        let span = t_end - self.t;
+        if span <= 0.0 {
+            return Ok(());
+        }
+        let h_max = self.cfg.integrator.max_step;
+        let n = ((span / h_max) - 1e-9).ceil().max(1.0) as u64;
+        let h = span / n as f64;
+        for i in 0..n {
+            let t0 = self.t;
+            let t1 = if i + 1 == n { t_end } else { t0 + h };
+            let step = t1 - t0;
+            let next = self.model.rk4_step(t0, &self.s, act, step);
+            if !next.is_finite() {
+                return Err(Stop::Failed(FailureReason::NonFinite(t0)));
+            }
+            if next.r <= self.r_touchdown {
+                let tau = self.touchdown_step(t0, act, step, next.r);
+                self.s = self.model.rk4_step(t0, &self.s, act, tau);
+                self.account(t0, tau, act);
+                self.t = t0 + tau;
+                self.record(act);
+                return Err(Stop::Touchdown);
+            }
+            self.s = next;
+            self.account(t0, step, act);
+            self.t = t1;
+            self.record(act);
+            if self.s.m <= self.cfg.vehicle.dry_mass {
+                return Err(Stop::Failed(FailureReason::MassDepleted(self.t)));
+            }
+        }
+        if self.t >= self.cfg.integrator.time_limit {
+            return Err(Stop::Failed(FailureReason::TimeLimit(self.t)));
+        }
+        Ok(())
+    }
+
+    /// Length tau in (0, h] of the RK4 step from the current state that ends at the touchdown
+    /// altitude, by the Illinois variant of regula falsi on the altitude error.
+    fn touchdown_step(&self, t0: f64, act: Actuators, h: f64, r_end: f64) -> f64 {
+        let f = |tau: f64| self.model.rk4_step(t0, &self.s, act, tau).r - self.r_touchdown;
+        let tol = self.cfg.integrator.touchdown_tolerance;
+        let (mut a, mut fa) = (0.0, self.s.r - self.r_touchdown);
+        let (mut b, mut fb) = (h, r_end - self.r_touchdown);
+        if fa <= 0.0 {
+            return 0.0;
+        }
+        let mut side = 0;
+        for _ in 0..100 {
+            let c = (a * fb - b * fa) / (fb - fa);
+            let fc = f(c);
+            if fc.abs() <= tol || (b - a).abs() < 1e-12 {
+                return c;
+            }
+            if (fc > 0.0) == (fa > 0.0) {
+                a = c;
+                fa = fc;
+                if side == -1 {
+                    fb *= 0.5;
+                }
+                side = -1;
+            } else {
+                b = c;
+                fb = fc;
+                if side == 1 {
+                    fa *= 0.5;
+                }
+                side = 1;
+            }
+        }
+        b
+    }
+
+    fn phase_change(&self) -> PhaseChange {
+        let s = &self.s;
+        PhaseChange {
+            time: self.t,
+            altitude: s.r - self.model.radius,
+            v_r: s.v_r,
+            v_t_rel: s.v_t - self.cfg.moon.rotation_rate * s.r,
+            tilt_deg: wrap_pi(s.psi - s.xi).to_degrees(),
+        }
+    }
+
+    fn touchdown(&self) -> Touchdown {
+        let s = &self.s;
+        let omega_m = self.cfg.moon.rotation_rate;
+        let h_cm = self.cfg.vehicle.cm_height;
+        let d = self.cfg.vehicle.pad_offset;
+        let (sin_d, cos_d) = (s.psi - s.xi).sin_cos();
+        let v_t_rel = s.v_t - omega_m * s.r;
+        let rel_rate = s.psi_dot - omega_m;
+        // Pad at -h_cm x_b + y y_b; its velocity relative to the rotating surface, in (r_hat, t_hat).
+        let pad = |y: f64| PadVelocity {
+            v_r: s.v_r + rel_rate * (h_cm * sin_d - y * cos_d),
+            v_t_rel: v_t_rel + rel_rate * (-h_cm * cos_d - y * sin_d),
+        };
+        Touchdown {
+            time: self.t,
+            v_r: s.v_r,
+            v_t_rel,
+            tilt_deg: wrap_pi(s.psi - s.xi).to_degrees(),
+            rate_deg_s: s.psi_dot.to_degrees(),
+            propellant_kg: self.cfg.vehicle.mass - s.m,
+            pads: [pad(0.0), pad(0.0), pad(d), pad(-d)],
+        }
+    }
+}
+
+/// Checks a touchdown against the soft envelope; the error lists every violated bound.
+pub fn check_envelope(cfg: &Config, td: &Touchdown) -> Result<(), String> {
+    let e = &cfg.envelope;
+    let mut bad = Vec::new();
+    let mut velocity = |who: &str, v_r: f64, v_t_rel: f64| {
+        if !(e.v_r_min..=e.v_r_max).contains(&v_r) {
+            bad.push(format!("{who}v_r = {v_r:.4} m/s outside [{}, {}]", e.v_r_min, e.v_r_max));
+        }
+        if v_t_rel.abs() > e.v_t_rel_max {
+            bad.push(format!("{who}|v_t_rel| = {:.4} m/s > {}", v_t_rel.abs(), e.v_t_rel_max));
+        }
+    };
+    velocity("", td.v_r, td.v_t_rel);
+    for (i, p) in td.pads.iter().enumerate() {
+        velocity(&format!("pad {} ", i + 1), p.v_r, p.v_t_rel);
+    }
+    if td.tilt_deg.abs() > e.tilt_max_deg {
+        bad.push(format!("|tilt| = {:.3} deg > {}", td.tilt_deg.abs(), e.tilt_max_deg));
+    }
+    if td.rate_deg_s.abs() > e.rate_max_deg_s {
+        bad.push(format!("|rate| = {:.3} deg/s > {}", td.rate_deg_s.abs(), e.rate_max_deg_s));
+    }
+    if bad.is_empty() { Ok(()) } else { Err(bad.join(", ")) }
+}
+
+/// Flies one descent from `initial` with the configuration `cfg` (validated here).
+///
+/// Never panics on a bad run: guidance errors, non-finite states, time-outs and crashes are
+/// recorded in the returned [`RunRecord`]. Only an invalid configuration or initial state is an
+/// error.
+pub fn fly(
+    cfg: &Config,
+    index: u64,
+    initial: InitialState,
+    record_history: bool,
+) -> Result<Flight, ConfigError> {
+    cfg.validate()?;
+    initial.validate(cfg)?;
+    let fsw = FlightSoftware::new(cfg)?;
+    Ok(fly_validated(cfg, index, initial, record_history, fsw))
+}
+
+/// [`fly`] without re-validating (for campaigns, which validate once).
+pub(crate) fn fly_validated(
+    cfg: &Config,
+    index: u64,
+    initial: InitialState,
+    record_history: bool,
+    fsw: FlightSoftware,
+) -> Flight {
+    if let Err(e) = initial.validate(cfg) {
+        let record = RunRecord {
+            index,
+            initial,
+            success: false,
+            failure: Some(FailureReason::InvalidInitial(e.to_string())),
+            touchdown: None,
+            phase_change: None,
+            end_time: 0.0,
+            propellant_kg: 0.0,
+            jet_propellant_kg: 0.0,
+            main_burn_time: 0.0,
+            guidance_solves: 0,
+            engine_switches: 0,
+            inertia_estimate: fsw.inertia_estimates().0,
+            inertia_rate_estimate: fsw.inertia_estimates().1,
+            inertia: cfg.vehicle.inertia_zz,
+        };
+        return Flight { record, history: record_history.then(Vec::new) };
+    }
+    let model = Model::new(cfg);
+    let s = State {
+        r: initial.r,
+        xi: initial.xi,
+        v_r: initial.v_r,
+        v_t: initial.v_t,
+        psi: initial.psi,
+        psi_dot: initial.rate,
+        m: cfg.vehicle.mass,
+    };
+    let mut sim = Sim {
+        cfg,
+        model,
+        fsw,
+        t: 0.0,
+        s,
+        r_touchdown: cfg.moon.radius + cfg.vehicle.cm_height,
+        history: record_history.then(|| Vec::with_capacity(16_384)),
+        phase: 0,
+        psi_c: initial.psi,
+        torque: 0.0,
+        main_burn_time: 0.0,
+        jet_propellant: 0.0,
+    };
+    let mut counters = (0u32, 0u32);
+    let mut phase_change = None;
+    let outcome = descend(&mut sim, &mut counters, &mut phase_change);
+    let (success, failure, touchdown) = match outcome {
+        Stop::Touchdown => {
+            let td = sim.touchdown();
+            match check_envelope(cfg, &td) {
+                Ok(()) => (true, None, Some(td)),
+                Err(why) => (false, Some(FailureReason::Crash(why)), Some(td)),
+            }
+        }
+        Stop::Failed(reason) => (false, Some(reason), None),
+    };
+    let record = RunRecord {
+        index,
+        initial,
+        success,
+        failure,
+        touchdown,
+        phase_change,
+        end_time: sim.t,
+        propellant_kg: cfg.vehicle.mass - sim.s.m,
+        jet_propellant_kg: sim.jet_propellant,
+        main_burn_time: sim.main_burn_time,
+        guidance_solves: counters.0,
+        engine_switches: counters.1,
+        inertia_estimate: sim.fsw.inertia_estimates().0,
+        inertia_rate_estimate: sim.fsw.inertia_estimates().1,
+        inertia: cfg.vehicle.inertia_zz * sim.s.m / cfg.vehicle.mass,
+    };
+    Flight { record, history: sim.history }
+}
+
+/// The event loop: control cycles of length DC from the start of each phase; guidance samples
+/// every n_a (phase a) or n_b (phase b) cycles.
+fn descend(sim: &mut Sim<'_>, counters: &mut (u32, u32), phase_change: &mut Option<PhaseChange>) -> Stop {
+    let cfg = sim.cfg;
+    let dc = cfg.pwm.duty_cycle;
+    let n_a = (cfg.phase_a.dt / dc).round() as u64;
+    let n_b = (cfg.phase_b.dt / dc).round() as u64;
+    let dt_b = cfg.phase_b.dt;
+    let mut phase_b = false;
+    let mut phase_start = 0.0;
+    let mut phase_end = f64::INFINITY;
+    let mut j: u64 = 0;
+    let mut main_on = true;
+    let mut jets = JetAllocation::Attitude;
+    let mut interval_start = 0.0;
+    sim.record(Actuators { main_engine: true, jets: Jets::Off });
+    loop {
+        let t_c = phase_start + j as f64 * dc;
+        sim.t = t_c;
+        let m = sim.measurement();
+        if !phase_b && j % n_a == 0 {
+            match sim.fsw.phase_a_sample(t_c, &m) {
+                Ok(PhaseASample::Solved(a)) => {
+                    counters.0 += 1;
+                    phase_end = a.end_time();
+                }
+                Ok(PhaseASample::Kept(a)) => phase_end = a.end_time(),
+                Err(e) => return Stop::Failed(FailureReason::Guidance { t: t_c, message: e.to_string() }),
+            }
+        }
+        if phase_b && j % n_b == 0 {
+            match sim.fsw.phase_b_sample(&m) {
+                Ok(cmd) => {
+                    if cmd.main_engine_on != main_on {
+                        counters.1 += 1;
+                    }
+                    main_on = cmd.main_engine_on;
+                    jets = cmd.jets;
+                    interval_start = t_c;
+                }
+                Err(_) => return Stop::Failed(FailureReason::NonFinite(t_c)),
+            }
+        }
+        let ctl = sim.fsw.control_cycle(t_c, &m, phase_b);
+        if !(ctl.torque.is_finite() && ctl.command.psi.is_finite()) {
+            return Stop::Failed(FailureReason::NonFinite(t_c));
+        }
+        sim.psi_c = ctl.command.psi;
+        sim.torque = ctl.torque;
+        let cycle_end = if phase_b { t_c + dc } else { (t_c + dc).min(phase_end) };
+        let pulse_end = t_c + ctl.pulse.on_time;
+        let pulse = if ctl.pulse.on_time > 0.0 && ctl.pulse.sign != 0 {
+            Jets::Torque(ctl.pulse.sign)
+        } else {
+            Jets::Off
+        };
+        let mut segments = [(0.0, Jets::Off); 3];
+        let mut count = 0;
+        let mut push = |end: f64, jets: Jets| {
+            segments[count] = (end.min(cycle_end), jets);
+            count += 1;
+        };
+        let allocation = if phase_b { jets } else { JetAllocation::Attitude };
+        match allocation {
+            JetAllocation::Attitude => {
+                push(pulse_end, pulse);
+                push(cycle_end, Jets::Off);
+            }
+            JetAllocation::Translation { direction } => push(cycle_end, Jets::Translation(sign(direction))),
+            JetAllocation::Off => push(cycle_end, Jets::Off),
+            JetAllocation::Split { attitude_fraction, direction } => {
+                let window_end = interval_start + attitude_fraction * dt_b;
+                if window_end >= cycle_end {
+                    push(pulse_end, pulse);
+                    push(cycle_end, Jets::Off);
+                } else if window_end <= t_c {
+                    push(cycle_end, Jets::Translation(sign(direction)));
+                } else {
+                    push(pulse_end.min(window_end), pulse);
+                    push(window_end, Jets::Off);
+                    push(cycle_end, Jets::Translation(sign(direction)));
+                }
+            }
+        }
+        for &(end, jets) in &segments[..count] {
+            let act = Actuators { main_engine: main_on || !phase_b, jets };
+            if let Err(stop) = sim.advance(end, act) {
+                return stop;
+            }
+        }
+        if !phase_b && cycle_end >= phase_end {
+            *phase_change = Some(sim.phase_change());
+            phase_b = true;
+            sim.phase = 1;
+            phase_start = phase_end;
+            j = 0;
+            continue;
+        }
+        j += 1;
+    }
+}
+
+fn sign(direction: f64) -> i8 {
+    if direction < 0.0 { -1 } else { 1 }
+}

@@ -1,0 +1,227 @@
+//! Campaign statistics: the paper's Tables 1 and 2 and more (the content of `summary.json`).
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::Config;
+use crate::sim::RunRecord;
+
+/// Mean, sample standard deviation, extremes and count of a sample.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Stats {
+    /// Mean.
+    pub mean: f64,
+    /// Sample standard deviation (n - 1 in the denominator; 0 for a single value).
+    pub std: f64,
+    /// Smallest value.
+    pub min: f64,
+    /// Largest value.
+    pub max: f64,
+    /// Number of values.
+    pub count: usize,
+}
+
+impl Stats {
+    /// Statistics of the values, `None` for an empty sample.
+    pub fn of(values: impl IntoIterator<Item = f64>) -> Option<Stats> {
+        // Welford's update: one pass, no cancellation.
+        let (mut n, mut mean, mut m2) = (0usize, 0.0f64, 0.0f64);
+        let (mut min, mut max) = (f64::INFINITY, f64::NEG_INFINITY);
+        for x in values {
+            n += 1;
+            let delta = x - mean;
+            mean += delta / n as f64;
+            m2 += delta * (x - mean);
+            min = min.min(x);
+            max = max.max(x);
+        }
+        (n > 0).then(|| Stats {
+            mean,
+            std: if n > 1 { (m2 / (n - 1) as f64).sqrt() } else { 0.0 },
+            min,
+            max,
+            count: n,
+        })
+    }
+}
+
+/// Touchdown statistics of the centre of mass (paper Table 1), over every run that touched down.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TouchdownStats {
+    /// v_r,f, m/s.
+    pub v_r: Option<Stats>,
+    /// v_t,R,f, m/s.
+    pub v_t_rel: Option<Stats>,
+    /// psi_f error from vertical, deg.
+    pub tilt_deg: Option<Stats>,
+    /// psi'_f, deg/s.
+    pub rate_deg_s: Option<Stats>,
+    /// t_f, s.
+    pub time_of_flight_s: Option<Stats>,
+    /// Propellant used, kg.
+    pub propellant_kg: Option<Stats>,
+}
+
+/// Touchdown statistics of one pad (paper Table 2).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PadStats {
+    /// v_r,f of the pad, m/s.
+    pub v_r: Option<Stats>,
+    /// v_t,R,f of the pad, m/s.
+    pub v_t_rel: Option<Stats>,
+}
+
+/// Phase-change statistics.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PhaseChangeStats {
+    /// Duration of phase (a), s.
+    pub duration_s: Option<Stats>,
+    /// Altitude at the phase change, m.
+    pub altitude_m: Option<Stats>,
+    /// v_r at the phase change, m/s.
+    pub v_r: Option<Stats>,
+    /// v_t,R at the phase change, m/s.
+    pub v_t_rel: Option<Stats>,
+    /// Tilt at the phase change, deg.
+    pub tilt_deg: Option<Stats>,
+}
+
+/// Everything `summary.json` holds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// Runs flown.
+    pub runs: usize,
+    /// Campaign seed.
+    pub seed: u64,
+    /// Dispersion scale factor.
+    pub dispersion_scale: f64,
+    /// Runs that touched down (softly or not).
+    pub touchdowns: usize,
+    /// Runs that touched down inside the soft envelope.
+    pub soft_touchdowns: usize,
+    /// Indices of the runs that did not land softly.
+    pub failed_runs: Vec<u64>,
+    /// Failures counted by reason code.
+    pub failures_by_reason: BTreeMap<String, usize>,
+    /// Wilson score 95% interval on the probability of a soft touchdown.
+    pub success_ci95: [f64; 2],
+    /// Wall-clock time of the campaign, s.
+    pub wall_time_s: f64,
+    /// Throughput, runs per second of wall time.
+    pub runs_per_s: f64,
+    /// Centre-of-mass statistics at touchdown.
+    pub touchdown: TouchdownStats,
+    /// Per-pad statistics at touchdown, pads 1-4.
+    pub pads: Vec<PadStats>,
+    /// The switch from phase (a) to phase (b).
+    pub phase_change: PhaseChangeStats,
+    /// Side-jet propellant, kg.
+    pub jet_propellant_kg: Option<Stats>,
+    /// Main-engine switches in phase (b).
+    pub engine_switches: Option<Stats>,
+}
+
+/// Wilson score interval for k successes out of n at the normal quantile z.
+pub fn wilson_interval(k: usize, n: usize, z: f64) -> [f64; 2] {
+    if n == 0 {
+        return [0.0, 1.0];
+    }
+    let n_f = n as f64;
+    let p = k as f64 / n_f;
+    let z2 = z * z;
+    let denom = 1.0 + z2 / n_f;
+    let centre = (p + z2 / (2.0 * n_f)) / denom;
+    let half = z * (p * (1.0 - p) / n_f + z2 / (4.0 * n_f * n_f)).sqrt() / denom;
+    [(centre - half).max(0.0), (centre + half).min(1.0)]
+}
+
+impl Summary {
+    /// Statistics of a campaign's records (in any order; the failed-run list is sorted).
+    pub fn from_records(
+        cfg: &Config,
+        seed: u64,
+        dispersion_scale: f64,
+        records: &[RunRecord],
+        wall_time_s: f64,
+    ) -> Self {
+        let _ = cfg;
+        let tds: Vec<_> = records.iter().filter_map(|r| r.touchdown).collect();
+        let pcs: Vec<_> = records.iter().filter_map(|r| r.phase_change).collect();
+        let soft = records.iter().filter(|r| r.success).count();
+        let mut failed_runs: Vec<u64> = records.iter().filter(|r| !r.success).map(|r| r.index).collect();
+        failed_runs.sort_unstable();
+        let mut failures_by_reason = BTreeMap::new();
+        for f in records.iter().filter_map(|r| r.failure.as_ref()) {
+            *failures_by_reason.entry(f.code().to_string()).or_insert(0) += 1;
+        }
+        let pads = (0..4)
+            .map(|i| PadStats {
+                v_r: Stats::of(tds.iter().map(|t| t.pads[i].v_r)),
+                v_t_rel: Stats::of(tds.iter().map(|t| t.pads[i].v_t_rel)),
+            })
+            .collect();
+        Summary {
+            runs: records.len(),
+            seed,
+            dispersion_scale,
+            touchdowns: tds.len(),
+            soft_touchdowns: soft,
+            failed_runs,
+            failures_by_reason,
+            success_ci95: wilson_interval(soft, records.len(), 1.959_963_984_540_054),
+            wall_time_s,
+            runs_per_s: if wall_time_s > 0.0 { records.len() as f64 / wall_time_s } else { 0.0 },
+            touchdown: TouchdownStats {
+                v_r: Stats::of(tds.iter().map(|t| t.v_r)),
+                v_t_rel: Stats::of(tds.iter().map(|t| t.v_t_rel)),
+                tilt_deg: Stats::of(tds.iter().map(|t| t.tilt_deg)),
+                rate_deg_s: Stats::of(tds.iter().map(|t| t.rate_deg_s)),
+                time_of_flight_s: Stats::of(tds.iter().map(|t| t.time)),
+                propellant_kg: Stats::of(tds.iter().map(|t| t.propellant_kg)),
+            },
+            pads,
+            phase_change: PhaseChangeStats {
+                duration_s: Stats::of(pcs.iter().map(|p| p.time)),
+                altitude_m: Stats::of(pcs.iter().map(|p| p.altitude)),
+                v_r: Stats::of(pcs.iter().map(|p| p.v_r)),
+                v_t_rel: Stats::of(pcs.iter().map(|p| p.v_t_rel)),
+                tilt_deg: Stats::of(pcs.iter().map(|p| p.tilt_deg)),
+            },
+            jet_propellant_kg: Stats::of(
+                records.iter().filter(|r| r.touchdown.is_some()).map(|r| r.jet_propellant_kg),
+            ),
+            engine_switches: Stats::of(
+                records.iter().filter(|r| r.touchdown.is_some()).map(|r| f64::from(r.engine_switches)),
+            ),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stats_match_the_two_pass_formulas() {
+        let xs = [1.0, 2.0, 4.0, 8.0, 16.0];
+        let s = Stats::of(xs).unwrap();
+        let mean = xs.iter().sum::<f64>() / 5.0;
+        let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / 4.0;
+        assert!((s.mean - mean).abs() < 1e-14);
+        assert!((s.std - var.sqrt()).abs() < 1e-14);
+        assert_eq!((s.min, s.max, s.count), (1.0, 16.0, 5));
+        assert!(Stats::of(std::iter::empty()).is_none());
+        assert_eq!(Stats::of([3.0]).unwrap().std, 0.0);
+    }
+
+    #[test]
+    fn wilson_interval_matches_reference_values() {
+        // 100/100 at 95%: [1 / (1 + z^2/n), 1] = [0.96301, 1]; 95/100: [0.888250, 0.978456]
+        // (the score interval evaluated independently in Python).
+        let [lo, hi] = wilson_interval(100, 100, 1.959_963_984_540_054);
+        assert!((lo - 0.963_01).abs() < 1e-5 && hi == 1.0, "{lo} {hi}");
+        let [lo, hi] = wilson_interval(95, 100, 1.959_963_984_540_054);
+        assert!((lo - 0.888_250).abs() < 1e-6 && (hi - 0.978_456).abs() < 1e-6, "{lo} {hi}");
+    }
+}

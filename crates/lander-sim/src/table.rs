@@ -1,0 +1,152 @@
+//! The per-run and per-step tables (`runs.csv`, `history_<I>.csv`): one definition of their
+//! columns, used by the CSV writers here and by the Python bindings.
+
+use std::fmt::Write as _;
+use std::io::{self, Write};
+
+use crate::sim::{HistoryRow, RunRecord};
+
+/// A value in a table cell.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Cell {
+    /// A float; `None` (empty in CSV, NaN in numpy) when the run has no such value.
+    Float(Option<f64>),
+    /// An integer.
+    Int(i64),
+    /// A flag.
+    Bool(bool),
+    /// Text.
+    Text(String),
+}
+
+/// The kind of a column (what numpy dtype it maps to).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// f64.
+    Float,
+    /// i64.
+    Int,
+    /// bool.
+    Bool,
+    /// str.
+    Text,
+}
+
+/// A column: name, kind, and how to read it from a row.
+pub struct Column<R> {
+    /// Column name (CSV header, numpy key).
+    pub name: &'static str,
+    /// Value kind.
+    pub kind: Kind,
+    /// Reader.
+    pub get: fn(&R) -> Cell,
+}
+
+macro_rules! col {
+    ($name:literal, Float, |$r:ident| $e:expr) => {
+        Column { name: $name, kind: Kind::Float, get: |$r| Cell::Float($e) }
+    };
+    ($name:literal, Int, |$r:ident| $e:expr) => {
+        Column { name: $name, kind: Kind::Int, get: |$r| Cell::Int($e as i64) }
+    };
+    ($name:literal, Bool, |$r:ident| $e:expr) => {
+        Column { name: $name, kind: Kind::Bool, get: |$r| Cell::Bool($e) }
+    };
+    ($name:literal, Text, |$r:ident| $e:expr) => {
+        Column { name: $name, kind: Kind::Text, get: |$r| Cell::Text($e) }
+    };
+}
+
+/// Columns of `runs.csv`, in order. Units: SI and radians for the initial state; deg and deg/s
+/// for tilt and rate at touchdown and phase change.
+pub static RUN_COLUMNS: &[Column<RunRecord>] = &[
+    col!("index", Int, |r| r.index),
+    col!("r0", Float, |r| Some(r.initial.r)),
+    col!("xi0", Float, |r| Some(r.initial.xi)),
+    col!("v_r0", Float, |r| Some(r.initial.v_r)),
+    col!("v_t0", Float, |r| Some(r.initial.v_t)),
+    col!("psi0", Float, |r| Some(r.initial.psi)),
+    col!("rate0", Float, |r| Some(r.initial.rate)),
+    col!("success", Bool, |r| r.success),
+    col!("failure", Text, |r| r.failure.as_ref().map(|f| f.code().to_string()).unwrap_or_default()),
+    col!("failure_detail", Text, |r| r.failure.as_ref().map(ToString::to_string).unwrap_or_default()),
+    col!("time_of_flight_s", Float, |r| r.touchdown.map(|t| t.time)),
+    col!("v_r", Float, |r| r.touchdown.map(|t| t.v_r)),
+    col!("v_t_rel", Float, |r| r.touchdown.map(|t| t.v_t_rel)),
+    col!("tilt_deg", Float, |r| r.touchdown.map(|t| t.tilt_deg)),
+    col!("rate_deg_s", Float, |r| r.touchdown.map(|t| t.rate_deg_s)),
+    col!("propellant_kg", Float, |r| Some(r.propellant_kg)),
+    col!("pad1_v_r", Float, |r| r.touchdown.map(|t| t.pads[0].v_r)),
+    col!("pad1_v_t_rel", Float, |r| r.touchdown.map(|t| t.pads[0].v_t_rel)),
+    col!("pad2_v_r", Float, |r| r.touchdown.map(|t| t.pads[1].v_r)),
+    col!("pad2_v_t_rel", Float, |r| r.touchdown.map(|t| t.pads[1].v_t_rel)),
+    col!("pad3_v_r", Float, |r| r.touchdown.map(|t| t.pads[2].v_r)),
+    col!("pad3_v_t_rel", Float, |r| r.touchdown.map(|t| t.pads[2].v_t_rel)),
+    col!("pad4_v_r", Float, |r| r.touchdown.map(|t| t.pads[3].v_r)),
+    col!("pad4_v_t_rel", Float, |r| r.touchdown.map(|t| t.pads[3].v_t_rel)),
+    col!("phase_a_duration_s", Float, |r| r.phase_change.map(|p| p.time)),
+    col!("phase_change_altitude", Float, |r| r.phase_change.map(|p| p.altitude)),
+    col!("phase_change_v_r", Float, |r| r.phase_change.map(|p| p.v_r)),
+    col!("phase_change_v_t_rel", Float, |r| r.phase_change.map(|p| p.v_t_rel)),
+    col!("phase_change_tilt_deg", Float, |r| r.phase_change.map(|p| p.tilt_deg)),
+    col!("end_time_s", Float, |r| Some(r.end_time)),
+    col!("jet_propellant_kg", Float, |r| Some(r.jet_propellant_kg)),
+    col!("main_burn_time_s", Float, |r| Some(r.main_burn_time)),
+    col!("guidance_solves", Int, |r| r.guidance_solves),
+    col!("engine_switches", Int, |r| r.engine_switches),
+    col!("inertia_estimate", Float, |r| Some(r.inertia_estimate)),
+    col!("inertia_rate_estimate", Float, |r| Some(r.inertia_rate_estimate)),
+    col!("inertia", Float, |r| Some(r.inertia)),
+];
+
+/// Columns of `history_<I>.csv`, in order (SI units, radians).
+pub static HISTORY_COLUMNS: &[Column<HistoryRow>] = &[
+    col!("t", Float, |h| Some(h.t)),
+    col!("phase", Int, |h| h.phase),
+    col!("altitude", Float, |h| Some(h.altitude)),
+    col!("v_r", Float, |h| Some(h.v_r)),
+    col!("v_t_rel", Float, |h| Some(h.v_t_rel)),
+    col!("psi", Float, |h| Some(h.psi)),
+    col!("psi_c", Float, |h| Some(h.psi_c)),
+    col!("rate", Float, |h| Some(h.rate)),
+    col!("torque", Float, |h| Some(h.torque)),
+    col!("main_engine", Bool, |h| h.main_engine),
+    col!("jet_mode", Int, |h| h.jet_mode),
+    col!("mass", Float, |h| Some(h.mass)),
+    col!("xi", Float, |h| Some(h.xi)),
+];
+
+fn push_cell(line: &mut String, cell: &Cell) {
+    match cell {
+        Cell::Float(Some(x)) => write!(line, "{x}").expect("writing to a String"),
+        Cell::Float(None) => {}
+        Cell::Int(i) => write!(line, "{i}").expect("writing to a String"),
+        Cell::Bool(b) => line.push_str(if *b { "true" } else { "false" }),
+        Cell::Text(s) if s.contains([',', '"', '\n']) => {
+            line.push('"');
+            line.push_str(&s.replace('"', "\"\""));
+            line.push('"');
+        }
+        Cell::Text(s) => line.push_str(s),
+    }
+}
+
+/// Writes rows as CSV with a header line. Floats are written in Rust's shortest round-trip form,
+/// so the bytes are a pure function of the values.
+pub fn write_csv<R, W: Write>(out: &mut W, columns: &[Column<R>], rows: &[R]) -> io::Result<()> {
+    let header: Vec<&str> = columns.iter().map(|c| c.name).collect();
+    writeln!(out, "{}", header.join(","))?;
+    let mut line = String::with_capacity(512);
+    for row in rows {
+        line.clear();
+        for (i, c) in columns.iter().enumerate() {
+            if i > 0 {
+                line.push(',');
+            }
+            push_cell(&mut line, &(c.get)(row));
+        }
+        line.push('\n');
+        out.write_all(line.as_bytes())?;
+    }
+    Ok(())
+}

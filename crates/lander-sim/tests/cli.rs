@@ -1,0 +1,106 @@
+//! The `montecarlo` binary: outputs, determinism across threads, and exit code 2 with one clear
+//! message for bad arguments or configurations.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_montecarlo"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("montecarlo-cli-{}-{name}", std::process::id()));
+    std::fs::remove_dir_all(&d).ok();
+    d
+}
+
+fn run(args: &[&str]) -> Output {
+    bin().args(args).output().expect("the binary runs")
+}
+
+#[test]
+fn writes_summary_and_runs_and_the_same_bytes_on_one_and_two_threads() {
+    let (a, b) = (tmp("t1"), tmp("t2"));
+    let out1 = run(&["--runs", "6", "--seed", "4", "--threads", "1", "--out", a.to_str().unwrap()]);
+    assert!(out1.status.success(), "{}", String::from_utf8_lossy(&out1.stderr));
+    let stdout = String::from_utf8_lossy(&out1.stdout);
+    assert!(
+        stdout.contains("Table 1") && stdout.contains("Table 2") && stdout.contains("-0.6030"),
+        "{stdout}"
+    );
+    let out2 =
+        run(&["--runs", "6", "--seed", "4", "--threads", "2", "--quiet", "--out", b.to_str().unwrap()]);
+    assert!(out2.status.success());
+    assert!(out2.stdout.is_empty(), "--quiet prints nothing");
+    let csv1 = std::fs::read(a.join("runs.csv")).unwrap();
+    assert_eq!(csv1, std::fs::read(b.join("runs.csv")).unwrap());
+    let text = String::from_utf8(csv1).unwrap();
+    assert_eq!(text.lines().count(), 7);
+    assert!(text.starts_with("index,r0,"));
+
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(a.join("summary.json")).unwrap()).unwrap();
+    for key in ["runs", "seed", "soft_touchdowns", "failed_runs", "success_ci95", "wall_time_s", "runs_per_s"]
+    {
+        assert!(summary.get(key).is_some(), "summary.json lacks {key}");
+    }
+    for key in ["v_r", "v_t_rel", "tilt_deg", "rate_deg_s", "time_of_flight_s", "propellant_kg"] {
+        let s = &summary["touchdown"][key];
+        for stat in ["mean", "std", "min", "max"] {
+            assert!(s[stat].is_number(), "touchdown.{key}.{stat}");
+        }
+    }
+    assert_eq!(summary["pads"].as_array().unwrap().len(), 4);
+    assert_eq!(summary["runs"], 6);
+    std::fs::remove_dir_all(&a).ok();
+    std::fs::remove_dir_all(&b).ok();
+}
+
+#[test]
+fn run_index_writes_the_full_history_of_that_run() {
+    let d = tmp("hist");
+    let out = run(&["--run-index", "3", "--seed", "4", "--out", d.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = std::fs::read_to_string(d.join("history_3.csv")).unwrap();
+    let header = text.lines().next().unwrap();
+    assert_eq!(header, "t,phase,altitude,v_r,v_t_rel,psi,psi_c,rate,torque,main_engine,jet_mode,mass,xi");
+    assert!(text.lines().count() > 5000);
+    std::fs::remove_dir_all(&d).ok();
+}
+
+#[test]
+fn bad_arguments_and_configs_exit_2_with_one_clear_message() {
+    let d = tmp("bad");
+    std::fs::create_dir_all(&d).unwrap();
+    let unknown = d.join("unknown.toml");
+    std::fs::write(&unknown, "[vehicle]\nthrust_newtons = 10.0\n").unwrap();
+    let negative = d.join("negative.toml");
+    std::fs::write(&negative, "[vehicle]\nmass = -3.0\n").unwrap();
+    let cases: Vec<(Vec<String>, &str)> = vec![
+        (vec!["--runs".into(), "0".into()], "--runs"),
+        (vec!["--runs".into(), "ten".into()], "--runs"),
+        (vec!["--threads".into(), "0".into()], "--threads"),
+        (vec!["--dispersion-scale".into(), "-1".into()], "--dispersion-scale"),
+        (vec!["--dispersion-scale".into(), "nan".into()], "--dispersion-scale"),
+        (vec!["--config".into(), d.join("missing.toml").display().to_string()], "missing.toml"),
+        (vec!["--config".into(), unknown.display().to_string()], "thrust_newtons"),
+        (vec!["--config".into(), negative.display().to_string()], "vehicle.mass"),
+        (vec!["--frobnicate".into()], "--frobnicate"),
+    ];
+    for (args, needle) in cases {
+        let out = bin().args(&args).arg("--out").arg(d.join("out")).output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(needle), "{args:?}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+    }
+    std::fs::remove_dir_all(&d).ok();
+}
+
+#[test]
+fn print_config_round_trips() {
+    let out = run(&["--print-config"]);
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert_eq!(lander_sim::Config::from_toml_str(&text).unwrap(), lander_sim::Config::paper());
+}

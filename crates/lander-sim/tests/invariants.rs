@@ -1,0 +1,138 @@
+//! Invariants of a flown descent: mass bookkeeping, the phase change, the nominal descent against
+//! the point-mass reference, and convergence under step halving.
+
+use lander_sim::reference::point_mass_phase_a;
+use lander_sim::{Config, InitialState, RunRecord, dispersed_initial, fly};
+
+fn flown(cfg: &Config, initial: InitialState) -> RunRecord {
+    fly(cfg, 0, initial, false).unwrap().record
+}
+
+#[test]
+fn propellant_used_equals_the_integral_of_the_flows() {
+    let cfg = Config::paper();
+    let initials =
+        [InitialState::nominal(&cfg), dispersed_initial(&cfg, 1, 0, 1.0), dispersed_initial(&cfg, 1, 1, 2.0)];
+    for initial in initials {
+        let r = flown(&cfg, initial);
+        let main = r.main_burn_time * cfg.vehicle.thrust / cfg.vehicle.main_exhaust_velocity;
+        let integral = main + r.jet_propellant_kg;
+        let rel = (r.propellant_kg - integral).abs() / r.propellant_kg;
+        assert!(rel < 1e-9, "propellant {} vs integral of flows {integral} (rel {rel:e})", r.propellant_kg);
+        assert!(r.jet_propellant_kg > 0.5 && r.jet_propellant_kg < 20.0, "{}", r.jet_propellant_kg);
+        // The main engine burns throughout phase (a) and only part of phase (b).
+        let pc = r.phase_change.expect("phase (a) ends");
+        assert!(r.main_burn_time >= pc.time - 1e-9 && r.main_burn_time <= r.end_time + 1e-9);
+    }
+}
+
+#[test]
+fn nominal_descent_matches_the_point_mass_reference() {
+    // Guidance alone, perfect attitude, no J2: SPEC 3.1 expects about 366 s ending within 0.1 m
+    // of the hover altitude.
+    let mut no_j2 = Config::paper();
+    no_j2.moon.j2 = 0.0;
+    let nominal = InitialState::nominal(&no_j2);
+    let reference = point_mass_phase_a(&no_j2, nominal).unwrap().unwrap();
+    assert!((reference.duration - 366.0).abs() < 3.0, "point-mass phase (a) lasts {} s", reference.duration);
+    assert!((reference.altitude - 50.0).abs() < 0.1, "point mass ends at {} m", reference.altitude);
+    assert!(reference.v_r.abs() < 0.1 && reference.v_t_rel.abs() < 0.1, "{reference:?}");
+
+    // The full model (attitude dynamics, PWM, J2) stays close to it and lands softly.
+    let cfg = Config::paper();
+    let r = flown(&cfg, InitialState::nominal(&cfg));
+    assert!(r.success, "{:?}", r.failure);
+    let pc = r.phase_change.unwrap();
+    assert!(
+        (pc.time - reference.duration).abs() < 5.0,
+        "phase (a) {} s vs reference {} s",
+        pc.time,
+        reference.duration
+    );
+    assert!((49.0..53.0).contains(&pc.altitude), "phase (a) ends at {} m", pc.altitude);
+    let with_j2 = point_mass_phase_a(&cfg, InitialState::nominal(&cfg)).unwrap().unwrap();
+    assert!((pc.time - with_j2.duration).abs() < 5.0, "{} vs {}", pc.time, with_j2.duration);
+    let td = r.touchdown.unwrap();
+    assert!(td.time - pc.time > 2.0 && td.time - pc.time < 40.0, "phase (b) lasts {} s", td.time - pc.time);
+}
+
+/// The default step was chosen by this study (README, "Integration step"): halving it leaves the
+/// touchdown velocities of the paper's campaign within 1 mm/s, except where a discrete decision
+/// of the flight software flips. The attitude loop limit-cycles with torque commands near the PWM
+/// threshold M_min, so a difference of 1e-8 rad can add or drop a 10 ms pulse; after that the two
+/// runs are different (equally valid) descents. That happens to 1 run in 100 (run 34 of seed 1).
+#[test]
+fn halving_the_step_changes_touchdown_velocities_by_less_than_a_millimetre_per_second() {
+    let cfg = Config::paper();
+    let mut half = cfg.clone();
+    half.integrator.max_step = cfg.integrator.max_step / 2.0;
+    let mut diffs = Vec::new();
+    let mut flips = Vec::new();
+    for i in 0..100 {
+        let initial = dispersed_initial(&cfg, 1, i, 1.0);
+        let a = flown(&cfg, initial).touchdown.unwrap();
+        let b = flown(&half, initial).touchdown.unwrap();
+        let mut d = (a.v_r - b.v_r).abs().max((a.v_t_rel - b.v_t_rel).abs());
+        for (pa, pb) in a.pads.iter().zip(&b.pads) {
+            d = d.max((pa.v_r - pb.v_r).abs()).max((pa.v_t_rel - pb.v_t_rel).abs());
+        }
+        if d >= 1e-3 {
+            flips.push(i);
+        }
+        diffs.push(d);
+    }
+    diffs.sort_by(f64::total_cmp);
+    assert!(flips.len() <= 2, "runs beyond 1 mm/s: {flips:?}");
+    assert!(diffs[50] < 2e-5, "median change {:e} m/s", diffs[50]);
+    assert!(diffs[90] < 1e-4, "90th percentile change {:e} m/s", diffs[90]);
+}
+
+#[test]
+fn touchdown_is_located_to_better_than_a_millimetre() {
+    let cfg = Config::paper();
+    let f = fly(&cfg, 0, InitialState::nominal(&cfg), true).unwrap();
+    let last = f.history.unwrap().last().copied().unwrap();
+    assert!((last.altitude - cfg.vehicle.cm_height).abs() < 1e-3, "touchdown altitude {}", last.altitude);
+    assert!((last.t - f.record.touchdown.unwrap().time).abs() < 1e-12);
+}
+
+#[test]
+fn a_history_is_ordered_and_switch_instants_are_exact() {
+    let cfg = Config::paper();
+    let f = fly(&cfg, 0, dispersed_initial(&cfg, 1, 5, 1.0), true).unwrap();
+    let h = f.history.unwrap();
+    assert!(h.windows(2).all(|w| w[1].t >= w[0].t), "time goes forward");
+    // Every torque pulse of phase (a) starts on the 0.1 s control grid.
+    let dc = cfg.pwm.duty_cycle;
+    let mut pulses = 0;
+    for w in h.windows(2) {
+        if w[0].phase == 0 && w[1].phase == 0 && w[1].jet_mode.abs() == 1 && w[0].jet_mode == 0 {
+            // The step ending at w[1] is the first step of a pulse: it began on the grid.
+            let start = w[0].t;
+            assert!(((start / dc).round() * dc - start).abs() < 1e-9, "pulse starts at {start}");
+            pulses += 1;
+        }
+    }
+    assert!(pulses > 10, "{pulses} pulses");
+    assert!(h.iter().all(|r| r.altitude.is_finite() && r.mass.is_finite()));
+}
+
+/// Why the anti-windup of the adaptation is on by default: in run 2643 of seed 1 the plain law
+/// (paper Eq. 22) integrates the saturated start of phase (b) into the estimate of J_z, which
+/// ends 3.6 times the true inertia; the over-gained loop then limit-cycles with full PWM pulses
+/// and touches down turning at more than 2 deg/s. Frozen while saturated, the estimate stays at
+/// its initial 819 kg m^2 (SPEC 9) and the run lands softly.
+#[test]
+fn anti_windup_keeps_the_inertia_estimate_and_the_touchdown_rate_in_bounds() {
+    let cfg = Config::paper();
+    let mut plain = cfg.clone();
+    plain.control.freeze_adaptation_when_saturated = false;
+    let initial = dispersed_initial(&cfg, 1, 2643, 1.0);
+    let p = flown(&plain, initial);
+    assert!(p.inertia_estimate > 3.0 * p.inertia, "{} vs true {}", p.inertia_estimate, p.inertia);
+    assert!(p.touchdown.unwrap().rate_deg_s.abs() > 2.0);
+    assert!(!p.success);
+    let a = flown(&cfg, initial);
+    assert!(a.success, "{:?}", a.failure);
+    assert!((a.inertia_estimate - cfg.vehicle.inertia_zz).abs() < 0.01 * cfg.vehicle.inertia_zz);
+}

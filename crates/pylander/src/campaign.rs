@@ -1,0 +1,289 @@
+//! Monte Carlo campaigns: `monte_carlo` (interruptible, GIL released), `Campaign`, and the
+//! building blocks of distributed campaigns, `run_chunk` and `summarize`.
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::time::Duration;
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use pyo3::prelude::*;
+use pyo3::types::{PyBytes, PyDict};
+use pyo3::IntoPyObjectExt;
+
+use lander_sim::table::{RUN_COLUMNS, write_csv};
+use lander_sim::{CampaignError, CampaignOptions, RunRecord, Summary};
+
+use crate::config::Config;
+use crate::convert::{arg_u64, columns_to_dict, to_py};
+use crate::errors::{Error, PyLResult};
+use crate::sim::{initial_dict, simulate, touchdown_dict};
+
+/// A finished Monte Carlo campaign: one record per run in index order and its statistics.
+#[pyclass(frozen, module = "pylander._pylander", name = "Campaign")]
+pub struct Campaign {
+    records: Vec<RunRecord>,
+    summary: Summary,
+    config: lander_sim::Config,
+}
+
+#[pymethods]
+impl Campaign {
+    /// Statistics: the same dict as the CLI's ``summary.json`` (lander_sim::Summary).
+    #[getter]
+    fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_py(py, &self.summary)
+    }
+    /// ``summary.json`` exactly as the CLI writes it (pretty JSON with a final newline).
+    fn summary_json(&self) -> String {
+        serde_json::to_string_pretty(&self.summary).expect("a Summary always serialises") + "\n"
+    }
+    /// Per-run table as a dict of 1-D numpy columns (``RUN_COLUMNS``, in run order): floats are
+    /// float64 with NaN where the run has no value, ints int64, flags bool, text str.
+    #[getter]
+    fn runs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        columns_to_dict(py, RUN_COLUMNS, &self.records)
+    }
+    /// Campaign seed.
+    #[getter]
+    fn seed(&self) -> u64 {
+        self.summary.seed
+    }
+    /// Dispersion scale factor.
+    #[getter]
+    fn dispersion_scale(&self) -> f64 {
+        self.summary.dispersion_scale
+    }
+    /// The configuration the campaign was flown with.
+    #[getter]
+    fn config(&self) -> Config {
+        Config { inner: self.config.clone() }
+    }
+    /// The per-run table as a pandas DataFrame (the columns of :attr:`runs`).
+    fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let dict = columns_to_dict(py, RUN_COLUMNS, &self.records)?;
+        py.import("pandas")?.getattr("DataFrame")?.call1((dict,))
+    }
+    /// Writes the per-run table as Parquet (needs pyarrow: ``pip install pylander[parquet]``).
+    fn to_parquet(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        let df = self.to_pandas(py)?;
+        let kwargs = PyDict::new(py);
+        kwargs.set_item("index", false)?;
+        df.call_method("to_parquet", (path,), Some(&kwargs))?;
+        Ok(())
+    }
+    /// Writes the per-run table as CSV, byte for byte as the CLI's ``runs.csv``.
+    fn to_csv(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        let mut buf = Vec::new();
+        py.detach(|| write_csv(&mut buf, RUN_COLUMNS, &self.records))?;
+        std::fs::write(&path, buf)?;
+        Ok(())
+    }
+    /// Run ``index``'s full record as a dict (lander_sim::RunRecord through serde_json).
+    fn record<'py>(&self, py: Python<'py>, index: usize) -> PyLResult<Bound<'py, PyAny>> {
+        let r = self.get(index)?;
+        Ok(to_py(py, r)?)
+    }
+    /// Run ``index``'s touchdown dict (as :attr:`Run.touchdown`).
+    fn touchdown<'py>(&self, py: Python<'py>, index: usize) -> PyLResult<Bound<'py, PyDict>> {
+        Ok(touchdown_dict(py, self.get(index)?)?)
+    }
+    /// Run ``index``'s dispersed start (as :attr:`Run.initial`).
+    fn initial<'py>(&self, py: Python<'py>, index: usize) -> PyLResult<Bound<'py, PyDict>> {
+        Ok(initial_dict(py, &self.get(index)?.initial)?)
+    }
+    /// Re-flies run ``index`` alone (with its history when ``record``): the same descent as in
+    /// the campaign.
+    #[pyo3(signature = (index, *, record = true))]
+    fn rerun(&self, py: Python<'_>, index: usize, record: bool) -> PyLResult<crate::sim::Run> {
+        self.get(index)?;
+        let cfg = Config { inner: self.config.clone() }.into_bound_py_any(py)?;
+        let seed = self.summary.seed.into_bound_py_any(py)?;
+        let idx = index.into_bound_py_any(py)?;
+        simulate(py, Some(&cfg), Some(&seed), Some(&idx), None, record, self.summary.dispersion_scale)
+    }
+    fn __len__(&self) -> usize {
+        self.records.len()
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "Campaign(runs={}, seed={}, soft_touchdowns={}, dispersion_scale={})",
+            self.summary.runs, self.summary.seed, self.summary.soft_touchdowns, self.summary.dispersion_scale
+        )
+    }
+}
+
+impl Campaign {
+    fn get(&self, index: usize) -> PyLResult<&RunRecord> {
+        self.records
+            .get(index)
+            .ok_or_else(|| Error::argument("index", format!("{index} out of range for {} runs", self.records.len())))
+    }
+}
+
+fn check_threads(threads: Option<usize>, name: &str) -> PyLResult<()> {
+    if threads == Some(0) {
+        return Err(Error::argument(name, "must be >= 1"));
+    }
+    Ok(())
+}
+
+/// Runs a Monte Carlo campaign of ``runs`` dispersed descents; run ``i`` draws its start from
+/// stream ``i`` of ``seed``, so the result does not depend on ``threads``.
+///
+/// The GIL is released while the runs fly; Ctrl-C (SIGINT) stops the campaign promptly with
+/// ``KeyboardInterrupt``. ``threads=None`` uses all cores; ``progress=True`` shows a progress
+/// bar on stderr (when it is a terminal). ``config`` is a :class:`Config`, a partial dict, a
+/// TOML path or ``None`` (the paper's).
+#[pyfunction]
+#[pyo3(
+    signature = (config = None, *, runs = None, seed = None, threads = None, dispersion_scale = 1.0, progress = false),
+    text_signature = "(config=None, *, runs=100, seed=1, threads=None, dispersion_scale=1.0, progress=False)"
+)]
+pub fn monte_carlo(
+    py: Python<'_>,
+    config: Option<&Bound<'_, PyAny>>,
+    runs: Option<&Bound<'_, PyAny>>,
+    seed: Option<&Bound<'_, PyAny>>,
+    threads: Option<&Bound<'_, PyAny>>,
+    dispersion_scale: f64,
+    progress: bool,
+) -> PyLResult<Campaign> {
+    let cfg = Config::resolve(config)?;
+    let runs = runs.filter(|r| !r.is_none()).map(|r| arg_u64(r, "runs")).transpose()?.unwrap_or(100);
+    let seed = seed.filter(|r| !r.is_none()).map(|s| arg_u64(s, "seed")).transpose()?.unwrap_or(1);
+    let threads = threads.filter(|t| !t.is_none()).map(|t| arg_u64(t, "threads")).transpose()?.map(|t| t as usize);
+    check_threads(threads, "threads")?;
+
+    let cancel = AtomicBool::new(false);
+    let done = AtomicUsize::new(0);
+    let report = |n: usize| {
+        done.fetch_max(n, Ordering::Relaxed);
+    };
+    let bar = if progress && std::io::stderr().is_terminal() {
+        let bar = ProgressBar::with_draw_target(Some(runs), ProgressDrawTarget::stderr());
+        bar.set_style(
+            ProgressStyle::with_template("{bar:40} {pos}/{len} runs, {per_sec}, eta {eta}")
+                .expect("a valid progress template"),
+        );
+        bar
+    } else {
+        ProgressBar::hidden()
+    };
+    let opts = CampaignOptions { dispersion_scale, threads, progress: Some(&report), cancel: Some(&cancel) };
+    let result = std::thread::scope(|scope| -> PyLResult<lander_sim::Campaign> {
+        let worker = scope.spawn(|| lander_sim::run_campaign(&cfg, seed, runs, &opts));
+        let interrupted = loop {
+            if worker.is_finished() {
+                break None;
+            }
+            py.detach(|| std::thread::sleep(Duration::from_millis(50)));
+            bar.set_position(done.load(Ordering::Relaxed) as u64);
+            if let Err(e) = py.check_signals() {
+                cancel.store(true, Ordering::Relaxed);
+                break Some(e);
+            }
+        };
+        let outcome = py.detach(|| worker.join());
+        bar.finish_and_clear();
+        if let Some(e) = interrupted {
+            return Err(Error::Python(e));
+        }
+        match outcome {
+            Ok(res) => Ok(res?),
+            Err(panic) => std::panic::resume_unwind(panic),
+        }
+    })?;
+    Ok(Campaign { records: result.records, summary: result.summary, config: cfg })
+}
+
+/// Flies runs ``start..end`` of campaign ``seed`` (one chunk of a distributed campaign) and
+/// returns their records as bytes (serde_json of ``Vec<RunRecord>``) for :func:`summarize`.
+/// ``config`` is a :class:`Config`, its :meth:`Config.to_json` text, a dict, a TOML path or
+/// ``None``. The GIL is released while the runs fly.
+#[pyfunction]
+#[pyo3(signature = (config, seed, start, end, dispersion_scale = 1.0, threads = None))]
+pub fn run_chunk<'py>(
+    py: Python<'py>,
+    config: Option<&Bound<'py, PyAny>>,
+    seed: &Bound<'py, PyAny>,
+    start: &Bound<'py, PyAny>,
+    end: &Bound<'py, PyAny>,
+    dispersion_scale: f64,
+    threads: Option<usize>,
+) -> PyLResult<Bound<'py, PyBytes>> {
+    let cfg = resolve_json_or_config(config)?;
+    let seed = arg_u64(seed, "seed")?;
+    let start = arg_u64(start, "start")?;
+    let end = arg_u64(end, "end")?;
+    check_threads(threads, "threads")?;
+    let bytes = py.detach(|| -> Result<Vec<u8>, CampaignError> {
+        let opts = CampaignOptions { dispersion_scale, threads, ..CampaignOptions::default() };
+        let records = lander_sim::run_range(&cfg, seed, start, end, &opts)?;
+        Ok(serde_json::to_vec(&records).expect("records always serialise"))
+    })?;
+    Ok(PyBytes::new(py, &bytes))
+}
+
+fn resolve_json_or_config(config: Option<&Bound<'_, PyAny>>) -> PyLResult<lander_sim::Config> {
+    if let Some(text) = config.and_then(|c| c.extract::<String>().ok())
+        && text.trim_start().starts_with('{')
+    {
+        let cfg: lander_sim::Config =
+            serde_json::from_str(&text).map_err(|e| lander_sim::ConfigError::Parse(e.to_string()))?;
+        cfg.validate()?;
+        return Ok(cfg);
+    }
+    Config::resolve(config)
+}
+
+/// Builds the :class:`Campaign` of a distributed run from the chunks of :func:`run_chunk`
+/// (in any order): the records are sorted by index and must be exactly ``0..runs``, each once
+/// (``ValueError`` otherwise); the statistics are lander_sim::Summary::from_records with the
+/// given wall time.
+#[pyfunction]
+#[pyo3(signature = (config, seed, dispersion_scale, chunks, wall_time_s = 0.0))]
+pub fn summarize(
+    py: Python<'_>,
+    config: Option<&Bound<'_, PyAny>>,
+    seed: &Bound<'_, PyAny>,
+    dispersion_scale: f64,
+    chunks: Vec<Vec<u8>>,
+    wall_time_s: f64,
+) -> PyLResult<Campaign> {
+    let cfg = resolve_json_or_config(config)?;
+    let seed = arg_u64(seed, "seed")?;
+    let (records, summary) = py.detach(|| -> PyLResult<(Vec<RunRecord>, Summary)> {
+        let mut records = Vec::new();
+        for (i, c) in chunks.iter().enumerate() {
+            let part: Vec<RunRecord> = serde_json::from_slice(c)
+                .map_err(|e| Error::argument(format!("chunks[{i}]"), format!("not a run_chunk result: {e}")))?;
+            records.extend(part);
+        }
+        records.sort_by_key(|r| r.index);
+        for (expected, r) in records.iter().enumerate() {
+            if r.index != expected as u64 {
+                return Err(Error::argument(
+                    "chunks",
+                    format!(
+                        "run indices must be exactly 0..{} once each: found {} at position {expected}",
+                        records.len(),
+                        r.index
+                    ),
+                ));
+            }
+        }
+        let summary = Summary::from_records(&cfg, seed, dispersion_scale, &records, wall_time_s);
+        Ok((records, summary))
+    })?;
+    Ok(Campaign { records, summary, config: cfg })
+}
+
+/// Registers the functions and classes of this file.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<Campaign>()?;
+    m.add_function(wrap_pyfunction!(monte_carlo, m)?)?;
+    m.add_function(wrap_pyfunction!(run_chunk, m)?)?;
+    m.add_function(wrap_pyfunction!(summarize, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,213 @@
+//! Conversions between Rust values and Python objects: JSON values, checked integer arguments,
+//! vectorised float functions and the tables of `lander_sim::table` as dicts of numpy columns.
+
+use numpy::ndarray::ArrayD;
+use numpy::{IntoPyArray, PyArray1, PyArrayDyn, PyArrayMethods, PyUntypedArray};
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList};
+use pyo3::IntoPyObjectExt;
+use serde_json::Value;
+
+use lander_sim::table::{Cell, Column, Kind};
+
+use crate::errors::{Error, PyLResult};
+
+/// A JSON value as the Python object `json.loads` would give.
+pub fn json_to_py<'py>(py: Python<'py>, v: &Value) -> PyResult<Bound<'py, PyAny>> {
+    Ok(match v {
+        Value::Null => py.None().into_bound(py),
+        Value::Bool(b) => b.into_bound_py_any(py)?,
+        Value::Number(n) => {
+            if let Some(i) = n.as_i64() {
+                i.into_bound_py_any(py)?
+            } else if let Some(u) = n.as_u64() {
+                u.into_bound_py_any(py)?
+            } else {
+                n.as_f64().unwrap_or(f64::NAN).into_bound_py_any(py)?
+            }
+        }
+        Value::String(s) => s.into_bound_py_any(py)?,
+        Value::Array(items) => {
+            let list = PyList::empty(py);
+            for item in items {
+                list.append(json_to_py(py, item)?)?;
+            }
+            list.into_any()
+        }
+        Value::Object(map) => {
+            let dict = PyDict::new(py);
+            for (k, item) in map {
+                dict.set_item(k, json_to_py(py, item)?)?;
+            }
+            dict.into_any()
+        }
+    })
+}
+
+/// Any serialisable value as Python objects (through `serde_json::Value`, as `json.loads` of
+/// its JSON text would give).
+pub fn to_py<'py, T: serde::Serialize>(py: Python<'py>, value: &T) -> PyResult<Bound<'py, PyAny>> {
+    let v = serde_json::to_value(value)
+        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(format!("serialisation failed: {e}")))?;
+    json_to_py(py, &v)
+}
+
+fn type_name(obj: &Bound<'_, PyAny>) -> String {
+    obj.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "?".into())
+}
+
+/// A non-negative integer argument; the error names the argument.
+pub fn arg_u64(obj: &Bound<'_, PyAny>, name: &str) -> PyLResult<u64> {
+    if obj.is_instance_of::<PyBool>() || !(obj.is_instance_of::<PyInt>() || obj.hasattr("__index__")?) {
+        return Err(Error::Type(format!("argument `{name}` must be an int, not {}", type_name(obj))));
+    }
+    obj.extract::<u64>()
+        .map_err(|_| Error::argument(name, format!("{obj} must be an integer in [0, 2^64)")))
+}
+
+/// Values a configuration field can hold.
+pub trait FieldValue: Sized {
+    /// Python type name for error messages.
+    const TYPE: &'static str;
+    /// Extracts a value, or `None` if the object has the wrong type.
+    fn extract_value(obj: &Bound<'_, PyAny>) -> Option<Self>;
+}
+
+impl FieldValue for f64 {
+    const TYPE: &'static str = "float";
+    fn extract_value(obj: &Bound<'_, PyAny>) -> Option<Self> {
+        if obj.is_instance_of::<PyBool>() {
+            return None;
+        }
+        if obj.is_instance_of::<PyFloat>() || obj.is_instance_of::<PyInt>() || obj.hasattr("__float__").unwrap_or(false)
+        {
+            obj.extract::<f64>().ok()
+        } else {
+            None
+        }
+    }
+}
+
+impl FieldValue for u32 {
+    const TYPE: &'static str = "int";
+    fn extract_value(obj: &Bound<'_, PyAny>) -> Option<Self> {
+        if obj.is_instance_of::<PyBool>() || obj.is_instance_of::<PyFloat>() {
+            return None;
+        }
+        obj.extract::<u32>().ok()
+    }
+}
+
+impl FieldValue for bool {
+    const TYPE: &'static str = "bool";
+    fn extract_value(obj: &Bound<'_, PyAny>) -> Option<Self> {
+        if obj.is_instance_of::<PyBool>() { obj.extract::<bool>().ok() } else { None }
+    }
+}
+
+/// A configuration field's value; a wrong type is a `TypeError` naming the field (an int out
+/// of range is a `ValueError`).
+pub fn extract_field<T: FieldValue>(obj: &Bound<'_, PyAny>, field: &str) -> PyLResult<T> {
+    if let Some(v) = T::extract_value(obj) {
+        return Ok(v);
+    }
+    if T::TYPE == "int" && obj.is_instance_of::<PyInt>() && !obj.is_instance_of::<PyBool>() {
+        return Err(Error::argument(field, format!("{obj} is out of range for an unsigned 32-bit int")));
+    }
+    Err(Error::Type(format!("`{field}` must be a {}, not {}", T::TYPE, type_name(obj))))
+}
+
+/// Applies `f` elementwise: a Python scalar gives a float, anything array-like (numpy array,
+/// list, tuple) gives a float64 numpy array of the same shape.
+pub fn map_float<'py, const N: usize>(
+    py: Python<'py>,
+    t: &Bound<'py, PyAny>,
+    f: impl Fn(f64) -> [f64; N],
+) -> PyLResult<[Bound<'py, PyAny>; N]> {
+    let is_array = t.is_instance_of::<PyUntypedArray>();
+    if !is_array && let Ok(x) = t.extract::<f64>() {
+        let out = f(x);
+        let mut res = Vec::with_capacity(N);
+        for v in out {
+            res.push(v.into_bound_py_any(py)?);
+        }
+        return Ok(res.try_into().map_err(|_| ()).expect("N values"));
+    }
+    let np = py.import("numpy")?;
+    let arr = np
+        .call_method1("asarray", (t, "float64"))
+        .map_err(|e| Error::Type(format!("t must be a float or an array of floats: {e}")))?;
+    let arr = arr.cast::<PyArrayDyn<f64>>().map_err(PyErr::from)?;
+    let view = arr.readonly();
+    let input = view.as_array();
+    let mut outs: Vec<ArrayD<f64>> = (0..N).map(|_| ArrayD::zeros(input.raw_dim())).collect();
+    for (idx, &x) in input.indexed_iter() {
+        let vals = f(x);
+        for (o, v) in outs.iter_mut().zip(vals) {
+            o[&idx] = v;
+        }
+    }
+    let res: Vec<Bound<'py, PyAny>> = outs.into_iter().map(|o| o.into_pyarray(py).into_any()).collect();
+    Ok(res.try_into().map_err(|_| ()).expect("N arrays"))
+}
+
+/// The table `rows` as a dict of 1-D numpy columns in `columns` order: Float -> float64 (NaN for
+/// missing), Int -> int64, Bool -> bool, Text -> numpy str array.
+pub fn columns_to_dict<'py, R>(py: Python<'py>, columns: &[Column<R>], rows: &[R]) -> PyResult<Bound<'py, PyDict>> {
+    let dict = PyDict::new(py);
+    let np = py.import("numpy")?;
+    for c in columns {
+        let value: Bound<'py, PyAny> = match c.kind {
+            Kind::Float => {
+                let v: Vec<f64> = rows
+                    .iter()
+                    .map(|r| match (c.get)(r) {
+                        Cell::Float(x) => x.unwrap_or(f64::NAN),
+                        _ => f64::NAN,
+                    })
+                    .collect();
+                PyArray1::from_vec(py, v).into_any()
+            }
+            Kind::Int => {
+                let v: Vec<i64> = rows
+                    .iter()
+                    .map(|r| match (c.get)(r) {
+                        Cell::Int(i) => i,
+                        _ => 0,
+                    })
+                    .collect();
+                PyArray1::from_vec(py, v).into_any()
+            }
+            Kind::Bool => {
+                let v: Vec<bool> = rows
+                    .iter()
+                    .map(|r| match (c.get)(r) {
+                        Cell::Bool(b) => b,
+                        _ => false,
+                    })
+                    .collect();
+                PyArray1::from_vec(py, v).into_any()
+            }
+            Kind::Text => {
+                let v: Vec<String> = rows
+                    .iter()
+                    .map(|r| match (c.get)(r) {
+                        Cell::Text(s) => s,
+                        _ => String::new(),
+                    })
+                    .collect();
+                let list = PyList::new(py, v)?;
+                let kwargs = PyDict::new(py);
+                kwargs.set_item("dtype", "str")?;
+                np.call_method("array", (list,), Some(&kwargs))?
+            }
+        };
+        dict.set_item(c.name, value)?;
+    }
+    Ok(dict)
+}
+
+/// Column names of a table.
+pub fn column_names<R>(columns: &[Column<R>]) -> Vec<&'static str> {
+    columns.iter().map(|c| c.name).collect()
+}

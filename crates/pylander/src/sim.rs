@@ -1,0 +1,234 @@
+//! One descent: `simulate` and `Run`.
+
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+use lander_sim::table::HISTORY_COLUMNS;
+use lander_sim::{Flight, InitialState, RunRecord};
+
+use crate::config::Config;
+use crate::convert::{arg_u64, columns_to_dict, extract_field, to_py};
+use crate::errors::{Error, PyLResult};
+
+const INITIAL_KEYS: [&str; 6] = ["r", "xi", "v_r", "v_t", "psi", "rate"];
+
+/// The initial state as a dict (SI units, radians).
+pub fn initial_dict<'py>(py: Python<'py>, s: &InitialState) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for (k, v) in INITIAL_KEYS.iter().zip([s.r, s.xi, s.v_r, s.v_t, s.psi, s.rate]) {
+        d.set_item(k, v)?;
+    }
+    Ok(d)
+}
+
+fn extract_initial(cfg: &lander_sim::Config, obj: &Bound<'_, PyAny>) -> PyLResult<InitialState> {
+    let d = obj
+        .cast::<PyDict>()
+        .map_err(|_| Error::Type("initial must be a dict with keys r, xi, v_r, v_t, psi, rate".into()))?;
+    let mut s = InitialState::nominal(cfg);
+    for (key, value) in d.iter() {
+        let key: String = key.extract().map_err(|_| Error::Type("keys of initial must be str".into()))?;
+        let name = format!("initial.{key}");
+        let v: f64 = extract_field(&value, &name)?;
+        match key.as_str() {
+            "r" => s.r = v,
+            "xi" => s.xi = v,
+            "v_r" => s.v_r = v,
+            "v_t" => s.v_t = v,
+            "psi" => s.psi = v,
+            "rate" => s.rate = v,
+            _ => return Err(Error::argument(name, format!("unknown key; expected {}", INITIAL_KEYS.join(", ")))),
+        }
+    }
+    Ok(s)
+}
+
+/// The touchdown dict of a record (NaN values when the vehicle never reached the ground).
+pub fn touchdown_dict<'py>(py: Python<'py>, r: &RunRecord) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let nan = f64::NAN;
+    let td = r.touchdown;
+    let get = |f: fn(&lander_sim::Touchdown) -> f64| td.as_ref().map(f).unwrap_or(nan);
+    d.set_item("v_r", get(|t| t.v_r))?;
+    d.set_item("v_t_rel", get(|t| t.v_t_rel))?;
+    d.set_item("tilt_deg", get(|t| t.tilt_deg))?;
+    d.set_item("rate_deg_s", get(|t| t.rate_deg_s))?;
+    d.set_item("time_of_flight_s", get(|t| t.time))?;
+    d.set_item("propellant_kg", td.map(|t| t.propellant_kg).unwrap_or(r.propellant_kg))?;
+    d.set_item("touched_down", td.is_some())?;
+    d.set_item("success", r.success)?;
+    d.set_item("failure", r.failure.as_ref().map(|f| f.code()))?;
+    d.set_item("failure_detail", r.failure.as_ref().map(ToString::to_string))?;
+    let pads = PyList::empty(py);
+    for i in 0..4 {
+        let p = PyDict::new(py);
+        p.set_item("v_r", td.map(|t| t.pads[i].v_r).unwrap_or(nan))?;
+        p.set_item("v_t_rel", td.map(|t| t.pads[i].v_t_rel).unwrap_or(nan))?;
+        pads.append(p)?;
+    }
+    d.set_item("pads", pads)?;
+    Ok(d)
+}
+
+/// One flown descent: its record and, when recorded, its time history.
+#[pyclass(frozen, module = "pylander._pylander", name = "Run")]
+pub struct Run {
+    flight: Flight,
+    config: lander_sim::Config,
+    seed: Option<u64>,
+}
+
+impl Run {
+    /// The run's record.
+    pub fn record_ref(&self) -> &RunRecord {
+        &self.flight.record
+    }
+}
+
+#[pymethods]
+impl Run {
+    /// Run index (in its campaign).
+    #[getter]
+    fn index(&self) -> u64 {
+        self.flight.record.index
+    }
+    /// Campaign seed the start was drawn from (``None`` when flown from an explicit ``initial``).
+    #[getter]
+    fn seed(&self) -> Option<u64> {
+        self.seed
+    }
+    /// Soft touchdown inside the envelope.
+    #[getter]
+    fn success(&self) -> bool {
+        self.flight.record.success
+    }
+    /// Failure code (crash, time_limit, guidance, non_finite, mass_depleted) or ``None``.
+    #[getter]
+    fn failure(&self) -> Option<&'static str> {
+        self.flight.record.failure.as_ref().map(|f| f.code())
+    }
+    /// The dispersed start: dict r, xi, v_r, v_t, psi, rate (SI units, radians).
+    /// ``simulate(initial=run.initial)`` flies the same descent again.
+    #[getter]
+    fn initial<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        initial_dict(py, &self.flight.record.initial)
+    }
+    /// Touchdown state: dict v_r, v_t_rel (m/s), tilt_deg, rate_deg_s, time_of_flight_s,
+    /// propellant_kg, touched_down, success, failure, failure_detail, and pads (list of four
+    /// dicts v_r, v_t_rel). Values are NaN when the vehicle never reached the ground.
+    #[getter]
+    fn touchdown<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        touchdown_dict(py, &self.flight.record)
+    }
+    /// The phase change (dict time, altitude, v_r, v_t_rel, tilt_deg) or ``None``.
+    #[getter]
+    fn phase_change<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_py(py, &self.flight.record.phase_change)
+    }
+    /// The full record (lander_sim::RunRecord as a dict, as serde_json gives it).
+    #[getter]
+    fn record<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_py(py, &self.flight.record)
+    }
+    /// The time history as a dict of 1-D numpy arrays (columns of ``HISTORY_COLUMNS``:
+    /// t, phase, altitude, v_r, v_t_rel, psi, psi_c, rate, torque, main_engine, jet_mode,
+    /// mass, xi; SI units, radians), or ``None`` when flown with ``record=False``.
+    #[getter]
+    fn history<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        match &self.flight.history {
+            Some(h) => Ok(columns_to_dict(py, HISTORY_COLUMNS, h)?.into_any()),
+            None => Ok(py.None().into_bound(py)),
+        }
+    }
+    /// The time history as a pandas DataFrame (``ValueError`` when not recorded).
+    fn history_frame<'py>(&self, py: Python<'py>) -> PyLResult<Bound<'py, PyAny>> {
+        let h = self
+            .flight
+            .history
+            .as_ref()
+            .ok_or_else(|| Error::argument("record", "the run was flown with record=False: no history"))?;
+        let dict = columns_to_dict(py, HISTORY_COLUMNS, h)?;
+        Ok(py.import("pandas")?.getattr("DataFrame")?.call1((dict,))?)
+    }
+    /// The configuration the run was flown with.
+    #[getter]
+    fn config(&self) -> Config {
+        Config { inner: self.config.clone() }
+    }
+
+    fn __repr__(&self) -> String {
+        let r = &self.flight.record;
+        let outcome = match (&r.failure, r.touchdown) {
+            (None, Some(t)) => format!("soft touchdown at t={:.2} s, v_r={:.3} m/s", t.time, t.v_r),
+            (Some(f), _) => format!("failed: {}", f.code()),
+            (None, None) => "no touchdown".to_string(),
+        };
+        format!("Run(index={}, {outcome})", r.index)
+    }
+}
+
+/// Flies one descent.
+///
+/// ``simulate(seed=s, run_index=i)`` is run ``i`` of the campaign with seed ``s`` (the dispersed
+/// start of :func:`monte_carlo`, scaled by ``dispersion_scale``); ``simulate(initial=d)`` flies
+/// from the start ``d`` (dict r, xi, v_r, v_t, psi, rate in SI units and radians; absent keys
+/// take the undispersed periselenium state), ignoring ``seed`` and ``dispersion_scale``.
+/// ``simulate(initial=run.initial)`` reproduces ``run`` exactly. ``record=True`` keeps the time
+/// history. ``config`` is a :class:`Config`, a partial dict, a TOML path or ``None`` (the paper's).
+#[pyfunction]
+#[pyo3(
+    signature = (config = None, *, seed = None, run_index = None, initial = None, record = true, dispersion_scale = 1.0),
+    text_signature = "(config=None, *, seed=1, run_index=0, initial=None, record=True, dispersion_scale=1.0)"
+)]
+pub fn simulate(
+    py: Python<'_>,
+    config: Option<&Bound<'_, PyAny>>,
+    seed: Option<&Bound<'_, PyAny>>,
+    run_index: Option<&Bound<'_, PyAny>>,
+    initial: Option<&Bound<'_, PyAny>>,
+    record: bool,
+    dispersion_scale: f64,
+) -> PyLResult<Run> {
+    let cfg = Config::resolve(config)?;
+    let seed = seed.map(|s| arg_u64(s, "seed")).transpose()?.unwrap_or(1);
+    let index = run_index.map(|s| arg_u64(s, "run_index")).transpose()?.unwrap_or(0);
+    let (flight, seed) = match initial.filter(|i| !i.is_none()) {
+        Some(init) => {
+            let start = extract_initial(&cfg, init)?;
+            (py.detach(|| lander_sim::fly(&cfg, index, start, record))?, None)
+        }
+        None => (py.detach(|| lander_sim::fly_run(&cfg, seed, index, dispersion_scale, record))?, Some(seed)),
+    };
+    Ok(Run { flight, config: cfg, seed })
+}
+
+/// The dispersed start of run ``run_index`` of campaign ``seed`` (dict r, xi, v_r, v_t, psi,
+/// rate), without flying it.
+#[pyfunction]
+#[pyo3(
+    signature = (config = None, *, seed = None, run_index = None, dispersion_scale = 1.0),
+    text_signature = "(config=None, *, seed=1, run_index=0, dispersion_scale=1.0)"
+)]
+pub fn dispersed_initial<'py>(
+    py: Python<'py>,
+    config: Option<&Bound<'py, PyAny>>,
+    seed: Option<&Bound<'py, PyAny>>,
+    run_index: Option<&Bound<'py, PyAny>>,
+    dispersion_scale: f64,
+) -> PyLResult<Bound<'py, PyDict>> {
+    let cfg = Config::resolve(config)?;
+    let seed = seed.map(|s| arg_u64(s, "seed")).transpose()?.unwrap_or(1);
+    let index = run_index.map(|s| arg_u64(s, "run_index")).transpose()?.unwrap_or(0);
+    if !(dispersion_scale.is_finite() && dispersion_scale >= 0.0) {
+        return Err(Error::argument("dispersion_scale", format!("{dispersion_scale} must be finite and >= 0")));
+    }
+    Ok(initial_dict(py, &lander_sim::dispersed_initial(&cfg, seed, index, dispersion_scale))?)
+}
+
+/// Registers the functions and classes of this file.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<Run>()?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(dispersed_initial, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,75 @@
+"""Lunar descent GNC simulator (Pontani, Celani & Carletta 2022) from Python.
+
+The simulator is the Rust workspace's ``lander-sim`` crate; this package binds it:
+
+- :func:`solve_flat_guidance`, :class:`FlatSolution`, :func:`mean_thrust_acceleration`:
+  phase (a) locally-flat minimum-time guidance (paper Eqs. 3-20).
+- :class:`Config`: every parameter of the simulation, with validated section attributes
+  (``cfg.vehicle.thrust = 5000.0``).
+- :func:`simulate` / :class:`Run`: one descent with its time history.
+- :func:`monte_carlo` / :class:`Campaign`: a Monte Carlo campaign (multi-threaded, GIL
+  released, Ctrl-C stops it with ``KeyboardInterrupt``).
+- :mod:`pylander.distributed`: the same campaign on a Dask cluster.
+- :mod:`pylander.plots`: the paper's figures with matplotlib.
+- ``python -m pylander report``: a campaign report (figures and ``summary.json``).
+
+Example::
+
+    import pylander
+    campaign = pylander.monte_carlo(runs=100, seed=1)
+    print(campaign.summary["soft_touchdowns"])
+    run = pylander.simulate(seed=1, run_index=3)       # run 3 of that campaign, with history
+    df = run.history_frame()
+"""
+
+from ._pylander import (
+    HISTORY_COLUMNS,
+    RUN_COLUMNS,
+    Campaign,
+    Config,
+    ControlSection,
+    DispersionsSection,
+    EnvelopeSection,
+    FlatSolution,
+    GuidanceError,
+    IntegratorSection,
+    MoonSection,
+    OrbitSection,
+    PhaseASection,
+    PhaseBSection,
+    PwmSection,
+    Run,
+    VehicleSection,
+    __version__,
+    dispersed_initial,
+    mean_thrust_acceleration,
+    monte_carlo,
+    simulate,
+    solve_flat_guidance,
+)
+
+__all__ = [
+    "HISTORY_COLUMNS",
+    "RUN_COLUMNS",
+    "Campaign",
+    "Config",
+    "ControlSection",
+    "DispersionsSection",
+    "EnvelopeSection",
+    "FlatSolution",
+    "GuidanceError",
+    "IntegratorSection",
+    "MoonSection",
+    "OrbitSection",
+    "PhaseASection",
+    "PhaseBSection",
+    "PwmSection",
+    "Run",
+    "VehicleSection",
+    "__version__",
+    "dispersed_initial",
+    "mean_thrust_acceleration",
+    "monte_carlo",
+    "simulate",
+    "solve_flat_guidance",
+]

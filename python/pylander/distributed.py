@@ -1,0 +1,147 @@
+"""Monte Carlo campaigns on a Dask ``distributed`` cluster.
+
+The run indices ``0..runs`` are split into chunks of ``chunk_size``; each chunk is flown on a
+worker by the native ``run_chunk`` (lander_sim::run_range, multi-threaded, GIL released) and
+returned as bytes; the chunks are gathered in run order and summarised by lander_sim's own
+statistics. Run ``i`` always draws its start from stream ``i`` of the seed, so the result is the
+same as :func:`pylander.monte_carlo` with the same seed, run for run, whatever the chunking or the
+number of workers (only ``wall_time_s`` and ``runs_per_s`` of the summary differ).
+
+Every chunk is a pure task with a deterministic key (a hash of the configuration, seed, scale
+and chunk bounds): if a worker is lost, Dask recomputes exactly its chunks, so no run is lost or
+flown twice. The gathered indices are checked to be exactly ``0..runs``.
+
+Needs ``pip install "pylander[dask]"`` (``dask[distributed]``), and pylander installed on every
+worker.
+
+Starting a cluster
+------------------
+On the head node::
+
+    dask scheduler                      # listens on tcp://HEAD:8786, dashboard on :8787
+
+On each compute node (one worker process per node, one task at a time; the chunk itself uses
+all the node's cores through ``threads_per_task``)::
+
+    dask worker tcp://HEAD:8786 --nworkers 1 --nthreads 1
+
+Then, from Python::
+
+    from distributed import Client
+    import pylander, pylander.distributed
+
+    client = Client("tcp://HEAD:8786")
+    campaign = pylander.distributed.monte_carlo(client, runs=100_000, seed=1, chunk_size=1000)
+    campaign.to_parquet("runs.parquet")
+
+On one machine, ``distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1)``
+gives the same without any command.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import time
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from . import _pylander
+from ._pylander import Campaign, Config
+
+if TYPE_CHECKING:  # pragma: no cover
+    from distributed import Client
+
+__all__ = ["monte_carlo", "chunk_bounds"]
+
+
+def _as_config(config: Config | dict[str, Any] | str | os.PathLike[str] | None) -> Config:
+    """The :class:`Config` of a config-like argument (``None``: the paper's)."""
+    if config is None:
+        return Config.paper()
+    if isinstance(config, Config):
+        return config
+    if isinstance(config, dict):
+        return Config.from_dict(config)
+    if isinstance(config, (str, os.PathLike)):
+        return Config.from_toml(config)
+    raise TypeError(f"config must be a Config, a dict, a TOML path or None, not {type(config).__name__}")
+
+
+def chunk_bounds(runs: int, chunk_size: int) -> list[tuple[int, int]]:
+    """The ``(start, end)`` bounds of the chunks covering ``0..runs``."""
+    return [(s, min(s + chunk_size, runs)) for s in range(0, runs, chunk_size)]
+
+
+def _run_chunk(
+    config_json: str, seed: int, start: int, end: int, dispersion_scale: float, threads: int | None
+) -> bytes:
+    """Task body: flies runs ``start..end`` on a worker (see :func:`pylander._pylander.run_chunk`)."""
+    return _pylander.run_chunk(config_json, seed, start, end, dispersion_scale, threads)
+
+
+def _check_int(name: str, value: object, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise TypeError(f"argument `{name}` must be an int, not {type(value).__name__}")
+    if value < minimum:
+        raise ValueError(f"invalid argument `{name}` = {value}: must be >= {minimum}")
+    return value
+
+
+def monte_carlo(
+    client: Client,
+    config: Config | dict[str, Any] | str | os.PathLike[str] | None = None,
+    *,
+    runs: int = 100,
+    seed: int = 1,
+    chunk_size: int = 1000,
+    dispersion_scale: float = 1.0,
+    threads_per_task: int | None = None,
+) -> Campaign:
+    """Runs a Monte Carlo campaign on the Dask cluster of ``client``.
+
+    Equal to ``pylander.monte_carlo(config, runs=runs, seed=seed,
+    dispersion_scale=dispersion_scale)`` run for run (the summary differs only in
+    ``wall_time_s`` and ``runs_per_s``, measured here around the whole distributed run).
+
+    ``chunk_size`` runs make one task; ``threads_per_task`` threads fly a task's runs on its
+    worker (``None``: all the worker machine's cores).
+    """
+    cfg = _as_config(config)
+    runs = _check_int("runs", runs, 1)
+    seed = _check_int("seed", seed, 0)
+    chunk_size = _check_int("chunk_size", chunk_size, 1)
+    if threads_per_task is not None:
+        threads_per_task = _check_int("threads_per_task", threads_per_task, 1)
+    scale = float(dispersion_scale)
+    if not (scale >= 0.0 and scale != float("inf")):
+        raise ValueError(f"invalid argument `dispersion_scale` = {dispersion_scale}: must be finite and >= 0")
+    config_json = cfg.to_json()
+    bounds = chunk_bounds(runs, chunk_size)
+    token = hashlib.sha256(f"{config_json}|{seed}|{scale!r}".encode()).hexdigest()[:20]
+    keys = [f"pylander-chunk-{token}-{s}-{e}" for s, e in bounds]
+
+    started = time.perf_counter()
+    futures = client.map(
+        _run_chunk,
+        [config_json] * len(bounds),
+        [seed] * len(bounds),
+        [s for s, _ in bounds],
+        [e for _, e in bounds],
+        [scale] * len(bounds),
+        [threads_per_task] * len(bounds),
+        key=keys,
+        pure=True,
+    )
+    try:
+        chunks = client.gather(futures)
+    finally:
+        del futures
+    wall = time.perf_counter() - started
+
+    campaign = _pylander.summarize(config_json, seed, scale, list(chunks), wall)
+    indices = campaign.runs["index"]
+    if len(indices) != runs or not np.array_equal(indices, np.arange(runs)):
+        raise RuntimeError(f"distributed campaign returned {len(indices)} runs, expected exactly 0..{runs}")
+    return campaign

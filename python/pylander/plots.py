@@ -1,0 +1,224 @@
+"""The paper's figures with matplotlib; every function returns a :class:`matplotlib.figure.Figure`.
+
+The figures are built without ``pyplot`` (no global state, any backend): save them with
+``fig.savefig("fig.png")``; in Jupyter they display as they are.
+
+- :func:`phase_a` -- paper Fig. 2: phase (a) altitude, velocity components and commanded vs
+  actual attitude across a set of runs.
+- :func:`phase_b` -- paper Fig. 3: phase (b) altitude, velocities and attitude rate.
+- :func:`torque` -- paper Fig. 4: commanded and modulated (PWM) torque of one run in phase (b).
+- :func:`last_seconds` -- paper Fig. 5: the last seconds before touchdown.
+- :func:`touchdown_dispersion` -- touchdown v_r against v_t,R of a campaign with the soft
+  envelope.
+
+The time-history functions take :class:`pylander.Run` objects flown with ``record=True``
+(``pylander.simulate`` or ``Campaign.rerun``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from ._pylander import Campaign, Run
+
+__all__ = ["phase_a", "phase_b", "torque", "last_seconds", "touchdown_dispersion"]
+
+_History = dict[str, np.ndarray[Any, Any]]
+
+
+def _as_runs(runs: Run | Iterable[Run]) -> list[Run]:
+    out = [runs] if isinstance(runs, Run) else list(runs)
+    if not out:
+        raise ValueError("invalid argument `runs`: at least one run is needed")
+    return out
+
+
+def _history(run: Run) -> _History:
+    h = run.history
+    if h is None:
+        raise ValueError(f"run {run.index} was flown with record=False: no history to plot")
+    return h
+
+
+def _wrap_deg(x: np.ndarray[Any, Any]) -> np.ndarray[Any, Any]:
+    """Angle in degrees wrapped to (-180, 180]."""
+    return -((180.0 - x) % 360.0 - 180.0)
+
+
+def _colors(n: int) -> list[Any]:
+    from matplotlib import colormaps
+
+    cmap = colormaps["viridis"]
+    return [cmap(0.9 * i / max(n - 1, 1)) for i in range(n)]
+
+
+def _finish(fig: Figure, title: str, n: int) -> Figure:
+    fig.suptitle(f"{title} ({n} run{'s' if n != 1 else ''})")
+    for ax in fig.axes:
+        ax.grid(True, alpha=0.3)
+    return fig
+
+
+def phase_a(runs: Run | Sequence[Run], *, figsize: tuple[float, float] = (11.0, 7.5)) -> Figure:
+    """Paper Fig. 2: phase (a) altitude (km), radial velocity v_r and surface-relative
+    transverse velocity v_t,R (m/s), and commanded (dashed) vs actual (solid) attitude psi (deg)
+    against time, one line per run."""
+    rs = _as_runs(runs)
+    fig = Figure(figsize=figsize, layout="constrained")
+    axs = fig.subplots(2, 2, sharex=True)
+    for run, color in zip(rs, _colors(len(rs))):
+        h = _history(run)
+        m = h["phase"] == 0
+        t = h["t"][m]
+        axs[0, 0].plot(t, h["altitude"][m] / 1000.0, color=color, lw=0.9)
+        axs[0, 1].plot(t, h["v_r"][m], color=color, lw=0.9)
+        axs[1, 0].plot(t, h["v_t_rel"][m], color=color, lw=0.9)
+        axs[1, 1].plot(t, np.degrees(h["psi_c"][m]), color=color, lw=0.9, ls="--")
+        axs[1, 1].plot(t, np.degrees(h["psi"][m]), color=color, lw=0.9)
+    axs[0, 0].set_ylabel("altitude (km)")
+    axs[0, 1].set_ylabel("$v_r$ (m/s)")
+    axs[1, 0].set_ylabel("$v_{t,R}$ (m/s)")
+    axs[1, 1].set_ylabel(r"$\psi$ (solid), $\psi_c$ (dashed) (deg)")
+    for ax in axs[1]:
+        ax.set_xlabel("time (s)")
+    return _finish(fig, "Phase (a): locally-flat near-optimal guidance", len(rs))
+
+
+def phase_b(runs: Run | Sequence[Run], *, figsize: tuple[float, float] = (11.0, 7.5)) -> Figure:
+    """Paper Fig. 3: phase (b) altitude (m), v_r and v_t,R (m/s) and attitude rate psi' (deg/s)
+    against the time since the start of phase (b), one line per run."""
+    rs = _as_runs(runs)
+    fig = Figure(figsize=figsize, layout="constrained")
+    axs = fig.subplots(2, 2, sharex=True)
+    for run, color in zip(rs, _colors(len(rs))):
+        h = _history(run)
+        m = h["phase"] == 1
+        if not m.any():
+            continue
+        t = h["t"][m] - h["t"][m][0]
+        axs[0, 0].plot(t, h["altitude"][m], color=color, lw=0.9)
+        axs[0, 1].plot(t, h["v_r"][m], color=color, lw=0.9)
+        axs[1, 0].plot(t, h["v_t_rel"][m], color=color, lw=0.9)
+        axs[1, 1].plot(t, np.degrees(h["rate"][m]), color=color, lw=0.9)
+    axs[0, 0].set_ylabel("altitude (m)")
+    axs[0, 1].set_ylabel("$v_r$ (m/s)")
+    axs[1, 0].set_ylabel("$v_{t,R}$ (m/s)")
+    axs[1, 1].set_ylabel(r"$\dot\psi$ (deg/s)")
+    for ax in axs[1]:
+        ax.set_xlabel("time since the start of phase (b) (s)")
+    return _finish(fig, "Phase (b): predictive bang-off-bang guidance", len(rs))
+
+
+def torque(run: Run, *, figsize: tuple[float, float] = (10.0, 6.0)) -> Figure:
+    """Paper Fig. 4: the commanded torque M_c of the adaptive controller and the modulated
+    torque the side jets actually apply (PWM: +/- D F_SJ(t) while a torque pair fires), N m, in
+    phase (b) of one run; below, the side-jet mode (0 off, +/-1 torque, +/-2 translation)."""
+    h = _history(run)
+    m = h["phase"] == 1
+    if not m.any():
+        m = np.ones_like(h["phase"], dtype=bool)
+    cfg = run.config
+    t_abs = h["t"][m]
+    t = t_abs - t_abs[0]
+    mode = h["jet_mode"][m]
+    jet = cfg.vehicle.jet_thrust * np.exp(-t_abs / cfg.vehicle.jet_blowdown_time)
+    applied = np.where(np.abs(mode) == 1, np.sign(mode) * cfg.vehicle.diameter * jet, 0.0)
+    fig = Figure(figsize=figsize, layout="constrained")
+    ax, ax2 = fig.subplots(2, 1, sharex=True, height_ratios=[3, 1])
+    ax.plot(t, applied, drawstyle="steps-post", lw=0.8, color="tab:orange", label="modulated (PWM)")
+    ax.plot(t, h["torque"][m], lw=1.2, color="tab:blue", label="commanded $M_c$")
+    ax.set_ylabel("torque (N m)")
+    ax.legend(loc="upper right")
+    ax2.plot(t, mode, drawstyle="steps-post", lw=0.8, color="tab:gray")
+    ax2.set_yticks([-2, -1, 0, 1, 2])
+    ax2.set_ylabel("jet mode")
+    ax2.set_xlabel("time since the start of phase (b) (s)")
+    fig.suptitle(f"Phase (b) torque, run {run.index}")
+    for a in fig.axes:
+        a.grid(True, alpha=0.3)
+    return fig
+
+
+def last_seconds(
+    runs: Run | Sequence[Run], seconds: float = 3.0, *, figsize: tuple[float, float] = (11.0, 7.5)
+) -> Figure:
+    """Paper Fig. 5: the last ``seconds`` before touchdown: altitude of the centre of mass (m),
+    v_r and v_t,R (m/s) and tilt from vertical psi - xi (deg) against the time to touchdown."""
+    if not seconds > 0:
+        raise ValueError(f"invalid argument `seconds` = {seconds}: must be > 0")
+    rs = _as_runs(runs)
+    fig = Figure(figsize=figsize, layout="constrained")
+    axs = fig.subplots(2, 2, sharex=True)
+    for run, color in zip(rs, _colors(len(rs))):
+        h = _history(run)
+        t_end = h["t"][-1]
+        m = h["t"] >= t_end - seconds
+        t = h["t"][m] - t_end
+        axs[0, 0].plot(t, h["altitude"][m], color=color, lw=0.9)
+        axs[0, 1].plot(t, h["v_r"][m], color=color, lw=0.9)
+        axs[1, 0].plot(t, h["v_t_rel"][m], color=color, lw=0.9)
+        axs[1, 1].plot(t, _wrap_deg(np.degrees(h["psi"][m] - h["xi"][m])), color=color, lw=0.9)
+    axs[0, 0].set_ylabel("altitude of the centre of mass (m)")
+    axs[0, 1].set_ylabel("$v_r$ (m/s)")
+    axs[1, 0].set_ylabel("$v_{t,R}$ (m/s)")
+    axs[1, 1].set_ylabel(r"tilt $\psi - \xi$ (deg)")
+    for ax in axs[1]:
+        ax.set_xlabel("time to touchdown (s)")
+    return _finish(fig, f"Last {seconds:g} s before touchdown", len(rs))
+
+
+def touchdown_dispersion(campaign: Campaign, *, figsize: tuple[float, float] = (7.5, 6.0)) -> Figure:
+    """Touchdown radial velocity v_r against the surface-relative transverse velocity v_t,R of
+    every run of a campaign, with the soft-touchdown envelope of its configuration drawn as a
+    rectangle; runs that touched down outside the soft envelope (any pad, tilt or rate bound)
+    are marked with red crosses."""
+    from matplotlib.patches import Rectangle
+
+    runs = campaign.runs
+    env = campaign.config.envelope
+    v_r, v_t = runs["v_r"], runs["v_t_rel"]
+    landed = np.isfinite(v_r)
+    soft = runs["success"] & landed
+    crash = landed & ~soft
+    fig = Figure(figsize=figsize, layout="constrained")
+    ax = fig.subplots()
+    ax.add_patch(
+        Rectangle(
+            (-env.v_t_rel_max, env.v_r_min),
+            2 * env.v_t_rel_max,
+            env.v_r_max - env.v_r_min,
+            fill=True,
+            facecolor=(0.17, 0.63, 0.17, 0.08),
+            edgecolor=(0.17, 0.63, 0.17, 1.0),
+            lw=1.5,
+            label="soft envelope",
+        )
+    )
+    ax.scatter(v_t[soft], v_r[soft], s=14, color="tab:blue", alpha=0.8, label=f"soft ({int(soft.sum())})")
+    if crash.any():
+        ax.scatter(v_t[crash], v_r[crash], s=40, marker="x", color="tab:red", label=f"not soft ({int(crash.sum())})")
+    ax.axhline(0.0, color="k", lw=0.5)
+    ax.axvline(0.0, color="k", lw=0.5)
+    if landed.any():
+        xs = np.concatenate([v_t[landed], [-env.v_t_rel_max, env.v_t_rel_max]])
+        ys = np.concatenate([v_r[landed], [env.v_r_min, env.v_r_max]])
+        xpad = 0.1 * (xs.max() - xs.min()) + 1e-3
+        ypad = 0.1 * (ys.max() - ys.min()) + 1e-3
+        ax.set_xlim(xs.min() - xpad, xs.max() + xpad)
+        ax.set_ylim(ys.min() - ypad, ys.max() + ypad)
+    ax.set_xlabel("$v_{t,R}$ at touchdown (m/s)")
+    ax.set_ylabel("$v_r$ at touchdown (m/s)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="lower right")
+    s = campaign.summary
+    missing = s["runs"] - s["touchdowns"]
+    extra = f", {missing} without touchdown" if missing else ""
+    ax.set_title(
+        f"Touchdown dispersion: {s['soft_touchdowns']}/{s['runs']} soft{extra} "
+        f"(seed {s['seed']}, dispersion x{s['dispersion_scale']:g})"
+    )
+    return fig

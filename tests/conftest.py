@@ -1,0 +1,61 @@
+"""Shared fixtures: a small campaign, the Rust CLI's output for the same seed, re-flown runs."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import matplotlib
+import pytest
+
+matplotlib.use("Agg")
+
+import pylander  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+CLI_RUNS = 20
+CLI_SEED = 3
+
+
+def _montecarlo_binary() -> Path:
+    """target/release/montecarlo (or $PYLANDER_MONTECARLO), built if missing."""
+    env = os.environ.get("PYLANDER_MONTECARLO")
+    if env:
+        return Path(env)
+    target = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
+    exe = target / "release" / ("montecarlo.exe" if sys.platform == "win32" else "montecarlo")
+    if not exe.exists():
+        if shutil.which("cargo") is None:
+            pytest.skip("target/release/montecarlo is missing and cargo is not available to build it")
+        subprocess.run(
+            ["cargo", "build", "--release", "--bin", "montecarlo"], cwd=ROOT, check=True, timeout=1800
+        )
+    return exe
+
+
+@pytest.fixture(scope="session")
+def cli_campaign_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """Output directory of ``montecarlo --runs 20 --seed 3 --quiet`` (summary.json, runs.csv)."""
+    exe = _montecarlo_binary()
+    out = tmp_path_factory.mktemp("cli")
+    subprocess.run(
+        [str(exe), "--runs", str(CLI_RUNS), "--seed", str(CLI_SEED), "--out", str(out), "--quiet"],
+        check=True,
+        timeout=600,
+    )
+    return out
+
+
+@pytest.fixture(scope="session")
+def campaign() -> pylander.Campaign:
+    """The Python campaign with the CLI's seed and size."""
+    return pylander.monte_carlo(runs=CLI_RUNS, seed=CLI_SEED)
+
+
+@pytest.fixture(scope="session")
+def reruns(campaign: pylander.Campaign) -> list[pylander.Run]:
+    """The first three runs of the campaign, re-flown with their histories."""
+    return [campaign.rerun(i) for i in range(3)]
