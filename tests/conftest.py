@@ -14,10 +14,9 @@ import pytest
 matplotlib.use("Agg")
 
 import pylander  # noqa: E402
+from common import CLI_RUNS, CLI_SEED  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-CLI_RUNS = 20
-CLI_SEED = 3
 
 
 def _montecarlo_binary() -> Path:

@@ -158,6 +158,8 @@ class PhaseBSection:
     v_t_rel_tolerance: float
     rate_gate_deg_s: float
     surface_relative_eta: bool
+    pad_lever: float
+    v_r_guard: float
     def to_dict(self) -> dict[str, Any]: ...
 
 @final
@@ -169,6 +171,7 @@ class ControlSection:
     gamma: float
     inertia_estimate_factor: float
     inertia_rate_estimate: float
+    freeze_adaptation_when_saturated: bool
     def to_dict(self) -> dict[str, Any]: ...
 
 @final

@@ -46,11 +46,7 @@ impl AdaptiveGains {
     /// The paper's gains (Sect. 4): zeta = 0.7, omega_n = 4 1/s, so beta0 = 16, beta1 = 5.6;
     /// gamma = 100.
     pub const fn paper() -> Self {
-        AdaptiveGains {
-            beta0: 16.0,
-            beta1: 5.6,
-            gamma: 100.0,
-        }
+        AdaptiveGains { beta0: 16.0, beta1: 5.6, gamma: 100.0 }
     }
 
     /// Gains from the damping ratio and natural frequency of Eq. 24: beta1 = 2 zeta omega_n,
@@ -58,11 +54,7 @@ impl AdaptiveGains {
     pub fn from_damping(zeta: f64, omega_n: f64, gamma: f64) -> Result<Self, GncError> {
         GncError::positive("zeta", zeta)?;
         GncError::positive("omega_n", omega_n)?;
-        let gains = AdaptiveGains {
-            beta0: omega_n * omega_n,
-            beta1: 2.0 * zeta * omega_n,
-            gamma,
-        };
+        let gains = AdaptiveGains { beta0: omega_n * omega_n, beta1: 2.0 * zeta * omega_n, gamma };
         gains.validate()?;
         Ok(gains)
     }
@@ -111,11 +103,7 @@ pub fn lyapunov_p(beta0: f64, beta1: f64) -> Result<[[f64; 2]; 2], GncError> {
     let (p11, p12, p22) = (sol[0], sol[1], sol[2]);
     let det = p11 * p22 - p12 * p12;
     if !(p11.is_finite() && p12.is_finite() && p22.is_finite() && p11 > 0.0 && det > 0.0) {
-        return Err(GncError {
-            name: "beta1",
-            value: beta1,
-            bound: "such that P is positive definite",
-        });
+        return Err(GncError { name: "beta1", value: beta1, bound: "such that P is positive definite" });
     }
     Ok([[p11, p12], [p12, p22]])
 }
@@ -146,12 +134,7 @@ impl AdaptiveAttitude {
         GncError::positive("j_hat0", j_hat0)?;
         GncError::finite("jdot_hat0", jdot_hat0)?;
         let p = lyapunov_p(gains.beta0, gains.beta1)?;
-        Ok(AdaptiveAttitude {
-            gains,
-            p,
-            j_hat: j_hat0,
-            jdot_hat: jdot_hat0,
-        })
+        Ok(AdaptiveAttitude { gains, p, j_hat: j_hat0, jdot_hat: jdot_hat0 })
     }
 
     /// One controller sample (SPEC 9: at the PWM rate, 0.1 s): the torque M_c of Eq. 21 with the
@@ -186,11 +169,7 @@ impl AdaptiveAttitude {
             self.jdot_hat = jdot_new;
             Ok(torque)
         } else {
-            Err(GncError {
-                name: "psi_dot",
-                value: psi_dot,
-                bound: "small enough for a finite torque",
-            })
+            Err(GncError { name: "psi_dot", value: psi_dot, bound: "small enough for a finite torque" })
         }
     }
 
@@ -231,11 +210,7 @@ impl AdaptiveAttitude {
             return (0.0, 0.0);
         }
         let (a, b) = self.rates_from(&self.errors(psi, psi_dot, cmd), psi_dot);
-        if a.is_finite() && b.is_finite() {
-            (a, b)
-        } else {
-            (0.0, 0.0)
-        }
+        if a.is_finite() && b.is_finite() { (a, b) } else { (0.0, 0.0) }
     }
 
     /// Forward-Euler step of the adaptation law Eq. 22 over `dt` only (no torque). Non-finite

@@ -175,34 +175,18 @@ impl BangOffBangParams {
         GncError::positive("dt", self.dt)?;
         GncError::finite("v_r_threshold", self.v_r_threshold)?;
         if self.v_r_threshold >= 0.0 {
-            return Err(GncError {
-                name: "v_r_threshold",
-                value: self.v_r_threshold,
-                bound: "< 0",
-            });
+            return Err(GncError { name: "v_r_threshold", value: self.v_r_threshold, bound: "< 0" });
         }
         GncError::finite("r11_attitude", self.r11_attitude)?;
         GncError::finite("r11_vertical", self.r11_vertical)?;
         if self.r11_vertical > 1.0 {
-            return Err(GncError {
-                name: "r11_vertical",
-                value: self.r11_vertical,
-                bound: "<= 1",
-            });
+            return Err(GncError { name: "r11_vertical", value: self.r11_vertical, bound: "<= 1" });
         }
         if self.r11_attitude < -1.0 {
-            return Err(GncError {
-                name: "r11_attitude",
-                value: self.r11_attitude,
-                bound: ">= -1",
-            });
+            return Err(GncError { name: "r11_attitude", value: self.r11_attitude, bound: ">= -1" });
         }
         if self.r11_attitude >= self.r11_vertical {
-            return Err(GncError {
-                name: "r11_attitude",
-                value: self.r11_attitude,
-                bound: "< r11_vertical",
-            });
+            return Err(GncError { name: "r11_attitude", value: self.r11_attitude, bound: "< r11_vertical" });
         }
         GncError::non_negative("v_t_rel_tolerance", self.v_t_rel_tolerance)?;
         if let Some(gate) = self.rate_gate {
@@ -261,14 +245,7 @@ impl BangOffBang {
         touchdown_altitude: f64,
         omega_moon: f64,
     ) -> Result<Self, GncError> {
-        let s = BangOffBang {
-            params,
-            thrust,
-            mu,
-            surface_radius,
-            touchdown_altitude,
-            omega_moon,
-        };
+        let s = BangOffBang { params, thrust, mu, surface_radius, touchdown_altitude, omega_moon };
         s.validate()?;
         Ok(s)
     }
@@ -350,35 +327,18 @@ impl BangOffBang {
 
         // Step 4: eta_M = x_b . v_k, v_k in (r_hat, t_hat), surface-relative by default.
         let v_t_rel = m.v_t - self.omega_moon * m.r;
-        let v_t_eta = if p.surface_relative_eta {
-            v_t_rel
-        } else {
-            m.v_t
-        };
+        let v_t_eta = if p.surface_relative_eta { v_t_rel } else { m.v_t };
         let eta_m = m.v_r * cos_d + v_t_eta * sin_d;
 
         if !(v_e1.is_finite() && !v_ef.is_nan() && eta_m.is_finite() && v_t_rel.is_finite()) {
-            return Err(GncError {
-                name: "v_r",
-                value: m.v_r,
-                bound: "small enough for finite predictions",
-            });
+            return Err(GncError { name: "v_r", value: m.v_r, bound: "small enough for finite predictions" });
         }
 
         let (jets, jet_rule) = self.allocate_jets(r11, v_t_rel, m.psi_dot);
         let threshold = p.v_r_threshold + p.v_r_guard + p.pad_lever * libm::fabs(m.psi_dot);
         let (main_engine_on, main_rule) = self.main_engine(engine_was_on, v_ef, threshold, r11, eta_m);
 
-        Ok(BangOffBangCommand {
-            main_engine_on,
-            main_rule,
-            jets,
-            jet_rule,
-            v_e1,
-            v_ef,
-            r11,
-            eta_m,
-        })
+        Ok(BangOffBangCommand { main_engine_on, main_rule, jets, jet_rule, v_e1, v_ef, r11, eta_m })
     }
 
     /// Step 5, checked in order.
@@ -410,13 +370,7 @@ impl BangOffBang {
         if r11 >= p.r11_attitude && r11 <= p.r11_vertical && vt_abs > tol {
             let f = (p.r11_vertical - r11) / (p.r11_vertical - p.r11_attitude);
             let attitude_fraction = f.clamp(0.0, 1.0);
-            return (
-                JetAllocation::Split {
-                    attitude_fraction,
-                    direction,
-                },
-                JetRule::Rule5c,
-            );
+            return (JetAllocation::Split { attitude_fraction, direction }, JetRule::Rule5c);
         }
         // 5(d).
         if r11 > p.r11_vertical && vt_abs <= tol {

@@ -16,11 +16,7 @@ pub struct GncError {
 impl GncError {
     /// Checks that `value` is finite.
     pub fn finite(name: &'static str, value: f64) -> Result<f64, GncError> {
-        if value.is_finite() {
-            Ok(value)
-        } else {
-            Err(GncError { name, value, bound: "finite" })
-        }
+        if value.is_finite() { Ok(value) } else { Err(GncError { name, value, bound: "finite" }) }
     }
 
     /// Checks that `value` is finite and strictly positive.

@@ -286,9 +286,14 @@ impl FlatGuidance {
     /// matters for burns so long that rounding of the ~1e6 m terms of x exceeds the tolerance),
     /// or, when no step can reduce the merit any more, within 64 ulps (rounding floor).
     ///
+    /// `iterations` of the result counts every Newton/LM step taken, failed starts included.
+    ///
     /// Errors: [`GuidanceError::InvalidInput`] naming the argument (problem fields, settings,
-    /// `guess.*`); [`GuidanceError::NoConvergence`] when no start converges. Never panics and
-    /// never returns a non-finite solution.
+    /// `guess.*`); [`GuidanceError::NoConvergence`] when no start converges (`residual` is the
+    /// best max-abs residual reached, `inf` if no start could even be evaluated);
+    /// [`GuidanceError::Diverged`] when there is no usable start at all (no warm start and
+    /// v_y0 <= v_y,f, which the backward-pointing thrust of Eq. 15 cannot reach). Never panics
+    /// and never returns a non-finite solution.
     pub fn solve(
         &self,
         problem: &FlatProblem,

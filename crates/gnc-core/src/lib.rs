@@ -25,13 +25,13 @@ pub mod pwm;
 
 pub use adaptive::{AdaptiveAttitude, AdaptiveGains};
 pub use bang_off_bang::{
-    BangOffBang, BangOffBangCommand, BangOffBangParams, DescentMeasurement, JetAllocation,
-    JetRule, MainEngineRule,
+    BangOffBang, BangOffBangCommand, BangOffBangParams, DescentMeasurement, JetAllocation, JetRule,
+    MainEngineRule,
 };
 pub use error::{GncError, GuidanceError};
 pub use flat::{
-    mean_thrust_acceleration, FlatGuess, FlatGuidance, FlatProblem, FlatSolution, FlatSolverSettings,
-    FlatState,
+    FlatGuess, FlatGuidance, FlatProblem, FlatSolution, FlatSolverSettings, FlatState,
+    mean_thrust_acceleration,
 };
 pub use math::AttitudeCommand;
 pub use pwm::{Pwm, PwmPulse};

@@ -36,10 +36,7 @@ pub struct PwmPulse {
 
 impl PwmPulse {
     /// No pulse in this cycle.
-    pub const NONE: PwmPulse = PwmPulse {
-        on_time: 0.0,
-        sign: 0,
-    };
+    pub const NONE: PwmPulse = PwmPulse { on_time: 0.0, sign: 0 };
 
     /// Whether a pair fires in this cycle.
     pub fn fires(&self) -> bool {
@@ -56,21 +53,13 @@ impl Default for Pwm {
 impl Pwm {
     /// The paper's modulator (Sect. 5-6): DC = 0.1 s, t_on,min = 0.01 s, arm D = 2 m.
     pub const fn paper() -> Self {
-        Pwm {
-            duty_cycle: 0.1,
-            min_on_time: 0.01,
-            arm: 2.0,
-        }
+        Pwm { duty_cycle: 0.1, min_on_time: 0.01, arm: 2.0 }
     }
 
     /// Validated constructor: `duty_cycle > 0`, `0 <= min_on_time < duty_cycle`, `arm > 0`, all
     /// finite. The error names the offending field.
     pub fn new(duty_cycle: f64, min_on_time: f64, arm: f64) -> Result<Self, GncError> {
-        let pwm = Pwm {
-            duty_cycle,
-            min_on_time,
-            arm,
-        };
+        let pwm = Pwm { duty_cycle, min_on_time, arm };
         pwm.validate()?;
         Ok(pwm)
     }
@@ -80,11 +69,7 @@ impl Pwm {
         GncError::positive("duty_cycle", self.duty_cycle)?;
         GncError::non_negative("min_on_time", self.min_on_time)?;
         if self.min_on_time >= self.duty_cycle {
-            return Err(GncError {
-                name: "min_on_time",
-                value: self.min_on_time,
-                bound: "< duty_cycle",
-            });
+            return Err(GncError { name: "min_on_time", value: self.min_on_time, bound: "< duty_cycle" });
         }
         GncError::positive("arm", self.arm)?;
         Ok(())
@@ -107,8 +92,7 @@ impl Pwm {
     /// and > 0, or invalid modulator fields give no pulse ([`PwmPulse::NONE`]). Use
     /// [`Pwm::try_modulate`] to get those cases as errors instead.
     pub fn modulate(&self, torque: f64, jet_thrust: f64) -> PwmPulse {
-        self.try_modulate(torque, jet_thrust)
-            .unwrap_or(PwmPulse::NONE)
+        self.try_modulate(torque, jet_thrust).unwrap_or(PwmPulse::NONE)
     }
 
     /// Eq. 25 as [`Pwm::modulate`], but bad input is an error naming `torque`, `jet_thrust` or
@@ -129,10 +113,7 @@ impl Pwm {
             0.0
         };
         if on_time > 0.0 {
-            Ok(PwmPulse {
-                on_time,
-                sign: if torque > 0.0 { 1 } else { -1 },
-            })
+            Ok(PwmPulse { on_time, sign: if torque > 0.0 { 1 } else { -1 } })
         } else {
             Ok(PwmPulse::NONE)
         }

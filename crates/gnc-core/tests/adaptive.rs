@@ -24,24 +24,13 @@ fn residual(p: [[f64; 2]; 2], b0: f64, b1: f64) -> f64 {
 
 #[test]
 fn lyapunov_solution_is_exact_and_positive_definite() {
-    let gains = [
-        (16.0, 5.6),
-        (1.0, 1.0),
-        (100.0, 0.5),
-        (0.25, 3.0),
-        (4.0, 0.01),
-        (1e-2, 1e-1),
-        (1e3, 50.0),
-    ];
+    let gains = [(16.0, 5.6), (1.0, 1.0), (100.0, 0.5), (0.25, 3.0), (4.0, 0.01), (1e-2, 1e-1), (1e3, 50.0)];
     for (b0, b1) in gains {
         let p = lyapunov_p(b0, b1).unwrap();
         assert_eq!(p[0][1], p[1][0], "symmetric");
         let res = residual(p, b0, b1);
         assert!(res < 1e-12, "beta0 {b0} beta1 {b1}: residual {res:e}");
-        assert!(
-            p[0][0] > 0.0 && p[0][0] * p[1][1] - p[0][1] * p[1][0] > 0.0,
-            "PD for {b0}, {b1}: {p:?}"
-        );
+        assert!(p[0][0] > 0.0 && p[0][0] * p[1][1] - p[0][1] * p[1][0] > 0.0, "PD for {b0}, {b1}: {p:?}");
     }
     // The controller computes the same P from its gains.
     let c = AdaptiveAttitude::new(AdaptiveGains::paper(), J0, 0.0).unwrap();
@@ -65,80 +54,30 @@ fn gains_constructors_and_validation() {
     assert_eq!(AdaptiveGains::default(), g);
     let d = AdaptiveGains::from_damping(0.7, 4.0, 100.0).unwrap();
     assert!((d.beta0 - 16.0).abs() < 1e-14 && (d.beta1 - 5.6).abs() < 1e-14 && d.gamma == 100.0);
-    assert_eq!(
-        AdaptiveGains::from_damping(0.0, 4.0, 1.0).unwrap_err().name,
-        "zeta"
-    );
-    assert_eq!(
-        AdaptiveGains::from_damping(0.7, -4.0, 1.0)
-            .unwrap_err()
-            .name,
-        "omega_n"
-    );
-    assert_eq!(
-        AdaptiveGains::from_damping(0.7, f64::NAN, 1.0)
-            .unwrap_err()
-            .name,
-        "omega_n"
-    );
-    assert_eq!(
-        AdaptiveGains::from_damping(0.7, 4.0, -1.0)
-            .unwrap_err()
-            .name,
-        "gamma"
-    );
-    assert_eq!(
-        AdaptiveGains::from_damping(0.7, 4.0, f64::INFINITY)
-            .unwrap_err()
-            .name,
-        "gamma"
-    );
+    assert_eq!(AdaptiveGains::from_damping(0.0, 4.0, 1.0).unwrap_err().name, "zeta");
+    assert_eq!(AdaptiveGains::from_damping(0.7, -4.0, 1.0).unwrap_err().name, "omega_n");
+    assert_eq!(AdaptiveGains::from_damping(0.7, f64::NAN, 1.0).unwrap_err().name, "omega_n");
+    assert_eq!(AdaptiveGains::from_damping(0.7, 4.0, -1.0).unwrap_err().name, "gamma");
+    assert_eq!(AdaptiveGains::from_damping(0.7, 4.0, f64::INFINITY).unwrap_err().name, "gamma");
     // gamma = 0 is the non-adaptive limit.
     assert!(AdaptiveGains::from_damping(0.7, 4.0, 0.0).is_ok());
 
     let err = |g: AdaptiveGains| AdaptiveAttitude::new(g, J0, 0.0).unwrap_err().name;
     assert_eq!(err(AdaptiveGains { beta0: 0.0, ..g }), "beta0");
     assert_eq!(err(AdaptiveGains { beta1: -5.6, ..g }), "beta1");
-    assert_eq!(
-        err(AdaptiveGains {
-            gamma: f64::NAN,
-            ..g
-        }),
-        "gamma"
-    );
-    assert_eq!(
-        AdaptiveAttitude::new(g, 0.0, 0.0).unwrap_err().name,
-        "j_hat0"
-    );
-    assert_eq!(
-        AdaptiveAttitude::new(g, -819.0, 0.0).unwrap_err().name,
-        "j_hat0"
-    );
-    assert_eq!(
-        AdaptiveAttitude::new(g, f64::INFINITY, 0.0)
-            .unwrap_err()
-            .name,
-        "j_hat0"
-    );
-    assert_eq!(
-        AdaptiveAttitude::new(g, J0, f64::NAN).unwrap_err().name,
-        "jdot_hat0"
-    );
-    assert_eq!(
-        AdaptiveAttitude::new(g, J0, -1.0).unwrap().estimates(),
-        (J0, -1.0)
-    );
+    assert_eq!(err(AdaptiveGains { gamma: f64::NAN, ..g }), "gamma");
+    assert_eq!(AdaptiveAttitude::new(g, 0.0, 0.0).unwrap_err().name, "j_hat0");
+    assert_eq!(AdaptiveAttitude::new(g, -819.0, 0.0).unwrap_err().name, "j_hat0");
+    assert_eq!(AdaptiveAttitude::new(g, f64::INFINITY, 0.0).unwrap_err().name, "j_hat0");
+    assert_eq!(AdaptiveAttitude::new(g, J0, f64::NAN).unwrap_err().name, "jdot_hat0");
+    assert_eq!(AdaptiveAttitude::new(g, J0, -1.0).unwrap().estimates(), (J0, -1.0));
 }
 
 #[test]
 fn one_step_by_hand() {
     let g = AdaptiveGains::paper();
     let mut c = AdaptiveAttitude::new(g, 800.0, -1.0).unwrap();
-    let cmd = AttitudeCommand {
-        psi: 0.1,
-        psi_dot: 0.02,
-        psi_ddot: 0.3,
-    };
+    let cmd = AttitudeCommand { psi: 0.1, psi_dot: 0.02, psi_ddot: 0.3 };
     let (psi, psi_dot) = (0.25, -0.05);
     let e: f64 = 0.15;
     let e_dot: f64 = -0.07;
@@ -151,10 +90,7 @@ fn one_step_by_hand() {
     assert!((dj - (-100.0 * z * s)).abs() < 1e-12);
     assert!((djd - (-100.0 * psi_dot * s)).abs() < 1e-12);
     let m = c.step(psi, psi_dot, &cmd, 0.1);
-    assert!(
-        (m - m_c).abs() < 1e-10,
-        "torque uses the estimates before the update"
-    );
+    assert!((m - m_c).abs() < 1e-10, "torque uses the estimates before the update");
     let (jh, jdh) = c.estimates();
     assert!((jh - (800.0 - 100.0 * z * s * 0.1)).abs() < 1e-10);
     assert!((jdh - (-1.0 - 100.0 * psi_dot * s * 0.1)).abs() < 1e-12);
@@ -166,16 +102,9 @@ fn one_step_by_hand() {
 
 #[test]
 fn error_is_wrapped() {
-    let g = AdaptiveGains {
-        gamma: 0.0,
-        ..AdaptiveGains::paper()
-    };
+    let g = AdaptiveGains { gamma: 0.0, ..AdaptiveGains::paper() };
     let c = AdaptiveAttitude::new(g, J0, 0.0).unwrap();
-    let cmd = AttitudeCommand {
-        psi: -PI + 0.01,
-        psi_dot: 0.0,
-        psi_ddot: 0.0,
-    };
+    let cmd = AttitudeCommand { psi: -PI + 0.01, psi_dot: 0.0, psi_ddot: 0.0 };
     // psi - psi_c = 2 pi - 0.02 -> e = -0.02.
     let m = c.torque(PI - 0.01, 0.0, &cmd);
     assert!((m - J0 * 16.0 * 0.02).abs() < 1e-9, "{m}");
@@ -184,55 +113,22 @@ fn error_is_wrapped() {
 #[test]
 fn bad_input_gives_zero_torque_and_keeps_estimates() {
     let mut c = AdaptiveAttitude::new(AdaptiveGains::paper(), J0, 0.0).unwrap();
-    let ok = AttitudeCommand {
-        psi: 0.0,
-        psi_dot: 0.0,
-        psi_ddot: 0.0,
-    };
+    let ok = AttitudeCommand { psi: 0.0, psi_dot: 0.0, psi_ddot: 0.0 };
     assert_eq!(c.step(f64::NAN, 0.0, &ok, 0.1), 0.0);
     assert_eq!(c.step(0.3, f64::INFINITY, &ok, 0.1), 0.0);
     assert_eq!(c.step(0.3, 0.0, &ok, f64::NAN), 0.0);
     assert_eq!(c.step(0.3, 0.0, &ok, -0.1), 0.0);
     assert_eq!(c.estimates(), (J0, 0.0));
-    let bad = AttitudeCommand {
-        psi_ddot: f64::NAN,
-        ..ok
-    };
-    assert_eq!(
-        c.try_step(0.3, 0.0, &bad, 0.1).unwrap_err().name,
-        "cmd.psi_ddot"
-    );
+    let bad = AttitudeCommand { psi_ddot: f64::NAN, ..ok };
+    assert_eq!(c.try_step(0.3, 0.0, &bad, 0.1).unwrap_err().name, "cmd.psi_ddot");
     assert_eq!(c.try_step(f64::NAN, 0.0, &ok, 0.1).unwrap_err().name, "psi");
+    assert_eq!(c.try_step(0.0, f64::NAN, &ok, 0.1).unwrap_err().name, "psi_dot");
     assert_eq!(
-        c.try_step(0.0, f64::NAN, &ok, 0.1).unwrap_err().name,
-        "psi_dot"
-    );
-    assert_eq!(
-        c.try_step(
-            0.0,
-            0.0,
-            &AttitudeCommand {
-                psi: f64::NAN,
-                ..ok
-            },
-            0.1
-        )
-        .unwrap_err()
-        .name,
+        c.try_step(0.0, 0.0, &AttitudeCommand { psi: f64::NAN, ..ok }, 0.1).unwrap_err().name,
         "cmd.psi"
     );
     assert_eq!(
-        c.try_step(
-            0.0,
-            0.0,
-            &AttitudeCommand {
-                psi_dot: f64::NAN,
-                ..ok
-            },
-            0.1
-        )
-        .unwrap_err()
-        .name,
+        c.try_step(0.0, 0.0, &AttitudeCommand { psi_dot: f64::NAN, ..ok }, 0.1).unwrap_err().name,
         "cmd.psi_dot"
     );
     assert_eq!(c.try_step(0.0, 0.0, &ok, -1.0).unwrap_err().name, "dt");
@@ -241,10 +137,7 @@ fn bad_input_gives_zero_torque_and_keeps_estimates() {
     c.adapt(f64::NAN, 0.0, &ok, 0.1);
     assert_eq!(c.estimates(), (J0, 0.0));
     assert_eq!(c.set_estimates(f64::NAN, 0.0).unwrap_err().name, "j_hat");
-    assert_eq!(
-        c.set_estimates(1.0, f64::INFINITY).unwrap_err().name,
-        "jdot_hat"
-    );
+    assert_eq!(c.set_estimates(1.0, f64::INFINITY).unwrap_err().name, "jdot_hat");
     assert_eq!(c.estimates(), (J0, 0.0));
     // dt = 0: torque, no update.
     let m = c.step(0.3, 0.0, &ok, 0.0);
@@ -290,10 +183,7 @@ fn rk4<const N: usize>(x: &mut [f64; N], t: f64, h: f64, f: &impl Fn(f64, &[f64;
 #[test]
 fn exact_estimates_give_the_design_error_dynamics() {
     // Eq. 24: with Jh = J(t), Jdh = J' and M_z = M_c, e'' + beta1 e' + beta0 e = 0.
-    let g0 = AdaptiveGains {
-        gamma: 0.0,
-        ..AdaptiveGains::paper()
-    };
+    let g0 = AdaptiveGains { gamma: 0.0, ..AdaptiveGains::paper() };
     let jd = -1.2; // kg m^2/s, J falls as propellant burns
     let f = |t: f64, x: &[f64; 2]| {
         let cmd = sinusoid(t);
@@ -307,8 +197,7 @@ fn exact_estimates_give_the_design_error_dynamics() {
     let (zeta, wn) = (0.7, 4.0);
     let wd = wn * (1.0_f64 - zeta * zeta).sqrt();
     let analytic = |t: f64| {
-        (-zeta * wn * t).exp()
-            * (e0 * (wd * t).cos() + (edot0 + zeta * wn * e0) / wd * (wd * t).sin())
+        (-zeta * wn * t).exp() * (e0 * (wd * t).cos() + (edot0 + zeta * wn * e0) / wd * (wd * t).sin())
     };
     let h = 1e-3;
     let mut worst: f64 = 0.0;
@@ -378,11 +267,7 @@ fn continuous_run(
         [x[0] - cmd.psi, x[1] - cmd.psi_dot]
     };
     let v_of = |t: f64, x: &[f64; 4]| {
-        if gains.gamma > 0.0 {
-            lyapunov_v(p, err(t, x), (x[2], x[3]), j, gains.gamma)
-        } else {
-            f64::NAN
-        }
+        if gains.gamma > 0.0 { lyapunov_v(p, err(t, x), (x[2], x[3]), j, gains.gamma) } else { f64::NAN }
     };
     let c0 = cmd_of(0.0);
     let mut x = [c0.psi + 0.3, c0.psi_dot - 0.1, jh0, 0.0];
@@ -414,14 +299,7 @@ fn continuous_run(
             wmax = 0.0;
         }
     }
-    ContinuousRun {
-        window_max_e,
-        v0,
-        v_end: v_prev,
-        integral,
-        worst_increase,
-        estimates: (x[2], x[3]),
-    }
+    ContinuousRun { window_max_e, v0, v_end: v_prev, integral, worst_increase, estimates: (x[2], x[3]) }
 }
 
 #[test]
@@ -430,26 +308,14 @@ fn continuous_adaptation_decreases_lyapunov_function_paper_scale() {
     // estimate 50% off either way.
     for jh0 in [0.5 * J0, 1.5 * J0] {
         let run = continuous_run(AdaptiveGains::paper(), J0, jh0, sinusoid, 20.0);
-        assert!(
-            run.worst_increase <= 1e-12 * run.v0,
-            "Jh0 = {jh0}: V increased by {:e}",
-            run.worst_increase
-        );
+        assert!(run.worst_increase <= 1e-12 * run.v0, "Jh0 = {jh0}: V increased by {:e}", run.worst_increase);
         assert!(run.v_end < run.v0);
         // V(0) - V(T) = int |x|^2 dt (trapezoid error only).
         let drop = run.v0 - run.v_end;
-        assert!(
-            (drop - run.integral).abs() < 1e-6 * run.v0,
-            "{drop} vs {}",
-            run.integral
-        );
+        assert!((drop - run.integral).abs() < 1e-6 * run.v0, "{drop} vs {}", run.integral);
         // The error falls from 0.3 rad to about 1e-2 rad after 10 s (the adaptation at this
         // inertia scale is slow: gamma / J = 0.12, so this is mostly the feedback's work).
-        assert!(
-            run.window_max_e[1] < 1.5e-2,
-            "Jh0 = {jh0}: {:?}",
-            run.window_max_e
-        );
+        assert!(run.window_max_e[1] < 1.5e-2, "Jh0 = {jh0}: {:?}", run.window_max_e);
     }
 }
 
@@ -459,18 +325,11 @@ fn continuous_adaptation_converges_with_wrong_inertia() {
     // a minute with gamma / J = 100: unit inertia with the paper's gamma = 100 (the same dynamics
     // as J = 819 kg m^2 with gamma = 81 900). A persistently exciting two-tone command.
     let gains = AdaptiveGains::paper();
-    let frozen = AdaptiveGains {
-        gamma: 0.0,
-        ..gains
-    };
+    let frozen = AdaptiveGains { gamma: 0.0, ..gains };
     for jh0 in [0.5, 1.5] {
         let run = continuous_run(gains, 1.0, jh0, two_tone, 60.0);
         let e = &run.window_max_e;
-        assert!(
-            run.worst_increase <= 1e-12 * run.v0,
-            "V increased by {:e}",
-            run.worst_increase
-        );
+        assert!(run.worst_increase <= 1e-12 * run.v0, "V increased by {:e}", run.worst_increase);
         assert!(((run.v0 - run.v_end) - run.integral).abs() < 1e-6 * run.v0);
         // |e| shrinks window after window to ~1e-5 rad.
         for w in e.windows(2).skip(1) {
@@ -478,22 +337,14 @@ fn continuous_adaptation_converges_with_wrong_inertia() {
         }
         assert!(e[5] < 1e-4, "Jh0 = {jh0}: {e:?}");
         // With this excitation the estimates converge too.
-        assert!(
-            (run.estimates.0 - 1.0).abs() < 1e-2 && run.estimates.1.abs() < 1e-2,
-            "{:?}",
-            run.estimates
-        );
+        assert!((run.estimates.0 - 1.0).abs() < 1e-2 && run.estimates.1.abs() < 1e-2, "{:?}", run.estimates);
 
         // Without adaptation the error also decays from 0.3 rad, but only to a residual set by
         // the inertia error (2-9e-2 rad here), which the adaptive law removes.
         let fixed = continuous_run(frozen, 1.0, jh0, two_tone, 60.0);
         assert_eq!(fixed.estimates, (jh0, 0.0));
         assert!(fixed.window_max_e[5] < 0.1);
-        assert!(
-            fixed.window_max_e[5] > 100.0 * e[5],
-            "{:?} vs {e:?}",
-            fixed.window_max_e
-        );
+        assert!(fixed.window_max_e[5] > 100.0 * e[5], "{:?} vs {e:?}", fixed.window_max_e);
     }
 }
 
@@ -525,9 +376,7 @@ fn sampled_run(
         assert!(m.is_finite());
         for i in 0..sub {
             let t = t0 + i as f64 * h;
-            rk4(&mut x, t, h, &|t, x: &[f64; 2]| {
-                [x[1], psi_ddot(t, x[1], m, j0, jd)]
-            });
+            rk4(&mut x, t, h, &|t, x: &[f64; 2]| [x[1], psi_ddot(t, x[1], m, j0, jd)]);
             let e = x[0] - cmd_of(t + h).psi;
             max_all = max_all.max(e.abs());
             if t + h >= t_late {
@@ -546,30 +395,17 @@ fn sampled_adaptive_tracking_converges_with_wrong_inertia() {
     let gains = AdaptiveGains::paper();
     for jh0 in [0.5 * J0, 1.5 * J0] {
         let (late, all, (jh, jdh)) = sampled_run(gains, J0, jh0, -1.0, 0.3, sinusoid, 10.0, 30.0);
-        assert!(
-            all < 0.31,
-            "Jh0 = {jh0}: no overshoot beyond the initial error, {all}"
-        );
+        assert!(all < 0.31, "Jh0 = {jh0}: no overshoot beyond the initial error, {all}");
         assert!(late < 1.5e-2, "Jh0 = {jh0}: late |e| = {late}");
-        assert!(
-            jh.is_finite() && jdh.is_finite() && jh > 0.0,
-            "estimates {jh}, {jdh}"
-        );
+        assert!(jh.is_finite() && jdh.is_finite() && jh > 0.0, "estimates {jh}, {jdh}");
     }
 }
 
 #[test]
 fn sampled_regulation_without_adaptation_still_decays() {
     // gamma = 0, inertia 50% off: the loop stays stable and a constant attitude is reached.
-    let g0 = AdaptiveGains {
-        gamma: 0.0,
-        ..AdaptiveGains::paper()
-    };
-    let hold = |_t: f64| AttitudeCommand {
-        psi: 0.2,
-        psi_dot: 0.0,
-        psi_ddot: 0.0,
-    };
+    let g0 = AdaptiveGains { gamma: 0.0, ..AdaptiveGains::paper() };
+    let hold = |_t: f64| AttitudeCommand { psi: 0.2, psi_dot: 0.0, psi_ddot: 0.0 };
     for jh0 in [0.5 * J0, 1.5 * J0] {
         let (late, _, est) = sampled_run(g0, J0, jh0, -1.0, 0.4, hold, 8.0, 12.0);
         assert_eq!(est, (jh0, 0.0));

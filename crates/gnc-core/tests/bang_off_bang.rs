@@ -1,8 +1,6 @@
 //! Predictive bang-off-bang guidance, paper Sect. 3.2 (SPEC 3.2 steps 1-6).
 
-use gnc_core::{
-    BangOffBang, BangOffBangParams, DescentMeasurement, JetAllocation, JetRule, MainEngineRule,
-};
+use gnc_core::{BangOffBang, BangOffBangParams, DescentMeasurement, JetAllocation, JetRule, MainEngineRule};
 
 const R_M: f64 = 1_737_400.0;
 const MU: f64 = 4.902800066e12;
@@ -20,15 +18,7 @@ fn bob() -> BangOffBang {
 /// `v_t_rel`, body tilted by `tilt` from the local vertical (psi = xi + tilt), rate `psi_dot`.
 fn state(h: f64, v_r: f64, v_t_rel: f64, tilt: f64, psi_dot: f64) -> DescentMeasurement {
     let r = R_M + h;
-    DescentMeasurement {
-        r,
-        xi: XI,
-        v_r,
-        v_t: v_t_rel + OMEGA * r,
-        psi: XI + tilt,
-        psi_dot,
-        mass: MASS,
-    }
+    DescentMeasurement { r, xi: XI, v_r, v_t: v_t_rel + OMEGA * r, psi: XI + tilt, psi_dot, mass: MASS }
 }
 
 /// Tilt with cos(tilt) = r11.
@@ -74,17 +64,13 @@ fn coast_climbing_then_falling_to_ground() {
 #[test]
 fn climb_gives_infinity() {
     // Climbing at 1 m/s at 20 m: still climbing at t_k+1 (v_E1 = 1 - 0.325 > 0).
-    let c = bob()
-        .command(&state(20.0, 1.0, 0.0, 0.0, 0.0), true)
-        .unwrap();
+    let c = bob().command(&state(20.0, 1.0, 0.0, 0.0, 0.0), true).unwrap();
     assert!(c.v_e1 > 0.0);
     assert_eq!(c.v_ef, f64::INFINITY);
     // v_Ef > 0, vertical: 6(d) off (whatever the previous command).
     assert_eq!(c.main_rule, MainEngineRule::Rule6d);
     assert!(!c.main_engine_on);
-    let c = bob()
-        .command(&state(20.0, 1.0, 0.0, 0.0, 0.0), false)
-        .unwrap();
+    let c = bob().command(&state(20.0, 1.0, 0.0, 0.0, 0.0), false).unwrap();
     assert_eq!(c.main_rule, MainEngineRule::Rule6d);
 }
 
@@ -113,11 +99,7 @@ fn braking_prediction_matches_hand_value_and_simulation() {
     let a_net = T / MASS - g;
     let expected = -(v_e1 * v_e1 - 2.0 * a_net * (h1 - H_TD)).sqrt();
     assert!((c.v_e1 - v_e1).abs() < 1e-12);
-    assert!(
-        (c.v_ef - expected).abs() < 1e-10,
-        "{} vs {expected}",
-        c.v_ef
-    );
+    assert!((c.v_ef - expected).abs() < 1e-10, "{} vs {expected}", c.v_ef);
     // Hand values: g = 1.624222, v_E1 = -12.324844, h1 = 7.567516, a_net = 5.132921,
     // v_Ef = -sqrt(151.9018 - 67.9360) = -9.16328.
     assert!((c.v_e1 + 12.324_844).abs() < 1e-5);
@@ -135,11 +117,7 @@ fn braking_prediction_matches_hand_value_and_simulation() {
         vv += am * step;
         t += step;
     }
-    assert!(
-        (vv - c.v_ef).abs() < 1e-3,
-        "simulated {vv} vs predicted {}",
-        c.v_ef
-    );
+    assert!((vv - c.v_ef).abs() < 1e-3, "simulated {vv} vs predicted {}", c.v_ef);
 
     // Fast and vertical: 6(c) fires the engine although it was off.
     assert_eq!(c.main_rule, MainEngineRule::Rule6c);
@@ -149,10 +127,7 @@ fn braking_prediction_matches_hand_value_and_simulation() {
 #[test]
 fn stopping_exactly_at_touchdown_is_a_zero_speed_touchdown() {
     // Construct v_r so that v_E1^2 = 2 a_net (h1 - h_td) with a tiny margin on either side.
-    let b = BangOffBang {
-        omega_moon: 0.0,
-        ..bob()
-    };
+    let b = BangOffBang { omega_moon: 0.0, ..bob() };
     let h = 30.0;
     let g = g_at(h);
     let a_net = T / MASS - g;
@@ -199,14 +174,8 @@ fn stopping_exactly_at_touchdown_is_a_zero_speed_touchdown() {
 #[test]
 fn weak_engine_never_stops() {
     // a_T < g: the engine cannot stop the fall; v_Ef is finite and faster than v_E1.
-    let b = BangOffBang {
-        thrust: 1000.0,
-        ..bob()
-    };
-    let m = DescentMeasurement {
-        mass: 1000.0,
-        ..state(30.0, -0.5, 0.0, 0.0, 0.0)
-    };
+    let b = BangOffBang { thrust: 1000.0, ..bob() };
+    let m = DescentMeasurement { mass: 1000.0, ..state(30.0, -0.5, 0.0, 0.0, 0.0) };
     let c = b.command(&m, true).unwrap();
     let g = g_at(30.0);
     let a_net = 1.0 - g;
@@ -228,19 +197,13 @@ fn direction_cosine_and_eta() {
     assert!((c.eta_m - (-2.0 * tilt.cos() + 3.0 * tilt.sin())).abs() < 1e-9);
     // Inertial option: eta = v_r cos + v_t sin.
     let b = BangOffBang {
-        params: BangOffBangParams {
-            surface_relative_eta: false,
-            ..BangOffBangParams::paper()
-        },
+        params: BangOffBangParams { surface_relative_eta: false, ..BangOffBangParams::paper() },
         ..bob()
     };
     let c = b.command(&m, true).unwrap();
     assert!((c.eta_m - (-2.0 * tilt.cos() + m.v_t * tilt.sin())).abs() < 1e-9);
     // Angle independent of the 2 pi winding.
-    let m2 = DescentMeasurement {
-        psi: m.psi + 4.0 * std::f64::consts::PI,
-        ..m
-    };
+    let m2 = DescentMeasurement { psi: m.psi + 4.0 * std::f64::consts::PI, ..m };
     let c2 = bob().command(&m2, true).unwrap();
     assert!((c2.r11 - tilt.cos()).abs() < 1e-12);
 }
@@ -249,174 +212,104 @@ fn direction_cosine_and_eta() {
 
 #[test]
 fn rule_5a_by_tilt() {
-    let c = bob()
-        .command(&state(40.0, -1.0, 2.0, tilt_for(0.85), 0.0), true)
-        .unwrap();
+    let c = bob().command(&state(40.0, -1.0, 2.0, tilt_for(0.85), 0.0), true).unwrap();
     assert_eq!(c.jet_rule, JetRule::Rule5a);
     assert_eq!(c.jets, JetAllocation::Attitude);
     // Tilted the other way too.
-    let c = bob()
-        .command(&state(40.0, -1.0, 2.0, -tilt_for(0.85), 0.0), true)
-        .unwrap();
+    let c = bob().command(&state(40.0, -1.0, 2.0, -tilt_for(0.85), 0.0), true).unwrap();
     assert_eq!(c.jet_rule, JetRule::Rule5a);
 }
 
 #[test]
 fn rule_5a_by_small_horizontal_velocity() {
     // Vertical, |v_t,R| = 0.05 < 0.1: attitude (before 5(d) could switch the jets off).
-    let c = bob()
-        .command(&state(40.0, -1.0, 0.05, 0.0, 0.0), true)
-        .unwrap();
+    let c = bob().command(&state(40.0, -1.0, 0.05, 0.0, 0.0), true).unwrap();
     assert_eq!(c.jet_rule, JetRule::Rule5a);
     assert_eq!(c.jets, JetAllocation::Attitude);
-    let c = bob()
-        .command(&state(40.0, -1.0, -0.05, 0.0, 0.0), true)
-        .unwrap();
+    let c = bob().command(&state(40.0, -1.0, -0.05, 0.0, 0.0), true).unwrap();
     assert_eq!(c.jet_rule, JetRule::Rule5a);
 }
 
 #[test]
 fn rule_5a_rate_gate() {
     let fast = 3.0_f64.to_radians();
-    let c = bob()
-        .command(&state(40.0, -1.0, 0.5, 0.0, fast), true)
-        .unwrap();
+    let c = bob().command(&state(40.0, -1.0, 0.5, 0.0, fast), true).unwrap();
     assert_eq!(c.jet_rule, JetRule::Rule5aRateGate);
     assert_eq!(c.jets, JetAllocation::Attitude);
-    let c = bob()
-        .command(&state(40.0, -1.0, 0.5, 0.0, -fast), true)
-        .unwrap();
+    let c = bob().command(&state(40.0, -1.0, 0.5, 0.0, -fast), true).unwrap();
     assert_eq!(c.jet_rule, JetRule::Rule5aRateGate);
     // Also gates the split of 5(c).
-    let c = bob()
-        .command(&state(40.0, -1.0, 0.5, tilt_for(0.95), fast), true)
-        .unwrap();
+    let c = bob().command(&state(40.0, -1.0, 0.5, tilt_for(0.95), fast), true).unwrap();
     assert_eq!(c.jet_rule, JetRule::Rule5aRateGate);
     // Below the gate, or with the gate disabled, 5(b) translates.
-    let c = bob()
-        .command(&state(40.0, -1.0, 0.5, 0.0, 1.9_f64.to_radians()), true)
-        .unwrap();
+    let c = bob().command(&state(40.0, -1.0, 0.5, 0.0, 1.9_f64.to_radians()), true).unwrap();
     assert_eq!(c.jet_rule, JetRule::Rule5b);
-    let b = BangOffBang {
-        params: BangOffBangParams {
-            rate_gate: None,
-            ..BangOffBangParams::paper()
-        },
-        ..bob()
-    };
+    let b =
+        BangOffBang { params: BangOffBangParams { rate_gate: None, ..BangOffBangParams::paper() }, ..bob() };
     let c = b.command(&state(40.0, -1.0, 0.5, 0.0, fast), true).unwrap();
     assert_eq!(c.jet_rule, JetRule::Rule5b);
     // The paper's 5(a) conditions come first.
-    let c = bob()
-        .command(&state(40.0, -1.0, 0.05, 0.0, fast), true)
-        .unwrap();
+    let c = bob().command(&state(40.0, -1.0, 0.05, 0.0, fast), true).unwrap();
     assert_eq!(c.jet_rule, JetRule::Rule5a);
 }
 
 #[test]
 fn rule_5b_translation_against_horizontal_velocity() {
-    let c = bob()
-        .command(&state(40.0, -1.0, 0.5, 0.0, 0.0), true)
-        .unwrap();
+    let c = bob().command(&state(40.0, -1.0, 0.5, 0.0, 0.0), true).unwrap();
     assert_eq!(c.jet_rule, JetRule::Rule5b);
     assert_eq!(c.jets, JetAllocation::Translation { direction: -1.0 });
-    let c = bob()
-        .command(&state(40.0, -1.0, -0.5, 0.01, 0.0), true)
-        .unwrap();
+    let c = bob().command(&state(40.0, -1.0, -0.5, 0.01, 0.0), true).unwrap();
     assert_eq!(c.jet_rule, JetRule::Rule5b);
     assert_eq!(c.jets, JetAllocation::Translation { direction: 1.0 });
     // The force direction * y_b opposes v_t,R: y_b . t_hat = cos(psi - xi) > 0.
     let m = state(40.0, -1.0, 0.5, 0.03, 0.0);
     let c = bob().command(&m, true).unwrap();
-    let JetAllocation::Translation { direction } = c.jets else {
-        panic!("{:?}", c.jets)
-    };
+    let JetAllocation::Translation { direction } = c.jets else { panic!("{:?}", c.jets) };
     let y_b = (-m.psi.sin(), m.psi.cos());
     let t_hat = (-m.xi.sin(), m.xi.cos());
     let force_t = direction * (y_b.0 * t_hat.0 + y_b.1 * t_hat.1);
-    assert!(
-        force_t < 0.0,
-        "force along t_hat {force_t} must oppose v_t,R = 0.5"
-    );
+    assert!(force_t < 0.0, "force along t_hat {force_t} must oppose v_t,R = 0.5");
 }
 
 #[test]
 fn rule_5c_split() {
     let r11 = 0.95;
-    let c = bob()
-        .command(&state(40.0, -1.0, 0.5, tilt_for(r11), 0.0), true)
-        .unwrap();
+    let c = bob().command(&state(40.0, -1.0, 0.5, tilt_for(r11), 0.0), true).unwrap();
     assert_eq!(c.jet_rule, JetRule::Rule5c);
-    let JetAllocation::Split {
-        attitude_fraction,
-        direction,
-    } = c.jets
-    else {
-        panic!("{:?}", c.jets)
-    };
+    let JetAllocation::Split { attitude_fraction, direction } = c.jets else { panic!("{:?}", c.jets) };
     assert!((attitude_fraction - (0.999 - 0.95) / (0.999 - 0.9)).abs() < 1e-12);
     assert!((attitude_fraction - 0.494_949_494_9).abs() < 1e-9);
     assert_eq!(direction, -1.0);
     // Near the vertical end: almost all translation; negative v_t,R flips the direction.
-    let c = bob()
-        .command(&state(40.0, -1.0, -0.5, -tilt_for(0.998), 0.0), true)
-        .unwrap();
-    let JetAllocation::Split {
-        attitude_fraction,
-        direction,
-    } = c.jets
-    else {
-        panic!("{:?}", c.jets)
-    };
+    let c = bob().command(&state(40.0, -1.0, -0.5, -tilt_for(0.998), 0.0), true).unwrap();
+    let JetAllocation::Split { attitude_fraction, direction } = c.jets else { panic!("{:?}", c.jets) };
     assert!((attitude_fraction - 1.0 / 99.0).abs() < 1e-9);
     assert_eq!(direction, 1.0);
     // At R11 = 0.9 exactly (up to rounding) the fraction is ~1.
-    let c = bob()
-        .command(&state(40.0, -1.0, 0.5, tilt_for(0.900_000_001), 0.0), true)
-        .unwrap();
-    let JetAllocation::Split {
-        attitude_fraction, ..
-    } = c.jets
-    else {
-        panic!("{:?}", c.jets)
-    };
+    let c = bob().command(&state(40.0, -1.0, 0.5, tilt_for(0.900_000_001), 0.0), true).unwrap();
+    let JetAllocation::Split { attitude_fraction, .. } = c.jets else { panic!("{:?}", c.jets) };
     assert!((attitude_fraction - 1.0).abs() < 1e-6);
 }
 
 /// Instance with omega_M = 0 so that v_t,R equals v_t exactly (threshold equalities).
 fn no_rotation() -> BangOffBang {
-    BangOffBang {
-        omega_moon: 0.0,
-        ..bob()
-    }
+    BangOffBang { omega_moon: 0.0, ..bob() }
 }
 
 #[test]
 fn rule_5d_jets_off() {
     // |v_t,R| = tol exactly, vertical: (a) needs |v_t,R| < tol, so 5(d) switches the jets off.
-    let m = DescentMeasurement {
-        r: R_M + 40.0,
-        xi: XI,
-        v_r: -1.0,
-        v_t: 0.1,
-        psi: XI,
-        psi_dot: 0.0,
-        mass: MASS,
-    };
+    let m =
+        DescentMeasurement { r: R_M + 40.0, xi: XI, v_r: -1.0, v_t: 0.1, psi: XI, psi_dot: 0.0, mass: MASS };
     let c = no_rotation().command(&m, true).unwrap();
     assert_eq!(c.jet_rule, JetRule::Rule5d);
     assert_eq!(c.jets, JetAllocation::Off);
     // With zero tolerance, an exact hover in horizontal velocity.
     let b = BangOffBang {
-        params: BangOffBangParams {
-            v_t_rel_tolerance: 0.0,
-            ..BangOffBangParams::paper()
-        },
+        params: BangOffBangParams { v_t_rel_tolerance: 0.0, ..BangOffBangParams::paper() },
         ..no_rotation()
     };
-    let c = b
-        .command(&DescentMeasurement { v_t: 0.0, ..m }, true)
-        .unwrap();
+    let c = b.command(&DescentMeasurement { v_t: 0.0, ..m }, true).unwrap();
     assert_eq!(c.jet_rule, JetRule::Rule5d);
 }
 
@@ -445,11 +338,7 @@ fn fallback_at_threshold_equality() {
 fn in_window_state() -> DescentMeasurement {
     // Search v_r at h = 5 m so that v_Ef = -0.5.
     let b = bob();
-    let at = |v_r: f64| {
-        b.command(&state(5.0, v_r, 0.0, 0.0, 0.0), true)
-            .unwrap()
-            .v_ef
-    };
+    let at = |v_r: f64| b.command(&state(5.0, v_r, 0.0, 0.0, 0.0), true).unwrap().v_ef;
     let (mut lo, mut hi) = (-20.0, -3.0);
     assert!(at(lo) < -0.5 && at(hi).is_infinite());
     for _ in 0..100 {
@@ -484,15 +373,8 @@ fn rule_6a_tilted_and_engine_would_not_brake() {
     assert!(!c.main_engine_on);
     // eta_M = 0 exactly counts as not braking (>= 0): v = 0 at xi, tilted.
     let b = no_rotation();
-    let m = DescentMeasurement {
-        r: R_M + 40.0,
-        xi: 0.0,
-        v_r: 0.0,
-        v_t: 0.0,
-        psi: 1.0,
-        psi_dot: 0.0,
-        mass: MASS,
-    };
+    let m =
+        DescentMeasurement { r: R_M + 40.0, xi: 0.0, v_r: 0.0, v_t: 0.0, psi: 1.0, psi_dot: 0.0, mass: MASS };
     let c = b.command(&m, true).unwrap();
     assert_eq!(c.eta_m, 0.0);
     assert_eq!(c.main_rule, MainEngineRule::Rule6a);
@@ -518,9 +400,7 @@ fn rule_6b_tilted_and_engine_brakes() {
 fn rule_6c_too_fast_and_aligned() {
     // R11 = 0.95 (>= 0.9) and v_Ef < -1: on regardless of the previous command.
     for was_on in [false, true] {
-        let c = bob()
-            .command(&state(10.0, -12.0, 0.5, tilt_for(0.95), 0.0), was_on)
-            .unwrap();
+        let c = bob().command(&state(10.0, -12.0, 0.5, tilt_for(0.95), 0.0), was_on).unwrap();
         assert!(c.v_ef < -1.0);
         assert_eq!(c.main_rule, MainEngineRule::Rule6c);
         assert!(c.main_engine_on);
@@ -530,9 +410,7 @@ fn rule_6c_too_fast_and_aligned() {
 #[test]
 fn rule_6d_would_stop_and_aligned() {
     for was_on in [false, true] {
-        let c = bob()
-            .command(&state(40.0, -1.0, 0.0, tilt_for(0.95), 0.0), was_on)
-            .unwrap();
+        let c = bob().command(&state(40.0, -1.0, 0.0, tilt_for(0.95), 0.0), was_on).unwrap();
         assert!(c.v_ef > 0.0);
         assert_eq!(c.main_rule, MainEngineRule::Rule6d);
         assert!(!c.main_engine_on);
@@ -564,59 +442,17 @@ fn bad_measurement_names_field() {
     let good = state(40.0, -1.0, 0.0, 0.0, 0.0);
     let b = bob();
     let err = |m: DescentMeasurement| b.command(&m, true).unwrap_err().name;
-    assert_eq!(
-        err(DescentMeasurement {
-            r: f64::NAN,
-            ..good
-        }),
-        "r"
-    );
+    assert_eq!(err(DescentMeasurement { r: f64::NAN, ..good }), "r");
     assert_eq!(err(DescentMeasurement { r: -1.0, ..good }), "r");
     assert_eq!(err(DescentMeasurement { r: 0.0, ..good }), "r");
-    assert_eq!(
-        err(DescentMeasurement {
-            xi: f64::INFINITY,
-            ..good
-        }),
-        "xi"
-    );
-    assert_eq!(
-        err(DescentMeasurement {
-            v_r: f64::NAN,
-            ..good
-        }),
-        "v_r"
-    );
-    assert_eq!(
-        err(DescentMeasurement {
-            v_t: f64::NEG_INFINITY,
-            ..good
-        }),
-        "v_t"
-    );
-    assert_eq!(
-        err(DescentMeasurement {
-            psi: f64::NAN,
-            ..good
-        }),
-        "psi"
-    );
-    assert_eq!(
-        err(DescentMeasurement {
-            psi_dot: f64::NAN,
-            ..good
-        }),
-        "psi_dot"
-    );
+    assert_eq!(err(DescentMeasurement { xi: f64::INFINITY, ..good }), "xi");
+    assert_eq!(err(DescentMeasurement { v_r: f64::NAN, ..good }), "v_r");
+    assert_eq!(err(DescentMeasurement { v_t: f64::NEG_INFINITY, ..good }), "v_t");
+    assert_eq!(err(DescentMeasurement { psi: f64::NAN, ..good }), "psi");
+    assert_eq!(err(DescentMeasurement { psi_dot: f64::NAN, ..good }), "psi_dot");
     assert_eq!(err(DescentMeasurement { mass: 0.0, ..good }), "mass");
     assert_eq!(err(DescentMeasurement { mass: -3.0, ..good }), "mass");
-    assert_eq!(
-        err(DescentMeasurement {
-            mass: f64::NAN,
-            ..good
-        }),
-        "mass"
-    );
+    assert_eq!(err(DescentMeasurement { mass: f64::NAN, ..good }), "mass");
 }
 
 #[test]
@@ -629,121 +465,28 @@ fn bad_parameters_name_field() {
     let perr = |q: BangOffBangParams| q.validate().unwrap_err().name;
     assert_eq!(perr(BangOffBangParams { dt: 0.0, ..p }), "dt");
     assert_eq!(perr(BangOffBangParams { dt: f64::NAN, ..p }), "dt");
-    assert_eq!(
-        perr(BangOffBangParams {
-            v_r_threshold: 0.0,
-            ..p
-        }),
-        "v_r_threshold"
-    );
-    assert_eq!(
-        perr(BangOffBangParams {
-            v_r_threshold: f64::NAN,
-            ..p
-        }),
-        "v_r_threshold"
-    );
-    assert_eq!(
-        perr(BangOffBangParams {
-            r11_vertical: 1.01,
-            ..p
-        }),
-        "r11_vertical"
-    );
-    assert_eq!(
-        perr(BangOffBangParams {
-            r11_attitude: 0.999,
-            ..p
-        }),
-        "r11_attitude"
-    );
-    assert_eq!(
-        perr(BangOffBangParams {
-            r11_attitude: f64::NAN,
-            ..p
-        }),
-        "r11_attitude"
-    );
-    assert_eq!(
-        perr(BangOffBangParams {
-            v_t_rel_tolerance: -0.1,
-            ..p
-        }),
-        "v_t_rel_tolerance"
-    );
-    assert_eq!(
-        perr(BangOffBangParams {
-            rate_gate: Some(f64::NAN),
-            ..p
-        }),
-        "rate_gate"
-    );
-    assert_eq!(
-        perr(BangOffBangParams {
-            rate_gate: Some(-1.0),
-            ..p
-        }),
-        "rate_gate"
-    );
-    assert!(
-        BangOffBangParams {
-            rate_gate: None,
-            ..p
-        }
-        .validate()
-        .is_ok()
-    );
+    assert_eq!(perr(BangOffBangParams { v_r_threshold: 0.0, ..p }), "v_r_threshold");
+    assert_eq!(perr(BangOffBangParams { v_r_threshold: f64::NAN, ..p }), "v_r_threshold");
+    assert_eq!(perr(BangOffBangParams { r11_vertical: 1.01, ..p }), "r11_vertical");
+    assert_eq!(perr(BangOffBangParams { r11_attitude: 0.999, ..p }), "r11_attitude");
+    assert_eq!(perr(BangOffBangParams { r11_attitude: f64::NAN, ..p }), "r11_attitude");
+    assert_eq!(perr(BangOffBangParams { v_t_rel_tolerance: -0.1, ..p }), "v_t_rel_tolerance");
+    assert_eq!(perr(BangOffBangParams { rate_gate: Some(f64::NAN), ..p }), "rate_gate");
+    assert_eq!(perr(BangOffBangParams { rate_gate: Some(-1.0), ..p }), "rate_gate");
+    assert!(BangOffBangParams { rate_gate: None, ..p }.validate().is_ok());
 
     let ok = BangOffBang::new(p, T, MU, R_M, H_TD, OMEGA).unwrap();
     assert_eq!(ok, bob());
-    assert_eq!(
-        BangOffBang::new(p, 0.0, MU, R_M, H_TD, OMEGA)
-            .unwrap_err()
-            .name,
-        "thrust"
-    );
-    assert_eq!(
-        BangOffBang::new(p, T, -MU, R_M, H_TD, OMEGA)
-            .unwrap_err()
-            .name,
-        "mu"
-    );
-    assert_eq!(
-        BangOffBang::new(p, T, MU, 0.0, H_TD, OMEGA)
-            .unwrap_err()
-            .name,
-        "surface_radius"
-    );
-    assert_eq!(
-        BangOffBang::new(p, T, MU, R_M, -1.0, OMEGA)
-            .unwrap_err()
-            .name,
-        "touchdown_altitude"
-    );
-    assert_eq!(
-        BangOffBang::new(p, T, MU, R_M, H_TD, f64::NAN)
-            .unwrap_err()
-            .name,
-        "omega_moon"
-    );
+    assert_eq!(BangOffBang::new(p, 0.0, MU, R_M, H_TD, OMEGA).unwrap_err().name, "thrust");
+    assert_eq!(BangOffBang::new(p, T, -MU, R_M, H_TD, OMEGA).unwrap_err().name, "mu");
+    assert_eq!(BangOffBang::new(p, T, MU, 0.0, H_TD, OMEGA).unwrap_err().name, "surface_radius");
+    assert_eq!(BangOffBang::new(p, T, MU, R_M, -1.0, OMEGA).unwrap_err().name, "touchdown_altitude");
+    assert_eq!(BangOffBang::new(p, T, MU, R_M, H_TD, f64::NAN).unwrap_err().name, "omega_moon");
     let bad_dt = BangOffBangParams { dt: -0.2, ..p };
-    assert_eq!(
-        BangOffBang::new(bad_dt, T, MU, R_M, H_TD, OMEGA)
-            .unwrap_err()
-            .name,
-        "dt"
-    );
+    assert_eq!(BangOffBang::new(bad_dt, T, MU, R_M, H_TD, OMEGA).unwrap_err().name, "dt");
     // command() checks the parameters of a hand-built instance too.
-    let b = BangOffBang {
-        thrust: f64::NAN,
-        ..bob()
-    };
-    assert_eq!(
-        b.command(&state(40.0, -1.0, 0.0, 0.0, 0.0), true)
-            .unwrap_err()
-            .name,
-        "thrust"
-    );
+    let b = BangOffBang { thrust: f64::NAN, ..bob() };
+    assert_eq!(b.command(&state(40.0, -1.0, 0.0, 0.0, 0.0), true).unwrap_err().name, "thrust");
 }
 
 #[test]
@@ -757,13 +500,7 @@ fn paper_constants() {
     assert!((b.params.rate_gate.unwrap() - 2.0_f64.to_radians()).abs() < 1e-15);
     assert!(b.params.surface_relative_eta);
     assert_eq!(
-        (
-            b.thrust,
-            b.mu,
-            b.surface_radius,
-            b.touchdown_altitude,
-            b.omega_moon
-        ),
+        (b.thrust, b.mu, b.surface_radius, b.touchdown_altitude, b.omega_moon),
         (T, MU, R_M, H_TD, OMEGA)
     );
 }
@@ -779,10 +516,8 @@ fn pad_lever_raises_the_lower_threshold_by_the_pad_speed() {
     let paper = bob().command(&m, false).unwrap();
     assert!((paper.v_ef + 0.991_64).abs() < 1e-5, "{}", paper.v_ef);
     assert_eq!((paper.main_engine_on, paper.main_rule), (false, MainEngineRule::Rule6a));
-    let pads = BangOffBang {
-        params: BangOffBangParams { pad_lever: 1.0, ..BangOffBangParams::paper() },
-        ..bob()
-    };
+    let pads =
+        BangOffBang { params: BangOffBangParams { pad_lever: 1.0, ..BangOffBangParams::paper() }, ..bob() };
     // Threshold -1 + 0.02 = -0.98 > v_Ef: the engine goes on (6c).
     let c = pads.command(&m, false).unwrap();
     assert_eq!((c.main_engine_on, c.main_rule), (true, MainEngineRule::Rule6c));
@@ -790,9 +525,7 @@ fn pad_lever_raises_the_lower_threshold_by_the_pad_speed() {
     let still = state(H_TD + 0.001, -0.99, 0.0, 0.0, 0.0);
     assert_eq!(pads.command(&still, false).unwrap().main_rule, MainEngineRule::Rule6a);
     // Negative levers are rejected by name.
-    let bad = BangOffBang {
-        params: BangOffBangParams { pad_lever: -1.0, ..BangOffBangParams::paper() },
-        ..bob()
-    };
+    let bad =
+        BangOffBang { params: BangOffBangParams { pad_lever: -1.0, ..BangOffBangParams::paper() }, ..bob() };
     assert_eq!(bad.command(&m, false).unwrap_err().name, "pad_lever");
 }

@@ -34,23 +34,8 @@ fn at_or_above_max_torque_full_cycle() {
     let p = pwm();
     let m_max = p.max_torque(F_SJ);
     for m in [m_max, 400.0001, 1e6, f64::MAX] {
-        assert_eq!(
-            p.modulate(m, F_SJ),
-            PwmPulse {
-                on_time: 0.1,
-                sign: 1
-            },
-            "M_c = {m}"
-        );
-        assert_eq!(
-            p.modulate(-m, F_SJ),
-            PwmPulse {
-                on_time: 0.1,
-                sign: -1
-            },
-            "M_c = {}",
-            -m
-        );
+        assert_eq!(p.modulate(m, F_SJ), PwmPulse { on_time: 0.1, sign: 1 }, "M_c = {m}");
+        assert_eq!(p.modulate(-m, F_SJ), PwmPulse { on_time: 0.1, sign: -1 }, "M_c = {}", -m);
     }
 }
 
@@ -62,11 +47,7 @@ fn linear_between_limits() {
     for m in [40.0001, 50.0, 100.0, 200.0, 333.3, 399.999] {
         let pulse = p.modulate(m, F_SJ);
         assert_eq!(pulse.sign, 1);
-        assert!(
-            (pulse.on_time - slope * m).abs() < 1e-15,
-            "M_c = {m}: {}",
-            pulse.on_time
-        );
+        assert!((pulse.on_time - slope * m).abs() < 1e-15, "M_c = {m}: {}", pulse.on_time);
         assert!(pulse.on_time > p.min_on_time && pulse.on_time < p.duty_cycle);
     }
     assert!((p.modulate(200.0, F_SJ).on_time - 0.05).abs() < 1e-15);
@@ -98,10 +79,7 @@ fn constructor_validation_names_field() {
     assert!(Pwm::new(0.1, 0.0, 2.0).is_ok());
     assert_eq!(Pwm::new(0.0, 0.0, 2.0).unwrap_err().name, "duty_cycle");
     assert_eq!(Pwm::new(-0.1, 0.0, 2.0).unwrap_err().name, "duty_cycle");
-    assert_eq!(
-        Pwm::new(f64::NAN, 0.01, 2.0).unwrap_err().name,
-        "duty_cycle"
-    );
+    assert_eq!(Pwm::new(f64::NAN, 0.01, 2.0).unwrap_err().name, "duty_cycle");
     assert_eq!(Pwm::new(0.1, -0.01, 2.0).unwrap_err().name, "min_on_time");
     assert_eq!(Pwm::new(0.1, 0.1, 2.0).unwrap_err().name, "min_on_time");
     assert_eq!(Pwm::new(0.1, 0.2, 2.0).unwrap_err().name, "min_on_time");
@@ -112,25 +90,12 @@ fn constructor_validation_names_field() {
 #[test]
 fn bad_modulate_input_gives_no_pulse() {
     let p = pwm();
-    for (m, f) in [
-        (f64::NAN, F_SJ),
-        (f64::INFINITY, F_SJ),
-        (100.0, 0.0),
-        (100.0, -5.0),
-        (100.0, f64::NAN),
-    ] {
+    for (m, f) in [(f64::NAN, F_SJ), (f64::INFINITY, F_SJ), (100.0, 0.0), (100.0, -5.0), (100.0, f64::NAN)] {
         assert_eq!(p.modulate(m, f), PwmPulse::NONE, "({m}, {f})");
     }
     assert_eq!(p.try_modulate(f64::NAN, F_SJ).unwrap_err().name, "torque");
     assert_eq!(p.try_modulate(1.0, 0.0).unwrap_err().name, "jet_thrust");
-    let bad = Pwm {
-        duty_cycle: 0.1,
-        min_on_time: 0.5,
-        arm: 2.0,
-    };
+    let bad = Pwm { duty_cycle: 0.1, min_on_time: 0.5, arm: 2.0 };
     assert_eq!(bad.modulate(1000.0, F_SJ), PwmPulse::NONE);
-    assert_eq!(
-        bad.try_modulate(1000.0, F_SJ).unwrap_err().name,
-        "min_on_time"
-    );
+    assert_eq!(bad.try_modulate(1000.0, F_SJ).unwrap_err().name, "min_on_time");
 }

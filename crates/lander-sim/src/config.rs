@@ -386,7 +386,7 @@ impl Config {
         let v = &self.vehicle;
         c.positive("vehicle.mass", v.mass);
         c.non_negative("vehicle.dry_mass", v.dry_mass);
-        c.require(!(v.dry_mass >= v.mass), || {
+        c.require(v.dry_mass < v.mass || v.dry_mass.is_nan() || v.mass.is_nan(), || {
             format!("vehicle.dry_mass = {}: must be < vehicle.mass = {}", v.dry_mass, v.mass)
         });
         c.positive("vehicle.inertia_zz", v.inertia_zz);
@@ -413,7 +413,7 @@ impl Config {
         let o = &self.orbit;
         c.positive("orbit.periselenium_altitude", o.periselenium_altitude);
         c.finite("orbit.aposelenium_altitude", o.aposelenium_altitude);
-        c.require(!(o.aposelenium_altitude < o.periselenium_altitude), || {
+        c.require(o.aposelenium_altitude >= o.periselenium_altitude || !o.aposelenium_altitude.is_finite(), || {
             format!(
                 "orbit.aposelenium_altitude = {}: must be >= orbit.periselenium_altitude = {}",
                 o.aposelenium_altitude, o.periselenium_altitude
@@ -424,13 +424,13 @@ impl Config {
 
         let a = &self.phase_a;
         c.positive("phase_a.hover_altitude", a.hover_altitude);
-        c.require(!(a.hover_altitude <= v.cm_height), || {
+        c.require(a.hover_altitude > v.cm_height || a.hover_altitude.is_nan() || v.cm_height.is_nan(), || {
             format!(
                 "phase_a.hover_altitude = {}: must be > vehicle.cm_height = {}",
                 a.hover_altitude, v.cm_height
             )
         });
-        c.require(!(a.hover_altitude >= o.periselenium_altitude), || {
+        c.require(a.hover_altitude < o.periselenium_altitude || a.hover_altitude.is_nan() || o.periselenium_altitude.is_nan(), || {
             format!(
                 "phase_a.hover_altitude = {}: must be < orbit.periselenium_altitude = {}",
                 a.hover_altitude, o.periselenium_altitude
@@ -462,12 +462,12 @@ impl Config {
         let b = &self.phase_b;
         c.positive("phase_b.dt", b.dt);
         c.finite("phase_b.v_r_threshold", b.v_r_threshold);
-        c.require(!(b.v_r_threshold >= 0.0), || {
+        c.require(b.v_r_threshold < 0.0 || b.v_r_threshold.is_nan(), || {
             format!("phase_b.v_r_threshold = {}: must be < 0", b.v_r_threshold)
         });
         c.range("phase_b.r11_attitude", b.r11_attitude, -1.0, 1.0);
         c.range("phase_b.r11_vertical", b.r11_vertical, -1.0, 1.0);
-        c.require(!(b.r11_attitude >= b.r11_vertical), || {
+        c.require(b.r11_attitude < b.r11_vertical || b.r11_attitude.is_nan() || b.r11_vertical.is_nan(), || {
             format!(
                 "phase_b.r11_attitude = {}: must be < phase_b.r11_vertical = {}",
                 b.r11_attitude, b.r11_vertical
@@ -488,7 +488,7 @@ impl Config {
         let p = &self.pwm;
         c.positive("pwm.duty_cycle", p.duty_cycle);
         c.non_negative("pwm.min_on_time", p.min_on_time);
-        c.require(!(p.min_on_time >= p.duty_cycle), || {
+        c.require(p.min_on_time < p.duty_cycle || p.min_on_time.is_nan() || p.duty_cycle.is_nan(), || {
             format!("pwm.min_on_time = {}: must be < pwm.duty_cycle = {}", p.min_on_time, p.duty_cycle)
         });
         if p.duty_cycle > 0.0 && p.duty_cycle.is_finite() {
@@ -512,7 +512,7 @@ impl Config {
         let e = &self.envelope;
         c.finite("envelope.v_r_min", e.v_r_min);
         c.finite("envelope.v_r_max", e.v_r_max);
-        c.require(!(e.v_r_min > e.v_r_max), || {
+        c.require(e.v_r_min <= e.v_r_max || e.v_r_min.is_nan() || e.v_r_max.is_nan(), || {
             format!("envelope.v_r_min = {}: must be <= envelope.v_r_max = {}", e.v_r_min, e.v_r_max)
         });
         c.non_negative("envelope.v_t_rel_max", e.v_t_rel_max);
@@ -566,6 +566,8 @@ mod tests {
         assert!(err.contains("vehicel"), "{err}");
     }
 
+    type Edit = Box<dyn FnOnce(&mut Config)>;
+
     fn invalid(edit: impl FnOnce(&mut Config)) -> String {
         let mut cfg = Config::paper();
         edit(&mut cfg);
@@ -574,7 +576,7 @@ mod tests {
 
     #[test]
     fn non_physical_values_name_the_field_and_the_bound() {
-        let cases: Vec<(Box<dyn FnOnce(&mut Config)>, &str, &str)> = vec![
+        let cases: Vec<(Edit, &str, &str)> = vec![
             (Box::new(|c| c.vehicle.mass = 0.0), "vehicle.mass", "> 0"),
             (Box::new(|c| c.vehicle.mass = -5.0), "vehicle.mass", "> 0"),
             (Box::new(|c| c.vehicle.thrust = f64::NAN), "vehicle.thrust", "finite"),

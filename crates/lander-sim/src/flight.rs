@@ -142,10 +142,10 @@ impl FlightSoftware {
     /// this sample, solved from the previous solution shifted by the elapsed time (or from the
     /// paper's guess at the first sample). With less than dt_a to go the current solution is kept.
     pub fn phase_a_sample(&mut self, t: f64, m: &Measurement) -> Result<PhaseASample, GuidanceError> {
-        if let Some(active) = self.active {
-            if active.end_time() - t < self.dt_a {
-                return Ok(PhaseASample::Kept(active));
-            }
+        if let Some(active) = self.active
+            && active.end_time() - t < self.dt_a
+        {
+            return Ok(PhaseASample::Kept(active));
         }
         let a = mean_thrust_acceleration(self.thrust, m.mass, self.c_main, self.dt_a)?;
         let g = self.mu / (m.r * m.r);

@@ -508,7 +508,7 @@ fn descend(sim: &mut Sim<'_>, counters: &mut (u32, u32), phase_change: &mut Opti
         let t_c = phase_start + j as f64 * dc;
         sim.t = t_c;
         let m = sim.measurement();
-        if !phase_b && j % n_a == 0 {
+        if !phase_b && j.is_multiple_of(n_a) {
             match sim.fsw.phase_a_sample(t_c, &m) {
                 Ok(PhaseASample::Solved(a)) => {
                     counters.0 += 1;
@@ -518,7 +518,7 @@ fn descend(sim: &mut Sim<'_>, counters: &mut (u32, u32), phase_change: &mut Opti
                 Err(e) => return Stop::Failed(FailureReason::Guidance { t: t_c, message: e.to_string() }),
             }
         }
-        if phase_b && j % n_b == 0 {
+        if phase_b && j.is_multiple_of(n_b) {
             match sim.fsw.phase_b_sample(&m) {
                 Ok(cmd) => {
                     if cmd.main_engine_on != main_on {

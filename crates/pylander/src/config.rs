@@ -265,23 +265,6 @@ macro_rules! sections {
         /// Names of the configuration sections, in order.
         pub const SECTIONS: &[&str] = &[$(stringify!($section)),*];
 
-        fn set_named(cfg: &mut lander_sim::Config, section: &str, field: &str, value: &Bound<'_, PyAny>) -> PyLResult<()> {
-            match section {
-                $(stringify!($section) => match field {
-                    $(stringify!($field) => {
-                        cfg.$section.$field = extract_field(value, concat!(stringify!($section), ".", stringify!($field)))?;
-                        Ok(())
-                    })*
-                    _ => Err(Error::argument(
-                        format!("{section}.{field}"),
-                        format!("unknown configuration key; section `{section}` has {}",
-                            [$(stringify!($field)),*].join(", ")),
-                    )),
-                },)*
-                _ => Err(Error::argument(section, "unknown configuration section")),
-            }
-        }
-
         $(
             #[doc = $sdoc]
             ///
@@ -368,6 +351,8 @@ sections! {
         v_t_rel_tolerance / set_v_t_rel_tolerance: f64 = "|v_t,R| tolerance, m/s.",
         rate_gate_deg_s / set_rate_gate_deg_s: f64 = "Rate gate of step 5(a), deg/s; negative switches it off.",
         surface_relative_eta / set_surface_relative_eta: bool = "eta_M with the surface-relative velocity (True) or the inertial one.",
+        pad_lever / set_pad_lever: f64 = "Pad margin of step 6, m: the lower threshold becomes v_r,th + pad_lever |psi'| (0: the paper's rule).",
+        v_r_guard / set_v_r_guard: f64 = "Guard band of step 6, m/s, raising the lower threshold (0: the paper's rule).",
     }
     control: ControlSection = "ControlSection", "Adaptive attitude control (SPEC 4)." {
         damping / set_damping: f64 = "Damping ratio zeta of the error dynamics.",
@@ -375,6 +360,7 @@ sections! {
         gamma / set_gamma: f64 = "Adaptation gain gamma.",
         inertia_estimate_factor / set_inertia_estimate_factor: f64 = "Initial J_z estimate as a fraction of I_zz,0.",
         inertia_rate_estimate / set_inertia_rate_estimate: f64 = "Initial J_z' estimate, kg m^2/s.",
+        freeze_adaptation_when_saturated / set_freeze_adaptation_when_saturated: bool = "Anti-windup: skip the adaptation in cycles whose torque command saturates the jets (False: the paper's law).",
     }
     pwm: PwmSection = "PwmSection", "Pulse-width modulation (SPEC 5)." {
         duty_cycle / set_duty_cycle: f64 = "Duty cycle DC (also the control period), s.",
@@ -398,6 +384,58 @@ sections! {
         time_limit / set_time_limit: f64 = "A run that has not touched down by then fails, s.",
         touchdown_tolerance / set_touchdown_tolerance: f64 = "Touchdown root-finding tolerance on the altitude, m.",
     }
+}
+
+fn toml_kind(v: &toml::Value) -> &'static str {
+    match v {
+        toml::Value::Float(_) => "float",
+        toml::Value::Integer(_) => "int",
+        toml::Value::Boolean(_) => "bool",
+        toml::Value::String(_) => "str",
+        _ => "table",
+    }
+}
+
+/// Sets `section.field` of `cfg` from a Python value, generically through serde (so every field
+/// lander_sim::Config has is reachable): unknown keys are a `ValueError`, a value of the wrong
+/// type a `TypeError`, both naming the field. Not validated here.
+fn set_named(cfg: &mut lander_sim::Config, section: &str, field: &str, value: &Bound<'_, PyAny>) -> PyLResult<()> {
+    let name = format!("{section}.{field}");
+    let mut root = toml::Value::try_from(&*cfg).expect("a Config always serialises to TOML");
+    let table = root
+        .get_mut(section)
+        .and_then(toml::Value::as_table_mut)
+        .ok_or_else(|| Error::argument(section, "unknown configuration section"))?;
+    let Some(current) = table.get(field) else {
+        let known: Vec<&str> = table.keys().map(String::as_str).collect();
+        return Err(Error::argument(
+            name,
+            format!("unknown configuration key; section `{section}` has {}", known.join(", ")),
+        ));
+    };
+    let type_error = || {
+        Error::Type(format!(
+            "`{name}` must be a {}, not {}",
+            toml_kind(current),
+            value.get_type().name().map(|n| n.to_string()).unwrap_or_default()
+        ))
+    };
+    let new = match current {
+        toml::Value::Boolean(_) => toml::Value::Boolean(extract_field::<bool>(value, &name)?),
+        toml::Value::Float(_) => toml::Value::Float(extract_field::<f64>(value, &name)?),
+        toml::Value::Integer(_) => {
+            if value.is_instance_of::<pyo3::types::PyBool>() || !value.is_instance_of::<pyo3::types::PyInt>() {
+                return Err(type_error());
+            }
+            let i: i64 = value.extract().map_err(|_| Error::argument(&name, format!("{value} is out of range")))?;
+            toml::Value::Integer(i)
+        }
+        toml::Value::String(_) => toml::Value::String(value.extract().map_err(|_| type_error())?),
+        _ => return Err(type_error()),
+    };
+    table.insert(field.to_string(), new);
+    *cfg = root.try_into().map_err(|e: toml::de::Error| Error::argument(&name, e.message().to_string()))?;
+    Ok(())
 }
 
 /// Registers the classes of this file.

@@ -6,15 +6,19 @@
 //!   (|v_x0| + |v_y0 - v_y,f|) and S_x a length (|x0 - x_f| plus 100 m), so that the three
 //!   equations weigh alike whatever the altitude and speed.
 //! - Direction: the Newton step from the analytic Jacobian, solved by Gaussian elimination with
-//!   partial pivoting (hand-rolled 3x3: a third of the cost of a generic LU at this size) after
-//!   equilibrating rows (D) and columns (the columns differ by ~1e8: t_go^3 vs 1).
+//!   partial pivoting (unrolled 3x3, rows kept in registers) after equilibrating rows (D) and
+//!   columns (the columns differ by ~1e8: t_go^3 vs 1).
 //! - Line search: backtracking (halving) with the Armijo test m(u + alpha d) <= (1 - 2e-4 alpha) m(u);
 //!   alpha is first limited so that t_go shrinks at most 4x in one step (t_go stays > 0).
 //! - Fallback: when the line search stalls (alpha < 2^-10), a Levenberg-Marquardt step
 //!   (J~^T J~ + lambda I) y = -J~^T F~ in the equilibrated variables, lambda raised 10x until
 //!   the merit decreases.
-//! - Restarts: the warm start, then the paper's guess (Eq. 19), then a few fallback guesses
-//!   built from the same formula with other end-of-burn angles and a longer t_go.
+//! - Restarts: the warm start, then the paper's guess (Eq. 19), then a "bang-bang" guess built
+//!   from the vertical minimum-time manoeuvre (for t_go 1x and 1.6x its estimate), which
+//!   rescues the starts where Eq. 19 (which looks at v_y only) is far off: low v_y0 with a
+//!   climbing or fast-descending start.
+//! - Converged: each residual within `max(tolerance, 4 ulps of its largest term)`; a point
+//!   where no step reduces the merit any more is accepted within 64 ulps (rounding floor).
 
 use super::{FlatGuess, FlatGuidance, FlatProblem, FlatSolution};
 use crate::error::GuidanceError;
