@@ -20,18 +20,19 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def _montecarlo_binary() -> Path:
-    """target/release/montecarlo (or $PYLANDER_MONTECARLO), built if missing."""
+    """target/release/montecarlo (or $PYLANDER_MONTECARLO), built by cargo when cargo is there."""
     env = os.environ.get("PYLANDER_MONTECARLO")
     if env:
         return Path(env)
     target = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
     exe = target / "release" / ("montecarlo.exe" if sys.platform == "win32" else "montecarlo")
-    if not exe.exists():
-        if shutil.which("cargo") is None:
-            pytest.skip("target/release/montecarlo is missing and cargo is not available to build it")
+    if shutil.which("cargo") is not None:
+        # Always (re)build: a stale binary would compare an old simulator with the new extension.
         subprocess.run(
             ["cargo", "build", "--release", "--bin", "montecarlo"], cwd=ROOT, check=True, timeout=1800
         )
+    elif not exe.exists():
+        pytest.skip("target/release/montecarlo is missing and cargo is not available to build it")
     return exe
 
 

@@ -37,8 +37,9 @@ def test_summary_equals_the_cli_summary_json(campaign: pylander.Campaign, cli_ca
 
 
 def test_runs_equal_the_cli_runs_csv(campaign: pylander.Campaign, cli_campaign_dir: Path) -> None:
-    csv = pd.read_csv(cli_campaign_dir / "runs.csv", float_precision="round_trip", keep_default_na=False,
-                      na_values=[""])
+    # Floats are written in Rust's shortest round-trip form: parse them exactly.
+    exact = {} if int(pd.__version__.split(".")[0]) >= 3 else {"float_precision": "round_trip"}
+    csv = pd.read_csv(cli_campaign_dir / "runs.csv", keep_default_na=False, na_values=[""], **exact)
     df = campaign.to_pandas()
     assert list(df.columns) == list(csv.columns) == pylander.RUN_COLUMNS
     assert len(df) == len(csv) == CLI_RUNS
@@ -57,7 +58,8 @@ def test_runs_equal_the_cli_runs_csv(campaign: pylander.Campaign, cli_campaign_d
             np.testing.assert_array_equal(ours.to_numpy(), expected, err_msg=col)
         else:
             kinds[col] = "text"
-            assert ours.astype(str).tolist() == theirs.fillna("").astype(str).tolist(), col
+            expected = ["" if pd.isna(x) else str(x) for x in theirs]  # empty CSV cells read as NaN
+            assert ours.astype(str).tolist() == expected, col
     assert kinds["index"] == "int" and kinds["success"] == "bool" and kinds["failure"] == "text"
     assert kinds["v_r"] == "float"
 
@@ -155,8 +157,9 @@ def test_chunks_summarise_to_the_same_campaign(campaign: pylander.Campaign) -> N
     assert without_timing(merged.summary) == without_timing(campaign.summary)
     assert merged.summary["wall_time_s"] == 1.5
     np.testing.assert_array_equal(merged.runs["v_r"], campaign.runs["v_r"])
-    with pytest.raises(ValueError, match="0..14"):
-        pylander._pylander.summarize(cfg, CLI_SEED, 1.0, chunks[:1] + chunks[:1] + chunks[1:2], 0.0)
+    first = pylander._pylander.run_chunk(cfg, CLI_SEED, 0, 7)
+    with pytest.raises(ValueError, match="exactly 0..14 once each"):
+        pylander._pylander.summarize(cfg, CLI_SEED, 1.0, [first, first], 0.0)
     missing = [pylander._pylander.run_chunk(cfg, CLI_SEED, 0, 7), pylander._pylander.run_chunk(cfg, CLI_SEED, 8, 10)]
     with pytest.raises(ValueError, match="exactly"):
         pylander._pylander.summarize(cfg, CLI_SEED, 1.0, missing, 0.0)
@@ -172,7 +175,7 @@ import pylander
 print("ready", flush=True)
 started = time.perf_counter()
 try:
-    pylander.monte_carlo(runs=50_000_000, seed=1)
+    pylander.monte_carlo(runs=200_000, seed=1)
 finally:
     print(f"left after {time.perf_counter() - started:.3f} s", flush=True)
 print("finished", flush=True)

@@ -11,7 +11,10 @@ import pytest
 
 import pylander
 
-VECTORS = json.loads((Path(__file__).parent / "data" / "flat_guidance.json").read_text())["cases"]
+# The shared vectors from an independent solver; shared/ sits beside the repository (as in CI).
+VECTORS = json.loads(
+    (Path(__file__).resolve().parents[2] / "shared" / "vectors" / "flat_guidance.json").read_text()
+)["cases"]
 PROBLEM_KEYS = ("x0", "vx0", "vy0", "g", "a", "x_f", "vy_f")
 
 

@@ -3,10 +3,8 @@
 import os
 from typing import Any, Final, final, overload
 
-
 import numpy as np
 import numpy.typing as npt
-
 
 __all__ = [
     "Campaign",

@@ -413,29 +413,40 @@ impl Config {
         let o = &self.orbit;
         c.positive("orbit.periselenium_altitude", o.periselenium_altitude);
         c.finite("orbit.aposelenium_altitude", o.aposelenium_altitude);
-        c.require(o.aposelenium_altitude >= o.periselenium_altitude || !o.aposelenium_altitude.is_finite(), || {
-            format!(
-                "orbit.aposelenium_altitude = {}: must be >= orbit.periselenium_altitude = {}",
-                o.aposelenium_altitude, o.periselenium_altitude
-            )
-        });
+        c.require(
+            o.aposelenium_altitude >= o.periselenium_altitude || !o.aposelenium_altitude.is_finite(),
+            || {
+                format!(
+                    "orbit.aposelenium_altitude = {}: must be >= orbit.periselenium_altitude = {}",
+                    o.aposelenium_altitude, o.periselenium_altitude
+                )
+            },
+        );
         c.finite("orbit.psi0_deg", o.psi0_deg);
         c.finite("orbit.rate0_deg_s", o.rate0_deg_s);
 
         let a = &self.phase_a;
         c.positive("phase_a.hover_altitude", a.hover_altitude);
-        c.require(a.hover_altitude > v.cm_height || a.hover_altitude.is_nan() || v.cm_height.is_nan(), || {
-            format!(
-                "phase_a.hover_altitude = {}: must be > vehicle.cm_height = {}",
-                a.hover_altitude, v.cm_height
-            )
-        });
-        c.require(a.hover_altitude < o.periselenium_altitude || a.hover_altitude.is_nan() || o.periselenium_altitude.is_nan(), || {
-            format!(
-                "phase_a.hover_altitude = {}: must be < orbit.periselenium_altitude = {}",
-                a.hover_altitude, o.periselenium_altitude
-            )
-        });
+        c.require(
+            a.hover_altitude > v.cm_height || a.hover_altitude.is_nan() || v.cm_height.is_nan(),
+            || {
+                format!(
+                    "phase_a.hover_altitude = {}: must be > vehicle.cm_height = {}",
+                    a.hover_altitude, v.cm_height
+                )
+            },
+        );
+        c.require(
+            a.hover_altitude < o.periselenium_altitude
+                || a.hover_altitude.is_nan()
+                || o.periselenium_altitude.is_nan(),
+            || {
+                format!(
+                    "phase_a.hover_altitude = {}: must be < orbit.periselenium_altitude = {}",
+                    a.hover_altitude, o.periselenium_altitude
+                )
+            },
+        );
         c.positive("phase_a.dt", a.dt);
         c.range("phase_a.theta0_guess_deg", a.theta0_guess_deg, 90.0, 270.0);
         c.range("phase_a.thetaf_guess_deg", a.thetaf_guess_deg, 90.0, 270.0);
@@ -467,12 +478,15 @@ impl Config {
         });
         c.range("phase_b.r11_attitude", b.r11_attitude, -1.0, 1.0);
         c.range("phase_b.r11_vertical", b.r11_vertical, -1.0, 1.0);
-        c.require(b.r11_attitude < b.r11_vertical || b.r11_attitude.is_nan() || b.r11_vertical.is_nan(), || {
-            format!(
-                "phase_b.r11_attitude = {}: must be < phase_b.r11_vertical = {}",
-                b.r11_attitude, b.r11_vertical
-            )
-        });
+        c.require(
+            b.r11_attitude < b.r11_vertical || b.r11_attitude.is_nan() || b.r11_vertical.is_nan(),
+            || {
+                format!(
+                    "phase_b.r11_attitude = {}: must be < phase_b.r11_vertical = {}",
+                    b.r11_attitude, b.r11_vertical
+                )
+            },
+        );
         c.non_negative("phase_b.v_t_rel_tolerance", b.v_t_rel_tolerance);
         c.finite("phase_b.rate_gate_deg_s", b.rate_gate_deg_s);
         c.non_negative("phase_b.pad_lever", b.pad_lever);
@@ -532,7 +546,7 @@ impl Config {
         let r_p = self.moon.radius + self.orbit.periselenium_altitude;
         let r_a = self.moon.radius + self.orbit.aposelenium_altitude;
         let sma = 0.5 * (r_p + r_a);
-        (self.moon.mu * (2.0 / r_p - 1.0 / sma)).sqrt()
+        libm::sqrt(self.moon.mu * (2.0 / r_p - 1.0 / sma))
     }
 }
 

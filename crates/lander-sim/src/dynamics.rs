@@ -147,7 +147,7 @@ impl Model {
     /// Thrust of one side jet at time t (pressurant blow-down), N.
     #[inline]
     pub fn jet_thrust(&self, t: f64) -> f64 {
-        self.jet_thrust0 * (-t / self.jet_tau).exp()
+        self.jet_thrust0 * libm::exp(-t / self.jet_tau)
     }
 
     /// Mass flow out of the vehicle, kg/s (positive): main engine plus every firing jet.
@@ -166,7 +166,7 @@ impl Model {
     pub fn derivative(&self, t: f64, s: &State, act: Actuators) -> State {
         let inv_r = 1.0 / s.r;
         let inv_r2 = inv_r * inv_r;
-        let (sin_d, cos_d) = (s.psi - s.xi).sin_cos();
+        let (sin_d, cos_d) = libm::sincos(s.psi - s.xi);
         // Body axes in the (r_hat, t_hat) frame: x_b = (cos d, sin d), y_b = (-sin d, cos d).
         let mut f_r = 0.0;
         let mut f_t = 0.0;

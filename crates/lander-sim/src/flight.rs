@@ -179,7 +179,7 @@ impl FlightSoftware {
     /// pulse with the jet thrust the flight software expects at t.
     pub fn control_cycle(&mut self, t: f64, m: &Measurement, phase_b: bool) -> ControlOutput {
         let command = self.attitude_command(t, m, phase_b);
-        let jet_thrust = self.jet_thrust0 * (-t / self.jet_tau).exp();
+        let jet_thrust = self.jet_thrust0 * libm::exp(-t / self.jet_tau);
         let limit = if self.anti_windup { self.pwm.max_torque(jet_thrust) } else { f64::INFINITY };
         let torque = self.attitude.step_with_limit(m.psi, m.psi_dot, &command, self.pwm.duty_cycle, limit);
         let pulse = self.pwm.modulate(torque, jet_thrust);

@@ -2,7 +2,10 @@
 //!
 //! Run i of a campaign with seed S draws its dispersions from ChaCha8 stream i of the generator
 //! seeded with S: every run has its own independent stream, so a run can be re-flown alone and a
-//! campaign gives the same numbers on any number of threads, in any chunking, on any machine.
+//! campaign gives the same numbers on any number of threads and in any chunking. The simulator's
+//! transcendental functions come from the pure-Rust `libm` (not the platform's C library), so the
+//! numbers do not depend on the machine's libc either; rand_distr's normal sampler is the one
+//! place left that calls the platform's `exp`/`ln` (in the rare tail draws of its ziggurat).
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Instant;
@@ -37,8 +40,8 @@ pub fn dispersed_initial(cfg: &Config, seed: u64, index: u64, scale: f64) -> Ini
     InitialState {
         r: nominal.r + dr,
         xi: nominal.xi,
-        v_r: nominal.v_r + dv * direction.cos(),
-        v_t: nominal.v_t + dv * direction.sin(),
+        v_r: nominal.v_r + dv * libm::cos(direction),
+        v_t: nominal.v_t + dv * libm::sin(direction),
         psi: nominal.psi + dpsi,
         rate: nominal.rate + drate,
     }

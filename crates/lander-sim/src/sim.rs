@@ -244,7 +244,7 @@ impl Sim<'_> {
         }
         if act.jets != Jets::Off {
             let tau = self.model.jet_tau;
-            let impulse = self.model.jet_thrust0 * tau * ((-t0 / tau).exp() - (-(t0 + h) / tau).exp());
+            let impulse = self.model.jet_thrust0 * tau * (libm::exp(-t0 / tau) - libm::exp(-(t0 + h) / tau));
             self.jet_propellant += 2.0 * impulse / self.model.c_jet;
         }
     }
@@ -341,7 +341,7 @@ impl Sim<'_> {
         let omega_m = self.cfg.moon.rotation_rate;
         let h_cm = self.cfg.vehicle.cm_height;
         let d = self.cfg.vehicle.pad_offset;
-        let (sin_d, cos_d) = (s.psi - s.xi).sin_cos();
+        let (sin_d, cos_d) = libm::sincos(s.psi - s.xi);
         let v_t_rel = s.v_t - omega_m * s.r;
         let rel_rate = s.psi_dot - omega_m;
         // Pad at -h_cm x_b + y y_b; its velocity relative to the rotating surface, in (r_hat, t_hat).

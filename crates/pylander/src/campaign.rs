@@ -7,9 +7,9 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Duration;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use pyo3::IntoPyObjectExt;
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
-use pyo3::IntoPyObjectExt;
 
 use lander_sim::table::{RUN_COLUMNS, write_csv};
 use lander_sim::{CampaignError, CampaignOptions, RunRecord, Summary};
@@ -115,9 +115,9 @@ impl Campaign {
 
 impl Campaign {
     fn get(&self, index: usize) -> PyLResult<&RunRecord> {
-        self.records
-            .get(index)
-            .ok_or_else(|| Error::argument("index", format!("{index} out of range for {} runs", self.records.len())))
+        self.records.get(index).ok_or_else(|| {
+            Error::argument("index", format!("{index} out of range for {} runs", self.records.len()))
+        })
     }
 }
 
@@ -152,7 +152,8 @@ pub fn monte_carlo(
     let cfg = Config::resolve(config)?;
     let runs = runs.filter(|r| !r.is_none()).map(|r| arg_u64(r, "runs")).transpose()?.unwrap_or(100);
     let seed = seed.filter(|r| !r.is_none()).map(|s| arg_u64(s, "seed")).transpose()?.unwrap_or(1);
-    let threads = threads.filter(|t| !t.is_none()).map(|t| arg_u64(t, "threads")).transpose()?.map(|t| t as usize);
+    let threads =
+        threads.filter(|t| !t.is_none()).map(|t| arg_u64(t, "threads")).transpose()?.map(|t| t as usize);
     check_threads(threads, "threads")?;
 
     let cancel = AtomicBool::new(false);
@@ -256,8 +257,9 @@ pub fn summarize(
     let (records, summary) = py.detach(|| -> PyLResult<(Vec<RunRecord>, Summary)> {
         let mut records = Vec::new();
         for (i, c) in chunks.iter().enumerate() {
-            let part: Vec<RunRecord> = serde_json::from_slice(c)
-                .map_err(|e| Error::argument(format!("chunks[{i}]"), format!("not a run_chunk result: {e}")))?;
+            let part: Vec<RunRecord> = serde_json::from_slice(c).map_err(|e| {
+                Error::argument(format!("chunks[{i}]"), format!("not a run_chunk result: {e}"))
+            })?;
             records.extend(part);
         }
         records.sort_by_key(|r| r.index);

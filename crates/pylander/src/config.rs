@@ -52,9 +52,9 @@ impl Config {
                 .cast::<PyDict>()
                 .map_err(|_| Error::Type(format!("configuration section `{section}` must be a dict")))?;
             for (field, v) in fields.iter() {
-                let field: String = field
-                    .extract()
-                    .map_err(|_| Error::Type(format!("keys of section `{section}` must be str, not {field}")))?;
+                let field: String = field.extract().map_err(|_| {
+                    Error::Type(format!("keys of section `{section}` must be str, not {field}"))
+                })?;
                 set_named(cfg, &section, &field, &v)?;
             }
         }
@@ -132,8 +132,8 @@ impl Config {
     /// Parses the JSON of :meth:`to_json` (validated; absent fields take the paper's values).
     #[staticmethod]
     fn from_json(text: &str) -> PyLResult<Self> {
-        let inner: lander_sim::Config = serde_json::from_str(text)
-            .map_err(|e| lander_sim::ConfigError::Parse(e.to_string()))?;
+        let inner: lander_sim::Config =
+            serde_json::from_str(text).map_err(|e| lander_sim::ConfigError::Parse(e.to_string()))?;
         inner.validate()?;
         Ok(Config { inner })
     }
@@ -194,7 +194,9 @@ impl Config {
         let mut diffs = Vec::new();
         if let (Some(p), Some(o)) = (paper.as_object(), ours.as_object()) {
             for (section, fields) in o {
-                if let (Some(fields), Some(pf)) = (fields.as_object(), p.get(section).and_then(|v| v.as_object())) {
+                if let (Some(fields), Some(pf)) =
+                    (fields.as_object(), p.get(section).and_then(|v| v.as_object()))
+                {
                     for (k, v) in fields {
                         if pf.get(k) != Some(v) {
                             diffs.push(format!("{section}.{k}={v}"));
@@ -203,7 +205,11 @@ impl Config {
                 }
             }
         }
-        if diffs.is_empty() { "Config.paper()".into() } else { format!("Config(paper with {})", diffs.join(", ")) }
+        if diffs.is_empty() {
+            "Config.paper()".into()
+        } else {
+            format!("Config(paper with {})", diffs.join(", "))
+        }
     }
 
     /// Moon constants.
@@ -399,7 +405,12 @@ fn toml_kind(v: &toml::Value) -> &'static str {
 /// Sets `section.field` of `cfg` from a Python value, generically through serde (so every field
 /// lander_sim::Config has is reachable): unknown keys are a `ValueError`, a value of the wrong
 /// type a `TypeError`, both naming the field. Not validated here.
-fn set_named(cfg: &mut lander_sim::Config, section: &str, field: &str, value: &Bound<'_, PyAny>) -> PyLResult<()> {
+fn set_named(
+    cfg: &mut lander_sim::Config,
+    section: &str,
+    field: &str,
+    value: &Bound<'_, PyAny>,
+) -> PyLResult<()> {
     let name = format!("{section}.{field}");
     let mut root = toml::Value::try_from(&*cfg).expect("a Config always serialises to TOML");
     let table = root
@@ -424,10 +435,12 @@ fn set_named(cfg: &mut lander_sim::Config, section: &str, field: &str, value: &B
         toml::Value::Boolean(_) => toml::Value::Boolean(extract_field::<bool>(value, &name)?),
         toml::Value::Float(_) => toml::Value::Float(extract_field::<f64>(value, &name)?),
         toml::Value::Integer(_) => {
-            if value.is_instance_of::<pyo3::types::PyBool>() || !value.is_instance_of::<pyo3::types::PyInt>() {
+            if value.is_instance_of::<pyo3::types::PyBool>() || !value.is_instance_of::<pyo3::types::PyInt>()
+            {
                 return Err(type_error());
             }
-            let i: i64 = value.extract().map_err(|_| Error::argument(&name, format!("{value} is out of range")))?;
+            let i: i64 =
+                value.extract().map_err(|_| Error::argument(&name, format!("{value} is out of range")))?;
             toml::Value::Integer(i)
         }
         toml::Value::String(_) => toml::Value::String(value.extract().map_err(|_| type_error())?),

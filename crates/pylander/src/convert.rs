@@ -3,9 +3,9 @@
 
 use numpy::ndarray::ArrayD;
 use numpy::{IntoPyArray, PyArray1, PyArrayDyn, PyArrayMethods, PyUntypedArray};
+use pyo3::IntoPyObjectExt;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList};
-use pyo3::IntoPyObjectExt;
 use serde_json::Value;
 
 use lander_sim::table::{Cell, Column, Kind};
@@ -61,8 +61,7 @@ pub fn arg_u64(obj: &Bound<'_, PyAny>, name: &str) -> PyLResult<u64> {
     if obj.is_instance_of::<PyBool>() || !(obj.is_instance_of::<PyInt>() || obj.hasattr("__index__")?) {
         return Err(Error::Type(format!("argument `{name}` must be an int, not {}", type_name(obj))));
     }
-    obj.extract::<u64>()
-        .map_err(|_| Error::argument(name, format!("{obj} must be an integer in [0, 2^64)")))
+    obj.extract::<u64>().map_err(|_| Error::argument(name, format!("{obj} must be an integer in [0, 2^64)")))
 }
 
 /// Values a configuration field can hold.
@@ -79,7 +78,9 @@ impl FieldValue for f64 {
         if obj.is_instance_of::<PyBool>() {
             return None;
         }
-        if obj.is_instance_of::<PyFloat>() || obj.is_instance_of::<PyInt>() || obj.hasattr("__float__").unwrap_or(false)
+        if obj.is_instance_of::<PyFloat>()
+            || obj.is_instance_of::<PyInt>()
+            || obj.hasattr("__float__").unwrap_or(false)
         {
             obj.extract::<f64>().ok()
         } else {
@@ -153,7 +154,11 @@ pub fn map_float<'py, const N: usize>(
 
 /// The table `rows` as a dict of 1-D numpy columns in `columns` order: Float -> float64 (NaN for
 /// missing), Int -> int64, Bool -> bool, Text -> numpy str array.
-pub fn columns_to_dict<'py, R>(py: Python<'py>, columns: &[Column<R>], rows: &[R]) -> PyResult<Bound<'py, PyDict>> {
+pub fn columns_to_dict<'py, R>(
+    py: Python<'py>,
+    columns: &[Column<R>],
+    rows: &[R],
+) -> PyResult<Bound<'py, PyDict>> {
     let dict = PyDict::new(py);
     let np = py.import("numpy")?;
     for c in columns {

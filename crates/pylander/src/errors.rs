@@ -104,7 +104,9 @@ impl From<Error> for PyErr {
             Error::Guidance(RustGuidanceError::InvalidInput(g)) => PyValueError::new_err(g.to_string()),
             Error::Guidance(g) => GuidanceError::new_err(g.to_string()),
             Error::Campaign(CampaignError::Config(c)) => config_to_py(c),
-            Error::Campaign(c @ CampaignError::Cancelled { .. }) => PyKeyboardInterrupt::new_err(c.to_string()),
+            Error::Campaign(c @ CampaignError::Cancelled { .. }) => {
+                PyKeyboardInterrupt::new_err(c.to_string())
+            }
             Error::Campaign(c @ CampaignError::ThreadPool { .. }) => PyRuntimeError::new_err(c.to_string()),
             Error::Argument { name, message } => {
                 PyValueError::new_err(format!("invalid argument `{name}`: {message}"))

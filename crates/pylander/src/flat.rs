@@ -48,9 +48,17 @@ impl FlatSolution {
     #[getter]
     fn problem(&self) -> std::collections::BTreeMap<&'static str, f64> {
         let p = &self.problem;
-        [("x0", p.x0), ("vx0", p.vx0), ("vy0", p.vy0), ("g", p.g), ("a", p.a), ("x_f", p.x_f), ("vy_f", p.vy_f)]
-            .into_iter()
-            .collect()
+        [
+            ("x0", p.x0),
+            ("vx0", p.vx0),
+            ("vy0", p.vy0),
+            ("g", p.g),
+            ("a", p.a),
+            ("x_f", p.x_f),
+            ("vy_f", p.vy_f),
+        ]
+        .into_iter()
+        .collect()
     }
 
     /// Thrust angle theta(t), rad (tan theta = L3 - L1 t, cos theta < 0).

@@ -37,7 +37,12 @@ fn extract_initial(cfg: &lander_sim::Config, obj: &Bound<'_, PyAny>) -> PyLResul
             "v_t" => s.v_t = v,
             "psi" => s.psi = v,
             "rate" => s.rate = v,
-            _ => return Err(Error::argument(name, format!("unknown key; expected {}", INITIAL_KEYS.join(", ")))),
+            _ => {
+                return Err(Error::argument(
+                    name,
+                    format!("unknown key; expected {}", INITIAL_KEYS.join(", ")),
+                ));
+            }
         }
     }
     Ok(s)
@@ -142,11 +147,10 @@ impl Run {
     }
     /// The time history as a pandas DataFrame (``ValueError`` when not recorded).
     fn history_frame<'py>(&self, py: Python<'py>) -> PyLResult<Bound<'py, PyAny>> {
-        let h = self
-            .flight
-            .history
-            .as_ref()
-            .ok_or_else(|| Error::argument("record", "the run was flown with record=False: no history"))?;
+        let h =
+            self.flight.history.as_ref().ok_or_else(|| {
+                Error::argument("record", "the run was flown with record=False: no history")
+            })?;
         let dict = columns_to_dict(py, HISTORY_COLUMNS, h)?;
         Ok(py.import("pandas")?.getattr("DataFrame")?.call1((dict,))?)
     }
@@ -220,7 +224,10 @@ pub fn dispersed_initial<'py>(
     let seed = seed.map(|s| arg_u64(s, "seed")).transpose()?.unwrap_or(1);
     let index = run_index.map(|s| arg_u64(s, "run_index")).transpose()?.unwrap_or(0);
     if !(dispersion_scale.is_finite() && dispersion_scale >= 0.0) {
-        return Err(Error::argument("dispersion_scale", format!("{dispersion_scale} must be finite and >= 0")));
+        return Err(Error::argument(
+            "dispersion_scale",
+            format!("{dispersion_scale} must be finite and >= 0"),
+        ));
     }
     Ok(initial_dict(py, &lander_sim::dispersed_initial(&cfg, seed, index, dispersion_scale))?)
 }
