@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import os
+import signal
+import threading
+import time
 from collections.abc import Iterator
 
 import numpy as np
@@ -89,3 +93,31 @@ def test_errors(client: "distributed.Client", kwargs: dict, exc: type, pattern: 
 def test_module_documents_starting_a_cluster() -> None:
     doc = pld.__doc__ or ""
     assert "dask scheduler" in doc and "dask worker" in doc
+
+
+def test_a_lost_worker_is_recomputed_without_losing_or_duplicating_runs() -> None:
+    """Kill one of two worker processes mid-campaign: Dask recomputes its chunks (pure tasks with
+    deterministic keys) and the result is still exactly the local campaign."""
+    runs, seed = 6000, 5
+    local = pylander.monte_carlo(runs=runs, seed=seed)
+    with distributed.LocalCluster(
+        n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None, silence_logs=50
+    ) as cluster, distributed.Client(cluster) as c:
+        c.wait_for_workers(2)
+        victim, pid = sorted(c.run(os.getpid).items())[0]
+        killed_at: list[float] = []
+
+        def kill() -> None:
+            time.sleep(0.5)
+            os.kill(pid, signal.SIGKILL)
+            killed_at.append(time.perf_counter())
+
+        killer = threading.Thread(target=kill)
+        killer.start()
+        remote = pld.monte_carlo(c, runs=runs, seed=seed, chunk_size=150, threads_per_task=1)
+        finished_at = time.perf_counter()
+        killer.join()
+        assert killed_at and killed_at[0] < finished_at, "the worker must die while the campaign runs"
+        assert victim not in c.scheduler_info()["workers"], "the killed worker process is gone"
+    assert_same_campaign(remote, local)
+    np.testing.assert_array_equal(remote.runs["index"], np.arange(runs))
