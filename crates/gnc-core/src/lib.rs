@@ -9,6 +9,7 @@
 //!   allocation of the side jets (paper Sect. 3.2).
 //! - [`adaptive`]: adaptive attitude tracking that does not know the inertia (paper Eqs. 21-24).
 //! - [`pwm`]: pulse-width modulation of the side jets (paper Eq. 25).
+//! - [`computer`]: the flight computer that runs them at their rates and keeps their state.
 //!
 //! The crate is `no_std` without its default `std` feature; floating-point functions then come
 //! from `libm`.
@@ -18,6 +19,7 @@
 
 pub mod adaptive;
 pub mod bang_off_bang;
+pub mod computer;
 pub mod error;
 pub mod flat;
 pub mod math;
@@ -28,6 +30,7 @@ pub use bang_off_bang::{
     BangOffBang, BangOffBangCommand, BangOffBangParams, DescentMeasurement, JetAllocation, JetRule,
     MainEngineRule,
 };
+pub use computer::{FlightComputer, FlightComputerParams};
 pub use error::{GncError, GuidanceError};
 pub use flat::{
     FlatGuess, FlatGuidance, FlatProblem, FlatSolution, FlatSolverSettings, FlatState,

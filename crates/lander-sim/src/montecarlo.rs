@@ -17,7 +17,7 @@ use rayon::prelude::*;
 
 use crate::config::Config;
 use crate::error::ConfigError;
-use crate::flight::FlightSoftware;
+use crate::flight::flight_computer;
 use crate::sim::{Flight, InitialState, RunRecord, fly_validated};
 use crate::stats::Summary;
 
@@ -120,7 +120,7 @@ pub fn fly_run(
 ) -> Result<Flight, ConfigError> {
     cfg.validate()?;
     check_scale(scale)?;
-    let fsw = FlightSoftware::new(cfg)?;
+    let fsw = flight_computer(cfg)?;
     Ok(fly_validated(cfg, index, dispersed_initial(cfg, seed, index, scale), record_history, fsw))
 }
 
@@ -140,7 +140,7 @@ pub fn run_range(
             ConfigError::Argument { name: "end", value: end.to_string(), bound: "must be >= start" }.into()
         );
     }
-    let fsw = FlightSoftware::new(cfg).map_err(ConfigError::from)?;
+    let fsw = flight_computer(cfg).map_err(ConfigError::from)?;
     let done = AtomicUsize::new(0);
     let cancelled = || opts.cancel.is_some_and(|c| c.load(Ordering::Relaxed));
     let work = || -> Vec<Option<RunRecord>> {

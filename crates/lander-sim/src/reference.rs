@@ -6,7 +6,7 @@
 use crate::config::Config;
 use crate::dynamics::{Actuators, Jets, Model, State};
 use crate::error::{ConfigError, FailureReason};
-use crate::flight::{FlightSoftware, Measurement};
+use crate::flight::{Measurement, flight_computer};
 use crate::sim::InitialState;
 
 /// End of phase (a) for the point mass.
@@ -33,7 +33,7 @@ pub fn point_mass_phase_a(
 ) -> Result<Result<PointMassEnd, FailureReason>, ConfigError> {
     cfg.validate()?;
     initial.validate(cfg)?;
-    let mut fsw = FlightSoftware::new(cfg)?;
+    let mut fsw = flight_computer(cfg)?;
     let model = Model::new(cfg);
     let burn = Actuators { main_engine: true, jets: Jets::Off };
     let mut s = State {

@@ -13,7 +13,8 @@ use gnc_core::math::wrap_pi;
 use crate::config::Config;
 use crate::dynamics::{Actuators, Jets, Model, State};
 use crate::error::{ConfigError, FailureReason};
-use crate::flight::{FlightSoftware, Measurement, PhaseASample};
+use crate::flight::{Measurement, PhaseASample, flight_computer};
+use gnc_core::FlightComputer;
 
 /// Where a run starts: the (dispersed) state at periselenium, SI units and radians. The mass is
 /// always the configured initial mass.
@@ -198,7 +199,7 @@ enum Stop {
 struct Sim<'a> {
     cfg: &'a Config,
     model: Model,
-    fsw: FlightSoftware,
+    fsw: FlightComputer,
     t: f64,
     s: State,
     r_touchdown: f64,
@@ -399,7 +400,7 @@ pub fn fly(
 ) -> Result<Flight, ConfigError> {
     cfg.validate()?;
     initial.validate(cfg)?;
-    let fsw = FlightSoftware::new(cfg)?;
+    let fsw = flight_computer(cfg)?;
     Ok(fly_validated(cfg, index, initial, record_history, fsw))
 }
 
@@ -409,7 +410,7 @@ pub(crate) fn fly_validated(
     index: u64,
     initial: InitialState,
     record_history: bool,
-    fsw: FlightSoftware,
+    fsw: FlightComputer,
 ) -> Flight {
     if let Err(e) = initial.validate(cfg) {
         let record = RunRecord {

@@ -1,0 +1,132 @@
+//! The flight computer: sample scheduling rules of phase (a), the hysteresis memory of phase (b),
+//! and the control cycle (adaptive torque, PWM with the modelled blow-down).
+
+use gnc_core::computer::PhaseASample;
+use gnc_core::{DescentMeasurement, FlightComputer, FlightComputerParams, MainEngineRule, Pwm};
+
+const R_M: f64 = 1_737_400.0;
+
+fn periselenium() -> DescentMeasurement {
+    DescentMeasurement {
+        r: R_M + 15_000.0,
+        xi: 0.0,
+        v_r: 0.0,
+        v_t: 1692.338352097378,
+        psi: -std::f64::consts::FRAC_PI_2,
+        psi_dot: 0.0,
+        mass: 1283.0,
+    }
+}
+
+#[test]
+fn phase_a_solves_from_the_papers_guess_then_warm_and_keeps_the_last_solution() {
+    let mut fc = FlightComputer::new(&FlightComputerParams::paper()).unwrap();
+    let m0 = periselenium();
+    let first = match fc.phase_a_sample(0.0, &m0).unwrap() {
+        PhaseASample::Solved(a) => a,
+        other => panic!("{other:?}"),
+    };
+    assert_eq!((first.t_k, first.xi_k), (0.0, 0.0));
+    assert!((first.solution.t_go - 507.099_471_251_831).abs() < 1e-6 * 507.0, "{first:?}");
+    // Five seconds later on the predicted (flat) trajectory: a warm re-solve, few iterations,
+    // the same end time.
+    let p = gnc_core::FlatProblem::new(
+        m0.r,
+        m0.v_r,
+        m0.v_t,
+        1.596532244610463,
+        first_a(),
+        R_M + 50.0,
+        2.6617e-6 * R_M,
+    )
+    .unwrap();
+    let s5 = first.solution.state(&p, 5.0);
+    let m5 =
+        DescentMeasurement { r: s5.x, v_r: s5.vx, v_t: s5.vy, mass: 1283.0 - 5.0 * 4730.0 / 3000.0, ..m0 };
+    let second = match fc.phase_a_sample(5.0, &m5).unwrap() {
+        PhaseASample::Solved(a) => a,
+        other => panic!("{other:?}"),
+    };
+    assert!(second.solution.iterations <= 4, "{second:?}");
+    assert!((second.end_time() - first.end_time()).abs() < 5.0, "{second:?} vs {first:?}");
+    // The attitude command follows the closed form in its frozen frame.
+    let cmd = fc.attitude_command(7.5, &m5, false);
+    let expected = second.solution.attitude_command(second.xi_k, 2.5);
+    assert_eq!(cmd, expected);
+    // A sample with less than dt_a to go keeps the solution in force (SPEC 3.1).
+    let late = second.end_time() - 4.0;
+    match fc.phase_a_sample(late, &m5).unwrap() {
+        PhaseASample::Kept(a) => assert_eq!(a, second),
+        other => panic!("{other:?}"),
+    }
+}
+
+fn first_a() -> f64 {
+    gnc_core::mean_thrust_acceleration(4730.0, 1283.0, 3000.0, 5.0).unwrap()
+}
+
+#[test]
+fn phase_b_remembers_the_engine_command_for_its_hysteresis() {
+    let mut fc = FlightComputer::new(&FlightComputerParams::paper()).unwrap();
+    // Vertical, 5 m up, falling at 10 m/s: even braking from the next sample it lands at about
+    // -9.3 m/s, below v_r,th: on by 6(c). Then 1 m up at -0.5 m/s (the coast lands at -0.64 m/s,
+    // inside the window): the engine stays as it was, on by 6(b) after on, off by 6(a) after an
+    // off decision (6(d): climbing).
+    let vertical = |h: f64, v_r: f64| DescentMeasurement {
+        r: R_M + h,
+        xi: 0.2,
+        v_r,
+        v_t: 2.6617e-6 * (R_M + h),
+        psi: 0.2,
+        psi_dot: 0.0,
+        mass: 700.0,
+    };
+    let c = fc.phase_b_sample(&vertical(5.0, -10.0)).unwrap();
+    assert_eq!((c.main_engine_on, c.main_rule), (true, MainEngineRule::Rule6c));
+    let c = fc.phase_b_sample(&vertical(1.0, -0.5)).unwrap();
+    assert_eq!(c.main_rule, MainEngineRule::Rule6b);
+    assert!(c.main_engine_on);
+    let c = fc.phase_b_sample(&vertical(20.0, 1.0)).unwrap();
+    assert_eq!((c.main_engine_on, c.main_rule), (false, MainEngineRule::Rule6d));
+    let c = fc.phase_b_sample(&vertical(1.0, -0.5)).unwrap();
+    assert_eq!((c.main_engine_on, c.main_rule), (false, MainEngineRule::Rule6a));
+    // Phase (b) commands the local vertical.
+    let cmd = fc.attitude_command(100.0, &vertical(10.0, -1.0), true);
+    assert_eq!(cmd.psi, 0.2);
+    assert_eq!(cmd.psi_ddot, 0.0);
+}
+
+#[test]
+fn a_control_cycle_modulates_the_adaptive_torque_with_the_modelled_blow_down() {
+    let params = FlightComputerParams::paper();
+    let mut fc = FlightComputer::new(&params).unwrap();
+    let mut m = periselenium();
+    m.psi += 0.01; // 0.01 rad off a vertical command in phase (b)
+    m.xi = 0.0;
+    let t = 1000.0;
+    let out = fc.control_cycle(t, &DescentMeasurement { psi: 0.01, ..m }, true);
+    // z = -beta0 e - beta1 e' with e = 0.01, e' = -v_t / r: M_c = 819 z.
+    let e_dot = -m.v_t / m.r;
+    let z = -16.0 * 0.01 - 5.6 * e_dot;
+    assert!((out.torque - 819.0 * z).abs() < 1e-9 * 819.0, "{out:?}");
+    let f_sj = 200.0 * (-t / 7027.0f64).exp();
+    assert_eq!(out.pulse, Pwm::paper().modulate(out.torque, f_sj));
+    // With anti-windup a saturated command leaves the estimates alone; without, it adapts.
+    let big = DescentMeasurement { psi: 1.0, ..m };
+    let before = fc.inertia_estimates();
+    assert_ne!(before, (819.0, 0.0), "the unsaturated cycle adapted");
+    fc.control_cycle(t, &big, true);
+    assert_eq!(fc.inertia_estimates(), before);
+    let mut plain = FlightComputer::new(&FlightComputerParams { anti_windup: false, ..params }).unwrap();
+    plain.control_cycle(t, &big, true);
+    assert_ne!(plain.inertia_estimates(), (819.0, 0.0));
+}
+
+#[test]
+fn bad_parameters_are_named() {
+    let p = FlightComputerParams::paper();
+    let err = |q: FlightComputerParams| FlightComputer::new(&q).unwrap_err().name;
+    assert_eq!(err(FlightComputerParams { thrust: 0.0, ..p }), "thrust");
+    assert_eq!(err(FlightComputerParams { dt_a: f64::NAN, ..p }), "dt_a");
+    assert_eq!(err(FlightComputerParams { inertia_estimate: -1.0, ..p }), "j_hat0");
+}
