@@ -192,7 +192,7 @@ pub fn run_campaign(
     let started = Instant::now();
     let records = run_range(cfg, seed, 0, runs, opts)?;
     let wall = started.elapsed().as_secs_f64();
-    let summary = Summary::from_records(cfg, seed, opts.dispersion_scale, &records, wall);
+    let summary = Summary::from_records(seed, opts.dispersion_scale, &records, wall);
     Ok(Campaign { records, summary })
 }
 

@@ -4,7 +4,6 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::Config;
 use crate::sim::RunRecord;
 
 /// Mean, sample standard deviation, extremes and count of a sample.
@@ -138,14 +137,7 @@ pub fn wilson_interval(k: usize, n: usize, z: f64) -> [f64; 2] {
 
 impl Summary {
     /// Statistics of a campaign's records (in any order; the failed-run list is sorted).
-    pub fn from_records(
-        cfg: &Config,
-        seed: u64,
-        dispersion_scale: f64,
-        records: &[RunRecord],
-        wall_time_s: f64,
-    ) -> Self {
-        let _ = cfg;
+    pub fn from_records(seed: u64, dispersion_scale: f64, records: &[RunRecord], wall_time_s: f64) -> Self {
         let tds: Vec<_> = records.iter().filter_map(|r| r.touchdown).collect();
         let pcs: Vec<_> = records.iter().filter_map(|r| r.phase_change).collect();
         let soft = records.iter().filter(|r| r.success).count();

@@ -275,7 +275,7 @@ pub fn summarize(
                 ));
             }
         }
-        let summary = Summary::from_records(&cfg, seed, dispersion_scale, &records, wall_time_s);
+        let summary = Summary::from_records(seed, dispersion_scale, &records, wall_time_s);
         Ok((records, summary))
     })?;
     Ok(Campaign { records, summary, config: cfg })
