@@ -23,7 +23,7 @@ SEED = 11
 @pytest.fixture(scope="module")
 def client() -> Iterator["distributed.Client"]:
     with distributed.LocalCluster(
-        n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None, silence_logs=40
+        n_workers=2, processes=True, threads_per_worker=1, dashboard_address=":0", silence_logs=40
     ) as cluster, distributed.Client(cluster) as c:
         yield c
 
@@ -101,7 +101,7 @@ def test_a_lost_worker_is_recomputed_without_losing_or_duplicating_runs() -> Non
     runs, seed = 6000, 5
     local = pylander.monte_carlo(runs=runs, seed=seed)
     with distributed.LocalCluster(
-        n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None, silence_logs=50
+        n_workers=2, processes=True, threads_per_worker=1, dashboard_address=":0", silence_logs=50
     ) as cluster, distributed.Client(cluster) as c:
         c.wait_for_workers(2)
         victim, pid = sorted(c.run(os.getpid).items())[0]
