@@ -60,7 +60,8 @@ fn nominal_descent_matches_the_point_mass_reference() {
 /// touchdown velocities of the paper's campaign within 1 mm/s, except where a discrete decision
 /// of the flight software flips. The attitude loop limit-cycles with torque commands near the PWM
 /// threshold M_min, so a difference of 1e-8 rad can add or drop a 10 ms pulse; after that the two
-/// runs are different (equally valid) descents. That happens to 1 run in 100 (run 34 of seed 1).
+/// runs are different (equally valid) descents. With the current defaults no run of seed 1 does
+/// (an earlier version of the phase (b) thresholds flipped run 34).
 #[test]
 fn halving_the_step_changes_touchdown_velocities_by_less_than_a_millimetre_per_second() {
     let cfg = Config::paper();
