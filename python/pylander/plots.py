@@ -44,6 +44,13 @@ def _history(run: Run) -> _History:
     return h
 
 
+def _phase_b_start(h: _History) -> float:
+    """Time of the phase change: the last row of phase (a) (each row closes a step, so the
+    first phase (b) row is already one step into it)."""
+    a = h["t"][h["phase"] == 0]
+    return float(a[-1]) if len(a) else float(h["t"][0])
+
+
 def _wrap_deg(x: np.ndarray[Any, Any]) -> np.ndarray[Any, Any]:
     """Angle in degrees wrapped to (-180, 180]."""
     return -((180.0 - x) % 360.0 - 180.0)
@@ -99,7 +106,7 @@ def phase_b(runs: Run | Sequence[Run], *, figsize: tuple[float, float] = (11.0, 
         m = h["phase"] == 1
         if not m.any():
             continue
-        t = h["t"][m] - h["t"][m][0]
+        t = h["t"][m] - _phase_b_start(h)
         axs[0, 0].plot(t, h["altitude"][m], color=color, lw=0.9)
         axs[0, 1].plot(t, h["v_r"][m], color=color, lw=0.9)
         axs[1, 0].plot(t, h["v_t_rel"][m], color=color, lw=0.9)
@@ -123,17 +130,17 @@ def torque(run: Run, *, figsize: tuple[float, float] = (10.0, 6.0)) -> Figure:
         m = np.ones_like(h["phase"], dtype=bool)
     cfg = run.config
     t_abs = h["t"][m]
-    t = t_abs - t_abs[0]
+    t = t_abs - (_phase_b_start(h) if (h["phase"] == 1).any() else t_abs[0])
     mode = h["jet_mode"][m]
     jet = cfg.vehicle.jet_thrust * np.exp(-t_abs / cfg.vehicle.jet_blowdown_time)
     applied = np.where(np.abs(mode) == 1, np.sign(mode) * cfg.vehicle.diameter * jet, 0.0)
     fig = Figure(figsize=figsize, layout="constrained")
     ax, ax2 = fig.subplots(2, 1, sharex=True, height_ratios=[3, 1])
-    ax.plot(t, applied, drawstyle="steps-post", lw=0.8, color="tab:orange", label="modulated (PWM)")
+    ax.plot(t, applied, drawstyle="steps-pre", lw=0.8, color="tab:orange", label="modulated (PWM)")
     ax.plot(t, h["torque"][m], lw=1.2, color="tab:blue", label="commanded $M_c$")
     ax.set_ylabel("torque (N m)")
     ax.legend(loc="upper right")
-    ax2.plot(t, mode, drawstyle="steps-post", lw=0.8, color="tab:gray")
+    ax2.plot(t, mode, drawstyle="steps-pre", lw=0.8, color="tab:gray")
     ax2.set_yticks([-2, -1, 0, 1, 2])
     ax2.set_ylabel("jet mode")
     ax2.set_xlabel("time since the start of phase (b) (s)")
