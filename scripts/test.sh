@@ -11,7 +11,9 @@ cargo clippy --workspace --all-targets -- -D warnings
 echo "== gnc-core without std"
 cargo build -p gnc-core --no-default-features
 echo "== cargo test"
-cargo test
+# Property tests draw the same cases on every machine and every run (saved failures in
+# tests/*.proptest-regressions are replayed first); scripts/soak.sh explores fresh seeds.
+PROPTEST_RNG_SEED="${PROPTEST_RNG_SEED:-20261212}" cargo test
 echo "== benchmarks compile"
 cargo bench --no-run -q
 echo "== python package"

@@ -88,7 +88,8 @@ pub struct FlatSolution {
     pub t_go: f64,
     /// Newton iterations used.
     pub iterations: u32,
-    /// Final max-abs residual (m and m/s).
+    /// Final max-abs residual (m and m/s): within the tolerance, or within 64 rounding floors
+    /// ([`FlatProblem::rounding_floor`]) where the floor exceeds the tolerance.
     pub residual: f64,
 }
 
@@ -166,6 +167,23 @@ impl FlatProblem {
             vx: self.vx0 - self.g * t + self.a * dvx,
             vy: self.vy0 + self.a * dvy,
         }
+    }
+
+    /// Rounding floor of the residuals at time to go `t_go`: one ulp (`f64::EPSILON`) of the
+    /// largest term each residual is summed from, `(position in m, velocity in m/s)`.
+    ///
+    /// x(t_go) - x_f sums |x0 - x_f|, |v_x0| t_go and (g + a) t_go^2 / 2; the velocities sum
+    /// |v_x0|, |v_y0|, |v_y,f| and (g + a) t_go. No evaluation in f64 can settle a residual
+    /// much below a few of these ulps, so [`FlatGuidance::solve`] accepts a residual within
+    /// `max(tolerance, 4 floors)` and, where no step improves the merit any more,
+    /// `max(tolerance, 64 floors)`. At the nominal periselenium (t_go = 507 s) they are
+    /// 1.5e-10 m and 1.0e-12 m/s, far below the tolerance.
+    pub fn rounding_floor(&self, t_go: f64) -> (f64, f64) {
+        let acc = self.g + self.a;
+        let e = f64::EPSILON;
+        let x = (self.x0 - self.x_f).abs() + self.vx0.abs() * t_go + 0.5 * acc * t_go * t_go;
+        let v = self.vx0.abs() + self.vy0.abs() + self.vy_f.abs() + acc * t_go;
+        (e * x, e * v)
     }
 
     /// Residuals of the three target equations at `u`:

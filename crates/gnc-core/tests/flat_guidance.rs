@@ -473,6 +473,37 @@ fn settings_defaults_are_the_papers() {
     assert!((g.lambda1 + tan_f / t_go).abs() < 1e-15);
 }
 
+/// A burn of ~2e6 s (far outside flight, found by proptest on CI): x(t_go) sums terms of
+/// ~8e13 m, so no f64 evaluation settles it to 1e-6 m. The solver returns it within its
+/// documented rounding floor, and the floor is what the periselenium solve sits far below.
+#[test]
+fn huge_burn_is_accepted_at_the_rounding_floor() {
+    let p = FlatProblem::new(
+        0.0,
+        -9460.381465850232,
+        0.0,
+        17.31042183746926,
+        17.31927330151465,
+        -3966084.4520889577,
+        -420.3816980631359,
+    )
+    .unwrap();
+    let s = FlatGuidance::default().solve(&p, None).unwrap();
+    let (floor_x, floor_v) = p.rounding_floor(s.t_go);
+    assert!(floor_x > 1e-6, "this case is meant to sit above the tolerance: {floor_x}");
+    let st = p.state(s.lambda1, s.lambda3, s.t_go);
+    assert!((st.x - p.x_f).abs() <= 64.0 * floor_x, "{st:?} {s:?}");
+    assert!(
+        st.vx.abs() <= 1e-6f64.max(64.0 * floor_v) && (st.vy - p.vy_f).abs() <= 1e-6f64.max(64.0 * floor_v)
+    );
+    assert!(s.residual <= 64.0 * floor_x);
+    // At the nominal periselenium the floors are 1.5e-10 m and 1.0e-12 m/s, >= 3 orders of
+    // magnitude below the tolerance, so flight solves always meet the tolerance itself.
+    let v = &vectors()[0];
+    let (fx, fv) = v.problem().rounding_floor(v.t_go);
+    assert!(fx < 1e-9 && fv < 1e-11, "{fx} {fv}");
+}
+
 fn check_solution(p: &FlatProblem, r: Result<FlatSolution, GuidanceError>) -> Result<bool, TestCaseError> {
     match r {
         Ok(s) => {
@@ -494,8 +525,14 @@ fn check_solution(p: &FlatProblem, r: Result<FlatSolution, GuidanceError>) -> Re
     }
 }
 
+/// Cases per property: `default`, or `PROPTEST_CASES` when set (`scripts/soak.sh` runs many
+/// more, from fresh random seeds; `scripts/test.sh` pins `PROPTEST_RNG_SEED`).
+fn cases(default: u32) -> u32 {
+    std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(default)
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 2000, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: cases(2000), ..ProptestConfig::default() })]
 
     /// Wide envelope: either the targets are met to 1e-6 or an Err comes back; no panic, no NaN.
     #[test]
@@ -536,10 +573,15 @@ proptest! {
         let guess = guess.map(|(l1, l3, t)| FlatGuess { lambda1: l1, lambda3: l3, t_go: t });
         let r = FlatGuidance::default().solve(&p, guess);
         if let Ok(s) = r {
+            // The solver's contract: within the tolerance, or within 64 rounding floors where
+            // rounding alone exceeds it (burns of ~1e6 s, whose x terms reach ~1e14 m).
             let st = p.state(s.lambda1, s.lambda3, s.t_go);
-            let scale = 1.0 + p.x0.abs().max(p.x_f.abs()) * 1e-15;
-            prop_assert!((st.x - p.x_f).abs() <= 1e-6 * scale && st.vx.abs() <= 1e-6 && (st.vy - p.vy_f).abs() <= 1e-6,
-                "{p:?} {s:?} {st:?}");
+            let (floor_x, floor_v) = p.rounding_floor(s.t_go);
+            let (tol_x, tol_v) = (1e-6f64.max(64.0 * floor_x), 1e-6f64.max(64.0 * floor_v));
+            prop_assert!(s.t_go > 0.0 && s.t_go.is_finite() && s.lambda1.is_finite() && s.lambda3.is_finite());
+            prop_assert!((st.x - p.x_f).abs() <= tol_x && st.vx.abs() <= tol_v && (st.vy - p.vy_f).abs() <= tol_v,
+                "{p:?} {s:?} {st:?} tolerances {tol_x} m, {tol_v} m/s");
+            prop_assert!(s.residual <= tol_x.max(tol_v));
         } else {
             check_solution(&p, r)?;
         }

@@ -5,8 +5,14 @@ use lander_sim::table::{Cell, RUN_COLUMNS};
 use lander_sim::{Config, fly_run};
 use proptest::prelude::*;
 
+/// Cases per property: `default`, or `PROPTEST_CASES` when set (`scripts/soak.sh` runs many
+/// more, from fresh random seeds; `scripts/test.sh` pins `PROPTEST_RNG_SEED`).
+fn cases(default: u32) -> u32 {
+    std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(default)
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: cases(48), ..ProptestConfig::default() })]
 
     #[test]
     fn every_run_ends_in_a_finite_record(

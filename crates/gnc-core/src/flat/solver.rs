@@ -59,16 +59,12 @@ impl Ctx<'_> {
         ok.then_some(Point { u, f, j, m })
     }
 
-    /// Convergence test: every residual within `tolerance`, or within `ulps` units of rounding
-    /// of the largest term it is made of when rounding alone exceeds the tolerance (x terms
-    /// reach ~1e6 m for long burns, whose ulp is ~1e-10 m).
+    /// Convergence test: every residual within `tolerance`, or within `ulps` rounding floors
+    /// ([`FlatProblem::rounding_floor`]) when rounding alone exceeds the tolerance.
     fn within(&self, pt: &Point, ulps: f64) -> bool {
-        let p = self.p;
-        let t = pt.u.t_go;
-        let acc = p.g + p.a;
-        let r = ulps * f64::EPSILON;
-        let tol_x = self.tol.max(r * ((p.x0 - p.x_f).abs() + p.vx0.abs() * t + 0.5 * acc * t * t));
-        let tol_v = self.tol.max(r * (p.vx0.abs() + p.vy0.abs() + p.vy_f.abs() + acc * t));
+        let (floor_x, floor_v) = self.p.rounding_floor(pt.u.t_go);
+        let tol_x = self.tol.max(ulps * floor_x);
+        let tol_v = self.tol.max(ulps * floor_v);
         pt.f[0].abs() <= tol_x && pt.f[1].abs() <= tol_v && pt.f[2].abs() <= tol_v
     }
 
