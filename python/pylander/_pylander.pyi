@@ -158,6 +158,7 @@ class PhaseBSection:
     surface_relative_eta: bool
     pad_lever: float
     v_r_guard: float
+    terminal_jet_horizon: float
     def to_dict(self) -> dict[str, Any]: ...
 
 @final

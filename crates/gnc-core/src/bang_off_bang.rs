@@ -40,6 +40,14 @@ pub struct BangOffBangParams {
     /// (constant g without J2, flat ground, vertical thrust, constant mass). Seen in the paper's
     /// campaign: those errors reach a few 1e-5 m/s over the last interval.
     pub v_r_guard: f64,
+    /// Terminal horizon of the side jets, s (this project's addition; 0 is the paper's rule):
+    /// when touchdown is predicted within this time of t_k, no torque pulse is fired in
+    /// [t_k, t_k+1] (attitude becomes off, a 5(c) split becomes translation). The pad margin of
+    /// step 6 uses the rate measured at t_k; a pulse after the last decision can change the rate,
+    /// and so the pads' velocities by `pad_lever` times that change, when no decision is left to
+    /// correct them. Covering two intervals (0.4 s) also keeps the rate the final decision
+    /// sees from changing in the interval before it.
+    pub terminal_horizon: f64,
 }
 
 /// Vehicle and body constants the predictions use.
@@ -93,6 +101,9 @@ pub enum JetRule {
     Rule5d,
     /// None of 5(a)-(d) holds (only at exact threshold equalities): attitude.
     Fallback,
+    /// Touchdown predicted within the terminal horizon: the torque pulses of the rule that
+    /// held are inhibited ([`BangOffBangParams::terminal_horizon`]).
+    TerminalInhibit,
 }
 
 /// Which rule of step 6 decided the main engine.
@@ -165,12 +176,14 @@ impl BangOffBangParams {
             surface_relative_eta: true,
             pad_lever: 0.0,
             v_r_guard: 0.0,
+            terminal_horizon: 0.0,
         }
     }
 
     /// Checks the parameters; the error names the field:
     /// `dt > 0`; `v_r_threshold < 0`; `-1 <= r11_attitude < r11_vertical <= 1`;
-    /// `v_t_rel_tolerance >= 0`; `rate_gate`, when set, `>= 0`; all finite.
+    /// `v_t_rel_tolerance >= 0`; `rate_gate`, when set, `>= 0`; `pad_lever`, `v_r_guard`,
+    /// `terminal_horizon >= 0`; all finite.
     pub fn validate(&self) -> Result<(), GncError> {
         GncError::positive("dt", self.dt)?;
         GncError::finite("v_r_threshold", self.v_r_threshold)?;
@@ -194,6 +207,7 @@ impl BangOffBangParams {
         }
         GncError::non_negative("pad_lever", self.pad_lever)?;
         GncError::non_negative("v_r_guard", self.v_r_guard)?;
+        GncError::non_negative("terminal_horizon", self.terminal_horizon)?;
         Ok(())
     }
 }
@@ -337,6 +351,12 @@ impl BangOffBang {
         let (jets, jet_rule) = self.allocate_jets(r11, v_t_rel, m.psi_dot);
         let threshold = p.v_r_threshold + p.v_r_guard + p.pad_lever * libm::fabs(m.psi_dot);
         let (main_engine_on, main_rule) = self.main_engine(engine_was_on, v_ef, threshold, r11, eta_m);
+        let a_net = if main_engine_on { self.thrust / m.mass } else { 0.0 } - g;
+        let (jets, jet_rule) = if touches_down_within(h - h_td, m.v_r, a_net, p.terminal_horizon) {
+            (without_torque(jets), JetRule::TerminalInhibit)
+        } else {
+            (jets, jet_rule)
+        };
 
         Ok(BangOffBangCommand { main_engine_on, main_rule, jets, jet_rule, v_e1, v_ef, r11, eta_m })
     }
@@ -408,6 +428,35 @@ impl BangOffBang {
         } else {
             debug_assert!(v_ef > 0.0 && !tilted);
             (false, MainEngineRule::Rule6d)
+        }
+    }
+}
+
+/// Whether the vertical motion h(t) = dh + v t + a t^2 / 2 (height above touchdown `dh`, the
+/// engine state just decided held, SPEC 9 prediction model) reaches 0 for some t in
+/// [0, horizon]. The minimum of the parabola over the window is at an end or at its vertex.
+fn touches_down_within(dh: f64, v: f64, a: f64, horizon: f64) -> bool {
+    if horizon <= 0.0 {
+        return false;
+    }
+    let at = |t: f64| dh + v * t + 0.5 * a * t * t;
+    let mut lowest = dh.min(at(horizon));
+    if a > 0.0 {
+        let vertex = -v / a;
+        if vertex > 0.0 && vertex < horizon {
+            lowest = lowest.min(at(vertex));
+        }
+    }
+    lowest <= 0.0
+}
+
+/// The allocation with its torque pulses removed: attitude becomes off, a 5(c) split becomes
+/// translation for the whole interval.
+fn without_torque(jets: JetAllocation) -> JetAllocation {
+    match jets {
+        JetAllocation::Attitude | JetAllocation::Off => JetAllocation::Off,
+        JetAllocation::Split { direction, .. } | JetAllocation::Translation { direction } => {
+            JetAllocation::Translation { direction }
         }
     }
 }

@@ -474,6 +474,10 @@ fn bad_parameters_name_field() {
     assert_eq!(perr(BangOffBangParams { rate_gate: Some(f64::NAN), ..p }), "rate_gate");
     assert_eq!(perr(BangOffBangParams { rate_gate: Some(-1.0), ..p }), "rate_gate");
     assert!(BangOffBangParams { rate_gate: None, ..p }.validate().is_ok());
+    assert_eq!(perr(BangOffBangParams { pad_lever: -1.0, ..p }), "pad_lever");
+    assert_eq!(perr(BangOffBangParams { v_r_guard: f64::NAN, ..p }), "v_r_guard");
+    assert_eq!(perr(BangOffBangParams { terminal_horizon: -0.4, ..p }), "terminal_horizon");
+    assert_eq!(perr(BangOffBangParams { terminal_horizon: f64::INFINITY, ..p }), "terminal_horizon");
 
     let ok = BangOffBang::new(p, T, MU, R_M, H_TD, OMEGA).unwrap();
     assert_eq!(ok, bob());
@@ -528,4 +532,75 @@ fn pad_lever_raises_the_lower_threshold_by_the_pad_speed() {
     let bad =
         BangOffBang { params: BangOffBangParams { pad_lever: -1.0, ..BangOffBangParams::paper() }, ..bob() };
     assert_eq!(bad.command(&m, false).unwrap_err().name, "pad_lever");
+}
+
+// ---------------------------------------------------------------- terminal horizon (this project)
+
+/// The paper's scheme with torque pulses stopped 0.4 s before the predicted touchdown.
+fn with_horizon() -> BangOffBang {
+    BangOffBang { params: BangOffBangParams { terminal_horizon: 0.4, ..BangOffBangParams::paper() }, ..bob() }
+}
+
+#[test]
+fn terminal_horizon_inhibits_torque_pulses_near_touchdown() {
+    // 1.2 m descending at 0.8 m/s with the engine off: the coast reaches 0.95 m after ~0.26 s.
+    let m = state(1.2, -0.8, 0.0, tilt_for(0.95), 0.01);
+    let paper = bob().command(&m, false).unwrap();
+    let c = with_horizon().command(&m, false).unwrap();
+    assert_eq!((paper.jets, paper.jet_rule), (JetAllocation::Attitude, JetRule::Rule5a));
+    assert_eq!((c.jets, c.jet_rule), (JetAllocation::Off, JetRule::TerminalInhibit));
+    // Only the jets change: the engine decision and the predictions are the paper's.
+    assert_eq!(
+        (c.main_engine_on, c.main_rule, c.v_ef, c.r11),
+        (paper.main_engine_on, paper.main_rule, paper.v_ef, paper.r11)
+    );
+    // A 5(c) split keeps its translation, for the whole interval.
+    let m = state(1.2, -0.8, 0.5, tilt_for(0.95), 0.0);
+    assert_eq!(bob().command(&m, false).unwrap().jet_rule, JetRule::Rule5c);
+    let c = with_horizon().command(&m, false).unwrap();
+    assert_eq!(
+        (c.jets, c.jet_rule),
+        (JetAllocation::Translation { direction: -1.0 }, JetRule::TerminalInhibit)
+    );
+    // Translation has no torque: kept as it is.
+    let m = state(1.2, -0.8, 0.5, 0.0, 0.0);
+    let c = with_horizon().command(&m, false).unwrap();
+    assert_eq!(c.jets, JetAllocation::Translation { direction: -1.0 });
+}
+
+#[test]
+fn terminal_horizon_leaves_earlier_intervals_alone() {
+    // 5 m up at 0.8 m/s: touchdown is >= 2 s away whatever the engine does.
+    for (h, v_r, was_on) in [(5.0, -0.8, false), (5.0, -0.8, true), (40.0, -1.0, true), (1.5, 0.5, false)] {
+        let m = state(h, v_r, 0.0, tilt_for(0.95), 0.01);
+        assert_eq!(
+            with_horizon().command(&m, was_on).unwrap(),
+            bob().command(&m, was_on).unwrap(),
+            "h {h} v_r {v_r}"
+        );
+    }
+    // Horizon 0 is the paper's rule, even on the ground's doorstep.
+    let m = state(0.96, -0.8, 0.0, tilt_for(0.95), 0.01);
+    assert_eq!(bob().command(&m, false).unwrap().jet_rule, JetRule::Rule5a);
+}
+
+#[test]
+fn terminal_horizon_sees_a_dip_between_its_ends() {
+    // 0.97 m descending at 0.5 m/s with the engine on (held by 6(b)): the braking parabola dips to
+    // ~0.946 m after ~0.1 s and climbs back to ~1.18 m by 0.4 s; touchdown is inside the window
+    // though both ends are above 0.95 m.
+    let m = state(0.97, -0.5, 0.0, 0.0, 0.01);
+    let c = with_horizon().command(&m, true).unwrap();
+    assert!(c.main_engine_on, "{:?}", c.main_rule);
+    let a = T / MASS - g_at(0.97);
+    let at = |t: f64| 0.97 - 0.5 * t + 0.5 * a * t * t;
+    assert!(at(0.4) > H_TD && at(0.5 / a) < H_TD, "{} {}", at(0.4), at(0.5 / a));
+    assert_eq!(c.jet_rule, JetRule::TerminalInhibit);
+    // A shorter horizon that ends before the dip does not inhibit.
+    let short = BangOffBang {
+        params: BangOffBangParams { terminal_horizon: 0.02, ..BangOffBangParams::paper() },
+        ..bob()
+    };
+    assert!(at(0.02) > H_TD);
+    assert_ne!(short.command(&m, true).unwrap().jet_rule, JetRule::TerminalInhibit);
 }

@@ -107,6 +107,9 @@ pub struct PhaseB {
     /// Guard band of step 6, m/s: the lower threshold is raised by it to absorb the errors of the
     /// flight software's prediction model (this project's addition; 0 is the paper's rule).
     pub v_r_guard: f64,
+    /// Terminal horizon of the side jets, s: no torque pulse in an interval whose sample
+    /// predicts touchdown within this time (this project's addition; 0 is the paper's rule).
+    pub terminal_jet_horizon: f64,
 }
 
 /// Adaptive attitude control (SPEC 4).
@@ -268,6 +271,7 @@ impl Default for PhaseB {
             surface_relative_eta: true,
             pad_lever: 1.0,
             v_r_guard: 0.005,
+            terminal_jet_horizon: 0.4,
         }
     }
 }
@@ -491,6 +495,7 @@ impl Config {
         c.finite("phase_b.rate_gate_deg_s", b.rate_gate_deg_s);
         c.non_negative("phase_b.pad_lever", b.pad_lever);
         c.non_negative("phase_b.v_r_guard", b.v_r_guard);
+        c.non_negative("phase_b.terminal_jet_horizon", b.terminal_jet_horizon);
 
         let k = &self.control;
         c.range("control.damping", k.damping, 1e-6, 1e6);

@@ -34,6 +34,7 @@ pub fn flight_computer_params(cfg: &Config) -> Result<FlightComputerParams, GncE
                 surface_relative_eta: b.surface_relative_eta,
                 pad_lever: b.pad_lever,
                 v_r_guard: b.v_r_guard,
+                terminal_horizon: b.terminal_jet_horizon,
             },
             thrust: cfg.vehicle.thrust,
             mu: cfg.moon.mu,

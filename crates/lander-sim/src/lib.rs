@@ -17,6 +17,7 @@ pub mod flight;
 pub mod montecarlo;
 pub mod reference;
 pub mod report;
+pub mod sampling;
 pub mod sim;
 pub mod stats;
 pub mod table;

@@ -3,38 +3,40 @@
 //! Run i of a campaign with seed S draws its dispersions from ChaCha8 stream i of the generator
 //! seeded with S: every run has its own independent stream, so a run can be re-flown alone and a
 //! campaign gives the same numbers on any number of threads and in any chunking. The simulator's
-//! transcendental functions come from the pure-Rust `libm` (not the platform's C library), so the
-//! numbers do not depend on the machine's libc either; rand_distr's normal sampler is the one
-//! place left that calls the platform's `exp`/`ln` (in the rare tail draws of its ziggurat).
+//! transcendental functions, and the Gaussian draws of the dispersions ([`crate::sampling`]),
+//! come from the pure-Rust `libm` (not the platform's C library), so the numbers do not depend on
+//! the machine's libc either.
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Instant;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
 
 use crate::config::Config;
 use crate::error::ConfigError;
 use crate::flight::flight_computer;
+use crate::sampling::standard_normal_pair;
 use crate::sim::{Flight, InitialState, RunRecord, fly_validated};
 use crate::stats::Summary;
 
 /// The dispersed start of run `index` of the campaign `seed`, dispersions scaled by `scale`.
 ///
-/// Draws, in this order, from the run's own stream: r0 (Gaussian), the velocity-error magnitude
-/// (Gaussian), its direction (uniform in [0, 2 pi), from r_hat towards t_hat), psi0 and psi0'
-/// (Gaussian).
+/// Draws, in this order, from the run's own stream: a Gaussian pair (r0, the velocity-error
+/// magnitude), a Gaussian pair (psi0, psi0'), then the velocity-error direction (uniform in
+/// [0, 2 pi), from r_hat towards t_hat). The Gaussian pairs are Box–Muller draws
+/// ([`standard_normal_pair`]), the same bits on every machine.
 pub fn dispersed_initial(cfg: &Config, seed: u64, index: u64, scale: f64) -> InitialState {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     rng.set_stream(index);
     let d = &cfg.dispersions;
-    let mut normal = || -> f64 { StandardNormal.sample(&mut rng) };
-    let dr = normal() * d.r0_sigma * scale;
-    let dv = normal() * d.v0_sigma * scale;
-    let dpsi = normal() * d.psi0_sigma_deg.to_radians() * scale;
-    let drate = normal() * d.rate0_sigma_deg_s.to_radians() * scale;
+    let (zr, zv) = standard_normal_pair(&mut rng);
+    let (zpsi, zrate) = standard_normal_pair(&mut rng);
+    let dr = zr * d.r0_sigma * scale;
+    let dv = zv * d.v0_sigma * scale;
+    let dpsi = zpsi * d.psi0_sigma_deg.to_radians() * scale;
+    let drate = zrate * d.rate0_sigma_deg_s.to_radians() * scale;
     let direction = rng.random::<f64>() * std::f64::consts::TAU;
     let nominal = InitialState::nominal(cfg);
     InitialState {

@@ -118,17 +118,17 @@ fn a_history_is_ordered_and_switch_instants_are_exact() {
     assert!(h.iter().all(|r| r.altitude.is_finite() && r.mass.is_finite()));
 }
 
-/// Why the anti-windup of the adaptation is on by default: in run 2643 of seed 1 the plain law
+/// Why the anti-windup of the adaptation is on by default: in run 6265 of seed 1 the plain law
 /// (paper Eq. 22) integrates the saturated start of phase (b) into the estimate of J_z, which
-/// ends 3.6 times the true inertia; the over-gained loop then limit-cycles with full PWM pulses
-/// and touches down turning at more than 2 deg/s. Frozen while saturated, the estimate stays at
-/// its initial 819 kg m^2 (SPEC 9) and the run lands softly.
+/// ends 3.5 times the true inertia; the over-gained loop then limit-cycles with full PWM pulses
+/// and touches down turning at 2.5 deg/s. Frozen while saturated, the estimate stays at its
+/// initial 819 kg m^2 (SPEC 9) and the run lands softly.
 #[test]
 fn anti_windup_keeps_the_inertia_estimate_and_the_touchdown_rate_in_bounds() {
     let cfg = Config::paper();
     let mut plain = cfg.clone();
     plain.control.freeze_adaptation_when_saturated = false;
-    let initial = dispersed_initial(&cfg, 1, 2643, 1.0);
+    let initial = dispersed_initial(&cfg, 1, 6265, 1.0);
     let p = flown(&plain, initial);
     assert!(p.inertia_estimate > 3.0 * p.inertia, "{} vs true {}", p.inertia_estimate, p.inertia);
     assert!(p.touchdown.unwrap().rate_deg_s.abs() > 2.0);
@@ -136,4 +136,27 @@ fn anti_windup_keeps_the_inertia_estimate_and_the_touchdown_rate_in_bounds() {
     let a = flown(&cfg, initial);
     assert!(a.success, "{:?}", a.failure);
     assert!((a.inertia_estimate - cfg.vehicle.inertia_zz).abs() < 0.01 * cfg.vehicle.inertia_zz);
+}
+
+/// Why torque pulses stop 0.4 s before the predicted touchdown: in run 245 of seed 1, without
+/// the terminal horizon, the PWM dead zone lets the command build up until a pulse fires 1 ms
+/// before contact, after the last guidance decision; the rate jumps from -0.07 to +0.43 deg/s
+/// and pad 3, 1 m off the axis, lands at -1.0006 m/s. With the horizon the rate the last
+/// decisions used is the rate at touchdown, and all four pads land inside [-1, 0].
+#[test]
+fn terminal_jet_horizon_keeps_the_pads_inside_the_envelope() {
+    let cfg = Config::paper();
+    let mut plain = cfg.clone();
+    plain.phase_b.terminal_jet_horizon = 0.0;
+    let initial = dispersed_initial(&cfg, 1, 245, 1.0);
+    let p = flown(&plain, initial);
+    assert!(!p.success);
+    let td = p.touchdown.unwrap();
+    assert!(td.v_r >= -1.0, "the centre of mass itself lands inside: {}", td.v_r);
+    assert!(td.pads.iter().any(|pad| pad.v_r < -1.0), "{:?}", td.pads);
+    assert!(td.rate_deg_s.abs() > 0.3, "{}", td.rate_deg_s);
+    let a = flown(&cfg, initial);
+    assert!(a.success, "{:?}", a.failure);
+    let td = a.touchdown.unwrap();
+    assert!(td.pads.iter().all(|pad| (-1.0..=0.0).contains(&pad.v_r)), "{:?}", td.pads);
 }

@@ -359,6 +359,7 @@ sections! {
         surface_relative_eta / set_surface_relative_eta: bool = "eta_M with the surface-relative velocity (True) or the inertial one.",
         pad_lever / set_pad_lever: f64 = "Pad margin of step 6, m: the lower threshold becomes v_r,th + pad_lever |psi'| (0: the paper's rule).",
         v_r_guard / set_v_r_guard: f64 = "Guard band of step 6, m/s, raising the lower threshold (0: the paper's rule).",
+        terminal_jet_horizon / set_terminal_jet_horizon: f64 = "No torque pulse in an interval whose sample predicts touchdown within this time, s (0: the paper's rule).",
     }
     control: ControlSection = "ControlSection", "Adaptive attitude control (SPEC 4)." {
         damping / set_damping: f64 = "Damping ratio zeta of the error dynamics.",
