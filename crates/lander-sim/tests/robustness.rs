@@ -23,12 +23,14 @@ proptest! {
         inertia_factor in 0.5f64..2.0,
         estimate_factor in 0.5f64..1.5,
         anti_windup in any::<bool>(),
+        terminal_horizon in prop_oneof![Just(0.0), 0.0f64..1.0],
     ) {
         let mut cfg = Config::paper();
         cfg.vehicle.thrust *= thrust_factor;
         cfg.vehicle.inertia_zz *= inertia_factor;
         cfg.control.inertia_estimate_factor = estimate_factor;
         cfg.control.freeze_adaptation_when_saturated = anti_windup;
+        cfg.phase_b.terminal_jet_horizon = terminal_horizon;
         let r = fly_run(&cfg, seed, index, scale, false).unwrap().record;
         prop_assert_eq!(r.success, r.failure.is_none());
         prop_assert!(!r.success || r.touchdown.is_some());
