@@ -15,7 +15,7 @@ use lander_sim::table::{RUN_COLUMNS, write_csv};
 use lander_sim::{CampaignError, CampaignOptions, RunRecord, Summary};
 
 use crate::config::Config;
-use crate::convert::{arg_u64, columns_to_dict, to_py};
+use crate::convert::{arg_u64, columns_to_dict, opt_u64, to_py};
 use crate::errors::{Error, PyLResult};
 use crate::sim::{initial_dict, simulate, touchdown_dict};
 
@@ -150,8 +150,8 @@ pub fn monte_carlo(
     progress: bool,
 ) -> PyLResult<Campaign> {
     let cfg = Config::resolve(config)?;
-    let runs = runs.filter(|r| !r.is_none()).map(|r| arg_u64(r, "runs")).transpose()?.unwrap_or(100);
-    let seed = seed.filter(|r| !r.is_none()).map(|s| arg_u64(s, "seed")).transpose()?.unwrap_or(1);
+    let runs = opt_u64(runs, "runs", 100)?;
+    let seed = opt_u64(seed, "seed", 1)?;
     let threads =
         threads.filter(|t| !t.is_none()).map(|t| arg_u64(t, "threads")).transpose()?.map(|t| t as usize);
     check_threads(threads, "threads")?;

@@ -64,6 +64,11 @@ pub fn arg_u64(obj: &Bound<'_, PyAny>, name: &str) -> PyLResult<u64> {
     obj.extract::<u64>().map_err(|_| Error::argument(name, format!("{obj} must be an integer in [0, 2^64)")))
 }
 
+/// An optional non-negative integer argument ([`arg_u64`]); absent or `None` gives `default`.
+pub fn opt_u64(obj: Option<&Bound<'_, PyAny>>, name: &str, default: u64) -> PyLResult<u64> {
+    obj.filter(|o| !o.is_none()).map_or(Ok(default), |o| arg_u64(o, name))
+}
+
 /// Values a configuration field can hold.
 pub trait FieldValue: Sized {
     /// Python type name for error messages.
