@@ -11,10 +11,8 @@ import pytest
 
 import pylander
 
-# The shared vectors from an independent solver; shared/ sits beside the repository (as in CI).
-VECTORS = json.loads(
-    (Path(__file__).resolve().parents[2] / "shared" / "vectors" / "flat_guidance.json").read_text()
-)["cases"]
+# Solved instances from an independent solver (tests/data/README.md says where they come from).
+VECTORS = json.loads((Path(__file__).resolve().parent / "data" / "flat_guidance.json").read_text())["cases"]
 PROBLEM_KEYS = ("x0", "vx0", "vy0", "g", "a", "x_f", "vy_f")
 
 

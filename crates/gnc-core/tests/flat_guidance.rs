@@ -44,7 +44,7 @@ impl Case {
 }
 
 fn vectors() -> Vec<Case> {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/vectors/flat_guidance.json");
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data/flat_guidance.json");
     let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("reading {path}: {e}"));
     let v: Vectors = serde_json::from_str(&text).unwrap();
     assert!(v.cases.len() >= 5);

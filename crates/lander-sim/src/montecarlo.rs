@@ -21,6 +21,14 @@ use crate::sampling::standard_normal_pair;
 use crate::sim::{Flight, InitialState, RunRecord, fly_validated};
 use crate::stats::Summary;
 
+/// The most runs one campaign may have (`runs`, and the end of a run range): about ten days
+/// on two cores. Larger counts are refused with [`ConfigError::Argument`] naming `runs`.
+pub const MAX_RUNS: u64 = 1_000_000_000;
+
+/// The most runs whose records one call may hold in memory ([`run_campaign`], [`run_range`]):
+/// about 3.5 GB of records. The CLI streams its campaign and is bounded by [`MAX_RUNS`] only.
+pub const MAX_IN_MEMORY_RUNS: u64 = 10_000_000;
+
 /// The dispersed start of run `index` of the campaign `seed`, dispersions scaled by `scale`.
 ///
 /// Draws, in this order, from the run's own stream: a Gaussian pair (r0, the velocity-error
