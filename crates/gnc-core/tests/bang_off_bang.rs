@@ -534,6 +534,35 @@ fn pad_lever_raises_the_lower_threshold_by_the_pad_speed() {
     assert_eq!(bad.command(&m, false).unwrap_err().name, "pad_lever");
 }
 
+#[test]
+fn v_r_guard_raises_the_lower_threshold_by_the_guard_band() {
+    // The coast of the pad-lever test, without rotation: v_Ef = -0.99164 m/s, inside [-1, 0].
+    let m = state(H_TD + 0.001, -0.99, 0.0, 0.0, 0.0);
+    let with_guard = |v_r_guard: f64| BangOffBang {
+        params: BangOffBangParams { v_r_guard, ..BangOffBangParams::paper() },
+        ..bob()
+    };
+    // A band of 5 mm/s puts the threshold at -0.995 < v_Ef: the paper's decision stands (6a).
+    let narrow = with_guard(0.005).command(&m, false).unwrap();
+    assert!((narrow.v_ef + 0.991_64).abs() < 1e-5, "{}", narrow.v_ef);
+    assert_eq!((narrow.main_engine_on, narrow.main_rule), (false, MainEngineRule::Rule6a));
+    // A band of 1 cm/s puts it at -0.99 > v_Ef: too fast, the engine goes on (6c).
+    let wide = with_guard(0.01).command(&m, false).unwrap();
+    assert_eq!((wide.main_engine_on, wide.main_rule), (true, MainEngineRule::Rule6c));
+    // The band adds to the pad margin: 5 mm/s + 1 m * 0.003 rad/s = 8 mm/s leaves the threshold
+    // at -0.992 < v_Ef; 5 mm/s + 1 m * 0.004 rad/s = 9 mm/s raises it to -0.991 > v_Ef.
+    let both = |rate: f64| {
+        let b = BangOffBang {
+            params: BangOffBangParams { v_r_guard: 0.005, pad_lever: 1.0, ..BangOffBangParams::paper() },
+            ..bob()
+        };
+        b.command(&state(H_TD + 0.001, -0.99, 0.0, 0.0, rate), false).unwrap().main_rule
+    };
+    assert_eq!(both(0.003), MainEngineRule::Rule6a);
+    assert_eq!(both(0.004), MainEngineRule::Rule6c);
+    assert_eq!(with_guard(-0.01).command(&m, false).unwrap_err().name, "v_r_guard");
+}
+
 // ---------------------------------------------------------------- terminal horizon (this project)
 
 /// The paper's scheme with torque pulses stopped 0.4 s before the predicted touchdown.

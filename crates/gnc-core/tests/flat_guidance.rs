@@ -504,6 +504,47 @@ fn huge_burn_is_accepted_at_the_rounding_floor() {
     assert!(fx < 1e-9 && fv < 1e-11, "{fx} {fv}");
 }
 
+/// Uniform draws in [0, 1) from SplitMix64: a fixed, platform-independent sample.
+fn unit_draws(seed: u64) -> impl FnMut() -> f64 {
+    let mut state = seed;
+    move || {
+        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        (z ^ (z >> 31)) as f64 / 2f64.powi(64)
+    }
+}
+
+/// The wide envelope of `wide_envelope_converges_or_errs` (altitude 0.5-30 km, v_x0 -100 to
+/// 50 m/s, v_y0 10-2000 m/s, a 2-8 m/s^2), sampled at 4,000 fixed points from the paper's guess:
+/// the solver converges on at least the rate measured when this test was written (see the
+/// assertion), and every convergence meets the targets. A solver that gives up more often fails.
+#[test]
+fn wide_envelope_convergence_rate() {
+    let mut u = unit_draws(20_261_214);
+    let n = 4000;
+    let (mut converged, mut warm) = (0, 0);
+    for _ in 0..n {
+        let alt = 500.0 + 29_500.0 * u();
+        let vx0 = -100.0 + 150.0 * u();
+        let vy0 = 10.0 + 1990.0 * u();
+        let a = 2.0 + 6.0 * u();
+        let x0 = R_M + alt;
+        let p = FlatProblem::new(x0, vx0, vy0, MU / (x0 * x0), a, X_F, VY_F).unwrap();
+        let gd = FlatGuidance::default();
+        let cold = gd.solve(&p, None);
+        if check_solution(&p, cold).unwrap() {
+            converged += 1;
+            let p2 = FlatProblem { vx0: p.vx0 - 0.5, vy0: p.vy0 * 0.995, ..p };
+            if check_solution(&p2, gd.solve(&p2, Some(cold.unwrap().guess()))).unwrap() {
+                warm += 1;
+            }
+        }
+    }
+    assert_eq!((converged, warm), (n, n), "cold and warm convergences out of {n}");
+}
+
 fn check_solution(p: &FlatProblem, r: Result<FlatSolution, GuidanceError>) -> Result<bool, TestCaseError> {
     match r {
         Ok(s) => {

@@ -173,13 +173,19 @@ pub struct Envelope {
     pub rate_max_deg_s: f64,
 }
 
+/// The most integration steps and event segments one run may take (about 1 GB of history
+/// rows): see [`Integrator::time_limit`]. The paper's scenario allows 5e4.
+pub const MAX_STEPS_PER_RUN: f64 = 1e7;
+
 /// Integration and run limits (SPEC 6).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Integrator {
     /// Largest RK4 step between events, s.
     pub max_step: f64,
-    /// A run that has not touched down by then fails, s.
+    /// A run that has not touched down by then fails, s. The work of one run is bounded through
+    /// it: `time_limit / max_step + 3 time_limit / pwm.duty_cycle` (RK4 steps and event
+    /// segments, each a row of a history) must not exceed [`MAX_STEPS_PER_RUN`].
     pub time_limit: f64,
     /// Touchdown root-finding tolerance on the altitude, m.
     pub touchdown_tolerance: f64,
@@ -541,6 +547,14 @@ impl Config {
         let i = &self.integrator;
         c.range("integrator.max_step", i.max_step, 1e-6, 1.0);
         c.positive("integrator.time_limit", i.time_limit);
+        let steps = i.time_limit / i.max_step + 3.0 * i.time_limit / p.duty_cycle;
+        c.require(steps.is_nan() || steps <= MAX_STEPS_PER_RUN, || {
+            format!(
+                "integrator.time_limit = {}: time_limit / integrator.max_step + 3 time_limit / pwm.duty_cycle \
+                 = {steps:.3e} steps must be <= {MAX_STEPS_PER_RUN:e} (the work and history of one run)",
+                i.time_limit
+            )
+        });
         c.range("integrator.touchdown_tolerance", i.touchdown_tolerance, 1e-9, 1e-3);
 
         if errors.is_empty() { Ok(()) } else { Err(ConfigError::Invalid(errors)) }
@@ -607,6 +621,8 @@ mod tests {
             (Box::new(|c| c.phase_b.dt = 0.25), "phase_b.dt", "multiple"),
             (Box::new(|c| c.pwm.min_on_time = 0.2), "pwm.min_on_time", "< pwm.duty_cycle"),
             (Box::new(|c| c.integrator.max_step = 0.0), "integrator.max_step", "[0.000001, 1]"),
+            (Box::new(|c| c.integrator.time_limit = 1e300), "integrator.time_limit", "<= 1e7"),
+            (Box::new(|c| c.integrator.max_step = 1e-5), "integrator.time_limit", "1.000e8 steps"),
             (Box::new(|c| c.phase_b.r11_attitude = 0.9995), "phase_b.r11_attitude", "< phase_b.r11_vertical"),
             (Box::new(|c| c.control.natural_frequency = -4.0), "control.natural_frequency", "> 0"),
             (Box::new(|c| c.envelope.v_r_min = 1.0), "envelope.v_r_min", "<= envelope.v_r_max"),

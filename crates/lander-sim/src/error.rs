@@ -55,11 +55,14 @@ pub enum FailureReason {
     MassDepleted(f64),
     /// The dispersed start is not a valid initial state (e.g. below the hover altitude).
     InvalidInitial(String),
+    /// The run panicked (a defect of this software, caught at the run boundary so that the rest
+    /// of the campaign is unaffected); the panic's message.
+    Panic(String),
 }
 
 impl FailureReason {
     /// A short machine-readable code: crash, time_limit, guidance, non_finite, mass_depleted,
-    /// invalid_initial.
+    /// invalid_initial, panic.
     pub fn code(&self) -> &'static str {
         match self {
             FailureReason::Crash(_) => "crash",
@@ -68,6 +71,7 @@ impl FailureReason {
             FailureReason::NonFinite(_) => "non_finite",
             FailureReason::MassDepleted(_) => "mass_depleted",
             FailureReason::InvalidInitial(_) => "invalid_initial",
+            FailureReason::Panic(_) => "panic",
         }
     }
 }
@@ -81,6 +85,7 @@ impl fmt::Display for FailureReason {
             FailureReason::NonFinite(t) => write!(f, "non_finite: state became non-finite at t = {t:.3} s"),
             FailureReason::MassDepleted(t) => write!(f, "mass_depleted: at t = {t:.3} s"),
             FailureReason::InvalidInitial(why) => write!(f, "invalid_initial: {why}"),
+            FailureReason::Panic(message) => write!(f, "panic: {message}"),
         }
     }
 }

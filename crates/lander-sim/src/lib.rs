@@ -25,7 +25,8 @@ pub mod table;
 pub use config::Config;
 pub use error::{ConfigError, FailureReason};
 pub use montecarlo::{
-    Campaign, CampaignError, CampaignOptions, MAX_IN_MEMORY_RUNS, MAX_RUNS, dispersed_initial, fly_run, run_campaign, run_range,
+    Campaign, CampaignError, CampaignOptions, MAX_IN_MEMORY_RUNS, MAX_RUNS, dispersed_initial, fly_run,
+    run_campaign, run_range, stream_campaign,
 };
 pub use sim::{Flight, HistoryRow, InitialState, RunRecord, Touchdown, fly};
-pub use stats::Summary;
+pub use stats::{Summary, SummaryAccumulator};

@@ -7,6 +7,7 @@
 //! come from the pure-Rust `libm` (not the platform's C library), so the numbers do not depend on
 //! the machine's libc either.
 
+use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Instant;
 
@@ -15,11 +16,12 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use crate::config::Config;
-use crate::error::ConfigError;
+use crate::error::{ConfigError, FailureReason};
 use crate::flight::flight_computer;
 use crate::sampling::standard_normal_pair;
 use crate::sim::{Flight, InitialState, RunRecord, fly_validated};
-use crate::stats::Summary;
+use crate::stats::{Summary, SummaryAccumulator};
+use gnc_core::FlightComputer;
 
 /// The most runs one campaign may have (`runs`, and the end of a run range): about ten days
 /// on two cores. Larger counts are refused with [`ConfigError::Argument`] naming `runs`.
@@ -96,6 +98,9 @@ pub enum CampaignError {
         /// The system's message.
         message: String,
     },
+    /// The sink of a streaming campaign could not take a block of records (an output error).
+    #[error("{0}")]
+    Output(#[source] std::io::Error),
 }
 
 /// A finished campaign: one record per run in index order, and its statistics.
@@ -107,6 +112,10 @@ pub struct Campaign {
     pub summary: Summary,
 }
 
+/// Runs flown per block of a campaign: the records of one block are held in memory at a time,
+/// in index order, before they go to the caller.
+const BLOCK: u64 = 8192;
+
 fn check_scale(scale: f64) -> Result<(), ConfigError> {
     if scale.is_finite() && scale >= 0.0 {
         Ok(())
@@ -116,6 +125,14 @@ fn check_scale(scale: f64) -> Result<(), ConfigError> {
             value: scale.to_string(),
             bound: "must be finite and >= 0",
         })
+    }
+}
+
+fn check_runs(name: &'static str, runs: u64, max: u64, bound: &'static str) -> Result<(), ConfigError> {
+    if (1..=max).contains(&runs) {
+        Ok(())
+    } else {
+        Err(ConfigError::Argument { name, value: runs.to_string(), bound })
     }
 }
 
@@ -134,8 +151,128 @@ pub fn fly_run(
     Ok(fly_validated(cfg, index, dispersed_initial(cfg, seed, index, scale), record_history, fsw))
 }
 
+/// How one run of a campaign is flown: (config, index, start, flight computer) -> record.
+type FlyFn = dyn Fn(&Config, u64, InitialState, FlightComputer) -> RunRecord + Sync;
+
+fn fly_record(cfg: &Config, index: u64, initial: InitialState, fsw: FlightComputer) -> RunRecord {
+    fly_validated(cfg, index, initial, false, fsw).record
+}
+
+/// Flies one run with a panic caught at the run boundary: a panic becomes the run's recorded
+/// failure ([`FailureReason::Panic`] with its message) and the campaign goes on.
+fn fly_isolated(
+    cfg: &Config,
+    index: u64,
+    initial: InitialState,
+    fsw: &FlightComputer,
+    fly: &FlyFn,
+) -> RunRecord {
+    let flown = catch_unwind(AssertUnwindSafe(|| fly(cfg, index, initial, fsw.clone())));
+    flown.unwrap_or_else(|payload| {
+        let message = payload
+            .downcast_ref::<&str>()
+            .map(|s| (*s).to_string())
+            .or_else(|| payload.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "panic with a non-text payload".to_string());
+        RunRecord::not_flown(cfg, index, initial, FailureReason::Panic(message), fsw)
+    })
+}
+
+/// What every block of one campaign shares.
+struct Blocks<'a> {
+    cfg: &'a Config,
+    seed: u64,
+    opts: &'a CampaignOptions<'a>,
+    fsw: FlightComputer,
+    done: AtomicUsize,
+    fly: &'a FlyFn,
+}
+
+impl Blocks<'_> {
+    fn cancelled(&self) -> bool {
+        self.opts.cancel.is_some_and(|c| c.load(Ordering::Relaxed))
+    }
+
+    /// Flies runs `start..end` in parallel; their records in index order.
+    fn fly(&self, start: u64, end: u64) -> Result<Vec<RunRecord>, CampaignError> {
+        let results: Vec<Option<RunRecord>> = (start..end)
+            .into_par_iter()
+            .map(|i| {
+                if self.cancelled() {
+                    return None;
+                }
+                let initial = dispersed_initial(self.cfg, self.seed, i, self.opts.dispersion_scale);
+                let record = fly_isolated(self.cfg, i, initial, &self.fsw, self.fly);
+                let n = self.done.fetch_add(1, Ordering::Relaxed) + 1;
+                if let Some(p) = self.opts.progress {
+                    p(n);
+                }
+                Some(record)
+            })
+            .collect();
+        if self.cancelled() || results.iter().any(Option::is_none) {
+            return Err(CampaignError::Cancelled { done: self.done.load(Ordering::Relaxed) });
+        }
+        Ok(results.into_iter().flatten().collect())
+    }
+
+    /// Flies `start..end` block by block, handing each block's records to `sink` in index order.
+    fn stream(
+        &self,
+        start: u64,
+        end: u64,
+        sink: &mut dyn FnMut(&[RunRecord]) -> std::io::Result<()>,
+    ) -> Result<(), CampaignError> {
+        let mut block_start = start;
+        while block_start < end {
+            let block_end = end.min(block_start.saturating_add(BLOCK));
+            let records = self.fly(block_start, block_end)?;
+            sink(&records).map_err(CampaignError::Output)?;
+            block_start = block_end;
+        }
+        Ok(())
+    }
+}
+
+/// Runs `work` on `threads` worker threads (rayon's global pool when `None`).
+fn in_pool<T: Send>(
+    threads: Option<usize>,
+    work: impl FnOnce() -> Result<T, CampaignError> + Send,
+) -> Result<T, CampaignError> {
+    match threads {
+        None => work(),
+        Some(0) => {
+            Err(ConfigError::Argument { name: "threads", value: "0".into(), bound: "must be >= 1" }.into())
+        }
+        Some(k) => rayon::ThreadPoolBuilder::new()
+            .num_threads(k)
+            .build()
+            .map_err(|e| CampaignError::ThreadPool { threads: k, message: e.to_string() })?
+            .install(work),
+    }
+}
+
+/// Flies runs `start..end` of campaign `seed` and streams their records to `sink`, block by
+/// block in index order; `fly` flies one run.
+fn stream_range(
+    cfg: &Config,
+    seed: u64,
+    start: u64,
+    end: u64,
+    opts: &CampaignOptions<'_>,
+    fly: &FlyFn,
+    sink: &mut (dyn FnMut(&[RunRecord]) -> std::io::Result<()> + Send),
+) -> Result<(), CampaignError> {
+    cfg.validate()?;
+    check_scale(opts.dispersion_scale)?;
+    let fsw = flight_computer(cfg).map_err(ConfigError::from)?;
+    let blocks = Blocks { cfg, seed, opts, fsw, done: AtomicUsize::new(0), fly };
+    in_pool(opts.threads, || blocks.stream(start, end, sink))
+}
+
 /// Flies runs `start..end` of campaign `seed` in parallel and returns their records in index
-/// order. This is the unit a distributed campaign splits into chunks.
+/// order. This is the unit a distributed campaign splits into chunks: at most
+/// [`MAX_IN_MEMORY_RUNS`] runs, ending at most at [`MAX_RUNS`].
 pub fn run_range(
     cfg: &Config,
     seed: u64,
@@ -143,67 +280,82 @@ pub fn run_range(
     end: u64,
     opts: &CampaignOptions<'_>,
 ) -> Result<Vec<RunRecord>, CampaignError> {
-    cfg.validate()?;
-    check_scale(opts.dispersion_scale)?;
     if end < start {
         return Err(
             ConfigError::Argument { name: "end", value: end.to_string(), bound: "must be >= start" }.into()
         );
     }
-    let fsw = flight_computer(cfg).map_err(ConfigError::from)?;
-    let done = AtomicUsize::new(0);
-    let cancelled = || opts.cancel.is_some_and(|c| c.load(Ordering::Relaxed));
-    let work = || -> Vec<Option<RunRecord>> {
-        (start..end)
-            .into_par_iter()
-            .map(|i| {
-                if cancelled() {
-                    return None;
-                }
-                let initial = dispersed_initial(cfg, seed, i, opts.dispersion_scale);
-                let record = fly_validated(cfg, i, initial, false, fsw.clone()).record;
-                let n = done.fetch_add(1, Ordering::Relaxed) + 1;
-                if let Some(p) = opts.progress {
-                    p(n);
-                }
-                Some(record)
-            })
-            .collect()
-    };
-    let results = match opts.threads {
-        None => work(),
-        Some(k) => rayon::ThreadPoolBuilder::new()
-            .num_threads(k)
-            .build()
-            .map_err(|e| CampaignError::ThreadPool { threads: k, message: e.to_string() })?
-            .install(work),
-    };
-    if cancelled() || results.iter().any(Option::is_none) {
-        return Err(CampaignError::Cancelled { done: done.load(Ordering::Relaxed) });
+    if end > MAX_RUNS {
+        return Err(ConfigError::Argument {
+            name: "end",
+            value: end.to_string(),
+            bound: "must be <= 1000000000",
+        }
+        .into());
     }
-    Ok(results.into_iter().flatten().collect())
+    if end - start > MAX_IN_MEMORY_RUNS {
+        return Err(ConfigError::Argument {
+            name: "end - start",
+            value: (end - start).to_string(),
+            bound: "must be <= 10000000 (records held in memory)",
+        }
+        .into());
+    }
+    let mut records = Vec::new();
+    stream_range(cfg, seed, start, end, opts, &fly_record, &mut |block| {
+        records.extend_from_slice(block);
+        Ok(())
+    })?;
+    Ok(records)
 }
 
-/// Runs the campaign (config, seed, runs) and computes its statistics.
+/// Runs the campaign (config, seed, runs) in memory (at most [`MAX_IN_MEMORY_RUNS`] runs) and
+/// computes its statistics. [`stream_campaign`] runs any size up to [`MAX_RUNS`].
 pub fn run_campaign(
     cfg: &Config,
     seed: u64,
     runs: u64,
     opts: &CampaignOptions<'_>,
 ) -> Result<Campaign, CampaignError> {
-    if runs == 0 {
-        return Err(ConfigError::Argument { name: "runs", value: "0".into(), bound: "must be >= 1" }.into());
-    }
-    if opts.threads == Some(0) {
-        return Err(
-            ConfigError::Argument { name: "threads", value: "0".into(), bound: "must be >= 1" }.into()
-        );
-    }
-    let started = Instant::now();
-    let records = run_range(cfg, seed, 0, runs, opts)?;
-    let wall = started.elapsed().as_secs_f64();
-    let summary = Summary::from_records(seed, opts.dispersion_scale, &records, wall);
+    check_runs("runs", runs, MAX_IN_MEMORY_RUNS, "must be in [1, 10000000] for a campaign held in memory")?;
+    let mut records = Vec::new();
+    let summary = stream_campaign(cfg, seed, runs, opts, &mut |block| {
+        records.extend_from_slice(block);
+        Ok(())
+    })?;
     Ok(Campaign { records, summary })
+}
+
+/// Runs the campaign (config, seed, runs), handing the records to `sink` block by block in index
+/// order as they complete, and returns its statistics from streaming accumulators: memory does
+/// not grow with the run count (but for the list of failed runs). `runs` is at most
+/// [`MAX_RUNS`]. A sink error ends the campaign with [`CampaignError::Output`].
+pub fn stream_campaign(
+    cfg: &Config,
+    seed: u64,
+    runs: u64,
+    opts: &CampaignOptions<'_>,
+    sink: &mut (dyn FnMut(&[RunRecord]) -> std::io::Result<()> + Send),
+) -> Result<Summary, CampaignError> {
+    check_runs("runs", runs, MAX_RUNS, "must be in [1, 1000000000]")?;
+    stream_with(cfg, seed, runs, opts, &fly_record, sink)
+}
+
+fn stream_with(
+    cfg: &Config,
+    seed: u64,
+    runs: u64,
+    opts: &CampaignOptions<'_>,
+    fly: &FlyFn,
+    sink: &mut (dyn FnMut(&[RunRecord]) -> std::io::Result<()> + Send),
+) -> Result<Summary, CampaignError> {
+    let started = Instant::now();
+    let mut acc = SummaryAccumulator::default();
+    stream_range(cfg, seed, 0, runs, opts, fly, &mut |block| {
+        block.iter().for_each(|r| acc.push(r));
+        sink(block)
+    })?;
+    Ok(acc.finish(seed, opts.dispersion_scale, started.elapsed().as_secs_f64()))
 }
 
 #[cfg(test)]
@@ -219,6 +371,63 @@ mod tests {
         assert_ne!(a, dispersed_initial(&cfg, 8, 3, 1.0));
         let nominal = InitialState::nominal(&cfg);
         assert_eq!(dispersed_initial(&cfg, 7, 3, 0.0), nominal);
+    }
+
+    #[test]
+    fn a_panic_in_one_run_is_recorded_and_the_campaign_goes_on() {
+        let cfg = Config::paper();
+        let opts = CampaignOptions { threads: Some(2), ..Default::default() };
+        let faulty = |cfg: &Config, index: u64, initial: InitialState, fsw: FlightComputer| {
+            if index == 2 {
+                panic!("injected fault in run {index}");
+            }
+            fly_record(cfg, index, initial, fsw)
+        };
+        let mut records = Vec::new();
+        let summary = stream_with(&cfg, 1, 4, &opts, &faulty, &mut |b| {
+            records.extend_from_slice(b);
+            Ok(())
+        })
+        .unwrap();
+        assert_eq!(records.iter().map(|r| r.index).collect::<Vec<_>>(), [0, 1, 2, 3]);
+        assert_eq!(records[2].failure, Some(FailureReason::Panic("injected fault in run 2".into())));
+        assert_eq!(records[2].initial, dispersed_initial(&cfg, 1, 2, 1.0));
+        let clean = run_range(&cfg, 1, 0, 4, &opts).unwrap();
+        for i in [0, 1, 3] {
+            assert_eq!(records[i], clean[i], "run {i} must not be touched by run 2's panic");
+        }
+        assert_eq!((summary.runs, summary.soft_touchdowns, summary.failed_runs.clone()), (4, 3, vec![2]));
+        assert_eq!(summary.failures_by_reason.get("panic"), Some(&1));
+    }
+
+    #[test]
+    fn a_sink_error_ends_the_campaign_with_it() {
+        let cfg = Config::paper();
+        let e = stream_campaign(&cfg, 1, 2, &CampaignOptions::default(), &mut |_| {
+            Err(std::io::Error::other("disk full"))
+        })
+        .unwrap_err();
+        assert!(matches!(e, CampaignError::Output(_)) && e.to_string() == "disk full", "{e}");
+    }
+
+    #[test]
+    fn run_counts_are_bounded() {
+        let cfg = Config::paper();
+        let o = CampaignOptions::default();
+        for runs in [0, MAX_IN_MEMORY_RUNS + 1, u64::MAX] {
+            let e = run_campaign(&cfg, 1, runs, &o).unwrap_err().to_string();
+            assert!(e.contains("`runs`") && e.contains("[1, 10000000]"), "{e}");
+        }
+        for runs in [0, MAX_RUNS + 1, u64::MAX] {
+            let e = stream_campaign(&cfg, 1, runs, &o, &mut |_| Ok(())).unwrap_err().to_string();
+            assert!(e.contains("`runs`") && e.contains("[1, 1000000000]"), "{e}");
+        }
+        let e = run_range(&cfg, 1, 0, MAX_IN_MEMORY_RUNS + 1, &o).unwrap_err().to_string();
+        assert!(e.contains("`end - start`"), "{e}");
+        let e = run_range(&cfg, 1, MAX_RUNS, u64::MAX, &o).unwrap_err().to_string();
+        assert!(e.contains("`end`"), "{e}");
+        assert_eq!(MAX_RUNS.to_string(), "1000000000");
+        assert_eq!(MAX_IN_MEMORY_RUNS.to_string(), "10000000");
     }
 
     #[test]

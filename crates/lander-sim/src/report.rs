@@ -3,13 +3,13 @@
 
 use std::fmt::Write as _;
 use std::fs;
-use std::io::BufWriter;
-use std::path::Path;
+use std::io::{self, BufWriter, Write};
+use std::path::{Path, PathBuf};
 
 use crate::montecarlo::Campaign;
-use crate::sim::HistoryRow;
+use crate::sim::{HistoryRow, RunRecord};
 use crate::stats::{Stats, Summary};
-use crate::table::{HISTORY_COLUMNS, RUN_COLUMNS, write_csv};
+use crate::table::{HISTORY_COLUMNS, RUN_COLUMNS, write_csv, write_csv_header, write_csv_rows};
 
 /// The paper's Table 1: (quantity, unit, mean error, std).
 pub const PAPER_TABLE_1: [(&str, &str, f64, f64); 5] = [
@@ -97,21 +97,70 @@ pub fn tables(summary: &Summary) -> String {
     out
 }
 
+/// An output error that names the file: "PATH: the OS error".
+pub fn path_error(path: &Path) -> impl FnOnce(io::Error) -> io::Error + '_ {
+    move |e| io::Error::new(e.kind(), format!("{}: {e}", path.display()))
+}
+
+/// Writes `summary.json` into `dir` (created if needed).
+pub fn write_summary(dir: &Path, summary: &Summary) -> io::Result<()> {
+    fs::create_dir_all(dir).map_err(path_error(dir))?;
+    let json = serde_json::to_string_pretty(summary).map_err(io::Error::other)?;
+    let path = dir.join("summary.json");
+    fs::write(&path, json + "\n").map_err(path_error(&path))
+}
+
+/// `runs.csv` written as a campaign streams: the header at creation, then blocks of rows;
+/// [`RunsCsv::finish`] flushes and reports the first error. Every error names the file.
+pub struct RunsCsv {
+    path: PathBuf,
+    out: BufWriter<fs::File>,
+}
+
+impl RunsCsv {
+    /// Creates `dir/runs.csv` (and `dir`) and writes the header.
+    pub fn create(dir: &Path) -> io::Result<Self> {
+        fs::create_dir_all(dir).map_err(path_error(dir))?;
+        let path = dir.join("runs.csv");
+        let file = fs::File::create(&path).map_err(path_error(&path))?;
+        let mut csv = Self { out: BufWriter::new(file), path };
+        write_csv_header(&mut csv.out, RUN_COLUMNS).map_err(path_error(&csv.path))?;
+        Ok(csv)
+    }
+
+    /// Appends rows.
+    pub fn write(&mut self, records: &[RunRecord]) -> io::Result<()> {
+        write_csv_rows(&mut self.out, RUN_COLUMNS, records).map_err(path_error(&self.path))
+    }
+
+    /// Flushes the buffer and the file to the OS: the error a dropped writer would lose.
+    pub fn finish(mut self) -> io::Result<()> {
+        self.out.flush().map_err(path_error(&self.path))?;
+        self.out.get_ref().sync_all().or_else(ignore_unsupported_sync).map_err(path_error(&self.path))
+    }
+}
+
+/// `sync_all` on a file that cannot be synced (a pipe, `/dev/full`) says so; that is not a write
+/// error.
+fn ignore_unsupported_sync(e: io::Error) -> io::Result<()> {
+    if e.kind() == io::ErrorKind::InvalidInput || e.raw_os_error() == Some(22) { Ok(()) } else { Err(e) }
+}
+
 /// Writes `summary.json` and `runs.csv` of a campaign into `dir` (created if needed).
-pub fn write_campaign(dir: &Path, campaign: &Campaign) -> std::io::Result<()> {
-    fs::create_dir_all(dir)?;
-    let json = serde_json::to_string_pretty(&campaign.summary).map_err(std::io::Error::other)?;
-    fs::write(dir.join("summary.json"), json + "\n")?;
-    let mut f = BufWriter::new(fs::File::create(dir.join("runs.csv"))?);
-    write_csv(&mut f, RUN_COLUMNS, &campaign.records)?;
-    Ok(())
+pub fn write_campaign(dir: &Path, campaign: &Campaign) -> io::Result<()> {
+    write_summary(dir, &campaign.summary)?;
+    let mut csv = RunsCsv::create(dir)?;
+    csv.write(&campaign.records)?;
+    csv.finish()
 }
 
 /// Writes `history_<index>.csv` into `dir`.
-pub fn write_history(dir: &Path, index: u64, history: &[HistoryRow]) -> std::io::Result<std::path::PathBuf> {
-    fs::create_dir_all(dir)?;
+pub fn write_history(dir: &Path, index: u64, history: &[HistoryRow]) -> io::Result<PathBuf> {
+    fs::create_dir_all(dir).map_err(path_error(dir))?;
     let path = dir.join(format!("history_{index}.csv"));
-    let mut f = BufWriter::new(fs::File::create(&path)?);
-    write_csv(&mut f, HISTORY_COLUMNS, history)?;
+    let file = fs::File::create(&path).map_err(path_error(&path))?;
+    let mut out = BufWriter::new(file);
+    write_csv(&mut out, HISTORY_COLUMNS, history).map_err(path_error(&path))?;
+    out.flush().map_err(path_error(&path))?;
     Ok(path)
 }

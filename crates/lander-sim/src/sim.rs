@@ -151,6 +151,37 @@ pub struct RunRecord {
     pub inertia: f64,
 }
 
+impl RunRecord {
+    /// The record of a run that did not fly (an invalid start, or a panic caught at the run
+    /// boundary): the failure, the start, and the flight computer's initial estimates.
+    pub fn not_flown(
+        cfg: &Config,
+        index: u64,
+        initial: InitialState,
+        failure: FailureReason,
+        fsw: &FlightComputer,
+    ) -> Self {
+        let (inertia_estimate, inertia_rate_estimate) = fsw.inertia_estimates();
+        RunRecord {
+            index,
+            initial,
+            success: false,
+            failure: Some(failure),
+            touchdown: None,
+            phase_change: None,
+            end_time: 0.0,
+            propellant_kg: 0.0,
+            jet_propellant_kg: 0.0,
+            main_burn_time: 0.0,
+            guidance_solves: 0,
+            engine_switches: 0,
+            inertia_estimate,
+            inertia_rate_estimate,
+            inertia: cfg.vehicle.inertia_zz,
+        }
+    }
+}
+
 /// One row of a run's time history (SI units, radians).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct HistoryRow {
@@ -413,23 +444,8 @@ pub(crate) fn fly_validated(
     fsw: FlightComputer,
 ) -> Flight {
     if let Err(e) = initial.validate(cfg) {
-        let record = RunRecord {
-            index,
-            initial,
-            success: false,
-            failure: Some(FailureReason::InvalidInitial(e.to_string())),
-            touchdown: None,
-            phase_change: None,
-            end_time: 0.0,
-            propellant_kg: 0.0,
-            jet_propellant_kg: 0.0,
-            main_burn_time: 0.0,
-            guidance_solves: 0,
-            engine_switches: 0,
-            inertia_estimate: fsw.inertia_estimates().0,
-            inertia_rate_estimate: fsw.inertia_estimates().1,
-            inertia: cfg.vehicle.inertia_zz,
-        };
+        let record =
+            RunRecord::not_flown(cfg, index, initial, FailureReason::InvalidInitial(e.to_string()), &fsw);
         return Flight { record, history: record_history.then(Vec::new) };
     }
     let model = Model::new(cfg);

@@ -24,22 +24,47 @@ pub struct Stats {
 impl Stats {
     /// Statistics of the values, `None` for an empty sample.
     pub fn of(values: impl IntoIterator<Item = f64>) -> Option<Stats> {
-        // Welford's update: one pass, no cancellation.
-        let (mut n, mut mean, mut m2) = (0usize, 0.0f64, 0.0f64);
-        let (mut min, mut max) = (f64::INFINITY, f64::NEG_INFINITY);
-        for x in values {
-            n += 1;
-            let delta = x - mean;
-            mean += delta / n as f64;
-            m2 += delta * (x - mean);
-            min = min.min(x);
-            max = max.max(x);
-        }
+        let mut acc = StatsAccumulator::default();
+        values.into_iter().for_each(|x| acc.push(x));
+        acc.stats()
+    }
+}
+
+/// Streaming [`Stats`]: Welford's update (one pass, no cancellation), exact extremes.
+#[derive(Debug, Clone, Copy)]
+pub struct StatsAccumulator {
+    n: usize,
+    mean: f64,
+    m2: f64,
+    min: f64,
+    max: f64,
+}
+
+impl Default for StatsAccumulator {
+    fn default() -> Self {
+        Self { n: 0, mean: 0.0, m2: 0.0, min: f64::INFINITY, max: f64::NEG_INFINITY }
+    }
+}
+
+impl StatsAccumulator {
+    /// Adds one value.
+    pub fn push(&mut self, x: f64) {
+        self.n += 1;
+        let delta = x - self.mean;
+        self.mean += delta / self.n as f64;
+        self.m2 += delta * (x - self.mean);
+        self.min = self.min.min(x);
+        self.max = self.max.max(x);
+    }
+
+    /// The statistics so far, `None` before the first value.
+    pub fn stats(&self) -> Option<Stats> {
+        let n = self.n;
         (n > 0).then(|| Stats {
-            mean,
-            std: if n > 1 { (m2 / (n - 1) as f64).sqrt() } else { 0.0 },
-            min,
-            max,
+            mean: self.mean,
+            std: if n > 1 { (self.m2 / (n - 1) as f64).sqrt() } else { 0.0 },
+            min: self.min,
+            max: self.max,
             count: n,
         })
     }
@@ -138,54 +163,109 @@ pub fn wilson_interval(k: usize, n: usize, z: f64) -> [f64; 2] {
 impl Summary {
     /// Statistics of a campaign's records (in any order; the failed-run list is sorted).
     pub fn from_records(seed: u64, dispersion_scale: f64, records: &[RunRecord], wall_time_s: f64) -> Self {
-        let tds: Vec<_> = records.iter().filter_map(|r| r.touchdown).collect();
-        let pcs: Vec<_> = records.iter().filter_map(|r| r.phase_change).collect();
-        let soft = records.iter().filter(|r| r.success).count();
-        let mut failed_runs: Vec<u64> = records.iter().filter(|r| !r.success).map(|r| r.index).collect();
-        failed_runs.sort_unstable();
-        let mut failures_by_reason = BTreeMap::new();
-        for f in records.iter().filter_map(|r| r.failure.as_ref()) {
-            *failures_by_reason.entry(f.code().to_string()).or_insert(0) += 1;
+        let mut acc = SummaryAccumulator::default();
+        records.iter().for_each(|r| acc.push(r));
+        acc.finish(seed, dispersion_scale, wall_time_s)
+    }
+}
+
+/// [`Summary`] built one record at a time, in constant memory apart from the failed-run list:
+/// what a streaming campaign keeps while its records go to disk. Records pushed in index order
+/// give the same bits as [`Summary::from_records`] over the same records.
+#[derive(Debug, Clone, Default)]
+pub struct SummaryAccumulator {
+    runs: usize,
+    soft: usize,
+    failed_runs: Vec<u64>,
+    failures_by_reason: BTreeMap<String, usize>,
+    /// Touchdown: v_r, v_t_rel, tilt, rate, time, propellant, jet propellant, engine switches.
+    touchdown: [StatsAccumulator; 8],
+    /// Pads 1-4: v_r, v_t_rel.
+    pads: [[StatsAccumulator; 2]; 4],
+    /// Phase change: duration, altitude, v_r, v_t_rel, tilt.
+    phase_change: [StatsAccumulator; 5],
+}
+
+impl SummaryAccumulator {
+    /// Adds one run's record.
+    pub fn push(&mut self, r: &RunRecord) {
+        self.runs += 1;
+        if r.success {
+            self.soft += 1;
+        } else {
+            self.failed_runs.push(r.index);
         }
-        let pads = (0..4)
-            .map(|i| PadStats {
-                v_r: Stats::of(tds.iter().map(|t| t.pads[i].v_r)),
-                v_t_rel: Stats::of(tds.iter().map(|t| t.pads[i].v_t_rel)),
-            })
-            .collect();
+        if let Some(f) = &r.failure {
+            *self.failures_by_reason.entry(f.code().to_string()).or_insert(0) += 1;
+        }
+        if let Some(t) = &r.touchdown {
+            let values = [
+                t.v_r,
+                t.v_t_rel,
+                t.tilt_deg,
+                t.rate_deg_s,
+                t.time,
+                t.propellant_kg,
+                r.jet_propellant_kg,
+                f64::from(r.engine_switches),
+            ];
+            self.touchdown.iter_mut().zip(values).for_each(|(a, x)| a.push(x));
+            for (pad, v) in self.pads.iter_mut().zip(&t.pads) {
+                pad[0].push(v.v_r);
+                pad[1].push(v.v_t_rel);
+            }
+        }
+        if let Some(p) = &r.phase_change {
+            let values = [p.time, p.altitude, p.v_r, p.v_t_rel, p.tilt_deg];
+            self.phase_change.iter_mut().zip(values).for_each(|(a, x)| a.push(x));
+        }
+    }
+
+    /// Runs pushed so far.
+    pub fn runs(&self) -> usize {
+        self.runs
+    }
+
+    /// The campaign's statistics.
+    pub fn finish(mut self, seed: u64, dispersion_scale: f64, wall_time_s: f64) -> Summary {
+        self.failed_runs.sort_unstable();
+        let runs = self.runs;
+        let [v_r, v_t_rel, tilt_deg, rate_deg_s, time, propellant, jet_propellant, switches] =
+            self.touchdown.map(|a| a.stats());
+        let [duration_s, altitude_m, pc_v_r, pc_v_t_rel, pc_tilt_deg] = self.phase_change.map(|a| a.stats());
         Summary {
-            runs: records.len(),
+            runs,
             seed,
             dispersion_scale,
-            touchdowns: tds.len(),
-            soft_touchdowns: soft,
-            failed_runs,
-            failures_by_reason,
-            success_ci95: wilson_interval(soft, records.len(), 1.959_963_984_540_054),
+            touchdowns: self.touchdown[0].n,
+            soft_touchdowns: self.soft,
+            failed_runs: self.failed_runs,
+            failures_by_reason: self.failures_by_reason,
+            success_ci95: wilson_interval(self.soft, runs, 1.959_963_984_540_054),
             wall_time_s,
-            runs_per_s: if wall_time_s > 0.0 { records.len() as f64 / wall_time_s } else { 0.0 },
+            runs_per_s: if wall_time_s > 0.0 { runs as f64 / wall_time_s } else { 0.0 },
             touchdown: TouchdownStats {
-                v_r: Stats::of(tds.iter().map(|t| t.v_r)),
-                v_t_rel: Stats::of(tds.iter().map(|t| t.v_t_rel)),
-                tilt_deg: Stats::of(tds.iter().map(|t| t.tilt_deg)),
-                rate_deg_s: Stats::of(tds.iter().map(|t| t.rate_deg_s)),
-                time_of_flight_s: Stats::of(tds.iter().map(|t| t.time)),
-                propellant_kg: Stats::of(tds.iter().map(|t| t.propellant_kg)),
+                v_r,
+                v_t_rel,
+                tilt_deg,
+                rate_deg_s,
+                time_of_flight_s: time,
+                propellant_kg: propellant,
             },
-            pads,
+            pads: self
+                .pads
+                .iter()
+                .map(|[v_r, v_t_rel]| PadStats { v_r: v_r.stats(), v_t_rel: v_t_rel.stats() })
+                .collect(),
             phase_change: PhaseChangeStats {
-                duration_s: Stats::of(pcs.iter().map(|p| p.time)),
-                altitude_m: Stats::of(pcs.iter().map(|p| p.altitude)),
-                v_r: Stats::of(pcs.iter().map(|p| p.v_r)),
-                v_t_rel: Stats::of(pcs.iter().map(|p| p.v_t_rel)),
-                tilt_deg: Stats::of(pcs.iter().map(|p| p.tilt_deg)),
+                duration_s,
+                altitude_m,
+                v_r: pc_v_r,
+                v_t_rel: pc_v_t_rel,
+                tilt_deg: pc_tilt_deg,
             },
-            jet_propellant_kg: Stats::of(
-                records.iter().filter(|r| r.touchdown.is_some()).map(|r| r.jet_propellant_kg),
-            ),
-            engine_switches: Stats::of(
-                records.iter().filter(|r| r.touchdown.is_some()).map(|r| f64::from(r.engine_switches)),
-            ),
+            jet_propellant_kg: jet_propellant,
+            engine_switches: switches,
         }
     }
 }

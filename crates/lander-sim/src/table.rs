@@ -134,8 +134,18 @@ fn push_cell(line: &mut String, cell: &Cell) {
 /// Writes rows as CSV with a header line. Floats are written in Rust's shortest round-trip form,
 /// so the bytes are a pure function of the values.
 pub fn write_csv<R, W: Write>(out: &mut W, columns: &[Column<R>], rows: &[R]) -> io::Result<()> {
+    write_csv_header(out, columns)?;
+    write_csv_rows(out, columns, rows)
+}
+
+/// Writes the CSV header line of `columns`.
+pub fn write_csv_header<R, W: Write>(out: &mut W, columns: &[Column<R>]) -> io::Result<()> {
     let header: Vec<&str> = columns.iter().map(|c| c.name).collect();
-    writeln!(out, "{}", header.join(","))?;
+    writeln!(out, "{}", header.join(","))
+}
+
+/// Writes rows as CSV lines without a header (for a table written as it streams).
+pub fn write_csv_rows<R, W: Write>(out: &mut W, columns: &[Column<R>], rows: &[R]) -> io::Result<()> {
     let mut line = String::with_capacity(512);
     for row in rows {
         line.clear();

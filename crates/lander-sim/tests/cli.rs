@@ -79,6 +79,10 @@ fn bad_arguments_and_configs_exit_2_with_one_clear_message() {
     let cases: Vec<(Vec<String>, &str)> = vec![
         (vec!["--runs".into(), "0".into()], "--runs"),
         (vec!["--runs".into(), "ten".into()], "--runs"),
+        (vec!["--runs".into(), "18446744073709551615".into()], "1..=1000000000"),
+        (vec!["--runs".into(), "18446744073709551616".into()], "--runs"),
+        (vec!["--runs".into(), "1000000000000".into()], "1..=1000000000"),
+        (vec!["--runs".into(), "1000000001".into()], "1..=1000000000"),
         (vec!["--threads".into(), "0".into()], "--threads"),
         (vec!["--dispersion-scale".into(), "-1".into()], "--dispersion-scale"),
         (vec!["--dispersion-scale".into(), "nan".into()], "--dispersion-scale"),
@@ -103,4 +107,58 @@ fn print_config_round_trips() {
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
     assert_eq!(lander_sim::Config::from_toml_str(&text).unwrap(), lander_sim::Config::paper());
+}
+
+/// A failed write is exit 1 naming the file and the OS error, never a silent success.
+#[cfg(target_os = "linux")]
+#[test]
+fn a_failed_write_exits_1_naming_the_file() {
+    for (file, args) in [
+        ("runs.csv", vec!["--runs", "2"]),
+        ("summary.json", vec!["--runs", "2"]),
+        ("history_1.csv", vec!["--run-index", "1"]),
+    ] {
+        let d = tmp(&format!("full-{file}"));
+        std::fs::create_dir_all(&d).unwrap();
+        std::os::unix::fs::symlink("/dev/full", d.join(file)).unwrap();
+        let out = bin().args(&args).arg("--quiet").arg("--out").arg(&d).output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{file}: {stderr}");
+        assert!(stderr.contains(file) && stderr.contains("No space left on device"), "{file}: {stderr}");
+        std::fs::remove_dir_all(&d).ok();
+    }
+    let out = run(&["--runs", "1", "--out", "/dev/null/out"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("/dev/null/out"));
+}
+
+/// `montecarlo | head -1`: the reader goes away; the campaign's files are written and the CLI
+/// ends quietly with exit 0.
+#[test]
+fn a_closed_stdout_ends_quietly_with_the_files_written() {
+    for args in [vec!["--runs", "3"], vec!["--run-index", "2"], vec!["--print-config"]] {
+        let d = tmp("pipe");
+        let mut child = bin()
+            .args(&args)
+            .arg("--out")
+            .arg(&d)
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take());
+        let out = child.wait_with_output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(0), "{args:?}: {stderr}");
+        assert!(stderr.is_empty(), "{args:?}: {stderr}");
+        if args[0] == "--runs" {
+            let csv = std::fs::read_to_string(d.join("runs.csv")).unwrap();
+            assert_eq!(csv.lines().count(), 4);
+            assert!(d.join("summary.json").exists());
+        }
+        if args[0] == "--run-index" {
+            assert!(d.join("history_2.csv").exists());
+        }
+        std::fs::remove_dir_all(&d).ok();
+    }
 }

@@ -61,7 +61,8 @@ fn nominal_descent_matches_the_point_mass_reference() {
 /// of the flight software flips. The attitude loop limit-cycles with torque commands near the PWM
 /// threshold M_min, so a difference of 1e-8 rad can add or drop a 10 ms pulse; after that the two
 /// runs are different (equally valid) descents. With the current defaults no run of seed 1 does
-/// (an earlier version of the phase (b) thresholds flipped run 34).
+/// (an earlier version of the phase (b) thresholds flipped run 34), as the README states: the
+/// test asserts exactly that, so a change that makes any run step-sensitive fails here.
 #[test]
 fn halving_the_step_changes_touchdown_velocities_by_less_than_a_millimetre_per_second() {
     let cfg = Config::paper();
@@ -83,7 +84,7 @@ fn halving_the_step_changes_touchdown_velocities_by_less_than_a_millimetre_per_s
         diffs.push(d);
     }
     diffs.sort_by(f64::total_cmp);
-    assert!(flips.len() <= 2, "runs beyond 1 mm/s: {flips:?}");
+    assert!(flips.is_empty(), "runs beyond 1 mm/s: {flips:?}");
     assert!(diffs[50] < 2e-5, "median change {:e} m/s", diffs[50]);
     assert!(diffs[90] < 1e-4, "90th percentile change {:e} m/s", diffs[90]);
 }

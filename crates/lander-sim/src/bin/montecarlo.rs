@@ -1,8 +1,11 @@
 //! `montecarlo`: fly the paper's Monte Carlo campaign (or any other) and print Tables 1 and 2.
 //!
 //! Exit codes: 0 done, 1 an output file could not be written, 2 bad arguments or configuration.
+//! The campaign streams: `runs.csv` grows block by block as the runs complete, so memory does
+//! not grow with `--runs`. A closed standard output (`montecarlo | head -1`) ends the printing
+//! quietly, after the files are written.
 
-use std::io::IsTerminal;
+use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
@@ -10,15 +13,15 @@ use std::time::Duration;
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use lander_sim::report::{tables, write_campaign, write_history};
-use lander_sim::{CampaignError, CampaignOptions, Config, fly_run, run_campaign};
+use lander_sim::report::{RunsCsv, tables, write_history, write_summary};
+use lander_sim::{CampaignError, CampaignOptions, Config, MAX_RUNS, fly_run, stream_campaign};
 
 /// Monte Carlo campaign of the lunar descent of Pontani, Celani & Carletta (2022).
 #[derive(Parser, Debug)]
 #[command(version, about)]
 struct Args {
-    /// Number of dispersed descents.
-    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..))]
+    /// Number of dispersed descents (at most 1,000,000,000).
+    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..=MAX_RUNS))]
     runs: u64,
     /// Campaign seed: run i draws from stream i of this seed.
     #[arg(long, default_value_t = 1)]
@@ -67,8 +70,7 @@ fn main() -> ExitCode {
         ));
     }
     if args.print_config {
-        print!("{}", cfg.to_toml_string());
-        return ExitCode::SUCCESS;
+        return print_report(cfg.to_toml_string());
     }
     if let Some(index) = args.run_index {
         return single_run(&args, &cfg, index);
@@ -93,28 +95,53 @@ fn main() -> ExitCode {
         progress: Some(&progress),
         cancel: None,
     };
-    let campaign = match run_campaign(&cfg, args.seed, args.runs, &opts) {
-        Ok(c) => c,
+    let mut csv = match RunsCsv::create(&args.out) {
+        Ok(csv) => csv,
+        Err(e) => return output_error(e),
+    };
+    let summary = match stream_campaign(&cfg, args.seed, args.runs, &opts, &mut |block| csv.write(block)) {
+        Ok(s) => s,
         Err(CampaignError::Config(e)) => return usage_error(e),
+        Err(CampaignError::Output(e)) => return output_error(e),
         Err(e) => {
             eprintln!("montecarlo: {e}");
             return ExitCode::FAILURE;
         }
     };
     bar.finish_and_clear();
-    if let Err(e) = write_campaign(&args.out, &campaign) {
-        eprintln!("montecarlo: cannot write {}: {e}", args.out.display());
-        return ExitCode::FAILURE;
+    if let Err(e) = csv.finish().and_then(|()| write_summary(&args.out, &summary)) {
+        return output_error(e);
     }
-    if !args.quiet {
-        println!(
-            "{} runs, seed {}, dispersion scale {}",
-            campaign.summary.runs, args.seed, args.dispersion_scale
-        );
-        print!("{}", tables(&campaign.summary));
-        println!("wrote {}/summary.json and {}/runs.csv", args.out.display(), args.out.display());
+    if args.quiet {
+        return ExitCode::SUCCESS;
     }
-    ExitCode::SUCCESS
+    let out = args.out.display();
+    print_report(format!(
+        "{} runs, seed {}, dispersion scale {}\n{}wrote {out}/summary.json and {out}/runs.csv\n",
+        summary.runs,
+        args.seed,
+        args.dispersion_scale,
+        tables(&summary)
+    ))
+}
+
+fn output_error(e: std::io::Error) -> ExitCode {
+    eprintln!("montecarlo: cannot write {e}");
+    ExitCode::FAILURE
+}
+
+/// Prints the report on stdout. A closed pipe (the reader has gone, as with `| head -1`) is not
+/// an error: the files are written and there is nobody left to tell.
+fn print_report(text: String) -> ExitCode {
+    let mut stdout = std::io::stdout().lock();
+    match stdout.write_all(text.as_bytes()).and_then(|()| stdout.flush()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("montecarlo: cannot write to standard output: {e}");
+            ExitCode::FAILURE
+        }
+    }
 }
 
 fn single_run(args: &Args, cfg: &Config, index: u64) -> ExitCode {
@@ -125,34 +152,32 @@ fn single_run(args: &Args, cfg: &Config, index: u64) -> ExitCode {
     let history = flight.history.as_deref().unwrap_or_default();
     let path = match write_history(&args.out, index, history) {
         Ok(p) => p,
-        Err(e) => {
-            eprintln!("montecarlo: cannot write {}: {e}", args.out.display());
-            return ExitCode::FAILURE;
-        }
+        Err(e) => return output_error(e),
     };
-    if !args.quiet {
-        let r = &flight.record;
-        println!(
-            "run {index} of seed {}: {}",
-            args.seed,
-            if r.success { "soft touchdown" } else { "FAILED" }
-        );
-        if let Some(f) = &r.failure {
-            println!("  {f}");
-        }
-        if let Some(pc) = r.phase_change {
-            println!(
-                "  phase change at t = {:.2} s, altitude {:.2} m, v_r {:.3} m/s, v_t,R {:.3} m/s, tilt {:.1} deg",
-                pc.time, pc.altitude, pc.v_r, pc.v_t_rel, pc.tilt_deg
-            );
-        }
-        if let Some(td) = r.touchdown {
-            println!(
-                "  touchdown at t = {:.2} s: v_r {:.4} m/s, v_t,R {:.4} m/s, tilt {:.3} deg, rate {:.3} deg/s, propellant {:.1} kg",
-                td.time, td.v_r, td.v_t_rel, td.tilt_deg, td.rate_deg_s, td.propellant_kg
-            );
-        }
-        println!("wrote {} ({} rows)", path.display(), history.len());
+    if args.quiet {
+        return ExitCode::SUCCESS;
     }
-    ExitCode::SUCCESS
+    let r = &flight.record;
+    let mut text = format!(
+        "run {index} of seed {}: {}\n",
+        args.seed,
+        if r.success { "soft touchdown" } else { "FAILED" }
+    );
+    if let Some(f) = &r.failure {
+        text += &format!("  {f}\n");
+    }
+    if let Some(pc) = r.phase_change {
+        text += &format!(
+            "  phase change at t = {:.2} s, altitude {:.2} m, v_r {:.3} m/s, v_t,R {:.3} m/s, tilt {:.1} deg\n",
+            pc.time, pc.altitude, pc.v_r, pc.v_t_rel, pc.tilt_deg
+        );
+    }
+    if let Some(td) = r.touchdown {
+        text += &format!(
+            "  touchdown at t = {:.2} s: v_r {:.4} m/s, v_t,R {:.4} m/s, tilt {:.3} deg, rate {:.3} deg/s, propellant {:.1} kg\n",
+            td.time, td.v_r, td.v_t_rel, td.tilt_deg, td.rate_deg_s, td.propellant_kg
+        );
+    }
+    text += &format!("wrote {} ({} rows)\n", path.display(), history.len());
+    print_report(text)
 }
