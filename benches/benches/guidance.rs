@@ -1,4 +1,4 @@
-//! Phase (a) guidance solve times (SPEC 3.1): cold (paper's guess, Eq. 19) and warm (the
+//! Phase (a) guidance solve times (model §3.1): cold (paper's guess, Eq. 19) and warm (the
 //! previous sample's solution shifted by dt_a = 5 s), at periselenium and mid-descent.
 //!
 //! The warm cases are built as in flight: solve the problem at sample k-1, propagate the state

@@ -1,4 +1,4 @@
-//! Adaptive attitude tracking (paper Eqs. 21-24, SPEC 4).
+//! Adaptive attitude tracking (paper Eqs. 21-24, model §4).
 //!
 //! The plant is `J_z psi'' + J_z' psi' = M_z` (paper Eq. 2) with J_z and J_z' unknown. With
 //! `e = psi - psi_c` (wrapped to (-pi, pi]) the controller commands (Eq. 21)
@@ -128,7 +128,7 @@ struct Errors {
 impl AdaptiveAttitude {
     /// New controller with initial estimates `j_hat0` (> 0, finite, kg m^2) and `jdot_hat0`
     /// (finite, kg m^2/s); validates the gains and computes P from them ([`lyapunov_p`]).
-    /// SPEC 9 starts from Jh = I_zz,0, Jdh = 0.
+    /// Model §9 starts from Jh = I_zz,0, Jdh = 0.
     pub fn new(gains: AdaptiveGains, j_hat0: f64, jdot_hat0: f64) -> Result<Self, GncError> {
         gains.validate()?;
         GncError::positive("j_hat0", j_hat0)?;
@@ -137,7 +137,7 @@ impl AdaptiveAttitude {
         Ok(AdaptiveAttitude { gains, p, j_hat: j_hat0, jdot_hat: jdot_hat0 })
     }
 
-    /// One controller sample (SPEC 9: at the PWM rate, 0.1 s): the torque M_c of Eq. 21 with the
+    /// One controller sample (model §9: at the PWM rate, 0.1 s): the torque M_c of Eq. 21 with the
     /// current estimates, then a forward-Euler step of the adaptation law Eq. 22 over `dt`.
     ///
     /// The caller is expected to pass finite measurements and `dt >= 0`; otherwise this returns

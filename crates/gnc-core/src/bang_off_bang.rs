@@ -1,4 +1,4 @@
-//! Phase (b): predictive bang-off-bang guidance (paper Sect. 3.2, SPEC 3.2 steps 1-6).
+//! Phase (b): predictive bang-off-bang guidance (paper Sect. 3.2, model §3.2 steps 1-6).
 //!
 //! At each sample t_k (every dt_b = 0.2 s) [`BangOffBang::command`] predicts the vertical motion
 //! (steps 1-2), measures the alignment (steps 3-4), allocates the side jets (step 5) and decides
@@ -8,12 +8,12 @@
 //! inertial plane are `x_b = (cos psi, sin psi)`, `y_b = (-sin psi, cos psi)`, so that
 //! `x_b . r_hat = cos(psi - xi)`, `x_b . t_hat = sin(psi - xi)`, `y_b . t_hat = cos(psi - xi)`.
 //!
-//! Predictions (SPEC 9): constant mass, g = mu / r_k^2 constant, flat ground, vertical motion and
+//! Predictions (model §9): constant mass, g = mu / r_k^2 constant, flat ground, vertical motion and
 //! vertical thrust; altitude h = r - R_M, touchdown when h reaches `touchdown_altitude`.
 
 use crate::error::GncError;
 
-/// Thresholds and options of the bang-off-bang scheme (SPEC 3.2, 9).
+/// Thresholds and options of the bang-off-bang scheme (model §3.2, 9).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BangOffBangParams {
     /// Sampling interval dt_b, s (0.2).
@@ -162,8 +162,8 @@ pub struct BangOffBangCommand {
 }
 
 impl BangOffBangParams {
-    /// The paper's / SPEC's parameters: dt = 0.2 s, v_r,th = -1 m/s, R11 thresholds 0.9 and 0.999,
-    /// |v_t,R| tolerance 0.1 m/s, rate gate 2 deg/s (this project's addition, SPEC 3.2 step 5),
+    /// The paper's parameters (model §3.2): dt = 0.2 s, v_r,th = -1 m/s, R11 thresholds 0.9 and 0.999,
+    /// |v_t,R| tolerance 0.1 m/s, rate gate 2 deg/s (this project's addition, model §3.2 step 5),
     /// surface-relative eta_M.
     pub const fn paper() -> Self {
         BangOffBangParams {
@@ -218,15 +218,15 @@ impl Default for BangOffBangParams {
     }
 }
 
-/// Main-engine thrust of the paper's vehicle, N (SPEC 2).
+/// Main-engine thrust of the paper's vehicle, N (model §2).
 const PAPER_THRUST: f64 = 4730.0;
-/// Lunar gravitational parameter, m^3/s^2 (SPEC 1).
+/// Lunar gravitational parameter, m^3/s^2 (model §1).
 const PAPER_MU: f64 = 4.902800066e12;
-/// Lunar equatorial radius, m (SPEC 1).
+/// Lunar equatorial radius, m (model §1).
 const PAPER_RADIUS: f64 = 1_737_400.0;
-/// Altitude of the centre of mass at touchdown, m (SPEC 2).
+/// Altitude of the centre of mass at touchdown, m (model §2).
 const PAPER_TOUCHDOWN_ALTITUDE: f64 = 0.95;
-/// Lunar rotation rate, rad/s (SPEC 1).
+/// Lunar rotation rate, rad/s (model §1).
 const PAPER_OMEGA_MOON: f64 = 2.6617e-6;
 
 impl Default for BangOffBang {
@@ -277,7 +277,7 @@ impl BangOffBang {
         Ok(())
     }
 
-    /// Steps 1-6 of paper Sect. 3.2 (SPEC 3.2) for the measured state and the previous engine
+    /// Steps 1-6 of paper Sect. 3.2 (model §3.2) for the measured state and the previous engine
     /// command (`engine_was_on`: the main engine was on over [t_k-1, t_k]).
     ///
     /// Errors: a parameter that fails [`BangOffBang::validate`], or a measurement field that is
@@ -375,7 +375,7 @@ impl BangOffBang {
         if r11 < p.r11_attitude || vt_abs < tol {
             return (JetAllocation::Attitude, JetRule::Rule5a);
         }
-        // 5(a), the rate gate (SPEC 3.2 step 5): |psi'| as measured (inertial rate), not the rate
+        // 5(a), the rate gate (model §3.2 step 5): |psi'| as measured (inertial rate), not the rate
         // relative to the local vertical (they differ by v_t / r, ~1e-3 deg/s in phase (b)).
         if let Some(gate) = p.rate_gate
             && libm::fabs(psi_dot) > gate
@@ -433,7 +433,7 @@ impl BangOffBang {
 }
 
 /// Whether the vertical motion h(t) = dh + v t + a t^2 / 2 (height above touchdown `dh`, the
-/// engine state just decided held, SPEC 9 prediction model) reaches 0 for some t in
+/// engine state just decided held, model §9 prediction model) reaches 0 for some t in
 /// [0, horizon]. The minimum of the parabola over the window is at an end or at its vertex.
 fn touches_down_within(dh: f64, v: f64, a: f64, horizon: f64) -> bool {
     if horizon <= 0.0 {

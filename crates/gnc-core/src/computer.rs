@@ -1,4 +1,4 @@
-//! The flight computer (SPEC 6): the algorithms of this crate wired together at their rates,
+//! The flight computer (model §6): the algorithms of this crate wired together at their rates,
 //! holding the flight software's own state (the phase (a) solution in force, the adaptive
 //! estimates, the last engine command). It takes measurements and returns commands; the caller
 //! (a simulator, or flight hardware) decides when to call it:
@@ -50,7 +50,7 @@ pub struct FlightComputerParams {
 }
 
 impl FlightComputerParams {
-    /// The paper's vehicle and scenario (SPEC 1-5): T = 4730 N, c_M = 3000 m/s, 200 N side jets
+    /// The paper's vehicle and scenario (model §1-5): T = 4730 N, c_M = 3000 m/s, 200 N side jets
     /// blowing down with 7027 s, I_zz,0 = 819 kg m^2, hover at 50 m, the Moon's mu and rotation,
     /// and each algorithm's `paper()` parameters. Anti-windup is on (this project's default).
     pub fn paper() -> Self {
@@ -100,7 +100,7 @@ impl ActiveSolution {
 pub enum PhaseASample {
     /// A new solution was computed.
     Solved(ActiveSolution),
-    /// Less than dt_a to go: the current solution is flown to its end (SPEC 3.1).
+    /// Less than dt_a to go: the current solution is flown to its end (model §3.1).
     Kept(ActiveSolution),
 }
 

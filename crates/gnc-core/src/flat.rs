@@ -1,4 +1,4 @@
-//! Phase (a): locally-flat near-optimal (minimum-time) guidance, paper Eqs. 3-20 (SPEC 3.1).
+//! Phase (a): locally-flat near-optimal (minimum-time) guidance, paper Eqs. 3-20 (model §3.1).
 //!
 //! In the locally flat frame of sample k the minimum-time problem with constant gravity g and
 //! constant thrust acceleration a has the thrust direction tan(theta) = s(t) = L3 - L1 t
@@ -6,7 +6,7 @@
 //! unknowns (L1, L3, t_go) that meet the three targets x(t_go) = x_f, v_x(t_go) = 0,
 //! v_y(t_go) = v_y,f by a globalised Newton method with the analytic Jacobian.
 //!
-//! Numerics (SPEC 10): the closed form is evaluated in a form that never divides by L1, so it
+//! Numerics (model §10): the closed form is evaluated in a form that never divides by L1, so it
 //! is exact through L1 = 0 (see `closed_form`); the Jacobian is analytic (the paper's guess has
 //! L3 = tan(180 deg) = 0, where relative finite-difference steps break); the Newton iteration
 //! is damped by a backtracking line search on a scaled merit function, falls back to
@@ -386,7 +386,7 @@ impl FlatSolution {
         -2.0 * self.lambda1 * self.lambda1 * s / (d * d)
     }
 
-    /// Commanded attitude psi_c = xi_k + pi/2 - theta(t) and derivatives (SPEC 3.1: the thrust
+    /// Commanded attitude psi_c = xi_k + pi/2 - theta(t) and derivatives (model §3.1: the thrust
     /// angle theta in the frame turned by xi_k, psi = xi + pi/2 - alpha). Not wrapped: with
     /// theta in (90, 270) deg, psi_c - xi_k is in (-180, 0) deg and continuous in t.
     pub fn attitude_command(&self, xi_k: f64, t: f64) -> AttitudeCommand {

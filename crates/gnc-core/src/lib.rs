@@ -3,6 +3,9 @@
 //!
 //! Every function here takes measurements and returns commands; none of it knows the simulator.
 //!
+//! "model §n" in the documentation of this crate is section n of `docs/model.md` in the
+//! repository, which states the equations the code implements.
+//!
 //! - [`flat`]: phase (a), locally-flat minimum-time guidance with closed-form costates
 //!   (paper Eqs. 3-20), solved by a globalised Newton method.
 //! - [`bang_off_bang`]: phase (b), predictive bang-off-bang guidance of the main engine and

@@ -1,4 +1,4 @@
-//! Pulse-width modulation of the side jets (paper Eq. 25, SPEC 5).
+//! Pulse-width modulation of the side jets (paper Eq. 25, model §5).
 //!
 //! Every duty cycle the commanded torque `M_c` becomes an on-time of one pair of side jets fired
 //! as a couple:
@@ -86,7 +86,7 @@ impl Pwm {
     }
 
     /// Eq. 25 for commanded torque `torque` (N m) and current jet thrust `jet_thrust` (N, each
-    /// jet; SPEC 9: F_SJ at the cycle's start).
+    /// jet; model §9: F_SJ at the cycle's start).
     ///
     /// Never panics and never returns a NaN: a non-finite torque, a jet thrust that is not finite
     /// and > 0, or invalid modulator fields give no pulse ([`PwmPulse::NONE`]). Use

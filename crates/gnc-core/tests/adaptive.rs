@@ -1,4 +1,4 @@
-//! Adaptive attitude tracking, paper Eqs. 21-24 (SPEC 4).
+//! Adaptive attitude tracking, paper Eqs. 21-24 (model §4).
 
 use gnc_core::adaptive::lyapunov_p;
 use gnc_core::{AdaptiveAttitude, AdaptiveGains, AttitudeCommand};
@@ -389,7 +389,7 @@ fn sampled_run(
 
 #[test]
 fn sampled_adaptive_tracking_converges_with_wrong_inertia() {
-    // As flown (SPEC 9): controller and forward-Euler adaptation every 0.1 s, torque held, true
+    // As flown (model §9): controller and forward-Euler adaptation every 0.1 s, torque held, true
     // J falling at 1 kg m^2/s; paper gains, estimate 50% off. The error falls from 0.3 rad to
     // about 1e-2 rad within 10 s and stays there.
     let gains = AdaptiveGains::paper();

@@ -1,4 +1,4 @@
-//! Predictive bang-off-bang guidance, paper Sect. 3.2 (SPEC 3.2 steps 1-6).
+//! Predictive bang-off-bang guidance, paper Sect. 3.2 (model §3.2 steps 1-6).
 
 use gnc_core::{BangOffBang, BangOffBangParams, DescentMeasurement, JetAllocation, JetRule, MainEngineRule};
 

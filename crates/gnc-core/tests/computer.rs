@@ -53,7 +53,7 @@ fn phase_a_solves_from_the_papers_guess_then_warm_and_keeps_the_last_solution() 
     let cmd = fc.attitude_command(7.5, &m5, false);
     let expected = second.solution.attitude_command(second.xi_k, 2.5);
     assert_eq!(cmd, expected);
-    // A sample with less than dt_a to go keeps the solution in force (SPEC 3.1).
+    // A sample with less than dt_a to go keeps the solution in force (model §3.1).
     let late = second.end_time() - 4.0;
     match fc.phase_a_sample(late, &m5).unwrap() {
         PhaseASample::Kept(a) => assert_eq!(a, second),

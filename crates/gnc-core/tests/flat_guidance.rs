@@ -1,4 +1,4 @@
-//! Phase (a) locally-flat guidance (SPEC 3.1, 10; paper Eqs. 15-20).
+//! Phase (a) locally-flat guidance (model §3.1, 10; paper Eqs. 15-20).
 
 use gnc_core::GuidanceError;
 use gnc_core::flat::{
@@ -327,7 +327,7 @@ fn analytic_jacobian_matches_finite_differences() {
 #[test]
 fn attitude_command_follows_theta() {
     let s = FlatSolution { lambda1: 0.002, lambda3: 0.0, t_go: 500.0, iterations: 0, residual: 0.0 };
-    // Periselenium: thrust against v_y (theta = 180 deg) is psi = -90 deg at xi = 0 (SPEC 1).
+    // Periselenium: thrust against v_y (theta = 180 deg) is psi = -90 deg at xi = 0 (model §1).
     let c = s.attitude_command(0.0, 0.0);
     assert!((c.psi + std::f64::consts::FRAC_PI_2).abs() < 1e-15);
     assert!((c.psi_dot - 0.002).abs() < 1e-15);

@@ -1,4 +1,4 @@
-//! Pulse-width modulation, paper Eq. 25 (SPEC 5).
+//! Pulse-width modulation, paper Eq. 25 (model §5).
 
 use gnc_core::{Pwm, PwmPulse};
 

@@ -1,4 +1,4 @@
-//! The one configuration of a simulation or campaign: every parameter of SPEC sections 1-9.
+//! The one configuration of a simulation or campaign: every parameter of docs/model.md §1-9.
 //!
 //! [`Config::paper`] is the paper's scenario (the embedded default). A TOML file that gives only
 //! some fields takes the rest from it; unknown keys are rejected. Angles are in degrees at this
@@ -9,7 +9,7 @@ use std::path::Path;
 
 use crate::error::ConfigError;
 
-/// Moon constants (SPEC 1).
+/// Moon constants (model §1).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Moon {
@@ -23,7 +23,7 @@ pub struct Moon {
     pub rotation_rate: f64,
 }
 
-/// Vehicle, main engine and side jets (SPEC 2).
+/// Vehicle, main engine and side jets (model §2).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Vehicle {
@@ -65,7 +65,7 @@ pub struct Orbit {
     pub rate0_deg_s: f64,
 }
 
-/// Phase (a) guidance (SPEC 3.1).
+/// Phase (a) guidance (model §3.1).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PhaseA {
@@ -83,7 +83,7 @@ pub struct PhaseA {
     pub max_iterations: u32,
 }
 
-/// Phase (b) guidance (SPEC 3.2).
+/// Phase (b) guidance (model §3.2).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PhaseB {
@@ -112,7 +112,7 @@ pub struct PhaseB {
     pub terminal_jet_horizon: f64,
 }
 
-/// Adaptive attitude control (SPEC 4).
+/// Adaptive attitude control (model §4).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Control {
@@ -132,7 +132,7 @@ pub struct Control {
     pub freeze_adaptation_when_saturated: bool,
 }
 
-/// Pulse-width modulation (SPEC 5).
+/// Pulse-width modulation (model §5).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PwmConfig {
@@ -142,7 +142,7 @@ pub struct PwmConfig {
     pub min_on_time: f64,
 }
 
-/// Monte Carlo dispersions, 1-sigma, zero mean (SPEC 7).
+/// Monte Carlo dispersions, 1-sigma, zero mean (model §7).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Dispersions {
@@ -156,7 +156,7 @@ pub struct Dispersions {
     pub rate0_sigma_deg_s: f64,
 }
 
-/// The soft-touchdown envelope used to count successes (SPEC 9). Every pad must meet the
+/// The soft-touchdown envelope used to count successes (model §9). Every pad must meet the
 /// velocity bounds too.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -177,7 +177,7 @@ pub struct Envelope {
 /// rows): see [`Integrator::time_limit`]. The paper's scenario allows 5e4.
 pub const MAX_STEPS_PER_RUN: f64 = 1e7;
 
-/// Integration and run limits (SPEC 6).
+/// Integration and run limits (model §6).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Integrator {

@@ -1,4 +1,4 @@
-//! Truth dynamics (SPEC 2, paper Eqs. 1-2) and the fixed-step RK4 that integrates them.
+//! Truth dynamics (model §2, paper Eqs. 1-2) and the fixed-step RK4 that integrates them.
 //!
 //! The model knows nothing of the flight software: it takes the actuator state (main engine on or
 //! off, side jets off, in torque mode or in translation mode) and returns derivatives.
@@ -63,7 +63,7 @@ impl State {
     }
 }
 
-/// What the side jets do over a segment (SPEC 2).
+/// What the side jets do over a segment (model §2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Jets {
     /// No jet fires.

@@ -2,6 +2,9 @@
 //! 2022): truth dynamics with J2, mass depletion and side-jet blow-down, event-driven RK4 flight,
 //! the paper's scenario, and Monte Carlo campaigns with per-run streams.
 //!
+//! "model §n" in the documentation of this crate is section n of `docs/model.md` in the
+//! repository, which states the equations the code implements.
+//!
 //! ```no_run
 //! use lander_sim::{Config, montecarlo::{run_campaign, CampaignOptions}};
 //! let campaign = run_campaign(&Config::paper(), 1, 100, &CampaignOptions::default()).unwrap();

@@ -1,4 +1,4 @@
-//! Monte Carlo campaigns (paper Sect. 6, SPEC 7).
+//! Monte Carlo campaigns (paper Sect. 6, model §7).
 //!
 //! Run i of a campaign with seed S draws its dispersions from ChaCha8 stream i of the generator
 //! seeded with S: every run has its own independent stream, so a run can be re-flown alone and a

@@ -1,6 +1,6 @@
 //! Reference solution of phase (a) for a point mass with perfect attitude: the body axis follows
 //! the guidance command psi_c(t) exactly, no side jets. It isolates the guidance from the attitude
-//! loop and the PWM; the full simulation must stay close to it (SPEC 3.1: about 366 s from the
+//! loop and the PWM; the full simulation must stay close to it (model §3.1: about 366 s from the
 //! nominal periselenium, ending within 0.1 m of the hover altitude without J2).
 
 use crate::config::Config;

@@ -1,4 +1,4 @@
-//! One descent: the truth model integrated by fixed-step RK4 between events (SPEC 6), with the
+//! One descent: the truth model integrated by fixed-step RK4 between events (model §6), with the
 //! flight software sampled at its rates.
 //!
 //! Events: every control/PWM cycle start (the guidance samples fall on them), every PWM switch-off
@@ -97,7 +97,7 @@ pub struct Touchdown {
     pub rate_deg_s: f64,
     /// Propellant used since periselenium, kg.
     pub propellant_kg: f64,
-    /// The four pads (SPEC 2): 1 and 2 out of the plane, 3 at +y_b, 4 at -y_b.
+    /// The four pads (model §2): 1 and 2 out of the plane, 3 at +y_b, 4 at -y_b.
     pub pads: [PadVelocity; 4],
 }
 

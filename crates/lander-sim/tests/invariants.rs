@@ -28,7 +28,7 @@ fn propellant_used_equals_the_integral_of_the_flows() {
 
 #[test]
 fn nominal_descent_matches_the_point_mass_reference() {
-    // Guidance alone, perfect attitude, no J2: SPEC 3.1 expects about 366 s ending within 0.1 m
+    // Guidance alone, perfect attitude, no J2: model §3.1 expects about 366 s ending within 0.1 m
     // of the hover altitude.
     let mut no_j2 = Config::paper();
     no_j2.moon.j2 = 0.0;
@@ -123,7 +123,7 @@ fn a_history_is_ordered_and_switch_instants_are_exact() {
 /// (paper Eq. 22) integrates the saturated start of phase (b) into the estimate of J_z, which
 /// ends 3.5 times the true inertia; the over-gained loop then limit-cycles with full PWM pulses
 /// and touches down turning at 2.5 deg/s. Frozen while saturated, the estimate stays at its
-/// initial 819 kg m^2 (SPEC 9) and the run lands softly.
+/// initial 819 kg m^2 (model §9) and the run lands softly.
 #[test]
 fn anti_windup_keeps_the_inertia_estimate_and_the_touchdown_rate_in_bounds() {
     let cfg = Config::paper();
