@@ -14,7 +14,7 @@ import pytest
 matplotlib.use("Agg")
 
 import pylander  # noqa: E402
-from common import CLI_RUNS, CLI_SEED  # noqa: E402
+from common import CLI_RUNS, CLI_SEED, skip_or_fail  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -32,7 +32,7 @@ def _montecarlo_binary() -> Path:
             ["cargo", "build", "--release", "--bin", "montecarlo"], cwd=ROOT, check=True, timeout=1800
         )
     elif not exe.exists():
-        pytest.skip("target/release/montecarlo is missing and cargo is not available to build it")
+        skip_or_fail("target/release/montecarlo is missing and cargo is not available to build it")
     return exe
 
 

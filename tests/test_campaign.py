@@ -16,7 +16,7 @@ import pandas as pd
 import pytest
 
 import pylander
-from common import CLI_RUNS, CLI_SEED, same
+from common import CLI_RUNS, CLI_SEED, require, same
 
 TIMING_KEYS = {"wall_time_s", "runs_per_s"}
 
@@ -87,7 +87,7 @@ def test_run_columns(campaign: pylander.Campaign) -> None:
 
 
 def test_parquet_round_trip(campaign: pylander.Campaign, tmp_path: Path) -> None:
-    pytest.importorskip("pyarrow")
+    require("pyarrow", "parquet")
     path = tmp_path / "runs.parquet"
     campaign.to_parquet(path)
     back = pd.read_parquet(path)
@@ -145,6 +145,79 @@ def test_errors(kwargs: dict, exc: type, pattern: str) -> None:
     kwargs.setdefault("runs", 2)
     with pytest.raises(exc, match=pattern):
         pylander.monte_carlo(**kwargs)
+
+
+MAX_IN_MEMORY_RUNS = pylander._pylander.MAX_IN_MEMORY_RUNS
+MAX_RUNS = pylander._pylander.MAX_RUNS
+MAX_THREADS = pylander._pylander.MAX_THREADS
+# Too large for memory or for a u64, and negative: each a ValueError naming the argument and its
+# bound (never an OverflowError, a PanicException, or an interpreter killed by the allocator).
+HUGE_OR_NEGATIVE = [2**64 - 1, 10**12, 2**64, -1]
+
+
+def test_the_bounds_are_lander_sims() -> None:
+    assert MAX_IN_MEMORY_RUNS == 10_000_000 and MAX_RUNS == 1_000_000_000
+    assert 1 <= MAX_THREADS <= 65_536
+
+
+@pytest.mark.parametrize("runs", HUGE_OR_NEGATIVE + [MAX_IN_MEMORY_RUNS + 1, 10**400])
+def test_runs_beyond_its_bound_is_a_value_error(runs: int) -> None:
+    with pytest.raises(ValueError, match=rf"`runs`.*\b{MAX_IN_MEMORY_RUNS}\b") as e:
+        pylander.monte_carlo(runs=runs)
+    assert type(e.value) is ValueError
+
+
+@pytest.mark.parametrize("threads", HUGE_OR_NEGATIVE + [MAX_THREADS + 1])
+def test_threads_beyond_its_bound_is_a_value_error(threads: int) -> None:
+    with pytest.raises(ValueError, match=rf"`threads`.*\b{MAX_THREADS}\b"):
+        pylander.monte_carlo(runs=2, threads=threads)
+    with pytest.raises(ValueError, match=rf"`threads`.*\b{MAX_THREADS}\b"):
+        pylander._pylander.run_chunk(None, 1, 0, 2, 1.0, threads)
+
+
+@pytest.mark.parametrize("seed", [2**64, -1, 10**30])
+def test_seed_beyond_u64_is_a_value_error(seed: int) -> None:
+    with pytest.raises(ValueError, match=r"`seed`.*18446744073709551615"):
+        pylander.monte_carlo(runs=2, seed=seed)
+    with pytest.raises(ValueError, match=r"`seed`.*18446744073709551615"):
+        pylander._pylander.run_chunk(None, seed, 0, 2)
+
+
+@pytest.mark.parametrize("end", HUGE_OR_NEGATIVE + [MAX_RUNS + 1])
+def test_chunk_end_beyond_max_runs_is_a_value_error(end: int) -> None:
+    with pytest.raises(ValueError, match=rf"`end`.*\b{MAX_RUNS}\b") as e:
+        pylander._pylander.run_chunk(None, 1, 0, end)
+    assert type(e.value) is ValueError
+
+
+@pytest.mark.parametrize("start", HUGE_OR_NEGATIVE)
+def test_chunk_start_beyond_max_runs_is_a_value_error(start: int) -> None:
+    with pytest.raises(ValueError, match=rf"`start`.*\b{MAX_RUNS}\b"):
+        pylander._pylander.run_chunk(None, 1, start, 3)
+
+
+def test_chunk_size_beyond_max_in_memory_runs_is_a_value_error() -> None:
+    for start, end in [(0, MAX_IN_MEMORY_RUNS + 1), (MAX_RUNS - MAX_IN_MEMORY_RUNS - 1, MAX_RUNS)]:
+        with pytest.raises(ValueError, match=rf"`end`.*end - start.*\b{MAX_IN_MEMORY_RUNS}\b"):
+            pylander._pylander.run_chunk(None, 1, start, end)
+    # The last run a campaign may have is a valid chunk of one run (the bounds are inclusive).
+    last = json.loads(pylander._pylander.run_chunk(None, 1, MAX_RUNS - 1, MAX_RUNS))
+    assert [r["index"] for r in last] == [MAX_RUNS - 1]
+
+
+@pytest.mark.parametrize("index", [-1, 2**64, 2**64 - 1, CLI_RUNS])
+def test_campaign_index_out_of_range_is_a_value_error(campaign: pylander.Campaign, index: int) -> None:
+    for method in (campaign.record, campaign.touchdown, campaign.initial, campaign.rerun):
+        with pytest.raises(ValueError, match=rf"`index`.*\[0, {CLI_RUNS - 1}\]"):
+            method(index)
+
+
+@pytest.mark.parametrize("run_index", [-1, 2**64])
+def test_run_index_beyond_u64_is_a_value_error(run_index: int) -> None:
+    with pytest.raises(ValueError, match=r"`run_index`.*18446744073709551615"):
+        pylander.simulate(run_index=run_index, record=False)
+    with pytest.raises(ValueError, match=r"`run_index`.*18446744073709551615"):
+        pylander.dispersed_initial(run_index=run_index)
 
 
 def test_chunks_summarise_to_the_same_campaign(campaign: pylander.Campaign) -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import json
 import math
 import pickle
 from pathlib import Path
@@ -32,8 +33,15 @@ def test_paper_defaults() -> None:
 def test_to_dict_has_every_section_and_the_sections_expose_every_field() -> None:
     cfg = pylander.Config.paper()
     d = cfg.to_dict()
-    assert list(d) == SECTIONS or set(d) == set(SECTIONS)
+    # The sections, and the fields of each, come in declaration order: that of to_json, to_toml
+    # and the CLI's configuration files (not sorted).
+    assert list(d) == SECTIONS
+    as_json = json.loads(cfg.to_json())
+    assert list(as_json) == SECTIONS
+    assert [line for line in cfg.to_toml().splitlines() if line.startswith("[")] == [f"[{n}]" for n in SECTIONS]
     for name in SECTIONS:
+        assert list(d[name]) == list(as_json[name]), name
+        assert list(getattr(cfg, name).to_dict()) == list(as_json[name]), name
         section = getattr(cfg, name)
         props = {k for k, v in vars(type(section)).items() if not k.startswith("_") and k != "to_dict"}
         assert props == set(d[name]), name

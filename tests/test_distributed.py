@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import os
 import signal
 import threading
@@ -12,8 +13,9 @@ import numpy as np
 import pytest
 
 import pylander
+from common import require
 
-distributed = pytest.importorskip("distributed")
+distributed = require("distributed", "dask")
 import pylander.distributed as pld  # noqa: E402
 
 RUNS = 40
@@ -63,12 +65,79 @@ def test_config_and_scale_reach_the_workers(client: "distributed.Client") -> Non
     assert_same_campaign(as_dict, local)
 
 
-def test_keys_are_deterministic(client: "distributed.Client") -> None:
-    """The same chunk has the same key: a repeated campaign reuses (or recomputes) the same tasks."""
+def recording_map(client: "distributed.Client", monkeypatch: pytest.MonkeyPatch) -> list[list[str]]:
+    """Wraps ``client.map``: each call appends the keys of the futures Dask created."""
+    calls: list[list[str]] = []
+    original = client.map
+
+    def map_and_record(*args, **kwargs):  # type: ignore[no-untyped-def]
+        futures = original(*args, **kwargs)
+        calls.append([f.key for f in futures])
+        return futures
+
+    monkeypatch.setattr(client, "map", map_and_record)
+    return calls
+
+
+def documented_keys(
+    config: pylander.Config, seed: int, scale: float, bounds: list[tuple[int, int]]
+) -> list[str]:
+    """The keys as the module documentation states them, computed here independently."""
+    token = hashlib.sha256(f"{config.to_json()}|{seed}|{scale!r}".encode()).hexdigest()[:20]
+    return [f"pylander-chunk-{token}-{s}-{e}" for s, e in bounds]
+
+
+def test_keys_are_deterministic(client: "distributed.Client", monkeypatch: pytest.MonkeyPatch) -> None:
+    """The same chunk has the same key: a repeated campaign reuses (or recomputes) the same tasks;
+    anything that changes a chunk's records (config, seed, scale, bounds) changes its key."""
+    paper = pylander.Config.paper()
+    bounds = pld.chunk_bounds(5, 2)
+    assert bounds == [(0, 2), (2, 4), (4, 5)]
+    expected = documented_keys(paper, 4, 1.0, bounds)
+    assert len(set(expected)) == 3
+    assert pld.chunk_keys(paper.to_json(), 4, 1.0, bounds) == expected
+
+    calls = recording_map(client, monkeypatch)
     a = pld.monte_carlo(client, runs=5, seed=4, chunk_size=2)
-    b = pld.monte_carlo(client, runs=5, seed=4, chunk_size=2)
+    b = pld.monte_carlo(client, pylander.Config.paper(), runs=5, seed=4, chunk_size=2, dispersion_scale=1,
+                        threads_per_task=1)  # an equal config, an int scale, other threads: same tasks
     assert_same_campaign(a, b)
-    assert pld.chunk_bounds(5, 2) == [(0, 2), (2, 4), (4, 5)]
+    assert calls == [expected, expected]
+
+    thrust = pylander.Config.from_dict({"vehicle": {"thrust": 5000.0}})
+    variants = {
+        "seed": (dict(seed=5), documented_keys(paper, 5, 1.0, bounds)),
+        "config": (dict(config=thrust, seed=4), documented_keys(thrust, 4, 1.0, bounds)),
+        "scale": (dict(seed=4, dispersion_scale=0.5), documented_keys(paper, 4, 0.5, bounds)),
+        "chunk": (dict(seed=4, chunk_size=3), documented_keys(paper, 4, 1.0, [(0, 3), (3, 5)])),
+    }
+    for what, (kwargs, keys) in variants.items():
+        calls.clear()
+        pld.monte_carlo(client, runs=5, **{"chunk_size": 2, **kwargs})
+        assert calls == [keys], what
+        if what == "chunk":
+            assert set(keys).isdisjoint(expected), what
+        else:
+            assert [k.rsplit("-", 2)[1:] for k in keys] == [k.rsplit("-", 2)[1:] for k in expected]
+            assert set(keys).isdisjoint(expected), f"a different {what} must give different keys"
+
+
+@pytest.mark.parametrize("bad", [2**64 - 1, 10**12, 2**64, -1])
+@pytest.mark.parametrize("name", ["runs", "chunk_size"])
+def test_counts_beyond_their_bound_are_value_errors(client: "distributed.Client", name: str, bad: int) -> None:
+    bound = str(pylander._pylander.MAX_IN_MEMORY_RUNS)
+    with pytest.raises(ValueError, match=rf"`{name}`.*\b{bound}\b"):
+        pld.monte_carlo(client, **{"runs": 3, name: bad})
+    with pytest.raises(ValueError, match=rf"`{name}`.*\b{bound}\b"):
+        pld.chunk_bounds(**{"runs": 3, "chunk_size": 2, name: bad})
+
+
+def test_threads_and_seed_beyond_their_bound_are_value_errors(client: "distributed.Client") -> None:
+    for bad in (2**64, -1, pylander._pylander.MAX_THREADS + 1):
+        with pytest.raises(ValueError, match=rf"`threads_per_task`.*\b{pylander._pylander.MAX_THREADS}\b"):
+            pld.monte_carlo(client, runs=3, threads_per_task=bad)
+    with pytest.raises(ValueError, match=r"`seed`.*18446744073709551615"):
+        pld.monte_carlo(client, runs=3, seed=2**64)
 
 
 @pytest.mark.parametrize(

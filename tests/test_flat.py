@@ -117,8 +117,12 @@ def test_bad_guess() -> None:
         pylander.solve_flat_guidance(**NOMINAL, guess="warm")
     with pytest.raises(TypeError):
         pylander.solve_flat_guidance(**NOMINAL, guess=(1.0, 2.0))
-    with pytest.raises(ValueError, match="max_iterations"):
-        pylander.solve_flat_guidance(**NOMINAL, max_iterations=0)
+    for bad in (0, -1, 2**32, 2**64):  # a ValueError naming the bound, not an OverflowError
+        with pytest.raises(ValueError, match=r"`max_iterations`.*\[1, 4294967295\]"):
+            pylander.solve_flat_guidance(**NOMINAL, max_iterations=bad)
+    with pytest.raises(TypeError, match="max_iterations"):
+        pylander.solve_flat_guidance(**NOMINAL, max_iterations=10.0)
+    assert pylander.solve_flat_guidance(**NOMINAL, max_iterations=None).iterations >= 1
 
 
 def test_no_convergence_raises_guidance_error() -> None:

@@ -94,3 +94,49 @@ def test_report_cli(tmp_path: Path) -> None:
     bad = subprocess.run([sys.executable, "-m", "pylander", "report", "--config", str(tmp_path / "no.toml"),
                           "--out", str(out)], capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and "no.toml" in bad.stderr
+
+
+def report(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "pylander", "report", "--runs", "2", "--histories", "1",
+                           "--dpi", "20", "--quiet", *args], capture_output=True, text=True, timeout=300)
+
+
+def test_report_output_errors_exit_1_naming_the_path(tmp_path: Path) -> None:
+    """As the Rust CLI: an output that cannot be written is exit code 1 (not 2, bad arguments),
+    with one message naming the path and the OS error."""
+    regular = tmp_path / "file"
+    regular.write_text("")
+    out = regular / "sub"  # a directory under a regular file cannot be created
+    proc = report("--out", str(out))
+    assert proc.returncode == 1, proc.stderr
+    assert f"cannot write {out}" in proc.stderr and "Not a directory" in proc.stderr, proc.stderr
+    assert "Traceback" not in proc.stderr
+
+    # Each file the report writes: a directory in its place makes the write fail.
+    for name in ["summary.json", "runs.csv", "touchdown_dispersion.png"]:
+        out = tmp_path / f"blocked-{name}"
+        (out / name).mkdir(parents=True)
+        proc = report("--out", str(out))
+        assert proc.returncode == 1, (name, proc.stderr)
+        assert f"cannot write {out / name}" in proc.stderr, proc.stderr
+        assert "directory" in proc.stderr.lower() and "Traceback" not in proc.stderr, proc.stderr
+
+
+@pytest.mark.skipif(not Path("/dev/full").exists(), reason="no /dev/full on this system")
+def test_report_to_a_full_device_exits_1(tmp_path: Path) -> None:
+    out = tmp_path / "full"
+    out.mkdir()
+    (out / "summary.json").symlink_to("/dev/full")
+    proc = report("--out", str(out))
+    assert proc.returncode == 1, proc.stderr
+    assert f"cannot write {out / 'summary.json'}" in proc.stderr and "No space left" in proc.stderr, proc.stderr
+
+
+def test_report_bad_arguments_still_exit_2(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    for args, named in [(["--runs", "0"], "--runs"), (["--runs", str(10**12)], "runs"),
+                        (["--threads", "-1"], "threads"), (["--config", str(tmp_path / "no.toml")], "no.toml")]:
+        proc = subprocess.run([sys.executable, "-m", "pylander", "report", "--quiet", "--out", str(out), *args],
+                              capture_output=True, text=True, timeout=60)
+        assert proc.returncode == 2 and named in proc.stderr, (args, proc.stderr)
+    assert not out.exists()

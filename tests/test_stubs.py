@@ -11,10 +11,11 @@ import pytest
 import pylander
 import pylander.distributed
 import pylander.plots
+from common import require
 
 
 def test_stubtest() -> None:
-    pytest.importorskip("mypy")
+    require("mypy")
     proc = subprocess.run(
         [sys.executable, "-m", "mypy.stubtest", "pylander._pylander"], capture_output=True, text=True, timeout=300
     )
@@ -53,7 +54,7 @@ def test_every_public_name_has_a_docstring(module: object) -> None:
 
 def test_package_type_checks() -> None:
     """mypy over python/pylander (settings in pyproject.toml) finds no errors."""
-    pytest.importorskip("mypy")
+    require("mypy")
     from pathlib import Path
 
     root = Path(__file__).resolve().parents[1]

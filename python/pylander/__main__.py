@@ -7,7 +7,8 @@ the paper's figures as PNG (Agg backend):
 - ``fig2_phase_a.png``, ``fig3_phase_b.png``, ``fig4_torque.png`` (first re-flown run),
   ``fig5_last_seconds.png``, ``touchdown_dispersion.png``.
 
-Exit codes: 0 done, 2 bad arguments or configuration, 130 interrupted.
+Exit codes (as the Rust CLI): 0 done, 1 an output file or directory cannot be written (the
+message names the path and the OS error), 2 bad arguments or configuration, 130 interrupted.
 """
 
 from __future__ import annotations
@@ -15,8 +16,26 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
+
+
+class OutputError(Exception):
+    """An output file or directory of the report cannot be written (exit code 1)."""
+
+    def __init__(self, path: Path, error: OSError) -> None:
+        super().__init__(f"cannot write {path}: {error.strerror or error}")
+        self.path = path
+        self.error = error
+
+
+def _write(path: Path, write: Callable[[], object]) -> None:
+    """Runs ``write`` (which writes ``path``); an ``OSError`` becomes an :class:`OutputError`."""
+    try:
+        write()
+    except OSError as e:
+        raise OutputError(path, e) from e
 
 
 def _report(args: argparse.Namespace) -> int:
@@ -36,9 +55,9 @@ def _report(args: argparse.Namespace) -> int:
         progress=not args.quiet,
     )
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "summary.json").write_text(campaign.summary_json())
-    campaign.to_csv(out / "runs.csv")
+    _write(out, lambda: out.mkdir(parents=True, exist_ok=True))
+    _write(out / "summary.json", lambda: (out / "summary.json").write_text(campaign.summary_json()))
+    _write(out / "runs.csv", lambda: campaign.to_csv(out / "runs.csv"))
 
     n = min(args.histories, len(campaign))
     # Each re-flight releases the GIL: fly them on a few threads.
@@ -52,7 +71,7 @@ def _report(args: argparse.Namespace) -> int:
         figures["fig4_torque.png"] = plots.torque(reruns[0])
         figures["fig5_last_seconds.png"] = plots.last_seconds(reruns, seconds=args.last_seconds)
     for name, fig in figures.items():
-        fig.savefig(out / name, dpi=args.dpi)
+        _write(out / name, lambda: fig.savefig(out / name, dpi=args.dpi))
 
     if not args.quiet:
         s = campaign.summary
@@ -96,7 +115,10 @@ def main(argv: list[str] | None = None) -> int:
             return 2
         try:
             return _report(args)
-        except (ValueError, OSError) as e:
+        except OutputError as e:
+            print(f"pylander: {e}", file=sys.stderr)
+            return 1
+        except (ValueError, OSError) as e:  # bad arguments or configuration (e.g. --config unreadable)
             print(f"pylander: {e}", file=sys.stderr)
             return 2
         except KeyboardInterrupt:

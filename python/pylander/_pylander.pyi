@@ -16,6 +16,9 @@ __all__ = [
     "GuidanceError",
     "HISTORY_COLUMNS",
     "IntegratorSection",
+    "MAX_IN_MEMORY_RUNS",
+    "MAX_RUNS",
+    "MAX_THREADS",
     "MoonSection",
     "OrbitSection",
     "PhaseASection",
@@ -37,6 +40,13 @@ __all__ = [
 __version__: Final[str]
 HISTORY_COLUMNS: Final[list[str]]
 RUN_COLUMNS: Final[list[str]]
+MAX_RUNS: Final[int]
+"""lander_sim::MAX_RUNS (1,000,000,000): the most runs one campaign may have (``run_chunk``'s ``end``)."""
+MAX_IN_MEMORY_RUNS: Final[int]
+"""lander_sim::MAX_IN_MEMORY_RUNS (10,000,000): the most run records one in-memory call may hold
+(``monte_carlo``'s ``runs``, a chunk's ``end - start``)."""
+MAX_THREADS: Final[int]
+"""The most worker threads a campaign or chunk may ask for (1024)."""
 
 _ArrayLike = npt.ArrayLike
 _FloatArray = npt.NDArray[np.float64]
@@ -339,6 +349,7 @@ class Campaign:
     def to_pandas(self) -> Any: ...  # pandas.DataFrame
     def to_parquet(self, path: str | os.PathLike[str]) -> None: ...
     def to_csv(self, path: str | os.PathLike[str]) -> None: ...
+    # ``index`` is in ``0..len(self)``: ``ValueError`` naming ``index`` otherwise (negative too).
     def record(self, index: int) -> dict[str, Any]: ...
     def touchdown(self, index: int) -> dict[str, Any]: ...
     def initial(self, index: int) -> dict[str, float]: ...
@@ -354,7 +365,11 @@ def monte_carlo(
     dispersion_scale: float = 1.0,
     progress: bool = False,
 ) -> Campaign:
-    """Runs a Monte Carlo campaign (GIL released; Ctrl-C raises ``KeyboardInterrupt``)."""
+    """Runs a Monte Carlo campaign (GIL released; Ctrl-C raises ``KeyboardInterrupt``).
+
+    ``runs`` is in ``[1, MAX_IN_MEMORY_RUNS]``, ``threads`` in ``[1, MAX_THREADS]`` and ``seed``
+    in ``[0, 2**64 - 1]``: ``ValueError`` naming the argument and the bound otherwise.
+    """
 
 def run_chunk(
     config: _ConfigLike,
@@ -364,7 +379,11 @@ def run_chunk(
     dispersion_scale: float = 1.0,
     threads: int | None = None,
 ) -> bytes:
-    """Flies runs ``start..end`` of campaign ``seed``; returns their records as JSON bytes."""
+    """Flies runs ``start..end`` of campaign ``seed``; returns their records as JSON bytes.
+
+    ``0 <= start <= end <= MAX_RUNS`` and ``end - start <= MAX_IN_MEMORY_RUNS``; ``threads`` is
+    ``None`` or in ``[1, MAX_THREADS]``: ``ValueError`` naming the argument and the bound otherwise.
+    """
 
 def summarize(
     config: _ConfigLike,

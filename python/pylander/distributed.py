@@ -7,9 +7,16 @@ statistics. Run ``i`` always draws its start from stream ``i`` of the seed, so t
 same as :func:`pylander.monte_carlo` with the same seed, run for run, whatever the chunking or the
 number of workers (only ``wall_time_s`` and ``runs_per_s`` of the summary differ).
 
-Every chunk is a pure task with a deterministic key (a hash of the configuration, seed, scale
-and chunk bounds): if a worker is lost, Dask recomputes exactly its chunks, so no run is lost or
-flown twice. The gathered indices are checked to be exactly ``0..runs``.
+Every chunk is a pure task with a deterministic key (:func:`chunk_keys`): the key of chunk
+``start..end`` is ``pylander-chunk-<token>-<start>-<end>``, where ``<token>`` is the first 20 hex
+digits of the SHA-256 of ``"<config JSON>|<seed>|<repr(float(dispersion_scale))>"`` (the JSON of
+:meth:`Config.to_json`). The key depends only on what determines the chunk's records (not on
+``threads_per_task``): if a worker is lost, Dask recomputes exactly its chunks, so no run is lost
+or flown twice. The gathered indices are checked to be exactly ``0..runs``.
+
+Bounds: ``runs`` and ``chunk_size`` are at most ``MAX_IN_MEMORY_RUNS`` (10,000,000: the whole
+campaign is gathered in memory), ``threads_per_task`` at most ``MAX_THREADS``; beyond them, or
+for negative values, ``ValueError`` naming the argument and the bound.
 
 Needs ``pip install "pylander[dask]"`` (``dask[distributed]``), and pylander installed on every
 worker.
@@ -48,12 +55,14 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from . import _pylander
-from ._pylander import Campaign, Config
+from ._pylander import MAX_IN_MEMORY_RUNS, MAX_THREADS, Campaign, Config
 
 if TYPE_CHECKING:  # pragma: no cover
     from distributed import Client
 
-__all__ = ["monte_carlo", "chunk_bounds"]
+__all__ = ["monte_carlo", "chunk_bounds", "chunk_keys"]
+
+_MAX_SEED = 2**64 - 1
 
 
 def _as_config(config: Config | dict[str, Any] | str | os.PathLike[str] | None) -> Config:
@@ -70,8 +79,22 @@ def _as_config(config: Config | dict[str, Any] | str | os.PathLike[str] | None) 
 
 
 def chunk_bounds(runs: int, chunk_size: int) -> list[tuple[int, int]]:
-    """The ``(start, end)`` bounds of the chunks covering ``0..runs``."""
+    """The ``(start, end)`` bounds of the chunks covering ``0..runs``.
+
+    ``runs`` and ``chunk_size`` are in ``[1, MAX_IN_MEMORY_RUNS]`` (``ValueError`` otherwise).
+    """
+    runs = _check_int("runs", runs, 1, MAX_IN_MEMORY_RUNS, "MAX_IN_MEMORY_RUNS")
+    chunk_size = _check_int("chunk_size", chunk_size, 1, MAX_IN_MEMORY_RUNS, "MAX_IN_MEMORY_RUNS")
     return [(s, min(s + chunk_size, runs)) for s in range(0, runs, chunk_size)]
+
+
+def chunk_keys(
+    config_json: str, seed: int, dispersion_scale: float, bounds: list[tuple[int, int]]
+) -> list[str]:
+    """The Dask task keys of the chunks ``bounds`` of a campaign (see the module documentation):
+    equal for equal (configuration JSON, seed, scale, bounds), different when any differs."""
+    token = hashlib.sha256(f"{config_json}|{seed}|{float(dispersion_scale)!r}".encode()).hexdigest()[:20]
+    return [f"pylander-chunk-{token}-{s}-{e}" for s, e in bounds]
 
 
 def _run_chunk(
@@ -81,11 +104,16 @@ def _run_chunk(
     return _pylander.run_chunk(config_json, seed, start, end, dispersion_scale, threads)
 
 
-def _check_int(name: str, value: object, minimum: int) -> int:
+def _check_int(name: str, value: object, minimum: int, maximum: int, bound: str) -> int:
+    """``value`` if it is an int in ``[minimum, maximum]``; else ``TypeError`` / ``ValueError``
+    naming the argument and the bound (``bound``: the bound's name, e.g. ``MAX_IN_MEMORY_RUNS``)."""
     if isinstance(value, bool) or not isinstance(value, int):
         raise TypeError(f"argument `{name}` must be an int, not {type(value).__name__}")
-    if value < minimum:
-        raise ValueError(f"invalid argument `{name}` = {value}: must be >= {minimum}")
+    if not minimum <= value <= maximum:
+        shown = str(value) if value.bit_length() <= 128 else f"an integer of {value.bit_length()} bits"
+        raise ValueError(
+            f"invalid argument `{name}` = {shown}: must be an integer in [{minimum}, {maximum}] ({bound})"
+        )
     return value
 
 
@@ -106,21 +134,22 @@ def monte_carlo(
     ``wall_time_s`` and ``runs_per_s``, measured here around the whole distributed run).
 
     ``chunk_size`` runs make one task; ``threads_per_task`` threads fly a task's runs on its
-    worker (``None``: all the worker machine's cores).
+    worker (``None``: all the worker machine's cores). ``runs`` and ``chunk_size`` are at most
+    ``MAX_IN_MEMORY_RUNS``, ``threads_per_task`` at most ``MAX_THREADS`` (``ValueError`` naming
+    the argument and the bound beyond them).
     """
     cfg = _as_config(config)
-    runs = _check_int("runs", runs, 1)
-    seed = _check_int("seed", seed, 0)
-    chunk_size = _check_int("chunk_size", chunk_size, 1)
+    runs = _check_int("runs", runs, 1, MAX_IN_MEMORY_RUNS, "MAX_IN_MEMORY_RUNS: held in memory")
+    seed = _check_int("seed", seed, 0, _MAX_SEED, "2^64 - 1")
+    chunk_size = _check_int("chunk_size", chunk_size, 1, MAX_IN_MEMORY_RUNS, "MAX_IN_MEMORY_RUNS")
     if threads_per_task is not None:
-        threads_per_task = _check_int("threads_per_task", threads_per_task, 1)
+        threads_per_task = _check_int("threads_per_task", threads_per_task, 1, MAX_THREADS, "MAX_THREADS")
     scale = float(dispersion_scale)
     if not (scale >= 0.0 and scale != float("inf")):
         raise ValueError(f"invalid argument `dispersion_scale` = {dispersion_scale}: must be finite and >= 0")
     config_json = cfg.to_json()
     bounds = chunk_bounds(runs, chunk_size)
-    token = hashlib.sha256(f"{config_json}|{seed}|{scale!r}".encode()).hexdigest()[:20]
-    keys = [f"pylander-chunk-{token}-{s}-{e}" for s, e in bounds]
+    keys = chunk_keys(config_json, seed, scale, bounds)
 
     started = time.perf_counter()
     futures = client.map(

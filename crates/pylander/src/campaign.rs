@@ -12,12 +12,34 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 
 use lander_sim::table::{RUN_COLUMNS, write_csv};
-use lander_sim::{CampaignError, CampaignOptions, RunRecord, Summary};
+use lander_sim::{CampaignError, CampaignOptions, MAX_IN_MEMORY_RUNS, MAX_RUNS, RunRecord, Summary};
 
 use crate::config::Config;
-use crate::convert::{arg_u64, columns_to_dict, opt_u64, to_py};
+use crate::convert::{IntRange, arg_u64, columns_to_dict, opt_u64, to_py};
 use crate::errors::{Error, PyLResult};
 use crate::sim::{initial_dict, simulate, touchdown_dict};
+
+/// The most worker threads a campaign or chunk may ask for (``threads``): more than any machine
+/// has cores, and small enough that the thread pool's per-thread state cannot exhaust memory.
+pub const MAX_THREADS: u64 = 1024;
+
+/// `runs` of an in-memory campaign and the size of one chunk: every record is held in memory.
+const RUNS: IntRange = IntRange {
+    min: 1,
+    max: MAX_IN_MEMORY_RUNS,
+    note: "MAX_IN_MEMORY_RUNS: the most run records one in-memory call may hold",
+};
+/// A run index bounding a range of runs (`start`, `end` of a chunk).
+const RUN_BOUND: IntRange =
+    IntRange { min: 0, max: MAX_RUNS, note: "MAX_RUNS: the most runs one campaign may have" };
+/// `threads`.
+const THREADS: IntRange =
+    IntRange { min: 1, max: MAX_THREADS, note: "MAX_THREADS: more than any machine has cores" };
+
+/// An optional `threads` argument (`None`: all cores), in [1, MAX_THREADS].
+fn opt_threads(threads: Option<&Bound<'_, PyAny>>, name: &str) -> PyLResult<Option<usize>> {
+    threads.filter(|t| !t.is_none()).map(|t| arg_u64(t, name, THREADS).map(|t| t as usize)).transpose()
+}
 
 /// A finished Monte Carlo campaign: one record per run in index order and its statistics.
 #[pyclass(frozen, module = "pylander._pylander", name = "Campaign")]
@@ -80,26 +102,25 @@ impl Campaign {
         Ok(())
     }
     /// Run ``index``'s full record as a dict (lander_sim::RunRecord through serde_json).
-    fn record<'py>(&self, py: Python<'py>, index: usize) -> PyLResult<Bound<'py, PyAny>> {
+    fn record<'py>(&self, py: Python<'py>, index: &Bound<'py, PyAny>) -> PyLResult<Bound<'py, PyAny>> {
         let r = self.get(index)?;
         Ok(to_py(py, r)?)
     }
     /// Run ``index``'s touchdown dict (as :attr:`Run.touchdown`).
-    fn touchdown<'py>(&self, py: Python<'py>, index: usize) -> PyLResult<Bound<'py, PyDict>> {
+    fn touchdown<'py>(&self, py: Python<'py>, index: &Bound<'py, PyAny>) -> PyLResult<Bound<'py, PyDict>> {
         Ok(touchdown_dict(py, self.get(index)?)?)
     }
     /// Run ``index``'s dispersed start (as :attr:`Run.initial`).
-    fn initial<'py>(&self, py: Python<'py>, index: usize) -> PyLResult<Bound<'py, PyDict>> {
+    fn initial<'py>(&self, py: Python<'py>, index: &Bound<'py, PyAny>) -> PyLResult<Bound<'py, PyDict>> {
         Ok(initial_dict(py, &self.get(index)?.initial)?)
     }
     /// Re-flies run ``index`` alone (with its history when ``record``): the same descent as in
     /// the campaign.
     #[pyo3(signature = (index, *, record = true))]
-    fn rerun(&self, py: Python<'_>, index: usize, record: bool) -> PyLResult<crate::sim::Run> {
-        self.get(index)?;
+    fn rerun(&self, py: Python<'_>, index: &Bound<'_, PyAny>, record: bool) -> PyLResult<crate::sim::Run> {
+        let idx = self.get(index)?.index.into_bound_py_any(py)?;
         let cfg = Config { inner: self.config.clone() }.into_bound_py_any(py)?;
         let seed = self.summary.seed.into_bound_py_any(py)?;
-        let idx = index.into_bound_py_any(py)?;
         simulate(py, Some(&cfg), Some(&seed), Some(&idx), None, record, self.summary.dispersion_scale)
     }
     fn __len__(&self) -> usize {
@@ -114,18 +135,17 @@ impl Campaign {
 }
 
 impl Campaign {
-    fn get(&self, index: usize) -> PyLResult<&RunRecord> {
-        self.records.get(index).ok_or_else(|| {
-            Error::argument("index", format!("{index} out of range for {} runs", self.records.len()))
-        })
+    /// The record of the Python int `index`: `ValueError` naming `index` unless it is in
+    /// `0..len` (a negative or huge int included).
+    fn get(&self, index: &Bound<'_, PyAny>) -> PyLResult<&RunRecord> {
+        let n = self.records.len();
+        let range =
+            IntRange { min: 0, max: (n as u64).saturating_sub(1), note: "the campaign's run indices" };
+        let i = arg_u64(index, "index", range)?;
+        self.records
+            .get(i as usize)
+            .ok_or_else(|| Error::argument("index", format!("{i} out of range for {n} runs")))
     }
-}
-
-fn check_threads(threads: Option<usize>, name: &str) -> PyLResult<()> {
-    if threads == Some(0) {
-        return Err(Error::argument(name, "must be >= 1"));
-    }
-    Ok(())
 }
 
 /// Runs a Monte Carlo campaign of ``runs`` dispersed descents; run ``i`` draws its start from
@@ -134,7 +154,9 @@ fn check_threads(threads: Option<usize>, name: &str) -> PyLResult<()> {
 /// The GIL is released while the runs fly; Ctrl-C (SIGINT) stops the campaign promptly with
 /// ``KeyboardInterrupt``. ``threads=None`` uses all cores; ``progress=True`` shows a progress
 /// bar on stderr (when it is a terminal). ``config`` is a :class:`Config`, a partial dict, a
-/// TOML path or ``None`` (the paper's).
+/// TOML path or ``None`` (the paper's). ``runs`` is in ``[1, MAX_IN_MEMORY_RUNS]`` (every record
+/// is held in memory) and ``threads`` in ``[1, MAX_THREADS]``: ``ValueError`` naming the argument
+/// and the bound otherwise.
 #[pyfunction]
 #[pyo3(
     signature = (config = None, *, runs = None, seed = None, threads = None, dispersion_scale = 1.0, progress = false),
@@ -150,11 +172,9 @@ pub fn monte_carlo(
     progress: bool,
 ) -> PyLResult<Campaign> {
     let cfg = Config::resolve(config)?;
-    let runs = opt_u64(runs, "runs", 100)?;
-    let seed = opt_u64(seed, "seed", 1)?;
-    let threads =
-        threads.filter(|t| !t.is_none()).map(|t| arg_u64(t, "threads")).transpose()?.map(|t| t as usize);
-    check_threads(threads, "threads")?;
+    let runs = opt_u64(runs, "runs", 100, RUNS)?;
+    let seed = opt_u64(seed, "seed", 1, IntRange::U64)?;
+    let threads = opt_threads(threads, "threads")?;
 
     let cancel = AtomicBool::new(false);
     let done = AtomicUsize::new(0);
@@ -201,7 +221,9 @@ pub fn monte_carlo(
 /// Flies runs ``start..end`` of campaign ``seed`` (one chunk of a distributed campaign) and
 /// returns their records as bytes (serde_json of ``Vec<RunRecord>``) for :func:`summarize`.
 /// ``config`` is a :class:`Config`, its :meth:`Config.to_json` text, a dict, a TOML path or
-/// ``None``. The GIL is released while the runs fly.
+/// ``None``. The GIL is released while the runs fly. ``0 <= start <= end <= MAX_RUNS`` and
+/// ``end - start <= MAX_IN_MEMORY_RUNS`` (``ValueError`` naming the argument otherwise);
+/// ``threads`` is ``None`` (all cores) or in ``[1, MAX_THREADS]``.
 #[pyfunction]
 #[pyo3(signature = (config, seed, start, end, dispersion_scale = 1.0, threads = None))]
 pub fn run_chunk<'py>(
@@ -211,13 +233,27 @@ pub fn run_chunk<'py>(
     start: &Bound<'py, PyAny>,
     end: &Bound<'py, PyAny>,
     dispersion_scale: f64,
-    threads: Option<usize>,
+    threads: Option<&Bound<'py, PyAny>>,
 ) -> PyLResult<Bound<'py, PyBytes>> {
     let cfg = resolve_json_or_config(config)?;
-    let seed = arg_u64(seed, "seed")?;
-    let start = arg_u64(start, "start")?;
-    let end = arg_u64(end, "end")?;
-    check_threads(threads, "threads")?;
+    let seed = arg_u64(seed, "seed", IntRange::U64)?;
+    let start = arg_u64(start, "start", RUN_BOUND)?;
+    let end = arg_u64(end, "end", RUN_BOUND)?;
+    if end < start {
+        return Err(Error::argument("end", format!("{end} must be >= start ({start})")));
+    }
+    if end - start > RUNS.max {
+        return Err(Error::argument(
+            "end",
+            format!(
+                "the chunk {start}..{end} has {} runs: end - start must be at most {} ({})",
+                end - start,
+                RUNS.max,
+                RUNS.note
+            ),
+        ));
+    }
+    let threads = opt_threads(threads, "threads")?;
     let bytes = py.detach(|| -> Result<Vec<u8>, CampaignError> {
         let opts = CampaignOptions { dispersion_scale, threads, ..CampaignOptions::default() };
         let records = lander_sim::run_range(&cfg, seed, start, end, &opts)?;
@@ -253,7 +289,7 @@ pub fn summarize(
     wall_time_s: f64,
 ) -> PyLResult<Campaign> {
     let cfg = resolve_json_or_config(config)?;
-    let seed = arg_u64(seed, "seed")?;
+    let seed = arg_u64(seed, "seed", IntRange::U64)?;
     let (records, summary) = py.detach(|| -> PyLResult<(Vec<RunRecord>, Summary)> {
         let mut records = Vec::new();
         for (i, c) in chunks.iter().enumerate() {
@@ -284,6 +320,9 @@ pub fn summarize(
 /// Registers the functions and classes of this file.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Campaign>()?;
+    m.add("MAX_RUNS", MAX_RUNS)?;
+    m.add("MAX_IN_MEMORY_RUNS", MAX_IN_MEMORY_RUNS)?;
+    m.add("MAX_THREADS", MAX_THREADS)?;
     m.add_function(wrap_pyfunction!(monte_carlo, m)?)?;
     m.add_function(wrap_pyfunction!(run_chunk, m)?)?;
     m.add_function(wrap_pyfunction!(summarize, m)?)?;

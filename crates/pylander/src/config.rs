@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
-use crate::convert::{extract_field, json_to_py, to_py};
+use crate::convert::{extract_field, to_py};
 use crate::errors::{Error, PyLResult};
 
 /// The whole configuration of a simulation or campaign (every parameter of the SPEC).
@@ -299,9 +299,7 @@ macro_rules! sections {
 
                 /// This section as a dict ``{field: value}``.
                 fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-                    let v = serde_json::to_value(&self.parent.borrow(py).inner.$section)
-                        .expect("a section always serialises");
-                    json_to_py(py, &v)
+                    to_py(py, &self.parent.borrow(py).inner.$section)
                 }
 
                 fn __repr__(&self, py: Python<'_>) -> String {

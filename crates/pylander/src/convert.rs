@@ -6,67 +6,84 @@ use numpy::{IntoPyArray, PyArray1, PyArrayDyn, PyArrayMethods, PyUntypedArray};
 use pyo3::IntoPyObjectExt;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList};
-use serde_json::Value;
 
 use lander_sim::table::{Cell, Column, Kind};
 
 use crate::errors::{Error, PyLResult};
 
-/// A JSON value as the Python object `json.loads` would give.
-pub fn json_to_py<'py>(py: Python<'py>, v: &Value) -> PyResult<Bound<'py, PyAny>> {
-    Ok(match v {
-        Value::Null => py.None().into_bound(py),
-        Value::Bool(b) => b.into_bound_py_any(py)?,
-        Value::Number(n) => {
-            if let Some(i) = n.as_i64() {
-                i.into_bound_py_any(py)?
-            } else if let Some(u) = n.as_u64() {
-                u.into_bound_py_any(py)?
-            } else {
-                n.as_f64().unwrap_or(f64::NAN).into_bound_py_any(py)?
-            }
-        }
-        Value::String(s) => s.into_bound_py_any(py)?,
-        Value::Array(items) => {
-            let list = PyList::empty(py);
-            for item in items {
-                list.append(json_to_py(py, item)?)?;
-            }
-            list.into_any()
-        }
-        Value::Object(map) => {
-            let dict = PyDict::new(py);
-            for (k, item) in map {
-                dict.set_item(k, json_to_py(py, item)?)?;
-            }
-            dict.into_any()
-        }
-    })
-}
-
-/// Any serialisable value as Python objects (through `serde_json::Value`, as `json.loads` of
-/// its JSON text would give).
+/// Any serialisable value as the Python objects ``json.loads`` gives for its JSON text: dicts
+/// keep the fields in declaration order (as ``to_json``, ``to_toml`` and the CLI's files), which
+/// a `serde_json::Value` (sorted maps) would lose. Non-finite floats become ``None``, as in JSON.
 pub fn to_py<'py, T: serde::Serialize>(py: Python<'py>, value: &T) -> PyResult<Bound<'py, PyAny>> {
-    let v = serde_json::to_value(value)
+    let text = serde_json::to_string(value)
         .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(format!("serialisation failed: {e}")))?;
-    json_to_py(py, &v)
+    py.import("json")?.call_method1("loads", (text,))
 }
 
 fn type_name(obj: &Bound<'_, PyAny>) -> String {
     obj.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "?".into())
 }
 
-/// A non-negative integer argument; the error names the argument.
-pub fn arg_u64(obj: &Bound<'_, PyAny>, name: &str) -> PyLResult<u64> {
+/// The allowed values of an integer argument: `min..=max`, and what the bound is (for the
+/// error message; empty when it is just the integer type's range).
+#[derive(Debug, Clone, Copy)]
+pub struct IntRange {
+    /// Smallest allowed value.
+    pub min: u64,
+    /// Largest allowed value.
+    pub max: u64,
+    /// What the upper bound is, e.g. ``"lander_sim::MAX_RUNS"``; empty for none.
+    pub note: &'static str,
+}
+
+impl IntRange {
+    /// Any non-negative integer that fits a `u64` (seeds, run indices).
+    pub const U64: IntRange = IntRange { min: 0, max: u64::MAX, note: "" };
+
+    /// `min..=max`, without a note.
+    pub const fn new(min: u64, max: u64) -> Self {
+        IntRange { min, max, note: "" }
+    }
+}
+
+/// An integer as text for an error message, without converting a huge int to a decimal string
+/// (which Python refuses beyond 4300 digits).
+fn int_text(obj: &Bound<'_, PyAny>) -> String {
+    if let Ok(v) = obj.extract::<i128>() {
+        return v.to_string();
+    }
+    let bits = obj.call_method0("bit_length").and_then(|b| b.extract::<u64>()).unwrap_or(0);
+    let negative = obj.lt(0).unwrap_or(false);
+    format!("{} integer of {bits} bits", if negative { "a negative" } else { "an" })
+}
+
+/// An integer argument in `range`: a non-int (or a bool) is a `TypeError`, any int out of the
+/// range (negative, >= 2^64, or above the bound) a `ValueError` naming the argument and the
+/// bound (never an `OverflowError`).
+pub fn arg_u64(obj: &Bound<'_, PyAny>, name: &str, range: IntRange) -> PyLResult<u64> {
     if obj.is_instance_of::<PyBool>() || !(obj.is_instance_of::<PyInt>() || obj.hasattr("__index__")?) {
         return Err(Error::Type(format!("argument `{name}` must be an int, not {}", type_name(obj))));
     }
-    obj.extract::<u64>().map_err(|_| Error::argument(name, format!("{obj} must be an integer in [0, 2^64)")))
+    match obj.extract::<u64>() {
+        Ok(v) if (range.min..=range.max).contains(&v) => Ok(v),
+        _ => {
+            let note = if range.note.is_empty() { String::new() } else { format!(" ({})", range.note) };
+            Err(Error::argument(
+                name,
+                format!(
+                    "{} is out of range: must be an integer in [{}, {}]{note}",
+                    int_text(obj),
+                    range.min,
+                    range.max
+                ),
+            ))
+        }
+    }
 }
 
-/// An optional non-negative integer argument ([`arg_u64`]); absent or `None` gives `default`.
-pub fn opt_u64(obj: Option<&Bound<'_, PyAny>>, name: &str, default: u64) -> PyLResult<u64> {
-    obj.filter(|o| !o.is_none()).map_or(Ok(default), |o| arg_u64(o, name))
+/// An optional integer argument ([`arg_u64`]); absent or `None` gives `default`.
+pub fn opt_u64(obj: Option<&Bound<'_, PyAny>>, name: &str, default: u64, range: IntRange) -> PyLResult<u64> {
+    obj.filter(|o| !o.is_none()).map_or(Ok(default), |o| arg_u64(o, name, range))
 }
 
 /// Values a configuration field can hold.

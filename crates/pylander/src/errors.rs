@@ -8,7 +8,8 @@
 //! | `GuidanceError::{NoConvergence, Diverged}` | `pylander.GuidanceError` (a `RuntimeError`) |
 //! | `CampaignError::Cancelled` | `KeyboardInterrupt` |
 //! | `CampaignError::ThreadPool` | `RuntimeError` |
-//! | an argument of the bindings out of its bound | `ValueError` naming the argument |
+//! | `CampaignError::Output` (a streaming campaign's sink) | `OSError` (the subclass of the I/O error) |
+//! | an argument of the bindings out of its bound (an int too large, negative or beyond a limit such as `MAX_IN_MEMORY_RUNS`) | `ValueError` naming the argument and the bound |
 
 use pyo3::PyErr;
 use pyo3::create_exception;
@@ -108,6 +109,7 @@ impl From<Error> for PyErr {
                 PyKeyboardInterrupt::new_err(c.to_string())
             }
             Error::Campaign(c @ CampaignError::ThreadPool { .. }) => PyRuntimeError::new_err(c.to_string()),
+            Error::Campaign(CampaignError::Output(io)) => PyErr::from(io),
             Error::Argument { name, message } => {
                 PyValueError::new_err(format!("invalid argument `{name}`: {message}"))
             }

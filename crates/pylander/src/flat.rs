@@ -5,7 +5,7 @@ use pyo3::prelude::*;
 
 use gnc_core::{FlatGuess, FlatGuidance, FlatProblem, FlatSolverSettings};
 
-use crate::convert::map_float;
+use crate::convert::{IntRange, arg_u64, map_float};
 use crate::errors::{Error, PyLResult};
 
 /// A converged solution of the flat minimum-time problem (paper Eqs. 3-20), with the problem it
@@ -161,7 +161,7 @@ pub fn solve_flat_guidance(
     vy_f: f64,
     guess: Option<&Bound<'_, PyAny>>,
     tolerance: Option<f64>,
-    max_iterations: Option<u32>,
+    max_iterations: Option<&Bound<'_, PyAny>>,
 ) -> PyLResult<FlatSolution> {
     let problem = FlatProblem::new(x0, vx0, vy0, g, a, x_f, vy_f)?;
     let guess = match guess {
@@ -172,11 +172,9 @@ pub fn solve_flat_guidance(
     if let Some(tol) = tolerance {
         settings.tolerance = tol;
     }
-    if let Some(n) = max_iterations {
-        if n == 0 {
-            return Err(Error::argument("max_iterations", "must be >= 1"));
-        }
-        settings.max_iterations = n;
+    if let Some(n) = max_iterations.filter(|n| !n.is_none()) {
+        let range = IntRange { min: 1, max: u64::from(u32::MAX), note: "an unsigned 32-bit int" };
+        settings.max_iterations = arg_u64(n, "max_iterations", range)? as u32;
     }
     let guidance = FlatGuidance { settings };
     let solution = py.detach(|| guidance.solve(&problem, guess))?;

@@ -7,7 +7,7 @@ use lander_sim::table::HISTORY_COLUMNS;
 use lander_sim::{Flight, InitialState, RunRecord};
 
 use crate::config::Config;
-use crate::convert::{columns_to_dict, extract_field, opt_u64, to_py};
+use crate::convert::{IntRange, columns_to_dict, extract_field, opt_u64, to_py};
 use crate::errors::{Error, PyLResult};
 
 const INITIAL_KEYS: [&str; 6] = ["r", "xi", "v_r", "v_t", "psi", "rate"];
@@ -194,8 +194,8 @@ pub fn simulate(
     dispersion_scale: f64,
 ) -> PyLResult<Run> {
     let cfg = Config::resolve(config)?;
-    let seed = opt_u64(seed, "seed", 1)?;
-    let index = opt_u64(run_index, "run_index", 0)?;
+    let seed = opt_u64(seed, "seed", 1, IntRange::U64)?;
+    let index = opt_u64(run_index, "run_index", 0, IntRange::U64)?;
     let (flight, seed) = match initial.filter(|i| !i.is_none()) {
         Some(init) => {
             let start = extract_initial(&cfg, init)?;
@@ -221,8 +221,8 @@ pub fn dispersed_initial<'py>(
     dispersion_scale: f64,
 ) -> PyLResult<Bound<'py, PyDict>> {
     let cfg = Config::resolve(config)?;
-    let seed = opt_u64(seed, "seed", 1)?;
-    let index = opt_u64(run_index, "run_index", 0)?;
+    let seed = opt_u64(seed, "seed", 1, IntRange::U64)?;
+    let index = opt_u64(run_index, "run_index", 0, IntRange::U64)?;
     if !(dispersion_scale.is_finite() && dispersion_scale >= 0.0) {
         return Err(Error::argument(
             "dispersion_scale",
