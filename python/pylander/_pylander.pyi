@@ -108,7 +108,7 @@ class Config:
 
 @final
 class MoonSection:
-    """Moon constants (SPEC 1)."""
+    """Moon constants (model §1)."""
 
     mu: float
     radius: float
@@ -118,7 +118,7 @@ class MoonSection:
 
 @final
 class VehicleSection:
-    """Vehicle, main engine and side jets (SPEC 2)."""
+    """Vehicle, main engine and side jets (model §2)."""
 
     mass: float
     dry_mass: float
@@ -145,7 +145,7 @@ class OrbitSection:
 
 @final
 class PhaseASection:
-    """Phase (a) flat guidance (SPEC 3.1)."""
+    """Phase (a) flat guidance (model §3.1)."""
 
     hover_altitude: float
     dt: float
@@ -157,7 +157,7 @@ class PhaseASection:
 
 @final
 class PhaseBSection:
-    """Phase (b) bang-off-bang guidance (SPEC 3.2)."""
+    """Phase (b) bang-off-bang guidance (model §3.2)."""
 
     dt: float
     v_r_threshold: float
@@ -173,7 +173,7 @@ class PhaseBSection:
 
 @final
 class ControlSection:
-    """Adaptive attitude control (SPEC 4)."""
+    """Adaptive attitude control (model §4)."""
 
     damping: float
     natural_frequency: float
@@ -185,7 +185,7 @@ class ControlSection:
 
 @final
 class PwmSection:
-    """Pulse-width modulation (SPEC 5)."""
+    """Pulse-width modulation (model §5)."""
 
     duty_cycle: float
     min_on_time: float
@@ -193,7 +193,7 @@ class PwmSection:
 
 @final
 class DispersionsSection:
-    """Monte Carlo dispersions, 1-sigma, zero mean (SPEC 7)."""
+    """Monte Carlo dispersions, 1-sigma, zero mean (model §7)."""
 
     r0_sigma: float
     v0_sigma: float
@@ -214,7 +214,7 @@ class EnvelopeSection:
 
 @final
 class IntegratorSection:
-    """Integrator and run limits (SPEC 6)."""
+    """Integrator and run limits (model §6)."""
 
     max_step: float
     time_limit: float

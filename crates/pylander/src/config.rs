@@ -10,7 +10,7 @@ use pyo3::types::{PyDict, PyTuple};
 use crate::convert::{extract_field, to_py};
 use crate::errors::{Error, PyLResult};
 
-/// The whole configuration of a simulation or campaign (every parameter of the SPEC).
+/// The whole configuration of a simulation or campaign (every parameter of docs/model.md).
 ///
 /// ``Config()`` and ``Config.paper()`` give the paper's scenario. Sections are attributes
 /// (``cfg.vehicle``, ``cfg.phase_a``, ...) whose fields can be read and set; every change is
@@ -314,13 +314,13 @@ macro_rules! sections {
 }
 
 sections! {
-    moon: MoonSection = "MoonSection", "Moon constants (SPEC 1)." {
+    moon: MoonSection = "MoonSection", "Moon constants (model §1)." {
         mu / set_mu: f64 = "Gravitational parameter mu, m^3/s^2.",
         radius / set_radius: f64 = "Equatorial radius R_M, m.",
         j2 / set_j2: f64 = "Oblateness J2 (0 switches the J2 term off).",
         rotation_rate / set_rotation_rate: f64 = "Rotation rate omega_M, rad/s.",
     }
-    vehicle: VehicleSection = "VehicleSection", "Vehicle, main engine and side jets (SPEC 2)." {
+    vehicle: VehicleSection = "VehicleSection", "Vehicle, main engine and side jets (model §2)." {
         mass / set_mass: f64 = "Initial mass m0, kg.",
         dry_mass / set_dry_mass: f64 = "Dry mass, kg: a run whose mass falls to it has exhausted its propellant.",
         inertia_zz / set_inertia_zz: f64 = "Initial moment of inertia about z_b, I_zz,0, kg m^2.",
@@ -339,7 +339,7 @@ sections! {
         psi0_deg / set_psi0_deg: f64 = "Nominal initial attitude psi_0, deg (-90: against the velocity).",
         rate0_deg_s / set_rate0_deg_s: f64 = "Nominal initial rate, deg/s.",
     }
-    phase_a: PhaseASection = "PhaseASection", "Phase (a) flat guidance (SPEC 3.1)." {
+    phase_a: PhaseASection = "PhaseASection", "Phase (a) flat guidance (model §3.1)." {
         hover_altitude / set_hover_altitude: f64 = "Altitude of the hover point that ends phase (a), m.",
         dt / set_dt: f64 = "Guidance sampling interval dt_a, s.",
         theta0_guess_deg / set_theta0_guess_deg: f64 = "theta_0 of the first guess (Eq. 19), deg.",
@@ -347,7 +347,7 @@ sections! {
         tolerance / set_tolerance: f64 = "Newton tolerance on the max-abs residual, m and m/s.",
         max_iterations / set_max_iterations: u32 = "Newton iteration limit.",
     }
-    phase_b: PhaseBSection = "PhaseBSection", "Phase (b) bang-off-bang guidance (SPEC 3.2)." {
+    phase_b: PhaseBSection = "PhaseBSection", "Phase (b) bang-off-bang guidance (model §3.2)." {
         dt / set_dt: f64 = "Guidance sampling interval dt_b, s.",
         v_r_threshold / set_v_r_threshold: f64 = "v_r,th, m/s (negative).",
         r11_attitude / set_r11_attitude: f64 = "R11 below which attitude has priority.",
@@ -359,7 +359,7 @@ sections! {
         v_r_guard / set_v_r_guard: f64 = "Guard band of step 6, m/s, raising the lower threshold (0: the paper's rule).",
         terminal_jet_horizon / set_terminal_jet_horizon: f64 = "No torque pulse in an interval whose sample predicts touchdown within this time, s (0: the paper's rule).",
     }
-    control: ControlSection = "ControlSection", "Adaptive attitude control (SPEC 4)." {
+    control: ControlSection = "ControlSection", "Adaptive attitude control (model §4)." {
         damping / set_damping: f64 = "Damping ratio zeta of the error dynamics.",
         natural_frequency / set_natural_frequency: f64 = "Natural frequency omega_n, 1/s.",
         gamma / set_gamma: f64 = "Adaptation gain gamma.",
@@ -367,11 +367,11 @@ sections! {
         inertia_rate_estimate / set_inertia_rate_estimate: f64 = "Initial J_z' estimate, kg m^2/s.",
         freeze_adaptation_when_saturated / set_freeze_adaptation_when_saturated: bool = "Anti-windup: skip the adaptation in cycles whose torque command saturates the jets (False: the paper's law).",
     }
-    pwm: PwmSection = "PwmSection", "Pulse-width modulation (SPEC 5)." {
+    pwm: PwmSection = "PwmSection", "Pulse-width modulation (model §5)." {
         duty_cycle / set_duty_cycle: f64 = "Duty cycle DC (also the control period), s.",
         min_on_time / set_min_on_time: f64 = "Minimum on-time t_on,min, s.",
     }
-    dispersions: DispersionsSection = "DispersionsSection", "Monte Carlo dispersions, 1-sigma, zero mean (SPEC 7)." {
+    dispersions: DispersionsSection = "DispersionsSection", "Monte Carlo dispersions, 1-sigma, zero mean (model §7)." {
         r0_sigma / set_r0_sigma: f64 = "Initial radius, m.",
         v0_sigma / set_v0_sigma: f64 = "Magnitude of the initial velocity error, m/s.",
         psi0_sigma_deg / set_psi0_sigma_deg: f64 = "Initial attitude, deg.",
@@ -384,7 +384,7 @@ sections! {
         tilt_max_deg / set_tilt_max_deg: f64 = "Largest tilt from vertical, deg.",
         rate_max_deg_s / set_rate_max_deg_s: f64 = "Largest |psi'|, deg/s.",
     }
-    integrator: IntegratorSection = "IntegratorSection", "Integrator and run limits (SPEC 6)." {
+    integrator: IntegratorSection = "IntegratorSection", "Integrator and run limits (model §6)." {
         max_step / set_max_step: f64 = "Largest RK4 step between events, s.",
         time_limit / set_time_limit: f64 = "A run that has not touched down by then fails, s.",
         touchdown_tolerance / set_touchdown_tolerance: f64 = "Touchdown root-finding tolerance on the altitude, m.",
