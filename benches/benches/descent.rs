@@ -6,7 +6,7 @@ use lander_sim::{CampaignOptions, Config, fly_run, run_campaign};
 use std::hint::black_box;
 
 fn descent(c: &mut Criterion) {
-    let cfg = Config::paper();
+    let cfg = Config::default();
     c.bench_function("descent/nominal", |b| {
         b.iter(|| black_box(fly_run(&cfg, 1, 0, 0.0, false).unwrap().record.touchdown))
     });

@@ -25,6 +25,79 @@ use nalgebra::{Matrix3, Vector3};
 use crate::error::GncError;
 use crate::math::{AttitudeCommand, wrap_pi};
 
+/// The attitude controller as configured: the `[control]` section of a configuration. The
+/// flight computer turns it into [`AdaptiveGains`] and the initial estimates.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+pub struct ControlParams {
+    /// Damping ratio zeta of the error dynamics (0.7): beta1 = 2 zeta omega_n.
+    pub damping: f64,
+    /// Natural frequency omega_n of the error dynamics, 1/s (4): beta0 = omega_n^2.
+    pub natural_frequency: f64,
+    /// Adaptation gain gamma (100).
+    pub gamma: f64,
+    /// Initial estimate of J_z as a fraction of the vehicle's nominal I_zz,0 (1).
+    pub inertia_estimate_factor: f64,
+    /// Initial estimate of J_z', kg m^2/s (0).
+    pub inertia_rate_estimate: f64,
+    /// Anti-windup (this project's addition): skip the adaptation update in a control cycle whose
+    /// torque command saturates the side jets (|M_c| >= M_max), where the law's premise
+    /// M_z = M_c fails. `false` gives the paper's law.
+    pub freeze_adaptation_when_saturated: bool,
+}
+
+impl ControlParams {
+    /// The paper's law: zeta = 0.7, omega_n = 4 1/s, gamma = 100, estimates starting at the
+    /// nominal I_zz,0 and 0, no anti-windup.
+    pub const fn paper_rules() -> Self {
+        ControlParams {
+            damping: 0.7,
+            natural_frequency: 4.0,
+            gamma: 100.0,
+            inertia_estimate_factor: 1.0,
+            inertia_rate_estimate: 0.0,
+            freeze_adaptation_when_saturated: false,
+        }
+    }
+
+    /// The gains of Eq. 24 ([`AdaptiveGains::from_damping`]).
+    pub fn gains(&self) -> Result<AdaptiveGains, GncError> {
+        AdaptiveGains::from_damping(self.damping, self.natural_frequency, self.gamma)
+    }
+
+    /// Reports every parameter out of its bound, naming the field: `damping` in [1e-6, 1e6],
+    /// `natural_frequency > 0`, `gamma >= 0`, `inertia_estimate_factor > 0`,
+    /// `inertia_rate_estimate` finite.
+    pub fn check(&self, report: &mut dyn FnMut(GncError)) {
+        GncError::check_finite(report, "damping", self.damping);
+        GncError::check_that(
+            report,
+            !self.damping.is_finite() || (1e-6..=1e6).contains(&self.damping),
+            "damping",
+            self.damping,
+            "in [1e-6, 1e6]",
+        );
+        GncError::check_positive(report, "natural_frequency", self.natural_frequency);
+        GncError::check_non_negative(report, "gamma", self.gamma);
+        GncError::check_positive(report, "inertia_estimate_factor", self.inertia_estimate_factor);
+        GncError::check_finite(report, "inertia_rate_estimate", self.inertia_rate_estimate);
+    }
+
+    /// The first violation [`ControlParams::check`] reports.
+    pub fn validate(&self) -> Result<(), GncError> {
+        GncError::first(|report| self.check(report))
+    }
+}
+
+impl Default for ControlParams {
+    /// This project's controller: the paper's law with anti-windup (README, "Where this project
+    /// departs").
+    fn default() -> Self {
+        Self { freeze_adaptation_when_saturated: true, ..Self::paper_rules() }
+    }
+}
+
 /// Gains beta0, beta1 of the error dynamics and gamma of the adaptation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AdaptiveGains {

@@ -9,12 +9,18 @@
 //! `x_b . r_hat = cos(psi - xi)`, `x_b . t_hat = sin(psi - xi)`, `y_b . t_hat = cos(psi - xi)`.
 //!
 //! Predictions (model §9): constant mass, g = mu / r_k^2 constant, flat ground, vertical motion and
-//! vertical thrust; altitude h = r - R_M, touchdown when h reaches `touchdown_altitude`.
+//! vertical thrust; altitude h = r - R_M, touchdown when h reaches `cm_height`.
 
+use crate::constants::{moon, vehicle};
 use crate::error::GncError;
+use crate::measurement::DescentMeasurement;
 
-/// Thresholds and options of the bang-off-bang scheme (model §3.2, 9).
+/// Thresholds and options of the bang-off-bang scheme (model §3.2, 9): the `[phase_b]` section
+/// of a configuration. `Default` is this project's scheme; [`BangOffBangParams::paper_rules`]
+/// the paper's literal rules.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct BangOffBangParams {
     /// Sampling interval dt_b, s (0.2).
     pub dt: f64,
@@ -26,8 +32,9 @@ pub struct BangOffBangParams {
     pub r11_vertical: f64,
     /// |v_t,R| tolerance, m/s (0.1).
     pub v_t_rel_tolerance: f64,
-    /// Rate gate of step 5(a), rad/s (2 deg/s); `None` disables it.
-    pub rate_gate: Option<f64>,
+    /// Rate gate of step 5(a), deg/s (2): attitude has priority while |psi'| exceeds it (this
+    /// project's reading of the paper, model §3.2 step 5); a negative value switches it off.
+    pub rate_gate_deg_s: f64,
     /// eta_M with the surface-relative velocity (true) or the inertial one (false).
     pub surface_relative_eta: bool,
     /// Lever of the outermost in-plane pad from the body axis, m (this project's addition; 0 is
@@ -47,7 +54,7 @@ pub struct BangOffBangParams {
     /// and so the pads' velocities by `pad_lever` times that change, when no decision is left to
     /// correct them. Covering two intervals (0.4 s) also keeps the rate the final decision
     /// sees from changing in the interval before it.
-    pub terminal_horizon: f64,
+    pub terminal_jet_horizon: f64,
 }
 
 /// Vehicle and body constants the predictions use.
@@ -61,29 +68,10 @@ pub struct BangOffBang {
     pub mu: f64,
     /// Surface radius R_M, m.
     pub surface_radius: f64,
-    /// Altitude of the centre of mass at touchdown, m (0.95).
-    pub touchdown_altitude: f64,
+    /// Height of the centre of mass above the pads, m (0.95): its altitude at touchdown.
+    pub cm_height: f64,
     /// Lunar rotation rate, rad/s.
     pub omega_moon: f64,
-}
-
-/// What the flight software measures at t_k.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct DescentMeasurement {
-    /// r, m.
-    pub r: f64,
-    /// xi, rad.
-    pub xi: f64,
-    /// v_r, m/s.
-    pub v_r: f64,
-    /// v_t (inertial), m/s.
-    pub v_t: f64,
-    /// psi, rad.
-    pub psi: f64,
-    /// psi', rad/s.
-    pub psi_dot: f64,
-    /// mass, kg.
-    pub mass: f64,
 }
 
 /// Which rule of step 5 allocated the side jets.
@@ -102,7 +90,7 @@ pub enum JetRule {
     /// None of 5(a)-(d) holds (only at exact threshold equalities): attitude.
     Fallback,
     /// Touchdown predicted within the terminal horizon: the torque pulses of the rule that
-    /// held are inhibited ([`BangOffBangParams::terminal_horizon`]).
+    /// held are inhibited ([`BangOffBangParams::terminal_jet_horizon`]).
     TerminalInhibit,
 }
 
@@ -162,92 +150,111 @@ pub struct BangOffBangCommand {
 }
 
 impl BangOffBangParams {
-    /// The paper's parameters (model §3.2): dt = 0.2 s, v_r,th = -1 m/s, R11 thresholds 0.9 and 0.999,
-    /// |v_t,R| tolerance 0.1 m/s, rate gate 2 deg/s (this project's addition, model §3.2 step 5),
-    /// surface-relative eta_M.
-    pub const fn paper() -> Self {
+    /// The paper's literal rules (model §3.2): dt = 0.2 s, v_r,th = -1 m/s, R11 thresholds 0.9
+    /// and 0.999, |v_t,R| tolerance 0.1 m/s, surface-relative eta_M, the rate gate of 2 deg/s
+    /// (model §3.2 step 5: without it the paper's rules do not land), and none of this project's
+    /// three margins (pad lever, guard band, terminal jet horizon).
+    pub const fn paper_rules() -> Self {
         BangOffBangParams {
             dt: 0.2,
             v_r_threshold: -1.0,
             r11_attitude: 0.9,
             r11_vertical: 0.999,
             v_t_rel_tolerance: 0.1,
-            rate_gate: Some(2.0 * core::f64::consts::PI / 180.0),
+            rate_gate_deg_s: 2.0,
             surface_relative_eta: true,
             pad_lever: 0.0,
             v_r_guard: 0.0,
-            terminal_horizon: 0.0,
+            terminal_jet_horizon: 0.0,
         }
     }
 
-    /// Checks the parameters; the error names the field:
+    /// The rate gate in rad/s, `None` when switched off.
+    pub fn rate_gate(&self) -> Option<f64> {
+        (self.rate_gate_deg_s >= 0.0).then(|| self.rate_gate_deg_s.to_radians())
+    }
+
+    /// Reports every parameter out of its bound, naming the field:
     /// `dt > 0`; `v_r_threshold < 0`; `-1 <= r11_attitude < r11_vertical <= 1`;
-    /// `v_t_rel_tolerance >= 0`; `rate_gate`, when set, `>= 0`; `pad_lever`, `v_r_guard`,
-    /// `terminal_horizon >= 0`; all finite.
+    /// `v_t_rel_tolerance >= 0`; `rate_gate_deg_s` finite; `pad_lever`, `v_r_guard`,
+    /// `terminal_jet_horizon >= 0`; all finite.
+    pub fn check(&self, report: &mut dyn FnMut(GncError)) {
+        GncError::check_positive(report, "dt", self.dt);
+        GncError::check_finite(report, "v_r_threshold", self.v_r_threshold);
+        GncError::check_that(
+            report,
+            self.v_r_threshold < 0.0 || self.v_r_threshold.is_nan(),
+            "v_r_threshold",
+            self.v_r_threshold,
+            "< 0",
+        );
+        GncError::check_finite(report, "r11_attitude", self.r11_attitude);
+        GncError::check_finite(report, "r11_vertical", self.r11_vertical);
+        GncError::check_that(
+            report,
+            self.r11_vertical <= 1.0 || self.r11_vertical.is_nan(),
+            "r11_vertical",
+            self.r11_vertical,
+            "<= 1",
+        );
+        GncError::check_that(
+            report,
+            self.r11_attitude >= -1.0 || self.r11_attitude.is_nan(),
+            "r11_attitude",
+            self.r11_attitude,
+            ">= -1",
+        );
+        GncError::check_that(
+            report,
+            self.r11_attitude < self.r11_vertical || self.r11_attitude.is_nan() || self.r11_vertical.is_nan(),
+            "r11_attitude",
+            self.r11_attitude,
+            "< r11_vertical",
+        );
+        GncError::check_non_negative(report, "v_t_rel_tolerance", self.v_t_rel_tolerance);
+        GncError::check_finite(report, "rate_gate_deg_s", self.rate_gate_deg_s);
+        GncError::check_non_negative(report, "pad_lever", self.pad_lever);
+        GncError::check_non_negative(report, "v_r_guard", self.v_r_guard);
+        GncError::check_non_negative(report, "terminal_jet_horizon", self.terminal_jet_horizon);
+    }
+
+    /// The first violation [`BangOffBangParams::check`] reports.
     pub fn validate(&self) -> Result<(), GncError> {
-        GncError::positive("dt", self.dt)?;
-        GncError::finite("v_r_threshold", self.v_r_threshold)?;
-        if self.v_r_threshold >= 0.0 {
-            return Err(GncError { name: "v_r_threshold", value: self.v_r_threshold, bound: "< 0" });
-        }
-        GncError::finite("r11_attitude", self.r11_attitude)?;
-        GncError::finite("r11_vertical", self.r11_vertical)?;
-        if self.r11_vertical > 1.0 {
-            return Err(GncError { name: "r11_vertical", value: self.r11_vertical, bound: "<= 1" });
-        }
-        if self.r11_attitude < -1.0 {
-            return Err(GncError { name: "r11_attitude", value: self.r11_attitude, bound: ">= -1" });
-        }
-        if self.r11_attitude >= self.r11_vertical {
-            return Err(GncError { name: "r11_attitude", value: self.r11_attitude, bound: "< r11_vertical" });
-        }
-        GncError::non_negative("v_t_rel_tolerance", self.v_t_rel_tolerance)?;
-        if let Some(gate) = self.rate_gate {
-            GncError::non_negative("rate_gate", gate)?;
-        }
-        GncError::non_negative("pad_lever", self.pad_lever)?;
-        GncError::non_negative("v_r_guard", self.v_r_guard)?;
-        GncError::non_negative("terminal_horizon", self.terminal_horizon)?;
-        Ok(())
+        GncError::first(|report| self.check(report))
     }
 }
 
 impl Default for BangOffBangParams {
+    /// This project's scheme: the paper's rules with a pad lever of 1 m, a guard band of 5 mm/s
+    /// and a terminal jet horizon of 0.4 s (README, "Where this project departs").
     fn default() -> Self {
-        Self::paper()
+        Self { pad_lever: 1.0, v_r_guard: 0.005, terminal_jet_horizon: 0.4, ..Self::paper_rules() }
     }
 }
 
-/// Main-engine thrust of the paper's vehicle, N (model §2).
-const PAPER_THRUST: f64 = 4730.0;
-/// Lunar gravitational parameter, m^3/s^2 (model §1).
-const PAPER_MU: f64 = 4.902800066e12;
-/// Lunar equatorial radius, m (model §1).
-const PAPER_RADIUS: f64 = 1_737_400.0;
-/// Altitude of the centre of mass at touchdown, m (model §2).
-const PAPER_TOUCHDOWN_ALTITUDE: f64 = 0.95;
-/// Lunar rotation rate, rad/s (model §1).
-const PAPER_OMEGA_MOON: f64 = 2.6617e-6;
-
 impl Default for BangOffBang {
+    /// [`BangOffBangParams::default`] with the paper's vehicle and Moon (`crate::constants`).
     fn default() -> Self {
-        Self::paper()
+        Self::with_params(BangOffBangParams::default())
     }
 }
 
 impl BangOffBang {
-    /// The paper's scheme and vehicle: [`BangOffBangParams::paper`], T = 4730 N,
-    /// mu = 4.902800066e12 m^3/s^2, R_M = 1 737 400 m, touchdown altitude 0.95 m,
-    /// omega_M = 2.6617e-6 rad/s.
-    pub const fn paper() -> Self {
+    /// The scheme `params` with the paper's vehicle and Moon (`crate::constants`).
+    pub const fn with_params(params: BangOffBangParams) -> Self {
         BangOffBang {
-            params: BangOffBangParams::paper(),
-            thrust: PAPER_THRUST,
-            mu: PAPER_MU,
-            surface_radius: PAPER_RADIUS,
-            touchdown_altitude: PAPER_TOUCHDOWN_ALTITUDE,
-            omega_moon: PAPER_OMEGA_MOON,
+            params,
+            thrust: vehicle::THRUST,
+            mu: moon::MU,
+            surface_radius: moon::RADIUS,
+            cm_height: vehicle::CM_HEIGHT,
+            omega_moon: moon::ROTATION_RATE,
         }
+    }
+
+    /// The paper's literal rules ([`BangOffBangParams::paper_rules`]) with its vehicle.
+    pub const fn paper_rules() -> Self {
+        Self::with_params(BangOffBangParams::paper_rules())
     }
 
     /// Validated constructor (see [`BangOffBang::validate`]).
@@ -256,23 +263,23 @@ impl BangOffBang {
         thrust: f64,
         mu: f64,
         surface_radius: f64,
-        touchdown_altitude: f64,
+        cm_height: f64,
         omega_moon: f64,
     ) -> Result<Self, GncError> {
-        let s = BangOffBang { params, thrust, mu, surface_radius, touchdown_altitude, omega_moon };
+        let s = BangOffBang { params, thrust, mu, surface_radius, cm_height, omega_moon };
         s.validate()?;
         Ok(s)
     }
 
     /// Checks the parameters ([`BangOffBangParams::validate`]) and the constants: `thrust > 0`,
-    /// `mu > 0`, `surface_radius > 0`, `touchdown_altitude >= 0`, `omega_moon` finite. The error
+    /// `mu > 0`, `surface_radius > 0`, `cm_height >= 0`, `omega_moon` finite. The error
     /// names the field.
     pub fn validate(&self) -> Result<(), GncError> {
         self.params.validate()?;
         GncError::positive("thrust", self.thrust)?;
         GncError::positive("mu", self.mu)?;
         GncError::positive("surface_radius", self.surface_radius)?;
-        GncError::non_negative("touchdown_altitude", self.touchdown_altitude)?;
+        GncError::non_negative("cm_height", self.cm_height)?;
         GncError::finite("omega_moon", self.omega_moon)?;
         Ok(())
     }
@@ -289,12 +296,12 @@ impl BangOffBang {
         engine_was_on: bool,
     ) -> Result<BangOffBangCommand, GncError> {
         self.validate()?;
-        validate_measurement(m)?;
+        m.validate()?;
         let p = &self.params;
 
         let g = self.mu / (m.r * m.r);
         let h = m.r - self.surface_radius;
-        let h_td = self.touchdown_altitude;
+        let h_td = self.cm_height;
         let dt = p.dt;
 
         // Step 1: coast (no propulsion, vertical) over [t_k, t_k+1].
@@ -352,7 +359,7 @@ impl BangOffBang {
         let threshold = p.v_r_threshold + p.v_r_guard + p.pad_lever * libm::fabs(m.psi_dot);
         let (main_engine_on, main_rule) = self.main_engine(engine_was_on, v_ef, threshold, r11, eta_m);
         let a_net = if main_engine_on { self.thrust / m.mass } else { 0.0 } - g;
-        let (jets, jet_rule) = if touches_down_within(h - h_td, m.v_r, a_net, p.terminal_horizon) {
+        let (jets, jet_rule) = if touches_down_within(h - h_td, m.v_r, a_net, p.terminal_jet_horizon) {
             (without_torque(jets), JetRule::TerminalInhibit)
         } else {
             (jets, jet_rule)
@@ -377,7 +384,7 @@ impl BangOffBang {
         }
         // 5(a), the rate gate (model §3.2 step 5): |psi'| as measured (inertial rate), not the rate
         // relative to the local vertical (they differ by v_t / r, ~1e-3 deg/s in phase (b)).
-        if let Some(gate) = p.rate_gate
+        if let Some(gate) = p.rate_gate()
             && libm::fabs(psi_dot) > gate
         {
             return (JetAllocation::Attitude, JetRule::Rule5aRateGate);
@@ -459,15 +466,4 @@ fn without_torque(jets: JetAllocation) -> JetAllocation {
             JetAllocation::Translation { direction }
         }
     }
-}
-
-fn validate_measurement(m: &DescentMeasurement) -> Result<(), GncError> {
-    GncError::positive("r", m.r)?;
-    GncError::finite("xi", m.xi)?;
-    GncError::finite("v_r", m.v_r)?;
-    GncError::finite("v_t", m.v_t)?;
-    GncError::finite("psi", m.psi)?;
-    GncError::finite("psi_dot", m.psi_dot)?;
-    GncError::positive("mass", m.mass)?;
-    Ok(())
 }

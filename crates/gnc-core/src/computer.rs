@@ -7,72 +7,93 @@
 //! - [`FlightComputer::phase_b_sample`] every dt_b in phase (b) (paper Sect. 3.2);
 //! - [`FlightComputer::control_cycle`] every duty cycle in both phases (paper Eqs. 21-25).
 
-use crate::adaptive::{AdaptiveAttitude, AdaptiveGains};
-use crate::bang_off_bang::{BangOffBang, BangOffBangCommand, DescentMeasurement};
+use crate::adaptive::{AdaptiveAttitude, ControlParams};
+use crate::bang_off_bang::{BangOffBang, BangOffBangCommand, BangOffBangParams};
+use crate::constants::{moon, vehicle};
 use crate::error::{GncError, GuidanceError};
-use crate::flat::{FlatGuidance, FlatProblem, FlatSolution, FlatSolverSettings, mean_thrust_acceleration};
 use crate::math::AttitudeCommand;
-use crate::pwm::{Pwm, PwmPulse};
+use crate::measurement::DescentMeasurement;
+use crate::phase_a::{PhaseAGuidance, PhaseAParams, PhaseASolution, PhaseATarget};
+use crate::pwm::{Pwm, PwmParams, PwmPulse};
 
-/// Everything the flight computer is configured with.
+/// What the flight software knows of its vehicle (the nominal values of its design).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FlightComputerParams {
-    /// Phase (a) solver settings.
-    pub flat: FlatSolverSettings,
-    /// Phase (b) guidance, with its vehicle constants.
-    pub bang_off_bang: BangOffBang,
-    /// Attitude-control gains.
-    pub gains: AdaptiveGains,
-    /// Initial estimate of J_z, kg m^2.
-    pub inertia_estimate: f64,
-    /// Initial estimate of J_z', kg m^2/s.
-    pub inertia_rate_estimate: f64,
-    /// The modulator.
-    pub pwm: Pwm,
+pub struct VehicleModel {
     /// Main-engine thrust T, N.
     pub thrust: f64,
-    /// Main-engine exhaust velocity c_M, m/s (Eq. 20).
+    /// Main-engine exhaust velocity c_M, m/s.
     pub main_exhaust_velocity: f64,
-    /// mu, m^3/s^2 (g = mu / r_k^2).
-    pub mu: f64,
-    /// Phase (a) guidance interval dt_a, s.
-    pub dt_a: f64,
-    /// Target x_f = R_M + H_int, m.
-    pub x_f: f64,
-    /// Target v_y,f = omega_M R_M, m/s.
-    pub vy_f: f64,
-    /// Side-jet thrust at t = 0, N (the flight software's model of the blow-down).
+    /// Nominal I_zz,0, kg m^2 (the controller's initial estimate is a fraction of it).
+    pub inertia_zz: f64,
+    /// Diameter D, m: the lever of the side-jet couple.
+    pub diameter: f64,
+    /// Height of the centre of mass above the pads, m.
+    pub cm_height: f64,
+    /// Side-jet thrust at t = 0, N.
     pub jet_thrust: f64,
-    /// Blow-down time constant, s.
+    /// Side-jet blow-down time constant, s.
     pub jet_blowdown_time: f64,
-    /// Anti-windup of the adaptation (see [`AdaptiveAttitude::step_with_limit`]).
-    pub anti_windup: bool,
+}
+
+impl Default for VehicleModel {
+    /// The paper's vehicle (`crate::constants::vehicle`).
+    fn default() -> Self {
+        VehicleModel {
+            thrust: vehicle::THRUST,
+            main_exhaust_velocity: vehicle::MAIN_EXHAUST_VELOCITY,
+            inertia_zz: vehicle::INERTIA_ZZ,
+            diameter: vehicle::DIAMETER,
+            cm_height: vehicle::CM_HEIGHT,
+            jet_thrust: vehicle::JET_THRUST,
+            jet_blowdown_time: vehicle::JET_BLOWDOWN_TIME,
+        }
+    }
+}
+
+/// What the flight software knows of the Moon.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MoonModel {
+    /// mu, m^3/s^2.
+    pub mu: f64,
+    /// Equatorial radius R_M, m.
+    pub radius: f64,
+    /// Rotation rate omega_M, rad/s.
+    pub rotation_rate: f64,
+}
+
+impl Default for MoonModel {
+    /// `crate::constants::moon`.
+    fn default() -> Self {
+        MoonModel { mu: moon::MU, radius: moon::RADIUS, rotation_rate: moon::ROTATION_RATE }
+    }
+}
+
+/// Everything the flight computer is configured with: the configuration sections of its
+/// algorithms, and its models of the vehicle and the Moon.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FlightComputerParams {
+    /// Phase (a) (`[phase_a]`).
+    pub phase_a: PhaseAParams,
+    /// Phase (b) (`[phase_b]`).
+    pub phase_b: BangOffBangParams,
+    /// Attitude control (`[control]`).
+    pub control: ControlParams,
+    /// The modulator (`[pwm]`).
+    pub pwm: PwmParams,
+    /// The vehicle as the flight software knows it.
+    pub vehicle: VehicleModel,
+    /// The Moon as the flight software knows it.
+    pub moon: MoonModel,
 }
 
 impl FlightComputerParams {
-    /// The paper's vehicle and scenario (model §1-5): T = 4730 N, c_M = 3000 m/s, 200 N side jets
-    /// blowing down with 7027 s, I_zz,0 = 819 kg m^2, hover at 50 m, the Moon's mu and rotation,
-    /// and each algorithm's `paper()` parameters. Anti-windup is on (this project's default).
-    pub fn paper() -> Self {
-        const MU: f64 = 4.902800066e12;
-        const R_M: f64 = 1_737_400.0;
-        const OMEGA_M: f64 = 2.6617e-6;
+    /// The paper's literal rules on its vehicle: [`BangOffBangParams::paper_rules`] and
+    /// [`ControlParams::paper_rules`] (`Default` is this project's configuration).
+    pub fn paper_rules() -> Self {
         FlightComputerParams {
-            flat: FlatSolverSettings::paper(),
-            bang_off_bang: BangOffBang::paper(),
-            gains: AdaptiveGains::paper(),
-            inertia_estimate: 819.0,
-            inertia_rate_estimate: 0.0,
-            pwm: Pwm::paper(),
-            thrust: 4730.0,
-            main_exhaust_velocity: 3000.0,
-            mu: MU,
-            dt_a: 5.0,
-            x_f: R_M + 50.0,
-            vy_f: OMEGA_M * R_M,
-            jet_thrust: 200.0,
-            jet_blowdown_time: 7027.0,
-            anti_windup: true,
+            phase_b: BangOffBangParams::paper_rules(),
+            control: ControlParams::paper_rules(),
+            ..Self::default()
         }
     }
 }
@@ -81,7 +102,7 @@ impl FlightComputerParams {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ActiveSolution {
     /// The solution.
-    pub solution: FlatSolution,
+    pub solution: PhaseASolution,
     /// Sample time t_k it was solved at, s.
     pub t_k: f64,
     /// Right ascension xi_k of the locally flat frame, rad.
@@ -91,7 +112,7 @@ pub struct ActiveSolution {
 impl ActiveSolution {
     /// Absolute time at which this solution reaches the hover point, s.
     pub fn end_time(&self) -> f64 {
-        self.t_k + self.solution.t_go
+        self.t_k + self.solution.t_go()
     }
 }
 
@@ -118,56 +139,62 @@ pub struct ControlOutput {
 /// The flight computer: the algorithms of this crate and the state they keep between samples.
 #[derive(Debug, Clone)]
 pub struct FlightComputer {
-    flat: FlatGuidance,
+    phase_a: PhaseAGuidance,
+    target: PhaseATarget,
     bang_off_bang: BangOffBang,
     attitude: AdaptiveAttitude,
     pwm: Pwm,
-    thrust: f64,
-    c_main: f64,
-    mu: f64,
-    dt_a: f64,
-    x_f: f64,
-    vy_f: f64,
     jet_thrust0: f64,
     jet_tau: f64,
     active: Option<ActiveSolution>,
     engine_on: bool,
-    anti_windup: bool,
+    freeze_adaptation_when_saturated: bool,
 }
 
 impl FlightComputer {
     /// The flight computer with its parameters (validated here, the error names the field) and
     /// its initial state: no phase (a) solution yet, engine on, the initial inertia estimates.
     pub fn new(p: &FlightComputerParams) -> Result<Self, GncError> {
-        p.flat.validate()?;
-        p.bang_off_bang.validate()?;
-        p.gains.validate()?;
-        p.pwm.validate()?;
-        GncError::positive("thrust", p.thrust)?;
-        GncError::positive("main_exhaust_velocity", p.main_exhaust_velocity)?;
-        GncError::positive("mu", p.mu)?;
-        GncError::positive("dt_a", p.dt_a)?;
-        GncError::positive("x_f", p.x_f)?;
-        GncError::finite("vy_f", p.vy_f)?;
-        GncError::positive("jet_thrust", p.jet_thrust)?;
-        GncError::positive("jet_blowdown_time", p.jet_blowdown_time)?;
-        let attitude = AdaptiveAttitude::new(p.gains, p.inertia_estimate, p.inertia_rate_estimate)?;
+        p.phase_a.validate()?;
+        p.control.validate()?;
+        let v = &p.vehicle;
+        let moon = &p.moon;
+        GncError::positive("thrust", v.thrust)?;
+        GncError::positive("main_exhaust_velocity", v.main_exhaust_velocity)?;
+        GncError::positive("inertia_zz", v.inertia_zz)?;
+        GncError::positive("jet_thrust", v.jet_thrust)?;
+        GncError::positive("jet_blowdown_time", v.jet_blowdown_time)?;
+        GncError::positive("mu", moon.mu)?;
+        GncError::positive("radius", moon.radius)?;
+        GncError::finite("rotation_rate", moon.rotation_rate)?;
+        let bang_off_bang =
+            BangOffBang::new(p.phase_b, v.thrust, moon.mu, moon.radius, v.cm_height, moon.rotation_rate)?;
+        let pwm = Pwm::from_params(&p.pwm, v.diameter)?;
+        let k = &p.control;
+        let attitude = AdaptiveAttitude::new(
+            k.gains()?,
+            k.inertia_estimate_factor * v.inertia_zz,
+            k.inertia_rate_estimate,
+        )?;
+        let target = PhaseATarget {
+            thrust: v.thrust,
+            main_exhaust_velocity: v.main_exhaust_velocity,
+            mu: moon.mu,
+            dt: p.phase_a.dt,
+            x_f: moon.radius + p.phase_a.hover_altitude,
+            vy_f: moon.rotation_rate * moon.radius,
+        };
         Ok(Self {
-            flat: FlatGuidance::new(p.flat),
-            bang_off_bang: p.bang_off_bang,
+            phase_a: PhaseAGuidance::new(&p.phase_a),
+            target,
+            bang_off_bang,
             attitude,
-            pwm: p.pwm,
-            thrust: p.thrust,
-            c_main: p.main_exhaust_velocity,
-            mu: p.mu,
-            dt_a: p.dt_a,
-            x_f: p.x_f,
-            vy_f: p.vy_f,
-            jet_thrust0: p.jet_thrust,
-            jet_tau: p.jet_blowdown_time,
+            pwm,
+            jet_thrust0: v.jet_thrust,
+            jet_tau: v.jet_blowdown_time,
             active: None,
             engine_on: true,
-            anti_windup: p.anti_windup,
+            freeze_adaptation_when_saturated: k.freeze_adaptation_when_saturated,
         })
     }
 
@@ -181,20 +208,18 @@ impl FlightComputer {
         self.attitude.estimates()
     }
 
-    /// Phase (a) guidance sample at time t (paper Eqs. 3-20): the flat problem in the frame of
-    /// this sample, solved from the previous solution shifted by the elapsed time (or from the
-    /// paper's guess at the first sample). With less than dt_a to go the current solution is kept.
+    /// Phase (a) guidance sample at time t: the configured law ([`PhaseAGuidance`]; the flat
+    /// law of paper Eqs. 3-20 by default) solved from this measurement, warm-started from the
+    /// previous solution shifted by the elapsed time (the law's own first guess at the first
+    /// sample). With less than dt_a to go the current solution is kept.
     pub fn phase_a_sample(&mut self, t: f64, m: &DescentMeasurement) -> Result<PhaseASample, GuidanceError> {
         if let Some(active) = self.active
-            && active.end_time() - t < self.dt_a
+            && active.end_time() - t < self.target.dt
         {
             return Ok(PhaseASample::Kept(active));
         }
-        let a = mean_thrust_acceleration(self.thrust, m.mass, self.c_main, self.dt_a)?;
-        let g = self.mu / (m.r * m.r);
-        let problem = FlatProblem::new(m.r, m.v_r, m.v_t, g, a, self.x_f, self.vy_f)?;
         let warm = self.active.map(|s| s.solution.shifted(t - s.t_k));
-        let solution = self.flat.solve(&problem, warm)?;
+        let solution = self.phase_a.solve(&self.target, m, warm)?;
         let active = ActiveSolution { solution, t_k: t, xi_k: m.xi };
         self.active = Some(active);
         Ok(PhaseASample::Solved(active))
@@ -223,7 +248,11 @@ impl FlightComputer {
     pub fn control_cycle(&mut self, t: f64, m: &DescentMeasurement, phase_b: bool) -> ControlOutput {
         let command = self.attitude_command(t, m, phase_b);
         let jet_thrust = self.jet_thrust0 * libm::exp(-t / self.jet_tau);
-        let limit = if self.anti_windup { self.pwm.max_torque(jet_thrust) } else { f64::INFINITY };
+        let limit = if self.freeze_adaptation_when_saturated {
+            self.pwm.max_torque(jet_thrust)
+        } else {
+            f64::INFINITY
+        };
         let torque = self.attitude.step_with_limit(m.psi, m.psi_dot, &command, self.pwm.duty_cycle, limit);
         let pulse = self.pwm.modulate(torque, jet_thrust);
         ControlOutput { command, torque, pulse }

@@ -28,6 +28,49 @@ impl GncError {
         }
     }
 
+    /// The first violation reported by a `check` function (see [`crate::BangOffBangParams::check`]).
+    pub fn first(check: impl FnOnce(&mut dyn FnMut(GncError))) -> Result<(), GncError> {
+        let mut first = None;
+        check(&mut |e| {
+            first.get_or_insert(e);
+        });
+        first.map_or(Ok(()), Err)
+    }
+
+    /// Reports `value` unless it is finite.
+    pub fn check_finite(report: &mut dyn FnMut(GncError), name: &'static str, value: f64) {
+        if let Err(e) = Self::finite(name, value) {
+            report(e);
+        }
+    }
+
+    /// Reports `value` unless it is finite and > 0.
+    pub fn check_positive(report: &mut dyn FnMut(GncError), name: &'static str, value: f64) {
+        if let Err(e) = Self::positive(name, value) {
+            report(e);
+        }
+    }
+
+    /// Reports `value` unless it is finite and >= 0.
+    pub fn check_non_negative(report: &mut dyn FnMut(GncError), name: &'static str, value: f64) {
+        if let Err(e) = Self::non_negative(name, value) {
+            report(e);
+        }
+    }
+
+    /// Reports `value` with `bound` unless `ok`.
+    pub fn check_that(
+        report: &mut dyn FnMut(GncError),
+        ok: bool,
+        name: &'static str,
+        value: f64,
+        bound: &'static str,
+    ) {
+        if !ok {
+            report(GncError { name, value, bound });
+        }
+    }
+
     /// Checks that `value` is finite and not negative.
     pub fn non_negative(name: &'static str, value: f64) -> Result<f64, GncError> {
         if value.is_finite() && value >= 0.0 {

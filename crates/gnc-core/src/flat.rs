@@ -64,13 +64,15 @@ pub struct FlatGuess {
     pub t_go: f64,
 }
 
-/// Solver settings.
+/// Solver settings of the flat law: the `[phase_a.flat]` section of a configuration.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct FlatSolverSettings {
-    /// theta_0^(G) of Eq. 19, rad (default pi).
-    pub theta0_guess: f64,
-    /// theta_f^(G) of Eq. 19, rad (default 120 deg).
-    pub thetaf_guess: f64,
+    /// theta_0^(G) of the first guess (Eq. 19), deg (180).
+    pub theta0_guess_deg: f64,
+    /// theta_f^(G) of the first guess (Eq. 19), deg (120).
+    pub thetaf_guess_deg: f64,
     /// Convergence tolerance on the max-abs residual (m and m/s).
     pub tolerance: f64,
     /// Maximum Newton iterations.
@@ -226,6 +228,41 @@ impl FlatProblem {
 }
 
 impl FlatSolverSettings {
+    /// Reports every setting out of its bound, naming the field: `theta0_guess_deg` and
+    /// `thetaf_guess_deg` in (90, 270] and different (Eq. 19 divides by the difference of their
+    /// asinh(tan)), `tolerance > 0`, `max_iterations >= 1`.
+    pub fn check(&self, report: &mut dyn FnMut(GncError)) {
+        for (name, v) in
+            [("theta0_guess_deg", self.theta0_guess_deg), ("thetaf_guess_deg", self.thetaf_guess_deg)]
+        {
+            GncError::check_finite(report, name, v);
+            GncError::check_that(report, !v.is_finite() || (v > 90.0 && v <= 270.0), name, v, "in (90, 270]");
+        }
+        GncError::check_that(
+            report,
+            (self.theta0_guess_deg - self.thetaf_guess_deg).abs() > 1e-9
+                || !self.thetaf_guess_deg.is_finite(),
+            "thetaf_guess_deg",
+            self.thetaf_guess_deg,
+            "different from theta0_guess_deg",
+        );
+        GncError::check_positive(report, "tolerance", self.tolerance);
+        GncError::check_that(
+            report,
+            self.max_iterations >= 1,
+            "max_iterations",
+            f64::from(self.max_iterations),
+            ">= 1",
+        );
+    }
+
+    /// The first violation [`FlatSolverSettings::check`] reports.
+    pub fn validate(&self) -> Result<(), GncError> {
+        GncError::first(|report| self.check(report))
+    }
+}
+
+impl Default for FlatSolverSettings {
     /// The paper's settings: theta_0^(G) = 180 deg, theta_f^(G) = 120 deg (Eq. 19), tolerance
     /// 1e-9 m and m/s, at most 50 Newton iterations per start.
     ///
@@ -235,28 +272,13 @@ impl FlatSolverSettings {
     /// step from ~1e-4 m. When the x terms are so large that rounding alone exceeds the
     /// tolerance, the test is relaxed to 4 ulps of the largest term (see `solve`). 1e-9 is
     /// three orders below the hard requirement (targets met to 1e-6 m, m/s).
-    pub const fn paper() -> Self {
+    fn default() -> Self {
         FlatSolverSettings {
-            theta0_guess: PI,
-            thetaf_guess: 2.0 * PI / 3.0,
+            theta0_guess_deg: 180.0,
+            thetaf_guess_deg: 120.0,
             tolerance: 1e-9,
             max_iterations: 50,
         }
-    }
-
-    /// Checks the settings; errors name `settings.theta0_guess`, `settings.thetaf_guess`,
-    /// `settings.tolerance`.
-    pub fn validate(&self) -> Result<(), GncError> {
-        GncError::finite("settings.theta0_guess", self.theta0_guess)?;
-        GncError::finite("settings.thetaf_guess", self.thetaf_guess)?;
-        GncError::non_negative("settings.tolerance", self.tolerance)?;
-        Ok(())
-    }
-}
-
-impl Default for FlatSolverSettings {
-    fn default() -> Self {
-        Self::paper()
     }
 }
 
@@ -277,18 +299,13 @@ impl FlatGuidance {
         FlatGuidance { settings }
     }
 
-    /// Guidance with the paper's settings ([`FlatSolverSettings::paper`]).
-    pub const fn paper() -> Self {
-        Self::new(FlatSolverSettings::paper())
-    }
-
     /// The paper's first guess (Eq. 19) from theta_0^(G), theta_f^(G) of the settings:
     /// `t_go = (v_y,f - v_y0)/a (tan th0 - tan thf)/(asinh(tan thf) - asinh(tan th0))`,
     /// `L1 = (tan th0 - tan thf)/t_go`, `L3 = tan th0`.
     /// `None` when it is not a usable guess (t_go not finite and > 0, e.g. v_y0 <= v_y,f).
     pub fn paper_guess(&self, problem: &FlatProblem) -> Option<FlatGuess> {
-        let tan0 = libm::tan(self.settings.theta0_guess);
-        let tanf = libm::tan(self.settings.thetaf_guess);
+        let tan0 = libm::tan(self.settings.theta0_guess_deg.to_radians());
+        let tanf = libm::tan(self.settings.thetaf_guess_deg.to_radians());
         let t_go = (problem.vy_f - problem.vy0) / problem.a * (tan0 - tanf)
             / (libm::asinh(tanf) - libm::asinh(tan0));
         let guess = FlatGuess { lambda1: (tan0 - tanf) / t_go, lambda3: tan0, t_go };
@@ -327,8 +344,9 @@ impl FlatGuidance {
 }
 
 impl Default for FlatGuidance {
+    /// Guidance with the paper's settings ([`FlatSolverSettings::default`]).
     fn default() -> Self {
-        Self::paper()
+        Self::new(FlatSolverSettings::default())
     }
 }
 

@@ -12,7 +12,10 @@
 //!   allocation of the side jets (paper Sect. 3.2).
 //! - [`adaptive`]: adaptive attitude tracking that does not know the inertia (paper Eqs. 21-24).
 //! - [`pwm`]: pulse-width modulation of the side jets (paper Eq. 25).
+//! - [`phase_a`]: the phase (a) law chosen by configuration (the flat law today).
 //! - [`computer`]: the flight computer that runs them at their rates and keeps their state.
+//! - [`measurement`]: what the flight software measures, the input of every phase.
+//! - [`constants`]: the Moon and the paper's vehicle, written once.
 //!
 //! The crate is `no_std` without its default `std` feature; floating-point functions then come
 //! from `libm`.
@@ -23,21 +26,25 @@
 pub mod adaptive;
 pub mod bang_off_bang;
 pub mod computer;
+pub mod constants;
 pub mod error;
 pub mod flat;
 pub mod math;
+pub mod measurement;
+pub mod phase_a;
 pub mod pwm;
 
-pub use adaptive::{AdaptiveAttitude, AdaptiveGains};
+pub use adaptive::{AdaptiveAttitude, AdaptiveGains, ControlParams};
 pub use bang_off_bang::{
-    BangOffBang, BangOffBangCommand, BangOffBangParams, DescentMeasurement, JetAllocation, JetRule,
-    MainEngineRule,
+    BangOffBang, BangOffBangCommand, BangOffBangParams, JetAllocation, JetRule, MainEngineRule,
 };
-pub use computer::{FlightComputer, FlightComputerParams};
+pub use computer::{FlightComputer, FlightComputerParams, MoonModel, VehicleModel};
 pub use error::{GncError, GuidanceError};
 pub use flat::{
     FlatGuess, FlatGuidance, FlatProblem, FlatSolution, FlatSolverSettings, FlatState,
     mean_thrust_acceleration,
 };
 pub use math::AttitudeCommand;
-pub use pwm::{Pwm, PwmPulse};
+pub use measurement::DescentMeasurement;
+pub use phase_a::{GuidanceLaw, PhaseAGuidance, PhaseAParams, PhaseASolution, PhaseATarget};
+pub use pwm::{Pwm, PwmParams, PwmPulse};

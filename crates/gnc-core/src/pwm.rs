@@ -9,10 +9,44 @@
 //! t_on = 0                     if |M_c| <= M_min
 //! ```
 //!
-//! with `M_max = D F_SJ` (here `arm * jet_thrust`) and `M_min = M_max t_on,min / DC`. The sign of
+//! with `M_max = D F_SJ` (here `diameter * jet_thrust`) and `M_min = M_max t_on,min / DC`. The sign of
 //! `M_c` picks the pair.
 
 use crate::error::GncError;
+
+/// The modulator as configured: the `[pwm]` section of a configuration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+pub struct PwmParams {
+    /// Duty cycle DC, s (0.1): also the period of the controller and of its adaptation.
+    pub duty_cycle: f64,
+    /// Minimum on-time t_on,min, s (0.01).
+    pub min_on_time: f64,
+}
+
+impl Default for PwmParams {
+    /// The paper's modulator (Sect. 5-6): DC = 0.1 s, t_on,min = 0.01 s.
+    fn default() -> Self {
+        PwmParams { duty_cycle: 0.1, min_on_time: 0.01 }
+    }
+}
+
+impl PwmParams {
+    /// Reports every parameter out of its bound, naming the field: `duty_cycle > 0`,
+    /// `0 <= min_on_time < duty_cycle`, all finite.
+    pub fn check(&self, report: &mut dyn FnMut(GncError)) {
+        GncError::check_positive(report, "duty_cycle", self.duty_cycle);
+        GncError::check_non_negative(report, "min_on_time", self.min_on_time);
+        GncError::check_that(
+            report,
+            self.min_on_time < self.duty_cycle || self.min_on_time.is_nan() || self.duty_cycle.is_nan(),
+            "min_on_time",
+            self.min_on_time,
+            "< duty_cycle",
+        );
+    }
+}
 
 /// The modulator.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -21,8 +55,8 @@ pub struct Pwm {
     pub duty_cycle: f64,
     /// t_on,min, s (0.01).
     pub min_on_time: f64,
-    /// Lever of the couple: M_max = arm * F_SJ (D = 2 m).
-    pub arm: f64,
+    /// The vehicle's diameter D, the lever of the couple: M_max = D F_SJ (2 m).
+    pub diameter: f64,
 }
 
 /// One cycle's pulse.
@@ -30,7 +64,7 @@ pub struct Pwm {
 pub struct PwmPulse {
     /// On-time from the start of the cycle, s, in [0, DC].
     pub on_time: f64,
-    /// +1: the pair giving +arm*F_SJ, -1: the other, 0: none.
+    /// +1: the pair giving +D F_SJ, -1: the other, 0: none.
     pub sign: i8,
 }
 
@@ -45,39 +79,43 @@ impl PwmPulse {
 }
 
 impl Default for Pwm {
+    /// The paper's modulator ([`PwmParams::default`]) on its 2 m vehicle.
     fn default() -> Self {
-        Self::paper()
+        let p = PwmParams::default();
+        Pwm {
+            duty_cycle: p.duty_cycle,
+            min_on_time: p.min_on_time,
+            diameter: crate::constants::vehicle::DIAMETER,
+        }
     }
 }
 
 impl Pwm {
-    /// The paper's modulator (Sect. 5-6): DC = 0.1 s, t_on,min = 0.01 s, arm D = 2 m.
-    pub const fn paper() -> Self {
-        Pwm { duty_cycle: 0.1, min_on_time: 0.01, arm: 2.0 }
-    }
-
-    /// Validated constructor: `duty_cycle > 0`, `0 <= min_on_time < duty_cycle`, `arm > 0`, all
-    /// finite. The error names the offending field.
-    pub fn new(duty_cycle: f64, min_on_time: f64, arm: f64) -> Result<Self, GncError> {
-        let pwm = Pwm { duty_cycle, min_on_time, arm };
+    /// Validated constructor: [`PwmParams::check`] and `diameter > 0`, all finite. The error
+    /// names the offending field.
+    pub fn new(duty_cycle: f64, min_on_time: f64, diameter: f64) -> Result<Self, GncError> {
+        let pwm = Pwm { duty_cycle, min_on_time, diameter };
         pwm.validate()?;
         Ok(pwm)
     }
 
+    /// The modulator of `params` for a vehicle of diameter `diameter`, validated.
+    pub fn from_params(params: &PwmParams, diameter: f64) -> Result<Self, GncError> {
+        Self::new(params.duty_cycle, params.min_on_time, diameter)
+    }
+
     /// Checks the fields as [`Pwm::new`] does (useful after building the struct by hand).
     pub fn validate(&self) -> Result<(), GncError> {
-        GncError::positive("duty_cycle", self.duty_cycle)?;
-        GncError::non_negative("min_on_time", self.min_on_time)?;
-        if self.min_on_time >= self.duty_cycle {
-            return Err(GncError { name: "min_on_time", value: self.min_on_time, bound: "< duty_cycle" });
-        }
-        GncError::positive("arm", self.arm)?;
-        Ok(())
+        let params = PwmParams { duty_cycle: self.duty_cycle, min_on_time: self.min_on_time };
+        GncError::first(|report| {
+            params.check(report);
+            GncError::check_positive(report, "diameter", self.diameter);
+        })
     }
 
     /// M_max = D F_SJ (Eq. 25): the torque of a pair firing for the whole cycle, N m.
     pub fn max_torque(&self, jet_thrust: f64) -> f64 {
-        self.arm * jet_thrust
+        self.diameter * jet_thrust
     }
 
     /// M_min = M_max t_on,min / DC (Eq. 25): commanded torques up to this give no pulse, N m.
@@ -125,8 +163,8 @@ mod tests {
     use super::*;
 
     #[test]
-    fn paper_is_valid_and_default() {
-        assert!(Pwm::paper().validate().is_ok());
-        assert_eq!(Pwm::default(), Pwm::paper());
+    fn default_is_the_papers_and_valid() {
+        assert!(Pwm::default().validate().is_ok());
+        assert_eq!(Pwm::default(), Pwm::new(0.1, 0.01, 2.0).unwrap());
     }
 }

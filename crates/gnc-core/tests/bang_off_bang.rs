@@ -11,7 +11,7 @@ const MASS: f64 = 700.0;
 const XI: f64 = 0.3;
 
 fn bob() -> BangOffBang {
-    BangOffBang::paper()
+    BangOffBang::paper_rules()
 }
 
 /// State at altitude `h` with radial velocity `v_r`, surface-relative transverse velocity
@@ -197,7 +197,7 @@ fn direction_cosine_and_eta() {
     assert!((c.eta_m - (-2.0 * tilt.cos() + 3.0 * tilt.sin())).abs() < 1e-9);
     // Inertial option: eta = v_r cos + v_t sin.
     let b = BangOffBang {
-        params: BangOffBangParams { surface_relative_eta: false, ..BangOffBangParams::paper() },
+        params: BangOffBangParams { surface_relative_eta: false, ..BangOffBangParams::paper_rules() },
         ..bob()
     };
     let c = b.command(&m, true).unwrap();
@@ -244,8 +244,10 @@ fn rule_5a_rate_gate() {
     // Below the gate, or with the gate disabled, 5(b) translates.
     let c = bob().command(&state(40.0, -1.0, 0.5, 0.0, 1.9_f64.to_radians()), true).unwrap();
     assert_eq!(c.jet_rule, JetRule::Rule5b);
-    let b =
-        BangOffBang { params: BangOffBangParams { rate_gate: None, ..BangOffBangParams::paper() }, ..bob() };
+    let b = BangOffBang {
+        params: BangOffBangParams { rate_gate_deg_s: -1.0, ..BangOffBangParams::paper_rules() },
+        ..bob()
+    };
     let c = b.command(&state(40.0, -1.0, 0.5, 0.0, fast), true).unwrap();
     assert_eq!(c.jet_rule, JetRule::Rule5b);
     // The paper's 5(a) conditions come first.
@@ -306,7 +308,7 @@ fn rule_5d_jets_off() {
     assert_eq!(c.jets, JetAllocation::Off);
     // With zero tolerance, an exact hover in horizontal velocity.
     let b = BangOffBang {
-        params: BangOffBangParams { v_t_rel_tolerance: 0.0, ..BangOffBangParams::paper() },
+        params: BangOffBangParams { v_t_rel_tolerance: 0.0, ..BangOffBangParams::paper_rules() },
         ..no_rotation()
     };
     let c = b.command(&DescentMeasurement { v_t: 0.0, ..m }, true).unwrap();
@@ -457,11 +459,13 @@ fn bad_measurement_names_field() {
 
 #[test]
 fn bad_parameters_name_field() {
-    let p = BangOffBangParams::paper();
-    assert_eq!(BangOffBangParams::default(), p);
-    assert!(p.validate().is_ok());
+    let p = BangOffBangParams::paper_rules();
+    // The default is the paper's rules with this project's three margins.
+    let ours = BangOffBangParams { pad_lever: 1.0, v_r_guard: 0.005, terminal_jet_horizon: 0.4, ..p };
+    assert_eq!(BangOffBangParams::default(), ours);
+    assert!(p.validate().is_ok() && ours.validate().is_ok());
     assert!(bob().validate().is_ok());
-    assert_eq!(BangOffBang::default(), bob());
+    assert_eq!(BangOffBang::default(), BangOffBang { params: ours, ..bob() });
     let perr = |q: BangOffBangParams| q.validate().unwrap_err().name;
     assert_eq!(perr(BangOffBangParams { dt: 0.0, ..p }), "dt");
     assert_eq!(perr(BangOffBangParams { dt: f64::NAN, ..p }), "dt");
@@ -471,20 +475,22 @@ fn bad_parameters_name_field() {
     assert_eq!(perr(BangOffBangParams { r11_attitude: 0.999, ..p }), "r11_attitude");
     assert_eq!(perr(BangOffBangParams { r11_attitude: f64::NAN, ..p }), "r11_attitude");
     assert_eq!(perr(BangOffBangParams { v_t_rel_tolerance: -0.1, ..p }), "v_t_rel_tolerance");
-    assert_eq!(perr(BangOffBangParams { rate_gate: Some(f64::NAN), ..p }), "rate_gate");
-    assert_eq!(perr(BangOffBangParams { rate_gate: Some(-1.0), ..p }), "rate_gate");
-    assert!(BangOffBangParams { rate_gate: None, ..p }.validate().is_ok());
+    assert_eq!(perr(BangOffBangParams { rate_gate_deg_s: f64::NAN, ..p }), "rate_gate_deg_s");
+    // A negative gate switches it off: valid.
+    assert_eq!(BangOffBangParams { rate_gate_deg_s: -1.0, ..p }.validate(), Ok(()));
+    assert_eq!(BangOffBangParams { rate_gate_deg_s: -1.0, ..p }.rate_gate(), None);
+    assert!(BangOffBangParams { rate_gate_deg_s: -1.0, ..p }.validate().is_ok());
     assert_eq!(perr(BangOffBangParams { pad_lever: -1.0, ..p }), "pad_lever");
     assert_eq!(perr(BangOffBangParams { v_r_guard: f64::NAN, ..p }), "v_r_guard");
-    assert_eq!(perr(BangOffBangParams { terminal_horizon: -0.4, ..p }), "terminal_horizon");
-    assert_eq!(perr(BangOffBangParams { terminal_horizon: f64::INFINITY, ..p }), "terminal_horizon");
+    assert_eq!(perr(BangOffBangParams { terminal_jet_horizon: -0.4, ..p }), "terminal_jet_horizon");
+    assert_eq!(perr(BangOffBangParams { terminal_jet_horizon: f64::INFINITY, ..p }), "terminal_jet_horizon");
 
     let ok = BangOffBang::new(p, T, MU, R_M, H_TD, OMEGA).unwrap();
     assert_eq!(ok, bob());
     assert_eq!(BangOffBang::new(p, 0.0, MU, R_M, H_TD, OMEGA).unwrap_err().name, "thrust");
     assert_eq!(BangOffBang::new(p, T, -MU, R_M, H_TD, OMEGA).unwrap_err().name, "mu");
     assert_eq!(BangOffBang::new(p, T, MU, 0.0, H_TD, OMEGA).unwrap_err().name, "surface_radius");
-    assert_eq!(BangOffBang::new(p, T, MU, R_M, -1.0, OMEGA).unwrap_err().name, "touchdown_altitude");
+    assert_eq!(BangOffBang::new(p, T, MU, R_M, -1.0, OMEGA).unwrap_err().name, "cm_height");
     assert_eq!(BangOffBang::new(p, T, MU, R_M, H_TD, f64::NAN).unwrap_err().name, "omega_moon");
     let bad_dt = BangOffBangParams { dt: -0.2, ..p };
     assert_eq!(BangOffBang::new(bad_dt, T, MU, R_M, H_TD, OMEGA).unwrap_err().name, "dt");
@@ -501,12 +507,9 @@ fn paper_constants() {
     assert_eq!(b.params.r11_attitude, 0.9);
     assert_eq!(b.params.r11_vertical, 0.999);
     assert_eq!(b.params.v_t_rel_tolerance, 0.1);
-    assert!((b.params.rate_gate.unwrap() - 2.0_f64.to_radians()).abs() < 1e-15);
+    assert!((b.params.rate_gate().unwrap() - 2.0_f64.to_radians()).abs() < 1e-15);
     assert!(b.params.surface_relative_eta);
-    assert_eq!(
-        (b.thrust, b.mu, b.surface_radius, b.touchdown_altitude, b.omega_moon),
-        (T, MU, R_M, H_TD, OMEGA)
-    );
+    assert_eq!((b.thrust, b.mu, b.surface_radius, b.cm_height, b.omega_moon), (T, MU, R_M, H_TD, OMEGA));
 }
 
 // ---------------------------------------------------------------- pad margin of step 6
@@ -520,8 +523,10 @@ fn pad_lever_raises_the_lower_threshold_by_the_pad_speed() {
     let paper = bob().command(&m, false).unwrap();
     assert!((paper.v_ef + 0.991_64).abs() < 1e-5, "{}", paper.v_ef);
     assert_eq!((paper.main_engine_on, paper.main_rule), (false, MainEngineRule::Rule6a));
-    let pads =
-        BangOffBang { params: BangOffBangParams { pad_lever: 1.0, ..BangOffBangParams::paper() }, ..bob() };
+    let pads = BangOffBang {
+        params: BangOffBangParams { pad_lever: 1.0, ..BangOffBangParams::paper_rules() },
+        ..bob()
+    };
     // Threshold -1 + 0.02 = -0.98 > v_Ef: the engine goes on (6c).
     let c = pads.command(&m, false).unwrap();
     assert_eq!((c.main_engine_on, c.main_rule), (true, MainEngineRule::Rule6c));
@@ -529,8 +534,10 @@ fn pad_lever_raises_the_lower_threshold_by_the_pad_speed() {
     let still = state(H_TD + 0.001, -0.99, 0.0, 0.0, 0.0);
     assert_eq!(pads.command(&still, false).unwrap().main_rule, MainEngineRule::Rule6a);
     // Negative levers are rejected by name.
-    let bad =
-        BangOffBang { params: BangOffBangParams { pad_lever: -1.0, ..BangOffBangParams::paper() }, ..bob() };
+    let bad = BangOffBang {
+        params: BangOffBangParams { pad_lever: -1.0, ..BangOffBangParams::paper_rules() },
+        ..bob()
+    };
     assert_eq!(bad.command(&m, false).unwrap_err().name, "pad_lever");
 }
 
@@ -539,7 +546,7 @@ fn v_r_guard_raises_the_lower_threshold_by_the_guard_band() {
     // The coast of the pad-lever test, without rotation: v_Ef = -0.99164 m/s, inside [-1, 0].
     let m = state(H_TD + 0.001, -0.99, 0.0, 0.0, 0.0);
     let with_guard = |v_r_guard: f64| BangOffBang {
-        params: BangOffBangParams { v_r_guard, ..BangOffBangParams::paper() },
+        params: BangOffBangParams { v_r_guard, ..BangOffBangParams::paper_rules() },
         ..bob()
     };
     // A band of 5 mm/s puts the threshold at -0.995 < v_Ef: the paper's decision stands (6a).
@@ -553,7 +560,11 @@ fn v_r_guard_raises_the_lower_threshold_by_the_guard_band() {
     // at -0.992 < v_Ef; 5 mm/s + 1 m * 0.004 rad/s = 9 mm/s raises it to -0.991 > v_Ef.
     let both = |rate: f64| {
         let b = BangOffBang {
-            params: BangOffBangParams { v_r_guard: 0.005, pad_lever: 1.0, ..BangOffBangParams::paper() },
+            params: BangOffBangParams {
+                v_r_guard: 0.005,
+                pad_lever: 1.0,
+                ..BangOffBangParams::paper_rules()
+            },
             ..bob()
         };
         b.command(&state(H_TD + 0.001, -0.99, 0.0, 0.0, rate), false).unwrap().main_rule
@@ -567,11 +578,14 @@ fn v_r_guard_raises_the_lower_threshold_by_the_guard_band() {
 
 /// The paper's scheme with torque pulses stopped 0.4 s before the predicted touchdown.
 fn with_horizon() -> BangOffBang {
-    BangOffBang { params: BangOffBangParams { terminal_horizon: 0.4, ..BangOffBangParams::paper() }, ..bob() }
+    BangOffBang {
+        params: BangOffBangParams { terminal_jet_horizon: 0.4, ..BangOffBangParams::paper_rules() },
+        ..bob()
+    }
 }
 
 #[test]
-fn terminal_horizon_inhibits_torque_pulses_near_touchdown() {
+fn terminal_jet_horizon_inhibits_torque_pulses_near_touchdown() {
     // 1.2 m descending at 0.8 m/s with the engine off: the coast reaches 0.95 m after ~0.26 s.
     let m = state(1.2, -0.8, 0.0, tilt_for(0.95), 0.01);
     let paper = bob().command(&m, false).unwrap();
@@ -598,7 +612,7 @@ fn terminal_horizon_inhibits_torque_pulses_near_touchdown() {
 }
 
 #[test]
-fn terminal_horizon_leaves_earlier_intervals_alone() {
+fn terminal_jet_horizon_leaves_earlier_intervals_alone() {
     // 5 m up at 0.8 m/s: touchdown is >= 2 s away whatever the engine does.
     for (h, v_r, was_on) in [(5.0, -0.8, false), (5.0, -0.8, true), (40.0, -1.0, true), (1.5, 0.5, false)] {
         let m = state(h, v_r, 0.0, tilt_for(0.95), 0.01);
@@ -614,7 +628,7 @@ fn terminal_horizon_leaves_earlier_intervals_alone() {
 }
 
 #[test]
-fn terminal_horizon_sees_a_dip_between_its_ends() {
+fn terminal_jet_horizon_sees_a_dip_between_its_ends() {
     // 0.97 m descending at 0.5 m/s with the engine on (held by 6(b)): the braking parabola dips to
     // ~0.946 m after ~0.1 s and climbs back to ~1.18 m by 0.4 s; touchdown is inside the window
     // though both ends are above 0.95 m.
@@ -627,7 +641,7 @@ fn terminal_horizon_sees_a_dip_between_its_ends() {
     assert_eq!(c.jet_rule, JetRule::TerminalInhibit);
     // A shorter horizon that ends before the dip does not inhibit.
     let short = BangOffBang {
-        params: BangOffBangParams { terminal_horizon: 0.02, ..BangOffBangParams::paper() },
+        params: BangOffBangParams { terminal_jet_horizon: 0.02, ..BangOffBangParams::paper_rules() },
         ..bob()
     };
     assert!(at(0.02) > H_TD);

@@ -2,7 +2,10 @@
 //! and the control cycle (adaptive torque, PWM with the modelled blow-down).
 
 use gnc_core::computer::PhaseASample;
-use gnc_core::{DescentMeasurement, FlightComputer, FlightComputerParams, MainEngineRule, Pwm};
+use gnc_core::{
+    BangOffBangParams, ControlParams, DescentMeasurement, FlightComputer, FlightComputerParams,
+    MainEngineRule, PhaseAParams, Pwm, PwmParams, VehicleModel,
+};
 
 const R_M: f64 = 1_737_400.0;
 
@@ -20,14 +23,14 @@ fn periselenium() -> DescentMeasurement {
 
 #[test]
 fn phase_a_solves_from_the_papers_guess_then_warm_and_keeps_the_last_solution() {
-    let mut fc = FlightComputer::new(&FlightComputerParams::paper()).unwrap();
+    let mut fc = FlightComputer::new(&FlightComputerParams::default()).unwrap();
     let m0 = periselenium();
     let first = match fc.phase_a_sample(0.0, &m0).unwrap() {
         PhaseASample::Solved(a) => a,
         other => panic!("{other:?}"),
     };
     assert_eq!((first.t_k, first.xi_k), (0.0, 0.0));
-    assert!((first.solution.t_go - 507.099_471_251_831).abs() < 1e-6 * 507.0, "{first:?}");
+    assert!((first.solution.t_go() - 507.099_471_251_831).abs() < 1e-6 * 507.0, "{first:?}");
     // Five seconds later on the predicted (flat) trajectory: a warm re-solve, few iterations,
     // the same end time.
     let p = gnc_core::FlatProblem::new(
@@ -40,14 +43,14 @@ fn phase_a_solves_from_the_papers_guess_then_warm_and_keeps_the_last_solution() 
         2.6617e-6 * R_M,
     )
     .unwrap();
-    let s5 = first.solution.state(&p, 5.0);
+    let s5 = first.solution.as_flat().unwrap().state(&p, 5.0);
     let m5 =
         DescentMeasurement { r: s5.x, v_r: s5.vx, v_t: s5.vy, mass: 1283.0 - 5.0 * 4730.0 / 3000.0, ..m0 };
     let second = match fc.phase_a_sample(5.0, &m5).unwrap() {
         PhaseASample::Solved(a) => a,
         other => panic!("{other:?}"),
     };
-    assert!(second.solution.iterations <= 4, "{second:?}");
+    assert!(second.solution.iterations() <= 4, "{second:?}");
     assert!((second.end_time() - first.end_time()).abs() < 5.0, "{second:?} vs {first:?}");
     // The attitude command follows the closed form in its frozen frame.
     let cmd = fc.attitude_command(7.5, &m5, false);
@@ -67,7 +70,7 @@ fn first_a() -> f64 {
 
 #[test]
 fn phase_b_remembers_the_engine_command_for_its_hysteresis() {
-    let mut fc = FlightComputer::new(&FlightComputerParams::paper()).unwrap();
+    let mut fc = FlightComputer::new(&FlightComputerParams::default()).unwrap();
     // Vertical, 5 m up, falling at 10 m/s: even braking from the next sample it lands at about
     // -9.3 m/s, below v_r,th: on by 6(c). Then 1 m up at -0.5 m/s (the coast lands at -0.64 m/s,
     // inside the window): the engine stays as it was, on by 6(b) after on, off by 6(a) after an
@@ -98,7 +101,7 @@ fn phase_b_remembers_the_engine_command_for_its_hysteresis() {
 
 #[test]
 fn a_control_cycle_modulates_the_adaptive_torque_with_the_modelled_blow_down() {
-    let params = FlightComputerParams::paper();
+    let params = FlightComputerParams::default();
     let mut fc = FlightComputer::new(&params).unwrap();
     let mut m = periselenium();
     m.psi += 0.01; // 0.01 rad off a vertical command in phase (b)
@@ -110,23 +113,49 @@ fn a_control_cycle_modulates_the_adaptive_torque_with_the_modelled_blow_down() {
     let z = -16.0 * 0.01 - 5.6 * e_dot;
     assert!((out.torque - 819.0 * z).abs() < 1e-9 * 819.0, "{out:?}");
     let f_sj = 200.0 * (-t / 7027.0f64).exp();
-    assert_eq!(out.pulse, Pwm::paper().modulate(out.torque, f_sj));
+    assert_eq!(out.pulse, Pwm::default().modulate(out.torque, f_sj));
     // With anti-windup a saturated command leaves the estimates alone; without, it adapts.
     let big = DescentMeasurement { psi: 1.0, ..m };
     let before = fc.inertia_estimates();
     assert_ne!(before, (819.0, 0.0), "the unsaturated cycle adapted");
     fc.control_cycle(t, &big, true);
     assert_eq!(fc.inertia_estimates(), before);
-    let mut plain = FlightComputer::new(&FlightComputerParams { anti_windup: false, ..params }).unwrap();
+    let mut plain = FlightComputer::new(&FlightComputerParams {
+        control: ControlParams { freeze_adaptation_when_saturated: false, ..params.control },
+        ..params
+    })
+    .unwrap();
     plain.control_cycle(t, &big, true);
     assert_ne!(plain.inertia_estimates(), (819.0, 0.0));
 }
 
 #[test]
 fn bad_parameters_are_named() {
-    let p = FlightComputerParams::paper();
+    let p = FlightComputerParams::default();
     let err = |q: FlightComputerParams| FlightComputer::new(&q).unwrap_err().name;
-    assert_eq!(err(FlightComputerParams { thrust: 0.0, ..p }), "thrust");
-    assert_eq!(err(FlightComputerParams { dt_a: f64::NAN, ..p }), "dt_a");
-    assert_eq!(err(FlightComputerParams { inertia_estimate: -1.0, ..p }), "j_hat0");
+    assert_eq!(
+        err(FlightComputerParams { vehicle: VehicleModel { thrust: 0.0, ..p.vehicle }, ..p }),
+        "thrust"
+    );
+    assert_eq!(err(FlightComputerParams { phase_a: PhaseAParams { dt: f64::NAN, ..p.phase_a }, ..p }), "dt");
+    let flat = gnc_core::FlatSolverSettings { thetaf_guess_deg: 80.0, ..p.phase_a.flat };
+    assert_eq!(
+        err(FlightComputerParams { phase_a: PhaseAParams { flat, ..p.phase_a }, ..p }),
+        "flat.thetaf_guess_deg"
+    );
+    let control = ControlParams { inertia_estimate_factor: -1.0, ..p.control };
+    assert_eq!(err(FlightComputerParams { control, ..p }), "inertia_estimate_factor");
+    assert_eq!(
+        err(FlightComputerParams { phase_b: BangOffBangParams { v_r_guard: -1.0, ..p.phase_b }, ..p }),
+        "v_r_guard"
+    );
+    assert_eq!(
+        err(FlightComputerParams { pwm: PwmParams { min_on_time: 1.0, ..p.pwm }, ..p }),
+        "min_on_time"
+    );
+    // The paper's literal rules differ from the default in exactly this project's departures.
+    let paper = FlightComputerParams::paper_rules();
+    assert_eq!(paper.phase_b, BangOffBangParams::paper_rules());
+    assert!(!paper.control.freeze_adaptation_when_saturated && p.control.freeze_adaptation_when_saturated);
+    assert_eq!(FlightComputerParams { phase_b: p.phase_b, control: p.control, ..paper }, p);
 }

@@ -423,7 +423,7 @@ fn invalid_inputs_are_named() {
     }
     let bad_settings =
         FlatGuidance::new(FlatSolverSettings { tolerance: f64::NAN, ..FlatSolverSettings::default() });
-    assert_eq!(invalid_name(bad_settings.solve(&p, None).unwrap_err()), "settings.tolerance");
+    assert_eq!(invalid_name(bad_settings.solve(&p, None).unwrap_err()), "tolerance");
 }
 
 #[test]
@@ -438,7 +438,7 @@ fn unsolvable_problems_return_errors() {
         other => panic!("{other:?}"),
     }
     // An iteration budget too small to converge.
-    let tight = FlatGuidance::new(FlatSolverSettings { max_iterations: 1, ..FlatSolverSettings::paper() });
+    let tight = FlatGuidance::new(FlatSolverSettings { max_iterations: 1, ..FlatSolverSettings::default() });
     let p = vectors()[0].problem();
     match tight.solve(&p, None).unwrap_err() {
         GuidanceError::NoConvergence { iterations, residual } => {
@@ -457,12 +457,11 @@ fn unsolvable_problems_return_errors() {
 #[test]
 fn settings_defaults_are_the_papers() {
     let s = FlatSolverSettings::default();
-    assert_eq!(s, FlatSolverSettings::paper());
-    assert_eq!(s.theta0_guess, std::f64::consts::PI);
-    assert!((s.thetaf_guess - 120f64.to_radians()).abs() < 1e-15);
+    assert_eq!((s.theta0_guess_deg, s.thetaf_guess_deg, s.max_iterations), (180.0, 120.0, 50));
+    assert_eq!(s.validate(), Ok(()));
     assert!(s.tolerance > 0.0 && s.tolerance <= 1e-6);
     assert_eq!(FlatGuidance::default().settings, s);
-    assert_eq!(FlatGuidance::new(s), FlatGuidance::paper());
+    assert_eq!(FlatGuidance::new(s), FlatGuidance::default());
     // Eq. 19 at periselenium.
     let p = vectors()[0].problem();
     let g = FlatGuidance::default().paper_guess(&p).unwrap();

@@ -5,7 +5,7 @@ use gnc_core::{Pwm, PwmPulse};
 const F_SJ: f64 = 200.0;
 
 fn pwm() -> Pwm {
-    Pwm::paper()
+    Pwm::default()
 }
 
 #[test]
@@ -74,8 +74,8 @@ fn negative_torque_picks_other_pair() {
 
 #[test]
 fn constructor_validation_names_field() {
-    assert_eq!(Pwm::new(0.1, 0.01, 2.0).unwrap(), Pwm::paper());
-    assert_eq!(Pwm::default(), Pwm::paper());
+    assert_eq!(Pwm::new(0.1, 0.01, 2.0).unwrap(), Pwm::default());
+    assert_eq!(Pwm::default(), Pwm::default());
     assert!(Pwm::new(0.1, 0.0, 2.0).is_ok());
     assert_eq!(Pwm::new(0.0, 0.0, 2.0).unwrap_err().name, "duty_cycle");
     assert_eq!(Pwm::new(-0.1, 0.0, 2.0).unwrap_err().name, "duty_cycle");
@@ -83,8 +83,8 @@ fn constructor_validation_names_field() {
     assert_eq!(Pwm::new(0.1, -0.01, 2.0).unwrap_err().name, "min_on_time");
     assert_eq!(Pwm::new(0.1, 0.1, 2.0).unwrap_err().name, "min_on_time");
     assert_eq!(Pwm::new(0.1, 0.2, 2.0).unwrap_err().name, "min_on_time");
-    assert_eq!(Pwm::new(0.1, 0.01, 0.0).unwrap_err().name, "arm");
-    assert_eq!(Pwm::new(0.1, 0.01, f64::INFINITY).unwrap_err().name, "arm");
+    assert_eq!(Pwm::new(0.1, 0.01, 0.0).unwrap_err().name, "diameter");
+    assert_eq!(Pwm::new(0.1, 0.01, f64::INFINITY).unwrap_err().name, "diameter");
 }
 
 #[test]
@@ -95,7 +95,7 @@ fn bad_modulate_input_gives_no_pulse() {
     }
     assert_eq!(p.try_modulate(f64::NAN, F_SJ).unwrap_err().name, "torque");
     assert_eq!(p.try_modulate(1.0, 0.0).unwrap_err().name, "jet_thrust");
-    let bad = Pwm { duty_cycle: 0.1, min_on_time: 0.5, arm: 2.0 };
+    let bad = Pwm { duty_cycle: 0.1, min_on_time: 0.5, diameter: 2.0 };
     assert_eq!(bad.modulate(1000.0, F_SJ), PwmPulse::NONE);
     assert_eq!(bad.try_modulate(1000.0, F_SJ).unwrap_err().name, "min_on_time");
 }

@@ -7,6 +7,9 @@
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
+use gnc_core::constants::{moon, vehicle};
+use gnc_core::{BangOffBangParams, ControlParams, GncError, PhaseAParams, PwmParams};
+
 use crate::error::ConfigError;
 
 /// Moon constants (model §1).
@@ -63,83 +66,6 @@ pub struct Orbit {
     pub psi0_deg: f64,
     /// Nominal initial rate, deg/s.
     pub rate0_deg_s: f64,
-}
-
-/// Phase (a) guidance (model §3.1).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct PhaseA {
-    /// Altitude of the hover point that ends phase (a), H_int, m.
-    pub hover_altitude: f64,
-    /// Guidance sampling interval dt_a, s.
-    pub dt: f64,
-    /// theta_0^(G) of the first guess (Eq. 19), deg.
-    pub theta0_guess_deg: f64,
-    /// theta_f^(G) of the first guess (Eq. 19), deg.
-    pub thetaf_guess_deg: f64,
-    /// Newton tolerance on the max-abs residual, m and m/s.
-    pub tolerance: f64,
-    /// Newton iteration limit.
-    pub max_iterations: u32,
-}
-
-/// Phase (b) guidance (model §3.2).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct PhaseB {
-    /// Guidance sampling interval dt_b, s.
-    pub dt: f64,
-    /// v_r,th, m/s (negative).
-    pub v_r_threshold: f64,
-    /// R11 below which attitude has priority.
-    pub r11_attitude: f64,
-    /// R11 above which the body counts as vertical.
-    pub r11_vertical: f64,
-    /// |v_t,R| tolerance, m/s.
-    pub v_t_rel_tolerance: f64,
-    /// Rate gate of step 5(a), deg/s; a negative value switches it off.
-    pub rate_gate_deg_s: f64,
-    /// eta_M with the surface-relative velocity (true) or the inertial one.
-    pub surface_relative_eta: bool,
-    /// Pad margin of step 6, m: the lower threshold becomes v_r,th + pad_lever |psi'| so that the
-    /// in-plane pads land above v_r,th too (this project's addition; 0 is the paper's rule).
-    pub pad_lever: f64,
-    /// Guard band of step 6, m/s: the lower threshold is raised by it to absorb the errors of the
-    /// flight software's prediction model (this project's addition; 0 is the paper's rule).
-    pub v_r_guard: f64,
-    /// Terminal horizon of the side jets, s: no torque pulse in an interval whose sample
-    /// predicts touchdown within this time (this project's addition; 0 is the paper's rule).
-    pub terminal_jet_horizon: f64,
-}
-
-/// Adaptive attitude control (model §4).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct Control {
-    /// Damping ratio zeta of the error dynamics.
-    pub damping: f64,
-    /// Natural frequency omega_n, 1/s.
-    pub natural_frequency: f64,
-    /// Adaptation gain gamma.
-    pub gamma: f64,
-    /// Initial estimate of J_z as a fraction of the true I_zz,0 (1 = exact at t = 0).
-    pub inertia_estimate_factor: f64,
-    /// Initial estimate of J_z', kg m^2/s.
-    pub inertia_rate_estimate: f64,
-    /// Anti-windup (this project's addition): skip the adaptation update in a control cycle whose
-    /// torque command saturates the side jets (|M_c| >= M_max), where the law's premise M_z = M_c
-    /// fails. `false` gives the paper's law.
-    pub freeze_adaptation_when_saturated: bool,
-}
-
-/// Pulse-width modulation (model §5).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct PwmConfig {
-    /// Duty cycle DC (also the control and adaptation period), s.
-    pub duty_cycle: f64,
-    /// Minimum on-time t_on,min, s.
-    pub min_on_time: f64,
 }
 
 /// Monte Carlo dispersions, 1-sigma, zero mean (model §7).
@@ -201,14 +127,14 @@ pub struct Config {
     pub vehicle: Vehicle,
     /// Initial orbit and attitude.
     pub orbit: Orbit,
-    /// Phase (a) guidance.
-    pub phase_a: PhaseA,
-    /// Phase (b) guidance.
-    pub phase_b: PhaseB,
-    /// Attitude control.
-    pub control: Control,
-    /// PWM.
-    pub pwm: PwmConfig,
+    /// Phase (a) guidance: the flight software's own section (gnc-core).
+    pub phase_a: PhaseAParams,
+    /// Phase (b) guidance: the flight software's own section (gnc-core).
+    pub phase_b: BangOffBangParams,
+    /// Attitude control: the flight software's own section (gnc-core).
+    pub control: ControlParams,
+    /// PWM: the flight software's own section (gnc-core).
+    pub pwm: PwmParams,
     /// Monte Carlo dispersions.
     pub dispersions: Dispersions,
     /// Soft-touchdown envelope.
@@ -219,24 +145,24 @@ pub struct Config {
 
 impl Default for Moon {
     fn default() -> Self {
-        Self { mu: 4.902800066e12, radius: 1_737_400.0, j2: 2.0330e-4, rotation_rate: 2.6617e-6 }
+        Self { mu: moon::MU, radius: moon::RADIUS, j2: moon::J2, rotation_rate: moon::ROTATION_RATE }
     }
 }
 
 impl Default for Vehicle {
     fn default() -> Self {
         Self {
-            mass: 1283.0,
+            mass: vehicle::MASS,
             dry_mass: 0.0,
-            inertia_zz: 819.0,
-            diameter: 2.0,
-            cm_height: 0.95,
-            pad_offset: 1.0,
-            thrust: 4730.0,
-            main_exhaust_velocity: 3000.0,
-            jet_thrust: 200.0,
-            jet_blowdown_time: 7027.0,
-            jet_exhaust_velocity: 2158.0,
+            inertia_zz: vehicle::INERTIA_ZZ,
+            diameter: vehicle::DIAMETER,
+            cm_height: vehicle::CM_HEIGHT,
+            pad_offset: vehicle::PAD_OFFSET,
+            thrust: vehicle::THRUST,
+            main_exhaust_velocity: vehicle::MAIN_EXHAUST_VELOCITY,
+            jet_thrust: vehicle::JET_THRUST,
+            jet_blowdown_time: vehicle::JET_BLOWDOWN_TIME,
+            jet_exhaust_velocity: vehicle::JET_EXHAUST_VELOCITY,
         }
     }
 }
@@ -249,55 +175,6 @@ impl Default for Orbit {
             psi0_deg: -90.0,
             rate0_deg_s: 0.0,
         }
-    }
-}
-
-impl Default for PhaseA {
-    fn default() -> Self {
-        Self {
-            hover_altitude: 50.0,
-            dt: 5.0,
-            theta0_guess_deg: 180.0,
-            thetaf_guess_deg: 120.0,
-            tolerance: gnc_core::FlatSolverSettings::default().tolerance,
-            max_iterations: gnc_core::FlatSolverSettings::default().max_iterations,
-        }
-    }
-}
-
-impl Default for PhaseB {
-    fn default() -> Self {
-        Self {
-            dt: 0.2,
-            v_r_threshold: -1.0,
-            r11_attitude: 0.9,
-            r11_vertical: 0.999,
-            v_t_rel_tolerance: 0.1,
-            rate_gate_deg_s: 2.0,
-            surface_relative_eta: true,
-            pad_lever: 1.0,
-            v_r_guard: 0.005,
-            terminal_jet_horizon: 0.4,
-        }
-    }
-}
-
-impl Default for Control {
-    fn default() -> Self {
-        Self {
-            damping: 0.7,
-            natural_frequency: 4.0,
-            gamma: 100.0,
-            inertia_estimate_factor: 1.0,
-            inertia_rate_estimate: 0.0,
-            freeze_adaptation_when_saturated: true,
-        }
-    }
-}
-
-impl Default for PwmConfig {
-    fn default() -> Self {
-        Self { duty_cycle: 0.1, min_on_time: 0.01 }
     }
 }
 
@@ -348,6 +225,12 @@ impl Check<'_> {
             self.errors.push(format!("{name} = {v}: must be in [{lo}, {hi}]"));
         }
     }
+    /// The violations a gnc-core section reports, as `section.field = value: must be bound`.
+    fn section(&mut self, section: &str, check: impl FnOnce(&mut dyn FnMut(GncError))) {
+        check(&mut |e: GncError| {
+            self.errors.push(format!("{section}.{} = {}: must be {}", e.name, e.value, e.bound));
+        });
+    }
     fn require(&mut self, ok: bool, msg: impl FnOnce() -> String) {
         if !ok {
             self.errors.push(msg());
@@ -355,14 +238,44 @@ impl Check<'_> {
     }
 }
 
+/// Keys of earlier versions that moved, as (old, new) dotted paths: a configuration that uses an
+/// old key is rejected with a message naming the new one.
+pub const RENAMED_KEYS: &[(&str, &str)] = &[
+    ("phase_a.theta0_guess_deg", "phase_a.flat.theta0_guess_deg"),
+    ("phase_a.thetaf_guess_deg", "phase_a.flat.thetaf_guess_deg"),
+    ("phase_a.tolerance", "phase_a.flat.tolerance"),
+    ("phase_a.max_iterations", "phase_a.flat.max_iterations"),
+];
+
+/// The error for a configuration that uses a renamed key, if `has(section, key)` finds one.
+pub fn check_renamed_keys(has: impl Fn(&str, &str) -> bool) -> Result<(), ConfigError> {
+    let found: Vec<String> = RENAMED_KEYS
+        .iter()
+        .filter(|(old, _)| old.split_once('.').is_some_and(|(section, key)| has(section, key)))
+        .map(|(old, new)| format!("{old} was renamed: use {new}"))
+        .collect();
+    if found.is_empty() { Ok(()) } else { Err(ConfigError::Parse(found.join("; "))) }
+}
+
 impl Config {
-    /// The paper's scenario: Peregrine-like lander from a 15 x 100 km orbit (paper Sect. 6).
-    pub fn paper() -> Self {
-        Self::default()
+    /// The paper's literal rules on its scenario: this project's four departures from the paper
+    /// (pad lever, guard band, terminal jet horizon, anti-windup) switched off.
+    /// [`Config::default`] is this project's configuration: the paper's scenario with them on.
+    pub fn paper_rules() -> Self {
+        Config {
+            phase_b: BangOffBangParams::paper_rules(),
+            control: ControlParams::paper_rules(),
+            ..Self::default()
+        }
     }
 
-    /// Parses a TOML document; absent fields take the paper's values. The result is validated.
+    /// Parses a TOML document; absent fields take the default values. The result is validated.
     pub fn from_toml_str(text: &str) -> Result<Self, ConfigError> {
+        let table: toml::Table = toml::from_str(text).map_err(|e| ConfigError::Parse(e.to_string()))?;
+        check_renamed_keys(|section, key| {
+            table.get(section).and_then(toml::Value::as_table).is_some_and(|t| t.contains_key(key))
+        })?;
+        // Parsed again as a Config for messages that point at the line of a bad key or value.
         let cfg: Config = toml::from_str(text).map_err(|e| ConfigError::Parse(e.to_string()))?;
         cfg.validate()?;
         Ok(cfg)
@@ -436,7 +349,12 @@ impl Config {
         c.finite("orbit.rate0_deg_s", o.rate0_deg_s);
 
         let a = &self.phase_a;
-        c.positive("phase_a.hover_altitude", a.hover_altitude);
+        let b = &self.phase_b;
+        let p = &self.pwm;
+        c.section("phase_a", |r| a.check(r));
+        c.section("phase_b", |r| b.check(r));
+        c.section("control", |r| self.control.check(r));
+        c.section("pwm", |r| p.check(r));
         c.require(
             a.hover_altitude > v.cm_height || a.hover_altitude.is_nan() || v.cm_height.is_nan(),
             || {
@@ -457,20 +375,6 @@ impl Config {
                 )
             },
         );
-        c.positive("phase_a.dt", a.dt);
-        c.range("phase_a.theta0_guess_deg", a.theta0_guess_deg, 90.0, 270.0);
-        c.range("phase_a.thetaf_guess_deg", a.thetaf_guess_deg, 90.0, 270.0);
-        c.require(
-            (a.theta0_guess_deg - a.thetaf_guess_deg).abs() > 1e-9
-                && a.theta0_guess_deg > 90.0
-                && a.thetaf_guess_deg > 90.0,
-            || {
-                "phase_a.theta0_guess_deg and phase_a.thetaf_guess_deg: must differ and lie in (90, 270] deg"
-                    .to_string()
-            },
-        );
-        c.positive("phase_a.tolerance", a.tolerance);
-        c.require(a.max_iterations >= 1, || "phase_a.max_iterations = 0: must be >= 1".into());
         if [v.thrust, v.mass, v.main_exhaust_velocity, a.dt].iter().all(|x| x.is_finite() && *x > 0.0) {
             c.require(v.thrust / v.mass * a.dt < v.main_exhaust_velocity, || {
                 format!(
@@ -479,43 +383,6 @@ impl Config {
                 )
             });
         }
-
-        let b = &self.phase_b;
-        c.positive("phase_b.dt", b.dt);
-        c.finite("phase_b.v_r_threshold", b.v_r_threshold);
-        c.require(b.v_r_threshold < 0.0 || b.v_r_threshold.is_nan(), || {
-            format!("phase_b.v_r_threshold = {}: must be < 0", b.v_r_threshold)
-        });
-        c.range("phase_b.r11_attitude", b.r11_attitude, -1.0, 1.0);
-        c.range("phase_b.r11_vertical", b.r11_vertical, -1.0, 1.0);
-        c.require(
-            b.r11_attitude < b.r11_vertical || b.r11_attitude.is_nan() || b.r11_vertical.is_nan(),
-            || {
-                format!(
-                    "phase_b.r11_attitude = {}: must be < phase_b.r11_vertical = {}",
-                    b.r11_attitude, b.r11_vertical
-                )
-            },
-        );
-        c.non_negative("phase_b.v_t_rel_tolerance", b.v_t_rel_tolerance);
-        c.finite("phase_b.rate_gate_deg_s", b.rate_gate_deg_s);
-        c.non_negative("phase_b.pad_lever", b.pad_lever);
-        c.non_negative("phase_b.v_r_guard", b.v_r_guard);
-        c.non_negative("phase_b.terminal_jet_horizon", b.terminal_jet_horizon);
-
-        let k = &self.control;
-        c.range("control.damping", k.damping, 1e-6, 1e6);
-        c.positive("control.natural_frequency", k.natural_frequency);
-        c.non_negative("control.gamma", k.gamma);
-        c.positive("control.inertia_estimate_factor", k.inertia_estimate_factor);
-        c.finite("control.inertia_rate_estimate", k.inertia_rate_estimate);
-
-        let p = &self.pwm;
-        c.positive("pwm.duty_cycle", p.duty_cycle);
-        c.non_negative("pwm.min_on_time", p.min_on_time);
-        c.require(p.min_on_time < p.duty_cycle || p.min_on_time.is_nan() || p.duty_cycle.is_nan(), || {
-            format!("pwm.min_on_time = {}: must be < pwm.duty_cycle = {}", p.min_on_time, p.duty_cycle)
-        });
         if p.duty_cycle > 0.0 && p.duty_cycle.is_finite() {
             for (name, dt) in [("phase_a.dt", a.dt), ("phase_b.dt", b.dt)] {
                 let n = dt / p.duty_cycle;
@@ -575,7 +442,7 @@ mod tests {
 
     #[test]
     fn paper_config_is_valid_and_round_trips_through_toml() {
-        let cfg = Config::paper();
+        let cfg = Config::default();
         cfg.validate().unwrap();
         let text = cfg.to_toml_string();
         assert_eq!(Config::from_toml_str(&text).unwrap(), cfg);
@@ -602,7 +469,7 @@ mod tests {
     type Edit = Box<dyn FnOnce(&mut Config)>;
 
     fn invalid(edit: impl FnOnce(&mut Config)) -> String {
-        let mut cfg = Config::paper();
+        let mut cfg = Config::default();
         edit(&mut cfg);
         cfg.validate().unwrap_err().to_string()
     }
@@ -619,11 +486,11 @@ mod tests {
             (Box::new(|c| c.dispersions.r0_sigma = -1.0), "dispersions.r0_sigma", ">= 0"),
             (Box::new(|c| c.phase_a.dt = 0.0), "phase_a.dt", "> 0"),
             (Box::new(|c| c.phase_b.dt = 0.25), "phase_b.dt", "multiple"),
-            (Box::new(|c| c.pwm.min_on_time = 0.2), "pwm.min_on_time", "< pwm.duty_cycle"),
+            (Box::new(|c| c.pwm.min_on_time = 0.2), "pwm.min_on_time", "< duty_cycle"),
             (Box::new(|c| c.integrator.max_step = 0.0), "integrator.max_step", "[0.000001, 1]"),
             (Box::new(|c| c.integrator.time_limit = 1e300), "integrator.time_limit", "<= 1e7"),
             (Box::new(|c| c.integrator.max_step = 1e-5), "integrator.time_limit", "1.000e8 steps"),
-            (Box::new(|c| c.phase_b.r11_attitude = 0.9995), "phase_b.r11_attitude", "< phase_b.r11_vertical"),
+            (Box::new(|c| c.phase_b.r11_attitude = 0.9995), "phase_b.r11_attitude", "< r11_vertical"),
             (Box::new(|c| c.control.natural_frequency = -4.0), "control.natural_frequency", "> 0"),
             (Box::new(|c| c.envelope.v_r_min = 1.0), "envelope.v_r_min", "<= envelope.v_r_max"),
         ];
@@ -635,7 +502,7 @@ mod tests {
 
     #[test]
     fn periselenium_speed_matches_vis_viva() {
-        let v = Config::paper().periselenium_speed();
+        let v = Config::default().periselenium_speed();
         assert!((v - 1692.338352097378).abs() < 1e-6, "{v}");
     }
 }

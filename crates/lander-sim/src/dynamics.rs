@@ -1,10 +1,13 @@
 //! Truth dynamics (model §2, paper Eqs. 1-2) and the fixed-step RK4 that integrates them.
 //!
 //! The model knows nothing of the flight software: it takes the actuator state (main engine on or
-//! off, side jets off, in torque mode or in translation mode) and returns derivatives.
+//! off, side jets off, in torque mode or in translation mode), asks the actuators
+//! ([`crate::actuators`]) for the forces, torque and mass flow they produce, and returns
+//! derivatives.
 
 use std::ops::{Add, Mul};
 
+use crate::actuators::{ActuatorModel, Actuators};
 use crate::config::Config;
 
 /// Truth state: position (r, xi), velocity (v_r, v_t), attitude (psi, psi'), mass.
@@ -63,42 +66,6 @@ impl State {
     }
 }
 
-/// What the side jets do over a segment (model §2).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Jets {
-    /// No jet fires.
-    Off,
-    /// A pair fires as a couple: torque `sign` * D F_SJ, no net force.
-    Torque(i8),
-    /// The pair on one side fires: force 2 F_SJ along `sign` * y_b, no torque.
-    Translation(i8),
-}
-
-impl Jets {
-    /// Integer code used in history files: 0 off, +/-1 torque pair, +/-2 translation along +/-y_b.
-    pub fn code(self) -> i8 {
-        match self {
-            Jets::Off => 0,
-            Jets::Torque(s) => s.signum(),
-            Jets::Translation(s) => 2 * s.signum(),
-        }
-    }
-}
-
-/// Actuator state held constant over an integration segment.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Actuators {
-    /// Main engine burning.
-    pub main_engine: bool,
-    /// Side jets.
-    pub jets: Jets,
-}
-
-impl Actuators {
-    /// Everything off (a coasting arc).
-    pub const COAST: Actuators = Actuators { main_engine: false, jets: Jets::Off };
-}
-
 /// The truth model's constants, taken from a [`Config`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Model {
@@ -112,18 +79,8 @@ pub struct Model {
     pub m0: f64,
     /// I_zz,0, kg m^2.
     pub izz0: f64,
-    /// D, m.
-    pub diameter: f64,
-    /// T, N.
-    pub thrust: f64,
-    /// c_M, m/s.
-    pub c_main: f64,
-    /// F_SJ at t = 0, N.
-    pub jet_thrust0: f64,
-    /// Blow-down time constant, s.
-    pub jet_tau: f64,
-    /// c_SJ, m/s.
-    pub c_jet: f64,
+    /// The main engine and the side jets.
+    pub actuators: ActuatorModel,
 }
 
 impl Model {
@@ -135,30 +92,8 @@ impl Model {
             j2: cfg.moon.j2,
             m0: cfg.vehicle.mass,
             izz0: cfg.vehicle.inertia_zz,
-            diameter: cfg.vehicle.diameter,
-            thrust: cfg.vehicle.thrust,
-            c_main: cfg.vehicle.main_exhaust_velocity,
-            jet_thrust0: cfg.vehicle.jet_thrust,
-            jet_tau: cfg.vehicle.jet_blowdown_time,
-            c_jet: cfg.vehicle.jet_exhaust_velocity,
+            actuators: ActuatorModel::new(cfg),
         }
-    }
-
-    /// Thrust of one side jet at time t (pressurant blow-down), N.
-    #[inline]
-    pub fn jet_thrust(&self, t: f64) -> f64 {
-        self.jet_thrust0 * libm::exp(-t / self.jet_tau)
-    }
-
-    /// Mass flow out of the vehicle, kg/s (positive): main engine plus every firing jet.
-    #[inline]
-    pub fn mass_flow(&self, t: f64, act: Actuators) -> f64 {
-        let main = if act.main_engine { self.thrust / self.c_main } else { 0.0 };
-        let jets = match act.jets {
-            Jets::Off => 0.0,
-            Jets::Torque(_) | Jets::Translation(_) => 2.0 * self.jet_thrust(t) / self.c_jet,
-        };
-        main + jets
     }
 
     /// Time derivative of the state (paper Eq. 1 with J2, Eq. 2 with J_z = I_zz,0 m / m0).
@@ -167,26 +102,10 @@ impl Model {
         let inv_r = 1.0 / s.r;
         let inv_r2 = inv_r * inv_r;
         let (sin_d, cos_d) = libm::sincos(s.psi - s.xi);
-        // Body axes in the (r_hat, t_hat) frame: x_b = (cos d, sin d), y_b = (-sin d, cos d).
-        let mut f_r = 0.0;
-        let mut f_t = 0.0;
-        let mut torque = 0.0;
-        if act.main_engine {
-            f_r += self.thrust * cos_d;
-            f_t += self.thrust * sin_d;
-        }
-        let f_jet = self.jet_thrust(t);
-        match act.jets {
-            Jets::Off => {}
-            Jets::Torque(sign) => torque = f64::from(sign) * self.diameter * f_jet,
-            Jets::Translation(sign) => {
-                let f = 2.0 * f_jet * f64::from(sign);
-                f_r -= f * sin_d;
-                f_t += f * cos_d;
-            }
-        }
+        let loads = self.actuators.loads(t, act, sin_d, cos_d);
+        let (f_r, f_t, torque) = (loads.f_r, loads.f_t, loads.torque);
         let inv_m = 1.0 / s.m;
-        let m_dot = -self.mass_flow(t, act);
+        let m_dot = -loads.mass_flow;
         let j = self.izz0 * s.m / self.m0;
         let j_dot = self.izz0 * m_dot / self.m0;
         State {
@@ -223,13 +142,14 @@ impl Model {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::actuators::Jets;
 
     fn model() -> Model {
-        Model::new(&Config::paper())
+        Model::new(&Config::default())
     }
 
     fn start() -> State {
-        let cfg = Config::paper();
+        let cfg = Config::default();
         State {
             r: cfg.moon.radius + 15_000.0,
             xi: 0.0,
@@ -269,7 +189,7 @@ mod tests {
         let torque = m.derivative(0.0, &s, Actuators { main_engine: false, jets: Jets::Torque(1) });
         assert_eq!((torque.v_r, torque.v_t), (coast.v_r, coast.v_t));
         let j = m.izz0;
-        let jdot = -m.izz0 * 2.0 * 200.0 / m.c_jet / m.m0;
+        let jdot = -m.izz0 * 2.0 * 200.0 / m.actuators.c_jet / m.m0;
         assert!((torque.psi_dot - (2.0 * 200.0 - jdot * s.psi_dot) / j).abs() < 1e-12);
         let tr = m.derivative(0.0, &s, Actuators { main_engine: false, jets: Jets::Translation(1) });
         // psi = -90 deg at xi = 0: y_b = +c1 = +r_hat, so +y_b force is radial outward.
@@ -293,7 +213,7 @@ mod tests {
     #[test]
     fn blow_down_follows_the_exponential() {
         let m = model();
-        assert_eq!(m.jet_thrust(0.0), 200.0);
-        assert!((m.jet_thrust(7027.0) - 200.0 / std::f64::consts::E).abs() < 1e-12);
+        assert_eq!(m.actuators.jet_thrust(0.0), 200.0);
+        assert!((m.actuators.jet_thrust(7027.0) - 200.0 / std::f64::consts::E).abs() < 1e-12);
     }
 }

@@ -7,13 +7,15 @@
 //!
 //! ```no_run
 //! use lander_sim::{Config, montecarlo::{run_campaign, CampaignOptions}};
-//! let campaign = run_campaign(&Config::paper(), 1, 100, &CampaignOptions::default()).unwrap();
+//! let campaign = run_campaign(&Config::default(), 1, 100, &CampaignOptions::default()).unwrap();
 //! println!("{} / {} soft", campaign.summary.soft_touchdowns, campaign.summary.runs);
 //! ```
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod actuators;
 pub mod config;
+pub mod draws;
 pub mod dynamics;
 pub mod error;
 pub mod flight;
@@ -21,15 +23,17 @@ pub mod montecarlo;
 pub mod reference;
 pub mod report;
 pub mod sampling;
+pub mod sensors;
 pub mod sim;
 pub mod stats;
 pub mod table;
 
 pub use config::Config;
+pub use draws::{RunDraws, dispersed_initial};
 pub use error::{ConfigError, FailureReason};
 pub use montecarlo::{
-    Campaign, CampaignError, CampaignOptions, MAX_IN_MEMORY_RUNS, MAX_RUNS, dispersed_initial, fly_run,
-    run_campaign, run_range, stream_campaign,
+    Campaign, CampaignError, CampaignOptions, MAX_IN_MEMORY_RUNS, MAX_RUNS, fly_run, run_campaign, run_range,
+    stream_campaign,
 };
 pub use sim::{Flight, HistoryRow, InitialState, RunRecord, Touchdown, fly};
 pub use stats::{Summary, SummaryAccumulator};

@@ -11,15 +11,13 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Instant;
 
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use crate::config::Config;
+use crate::draws::RunDraws;
 use crate::error::{ConfigError, FailureReason};
 use crate::flight::flight_computer;
-use crate::sampling::standard_normal_pair;
-use crate::sim::{Flight, InitialState, RunRecord, fly_validated};
+use crate::sim::{Flight, RunRecord, fly_validated};
 use crate::stats::{Summary, SummaryAccumulator};
 use gnc_core::FlightComputer;
 
@@ -30,34 +28,6 @@ pub const MAX_RUNS: u64 = 1_000_000_000;
 /// The most runs whose records one call may hold in memory ([`run_campaign`], [`run_range`]):
 /// about 3.5 GB of records. The CLI streams its campaign and is bounded by [`MAX_RUNS`] only.
 pub const MAX_IN_MEMORY_RUNS: u64 = 10_000_000;
-
-/// The dispersed start of run `index` of the campaign `seed`, dispersions scaled by `scale`.
-///
-/// Draws, in this order, from the run's own stream: a Gaussian pair (r0, the velocity-error
-/// magnitude), a Gaussian pair (psi0, psi0'), then the velocity-error direction (uniform in
-/// [0, 2 pi), from r_hat towards t_hat). The Gaussian pairs are Box–Muller draws
-/// ([`standard_normal_pair`]), the same bits on every machine.
-pub fn dispersed_initial(cfg: &Config, seed: u64, index: u64, scale: f64) -> InitialState {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    rng.set_stream(index);
-    let d = &cfg.dispersions;
-    let (zr, zv) = standard_normal_pair(&mut rng);
-    let (zpsi, zrate) = standard_normal_pair(&mut rng);
-    let dr = zr * d.r0_sigma * scale;
-    let dv = zv * d.v0_sigma * scale;
-    let dpsi = zpsi * d.psi0_sigma_deg.to_radians() * scale;
-    let drate = zrate * d.rate0_sigma_deg_s.to_radians() * scale;
-    let direction = rng.random::<f64>() * std::f64::consts::TAU;
-    let nominal = InitialState::nominal(cfg);
-    InitialState {
-        r: nominal.r + dr,
-        xi: nominal.xi,
-        v_r: nominal.v_r + dv * libm::cos(direction),
-        v_t: nominal.v_t + dv * libm::sin(direction),
-        psi: nominal.psi + dpsi,
-        rate: nominal.rate + drate,
-    }
-}
 
 /// How to run a campaign besides (config, seed, runs).
 pub struct CampaignOptions<'a> {
@@ -148,33 +118,27 @@ pub fn fly_run(
     cfg.validate()?;
     check_scale(scale)?;
     let fsw = flight_computer(cfg)?;
-    Ok(fly_validated(cfg, index, dispersed_initial(cfg, seed, index, scale), record_history, fsw))
+    Ok(fly_validated(cfg, index, &RunDraws::draw(cfg, seed, index, scale), record_history, fsw))
 }
 
-/// How one run of a campaign is flown: (config, index, start, flight computer) -> record.
-type FlyFn = dyn Fn(&Config, u64, InitialState, FlightComputer) -> RunRecord + Sync;
+/// How one run of a campaign is flown: (config, index, draws, flight computer) -> record.
+type FlyFn = dyn Fn(&Config, u64, &RunDraws, FlightComputer) -> RunRecord + Sync;
 
-fn fly_record(cfg: &Config, index: u64, initial: InitialState, fsw: FlightComputer) -> RunRecord {
-    fly_validated(cfg, index, initial, false, fsw).record
+fn fly_record(cfg: &Config, index: u64, draws: &RunDraws, fsw: FlightComputer) -> RunRecord {
+    fly_validated(cfg, index, draws, false, fsw).record
 }
 
 /// Flies one run with a panic caught at the run boundary: a panic becomes the run's recorded
 /// failure ([`FailureReason::Panic`] with its message) and the campaign goes on.
-fn fly_isolated(
-    cfg: &Config,
-    index: u64,
-    initial: InitialState,
-    fsw: &FlightComputer,
-    fly: &FlyFn,
-) -> RunRecord {
-    let flown = catch_unwind(AssertUnwindSafe(|| fly(cfg, index, initial, fsw.clone())));
+fn fly_isolated(cfg: &Config, index: u64, draws: &RunDraws, fsw: &FlightComputer, fly: &FlyFn) -> RunRecord {
+    let flown = catch_unwind(AssertUnwindSafe(|| fly(cfg, index, draws, fsw.clone())));
     flown.unwrap_or_else(|payload| {
         let message = payload
             .downcast_ref::<&str>()
             .map(|s| (*s).to_string())
             .or_else(|| payload.downcast_ref::<String>().cloned())
             .unwrap_or_else(|| "panic with a non-text payload".to_string());
-        RunRecord::not_flown(cfg, index, initial, FailureReason::Panic(message), fsw)
+        RunRecord::not_flown(cfg, index, draws.initial, FailureReason::Panic(message), fsw)
     })
 }
 
@@ -201,8 +165,8 @@ impl Blocks<'_> {
                 if self.cancelled() {
                     return None;
                 }
-                let initial = dispersed_initial(self.cfg, self.seed, i, self.opts.dispersion_scale);
-                let record = fly_isolated(self.cfg, i, initial, &self.fsw, self.fly);
+                let draws = RunDraws::draw(self.cfg, self.seed, i, self.opts.dispersion_scale);
+                let record = fly_isolated(self.cfg, i, &draws, &self.fsw, self.fly);
                 let n = self.done.fetch_add(1, Ordering::Relaxed) + 1;
                 if let Some(p) = self.opts.progress {
                     p(n);
@@ -361,27 +325,17 @@ fn stream_with(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn each_run_has_its_own_reproducible_stream() {
-        let cfg = Config::paper();
-        let a = dispersed_initial(&cfg, 7, 3, 1.0);
-        assert_eq!(a, dispersed_initial(&cfg, 7, 3, 1.0));
-        assert_ne!(a, dispersed_initial(&cfg, 7, 4, 1.0));
-        assert_ne!(a, dispersed_initial(&cfg, 8, 3, 1.0));
-        let nominal = InitialState::nominal(&cfg);
-        assert_eq!(dispersed_initial(&cfg, 7, 3, 0.0), nominal);
-    }
+    use crate::draws::dispersed_initial;
 
     #[test]
     fn a_panic_in_one_run_is_recorded_and_the_campaign_goes_on() {
-        let cfg = Config::paper();
+        let cfg = Config::default();
         let opts = CampaignOptions { threads: Some(2), ..Default::default() };
-        let faulty = |cfg: &Config, index: u64, initial: InitialState, fsw: FlightComputer| {
+        let faulty = |cfg: &Config, index: u64, draws: &RunDraws, fsw: FlightComputer| {
             if index == 2 {
                 panic!("injected fault in run {index}");
             }
-            fly_record(cfg, index, initial, fsw)
+            fly_record(cfg, index, draws, fsw)
         };
         let mut records = Vec::new();
         let summary = stream_with(&cfg, 1, 4, &opts, &faulty, &mut |b| {
@@ -402,7 +356,7 @@ mod tests {
 
     #[test]
     fn a_sink_error_ends_the_campaign_with_it() {
-        let cfg = Config::paper();
+        let cfg = Config::default();
         let e = stream_campaign(&cfg, 1, 2, &CampaignOptions::default(), &mut |_| {
             Err(std::io::Error::other("disk full"))
         })
@@ -412,7 +366,7 @@ mod tests {
 
     #[test]
     fn run_counts_are_bounded() {
-        let cfg = Config::paper();
+        let cfg = Config::default();
         let o = CampaignOptions::default();
         for runs in [0, MAX_IN_MEMORY_RUNS + 1, u64::MAX] {
             let e = run_campaign(&cfg, 1, runs, &o).unwrap_err().to_string();
@@ -428,31 +382,5 @@ mod tests {
         assert!(e.contains("`end`"), "{e}");
         assert_eq!(MAX_RUNS.to_string(), "1000000000");
         assert_eq!(MAX_IN_MEMORY_RUNS.to_string(), "10000000");
-    }
-
-    #[test]
-    fn dispersions_have_the_configured_statistics() {
-        let cfg = Config::paper();
-        let nominal = InitialState::nominal(&cfg);
-        let n = 20_000;
-        let (mut sr, mut srr, mut sv2, mut spsi2) = (0.0, 0.0, 0.0, 0.0);
-        for i in 0..n {
-            let s = dispersed_initial(&cfg, 1, i, 1.0);
-            let dr = s.r - nominal.r;
-            sr += dr;
-            srr += dr * dr;
-            sv2 += (s.v_r - nominal.v_r).powi(2) + (s.v_t - nominal.v_t).powi(2);
-            spsi2 += (s.psi - nominal.psi).powi(2);
-        }
-        let n = n as f64;
-        let mean = sr / n;
-        let std = (srr / n - mean * mean).sqrt();
-        // Sampling error: the mean within 4 sigma/sqrt(n), the std within 4 sigma/sqrt(2n).
-        assert!(mean.abs() < 4.0 * 2000.0 / n.sqrt(), "{mean}");
-        assert!((std - 2000.0).abs() < 4.0 * 2000.0 / (2.0 * n).sqrt(), "{std}");
-        let v_rms = (sv2 / n).sqrt();
-        assert!((v_rms - 50.0).abs() < 4.0 * 50.0 / (2.0 * n).sqrt(), "{v_rms}");
-        let psi_rms = (spsi2 / n).sqrt().to_degrees();
-        assert!((psi_rms - 30.0).abs() < 4.0 * 30.0 / (2.0 * n).sqrt(), "{psi_rms}");
     }
 }

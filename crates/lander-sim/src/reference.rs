@@ -3,10 +3,12 @@
 //! loop and the PWM; the full simulation must stay close to it (model §3.1: about 366 s from the
 //! nominal periselenium, ending within 0.1 m of the hover altitude without J2).
 
+use crate::actuators::{Actuators, Jets};
 use crate::config::Config;
-use crate::dynamics::{Actuators, Jets, Model, State};
+use crate::dynamics::{Model, State};
 use crate::error::{ConfigError, FailureReason};
-use crate::flight::{Measurement, flight_computer};
+use crate::flight::flight_computer;
+use crate::sensors::Sensors;
 use crate::sim::InitialState;
 
 /// End of phase (a) for the point mass.
@@ -45,11 +47,13 @@ pub fn point_mass_phase_a(
         psi_dot: 0.0,
         m: cfg.vehicle.mass,
     };
+    let mut sensors = Sensors::new(cfg);
     let mut solves = 0;
     let mut k: u64 = 0;
     loop {
         let t_k = k as f64 * cfg.phase_a.dt;
-        let m = Measurement { r: s.r, xi: s.xi, v_r: s.v_r, v_t: s.v_t, psi: s.psi, psi_dot: 0.0, mass: s.m };
+        // The body follows psi_c exactly: no rate is measured (the state's psi_dot stays 0).
+        let m = sensors.measure(t_k, &s);
         let sample = match fsw.phase_a_sample(t_k, &m) {
             Ok(sample) => sample,
             Err(e) => return Ok(Err(FailureReason::Guidance { t: t_k, message: e.to_string() })),

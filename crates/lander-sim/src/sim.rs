@@ -7,14 +7,16 @@
 
 use serde::{Deserialize, Serialize};
 
-use gnc_core::JetAllocation;
 use gnc_core::math::wrap_pi;
+use gnc_core::{FlightComputer, JetAllocation};
 
+use crate::actuators::{Actuators, CycleSegments, Jets};
 use crate::config::Config;
-use crate::dynamics::{Actuators, Jets, Model, State};
+use crate::draws::RunDraws;
+use crate::dynamics::{Model, State};
 use crate::error::{ConfigError, FailureReason};
-use crate::flight::{Measurement, PhaseASample, flight_computer};
-use gnc_core::FlightComputer;
+use crate::flight::{PhaseASample, flight_computer};
+use crate::sensors::Sensors;
 
 /// Where a run starts: the (dispersed) state at periselenium, SI units and radians. The mass is
 /// always the configured initial mass.
@@ -30,8 +32,8 @@ pub struct InitialState {
     pub v_t: f64,
     /// Attitude, rad.
     pub psi: f64,
-    /// Attitude rate, rad/s.
-    pub rate: f64,
+    /// Attitude rate psi', rad/s.
+    pub psi_dot: f64,
 }
 
 impl InitialState {
@@ -43,7 +45,7 @@ impl InitialState {
             v_r: 0.0,
             v_t: cfg.periselenium_speed(),
             psi: cfg.orbit.psi0_deg.to_radians(),
-            rate: cfg.orbit.rate0_deg_s.to_radians(),
+            psi_dot: cfg.orbit.rate0_deg_s.to_radians(),
         }
     }
 
@@ -55,7 +57,7 @@ impl InitialState {
             ("initial.v_r", self.v_r),
             ("initial.v_t", self.v_t),
             ("initial.psi", self.psi),
-            ("initial.rate", self.rate),
+            ("initial.psi_dot", self.psi_dot),
         ] {
             if !v.is_finite() {
                 return Err(ConfigError::Argument { name, value: v.to_string(), bound: "must be finite" });
@@ -86,7 +88,7 @@ pub struct PadVelocity {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Touchdown {
     /// Time of flight from periselenium, s.
-    pub time: f64,
+    pub time_of_flight_s: f64,
     /// Radial velocity of the centre of mass, m/s.
     pub v_r: f64,
     /// Transverse velocity relative to the surface, v_t - omega_M r, m/s.
@@ -230,6 +232,7 @@ enum Stop {
 struct Sim<'a> {
     cfg: &'a Config,
     model: Model,
+    sensors: Sensors,
     fsw: FlightComputer,
     t: f64,
     s: State,
@@ -243,11 +246,6 @@ struct Sim<'a> {
 }
 
 impl Sim<'_> {
-    fn measurement(&self) -> Measurement {
-        let s = &self.s;
-        Measurement { r: s.r, xi: s.xi, v_r: s.v_r, v_t: s.v_t, psi: s.psi, psi_dot: s.psi_dot, mass: s.m }
-    }
-
     fn record(&mut self, act: Actuators) {
         if let Some(h) = self.history.as_mut() {
             let s = &self.s;
@@ -275,9 +273,10 @@ impl Sim<'_> {
             self.main_burn_time += h;
         }
         if act.jets != Jets::Off {
-            let tau = self.model.jet_tau;
-            let impulse = self.model.jet_thrust0 * tau * (libm::exp(-t0 / tau) - libm::exp(-(t0 + h) / tau));
-            self.jet_propellant += 2.0 * impulse / self.model.c_jet;
+            let jets = &self.model.actuators;
+            let tau = jets.jet_tau;
+            let impulse = jets.jet_thrust0 * tau * (libm::exp(-t0 / tau) - libm::exp(-(t0 + h) / tau));
+            self.jet_propellant += 2.0 * impulse / jets.c_jet;
         }
     }
 
@@ -382,7 +381,7 @@ impl Sim<'_> {
             v_t_rel: v_t_rel + rel_rate * (-h_cm * cos_d - y * sin_d),
         };
         Touchdown {
-            time: self.t,
+            time_of_flight_s: self.t,
             v_r: s.v_r,
             v_t_rel,
             tilt_deg: wrap_pi(s.psi - s.xi).to_degrees(),
@@ -432,17 +431,18 @@ pub fn fly(
     cfg.validate()?;
     initial.validate(cfg)?;
     let fsw = flight_computer(cfg)?;
-    Ok(fly_validated(cfg, index, initial, record_history, fsw))
+    Ok(fly_validated(cfg, index, &RunDraws::from_initial(initial), record_history, fsw))
 }
 
 /// [`fly`] without re-validating (for campaigns, which validate once).
 pub(crate) fn fly_validated(
     cfg: &Config,
     index: u64,
-    initial: InitialState,
+    draws: &RunDraws,
     record_history: bool,
     fsw: FlightComputer,
 ) -> Flight {
+    let initial = draws.initial;
     if let Err(e) = initial.validate(cfg) {
         let record =
             RunRecord::not_flown(cfg, index, initial, FailureReason::InvalidInitial(e.to_string()), &fsw);
@@ -455,12 +455,13 @@ pub(crate) fn fly_validated(
         v_r: initial.v_r,
         v_t: initial.v_t,
         psi: initial.psi,
-        psi_dot: initial.rate,
+        psi_dot: initial.psi_dot,
         m: cfg.vehicle.mass,
     };
     let mut sim = Sim {
         cfg,
         model,
+        sensors: Sensors::new(cfg),
         fsw,
         t: 0.0,
         s,
@@ -506,7 +507,8 @@ pub(crate) fn fly_validated(
 }
 
 /// The event loop: control cycles of length DC from the start of each phase; guidance samples
-/// every n_a (phase a) or n_b (phase b) cycles.
+/// every n_a (phase a) or n_b (phase b) cycles. Each cycle reads truth -> sensors -> flight
+/// computer -> actuators -> dynamics.
 fn descend(sim: &mut Sim<'_>, counters: &mut (u32, u32), phase_change: &mut Option<PhaseChange>) -> Stop {
     let cfg = sim.cfg;
     let dc = cfg.pwm.duty_cycle;
@@ -524,7 +526,9 @@ fn descend(sim: &mut Sim<'_>, counters: &mut (u32, u32), phase_change: &mut Opti
     loop {
         let t_c = phase_start + j as f64 * dc;
         sim.t = t_c;
-        let m = sim.measurement();
+        // Truth -> sensors.
+        let m = sim.sensors.measure(t_c, &sim.s);
+        // Sensors -> flight computer: the guidance samples, then the control cycle.
         if !phase_b && j.is_multiple_of(n_a) {
             match sim.fsw.phase_a_sample(t_c, &m) {
                 Ok(PhaseASample::Solved(a)) => {
@@ -554,42 +558,12 @@ fn descend(sim: &mut Sim<'_>, counters: &mut (u32, u32), phase_change: &mut Opti
         }
         sim.psi_c = ctl.command.psi;
         sim.torque = ctl.torque;
+        // Flight computer -> actuators: the cycle's segments of constant actuator state.
         let cycle_end = if phase_b { t_c + dc } else { (t_c + dc).min(phase_end) };
-        let pulse_end = t_c + ctl.pulse.on_time;
-        let pulse = if ctl.pulse.on_time > 0.0 && ctl.pulse.sign != 0 {
-            Jets::Torque(ctl.pulse.sign)
-        } else {
-            Jets::Off
-        };
-        let mut segments = [(0.0, Jets::Off); 3];
-        let mut count = 0;
-        let mut push = |end: f64, jets: Jets| {
-            segments[count] = (end.min(cycle_end), jets);
-            count += 1;
-        };
         let allocation = if phase_b { jets } else { JetAllocation::Attitude };
-        match allocation {
-            JetAllocation::Attitude => {
-                push(pulse_end, pulse);
-                push(cycle_end, Jets::Off);
-            }
-            JetAllocation::Translation { direction } => push(cycle_end, Jets::Translation(sign(direction))),
-            JetAllocation::Off => push(cycle_end, Jets::Off),
-            JetAllocation::Split { attitude_fraction, direction } => {
-                let window_end = interval_start + attitude_fraction * dt_b;
-                if window_end >= cycle_end {
-                    push(pulse_end, pulse);
-                    push(cycle_end, Jets::Off);
-                } else if window_end <= t_c {
-                    push(cycle_end, Jets::Translation(sign(direction)));
-                } else {
-                    push(pulse_end.min(window_end), pulse);
-                    push(window_end, Jets::Off);
-                    push(cycle_end, Jets::Translation(sign(direction)));
-                }
-            }
-        }
-        for &(end, jets) in &segments[..count] {
+        let segments = CycleSegments::new(t_c, cycle_end, ctl.pulse, allocation, interval_start, dt_b);
+        // Actuators -> dynamics.
+        for (end, jets) in segments.iter() {
             let act = Actuators { main_engine: main_on || !phase_b, jets };
             if let Err(stop) = sim.advance(end, act) {
                 return stop;
@@ -605,8 +579,4 @@ fn descend(sim: &mut Sim<'_>, counters: &mut (u32, u32), phase_change: &mut Opti
         }
         j += 1;
     }
-}
-
-fn sign(direction: f64) -> i8 {
-    if direction < 0.0 { -1 } else { 1 }
 }

@@ -204,7 +204,7 @@ impl SummaryAccumulator {
                 t.v_t_rel,
                 t.tilt_deg,
                 t.rate_deg_s,
-                t.time,
+                t.time_of_flight_s,
                 t.propellant_kg,
                 r.jet_propellant_kg,
                 f64::from(r.engine_switches),

@@ -10,7 +10,7 @@ fn opts(threads: usize) -> CampaignOptions<'static> {
 
 #[test]
 fn the_default_campaign_reproduces_the_papers_tables() {
-    let cfg = Config::paper();
+    let cfg = Config::default();
     let c = run_campaign(&cfg, 1, 100, &CampaignOptions::default()).unwrap();
     let s = &c.summary;
     assert_eq!(
@@ -62,7 +62,7 @@ fn the_default_campaign_reproduces_the_papers_tables() {
 
 #[test]
 fn a_campaign_is_the_same_on_one_thread_and_on_two_and_in_any_chunking() {
-    let cfg = Config::paper();
+    let cfg = Config::default();
     let one = run_campaign(&cfg, 11, 24, &opts(1)).unwrap();
     let two = run_campaign(&cfg, 11, 24, &opts(2)).unwrap();
     assert_eq!(one.records, two.records);
@@ -85,7 +85,7 @@ fn a_campaign_is_the_same_on_one_thread_and_on_two_and_in_any_chunking() {
 
 #[test]
 fn failing_runs_are_recorded_without_aborting_the_campaign() {
-    let mut cfg = Config::paper();
+    let mut cfg = Config::default();
     // Runs longer than 372 s hit the time limit; the others land.
     cfg.integrator.time_limit = 372.0;
     let c = run_campaign(&cfg, 1, 12, &CampaignOptions::default()).unwrap();
@@ -103,13 +103,13 @@ fn failing_runs_are_recorded_without_aborting_the_campaign() {
 
 #[test]
 fn bad_arguments_are_errors_naming_them() {
-    let cfg = Config::paper();
+    let cfg = Config::default();
     let e = run_campaign(&cfg, 1, 0, &CampaignOptions::default()).unwrap_err().to_string();
     assert!(e.contains("runs"), "{e}");
     let o = CampaignOptions { dispersion_scale: f64::NAN, ..CampaignOptions::default() };
     let e = run_campaign(&cfg, 1, 3, &o).unwrap_err().to_string();
     assert!(e.contains("dispersion_scale"), "{e}");
-    let mut bad = Config::paper();
+    let mut bad = Config::default();
     bad.vehicle.mass = -1.0;
     let e = run_campaign(&bad, 1, 3, &CampaignOptions::default()).unwrap_err().to_string();
     assert!(e.contains("vehicle.mass"), "{e}");
@@ -122,7 +122,7 @@ fn bad_arguments_are_errors_naming_them() {
 #[test]
 fn every_failure_path_of_a_run_is_recorded() {
     fn campaign(change: impl Fn(&mut Config)) -> lander_sim::Campaign {
-        let mut cfg = Config::paper();
+        let mut cfg = Config::default();
         change(&mut cfg);
         run_campaign(&cfg, 1, 6, &opts(2)).unwrap()
     }
@@ -151,7 +151,7 @@ fn every_failure_path_of_a_run_is_recorded() {
     }
 
     // One Newton iteration cannot meet 1e-6 m from the paper's guess: the first sample fails.
-    let c = campaign(|c| c.phase_a.max_iterations = 1);
+    let c = campaign(|c| c.phase_a.flat.max_iterations = 1);
     only(&c, "guidance");
     assert!(c.records.iter().all(|r| r.end_time == 0.0 && r.guidance_solves == 0));
 

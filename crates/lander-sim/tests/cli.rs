@@ -106,7 +106,7 @@ fn print_config_round_trips() {
     let out = run(&["--print-config"]);
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
-    assert_eq!(lander_sim::Config::from_toml_str(&text).unwrap(), lander_sim::Config::paper());
+    assert_eq!(lander_sim::Config::from_toml_str(&text).unwrap(), lander_sim::Config::default());
 }
 
 /// A failed write is exit 1 naming the file and the OS error, never a silent success.

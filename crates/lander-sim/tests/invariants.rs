@@ -10,7 +10,7 @@ fn flown(cfg: &Config, initial: InitialState) -> RunRecord {
 
 #[test]
 fn propellant_used_equals_the_integral_of_the_flows() {
-    let cfg = Config::paper();
+    let cfg = Config::default();
     let initials =
         [InitialState::nominal(&cfg), dispersed_initial(&cfg, 1, 0, 1.0), dispersed_initial(&cfg, 1, 1, 2.0)];
     for initial in initials {
@@ -30,7 +30,7 @@ fn propellant_used_equals_the_integral_of_the_flows() {
 fn nominal_descent_matches_the_point_mass_reference() {
     // Guidance alone, perfect attitude, no J2: model §3.1 expects about 366 s ending within 0.1 m
     // of the hover altitude.
-    let mut no_j2 = Config::paper();
+    let mut no_j2 = Config::default();
     no_j2.moon.j2 = 0.0;
     let nominal = InitialState::nominal(&no_j2);
     let reference = point_mass_phase_a(&no_j2, nominal).unwrap().unwrap();
@@ -39,7 +39,7 @@ fn nominal_descent_matches_the_point_mass_reference() {
     assert!(reference.v_r.abs() < 0.1 && reference.v_t_rel.abs() < 0.1, "{reference:?}");
 
     // The full model (attitude dynamics, PWM, J2) stays close to it and lands softly.
-    let cfg = Config::paper();
+    let cfg = Config::default();
     let r = flown(&cfg, InitialState::nominal(&cfg));
     assert!(r.success, "{:?}", r.failure);
     let pc = r.phase_change.unwrap();
@@ -53,7 +53,11 @@ fn nominal_descent_matches_the_point_mass_reference() {
     let with_j2 = point_mass_phase_a(&cfg, InitialState::nominal(&cfg)).unwrap().unwrap();
     assert!((pc.time - with_j2.duration).abs() < 5.0, "{} vs {}", pc.time, with_j2.duration);
     let td = r.touchdown.unwrap();
-    assert!(td.time - pc.time > 2.0 && td.time - pc.time < 40.0, "phase (b) lasts {} s", td.time - pc.time);
+    assert!(
+        td.time_of_flight_s - pc.time > 2.0 && td.time_of_flight_s - pc.time < 40.0,
+        "phase (b) lasts {} s",
+        td.time_of_flight_s - pc.time
+    );
 }
 
 /// The default step was chosen by this study (README, "Integration step"): halving it leaves the
@@ -65,7 +69,7 @@ fn nominal_descent_matches_the_point_mass_reference() {
 /// test asserts exactly that, so a change that makes any run step-sensitive fails here.
 #[test]
 fn halving_the_step_changes_touchdown_velocities_by_less_than_a_millimetre_per_second() {
-    let cfg = Config::paper();
+    let cfg = Config::default();
     let mut half = cfg.clone();
     half.integrator.max_step = cfg.integrator.max_step / 2.0;
     let mut diffs = Vec::new();
@@ -91,16 +95,16 @@ fn halving_the_step_changes_touchdown_velocities_by_less_than_a_millimetre_per_s
 
 #[test]
 fn touchdown_is_located_to_better_than_a_millimetre() {
-    let cfg = Config::paper();
+    let cfg = Config::default();
     let f = fly(&cfg, 0, InitialState::nominal(&cfg), true).unwrap();
     let last = f.history.unwrap().last().copied().unwrap();
     assert!((last.altitude - cfg.vehicle.cm_height).abs() < 1e-3, "touchdown altitude {}", last.altitude);
-    assert!((last.t - f.record.touchdown.unwrap().time).abs() < 1e-12);
+    assert!((last.t - f.record.touchdown.unwrap().time_of_flight_s).abs() < 1e-12);
 }
 
 #[test]
 fn a_history_is_ordered_and_switch_instants_are_exact() {
-    let cfg = Config::paper();
+    let cfg = Config::default();
     let f = fly(&cfg, 0, dispersed_initial(&cfg, 1, 5, 1.0), true).unwrap();
     let h = f.history.unwrap();
     assert!(h.windows(2).all(|w| w[1].t >= w[0].t), "time goes forward");
@@ -126,7 +130,7 @@ fn a_history_is_ordered_and_switch_instants_are_exact() {
 /// initial 819 kg m^2 (model §9) and the run lands softly.
 #[test]
 fn anti_windup_keeps_the_inertia_estimate_and_the_touchdown_rate_in_bounds() {
-    let cfg = Config::paper();
+    let cfg = Config::default();
     let mut plain = cfg.clone();
     plain.control.freeze_adaptation_when_saturated = false;
     let initial = dispersed_initial(&cfg, 1, 6265, 1.0);
@@ -146,7 +150,7 @@ fn anti_windup_keeps_the_inertia_estimate_and_the_touchdown_rate_in_bounds() {
 /// decisions used is the rate at touchdown, and all four pads land inside [-1, 0].
 #[test]
 fn terminal_jet_horizon_keeps_the_pads_inside_the_envelope() {
-    let cfg = Config::paper();
+    let cfg = Config::default();
     let mut plain = cfg.clone();
     plain.phase_b.terminal_jet_horizon = 0.0;
     let initial = dispersed_initial(&cfg, 1, 245, 1.0);

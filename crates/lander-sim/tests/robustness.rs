@@ -25,7 +25,7 @@ proptest! {
         anti_windup in any::<bool>(),
         terminal_horizon in prop_oneof![Just(0.0), 0.0f64..1.0],
     ) {
-        let mut cfg = Config::paper();
+        let mut cfg = Config::default();
         cfg.vehicle.thrust *= thrust_factor;
         cfg.vehicle.inertia_zz *= inertia_factor;
         cfg.control.inertia_estimate_factor = estimate_factor;
@@ -40,7 +40,7 @@ proptest! {
             }
         }
         if let Some(td) = r.touchdown {
-            prop_assert!(td.time > 0.0 && td.propellant_kg >= 0.0);
+            prop_assert!(td.time_of_flight_s > 0.0 && td.propellant_kg >= 0.0);
             prop_assert!(r.propellant_kg <= cfg.vehicle.mass);
         }
     }

@@ -61,7 +61,7 @@ fn main() -> ExitCode {
             Ok(cfg) => cfg,
             Err(e) => return usage_error(e),
         },
-        None => Config::paper(),
+        None => Config::default(),
     };
     if !(args.dispersion_scale.is_finite() && args.dispersion_scale >= 0.0) {
         return usage_error(format!(
@@ -175,7 +175,7 @@ fn single_run(args: &Args, cfg: &Config, index: u64) -> ExitCode {
     if let Some(td) = r.touchdown {
         text += &format!(
             "  touchdown at t = {:.2} s: v_r {:.4} m/s, v_t,R {:.4} m/s, tilt {:.3} deg, rate {:.3} deg/s, propellant {:.1} kg\n",
-            td.time, td.v_r, td.v_t_rel, td.tilt_deg, td.rate_deg_s, td.propellant_kg
+            td.time_of_flight_s, td.v_r, td.v_t_rel, td.tilt_deg, td.rate_deg_s, td.propellant_kg
         );
     }
     text += &format!("wrote {} ({} rows)\n", path.display(), history.len());

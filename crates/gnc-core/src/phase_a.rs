@@ -1,0 +1,184 @@
+//! Phase (a) guidance behind one type (model §3.1): the law that flies is chosen by
+//! configuration (`[phase_a] guidance`), and the flight computer sees only [`PhaseAGuidance`]
+//! and [`PhaseASolution`]. The flat law of [`crate::flat`] is the first variant; a new law is a
+//! new variant here and a module beside `flat`.
+
+use crate::constants::scenario;
+use crate::error::{GncError, GuidanceError};
+use crate::flat::{FlatGuidance, FlatProblem, FlatSolution, FlatSolverSettings, mean_thrust_acceleration};
+use crate::math::AttitudeCommand;
+use crate::measurement::DescentMeasurement;
+
+/// Which law guides phase (a).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
+pub enum GuidanceLaw {
+    /// The paper's locally-flat near-optimal guidance (Eqs. 3-20).
+    #[default]
+    Flat,
+}
+
+/// Phase (a) as configured: the `[phase_a]` section of a configuration. The fields every law
+/// shares, the law, and each law's own settings in a sub-section (`[phase_a.flat]`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+pub struct PhaseAParams {
+    /// Altitude of the hover point that ends phase (a), H_int, m (50).
+    pub hover_altitude: f64,
+    /// Guidance sampling interval dt_a, s (5).
+    pub dt: f64,
+    /// The law that flies phase (a) (`"flat"`).
+    pub guidance: GuidanceLaw,
+    /// Settings of the flat law.
+    pub flat: FlatSolverSettings,
+}
+
+impl Default for PhaseAParams {
+    /// The paper's phase (a): hover at 50 m, a solve every 5 s, the flat law.
+    fn default() -> Self {
+        PhaseAParams {
+            hover_altitude: scenario::HOVER_ALTITUDE,
+            dt: 5.0,
+            guidance: GuidanceLaw::Flat,
+            flat: FlatSolverSettings::default(),
+        }
+    }
+}
+
+impl PhaseAParams {
+    /// Reports every parameter out of its bound, naming the field (`flat.` for the flat law's):
+    /// `hover_altitude > 0`, `dt > 0`, and [`FlatSolverSettings::check`].
+    pub fn check(&self, report: &mut dyn FnMut(GncError)) {
+        GncError::check_positive(report, "hover_altitude", self.hover_altitude);
+        GncError::check_positive(report, "dt", self.dt);
+        self.flat.check(&mut |e| report(GncError { name: flat_field(e.name), ..e }));
+    }
+
+    /// The first violation [`PhaseAParams::check`] reports.
+    pub fn validate(&self) -> Result<(), GncError> {
+        GncError::first(|report| self.check(report))
+    }
+}
+
+/// `flat.<name>` for the fields of [`FlatSolverSettings`] (static names, no allocation).
+fn flat_field(name: &'static str) -> &'static str {
+    match name {
+        "theta0_guess_deg" => "flat.theta0_guess_deg",
+        "thetaf_guess_deg" => "flat.thetaf_guess_deg",
+        "tolerance" => "flat.tolerance",
+        "max_iterations" => "flat.max_iterations",
+        other => other,
+    }
+}
+
+/// What every phase (a) law needs besides the measurement: the flight software's model of the
+/// engine and of gravity, its sampling interval, and the hover target.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PhaseATarget {
+    /// Main-engine thrust T, N.
+    pub thrust: f64,
+    /// Main-engine exhaust velocity c_M, m/s (Eq. 20).
+    pub main_exhaust_velocity: f64,
+    /// mu, m^3/s^2 (g = mu / r_k^2).
+    pub mu: f64,
+    /// Guidance interval dt_a, s.
+    pub dt: f64,
+    /// Target radius x_f = R_M + H_int, m.
+    pub x_f: f64,
+    /// Target transverse velocity v_y,f = omega_M R_M, m/s.
+    pub vy_f: f64,
+}
+
+/// The phase (a) law in flight.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PhaseAGuidance {
+    /// Locally-flat guidance (model §3.1).
+    Flat(FlatGuidance),
+}
+
+/// A phase (a) solution of whichever law.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PhaseASolution {
+    /// A solution of the flat law.
+    Flat(FlatSolution),
+}
+
+impl PhaseAGuidance {
+    /// The law `params.guidance` with its settings.
+    pub fn new(params: &PhaseAParams) -> Self {
+        match params.guidance {
+            GuidanceLaw::Flat => PhaseAGuidance::Flat(FlatGuidance::new(params.flat)),
+        }
+    }
+
+    /// Solves the law's problem from the measured state `m`, warm-started from `warm` (the
+    /// previous solution shifted to this sample) when given.
+    ///
+    /// Flat law: the locally flat problem in the frame of this sample (x = r, v_x = v_r,
+    /// v_y = v_t), g = mu / r^2 and the mean thrust acceleration of Eq. 20 over the next dt_a.
+    pub fn solve(
+        &self,
+        target: &PhaseATarget,
+        m: &DescentMeasurement,
+        warm: Option<PhaseASolution>,
+    ) -> Result<PhaseASolution, GuidanceError> {
+        match self {
+            PhaseAGuidance::Flat(flat) => {
+                let a =
+                    mean_thrust_acceleration(target.thrust, m.mass, target.main_exhaust_velocity, target.dt)?;
+                let g = target.mu / (m.r * m.r);
+                let problem = FlatProblem::new(m.r, m.v_r, m.v_t, g, a, target.x_f, target.vy_f)?;
+                let guess = warm.map(|PhaseASolution::Flat(s)| s.guess());
+                flat.solve(&problem, guess).map(PhaseASolution::Flat)
+            }
+        }
+    }
+}
+
+impl PhaseASolution {
+    /// Time to go from the sample it was solved at, s.
+    pub fn t_go(&self) -> f64 {
+        match self {
+            PhaseASolution::Flat(s) => s.t_go,
+        }
+    }
+
+    /// Iterations the solve took.
+    pub fn iterations(&self) -> u32 {
+        match self {
+            PhaseASolution::Flat(s) => s.iterations,
+        }
+    }
+
+    /// The same trajectory seen `elapsed` seconds later: the warm start of the next sample.
+    pub fn shifted(&self, elapsed: f64) -> PhaseASolution {
+        match self {
+            PhaseASolution::Flat(s) => {
+                let g = s.shifted(elapsed);
+                PhaseASolution::Flat(FlatSolution {
+                    lambda1: g.lambda1,
+                    lambda3: g.lambda3,
+                    t_go: g.t_go,
+                    ..*s
+                })
+            }
+        }
+    }
+
+    /// Commanded attitude and its derivatives `tau` seconds after the sample, in the frame of
+    /// the sample at right ascension `xi_k`.
+    pub fn attitude_command(&self, xi_k: f64, tau: f64) -> AttitudeCommand {
+        match self {
+            PhaseASolution::Flat(s) => s.attitude_command(xi_k, tau),
+        }
+    }
+
+    /// The flat law's solution, if this is one.
+    pub fn as_flat(&self) -> Option<&FlatSolution> {
+        match self {
+            PhaseASolution::Flat(s) => Some(s),
+        }
+    }
+}

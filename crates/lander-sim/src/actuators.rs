@@ -1,0 +1,267 @@
+//! The truth side of the actuators (model §2): what the main engine and the side jets do with
+//! the flight computer's commands. [`CycleSegments`] turns one control cycle's commands (the
+//! engine state, the PWM pulse, the phase (b) jet allocation) into segments of constant actuator
+//! state whose ends are exact switch events of the integrator; [`ActuatorModel::loads`] gives
+//! the forces, torque and mass flow of an actuator state.
+
+use gnc_core::{JetAllocation, PwmPulse};
+
+use crate::config::Config;
+
+/// What the side jets do over a segment (model §2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Jets {
+    /// No jet fires.
+    Off,
+    /// A pair fires as a couple: torque `sign` * D F_SJ, no net force.
+    Torque(i8),
+    /// The pair on one side fires: force 2 F_SJ along `sign` * y_b, no torque.
+    Translation(i8),
+}
+
+impl Jets {
+    /// Integer code used in history files: 0 off, +/-1 torque pair, +/-2 translation along +/-y_b.
+    pub fn code(self) -> i8 {
+        match self {
+            Jets::Off => 0,
+            Jets::Torque(s) => s.signum(),
+            Jets::Translation(s) => 2 * s.signum(),
+        }
+    }
+}
+
+/// Actuator state held constant over an integration segment.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Actuators {
+    /// Main engine burning.
+    pub main_engine: bool,
+    /// Side jets.
+    pub jets: Jets,
+}
+
+impl Actuators {
+    /// Everything off (a coasting arc).
+    pub const COAST: Actuators = Actuators { main_engine: false, jets: Jets::Off };
+}
+
+/// Forces in the (r_hat, t_hat) frame, torque about the centre of mass and mass flow of an
+/// actuator state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Loads {
+    /// Radial force, N.
+    pub f_r: f64,
+    /// Transverse force, N.
+    pub f_t: f64,
+    /// Torque about z_b, N m.
+    pub torque: f64,
+    /// Mass flow out of the vehicle, kg/s (positive).
+    pub mass_flow: f64,
+}
+
+/// The true main engine and side jets.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ActuatorModel {
+    /// Main-engine thrust T, N.
+    pub thrust: f64,
+    /// Main-engine exhaust velocity c_M, m/s.
+    pub c_main: f64,
+    /// Side-jet thrust at t = 0, N.
+    pub jet_thrust0: f64,
+    /// Side-jet blow-down time constant, s.
+    pub jet_tau: f64,
+    /// Side-jet exhaust velocity c_SJ, m/s.
+    pub c_jet: f64,
+    /// Lever of the side-jet couple, the diameter D, m.
+    pub diameter: f64,
+}
+
+impl ActuatorModel {
+    /// The actuators of a configuration's vehicle.
+    pub fn new(cfg: &Config) -> Self {
+        let v = &cfg.vehicle;
+        Self {
+            thrust: v.thrust,
+            c_main: v.main_exhaust_velocity,
+            jet_thrust0: v.jet_thrust,
+            jet_tau: v.jet_blowdown_time,
+            c_jet: v.jet_exhaust_velocity,
+            diameter: v.diameter,
+        }
+    }
+
+    /// Thrust of one side jet at time t (pressurant blow-down), N.
+    #[inline]
+    pub fn jet_thrust(&self, t: f64) -> f64 {
+        self.jet_thrust0 * libm::exp(-t / self.jet_tau)
+    }
+
+    /// Mass flow out of the vehicle, kg/s (positive): main engine plus every firing jet.
+    #[inline]
+    pub fn mass_flow(&self, t: f64, act: Actuators) -> f64 {
+        let main = if act.main_engine { self.thrust / self.c_main } else { 0.0 };
+        let jets = match act.jets {
+            Jets::Off => 0.0,
+            Jets::Torque(_) | Jets::Translation(_) => 2.0 * self.jet_thrust(t) / self.c_jet,
+        };
+        main + jets
+    }
+
+    /// Loads of `act` at time t on a body whose x_b makes the angle d with r_hat
+    /// (`sin_d`, `cos_d`): x_b = (cos d, sin d), y_b = (-sin d, cos d) in (r_hat, t_hat). The
+    /// main engine thrusts along x_b; a torque pair gives sign * D F_SJ; a translation pair
+    /// 2 F_SJ along sign * y_b.
+    #[inline]
+    pub fn loads(&self, t: f64, act: Actuators, sin_d: f64, cos_d: f64) -> Loads {
+        let mut f_r = 0.0;
+        let mut f_t = 0.0;
+        let mut torque = 0.0;
+        if act.main_engine {
+            f_r += self.thrust * cos_d;
+            f_t += self.thrust * sin_d;
+        }
+        let f_jet = self.jet_thrust(t);
+        match act.jets {
+            Jets::Off => {}
+            Jets::Torque(sign) => torque = f64::from(sign) * self.diameter * f_jet,
+            Jets::Translation(sign) => {
+                let f = 2.0 * f_jet * f64::from(sign);
+                f_r -= f * sin_d;
+                f_t += f * cos_d;
+            }
+        }
+        Loads { f_r, f_t, torque, mass_flow: self.mass_flow(t, act) }
+    }
+}
+
+/// One control cycle [t_c, cycle_end] as at most three segments of constant side-jet state,
+/// each given by its end time (exact switch events: a PWM switch-off, the end of a 5(c)
+/// attitude window).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CycleSegments {
+    segments: [(f64, Jets); 3],
+    count: usize,
+}
+
+impl CycleSegments {
+    /// The segments of the cycle starting at `t_c` and ending at `cycle_end`: the PWM `pulse`
+    /// of the cycle, fired from its start, under the jet `allocation` of the phase (b)
+    /// interval that started at `interval_start` and lasts `dt_b` (phase (a): attitude).
+    pub fn new(
+        t_c: f64,
+        cycle_end: f64,
+        pulse: PwmPulse,
+        allocation: JetAllocation,
+        interval_start: f64,
+        dt_b: f64,
+    ) -> Self {
+        let mut s = CycleSegments { segments: [(0.0, Jets::Off); 3], count: 0 };
+        let pulse_end = t_c + pulse.on_time;
+        let pulse_jets =
+            if pulse.on_time > 0.0 && pulse.sign != 0 { Jets::Torque(pulse.sign) } else { Jets::Off };
+        match allocation {
+            JetAllocation::Attitude => {
+                s.push(pulse_end, cycle_end, pulse_jets);
+                s.push(cycle_end, cycle_end, Jets::Off);
+            }
+            JetAllocation::Translation { direction } => {
+                s.push(cycle_end, cycle_end, Jets::Translation(sign(direction)))
+            }
+            JetAllocation::Off => s.push(cycle_end, cycle_end, Jets::Off),
+            JetAllocation::Split { attitude_fraction, direction } => {
+                let window_end = interval_start + attitude_fraction * dt_b;
+                if window_end >= cycle_end {
+                    s.push(pulse_end, cycle_end, pulse_jets);
+                    s.push(cycle_end, cycle_end, Jets::Off);
+                } else if window_end <= t_c {
+                    s.push(cycle_end, cycle_end, Jets::Translation(sign(direction)));
+                } else {
+                    s.push(pulse_end.min(window_end), cycle_end, pulse_jets);
+                    s.push(window_end, cycle_end, Jets::Off);
+                    s.push(cycle_end, cycle_end, Jets::Translation(sign(direction)));
+                }
+            }
+        }
+        s
+    }
+
+    fn push(&mut self, end: f64, cycle_end: f64, jets: Jets) {
+        self.segments[self.count] = (end.min(cycle_end), jets);
+        self.count += 1;
+    }
+
+    /// (end time, jets) of each segment, in order.
+    pub fn iter(&self) -> impl Iterator<Item = (f64, Jets)> + '_ {
+        self.segments[..self.count].iter().copied()
+    }
+}
+
+fn sign(direction: f64) -> i8 {
+    if direction < 0.0 { -1 } else { 1 }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const NO_PULSE: PwmPulse = PwmPulse::NONE;
+
+    #[test]
+    fn attitude_fires_the_pulse_from_the_start_of_the_cycle() {
+        let pulse = PwmPulse { on_time: 0.03, sign: -1 };
+        let s: Vec<_> =
+            CycleSegments::new(1.0, 1.1, pulse, JetAllocation::Attitude, 0.0, 0.2).iter().collect();
+        assert_eq!(s, [(1.03, Jets::Torque(-1)), (1.1, Jets::Off)]);
+        let none: Vec<_> =
+            CycleSegments::new(1.0, 1.1, NO_PULSE, JetAllocation::Attitude, 0.0, 0.2).iter().collect();
+        assert_eq!(none, [(1.0, Jets::Off), (1.1, Jets::Off)]);
+    }
+
+    #[test]
+    fn a_split_interval_fires_attitude_then_translation() {
+        let pulse = PwmPulse { on_time: 0.1, sign: 1 };
+        let split = JetAllocation::Split { attitude_fraction: 0.75, direction: -1.0 };
+        // Interval [0, 0.2]: attitude until 0.15. First cycle [0, 0.1]: attitude only.
+        let first: Vec<_> = CycleSegments::new(0.0, 0.1, pulse, split, 0.0, 0.2).iter().collect();
+        assert_eq!(first, [(0.1, Jets::Torque(1)), (0.1, Jets::Off)]);
+        // Second cycle [0.1, 0.2]: the pulse cut at the window's end, then translation.
+        let second: Vec<_> = CycleSegments::new(0.1, 0.2, pulse, split, 0.0, 0.2).iter().collect();
+        assert_eq!(
+            second,
+            [
+                (0.15000000000000002, Jets::Torque(1)),
+                (0.15000000000000002, Jets::Off),
+                (0.2, Jets::Translation(-1))
+            ]
+        );
+        // A window that ended before the cycle: translation for the whole cycle.
+        let early = JetAllocation::Split { attitude_fraction: 0.25, direction: 1.0 };
+        let late: Vec<_> = CycleSegments::new(0.1, 0.2, pulse, early, 0.0, 0.2).iter().collect();
+        assert_eq!(late, [(0.2, Jets::Translation(1))]);
+    }
+
+    #[test]
+    fn translation_and_off_hold_for_the_cycle() {
+        let t = JetAllocation::Translation { direction: 1.0 };
+        assert_eq!(
+            CycleSegments::new(0.0, 0.1, NO_PULSE, t, 0.0, 0.2).iter().collect::<Vec<_>>(),
+            [(0.1, Jets::Translation(1))]
+        );
+        assert_eq!(
+            CycleSegments::new(0.0, 0.1, NO_PULSE, JetAllocation::Off, 0.0, 0.2).iter().collect::<Vec<_>>(),
+            [(0.1, Jets::Off)]
+        );
+    }
+
+    #[test]
+    fn torque_mode_gives_no_force_and_translation_mode_no_torque() {
+        let m = ActuatorModel::new(&Config::default());
+        let (sin_d, cos_d) = (0.3f64.sin(), 0.3f64.cos());
+        let torque = m.loads(0.0, Actuators { main_engine: false, jets: Jets::Torque(1) }, sin_d, cos_d);
+        assert_eq!((torque.f_r, torque.f_t), (0.0, 0.0));
+        assert_eq!(torque.torque, 2.0 * 200.0);
+        let tr = m.loads(0.0, Actuators { main_engine: false, jets: Jets::Translation(1) }, sin_d, cos_d);
+        assert_eq!(tr.torque, 0.0);
+        assert!(((tr.f_r * tr.f_r + tr.f_t * tr.f_t).sqrt() - 400.0).abs() < 1e-9);
+        assert!((tr.mass_flow - 400.0 / 2158.0).abs() < 1e-15);
+    }
+}

@@ -1,0 +1,103 @@
+//! The per-run draws of a campaign (model §7), produced in one place: run i of seed S draws
+//! from ChaCha8 stream i of the generator seeded with S, so every run has its own stream, can be
+//! re-flown alone, and a campaign gives the same numbers on any number of threads and in any
+//! chunking. The Gaussian draws are Box–Muller with `libm` ([`crate::sampling`]): the same bits
+//! on every machine.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::config::Config;
+use crate::sampling::standard_normal_pair;
+use crate::sim::InitialState;
+
+/// Everything drawn for one run: today the dispersed initial state. The error model's draws
+/// join it here, each from a stream of its own so that the initial state of run i stays the
+/// same when they are switched on or scaled.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunDraws {
+    /// The dispersed start.
+    pub initial: InitialState,
+}
+
+impl RunDraws {
+    /// The draws of run `index` of campaign `seed`, dispersions scaled by `scale`.
+    pub fn draw(cfg: &Config, seed: u64, index: u64, scale: f64) -> Self {
+        RunDraws { initial: dispersed_initial(cfg, seed, index, scale) }
+    }
+
+    /// The draws of a run flown from a given start (no dispersion drawn).
+    pub fn from_initial(initial: InitialState) -> Self {
+        RunDraws { initial }
+    }
+}
+
+/// The dispersed start of run `index` of the campaign `seed`, dispersions scaled by `scale`.
+///
+/// Draws, in this order, from the run's own stream: a Gaussian pair (r0, the velocity-error
+/// magnitude), a Gaussian pair (psi0, psi0'), then the velocity-error direction (uniform in
+/// [0, 2 pi), from r_hat towards t_hat). The Gaussian pairs are Box–Muller draws
+/// ([`standard_normal_pair`]), the same bits on every machine.
+pub fn dispersed_initial(cfg: &Config, seed: u64, index: u64, scale: f64) -> InitialState {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(index);
+    let d = &cfg.dispersions;
+    let (zr, zv) = standard_normal_pair(&mut rng);
+    let (zpsi, zrate) = standard_normal_pair(&mut rng);
+    let dr = zr * d.r0_sigma * scale;
+    let dv = zv * d.v0_sigma * scale;
+    let dpsi = zpsi * d.psi0_sigma_deg.to_radians() * scale;
+    let drate = zrate * d.rate0_sigma_deg_s.to_radians() * scale;
+    let direction = rng.random::<f64>() * std::f64::consts::TAU;
+    let nominal = InitialState::nominal(cfg);
+    InitialState {
+        r: nominal.r + dr,
+        xi: nominal.xi,
+        v_r: nominal.v_r + dv * libm::cos(direction),
+        v_t: nominal.v_t + dv * libm::sin(direction),
+        psi: nominal.psi + dpsi,
+        psi_dot: nominal.psi_dot + drate,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_run_has_its_own_reproducible_stream() {
+        let cfg = Config::default();
+        let a = dispersed_initial(&cfg, 7, 3, 1.0);
+        assert_eq!(a, dispersed_initial(&cfg, 7, 3, 1.0));
+        assert_ne!(a, dispersed_initial(&cfg, 7, 4, 1.0));
+        assert_ne!(a, dispersed_initial(&cfg, 8, 3, 1.0));
+        let nominal = InitialState::nominal(&cfg);
+        assert_eq!(dispersed_initial(&cfg, 7, 3, 0.0), nominal);
+    }
+
+    #[test]
+    fn dispersions_have_the_configured_statistics() {
+        let cfg = Config::default();
+        let nominal = InitialState::nominal(&cfg);
+        let n = 20_000;
+        let (mut sr, mut srr, mut sv2, mut spsi2) = (0.0, 0.0, 0.0, 0.0);
+        for i in 0..n {
+            let s = dispersed_initial(&cfg, 1, i, 1.0);
+            let dr = s.r - nominal.r;
+            sr += dr;
+            srr += dr * dr;
+            sv2 += (s.v_r - nominal.v_r).powi(2) + (s.v_t - nominal.v_t).powi(2);
+            spsi2 += (s.psi - nominal.psi).powi(2);
+        }
+        let n = n as f64;
+        let mean = sr / n;
+        let std = (srr / n - mean * mean).sqrt();
+        // Sampling error: the mean within 4 sigma/sqrt(n), the std within 4 sigma/sqrt(2n).
+        assert!(mean.abs() < 4.0 * 2000.0 / n.sqrt(), "{mean}");
+        assert!((std - 2000.0).abs() < 4.0 * 2000.0 / (2.0 * n).sqrt(), "{std}");
+        let v_rms = (sv2 / n).sqrt();
+        assert!((v_rms - 50.0).abs() < 4.0 * 50.0 / (2.0 * n).sqrt(), "{v_rms}");
+        let psi_rms = (spsi2 / n).sqrt().to_degrees();
+        assert!((psi_rms - 30.0).abs() < 4.0 * 30.0 / (2.0 * n).sqrt(), "{psi_rms}");
+    }
+}
