@@ -257,6 +257,18 @@ pub fn check_renamed_keys(has: impl Fn(&str, &str) -> bool) -> Result<(), Config
     if found.is_empty() { Ok(()) } else { Err(ConfigError::Parse(found.join("; "))) }
 }
 
+/// Merges `overlay` into `base`, sub-tables key by key.
+fn merge_tables(base: &mut toml::Table, overlay: toml::Table) {
+    for (key, value) in overlay {
+        match (base.get_mut(&key), value) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge_tables(b, o),
+            (_, value) => {
+                base.insert(key, value);
+            }
+        }
+    }
+}
+
 impl Config {
     /// The paper's literal rules on its scenario: this project's four departures from the paper
     /// (pad lever, guard band, terminal jet horizon, anti-windup) switched off.
@@ -281,14 +293,38 @@ impl Config {
         Ok(cfg)
     }
 
-    /// Loads and validates a TOML file.
-    pub fn from_toml_file(path: &Path) -> Result<Self, ConfigError> {
+    /// Parses a TOML document over `base`: fields the document gives replace the base's, the
+    /// others keep the base's values (with `base` = [`Config::default`] this is
+    /// [`Config::from_toml_str`]). The result is validated.
+    pub fn from_toml_str_over(base: &Config, text: &str) -> Result<Self, ConfigError> {
+        if *base == Config::default() {
+            return Self::from_toml_str(text);
+        }
+        let overlay: toml::Table = toml::from_str(text).map_err(|e| ConfigError::Parse(e.to_string()))?;
+        check_renamed_keys(|section, key| {
+            overlay.get(section).and_then(toml::Value::as_table).is_some_and(|t| t.contains_key(key))
+        })?;
+        let mut merged = toml::Table::try_from(base).map_err(|e| ConfigError::Parse(e.to_string()))?;
+        merge_tables(&mut merged, overlay);
+        let cfg: Config =
+            merged.try_into().map_err(|e: toml::de::Error| ConfigError::Parse(e.to_string()))?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// Loads and validates a TOML file over `base` (see [`Config::from_toml_str_over`]).
+    pub fn from_toml_file_over(base: &Config, path: &Path) -> Result<Self, ConfigError> {
         let text =
             std::fs::read_to_string(path).map_err(|e| ConfigError::Io(format!("{}: {e}", path.display())))?;
-        Self::from_toml_str(&text).map_err(|e| match e {
+        Self::from_toml_str_over(base, &text).map_err(|e| match e {
             ConfigError::Parse(m) => ConfigError::Parse(format!("{}: {m}", path.display())),
             other => other,
         })
+    }
+
+    /// Loads and validates a TOML file.
+    pub fn from_toml_file(path: &Path) -> Result<Self, ConfigError> {
+        Self::from_toml_file_over(&Config::default(), path)
     }
 
     /// The whole configuration as TOML.
@@ -446,6 +482,40 @@ mod tests {
         cfg.validate().unwrap();
         let text = cfg.to_toml_string();
         assert_eq!(Config::from_toml_str(&text).unwrap(), cfg);
+    }
+
+    #[test]
+    fn a_toml_over_the_paper_rules_keeps_them_where_it_is_silent() {
+        let base = Config::paper_rules();
+        let cfg =
+            Config::from_toml_str_over(&base, "[phase_b]\npad_lever = 0.5\n[vehicle]\nthrust = 5000.0\n")
+                .unwrap();
+        assert_eq!(cfg.phase_b.pad_lever, 0.5);
+        assert_eq!(cfg.vehicle.thrust, 5000.0);
+        assert_eq!(cfg.phase_b.v_r_guard, 0.0);
+        assert!(!cfg.control.freeze_adaptation_when_saturated);
+        assert_eq!(Config::from_toml_str_over(&base, "").unwrap(), base);
+        let e = Config::from_toml_str_over(&base, "[phase_b]\nbogus = 1.0\n").unwrap_err().to_string();
+        assert!(e.contains("bogus"), "{e}");
+        let e = Config::from_toml_str_over(&base, "[phase_a]\ntolerance = 1e-9\n").unwrap_err().to_string();
+        assert!(e.contains("phase_a.flat.tolerance"), "{e}");
+        let e = Config::from_toml_str("[phase_a]\ntheta0_guess_deg = 170.0\n").unwrap_err().to_string();
+        assert!(e.contains("phase_a.theta0_guess_deg was renamed: use phase_a.flat.theta0_guess_deg"), "{e}");
+        // The paper's rules differ from the default in exactly this project's four departures.
+        let d = Config::default();
+        assert_eq!(
+            (base.phase_b.pad_lever, base.phase_b.v_r_guard, base.phase_b.terminal_jet_horizon),
+            (0.0, 0.0, 0.0)
+        );
+        assert_eq!(
+            (d.phase_b.pad_lever, d.phase_b.v_r_guard, d.phase_b.terminal_jet_horizon),
+            (1.0, 0.005, 0.4)
+        );
+        assert!(d.control.freeze_adaptation_when_saturated);
+        let mut undo = d.clone();
+        undo.phase_b = base.phase_b;
+        undo.control = base.control;
+        assert_eq!(undo, base);
     }
 
     #[test]

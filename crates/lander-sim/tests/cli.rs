@@ -109,6 +109,26 @@ fn print_config_round_trips() {
     assert_eq!(lander_sim::Config::from_toml_str(&text).unwrap(), lander_sim::Config::default());
 }
 
+/// `--paper-rules` starts from `Config::paper_rules()`, and a `--config` file changes fields of
+/// it (the ablation's "all four off" and its variations).
+#[test]
+fn paper_rules_start_from_the_papers_literal_rules() {
+    let out = run(&["--paper-rules", "--print-config"]);
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert_eq!(lander_sim::Config::from_toml_str(&text).unwrap(), lander_sim::Config::paper_rules());
+    let d = tmp("rules");
+    std::fs::create_dir_all(&d).unwrap();
+    let file = d.join("lever.toml");
+    std::fs::write(&file, "[phase_b]\npad_lever = 1.0\n").unwrap();
+    let out = bin().args(["--paper-rules", "--print-config", "--config"]).arg(&file).output().unwrap();
+    let cfg = lander_sim::Config::from_toml_str(&String::from_utf8(out.stdout).unwrap()).unwrap();
+    let mut want = lander_sim::Config::paper_rules();
+    want.phase_b.pad_lever = 1.0;
+    assert_eq!(cfg, want);
+    std::fs::remove_dir_all(&d).ok();
+}
+
 /// A failed write is exit 1 naming the file and the OS error, never a silent success.
 #[cfg(target_os = "linux")]
 #[test]

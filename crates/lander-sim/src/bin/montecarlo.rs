@@ -29,7 +29,7 @@ struct Args {
     /// Worker threads (default: all cores).
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..1025))]
     threads: Option<u64>,
-    /// TOML configuration; absent fields take the paper's values.
+    /// TOML configuration; absent fields keep the defaults (or the paper's rules, --paper-rules).
     #[arg(long)]
     config: Option<PathBuf>,
     /// Output directory.
@@ -44,7 +44,13 @@ struct Args {
     /// No progress bar and no tables on stdout (files are still written).
     #[arg(long)]
     quiet: bool,
-    /// Write the configuration in use (the paper's, or FILE's merged with it) as TOML and exit.
+    /// Start from the paper's literal rules (this project's four departures off: pad lever, guard
+    /// band, terminal jet horizon, anti-windup) instead of this project's defaults; a --config
+    /// FILE then changes fields of that.
+    #[arg(long)]
+    paper_rules: bool,
+    /// Write the configuration in use (the defaults or --paper-rules, FILE's fields over them) as
+    /// TOML and exit.
     #[arg(long)]
     print_config: bool,
 }
@@ -56,12 +62,13 @@ fn usage_error(msg: impl std::fmt::Display) -> ExitCode {
 
 fn main() -> ExitCode {
     let args = Args::parse();
+    let base = if args.paper_rules { Config::paper_rules() } else { Config::default() };
     let cfg = match &args.config {
-        Some(path) => match Config::from_toml_file(path) {
+        Some(path) => match Config::from_toml_file_over(&base, path) {
             Ok(cfg) => cfg,
             Err(e) => return usage_error(e),
         },
-        None => Config::default(),
+        None => base,
     };
     if !(args.dispersion_scale.is_finite() && args.dispersion_scale >= 0.0) {
         return usage_error(format!(
