@@ -82,7 +82,7 @@ def test_run_columns(campaign: pylander.Campaign) -> None:
     assert runs["engine_switches"].dtype == np.int64
     assert len(campaign) == CLI_RUNS
     assert campaign.seed == CLI_SEED and campaign.dispersion_scale == 1.0
-    assert campaign.config == pylander.Config.paper()
+    assert campaign.config == pylander.Config()
     assert "Campaign(runs=20" in repr(campaign)
 
 
@@ -221,7 +221,7 @@ def test_run_index_beyond_u64_is_a_value_error(run_index: int) -> None:
 
 
 def test_chunks_summarise_to_the_same_campaign(campaign: pylander.Campaign) -> None:
-    cfg = pylander.Config.paper()
+    cfg = pylander.Config()
     bounds = [(0, 7), (7, 14), (14, 20)]
     chunks = [pylander._pylander.run_chunk(cfg, CLI_SEED, s, e) for s, e in bounds]
     assert all(isinstance(c, bytes) for c in chunks)

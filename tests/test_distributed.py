@@ -90,26 +90,26 @@ def documented_keys(
 def test_keys_are_deterministic(client: "distributed.Client", monkeypatch: pytest.MonkeyPatch) -> None:
     """The same chunk has the same key: a repeated campaign reuses (or recomputes) the same tasks;
     anything that changes a chunk's records (config, seed, scale, bounds) changes its key."""
-    paper = pylander.Config.paper()
+    default = pylander.Config()
     bounds = pld.chunk_bounds(5, 2)
     assert bounds == [(0, 2), (2, 4), (4, 5)]
-    expected = documented_keys(paper, 4, 1.0, bounds)
+    expected = documented_keys(default, 4, 1.0, bounds)
     assert len(set(expected)) == 3
-    assert pld.chunk_keys(paper.to_json(), 4, 1.0, bounds) == expected
+    assert pld.chunk_keys(default.to_json(), 4, 1.0, bounds) == expected
 
     calls = recording_map(client, monkeypatch)
     a = pld.monte_carlo(client, runs=5, seed=4, chunk_size=2)
-    b = pld.monte_carlo(client, pylander.Config.paper(), runs=5, seed=4, chunk_size=2, dispersion_scale=1,
+    b = pld.monte_carlo(client, pylander.Config(), runs=5, seed=4, chunk_size=2, dispersion_scale=1,
                         threads_per_task=1)  # an equal config, an int scale, other threads: same tasks
     assert_same_campaign(a, b)
     assert calls == [expected, expected]
 
     thrust = pylander.Config.from_dict({"vehicle": {"thrust": 5000.0}})
     variants = {
-        "seed": (dict(seed=5), documented_keys(paper, 5, 1.0, bounds)),
+        "seed": (dict(seed=5), documented_keys(default, 5, 1.0, bounds)),
         "config": (dict(config=thrust, seed=4), documented_keys(thrust, 4, 1.0, bounds)),
-        "scale": (dict(seed=4, dispersion_scale=0.5), documented_keys(paper, 4, 0.5, bounds)),
-        "chunk": (dict(seed=4, chunk_size=3), documented_keys(paper, 4, 1.0, [(0, 3), (3, 5)])),
+        "scale": (dict(seed=4, dispersion_scale=0.5), documented_keys(default, 4, 0.5, bounds)),
+        "chunk": (dict(seed=4, chunk_size=3), documented_keys(default, 4, 1.0, [(0, 3), (3, 5)])),
     }
     for what, (kwargs, keys) in variants.items():
         calls.clear()

@@ -30,7 +30,7 @@ def test_run_i_equals_row_i_of_the_campaign(campaign: pylander.Campaign) -> None
         for key in ("v_r", "v_t_rel", "tilt_deg", "rate_deg_s", "time_of_flight_s"):
             assert same(td[key], float(runs[key][i])), key
         assert run.success == bool(runs["success"][i])
-        for key, col in [("r", "r0"), ("xi", "xi0"), ("v_r", "v_r0"), ("v_t", "v_t0"), ("psi", "psi0"), ("rate", "rate0")]:
+        for key, col in [("r", "r0"), ("xi", "xi0"), ("v_r", "v_r0"), ("v_t", "v_t0"), ("psi", "psi0"), ("psi_dot", "rate0")]:
             assert run.initial[key] == runs[col][i]
         assert same(run.record, campaign.record(i))
         assert same(td, campaign.touchdown(i))
@@ -58,14 +58,15 @@ def test_touchdown_initial_and_record(reruns: list[pylander.Run]) -> None:
     assert td["touched_down"] is True
     assert td["success"] == run.success
     assert (td["failure"] is None) == run.success == (run.failure is None)
-    assert set(run.initial) == {"r", "xi", "v_r", "v_t", "psi", "rate"}
+    assert set(run.initial) == {"r", "xi", "v_r", "v_t", "psi", "psi_dot"}
     rec = run.record
-    assert rec["index"] == run.index and rec["touchdown"]["time"] == td["time_of_flight_s"]
+    assert rec["index"] == run.index and rec["touchdown"]["time_of_flight_s"] == td["time_of_flight_s"]
+    assert rec["initial"] == run.initial
     pc = run.phase_change
     assert pc is not None and set(pc) >= {"time", "altitude", "v_r", "v_t_rel", "tilt_deg"}
     assert 40 < pc["altitude"] < 60
     assert "Run(index=0" in repr(run)
-    assert run.config == pylander.Config.paper()
+    assert run.config == pylander.Config()
 
 
 def test_history_columns_and_frame(reruns: list[pylander.Run]) -> None:
@@ -100,7 +101,7 @@ def test_record_false_has_no_history() -> None:
 
 def test_dispersion_scale_and_config_forms(tmp_path: Path) -> None:
     nominal = pylander.simulate(dispersion_scale=0.0, record=False)
-    cfg = pylander.Config.paper()
+    cfg = pylander.Config()
     assert nominal.initial["r"] == cfg.moon.radius + cfg.orbit.periselenium_altitude
     assert nominal.initial["psi"] == pytest.approx(-math.pi / 2)
     assert nominal.initial["v_t"] == pytest.approx(cfg.periselenium_speed())

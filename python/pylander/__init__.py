@@ -5,7 +5,9 @@ The simulator is the Rust workspace's ``lander-sim`` crate; this package binds i
 - :func:`solve_flat_guidance`, :class:`FlatSolution`, :func:`mean_thrust_acceleration`:
   phase (a) locally-flat minimum-time guidance (paper Eqs. 3-20).
 - :class:`Config`: every parameter of the simulation, with validated section attributes
-  (``cfg.vehicle.thrust = 5000.0``).
+  (``cfg.vehicle.thrust = 5000.0``, ``cfg.phase_a.flat.tolerance = 1e-9``); ``Config()`` is this
+  project's configuration, ``Config.paper_rules()`` the paper's literal rules. The section
+  classes (:class:`Section` and its subclasses) follow the Rust parameter structs.
 - :func:`simulate` / :class:`Run`: one descent with its time history.
 - :func:`monte_carlo` / :class:`Campaign`: a Monte Carlo campaign (multi-threaded, GIL
   released, Ctrl-C stops it with ``KeyboardInterrupt``).
@@ -35,10 +37,12 @@ from ._pylander import (
     IntegratorSection,
     MoonSection,
     OrbitSection,
+    PhaseAFlatSection,
     PhaseASection,
     PhaseBSection,
     PwmSection,
     Run,
+    Section,
     VehicleSection,
     __version__,
     dispersed_initial,
@@ -61,10 +65,12 @@ __all__ = [
     "IntegratorSection",
     "MoonSection",
     "OrbitSection",
+    "PhaseAFlatSection",
     "PhaseASection",
     "PhaseBSection",
     "PwmSection",
     "Run",
+    "Section",
     "VehicleSection",
     "__version__",
     "dispersed_initial",

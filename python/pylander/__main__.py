@@ -45,7 +45,7 @@ def _report(args: argparse.Namespace) -> int:
 
     from . import Config, monte_carlo, plots
 
-    cfg = Config.from_toml(args.config) if args.config else Config.paper()
+    cfg = Config.from_toml(args.config) if args.config else Config()
     campaign = monte_carlo(
         cfg,
         runs=args.runs,
@@ -93,7 +93,7 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--runs", type=int, default=100, help="number of dispersed descents (default 100)")
     r.add_argument("--seed", type=int, default=1, help="campaign seed (default 1)")
     r.add_argument("--out", default="pylander-report", help="output directory (default pylander-report)")
-    r.add_argument("--config", help="TOML configuration; absent fields take the paper's values")
+    r.add_argument("--config", help="TOML configuration; absent fields take the default values")
     r.add_argument("--threads", type=int, default=None, help="worker threads (default: all cores)")
     r.add_argument("--dispersion-scale", type=float, default=1.0, help="scale on every dispersion")
     r.add_argument("--histories", type=int, default=10, help="runs re-flown for the time histories (default 10)")

@@ -1,32 +1,24 @@
 """Type stubs of the native extension ``pylander._pylander`` (checked by ``mypy.stubtest``)."""
 
 import os
-from typing import Any, Final, final, overload
+from typing import Any, Final, Literal, final, overload
 
 import numpy as np
 import numpy.typing as npt
+from typing_extensions import Self, disjoint_base
 
 __all__ = [
     "Campaign",
     "Config",
-    "ControlSection",
-    "DispersionsSection",
-    "EnvelopeSection",
     "FlatSolution",
     "GuidanceError",
     "HISTORY_COLUMNS",
-    "IntegratorSection",
     "MAX_IN_MEMORY_RUNS",
     "MAX_RUNS",
     "MAX_THREADS",
-    "MoonSection",
-    "OrbitSection",
-    "PhaseASection",
-    "PhaseBSection",
-    "PwmSection",
     "RUN_COLUMNS",
     "Run",
-    "VehicleSection",
+    "Section",
     "__version__",
     "dispersed_initial",
     "mean_thrust_acceleration",
@@ -60,14 +52,16 @@ class GuidanceError(RuntimeError):
 
 @final
 class Config:
-    """The whole configuration of a simulation or campaign (the paper's scenario by default)."""
+    """The whole configuration of a simulation or campaign (this project's defaults by default)."""
 
     def __init__(self) -> None: ...
     def __eq__(self, value: object, /) -> bool: ...
     def __ne__(self, value: object, /) -> bool: ...
     __hash__: None  # type: ignore[assignment]
     @staticmethod
-    def paper() -> Config: ...
+    def default() -> Config: ...
+    @staticmethod
+    def paper_rules() -> Config: ...
     @staticmethod
     def from_toml(path: str | os.PathLike[str]) -> Config: ...
     @staticmethod
@@ -85,141 +79,271 @@ class Config:
     def __deepcopy__(self, _memo: Any) -> Config: ...
     def __reduce__(self) -> tuple[Any, tuple[str]]: ...
     def periselenium_speed(self) -> float: ...
+    # BEGIN GENERATED SECTION PROPERTIES: written by scripts/gen_stubs.py from the Rust sources, do not edit
     @property
-    def moon(self) -> MoonSection: ...
+    def moon(self) -> MoonSection:
+        """Moon constants."""
     @property
-    def vehicle(self) -> VehicleSection: ...
+    def vehicle(self) -> VehicleSection:
+        """Vehicle."""
     @property
-    def orbit(self) -> OrbitSection: ...
+    def orbit(self) -> OrbitSection:
+        """Initial orbit and attitude."""
     @property
-    def phase_a(self) -> PhaseASection: ...
+    def phase_a(self) -> PhaseASection:
+        """Phase (a) guidance: the flight software's own section (gnc-core)."""
     @property
-    def phase_b(self) -> PhaseBSection: ...
+    def phase_b(self) -> PhaseBSection:
+        """Phase (b) guidance: the flight software's own section (gnc-core)."""
     @property
-    def control(self) -> ControlSection: ...
+    def control(self) -> ControlSection:
+        """Attitude control: the flight software's own section (gnc-core)."""
     @property
-    def pwm(self) -> PwmSection: ...
+    def pwm(self) -> PwmSection:
+        """PWM: the flight software's own section (gnc-core)."""
     @property
-    def dispersions(self) -> DispersionsSection: ...
+    def dispersions(self) -> DispersionsSection:
+        """Monte Carlo dispersions."""
     @property
-    def envelope(self) -> EnvelopeSection: ...
+    def envelope(self) -> EnvelopeSection:
+        """Soft-touchdown envelope."""
     @property
-    def integrator(self) -> IntegratorSection: ...
+    def integrator(self) -> IntegratorSection:
+        """Integrator."""
+    # END GENERATED SECTION PROPERTIES
 
+@disjoint_base
+class Section:
+    """A view of one section of a :class:`Config`, the base of the ``...Section`` classes.
+
+    Setting a field changes the configuration it came from, validated at once (``ValueError``
+    naming the field, the configuration unchanged); a value of the wrong type is a ``TypeError``.
+    ``XSection(cfg)`` is the same view as the attribute of ``cfg``.
+    """
+
+    def __new__(cls, config: Config) -> Self: ...
+    def to_dict(self) -> dict[str, Any]: ...
+
+# The section classes: one per section of lander_sim::Config and per nested struct, each field
+# with its Rust type and doc comment.
+# BEGIN GENERATED SECTIONS: written by scripts/gen_stubs.py from the Rust sources, do not edit
 @final
-class MoonSection:
-    """Moon constants (SPEC 1)."""
+class MoonSection(Section):
+    """Moon constants (model §1)."""
 
     mu: float
+    """Gravitational parameter mu, m^3/s^2."""
     radius: float
+    """Equatorial radius R_M, m."""
     j2: float
+    """Oblateness J2 (0 switches the J2 term off)."""
     rotation_rate: float
-    def to_dict(self) -> dict[str, Any]: ...
+    """Rotation rate omega_M, rad/s."""
+
 
 @final
-class VehicleSection:
-    """Vehicle, main engine and side jets (SPEC 2)."""
+class VehicleSection(Section):
+    """Vehicle, main engine and side jets (model §2)."""
 
     mass: float
+    """Initial mass m0, kg."""
     dry_mass: float
+    """Dry mass, kg: a run whose mass falls to it has exhausted its propellant and fails."""
     inertia_zz: float
+    """Initial moment of inertia about z_b, I_zz,0, kg m^2 (J_z scales with the mass)."""
     diameter: float
+    """Cylinder diameter D, m: the lever of the side-jet couple (M = D F_SJ)."""
     cm_height: float
+    """Height of the centre of mass above the pads, m (touchdown altitude of the CM)."""
     pad_offset: float
+    """Half-distance of the in-plane pads 3 and 4 from the axis, m."""
     thrust: float
+    """Main-engine thrust T, N (constant)."""
     main_exhaust_velocity: float
+    """Main-engine effective exhaust velocity c_M, m/s."""
     jet_thrust: float
+    """Thrust of one side jet at t = 0, N."""
     jet_blowdown_time: float
+    """Blow-down time constant of the side jets, s: F_SJ(t) = F_SJ,0 exp(-t / tau)."""
     jet_exhaust_velocity: float
-    def to_dict(self) -> dict[str, Any]: ...
+    """Side-jet effective exhaust velocity c_SJ, m/s."""
+
 
 @final
-class OrbitSection:
-    """Initial orbit and nominal attitude at periselenium."""
+class OrbitSection(Section):
+    """The initial orbit and nominal attitude at periselenium (paper Sect. 6)."""
 
     periselenium_altitude: float
+    """Periselenium altitude, m."""
     aposelenium_altitude: float
+    """Aposelenium altitude, m."""
     psi0_deg: float
+    """Nominal initial attitude psi_0, deg (-90: against the velocity)."""
     rate0_deg_s: float
-    def to_dict(self) -> dict[str, Any]: ...
+    """Nominal initial rate, deg/s."""
+
 
 @final
-class PhaseASection:
-    """Phase (a) flat guidance (SPEC 3.1)."""
+class PhaseASection(Section):
+    """Phase (a) as configured: the ``[phase_a]`` section of a configuration. The fields every law
+    shares, the law, and each law's own settings in a sub-section (``[phase_a.flat]``)."""
 
     hover_altitude: float
+    """Altitude of the hover point that ends phase (a), H_int, m (50)."""
     dt: float
+    """Guidance sampling interval dt_a, s (5)."""
+    guidance: Literal["flat"]
+    """The law that flies phase (a) (``"flat"``)."""
+    @property
+    def flat(self) -> PhaseAFlatSection:
+        """Settings of the flat law."""
+
+
+@final
+class PhaseAFlatSection(Section):
+    """Solver settings of the flat law: the ``[phase_a.flat]`` section of a configuration."""
+
     theta0_guess_deg: float
+    """theta_0^(G) of the first guess (Eq. 19), deg (180)."""
     thetaf_guess_deg: float
+    """theta_f^(G) of the first guess (Eq. 19), deg (120)."""
     tolerance: float
+    """Convergence tolerance on the max-abs residual (m and m/s)."""
     max_iterations: int
-    def to_dict(self) -> dict[str, Any]: ...
+    """Maximum Newton iterations."""
+
 
 @final
-class PhaseBSection:
-    """Phase (b) bang-off-bang guidance (SPEC 3.2)."""
+class PhaseBSection(Section):
+    """Thresholds and options of the bang-off-bang scheme (model §3.2, 9): the ``[phase_b]`` section
+    of a configuration. ``Default`` is this project's scheme; ``BangOffBangParams::paper_rules``
+    the paper's literal rules."""
 
     dt: float
+    """Sampling interval dt_b, s (0.2)."""
     v_r_threshold: float
+    """v_r,th, m/s (-1)."""
     r11_attitude: float
+    """R11 below which attitude has priority (0.9)."""
     r11_vertical: float
+    """R11 above which the body counts as vertical (0.999)."""
     v_t_rel_tolerance: float
+    """|v_t,R| tolerance, m/s (0.1)."""
     rate_gate_deg_s: float
+    """Rate gate of step 5(a), deg/s (2): attitude has priority while |psi'| exceeds it (this
+    project's reading of the paper, model §3.2 step 5); a negative value switches it off."""
     surface_relative_eta: bool
+    """eta_M with the surface-relative velocity (true) or the inertial one (false)."""
     pad_lever: float
+    """Lever of the outermost in-plane pad from the body axis, m (this project's addition; 0 is
+    the paper's rule). Step 6 then uses the lower threshold v_r,th + pad_lever |psi'|, so that
+    the pads, which land at v_r -/+ psi' * lever, stay above v_r,th and not only the centre of
+    mass."""
     v_r_guard: float
+    """Guard band of step 6, m/s (this project's addition; 0 is the paper's rule): the lower
+    threshold is raised by it to absorb the errors of the flight software's prediction model
+    (constant g without J2, flat ground, vertical thrust, constant mass). Seen in the paper's
+    campaign: those errors reach a few 1e-5 m/s over the last interval."""
     terminal_jet_horizon: float
-    def to_dict(self) -> dict[str, Any]: ...
+    """Terminal horizon of the side jets, s (this project's addition; 0 is the paper's rule):
+    when touchdown is predicted within this time of t_k, no torque pulse is fired in
+    [t_k, t_k+1] (attitude becomes off, a 5(c) split becomes translation). The pad margin of
+    step 6 uses the rate measured at t_k; a pulse after the last decision can change the rate,
+    and so the pads' velocities by ``pad_lever`` times that change, when no decision is left to
+    correct them. Covering two intervals (0.4 s) also keeps the rate the final decision
+    sees from changing in the interval before it."""
+
 
 @final
-class ControlSection:
-    """Adaptive attitude control (SPEC 4)."""
+class ControlSection(Section):
+    """The attitude controller as configured: the ``[control]`` section of a configuration. The
+    flight computer turns it into ``AdaptiveGains`` and the initial estimates."""
 
     damping: float
+    """Damping ratio zeta of the error dynamics (0.7): beta1 = 2 zeta omega_n."""
     natural_frequency: float
+    """Natural frequency omega_n of the error dynamics, 1/s (4): beta0 = omega_n^2."""
     gamma: float
+    """Adaptation gain gamma (100)."""
     inertia_estimate_factor: float
+    """Initial estimate of J_z as a fraction of the vehicle's nominal I_zz,0 (1)."""
     inertia_rate_estimate: float
+    """Initial estimate of J_z', kg m^2/s (0)."""
     freeze_adaptation_when_saturated: bool
-    def to_dict(self) -> dict[str, Any]: ...
+    """Anti-windup (this project's addition): skip the adaptation update in a control cycle whose
+    torque command saturates the side jets (|M_c| >= M_max), where the law's premise
+    M_z = M_c fails. ``false`` gives the paper's law."""
+
 
 @final
-class PwmSection:
-    """Pulse-width modulation (SPEC 5)."""
+class PwmSection(Section):
+    """The modulator as configured: the ``[pwm]`` section of a configuration."""
 
     duty_cycle: float
+    """Duty cycle DC, s (0.1): also the period of the controller and of its adaptation."""
     min_on_time: float
-    def to_dict(self) -> dict[str, Any]: ...
+    """Minimum on-time t_on,min, s (0.01)."""
+
 
 @final
-class DispersionsSection:
-    """Monte Carlo dispersions, 1-sigma, zero mean (SPEC 7)."""
+class DispersionsSection(Section):
+    """Monte Carlo dispersions, 1-sigma, zero mean (model §7)."""
 
     r0_sigma: float
+    """Initial radius, m."""
     v0_sigma: float
+    """Magnitude of the initial velocity error, m/s (direction uniform in the plane)."""
     psi0_sigma_deg: float
+    """Initial attitude, deg."""
     rate0_sigma_deg_s: float
-    def to_dict(self) -> dict[str, Any]: ...
+    """Initial rate, deg/s."""
+
 
 @final
-class EnvelopeSection:
-    """Soft-touchdown envelope (every pad included)."""
+class EnvelopeSection(Section):
+    """The soft-touchdown envelope used to count successes (model §9). Every pad must meet the
+    velocity bounds too."""
 
     v_r_min: float
+    """Lowest radial velocity, m/s."""
     v_r_max: float
+    """Highest radial velocity, m/s."""
     v_t_rel_max: float
+    """Largest |v_t,R|, m/s."""
     tilt_max_deg: float
+    """Largest tilt from vertical, deg."""
     rate_max_deg_s: float
-    def to_dict(self) -> dict[str, Any]: ...
+    """Largest |psi'|, deg/s."""
+
 
 @final
-class IntegratorSection:
-    """Integrator and run limits (SPEC 6)."""
+class IntegratorSection(Section):
+    """Integration and run limits (model §6)."""
 
     max_step: float
+    """Largest RK4 step between events, s."""
     time_limit: float
+    """A run that has not touched down by then fails, s. The work of one run is bounded through
+    it: ``time_limit / max_step + 3 time_limit / pwm.duty_cycle`` (RK4 steps and event
+    segments, each a row of a history) must not exceed ``MAX_STEPS_PER_RUN``."""
     touchdown_tolerance: float
-    def to_dict(self) -> dict[str, Any]: ...
+    """Touchdown root-finding tolerance on the altitude, m."""
+
+
+__all__ += [
+    "MoonSection",
+    "VehicleSection",
+    "OrbitSection",
+    "PhaseASection",
+    "PhaseAFlatSection",
+    "PhaseBSection",
+    "ControlSection",
+    "PwmSection",
+    "DispersionsSection",
+    "EnvelopeSection",
+    "IntegratorSection",
+]
+# END GENERATED SECTIONS
 
 # ---------------------------------------------------------------------------------------------
 # Phase (a) guidance

@@ -66,9 +66,9 @@ _MAX_SEED = 2**64 - 1
 
 
 def _as_config(config: Config | dict[str, Any] | str | os.PathLike[str] | None) -> Config:
-    """The :class:`Config` of a config-like argument (``None``: the paper's)."""
+    """The :class:`Config` of a config-like argument (``None``: the defaults, ``Config()``)."""
     if config is None:
-        return Config.paper()
+        return Config()
     if isinstance(config, Config):
         return config
     if isinstance(config, dict):

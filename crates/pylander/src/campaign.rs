@@ -154,7 +154,7 @@ impl Campaign {
 /// The GIL is released while the runs fly; Ctrl-C (SIGINT) stops the campaign promptly with
 /// ``KeyboardInterrupt``. ``threads=None`` uses all cores; ``progress=True`` shows a progress
 /// bar on stderr (when it is a terminal). ``config`` is a :class:`Config`, a partial dict, a
-/// TOML path or ``None`` (the paper's). ``runs`` is in ``[1, MAX_IN_MEMORY_RUNS]`` (every record
+/// TOML path or ``None`` (the defaults). ``runs`` is in ``[1, MAX_IN_MEMORY_RUNS]`` (every record
 /// is held in memory) and ``threads`` in ``[1, MAX_THREADS]``: ``ValueError`` naming the argument
 /// and the bound otherwise.
 #[pyfunction]

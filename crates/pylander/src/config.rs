@@ -1,78 +1,241 @@
 //! `pylander.Config`: the simulator configuration (lander_sim::Config) with one attribute per
-//! section (`cfg.vehicle.thrust`), each field readable and settable; every change is validated
-//! at once and an invalid value raises `ValueError` naming the field.
+//! section (`cfg.vehicle`, `cfg.phase_a.flat`), each field readable and settable; every change is
+//! validated at once and an invalid value raises `ValueError` naming the field.
+//!
+//! Nothing here names a section or a field: everything goes through the serde representation of
+//! lander_sim::Config (its JSON form), so a field added to a Rust parameter struct is a field of
+//! the Python class with no change to this crate.
+//!
+//! - Reading `cfg.<section>.<field>` serialises the configuration and takes the value at that
+//!   path; setting it edits the JSON value (type-checked against the current one: a float field
+//!   takes an int or float, an int field an int, a bool field a bool), deserialises it back and
+//!   validates the result, keeping it only when valid.
+//! - The section classes (`MoonSection`, `PhaseAFlatSection`, ...) are made when the module is
+//!   imported, from the sections of `lander_sim::Config::default()`: one subclass of [`Section`]
+//!   per JSON object, named by [`class_name`], with a property per field. Their docstrings are
+//!   those that scripts/gen_stubs.py wrote into the type stubs from the Rust doc comments
+//!   ([`StubDocs`]); the stubs' classes are written by the same rule, and tests/test_stubs.py
+//!   checks that both agree.
 
+use std::collections::HashMap;
 use std::path::PathBuf;
 
+use pyo3::exceptions::PyAttributeError;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyTuple};
+use pyo3::types::{PyBool, PyCFunction, PyDict, PyInt, PyString, PyTuple, PyType};
+use serde::Deserialize;
+use serde_json::Value;
 
 use crate::convert::{extract_field, to_py};
 use crate::errors::{Error, PyLResult};
 
-/// The whole configuration of a simulation or campaign (every parameter of the SPEC).
+/// The whole configuration of a simulation or campaign (every parameter of docs/model.md).
 ///
-/// ``Config()`` and ``Config.paper()`` give the paper's scenario. Sections are attributes
-/// (``cfg.vehicle``, ``cfg.phase_a``, ...) whose fields can be read and set; every change is
-/// validated immediately and an invalid value raises ``ValueError`` naming the field (e.g.
-/// ``vehicle.mass``), leaving the configuration unchanged. Use :meth:`update` to change several
-/// interdependent fields at once. Angles are in degrees here (fields ending in ``_deg`` or
-/// ``_deg_s``), everything else in SI units.
+/// ``Config()`` and ``Config.default()`` give this project's configuration, ``Config.paper_rules()``
+/// the paper's literal rules (this project's four departures switched off). Sections are
+/// attributes (``cfg.vehicle``, ``cfg.phase_a``, ``cfg.phase_a.flat``, ...) whose fields can be
+/// read and set; every change is validated immediately and an invalid value raises
+/// ``ValueError`` naming the field (e.g. ``vehicle.mass``), leaving the configuration unchanged.
+/// Use :meth:`update` to change several interdependent fields at once. Angles are in degrees
+/// here (fields ending in ``_deg`` or ``_deg_s``), everything else in SI units.
 #[pyclass(module = "pylander._pylander", name = "Config", eq)]
 #[derive(Clone, PartialEq)]
 pub struct Config {
     pub(crate) inner: lander_sim::Config,
 }
 
-impl Config {
-    /// Applies `edit` to a copy, validates it and keeps it only when valid.
-    fn modify(&mut self, edit: impl FnOnce(&mut lander_sim::Config)) -> PyLResult<()> {
-        let mut new = self.inner.clone();
-        edit(&mut new);
-        new.validate()?;
-        self.inner = new;
-        Ok(())
-    }
+fn json_of(cfg: &lander_sim::Config) -> Value {
+    serde_json::to_value(cfg).expect("a Config always serialises to JSON")
+}
 
-    fn merge_dict(cfg: &mut lander_sim::Config, d: &Bound<'_, PyAny>) -> PyLResult<()> {
-        let d = d
-            .cast::<PyDict>()
-            .map_err(|_| Error::Type("a configuration dict must map section names to dicts".into()))?;
-        for (key, value) in d.iter() {
-            let section: String = key
-                .extract()
-                .map_err(|_| Error::Type(format!("configuration keys must be str, not {key}")))?;
-            if !SECTIONS.contains(&section.as_str()) {
-                return Err(Error::argument(
-                    section.clone(),
-                    format!("unknown configuration section; expected one of {}", SECTIONS.join(", ")),
-                ));
+fn lookup<'a>(root: &'a Value, path: &[String]) -> Option<&'a Value> {
+    path.iter().try_fold(root, |v, key| v.get(key))
+}
+
+/// A serde error on the field `name`: `TypeError` for a value of the wrong type, `ValueError`
+/// otherwise (out of range, unknown variant, ...).
+fn serde_error(name: &str, e: serde_json::Error) -> Error {
+    let msg = e.to_string();
+    if msg.starts_with("invalid type") {
+        Error::Type(format!("`{name}`: {msg}"))
+    } else {
+        Error::argument(name, msg)
+    }
+}
+
+fn type_name(obj: &Bound<'_, PyAny>) -> String {
+    obj.get_type().name().map(|n| n.to_string()).unwrap_or_default()
+}
+
+/// The JSON value of a Python value for a field whose current value is `current`, with the type
+/// checks of [`extract_field`]: floats take ints too (never bools) and must be finite (a JSON
+/// number is: every float parameter is bound to be finite), ints take ints only, bools bools only.
+fn json_value(current: &Value, value: &Bound<'_, PyAny>, name: &str) -> PyLResult<Value> {
+    Ok(match current {
+        Value::Bool(_) => Value::Bool(extract_field::<bool>(value, name)?),
+        Value::Number(n) if n.is_f64() => {
+            let v: f64 = extract_field(value, name)?;
+            if !v.is_finite() {
+                return Err(
+                    lander_sim::ConfigError::Invalid(vec![format!("{name} = {v}: must be finite")]).into()
+                );
             }
-            let fields = value
-                .cast::<PyDict>()
-                .map_err(|_| Error::Type(format!("configuration section `{section}` must be a dict")))?;
-            for (field, v) in fields.iter() {
-                let field: String = field.extract().map_err(|_| {
-                    Error::Type(format!("keys of section `{section}` must be str, not {field}"))
-                })?;
-                set_named(cfg, &section, &field, &v)?;
+            Value::from(v)
+        }
+        Value::Number(_) => {
+            if value.is_instance_of::<PyBool>()
+                || !(value.is_instance_of::<PyInt>() || value.hasattr("__index__")?)
+            {
+                return Err(Error::Type(format!("`{name}` must be an int, not {}", type_name(value))));
+            }
+            if let Ok(u) = value.extract::<u64>() {
+                Value::from(u)
+            } else if let Ok(i) = value.extract::<i64>() {
+                Value::from(i)
+            } else {
+                return Err(Error::argument(name, "an integer beyond 64 bits is out of range"));
             }
         }
-        Ok(())
-    }
+        Value::String(_) => {
+            let s = value
+                .cast::<PyString>()
+                .map_err(|_| Error::Type(format!("`{name}` must be a str, not {}", type_name(value))))?;
+            Value::String(s.to_str()?.to_owned())
+        }
+        Value::Object(_) => {
+            return Err(Error::Type(format!(
+                "`{name}` is a section: set its fields, or give a dict to from_dict/update"
+            )));
+        }
+        // Anything else (none today): whatever JSON the value has, checked by serde.
+        Value::Null | Value::Array(_) => {
+            let text: String = value.py().import("json")?.call_method1("dumps", (value,))?.extract()?;
+            serde_json::from_str(&text).map_err(|e| Error::Type(format!("`{name}`: {e}")))?
+        }
+    })
+}
 
-    /// A configuration from a dict (partial: the rest from the paper), validated.
+/// The keys of the section at `path` (`[]`: the sections) in declaration order, for messages
+/// (a `serde_json::Value` sorts them).
+fn keys_in_order(py: Python<'_>, path: &[String]) -> String {
+    let keys = || -> PyResult<Vec<String>> {
+        let mut d = to_py(py, &lander_sim::Config::default())?;
+        for key in path {
+            d = d.get_item(key)?;
+        }
+        d.cast::<PyDict>()?.keys().extract()
+    };
+    keys().map(|k| k.join(", ")).unwrap_or_default()
+}
+
+/// Sets the field at `path` of `root`, the JSON form of a Config, from a Python value, and
+/// checks that the result still deserialises (type and range, not validated). An unknown
+/// section or field is a `ValueError` naming it.
+fn set_json(root: &mut Value, path: &[String], value: &Bound<'_, PyAny>) -> PyLResult<()> {
+    let name = path.join(".");
+    let (key, sections) = path.split_last().expect("a field path is not empty");
+    let Some(table) = lookup(root, sections).and_then(Value::as_object) else {
+        return Err(Error::argument(sections.join("."), "unknown configuration section"));
+    };
+    let Some(current) = table.get(key) else {
+        let known = keys_in_order(value.py(), sections);
+        return Err(Error::argument(
+            name,
+            format!("unknown configuration key; section `{}` has {known}", sections.join(".")),
+        ));
+    };
+    let new = json_value(current, value, &name)?;
+    let table = sections
+        .iter()
+        .try_fold(&mut *root, |v, k| v.get_mut(k))
+        .and_then(Value::as_object_mut)
+        .expect("looked up above");
+    table.insert(key.clone(), new);
+    lander_sim::Config::deserialize(&*root).map_err(|e| serde_error(&name, e))?;
+    Ok(())
+}
+
+/// Merges a nested dict `{section: {field: value, subsection: {...}}}` into `root` (the JSON
+/// form of a Config); keys of earlier versions name their new key
+/// (lander_sim::config::check_renamed_keys).
+fn merge_dict(root: &mut Value, d: &Bound<'_, PyAny>) -> PyLResult<()> {
+    let d = d
+        .cast::<PyDict>()
+        .map_err(|_| Error::Type("a configuration dict must map section names to dicts".into()))?;
+    lander_sim::config::check_renamed_keys(|section, key| {
+        d.get_item(section)
+            .ok()
+            .flatten()
+            .and_then(|s| s.cast_into::<PyDict>().ok())
+            .is_some_and(|s| s.contains(key).unwrap_or(false))
+    })?;
+    merge_into(root, &mut Vec::new(), d)
+}
+
+fn merge_into(root: &mut Value, path: &mut Vec<String>, d: &Bound<'_, PyDict>) -> PyLResult<()> {
+    for (key, value) in d.iter() {
+        let key: String = key.extract().map_err(|_| {
+            let within =
+                if path.is_empty() { String::new() } else { format!(" of section `{}`", path.join(".")) };
+            Error::Type(format!("configuration keys{within} must be str, not {key}"))
+        })?;
+        path.push(key);
+        let current = lookup(root, path);
+        let is_section = matches!(current, Some(Value::Object(_)));
+        if path.len() == 1 && current.is_none() {
+            let sections = keys_in_order(d.py(), &[]);
+            return Err(Error::argument(
+                &path[0],
+                format!("unknown configuration section; expected one of {sections}"),
+            ));
+        }
+        if is_section {
+            let sub = value.cast::<PyDict>().map_err(|_| {
+                Error::Type(format!("configuration section `{}` must be a dict", path.join(".")))
+            })?;
+            merge_into(root, path, sub)?;
+        } else {
+            set_json(root, path, &value)?;
+        }
+        path.pop();
+    }
+    Ok(())
+}
+
+/// `section.field=value` for every leaf of `ours` that differs from `base`.
+fn diffs(base: &Value, ours: &Value, path: &mut Vec<String>, out: &mut Vec<String>) {
+    match ours {
+        Value::Object(fields) => {
+            for (k, v) in fields {
+                path.push(k.clone());
+                diffs(base.get(k).unwrap_or(&Value::Null), v, path, out);
+                path.pop();
+            }
+        }
+        _ if base != ours => out.push(format!("{}={ours}", path.join("."))),
+        _ => {}
+    }
+}
+
+impl Config {
+    /// A configuration from a dict (partial: the rest from the defaults), validated.
     pub fn from_py_dict(d: &Bound<'_, PyAny>) -> PyLResult<Self> {
-        let mut cfg = lander_sim::Config::paper();
-        Self::merge_dict(&mut cfg, d)?;
-        cfg.validate()?;
-        Ok(Config { inner: cfg })
+        let mut root = json_of(&lander_sim::Config::default());
+        merge_dict(&mut root, d)?;
+        Self::from_value(root)
     }
 
-    /// Accepts a `Config`, a (partial) dict, a path to a TOML file, or `None` (the paper's).
+    fn from_value(root: Value) -> PyLResult<Self> {
+        let inner = lander_sim::Config::deserialize(&root)
+            .map_err(|e| lander_sim::ConfigError::Parse(e.to_string()))?;
+        inner.validate()?;
+        Ok(Config { inner })
+    }
+
+    /// Accepts a `Config`, a (partial) dict, a path to a TOML file, or `None` (the defaults).
     pub fn resolve(obj: Option<&Bound<'_, PyAny>>) -> PyLResult<lander_sim::Config> {
         let Some(obj) = obj.filter(|o| !o.is_none()) else {
-            return Ok(lander_sim::Config::paper());
+            return Ok(lander_sim::Config::default());
         };
         if let Ok(c) = obj.cast::<Config>() {
             return Ok(c.borrow().inner.clone());
@@ -96,40 +259,50 @@ impl Config {
 
 #[pymethods]
 impl Config {
-    /// The paper's scenario (same as :meth:`paper`).
+    /// This project's configuration (same as :meth:`default`).
     #[new]
     fn new() -> Self {
-        Config { inner: lander_sim::Config::paper() }
+        Config { inner: lander_sim::Config::default() }
     }
 
-    /// The paper's scenario: Peregrine-like lander from a 15 x 100 km orbit (paper Sect. 6).
+    /// This project's configuration: the paper's scenario (Peregrine-like lander from a
+    /// 15 x 100 km orbit, paper Sect. 6) with this project's departures from the paper's rules.
     #[staticmethod]
-    fn paper() -> Self {
+    #[pyo3(name = "default")]
+    fn default_config() -> Self {
         Self::new()
     }
 
-    /// Loads and validates a TOML file; absent fields take the paper's values, unknown keys
+    /// The paper's literal rules on its scenario: this project's four departures (pad lever,
+    /// guard band, terminal jet horizon, anti-windup) switched off.
+    #[staticmethod]
+    fn paper_rules() -> Self {
+        Config { inner: lander_sim::Config::paper_rules() }
+    }
+
+    /// Loads and validates a TOML file; absent fields take the default values, unknown keys
     /// raise ``ValueError``.
     #[staticmethod]
     fn from_toml(path: PathBuf) -> PyLResult<Self> {
         Ok(Config { inner: lander_sim::Config::from_toml_file(&path)? })
     }
 
-    /// Parses and validates a TOML document (partial documents take the rest from the paper).
+    /// Parses and validates a TOML document (partial documents take the rest from the defaults).
     #[staticmethod]
     fn from_toml_string(text: &str) -> PyLResult<Self> {
         Ok(Config { inner: lander_sim::Config::from_toml_str(text)? })
     }
 
-    /// A validated configuration from a nested dict ``{section: {field: value}}``, as
-    /// :meth:`to_dict` gives; absent sections and fields take the paper's values, unknown keys
-    /// raise ``ValueError``, values of the wrong type ``TypeError``.
+    /// A validated configuration from a nested dict ``{section: {field: value}}`` (a nested
+    /// section as a nested dict: ``{"phase_a": {"flat": {"tolerance": 1e-9}}}``), as
+    /// :meth:`to_dict` gives; absent sections and fields take the default values, unknown or
+    /// renamed keys raise ``ValueError``, values of the wrong type ``TypeError``.
     #[staticmethod]
     fn from_dict(d: &Bound<'_, PyAny>) -> PyLResult<Self> {
         Self::from_py_dict(d)
     }
 
-    /// Parses the JSON of :meth:`to_json` (validated; absent fields take the paper's values).
+    /// Parses the JSON of :meth:`to_json` (validated; absent fields take the default values).
     #[staticmethod]
     fn from_json(text: &str) -> PyLResult<Self> {
         let inner: lander_sim::Config =
@@ -157,10 +330,9 @@ impl Config {
     /// Sets several fields at once from a nested dict (as :meth:`from_dict`), validating the
     /// result as a whole: on error nothing changes.
     fn update(&mut self, d: &Bound<'_, PyAny>) -> PyLResult<()> {
-        let mut new = self.inner.clone();
-        Self::merge_dict(&mut new, d)?;
-        new.validate()?;
-        self.inner = new;
+        let mut root = json_of(&self.inner);
+        merge_dict(&mut root, d)?;
+        *self = Self::from_value(root)?;
         Ok(())
     }
 
@@ -187,281 +359,319 @@ impl Config {
         self.inner.periselenium_speed()
     }
 
-    /// The fields that differ from the paper's scenario, as ``"section.field=value"``.
+    /// ``Config()``, ``Config.paper_rules()``, or the fields that differ from the defaults as
+    /// ``"section.field=value"``.
     fn __repr__(&self) -> String {
-        let paper = serde_json::to_value(lander_sim::Config::paper()).expect("serialisable");
-        let ours = serde_json::to_value(&self.inner).expect("serialisable");
-        let mut diffs = Vec::new();
-        if let (Some(p), Some(o)) = (paper.as_object(), ours.as_object()) {
-            for (section, fields) in o {
-                if let (Some(fields), Some(pf)) =
-                    (fields.as_object(), p.get(section).and_then(|v| v.as_object()))
-                {
-                    for (k, v) in fields {
-                        if pf.get(k) != Some(v) {
-                            diffs.push(format!("{section}.{k}={v}"));
-                        }
-                    }
-                }
-            }
+        let default = lander_sim::Config::default();
+        if self.inner == default {
+            return "Config()".into();
         }
-        if diffs.is_empty() {
-            "Config.paper()".into()
-        } else {
-            format!("Config(paper with {})", diffs.join(", "))
+        if self.inner == lander_sim::Config::paper_rules() {
+            return "Config.paper_rules()".into();
         }
-    }
-
-    /// Moon constants.
-    #[getter]
-    fn moon(slf: &Bound<'_, Self>) -> MoonSection {
-        MoonSection { parent: slf.clone().unbind() }
-    }
-    /// Vehicle, main engine and side jets.
-    #[getter]
-    fn vehicle(slf: &Bound<'_, Self>) -> VehicleSection {
-        VehicleSection { parent: slf.clone().unbind() }
-    }
-    /// Initial orbit and nominal attitude at periselenium.
-    #[getter]
-    fn orbit(slf: &Bound<'_, Self>) -> OrbitSection {
-        OrbitSection { parent: slf.clone().unbind() }
-    }
-    /// Phase (a) guidance.
-    #[getter]
-    fn phase_a(slf: &Bound<'_, Self>) -> PhaseASection {
-        PhaseASection { parent: slf.clone().unbind() }
-    }
-    /// Phase (b) guidance.
-    #[getter]
-    fn phase_b(slf: &Bound<'_, Self>) -> PhaseBSection {
-        PhaseBSection { parent: slf.clone().unbind() }
-    }
-    /// Adaptive attitude control.
-    #[getter]
-    fn control(slf: &Bound<'_, Self>) -> ControlSection {
-        ControlSection { parent: slf.clone().unbind() }
-    }
-    /// Pulse-width modulation of the side jets.
-    #[getter]
-    fn pwm(slf: &Bound<'_, Self>) -> PwmSection {
-        PwmSection { parent: slf.clone().unbind() }
-    }
-    /// Monte Carlo dispersions (1-sigma).
-    #[getter]
-    fn dispersions(slf: &Bound<'_, Self>) -> DispersionsSection {
-        DispersionsSection { parent: slf.clone().unbind() }
-    }
-    /// Soft-touchdown envelope.
-    #[getter]
-    fn envelope(slf: &Bound<'_, Self>) -> EnvelopeSection {
-        EnvelopeSection { parent: slf.clone().unbind() }
-    }
-    /// Integrator and run limits.
-    #[getter]
-    fn integrator(slf: &Bound<'_, Self>) -> IntegratorSection {
-        IntegratorSection { parent: slf.clone().unbind() }
+        let mut out = Vec::new();
+        diffs(&json_of(&default), &json_of(&self.inner), &mut Vec::new(), &mut out);
+        format!("Config(default with {})", out.join(", "))
     }
 }
 
-macro_rules! sections {
-    ($( $section:ident : $cls:ident = $pyname:literal, $sdoc:literal {
-        $( $field:ident / $setter:ident : $ty:ty = $fdoc:literal ),* $(,)?
-    } )*) => {
-        /// Names of the configuration sections, in order.
-        pub const SECTIONS: &[&str] = &[$(stringify!($section)),*];
+/// A view of one section of a :class:`Config`, the base of the ``...Section`` classes.
+///
+/// Setting a field changes the configuration it came from, validated at once (``ValueError``
+/// naming the field, the configuration unchanged); a value of the wrong type is a ``TypeError``.
+/// ``XSection(cfg)`` is the same view as the attribute of ``cfg``.
+#[pyclass(frozen, subclass, module = "pylander._pylander", name = "Section")]
+pub struct Section {
+    parent: Py<Config>,
+    /// The section's path in the configuration (`["phase_a", "flat"]`).
+    path: Vec<String>,
+}
 
-        $(
-            #[doc = $sdoc]
-            ///
-            /// A view of one section of its :class:`Config`: setting a field changes the
-            /// configuration it came from (validated at once).
-            #[pyclass(frozen, module = "pylander._pylander", name = $pyname)]
-            pub struct $cls {
-                parent: Py<Config>,
+/// The class attribute of a section class holding its path (a tuple of str).
+const PATH_ATTR: &str = "_path";
+
+impl Section {
+    fn dotted(&self, key: &str) -> String {
+        format!("{}.{key}", self.path.join("."))
+    }
+
+    fn read<'py>(&self, py: Python<'py>, key: &str) -> PyResult<Bound<'py, PyAny>> {
+        let root = json_of(&self.parent.borrow(py).inner);
+        let value = lookup(&root, &self.path)
+            .and_then(|s| s.get(key))
+            .ok_or_else(|| PyAttributeError::new_err(format!("no field `{}`", self.dotted(key))))?;
+        Ok(match value {
+            Value::Bool(b) => PyBool::new(py, *b).to_owned().into_any(),
+            Value::Number(n) => match (n.as_u64(), n.as_i64()) {
+                (Some(u), _) => u.into_pyobject(py)?.into_any(),
+                (None, Some(i)) => i.into_pyobject(py)?.into_any(),
+                _ => n.as_f64().unwrap_or(f64::NAN).into_pyobject(py)?.into_any(),
+            },
+            Value::String(s) => PyString::new(py, s).into_any(),
+            other => to_py(py, other)?,
+        })
+    }
+
+    fn write(&self, py: Python<'_>, key: &str, value: &Bound<'_, PyAny>) -> PyLResult<()> {
+        let mut root = json_of(&self.parent.borrow(py).inner);
+        let path: Vec<String> = self.path.iter().cloned().chain([key.to_owned()]).collect();
+        set_json(&mut root, &path, value)?;
+        let new = Config::from_value(root)?;
+        *self.parent.borrow_mut(py) = new;
+        Ok(())
+    }
+
+    fn repr_of(path: &mut Vec<String>, d: &Bound<'_, PyAny>) -> PyResult<String> {
+        let mut fields = Vec::new();
+        for (k, v) in d.cast::<PyDict>()?.iter() {
+            let k: String = k.extract()?;
+            let text = if v.is_instance_of::<PyDict>() {
+                path.push(k.clone());
+                let nested = Self::repr_of(path, &v)?;
+                path.pop();
+                nested
+            } else {
+                v.repr()?.to_string()
+            };
+            fields.push(format!("{k}={text}"));
+        }
+        Ok(format!("{}({})", class_name(path), fields.join(", ")))
+    }
+}
+
+#[pymethods]
+impl Section {
+    /// The view of section ``cls._path`` of ``config``.
+    #[new]
+    #[classmethod]
+    fn new(cls: &Bound<'_, PyType>, config: Py<Config>) -> PyLResult<Self> {
+        let path = match cls.getattr(PATH_ATTR) {
+            Ok(p) => p.extract()?,
+            Err(_) => {
+                return Err(Error::Type(
+                    "Section is the base of the section classes: use a configuration's attributes \
+                     (cfg.vehicle) or a section class (VehicleSection(cfg))"
+                        .into(),
+                ));
             }
+        };
+        Ok(Section { parent: config, path })
+    }
 
-            #[pymethods]
-            impl $cls {
-                $(
-                    #[doc = $fdoc]
-                    #[getter]
-                    fn $field(&self, py: Python<'_>) -> $ty {
-                        self.parent.borrow(py).inner.$section.$field
-                    }
+    /// This section as a dict ``{field: value}`` (a nested section as a nested dict).
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let mut d = to_py(py, &self.parent.borrow(py).inner)?;
+        for key in &self.path {
+            d = d.get_item(key)?;
+        }
+        Ok(d)
+    }
 
-                    #[setter]
-                    fn $setter(&self, py: Python<'_>, value: Bound<'_, PyAny>) -> PyLResult<()> {
-                        let v = extract_field(&value, concat!(stringify!($section), ".", stringify!($field)))?;
-                        self.parent.borrow_mut(py).modify(|c| c.$section.$field = v)
-                    }
-                )*
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        Self::repr_of(&mut self.path.clone(), &self.to_dict(py)?)
+    }
 
-                /// This section as a dict ``{field: value}``.
-                fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-                    to_py(py, &self.parent.borrow(py).inner.$section)
-                }
+    /// Only reached for a name that is not a field: `AttributeError`, naming the new key of a
+    /// renamed one (lander_sim::config::RENAMED_KEYS).
+    fn __getattr__(slf: &Bound<'_, Self>, name: &str) -> PyResult<Py<PyAny>> {
+        let cls = slf.get_type().name()?;
+        let dotted = slf.get().dotted(name);
+        let hint = lander_sim::config::RENAMED_KEYS
+            .iter()
+            .find(|(old, _)| *old == dotted)
+            .map(|(_, new)| format!(" ({dotted} was renamed: use {new})"))
+            .unwrap_or_default();
+        Err(PyAttributeError::new_err(format!("'{cls}' object has no attribute '{name}'{hint}")))
+    }
+}
 
-                fn __repr__(&self, py: Python<'_>) -> String {
-                    let c = self.parent.borrow(py);
-                    let s = &c.inner.$section;
-                    let fields: Vec<String> = vec![$(format!("{}={:?}", stringify!($field), s.$field)),*];
-                    format!("{}({})", $pyname, fields.join(", "))
-                }
+/// The class of the section at `path`: its segments in CamelCase and `Section`
+/// (`["phase_a", "flat"]` -> `PhaseAFlatSection`); scripts/gen_stubs.py names the stubs' classes
+/// by the same rule.
+pub fn class_name(path: &[String]) -> String {
+    let mut name: String = path
+        .iter()
+        .flat_map(|seg| seg.split('_'))
+        .map(|p| {
+            let mut c = p.chars();
+            c.next().map(|f| f.to_uppercase().chain(c).collect::<String>()).unwrap_or_default()
+        })
+        .collect();
+    name.push_str("Section");
+    name
+}
+
+/// The type stubs, whose generated regions hold the docstrings of the section classes.
+const STUB: &str = include_str!("../../../python/pylander/_pylander.pyi");
+
+/// The docstrings of the generated regions of the type stubs, by (class, attribute); attribute
+/// `""` is the class's own. The regions are written by scripts/gen_stubs.py in its layout:
+/// `class Name(...)`, `name: type` or `def name(...)`, each followed by its docstring (escaped
+/// with backslashes); the properties region is in the body of `class Config`.
+struct StubDocs(HashMap<(String, String), String>);
+
+impl StubDocs {
+    fn parse(text: &str) -> Self {
+        let mut docs = HashMap::new();
+        let mut lines = text.lines();
+        let mut in_region = false;
+        let mut class = String::new();
+        let mut target: Option<(String, String)> = None;
+        while let Some(line) = lines.next() {
+            let t = line.trim_start();
+            let indent = line.len() - t.len();
+            if t.starts_with("# BEGIN GENERATED SECTION") {
+                in_region = true;
+                class = if indent > 0 { "Config".into() } else { String::new() };
+                continue;
             }
-        )*
-    };
-}
-
-sections! {
-    moon: MoonSection = "MoonSection", "Moon constants (SPEC 1)." {
-        mu / set_mu: f64 = "Gravitational parameter mu, m^3/s^2.",
-        radius / set_radius: f64 = "Equatorial radius R_M, m.",
-        j2 / set_j2: f64 = "Oblateness J2 (0 switches the J2 term off).",
-        rotation_rate / set_rotation_rate: f64 = "Rotation rate omega_M, rad/s.",
-    }
-    vehicle: VehicleSection = "VehicleSection", "Vehicle, main engine and side jets (SPEC 2)." {
-        mass / set_mass: f64 = "Initial mass m0, kg.",
-        dry_mass / set_dry_mass: f64 = "Dry mass, kg: a run whose mass falls to it has exhausted its propellant.",
-        inertia_zz / set_inertia_zz: f64 = "Initial moment of inertia about z_b, I_zz,0, kg m^2.",
-        diameter / set_diameter: f64 = "Cylinder diameter D, m (lever of the side-jet couple).",
-        cm_height / set_cm_height: f64 = "Height of the centre of mass above the pads, m.",
-        pad_offset / set_pad_offset: f64 = "Half-distance of the in-plane pads 3 and 4 from the axis, m.",
-        thrust / set_thrust: f64 = "Main-engine thrust T, N.",
-        main_exhaust_velocity / set_main_exhaust_velocity: f64 = "Main-engine exhaust velocity c_M, m/s.",
-        jet_thrust / set_jet_thrust: f64 = "Thrust of one side jet at t = 0, N.",
-        jet_blowdown_time / set_jet_blowdown_time: f64 = "Blow-down time constant of the side jets, s.",
-        jet_exhaust_velocity / set_jet_exhaust_velocity: f64 = "Side-jet exhaust velocity c_SJ, m/s.",
-    }
-    orbit: OrbitSection = "OrbitSection", "Initial orbit and nominal attitude at periselenium." {
-        periselenium_altitude / set_periselenium_altitude: f64 = "Periselenium altitude, m.",
-        aposelenium_altitude / set_aposelenium_altitude: f64 = "Aposelenium altitude, m.",
-        psi0_deg / set_psi0_deg: f64 = "Nominal initial attitude psi_0, deg (-90: against the velocity).",
-        rate0_deg_s / set_rate0_deg_s: f64 = "Nominal initial rate, deg/s.",
-    }
-    phase_a: PhaseASection = "PhaseASection", "Phase (a) flat guidance (SPEC 3.1)." {
-        hover_altitude / set_hover_altitude: f64 = "Altitude of the hover point that ends phase (a), m.",
-        dt / set_dt: f64 = "Guidance sampling interval dt_a, s.",
-        theta0_guess_deg / set_theta0_guess_deg: f64 = "theta_0 of the first guess (Eq. 19), deg.",
-        thetaf_guess_deg / set_thetaf_guess_deg: f64 = "theta_f of the first guess (Eq. 19), deg.",
-        tolerance / set_tolerance: f64 = "Newton tolerance on the max-abs residual, m and m/s.",
-        max_iterations / set_max_iterations: u32 = "Newton iteration limit.",
-    }
-    phase_b: PhaseBSection = "PhaseBSection", "Phase (b) bang-off-bang guidance (SPEC 3.2)." {
-        dt / set_dt: f64 = "Guidance sampling interval dt_b, s.",
-        v_r_threshold / set_v_r_threshold: f64 = "v_r,th, m/s (negative).",
-        r11_attitude / set_r11_attitude: f64 = "R11 below which attitude has priority.",
-        r11_vertical / set_r11_vertical: f64 = "R11 above which the body counts as vertical.",
-        v_t_rel_tolerance / set_v_t_rel_tolerance: f64 = "|v_t,R| tolerance, m/s.",
-        rate_gate_deg_s / set_rate_gate_deg_s: f64 = "Rate gate of step 5(a), deg/s; negative switches it off.",
-        surface_relative_eta / set_surface_relative_eta: bool = "eta_M with the surface-relative velocity (True) or the inertial one.",
-        pad_lever / set_pad_lever: f64 = "Pad margin of step 6, m: the lower threshold becomes v_r,th + pad_lever |psi'| (0: the paper's rule).",
-        v_r_guard / set_v_r_guard: f64 = "Guard band of step 6, m/s, raising the lower threshold (0: the paper's rule).",
-        terminal_jet_horizon / set_terminal_jet_horizon: f64 = "No torque pulse in an interval whose sample predicts touchdown within this time, s (0: the paper's rule).",
-    }
-    control: ControlSection = "ControlSection", "Adaptive attitude control (SPEC 4)." {
-        damping / set_damping: f64 = "Damping ratio zeta of the error dynamics.",
-        natural_frequency / set_natural_frequency: f64 = "Natural frequency omega_n, 1/s.",
-        gamma / set_gamma: f64 = "Adaptation gain gamma.",
-        inertia_estimate_factor / set_inertia_estimate_factor: f64 = "Initial J_z estimate as a fraction of I_zz,0.",
-        inertia_rate_estimate / set_inertia_rate_estimate: f64 = "Initial J_z' estimate, kg m^2/s.",
-        freeze_adaptation_when_saturated / set_freeze_adaptation_when_saturated: bool = "Anti-windup: skip the adaptation in cycles whose torque command saturates the jets (False: the paper's law).",
-    }
-    pwm: PwmSection = "PwmSection", "Pulse-width modulation (SPEC 5)." {
-        duty_cycle / set_duty_cycle: f64 = "Duty cycle DC (also the control period), s.",
-        min_on_time / set_min_on_time: f64 = "Minimum on-time t_on,min, s.",
-    }
-    dispersions: DispersionsSection = "DispersionsSection", "Monte Carlo dispersions, 1-sigma, zero mean (SPEC 7)." {
-        r0_sigma / set_r0_sigma: f64 = "Initial radius, m.",
-        v0_sigma / set_v0_sigma: f64 = "Magnitude of the initial velocity error, m/s.",
-        psi0_sigma_deg / set_psi0_sigma_deg: f64 = "Initial attitude, deg.",
-        rate0_sigma_deg_s / set_rate0_sigma_deg_s: f64 = "Initial rate, deg/s.",
-    }
-    envelope: EnvelopeSection = "EnvelopeSection", "Soft-touchdown envelope (every pad included)." {
-        v_r_min / set_v_r_min: f64 = "Lowest radial velocity, m/s.",
-        v_r_max / set_v_r_max: f64 = "Highest radial velocity, m/s.",
-        v_t_rel_max / set_v_t_rel_max: f64 = "Largest |v_t,R|, m/s.",
-        tilt_max_deg / set_tilt_max_deg: f64 = "Largest tilt from vertical, deg.",
-        rate_max_deg_s / set_rate_max_deg_s: f64 = "Largest |psi'|, deg/s.",
-    }
-    integrator: IntegratorSection = "IntegratorSection", "Integrator and run limits (SPEC 6)." {
-        max_step / set_max_step: f64 = "Largest RK4 step between events, s.",
-        time_limit / set_time_limit: f64 = "A run that has not touched down by then fails, s.",
-        touchdown_tolerance / set_touchdown_tolerance: f64 = "Touchdown root-finding tolerance on the altitude, m.",
-    }
-}
-
-fn toml_kind(v: &toml::Value) -> &'static str {
-    match v {
-        toml::Value::Float(_) => "float",
-        toml::Value::Integer(_) => "int",
-        toml::Value::Boolean(_) => "bool",
-        toml::Value::String(_) => "str",
-        _ => "table",
-    }
-}
-
-/// Sets `section.field` of `cfg` from a Python value, generically through serde (so every field
-/// lander_sim::Config has is reachable): unknown keys are a `ValueError`, a value of the wrong
-/// type a `TypeError`, both naming the field. Not validated here.
-fn set_named(
-    cfg: &mut lander_sim::Config,
-    section: &str,
-    field: &str,
-    value: &Bound<'_, PyAny>,
-) -> PyLResult<()> {
-    let name = format!("{section}.{field}");
-    let mut root = toml::Value::try_from(&*cfg).expect("a Config always serialises to TOML");
-    let table = root
-        .get_mut(section)
-        .and_then(toml::Value::as_table_mut)
-        .ok_or_else(|| Error::argument(section, "unknown configuration section"))?;
-    let Some(current) = table.get(field) else {
-        let known: Vec<&str> = table.keys().map(String::as_str).collect();
-        return Err(Error::argument(
-            name,
-            format!("unknown configuration key; section `{section}` has {}", known.join(", ")),
-        ));
-    };
-    let type_error = || {
-        Error::Type(format!(
-            "`{name}` must be a {}, not {}",
-            toml_kind(current),
-            value.get_type().name().map(|n| n.to_string()).unwrap_or_default()
-        ))
-    };
-    let new = match current {
-        toml::Value::Boolean(_) => toml::Value::Boolean(extract_field::<bool>(value, &name)?),
-        toml::Value::Float(_) => toml::Value::Float(extract_field::<f64>(value, &name)?),
-        toml::Value::Integer(_) => {
-            if value.is_instance_of::<pyo3::types::PyBool>() || !value.is_instance_of::<pyo3::types::PyInt>()
+            if t.starts_with("# END GENERATED SECTION") {
+                in_region = false;
+                continue;
+            }
+            if !in_region {
+                continue;
+            }
+            if let Some(rest) = t.strip_prefix("class ") {
+                class = rest.split(['(', ':']).next().unwrap_or_default().to_owned();
+                target = Some((class.clone(), String::new()));
+            } else if let Some(rest) = t.strip_prefix("def ") {
+                target = Some((class.clone(), rest.split('(').next().unwrap_or_default().to_owned()));
+            } else if let Some(body) = t.strip_prefix("\"\"\"") {
+                let mut raw = body.to_owned();
+                while !closes(&raw) {
+                    let Some(next) = lines.next() else { break };
+                    raw.push('\n');
+                    raw.push_str(next.get(indent..).unwrap_or(next.trim_start()));
+                }
+                if let Some(key) = target.take() {
+                    docs.insert(key, unescape(raw.strip_suffix("\"\"\"").unwrap_or(&raw)));
+                }
+            } else if let Some((name, _)) = t.split_once(": ")
+                && !name.is_empty()
+                && name.chars().all(|c| c.is_alphanumeric() || c == '_')
             {
-                return Err(type_error());
+                target = Some((class.clone(), name.to_owned()));
             }
-            let i: i64 =
-                value.extract().map_err(|_| Error::argument(&name, format!("{value} is out of range")))?;
-            toml::Value::Integer(i)
         }
-        toml::Value::String(_) => toml::Value::String(value.extract().map_err(|_| type_error())?),
-        _ => return Err(type_error()),
-    };
-    table.insert(field.to_string(), new);
-    *cfg = root.try_into().map_err(|e: toml::de::Error| Error::argument(&name, e.message().to_string()))?;
+        StubDocs(docs)
+    }
+
+    fn get(&self, class: &str, attr: &str, fallback: impl FnOnce() -> String) -> String {
+        self.0.get(&(class.to_owned(), attr.to_owned())).cloned().unwrap_or_else(fallback)
+    }
+}
+
+/// Whether a docstring's text so far ends with its closing, unescaped `"""`.
+fn closes(raw: &str) -> bool {
+    raw.strip_suffix("\"\"\"").is_some_and(|s| !s.ends_with('\\') || s.ends_with("\\\\"))
+}
+
+fn unescape(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    let mut chars = s.chars();
+    while let Some(c) = chars.next() {
+        if c == '\\' {
+            out.extend(chars.next());
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
+fn property<'py>(
+    py: Python<'py>,
+    fget: Bound<'py, PyCFunction>,
+    fset: Option<Bound<'py, PyCFunction>>,
+    doc: String,
+) -> PyResult<Bound<'py, PyAny>> {
+    let builtins = py.import("builtins")?;
+    builtins.getattr("property")?.call1((fget, fset, py.None(), doc))
+}
+
+/// Sets the property `prop` as attribute `name` of the class `owner` made before (with the name
+/// that `type()` would give it, for its error messages).
+fn add_property(owner: &Bound<'_, PyType>, name: &str, prop: Bound<'_, PyAny>) -> PyResult<()> {
+    owner.setattr(name, &prop)?;
+    if prop.hasattr("__set_name__")? {
+        prop.call_method1("__set_name__", (owner, name))?;
+    }
     Ok(())
 }
 
-/// Registers the classes of this file.
+/// The section class of the section at `path`, whose default value is `fields` (a dict in
+/// declaration order); nested sections get their classes too. Each class is added to `m`.
+fn make_section_class<'py>(
+    m: &Bound<'py, PyModule>,
+    docs: &StubDocs,
+    path: &[String],
+    fields: &Bound<'py, PyDict>,
+) -> PyResult<Bound<'py, PyType>> {
+    let py = m.py();
+    let name = class_name(path);
+    let dotted = path.join(".");
+    let ns = PyDict::new(py);
+    ns.set_item("__doc__", docs.get(&name, "", || format!("The ``{dotted}`` section of a Config.")))?;
+    ns.set_item("__module__", "pylander._pylander")?;
+    ns.set_item("__slots__", PyTuple::empty(py))?;
+    ns.set_item(PATH_ATTR, PyTuple::new(py, path)?)?;
+    // The classes of nested sections, created after this one (parents come first in the module).
+    let mut nested = Vec::new();
+    for (key, value) in fields.iter() {
+        let key: String = key.extract()?;
+        let doc = docs.get(&name, &key, || format!("``{dotted}.{key}``."));
+        if let Ok(sub) = value.cast::<PyDict>() {
+            nested.push((key.clone(), sub.clone(), doc));
+            continue;
+        }
+        let k = key.clone();
+        let fget = PyCFunction::new_closure(py, None, None, move |args, _| -> PyResult<Py<PyAny>> {
+            let slf = args.get_item(0)?;
+            Ok(slf.cast::<Section>()?.get().read(args.py(), &k)?.unbind())
+        })?;
+        let k = key.clone();
+        let fset = PyCFunction::new_closure(py, None, None, move |args, _| -> PyResult<()> {
+            let slf = args.get_item(0)?;
+            Ok(slf.cast::<Section>()?.get().write(args.py(), &k, &args.get_item(1)?)?)
+        })?;
+        ns.set_item(&key, property(py, fget, Some(fset), doc)?)?;
+    }
+    let base = py.get_type::<Section>();
+    let builtins = py.import("builtins")?;
+    let cls = builtins.getattr("type")?.call1((&name, (base,), &ns))?.cast_into::<PyType>()?;
+    m.add(name.as_str(), &cls)?;
+    for (key, sub, doc) in nested {
+        let sub_path: Vec<String> = path.iter().cloned().chain([key.clone()]).collect();
+        let sub_cls = make_section_class(m, docs, &sub_path, &sub)?.unbind();
+        let fget = PyCFunction::new_closure(py, None, None, move |args, _| -> PyResult<Py<PyAny>> {
+            let slf = args.get_item(0)?;
+            let parent = slf.cast::<Section>()?.get().parent.clone_ref(args.py());
+            Ok(sub_cls.bind(args.py()).call1((parent,))?.unbind())
+        })?;
+        add_property(&cls, &key, property(py, fget, None, doc)?)?;
+    }
+    Ok(cls)
+}
+
+/// Registers `Config`, `Section` and one section class per section of lander_sim::Config
+/// (properties of `Config`).
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
     m.add_class::<Config>()?;
-    m.add_class::<MoonSection>()?;
-    m.add_class::<VehicleSection>()?;
-    m.add_class::<OrbitSection>()?;
-    m.add_class::<PhaseASection>()?;
-    m.add_class::<PhaseBSection>()?;
-    m.add_class::<ControlSection>()?;
-    m.add_class::<PwmSection>()?;
-    m.add_class::<DispersionsSection>()?;
-    m.add_class::<EnvelopeSection>()?;
-    m.add_class::<IntegratorSection>()?;
+    m.add_class::<Section>()?;
+    let docs = StubDocs::parse(STUB);
+    let config = py.get_type::<Config>();
+    let tree = to_py(py, &lander_sim::Config::default())?;
+    for (key, value) in tree.cast::<PyDict>()?.iter() {
+        let key: String = key.extract()?;
+        let Ok(fields) = value.cast::<PyDict>() else { continue };
+        let cls = make_section_class(m, &docs, std::slice::from_ref(&key), fields)?.unbind();
+        let fget = PyCFunction::new_closure(py, None, None, move |args, _| -> PyResult<Py<PyAny>> {
+            Ok(cls.bind(args.py()).call1((args.get_item(0)?,))?.unbind())
+        })?;
+        let doc = docs.get("Config", &key, || format!("The ``{key}`` section."));
+        add_property(&config, &key, property(py, fget, None, doc)?)?;
+    }
     Ok(())
 }

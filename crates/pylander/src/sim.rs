@@ -10,12 +10,12 @@ use crate::config::Config;
 use crate::convert::{IntRange, columns_to_dict, extract_field, opt_u64, to_py};
 use crate::errors::{Error, PyLResult};
 
-const INITIAL_KEYS: [&str; 6] = ["r", "xi", "v_r", "v_t", "psi", "rate"];
+const INITIAL_KEYS: [&str; 6] = ["r", "xi", "v_r", "v_t", "psi", "psi_dot"];
 
 /// The initial state as a dict (SI units, radians).
 pub fn initial_dict<'py>(py: Python<'py>, s: &InitialState) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    for (k, v) in INITIAL_KEYS.iter().zip([s.r, s.xi, s.v_r, s.v_t, s.psi, s.rate]) {
+    for (k, v) in INITIAL_KEYS.iter().zip([s.r, s.xi, s.v_r, s.v_t, s.psi, s.psi_dot]) {
         d.set_item(k, v)?;
     }
     Ok(d)
@@ -24,7 +24,7 @@ pub fn initial_dict<'py>(py: Python<'py>, s: &InitialState) -> PyResult<Bound<'p
 fn extract_initial(cfg: &lander_sim::Config, obj: &Bound<'_, PyAny>) -> PyLResult<InitialState> {
     let d = obj
         .cast::<PyDict>()
-        .map_err(|_| Error::Type("initial must be a dict with keys r, xi, v_r, v_t, psi, rate".into()))?;
+        .map_err(|_| Error::Type("initial must be a dict with keys r, xi, v_r, v_t, psi, psi_dot".into()))?;
     let mut s = InitialState::nominal(cfg);
     for (key, value) in d.iter() {
         let key: String = key.extract().map_err(|_| Error::Type("keys of initial must be str".into()))?;
@@ -36,7 +36,7 @@ fn extract_initial(cfg: &lander_sim::Config, obj: &Bound<'_, PyAny>) -> PyLResul
             "v_r" => s.v_r = v,
             "v_t" => s.v_t = v,
             "psi" => s.psi = v,
-            "rate" => s.rate = v,
+            "psi_dot" => s.psi_dot = v,
             _ => {
                 return Err(Error::argument(
                     name,
@@ -58,7 +58,7 @@ pub fn touchdown_dict<'py>(py: Python<'py>, r: &RunRecord) -> PyResult<Bound<'py
     d.set_item("v_t_rel", get(|t| t.v_t_rel))?;
     d.set_item("tilt_deg", get(|t| t.tilt_deg))?;
     d.set_item("rate_deg_s", get(|t| t.rate_deg_s))?;
-    d.set_item("time_of_flight_s", get(|t| t.time))?;
+    d.set_item("time_of_flight_s", get(|t| t.time_of_flight_s))?;
     d.set_item("propellant_kg", td.map(|t| t.propellant_kg).unwrap_or(r.propellant_kg))?;
     d.set_item("touched_down", td.is_some())?;
     d.set_item("success", r.success)?;
@@ -112,7 +112,7 @@ impl Run {
     fn failure(&self) -> Option<&'static str> {
         self.flight.record.failure.as_ref().map(|f| f.code())
     }
-    /// The dispersed start: dict r, xi, v_r, v_t, psi, rate (SI units, radians).
+    /// The dispersed start: dict r, xi, v_r, v_t, psi, psi_dot (SI units, radians).
     /// ``simulate(initial=run.initial)`` flies the same descent again.
     #[getter]
     fn initial<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
@@ -163,7 +163,9 @@ impl Run {
     fn __repr__(&self) -> String {
         let r = &self.flight.record;
         let outcome = match (&r.failure, r.touchdown) {
-            (None, Some(t)) => format!("soft touchdown at t={:.2} s, v_r={:.3} m/s", t.time, t.v_r),
+            (None, Some(t)) => {
+                format!("soft touchdown at t={:.2} s, v_r={:.3} m/s", t.time_of_flight_s, t.v_r)
+            }
             (Some(f), _) => format!("failed: {}", f.code()),
             (None, None) => "no touchdown".to_string(),
         };
@@ -175,10 +177,10 @@ impl Run {
 ///
 /// ``simulate(seed=s, run_index=i)`` is run ``i`` of the campaign with seed ``s`` (the dispersed
 /// start of :func:`monte_carlo`, scaled by ``dispersion_scale``); ``simulate(initial=d)`` flies
-/// from the start ``d`` (dict r, xi, v_r, v_t, psi, rate in SI units and radians; absent keys
+/// from the start ``d`` (dict r, xi, v_r, v_t, psi, psi_dot in SI units and radians; absent keys
 /// take the undispersed periselenium state), ignoring ``seed`` and ``dispersion_scale``.
 /// ``simulate(initial=run.initial)`` reproduces ``run`` exactly. ``record=True`` keeps the time
-/// history. ``config`` is a :class:`Config`, a partial dict, a TOML path or ``None`` (the paper's).
+/// history. ``config`` is a :class:`Config`, a partial dict, a TOML path or ``None`` (the defaults).
 #[pyfunction]
 #[pyo3(
     signature = (config = None, *, seed = None, run_index = None, initial = None, record = true, dispersion_scale = 1.0),
@@ -207,7 +209,7 @@ pub fn simulate(
 }
 
 /// The dispersed start of run ``run_index`` of campaign ``seed`` (dict r, xi, v_r, v_t, psi,
-/// rate), without flying it.
+/// psi_dot), without flying it.
 #[pyfunction]
 #[pyo3(
     signature = (config = None, *, seed = None, run_index = None, dispersion_scale = 1.0),
