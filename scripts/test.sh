@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# The whole test suite: formatting, lints, the no_std build, the Rust tests, then the Python
+# The whole test suite: formatting, lints, the no_std builds (host and bare metal), the Rust
+# tests, the C program of the C interface (examples/c/build.sh), then the Python
 # package (built in release mode and installed into the virtual environment .venv, created here
 # when absent; $PYLANDER_VENV chooses another directory) and its tests.
 set -euo pipefail
@@ -14,10 +15,20 @@ echo "== cargo clippy (workspace, all targets)"
 cargo clippy --workspace --all-targets -- -D warnings
 echo "== gnc-core without std"
 cargo build -p gnc-core --no-default-features
+echo "== gnc-core on bare metal (thumbv7em-none-eabihf: Cortex-M4F/M7), without and with serde"
+BARE_METAL=thumbv7em-none-eabihf
+if [ ! -d "$(rustc --print sysroot)/lib/rustlib/$BARE_METAL" ]; then
+    echo "the Rust target $BARE_METAL is not installed: rustup target add $BARE_METAL" >&2
+    exit 1
+fi
+cargo build -p gnc-core --no-default-features --target "$BARE_METAL"
+cargo build -p gnc-core --no-default-features --features serde --target "$BARE_METAL"
 echo "== cargo test"
 # Property tests draw the same cases on every machine and every run (saved failures in
 # tests/*.proptest-regressions are replayed first); scripts/soak.sh explores fresh seeds.
 PROPTEST_RNG_SEED="${PROPTEST_RNG_SEED:-20261212}" cargo test
+echo "== C interface: examples/c/replay.c against libgnc_core_c.a (flat vectors, log replay)"
+bash examples/c/build.sh
 echo "== benchmarks compile"
 cargo bench --no-run -q
 echo "== python virtual environment ($VENV)"

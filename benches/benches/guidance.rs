@@ -5,6 +5,7 @@
 //! 5 s along that solution with the closed form, update g = mu / r^2 and the mean thrust
 //! acceleration for the lighter vehicle, and solve sample k from the shifted solution.
 //! The cold case of the same id solves the same sample-k problem from the paper's guess.
+//! `flat/worst_case` is the hardest solve of the 10,000-run campaign.
 
 use std::hint::black_box;
 
@@ -74,5 +75,31 @@ fn flat_guidance(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, flat_guidance);
+/// The hardest solve of the 10,000-run campaign (`cargo run --release --bin montecarlo -- --runs
+/// 10000`, seed 1, default configuration): the cold solve of run 158 at t = 0, from the paper's
+/// guess (Eq. 19), 7 iterations and 11 residual/Jacobian evaluations, the most of any of the
+/// campaign's 726,974 solves (the bound is 6,604). Its inputs, from the run's flight-software
+/// log (`--run-index 158 --fsw-log`): r, v_r, v_t of the dispersed periselenium, g = mu / r^2,
+/// a from Eq. 20 at the initial mass.
+fn flat_worst_case(c: &mut Criterion) {
+    let gd = FlatGuidance::default();
+    let p = FlatProblem::new(
+        1751647.9803165589,
+        -33.66532908562459,
+        1743.9277113607775,
+        1.5979033892848638,
+        3.6980447647828267,
+        1737450.0,
+        4.6244375799999995,
+    )
+    .unwrap();
+    let s = gd.solve(&p, None).unwrap();
+    assert_eq!((s.iterations, s.evaluations), (7, 11), "still the campaign's hardest solve");
+    assert!(u64::from(s.evaluations) <= gd.settings.max_evaluations());
+    let mut group = c.benchmark_group("flat");
+    group.bench_function("worst_case", |b| b.iter(|| gd.solve(black_box(&p), black_box(None)).unwrap()));
+    group.finish();
+}
+
+criterion_group!(benches, flat_guidance, flat_worst_case);
 criterion_main!(benches);

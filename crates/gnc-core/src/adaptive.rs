@@ -216,6 +216,8 @@ impl AdaptiveAttitude {
     /// The caller is expected to pass finite measurements and `dt >= 0`; otherwise this returns
     /// 0 torque and leaves the estimates unchanged (never a NaN, never a panic). Use
     /// [`AdaptiveAttitude::try_step`] to see such input as an error.
+    ///
+    /// Worst case: constant work, no loop (one `fmod` to wrap the error).
     pub fn step(&mut self, psi: f64, psi_dot: f64, cmd: &AttitudeCommand, dt: f64) -> f64 {
         self.try_step(psi, psi_dot, cmd, dt).unwrap_or(0.0)
     }
@@ -223,6 +225,8 @@ impl AdaptiveAttitude {
     /// As [`AdaptiveAttitude::step`], but non-finite input (or negative `dt`) is an error naming
     /// it (`psi`, `psi_dot`, `cmd.psi`, `cmd.psi_dot`, `cmd.psi_ddot`, `dt`), with the estimates
     /// unchanged.
+    ///
+    /// Worst case: constant work, no loop (one `fmod`).
     pub fn try_step(
         &mut self,
         psi: f64,
@@ -251,6 +255,8 @@ impl AdaptiveAttitude {
     /// saturates, e.g. M_max of the PWM) that premise fails and the update would integrate the
     /// saturation error into the estimates, so it is skipped for this sample. The torque command
     /// is returned either way; `f64::INFINITY` gives the plain law.
+    ///
+    /// Worst case: constant work, no loop (two `fmod`: the torque, then the adaptation).
     pub fn step_with_limit(
         &mut self,
         psi: f64,

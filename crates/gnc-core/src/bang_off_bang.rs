@@ -128,6 +128,64 @@ pub enum JetAllocation {
     Off,
 }
 
+impl JetRule {
+    /// The rule's name: `5a`, `5a_rate_gate`, `5b`, `5c`, `5d`, `fallback`, `terminal_inhibit`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            JetRule::Rule5a => "5a",
+            JetRule::Rule5aRateGate => "5a_rate_gate",
+            JetRule::Rule5b => "5b",
+            JetRule::Rule5c => "5c",
+            JetRule::Rule5d => "5d",
+            JetRule::Fallback => "fallback",
+            JetRule::TerminalInhibit => "terminal_inhibit",
+        }
+    }
+}
+
+impl MainEngineRule {
+    /// The rule's name: `6a`, `6b`, `6c`, `6d`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            MainEngineRule::Rule6a => "6a",
+            MainEngineRule::Rule6b => "6b",
+            MainEngineRule::Rule6c => "6c",
+            MainEngineRule::Rule6d => "6d",
+        }
+    }
+}
+
+impl JetAllocation {
+    /// The allocation's name: `attitude`, `translation`, `split`, `off`.
+    pub const fn name(&self) -> &'static str {
+        match self {
+            JetAllocation::Attitude => "attitude",
+            JetAllocation::Translation { .. } => "translation",
+            JetAllocation::Split { .. } => "split",
+            JetAllocation::Off => "off",
+        }
+    }
+
+    /// Fraction of the interval the jets follow the attitude controller: 1 for attitude, the
+    /// split's fraction, 0 for translation and off.
+    pub const fn attitude_fraction(&self) -> f64 {
+        match self {
+            JetAllocation::Attitude => 1.0,
+            JetAllocation::Split { attitude_fraction, .. } => *attitude_fraction,
+            JetAllocation::Translation { .. } | JetAllocation::Off => 0.0,
+        }
+    }
+
+    /// Direction of the translation force along y_b (+1 or -1), 0 when there is none
+    /// (attitude, off).
+    pub const fn direction(&self) -> f64 {
+        match self {
+            JetAllocation::Translation { direction } | JetAllocation::Split { direction, .. } => *direction,
+            JetAllocation::Attitude | JetAllocation::Off => 0.0,
+        }
+    }
+}
+
 /// Output of one bang-off-bang step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BangOffBangCommand {
@@ -290,6 +348,10 @@ impl BangOffBang {
     /// Errors: a parameter that fails [`BangOffBang::validate`], or a measurement field that is
     /// not finite (`r`, `xi`, `v_r`, `v_t`, `psi`, `psi_dot`, `mass`) or not > 0 (`r`, `mass`),
     /// named. Never a NaN in the result.
+    ///
+    /// Worst case: constant work, no loop: the validation (a fixed list of comparisons), at
+    /// most one `sqrt` (step 2), one `sin` and one `cos` (steps 3-4), and the terminal-horizon
+    /// test (one parabola at two or three instants).
     pub fn command(
         &self,
         m: &DescentMeasurement,

@@ -154,6 +154,7 @@ pub struct FlightComputer {
 impl FlightComputer {
     /// The flight computer with its parameters (validated here, the error names the field) and
     /// its initial state: no phase (a) solution yet, engine on, the initial inertia estimates.
+    /// Constant work (the validation and the 3x3 Lyapunov solve of Eq. 23).
     pub fn new(p: &FlightComputerParams) -> Result<Self, GncError> {
         p.phase_a.validate()?;
         p.control.validate()?;
@@ -203,6 +204,12 @@ impl FlightComputer {
         self.active
     }
 
+    /// The most residual/Jacobian evaluations one [`FlightComputer::phase_a_sample`] can spend
+    /// (6,604 with the default settings; [`crate::FlatSolverSettings::max_evaluations`]).
+    pub const fn max_phase_a_evaluations(&self) -> u64 {
+        self.phase_a.max_evaluations()
+    }
+
     /// Estimates (J_z hat, J_z' hat) of the adaptive controller.
     pub fn inertia_estimates(&self) -> (f64, f64) {
         self.attitude.estimates()
@@ -212,6 +219,10 @@ impl FlightComputer {
     /// law of paper Eqs. 3-20 by default) solved from this measurement, warm-started from the
     /// previous solution shifted by the elapsed time (the law's own first guess at the first
     /// sample). With less than dt_a to go the current solution is kept.
+    ///
+    /// Worst case: one solve of the law, at most [`FlightComputer::max_phase_a_evaluations`]
+    /// residual/Jacobian evaluations ([`crate::FlatGuidance::solve`] lists the rest of its
+    /// bounded work); a kept sample does constant work.
     pub fn phase_a_sample(&mut self, t: f64, m: &DescentMeasurement) -> Result<PhaseASample, GuidanceError> {
         if let Some(active) = self.active
             && active.end_time() - t < self.target.dt
@@ -227,6 +238,8 @@ impl FlightComputer {
 
     /// Phase (b) guidance sample (paper Sect. 3.2): engine and side-jet allocation for the next
     /// interval; the flight software remembers the engine command for its hysteresis.
+    ///
+    /// Worst case: constant work, that of [`BangOffBang::command`] (no loop).
     pub fn phase_b_sample(&mut self, m: &DescentMeasurement) -> Result<BangOffBangCommand, GncError> {
         let cmd = self.bang_off_bang.command(m, self.engine_on)?;
         self.engine_on = cmd.main_engine_on;
@@ -235,6 +248,8 @@ impl FlightComputer {
 
     /// Commanded attitude at time t: the phase (a) closed form in its frozen frame, or vertical in
     /// phase (b) (psi_c = xi, psi_c' = v_t / r, psi_c'' = 0).
+    ///
+    /// Worst case: constant work, one `atan` (Eq. 15) and no loop.
     pub fn attitude_command(&self, t: f64, m: &DescentMeasurement, phase_b: bool) -> AttitudeCommand {
         match (phase_b, self.active) {
             (false, Some(active)) => active.solution.attitude_command(active.xi_k, t - active.t_k),
@@ -245,6 +260,9 @@ impl FlightComputer {
     /// One control cycle at time t (paper Eqs. 21-25): adaptive torque command, adaptation over
     /// the cycle (skipped while the command saturates the jets, when configured), and its PWM
     /// pulse with the jet thrust the flight software expects at t.
+    ///
+    /// Worst case: constant work, no loop: [`FlightComputer::attitude_command`], one `exp`
+    /// (blow-down), [`AdaptiveAttitude::step_with_limit`] (two `fmod`) and [`Pwm::modulate`].
     pub fn control_cycle(&mut self, t: f64, m: &DescentMeasurement, phase_b: bool) -> ControlOutput {
         let command = self.attitude_command(t, m, phase_b);
         let jet_thrust = self.jet_thrust0 * libm::exp(-t / self.jet_tau);

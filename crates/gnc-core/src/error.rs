@@ -88,10 +88,15 @@ pub enum GuidanceError {
     #[error(transparent)]
     InvalidInput(#[from] GncError),
     /// The globalised Newton iteration did not reach the tolerance.
-    #[error("flat guidance did not converge after {iterations} iterations (residual {residual:e})")]
+    #[error(
+        "flat guidance did not converge after {iterations} iterations and {evaluations} evaluations (residual {residual:e})"
+    )]
     NoConvergence {
         /// Iterations spent.
         iterations: u32,
+        /// Residual/Jacobian evaluations spent (at most
+        /// [`crate::FlatSolverSettings::max_evaluations`]).
+        evaluations: u32,
         /// Final residual (max-abs, m and m/s).
         residual: f64,
     },
@@ -101,4 +106,15 @@ pub enum GuidanceError {
         /// What went wrong.
         reason: &'static str,
     },
+}
+
+impl GuidanceError {
+    /// A short machine-readable code: `invalid_argument`, `no_convergence`, `diverged`.
+    pub const fn code(&self) -> &'static str {
+        match self {
+            GuidanceError::InvalidInput(_) => "invalid_argument",
+            GuidanceError::NoConvergence { .. } => "no_convergence",
+            GuidanceError::Diverged { .. } => "diverged",
+        }
+    }
 }

@@ -90,6 +90,9 @@ pub struct FlatSolution {
     pub t_go: f64,
     /// Newton iterations used.
     pub iterations: u32,
+    /// Residual/Jacobian evaluations ([`FlatProblem::residuals_and_jacobian`]) spent, failed
+    /// starts included: at most [`FlatSolverSettings::max_evaluations`].
+    pub evaluations: u32,
     /// Final max-abs residual (m and m/s): within the tolerance, or within 64 rounding floors
     /// ([`FlatProblem::rounding_floor`]) where the floor exceeds the tolerance.
     pub residual: f64,
@@ -202,7 +205,11 @@ impl FlatProblem {
         self.residuals_and_jacobian(u).1
     }
 
-    /// [`FlatProblem::residuals`] and [`FlatProblem::jacobian`] in one evaluation.
+    /// [`FlatProblem::residuals`] and [`FlatProblem::jacobian`] in one evaluation: the unit of
+    /// work of [`FlatGuidance::solve`], counted in [`FlatSolution::evaluations`].
+    ///
+    /// Worst case: constant work, no loop but two 17-term polynomials (four `sqrt`, one
+    /// `log1p`).
     pub fn residuals_and_jacobian(&self, u: &FlatGuess) -> ([f64; 3], [[f64; 3]; 3]) {
         let t = u.t_go;
         let a = self.a;
@@ -259,6 +266,21 @@ impl FlatSolverSettings {
     /// The first violation [`FlatSolverSettings::check`] reports.
     pub fn validate(&self) -> Result<(), GncError> {
         GncError::first(|report| self.check(report))
+    }
+
+    /// The most residual/Jacobian evaluations ([`FlatProblem::residuals_and_jacobian`]) one
+    /// [`FlatGuidance::solve`] with these settings can spend, on success or failure:
+    /// `4 * (1 + 33 * max_iterations)` (6,604 for the paper's 50 iterations).
+    ///
+    /// Derived from the loops of the solver (model §10): at most 4 starts (the warm start, the
+    /// paper's guess, two bang-bang guesses), each evaluated once; at most `max_iterations`
+    /// iterations per start; per iteration at most 11 points of the line search (alpha = 1 and
+    /// 10 halvings) and, only when the line search stalls, at most 22 Levenberg-Marquardt points
+    /// (one per damping 1e-9, 1e-8, ..., 1e12). The bound is not attained: a Levenberg-Marquardt
+    /// step that needs many dampings leaves a large damping for the next one.
+    pub const fn max_evaluations(&self) -> u64 {
+        solver::MAX_STARTS as u64
+            * (1 + self.max_iterations as u64 * solver::EVALUATIONS_PER_ITERATION as u64)
     }
 }
 
@@ -321,7 +343,15 @@ impl FlatGuidance {
     /// matters for burns so long that rounding of the ~1e6 m terms of x exceeds the tolerance),
     /// or, when no step can reduce the merit any more, within 64 ulps (rounding floor).
     ///
-    /// `iterations` of the result counts every Newton/LM step taken, failed starts included.
+    /// `iterations` of the result counts every Newton/LM step taken, failed starts included,
+    /// and `evaluations` every residual/Jacobian evaluation.
+    ///
+    /// Worst case: at most [`FlatSolverSettings::max_evaluations`] residual/Jacobian
+    /// evaluations (6,604 with the default 50 iterations), each a constant amount of work (the
+    /// closed form and its Jacobian: four `sqrt`, one `log1p`, two 17-term polynomials or their
+    /// closed forms; then at most one 3x3 elimination, or one 3x3 normal-equation build, per
+    /// evaluation), plus the start guesses (two `tan` and two `asinh` for Eq. 19; two bang-bang
+    /// guesses of 60 bisection steps, each step two `asinh`). No allocation, no recursion.
     ///
     /// Errors: [`GuidanceError::InvalidInput`] naming the argument (problem fields, settings,
     /// `guess.*`); [`GuidanceError::NoConvergence`] when no start converges (`residual` is the
@@ -447,7 +477,14 @@ mod tests {
 
     #[test]
     fn theta_derivatives_match_finite_differences() {
-        let sol = FlatSolution { lambda1: 0.03, lambda3: 0.7, t_go: 100.0, iterations: 0, residual: 0.0 };
+        let sol = FlatSolution {
+            lambda1: 0.03,
+            lambda3: 0.7,
+            t_go: 100.0,
+            iterations: 0,
+            evaluations: 0,
+            residual: 0.0,
+        };
         for t in [0.0, 10.0, 23.3, 50.0] {
             let h = 1e-4;
             let fd1 = (sol.theta(t + h) - sol.theta(t - h)) / (2.0 * h);

@@ -113,11 +113,23 @@ impl PhaseAGuidance {
         }
     }
 
+    /// The most residual/Jacobian evaluations one [`PhaseAGuidance::solve`] can spend
+    /// ([`FlatSolverSettings::max_evaluations`] for the flat law).
+    pub const fn max_evaluations(&self) -> u64 {
+        match self {
+            PhaseAGuidance::Flat(flat) => flat.settings.max_evaluations(),
+        }
+    }
+
     /// Solves the law's problem from the measured state `m`, warm-started from `warm` (the
     /// previous solution shifted to this sample) when given.
     ///
     /// Flat law: the locally flat problem in the frame of this sample (x = r, v_x = v_r,
     /// v_y = v_t), g = mu / r^2 and the mean thrust acceleration of Eq. 20 over the next dt_a.
+    ///
+    /// Worst case: one `log1p` (Eq. 20) and the law's solve, at most
+    /// [`PhaseAGuidance::max_evaluations`] residual/Jacobian evaluations
+    /// ([`FlatGuidance::solve`]).
     pub fn solve(
         &self,
         target: &PhaseATarget,
@@ -149,6 +161,14 @@ impl PhaseASolution {
     pub fn iterations(&self) -> u32 {
         match self {
             PhaseASolution::Flat(s) => s.iterations,
+        }
+    }
+
+    /// Residual/Jacobian evaluations the solve took (at most
+    /// [`PhaseAGuidance::max_evaluations`]).
+    pub fn evaluations(&self) -> u32 {
+        match self {
+            PhaseASolution::Flat(s) => s.evaluations,
         }
     }
 

@@ -129,12 +129,16 @@ impl Pwm {
     /// Never panics and never returns a NaN: a non-finite torque, a jet thrust that is not finite
     /// and > 0, or invalid modulator fields give no pulse ([`PwmPulse::NONE`]). Use
     /// [`Pwm::try_modulate`] to get those cases as errors instead.
+    ///
+    /// Worst case: constant work, no loop (the validation, two comparisons, one division).
     pub fn modulate(&self, torque: f64, jet_thrust: f64) -> PwmPulse {
         self.try_modulate(torque, jet_thrust).unwrap_or(PwmPulse::NONE)
     }
 
     /// Eq. 25 as [`Pwm::modulate`], but bad input is an error naming `torque`, `jet_thrust` or
     /// the modulator field.
+    ///
+    /// Worst case: constant work, no loop, as [`Pwm::modulate`].
     pub fn try_modulate(&self, torque: f64, jet_thrust: f64) -> Result<PwmPulse, GncError> {
         self.validate()?;
         GncError::finite("torque", torque)?;

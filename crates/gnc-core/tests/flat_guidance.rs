@@ -51,6 +51,46 @@ fn vectors() -> Vec<Case> {
     v.cases
 }
 
+/// Every number of `key` in the JSON text, in order, read by `str::parse` (correctly rounded;
+/// serde_json's default parser can be one ulp off, e.g. for `max_abs_residual` of the first case).
+fn json_numbers(text: &str, key: &str) -> Vec<f64> {
+    let tag = format!("\"{key}\": ");
+    text.match_indices(&tag)
+        .map(|(i, _)| {
+            let rest = &text[i + tag.len()..];
+            let token = &rest[..rest.find([',', '\n', '}']).unwrap_or(rest.len())];
+            token.trim().parse().unwrap_or_else(|e| panic!("{key}: `{token}`: {e}"))
+        })
+        .collect()
+}
+
+/// `tests/data/flat_guidance.csv`, the copy of the vectors the C program reads
+/// (`examples/c/replay.c`), holds the JSON's cases bit for bit, in order.
+#[test]
+fn the_csv_copy_is_the_json_bit_for_bit() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data");
+    let read = |name: &str| {
+        let path = format!("{dir}/{name}");
+        std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("reading {path}: {e}"))
+    };
+    let (csv, json) = (read("flat_guidance.csv"), read("flat_guidance.json"));
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(header.join(","), "name,x0,vx0,vy0,g,a,x_f,vy_f,lambda1,lambda3,t_go,max_abs_residual");
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    let names: Vec<String> = vectors().into_iter().map(|c| c.name).collect();
+    assert_eq!(rows.iter().map(|r| r[0]).collect::<Vec<_>>(), names, "one row per case, in order");
+    for (col, key) in header.iter().enumerate().skip(1) {
+        let want = json_numbers(&json, key);
+        let got: Vec<f64> = rows.iter().map(|r| r[col].parse().unwrap()).collect();
+        assert_eq!(
+            got.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+            want.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+            "{key}"
+        );
+    }
+}
+
 /// Targets recomputed independently of the solver's residual, through `state()`.
 fn target_error(p: &FlatProblem, s: &FlatSolution) -> f64 {
     let st = p.state(s.lambda1, s.lambda3, s.t_go);
@@ -175,6 +215,7 @@ fn shift_follows_the_same_trajectory() {
                 lambda3: g.lambda3,
                 t_go: g.t_go,
                 iterations: 0,
+                evaluations: 0,
                 residual: 0.0,
             };
             assert!((s.theta(dt + tau) - sl.theta(tau)).abs() <= 1e-12);
@@ -326,7 +367,14 @@ fn analytic_jacobian_matches_finite_differences() {
 
 #[test]
 fn attitude_command_follows_theta() {
-    let s = FlatSolution { lambda1: 0.002, lambda3: 0.0, t_go: 500.0, iterations: 0, residual: 0.0 };
+    let s = FlatSolution {
+        lambda1: 0.002,
+        lambda3: 0.0,
+        t_go: 500.0,
+        iterations: 0,
+        evaluations: 0,
+        residual: 0.0,
+    };
     // Periselenium: thrust against v_y (theta = 180 deg) is psi = -90 deg at xi = 0 (model §1).
     let c = s.attitude_command(0.0, 0.0);
     assert!((c.psi + std::f64::consts::FRAC_PI_2).abs() < 1e-15);
@@ -441,7 +489,7 @@ fn unsolvable_problems_return_errors() {
     let tight = FlatGuidance::new(FlatSolverSettings { max_iterations: 1, ..FlatSolverSettings::default() });
     let p = vectors()[0].problem();
     match tight.solve(&p, None).unwrap_err() {
-        GuidanceError::NoConvergence { iterations, residual } => {
+        GuidanceError::NoConvergence { iterations, residual, .. } => {
             assert!(iterations >= 1);
             assert!(residual.is_finite() && residual > 0.0);
         }
@@ -503,6 +551,88 @@ fn huge_burn_is_accepted_at_the_rounding_floor() {
     assert!(fx < 1e-9 && fv < 1e-11, "{fx} {fv}");
 }
 
+#[test]
+fn the_evaluation_bound_follows_the_solver_loops() {
+    // 4 starts x (1 + max_iterations x (11 line-search points + 22 LM dampings)).
+    let s = FlatSolverSettings::default();
+    assert_eq!(s.max_evaluations(), 4 * (1 + 50 * 33));
+    assert_eq!(s.max_evaluations(), 6604);
+    let one = FlatSolverSettings { max_iterations: 1, ..s };
+    assert_eq!(one.max_evaluations(), 4 * 34);
+    let huge = FlatSolverSettings { max_iterations: u32::MAX, ..s };
+    assert_eq!(huge.max_evaluations(), 4 * (1 + u64::from(u32::MAX) * 33));
+}
+
+/// The worst path of the solver's structure: every start used (a warm start, the paper's guess
+/// and both bang-bang guesses) and every start runs out of iterations. The count stays within
+/// the bound, and is at least one evaluation per start and per iteration.
+#[test]
+fn iteration_limited_solves_exhaust_every_start_within_the_bound() {
+    let case = &vectors()[0];
+    let p = case.problem();
+    let far = FlatGuess { lambda1: case.lambda1 * 3.0, lambda3: 0.5, t_go: case.t_go * 0.5 };
+    for max_iterations in [1, 2, 3] {
+        let settings = FlatSolverSettings { max_iterations, ..FlatSolverSettings::default() };
+        let bound = settings.max_evaluations();
+        match FlatGuidance::new(settings).solve(&p, Some(far)) {
+            Err(GuidanceError::NoConvergence { iterations, evaluations, residual }) => {
+                assert_eq!(iterations, 4 * max_iterations, "every start runs out of iterations");
+                assert!(residual.is_finite());
+                let n = u64::from(evaluations);
+                assert!(n >= 4 * (1 + u64::from(max_iterations)), "{n} evaluations");
+                assert!(n <= bound, "{n} evaluations > the bound {bound}");
+            }
+            other => panic!("max_iterations {max_iterations}: {other:?}"),
+        }
+    }
+}
+
+/// An unsolvable problem (v_y0 < v_y,f: the thrust of Eq. 15 cannot raise v_y) from a warm
+/// start: the starts that exist fail, within the bound, with the count reported in the error.
+#[test]
+fn unsolvable_solves_report_their_evaluations_within_the_bound() {
+    let bound = FlatSolverSettings::default().max_evaluations();
+    let p = FlatProblem::new(1752400.0, 0.0, 1.0, 1.6, 3.7, X_F, VY_F).unwrap();
+    for guess in [
+        FlatGuess { lambda1: 1e-3, lambda3: 0.0, t_go: 100.0 },
+        FlatGuess { lambda1: -0.2, lambda3: 3.0, t_go: 1.0 },
+        FlatGuess { lambda1: 50.0, lambda3: -40.0, t_go: 5000.0 },
+    ] {
+        match FlatGuidance::default().solve(&p, Some(guess)) {
+            Err(GuidanceError::NoConvergence { evaluations, .. }) => {
+                assert!(evaluations >= 1 && u64::from(evaluations) <= bound, "{evaluations}");
+            }
+            other => panic!("{guess:?}: {other:?}"),
+        }
+    }
+}
+
+/// The wide envelope of `wide_envelope_convergence_rate`, cold and warm: no solve spends more
+/// evaluations than the bound (the largest count seen is printed; with `--nocapture`).
+#[test]
+fn wide_envelope_evaluations_stay_within_the_bound() {
+    let gd = FlatGuidance::default();
+    let bound = gd.settings.max_evaluations();
+    let mut u = unit_draws(20_261_214);
+    let mut worst = (0u32, 0u32);
+    for _ in 0..4000 {
+        let alt = 500.0 + 29_500.0 * u();
+        let vx0 = -100.0 + 150.0 * u();
+        let vy0 = 10.0 + 1990.0 * u();
+        let a = 2.0 + 6.0 * u();
+        let x0 = R_M + alt;
+        let p = FlatProblem::new(x0, vx0, vy0, MU / (x0 * x0), a, X_F, VY_F).unwrap();
+        let cold = gd.solve(&p, None).unwrap();
+        let p2 = FlatProblem { vx0: p.vx0 - 0.5, vy0: p.vy0 * 0.995, ..p };
+        let warm = gd.solve(&p2, Some(cold.guess())).unwrap();
+        for s in [cold, warm] {
+            assert!(s.evaluations >= 1 && u64::from(s.evaluations) <= bound, "{p:?}: {s:?}");
+            worst = worst.max((s.evaluations, s.iterations));
+        }
+    }
+    println!("wide envelope: at most {} evaluations ({} iterations); bound {bound}", worst.0, worst.1);
+}
+
 /// Uniform draws in [0, 1) from SplitMix64: a fixed, platform-independent sample.
 fn unit_draws(seed: u64) -> impl FnMut() -> f64 {
     let mut state = seed;
@@ -544,7 +674,20 @@ fn wide_envelope_convergence_rate() {
     assert_eq!((converged, warm), (n, n), "cold and warm convergences out of {n}");
 }
 
+/// The evaluations a solve with the default settings reported (success or no convergence).
+fn evaluations(r: &Result<FlatSolution, GuidanceError>) -> Option<u32> {
+    match r {
+        Ok(s) => Some(s.evaluations),
+        Err(GuidanceError::NoConvergence { evaluations, .. }) => Some(*evaluations),
+        Err(_) => None,
+    }
+}
+
 fn check_solution(p: &FlatProblem, r: Result<FlatSolution, GuidanceError>) -> Result<bool, TestCaseError> {
+    let bound = FlatSolverSettings::default().max_evaluations();
+    if let Some(n) = evaluations(&r) {
+        prop_assert!(u64::from(n) <= bound, "{n} evaluations > the bound {bound} for {p:?}: {r:?}");
+    }
     match r {
         Ok(s) => {
             prop_assert!(s.lambda1.is_finite() && s.lambda3.is_finite() && s.t_go.is_finite());

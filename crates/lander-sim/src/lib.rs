@@ -19,6 +19,7 @@ pub mod draws;
 pub mod dynamics;
 pub mod error;
 pub mod flight;
+pub mod fsw_log;
 pub mod montecarlo;
 pub mod reference;
 pub mod report;
@@ -32,8 +33,8 @@ pub use config::Config;
 pub use draws::{RunDraws, dispersed_initial};
 pub use error::{ConfigError, FailureReason};
 pub use montecarlo::{
-    Campaign, CampaignError, CampaignOptions, MAX_IN_MEMORY_RUNS, MAX_RUNS, fly_run, run_campaign, run_range,
-    stream_campaign,
+    Campaign, CampaignError, CampaignOptions, MAX_IN_MEMORY_RUNS, MAX_RUNS, fly_run, fly_run_logged,
+    run_campaign, run_range, stream_campaign,
 };
-pub use sim::{Flight, HistoryRow, InitialState, RunRecord, Touchdown, fly};
+pub use sim::{Flight, GuidanceWork, HistoryRow, InitialState, RunRecord, Touchdown, fly};
 pub use stats::{Summary, SummaryAccumulator};

@@ -16,7 +16,8 @@ use rayon::prelude::*;
 use crate::config::Config;
 use crate::draws::RunDraws;
 use crate::error::{ConfigError, FailureReason};
-use crate::flight::flight_computer;
+use crate::flight::{flight_computer, flight_computer_params};
+use crate::fsw_log::FswLog;
 use crate::sim::{Flight, RunRecord, fly_validated};
 use crate::stats::{Summary, SummaryAccumulator};
 use gnc_core::FlightComputer;
@@ -118,14 +119,41 @@ pub fn fly_run(
     cfg.validate()?;
     check_scale(scale)?;
     let fsw = flight_computer(cfg)?;
-    Ok(fly_validated(cfg, index, &RunDraws::draw(cfg, seed, index, scale), record_history, fsw))
+    Ok(fly_validated(cfg, index, &RunDraws::draw(cfg, seed, index, scale), record_history, fsw, None))
+}
+
+/// [`fly_run`] with its history and the log of every call of its flight computer
+/// ([`crate::fsw_log`]), for software-in-the-loop replay. The log's source line names the run,
+/// the seed, the dispersion scale and the configuration (`Config::default()`,
+/// `Config::paper_rules()`, or a custom one).
+pub fn fly_run_logged(
+    cfg: &Config,
+    seed: u64,
+    index: u64,
+    scale: f64,
+) -> Result<(Flight, FswLog), ConfigError> {
+    cfg.validate()?;
+    check_scale(scale)?;
+    let fsw = flight_computer(cfg)?;
+    let which = if *cfg == Config::default() {
+        "Config::default()"
+    } else if *cfg == Config::paper_rules() {
+        "Config::paper_rules()"
+    } else {
+        "a custom configuration"
+    };
+    let source = format!("run {index} of campaign seed {seed}, dispersion scale {scale}, {which}");
+    let mut log = FswLog::new(source, flight_computer_params(cfg));
+    let draws = RunDraws::draw(cfg, seed, index, scale);
+    let flight = fly_validated(cfg, index, &draws, true, fsw, Some(&mut log));
+    Ok((flight, log))
 }
 
 /// How one run of a campaign is flown: (config, index, draws, flight computer) -> record.
 type FlyFn = dyn Fn(&Config, u64, &RunDraws, FlightComputer) -> RunRecord + Sync;
 
 fn fly_record(cfg: &Config, index: u64, draws: &RunDraws, fsw: FlightComputer) -> RunRecord {
-    fly_validated(cfg, index, draws, false, fsw).record
+    fly_validated(cfg, index, draws, false, fsw, None).record
 }
 
 /// Flies one run with a panic caught at the run boundary: a panic becomes the run's recorded

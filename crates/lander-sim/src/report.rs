@@ -6,6 +6,7 @@ use std::fs;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
+use crate::fsw_log::{FswLog, write_fsw_log};
 use crate::montecarlo::Campaign;
 use crate::sim::{HistoryRow, RunRecord};
 use crate::stats::{Stats, Summary};
@@ -161,6 +162,17 @@ pub fn write_history(dir: &Path, index: u64, history: &[HistoryRow]) -> io::Resu
     let file = fs::File::create(&path).map_err(path_error(&path))?;
     let mut out = BufWriter::new(file);
     write_csv(&mut out, HISTORY_COLUMNS, history).map_err(path_error(&path))?;
+    out.flush().map_err(path_error(&path))?;
+    Ok(path)
+}
+
+/// Writes `fsw_log_<index>.csv` into `dir` ([`crate::fsw_log`]).
+pub fn write_fsw_log_file(dir: &Path, index: u64, log: &FswLog) -> io::Result<PathBuf> {
+    fs::create_dir_all(dir).map_err(path_error(dir))?;
+    let path = dir.join(format!("fsw_log_{index}.csv"));
+    let file = fs::File::create(&path).map_err(path_error(&path))?;
+    let mut out = BufWriter::new(file);
+    write_fsw_log(&mut out, log).map_err(path_error(&path))?;
     out.flush().map_err(path_error(&path))?;
     Ok(path)
 }

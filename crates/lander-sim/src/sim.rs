@@ -8,7 +8,7 @@
 use serde::{Deserialize, Serialize};
 
 use gnc_core::math::wrap_pi;
-use gnc_core::{FlightComputer, JetAllocation};
+use gnc_core::{FlightComputer, GuidanceError, JetAllocation};
 
 use crate::actuators::{Actuators, CycleSegments, Jets};
 use crate::config::Config;
@@ -16,6 +16,7 @@ use crate::draws::RunDraws;
 use crate::dynamics::{Model, State};
 use crate::error::{ConfigError, FailureReason};
 use crate::flight::{PhaseASample, flight_computer};
+use crate::fsw_log::{FswCall, FswLog};
 use crate::sensors::Sensors;
 
 /// Where a run starts: the (dispersed) state at periselenium, SI units and radians. The mass is
@@ -151,6 +152,35 @@ pub struct RunRecord {
     pub inertia_rate_estimate: f64,
     /// True J_z at the end of the run, kg m^2.
     pub inertia: f64,
+    /// The work of the run's phase (a) guidance solves (a failed solve's included): the last
+    /// four columns of `runs.csv`, `guidance_iterations_max` ... `guidance_evaluations_total`.
+    pub guidance_work: GuidanceWork,
+}
+
+/// The work of a run's phase (a) guidance solves: the largest and the total number of
+/// iterations and of residual/Jacobian evaluations (`FlatSolution::iterations`,
+/// `FlatSolution::evaluations`), over every solve of the run, a solve that did not converge
+/// included.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct GuidanceWork {
+    /// Most iterations of one solve.
+    pub iterations_max: u32,
+    /// Most residual/Jacobian evaluations of one solve.
+    pub evaluations_max: u32,
+    /// Iterations of every solve.
+    pub iterations_total: u64,
+    /// Residual/Jacobian evaluations of every solve.
+    pub evaluations_total: u64,
+}
+
+impl GuidanceWork {
+    /// Counts one solve.
+    pub fn push(&mut self, iterations: u32, evaluations: u32) {
+        self.iterations_max = self.iterations_max.max(iterations);
+        self.evaluations_max = self.evaluations_max.max(evaluations);
+        self.iterations_total += u64::from(iterations);
+        self.evaluations_total += u64::from(evaluations);
+    }
 }
 
 impl RunRecord {
@@ -180,6 +210,7 @@ impl RunRecord {
             inertia_estimate,
             inertia_rate_estimate,
             inertia: cfg.vehicle.inertia_zz,
+            guidance_work: GuidanceWork::default(),
         }
     }
 }
@@ -243,9 +274,27 @@ struct Sim<'a> {
     torque: f64,
     main_burn_time: f64,
     jet_propellant: f64,
+    /// Every call of the flight computer, when asked for.
+    fsw_log: Option<&'a mut FswLog>,
+}
+
+/// What the event loop counts besides the state.
+#[derive(Debug, Default)]
+struct Counters {
+    guidance_solves: u32,
+    engine_switches: u32,
+    guidance_work: GuidanceWork,
 }
 
 impl Sim<'_> {
+    /// Appends a call of the flight computer to the log, when there is one (the call is only
+    /// built then: a run without a log pays one test of the `Option`).
+    fn log(&mut self, call: impl FnOnce() -> FswCall) {
+        if let Some(log) = self.fsw_log.as_deref_mut() {
+            log.push(call());
+        }
+    }
+
     fn record(&mut self, act: Actuators) {
         if let Some(h) = self.history.as_mut() {
             let s = &self.s;
@@ -431,16 +480,18 @@ pub fn fly(
     cfg.validate()?;
     initial.validate(cfg)?;
     let fsw = flight_computer(cfg)?;
-    Ok(fly_validated(cfg, index, &RunDraws::from_initial(initial), record_history, fsw))
+    Ok(fly_validated(cfg, index, &RunDraws::from_initial(initial), record_history, fsw, None))
 }
 
-/// [`fly`] without re-validating (for campaigns, which validate once).
+/// [`fly`] without re-validating (for campaigns, which validate once); every call of the flight
+/// computer is appended to `fsw_log` when given.
 pub(crate) fn fly_validated(
     cfg: &Config,
     index: u64,
     draws: &RunDraws,
     record_history: bool,
     fsw: FlightComputer,
+    fsw_log: Option<&mut FswLog>,
 ) -> Flight {
     let initial = draws.initial;
     if let Err(e) = initial.validate(cfg) {
@@ -472,8 +523,9 @@ pub(crate) fn fly_validated(
         torque: 0.0,
         main_burn_time: 0.0,
         jet_propellant: 0.0,
+        fsw_log,
     };
-    let mut counters = (0u32, 0u32);
+    let mut counters = Counters::default();
     let mut phase_change = None;
     let outcome = descend(&mut sim, &mut counters, &mut phase_change);
     let (success, failure, touchdown) = match outcome {
@@ -497,11 +549,12 @@ pub(crate) fn fly_validated(
         propellant_kg: cfg.vehicle.mass - sim.s.m,
         jet_propellant_kg: sim.jet_propellant,
         main_burn_time: sim.main_burn_time,
-        guidance_solves: counters.0,
-        engine_switches: counters.1,
+        guidance_solves: counters.guidance_solves,
+        engine_switches: counters.engine_switches,
         inertia_estimate: sim.fsw.inertia_estimates().0,
         inertia_rate_estimate: sim.fsw.inertia_estimates().1,
         inertia: cfg.vehicle.inertia_zz * sim.s.m / cfg.vehicle.mass,
+        guidance_work: counters.guidance_work,
     };
     Flight { record, history: sim.history }
 }
@@ -509,7 +562,7 @@ pub(crate) fn fly_validated(
 /// The event loop: control cycles of length DC from the start of each phase; guidance samples
 /// every n_a (phase a) or n_b (phase b) cycles. Each cycle reads truth -> sensors -> flight
 /// computer -> actuators -> dynamics.
-fn descend(sim: &mut Sim<'_>, counters: &mut (u32, u32), phase_change: &mut Option<PhaseChange>) -> Stop {
+fn descend(sim: &mut Sim<'_>, counters: &mut Counters, phase_change: &mut Option<PhaseChange>) -> Stop {
     let cfg = sim.cfg;
     let dc = cfg.pwm.duty_cycle;
     let n_a = (cfg.phase_a.dt / dc).round() as u64;
@@ -530,20 +583,30 @@ fn descend(sim: &mut Sim<'_>, counters: &mut (u32, u32), phase_change: &mut Opti
         let m = sim.sensors.measure(t_c, &sim.s);
         // Sensors -> flight computer: the guidance samples, then the control cycle.
         if !phase_b && j.is_multiple_of(n_a) {
-            match sim.fsw.phase_a_sample(t_c, &m) {
+            let result = sim.fsw.phase_a_sample(t_c, &m);
+            sim.log(|| FswCall::PhaseA { t: t_c, m, result });
+            match result {
                 Ok(PhaseASample::Solved(a)) => {
-                    counters.0 += 1;
+                    counters.guidance_solves += 1;
+                    counters.guidance_work.push(a.solution.iterations(), a.solution.evaluations());
                     phase_end = a.end_time();
                 }
                 Ok(PhaseASample::Kept(a)) => phase_end = a.end_time(),
-                Err(e) => return Stop::Failed(FailureReason::Guidance { t: t_c, message: e.to_string() }),
+                Err(e) => {
+                    if let GuidanceError::NoConvergence { iterations, evaluations, .. } = e {
+                        counters.guidance_work.push(iterations, evaluations);
+                    }
+                    return Stop::Failed(FailureReason::Guidance { t: t_c, message: e.to_string() });
+                }
             }
         }
         if phase_b && j.is_multiple_of(n_b) {
-            match sim.fsw.phase_b_sample(&m) {
+            let result = sim.fsw.phase_b_sample(&m);
+            sim.log(|| FswCall::PhaseB { t: t_c, m, result });
+            match result {
                 Ok(cmd) => {
                     if cmd.main_engine_on != main_on {
-                        counters.1 += 1;
+                        counters.engine_switches += 1;
                     }
                     main_on = cmd.main_engine_on;
                     jets = cmd.jets;
@@ -553,6 +616,7 @@ fn descend(sim: &mut Sim<'_>, counters: &mut (u32, u32), phase_change: &mut Opti
             }
         }
         let ctl = sim.fsw.control_cycle(t_c, &m, phase_b);
+        sim.log(|| FswCall::Control { t: t_c, m, phase_b, output: ctl });
         if !(ctl.torque.is_finite() && ctl.command.psi.is_finite()) {
             return Stop::Failed(FailureReason::NonFinite(t_c));
         }

@@ -97,6 +97,10 @@ pub static RUN_COLUMNS: &[Column<RunRecord>] = &[
     col!("inertia_estimate", Float, |r| Some(r.inertia_estimate)),
     col!("inertia_rate_estimate", Float, |r| Some(r.inertia_rate_estimate)),
     col!("inertia", Float, |r| Some(r.inertia)),
+    col!("guidance_iterations_max", Int, |r| r.guidance_work.iterations_max),
+    col!("guidance_evaluations_max", Int, |r| r.guidance_work.evaluations_max),
+    col!("guidance_iterations_total", Int, |r| r.guidance_work.iterations_total),
+    col!("guidance_evaluations_total", Int, |r| r.guidance_work.evaluations_total),
 ];
 
 /// Columns of `history_<I>.csv`, in order (SI units, radians).

@@ -182,3 +182,24 @@ fn a_closed_stdout_ends_quietly_with_the_files_written() {
         std::fs::remove_dir_all(&d).ok();
     }
 }
+
+/// `--run-index I --fsw-log` writes `fsw_log_I.csv` beside the history: the log that
+/// `fly_run_logged` records, which replays bit for bit; `--fsw-log` alone is a usage error.
+#[test]
+fn fsw_log_writes_every_flight_computer_call_of_the_run() {
+    let d = tmp("fsw");
+    let out = run(&["--run-index", "7", "--seed", "1", "--fsw-log", "--out", d.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("fsw_log_7.csv (3968 flight-computer calls)"));
+    let text = std::fs::read_to_string(d.join("fsw_log_7.csv")).unwrap();
+    let (_, log) = lander_sim::fly_run_logged(&lander_sim::Config::default(), 1, 7, 1.0).unwrap();
+    let mut fresh = Vec::new();
+    lander_sim::fsw_log::write_fsw_log(&mut fresh, &log).unwrap();
+    assert!(text.as_bytes() == fresh.as_slice(), "the CLI writes the library's log");
+    assert_eq!(lander_sim::fsw_log::replay(&text).unwrap().calls.iter().sum::<usize>(), 3968);
+    assert!(d.join("history_7.csv").exists());
+    let alone = bin().args(["--fsw-log", "--out"]).arg(d.join("alone")).output().unwrap();
+    assert_eq!(alone.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&alone.stderr).contains("--run-index"));
+    std::fs::remove_dir_all(&d).ok();
+}

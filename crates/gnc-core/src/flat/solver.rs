@@ -19,16 +19,56 @@
 //!   climbing or fast-descending start.
 //! - Converged: each residual within `max(tolerance, 4 ulps of its largest term)`; a point
 //!   where no step reduces the merit any more is accepted within 64 ulps (rounding floor).
+//!
+//! # Bounded work
+//!
+//! Every loop has a constant bound, so a solve evaluates the residuals and the Jacobian
+//! ([`FlatProblem::residuals_and_jacobian`], the unit of work) at most
+//! `MAX_STARTS * (1 + max_iterations * EVALUATIONS_PER_ITERATION)` times
+//! ([`super::FlatSolverSettings::max_evaluations`]): each start is evaluated once, and each of its
+//! at most `max_iterations` iterations evaluates at most `MAX_BACKTRACKS + 1` points of the line
+//! search and, when that stalls, at most `LM_MAX_TRIES` Levenberg-Marquardt points (one per
+//! damping from `LM_LAMBDA_MIN` up to `LM_LAMBDA_MAX` by factors of 10). Besides evaluations, a
+//! solve computes the paper's guess (two `tan`, two `asinh`) and at most two bang-bang guesses
+//! of `BANG_BANG_BISECTIONS` bisection steps each.
+
+use core::cell::Cell;
 
 use super::{FlatGuess, FlatGuidance, FlatProblem, FlatSolution};
 use crate::error::GuidanceError;
 
+/// Starts a solve may try: the warm start, the paper's guess (Eq. 19), two bang-bang guesses.
+pub(super) const MAX_STARTS: u32 = 4;
 /// Halvings of the line search before the Levenberg-Marquardt fallback.
 const MAX_BACKTRACKS: u32 = 10;
 /// Armijo constant.
 const ARMIJO: f64 = 1e-4;
+/// LM damping at the start of each start.
+const LM_LAMBDA_START: f64 = 1e-3;
+/// Smallest LM damping: a successful LM step divides the damping by 10, not below this.
+const LM_LAMBDA_MIN: f64 = 1e-9;
 /// Largest LM damping tried before a start is given up.
 const LM_LAMBDA_MAX: f64 = 1e12;
+/// Most dampings one Levenberg-Marquardt step tries (22): from the smallest damping the solver
+/// can hold, `LM_LAMBDA_MIN`, up to `LM_LAMBDA_MAX` by factors of 10, counted in the same
+/// floating-point arithmetic as the step's loop (multiplication by 10 is monotone, so no
+/// larger starting damping tries more).
+const LM_MAX_TRIES: u32 = lm_tries_from(LM_LAMBDA_MIN);
+/// Most residual/Jacobian evaluations of one iteration: the line search, then the LM fallback.
+pub(super) const EVALUATIONS_PER_ITERATION: u32 = MAX_BACKTRACKS + 1 + LM_MAX_TRIES;
+/// Bisection steps of one bang-bang guess.
+const BANG_BANG_BISECTIONS: u32 = 60;
+
+/// Dampings the loop of [`Ctx::lm_step`] tries from `lambda` when every one fails.
+const fn lm_tries_from(lambda: f64) -> u32 {
+    let mut l = lambda;
+    let mut n = 0;
+    while l <= LM_LAMBDA_MAX {
+        n += 1;
+        l *= 10.0;
+    }
+    n
+}
 
 #[derive(Debug, Clone, Copy)]
 struct Point {
@@ -45,6 +85,8 @@ struct Ctx<'a> {
     dr: [f64; 3],
     tol: f64,
     max_iterations: u32,
+    /// Residual/Jacobian evaluations so far, every start included.
+    evaluations: Cell<u32>,
 }
 
 impl Ctx<'_> {
@@ -53,6 +95,7 @@ impl Ctx<'_> {
         if !finite || u.t_go <= 0.0 {
             return None;
         }
+        self.evaluations.set(self.evaluations.get().saturating_add(1));
         let (f, j) = self.p.residuals_and_jacobian(&u);
         let m = 0.5 * f.iter().zip(&self.dr).map(|(fi, di)| (fi * di) * (fi * di)).sum::<f64>();
         let ok = m.is_finite() && j.iter().all(|row| row.iter().all(|v| v.is_finite()));
@@ -153,7 +196,7 @@ impl Ctx<'_> {
                     && let Some(q) = self.eval(u)
                     && q.m < pt.m * (1.0 - 1e-9)
                 {
-                    *lambda = (*lambda * 0.1).max(1e-9);
+                    *lambda = (*lambda * 0.1).max(LM_LAMBDA_MIN);
                     return Some(q);
                 }
             }
@@ -167,7 +210,7 @@ impl Ctx<'_> {
         let Some(mut pt) = self.eval(start) else {
             return Err((0, f64::INFINITY));
         };
-        let mut lambda = 1e-3;
+        let mut lambda = LM_LAMBDA_START;
         for it in 0..self.max_iterations {
             if self.converged(&pt) {
                 return Ok((pt, it));
@@ -283,7 +326,7 @@ pub(super) fn bang_bang_guess(p: &FlatProblem, scale: f64) -> Option<FlatGuess> 
     if gfun(lo) <= target {
         hi = lo;
     }
-    for _ in 0..60 {
+    for _ in 0..BANG_BANG_BISECTIONS {
         let mid = libm::sqrt(lo * hi);
         if gfun(mid) > target {
             lo = mid;
@@ -308,12 +351,13 @@ pub(super) fn solve(
         dr: [1.0 / sx, 1.0 / sv, 1.0 / sv],
         tol: g.settings.tolerance,
         max_iterations: g.settings.max_iterations,
+        evaluations: Cell::new(0),
     };
     let mut total = 0u32;
     let mut best = f64::INFINITY;
     let mut any_start = false;
     // Starts, computed lazily: warm start, paper's guess (Eq. 19), then the fallbacks.
-    for idx in 0..4 {
+    for idx in 0..MAX_STARTS {
         let start = match idx {
             0 => guess,
             1 => g.paper_guess(p),
@@ -329,6 +373,7 @@ pub(super) fn solve(
                     lambda3: pt.u.lambda3,
                     t_go: pt.u.t_go,
                     iterations: total + it,
+                    evaluations: ctx.evaluations.get(),
                     residual: max_abs(&pt.f),
                 });
             }
@@ -345,5 +390,43 @@ pub(super) fn solve(
             reason: "no usable first guess: v_y0 <= v_y,f cannot be reached (the thrust of Eq. 15 always opposes v_y)",
         });
     }
-    Err(GuidanceError::NoConvergence { iterations: total, residual: best })
+    Err(GuidanceError::NoConvergence {
+        iterations: total,
+        evaluations: ctx.evaluations.get(),
+        residual: best,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lm_tries_count_the_dampings_of_the_loop() {
+        // 1e-9, 1e-8, ..., 1e12: 22 dampings, in the arithmetic of the loop.
+        assert_eq!(LM_MAX_TRIES, 22);
+        assert_eq!(lm_tries_from(LM_LAMBDA_START), 16);
+        assert_eq!(EVALUATIONS_PER_ITERATION, 33);
+        // A damping just above the smallest one tries no more.
+        assert!(lm_tries_from(LM_LAMBDA_MIN * (1.0 + f64::EPSILON)) <= LM_MAX_TRIES);
+    }
+
+    /// A start at a point where no step lowers the merit (the unreachable v_y0 < v_y,f has no
+    /// solution; its merit has a floor) spends at most the bound of one start.
+    #[test]
+    fn one_failing_start_stays_within_its_bound() {
+        let p = FlatProblem::new(1_752_400.0, 0.0, 1.0, 1.6, 3.7, 1_737_450.0, 4.6).unwrap();
+        let g = FlatGuidance::default();
+        let ctx = Ctx {
+            p: &p,
+            dr: [1.0 / 15_050.0, 1.0, 1.0],
+            tol: g.settings.tolerance,
+            max_iterations: g.settings.max_iterations,
+            evaluations: Cell::new(0),
+        };
+        let start = FlatGuess { lambda1: 1e-3, lambda3: 0.0, t_go: 100.0 };
+        assert!(ctx.run(start).is_err());
+        let per_start = 1 + g.settings.max_iterations * EVALUATIONS_PER_ITERATION;
+        assert!(ctx.evaluations.get() >= 1 && ctx.evaluations.get() <= per_start);
+    }
 }

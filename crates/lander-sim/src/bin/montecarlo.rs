@@ -13,8 +13,10 @@ use std::time::Duration;
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use lander_sim::report::{RunsCsv, tables, write_history, write_summary};
-use lander_sim::{CampaignError, CampaignOptions, Config, MAX_RUNS, fly_run, stream_campaign};
+use lander_sim::report::{RunsCsv, tables, write_fsw_log_file, write_history, write_summary};
+use lander_sim::{
+    CampaignError, CampaignOptions, Config, MAX_RUNS, fly_run, fly_run_logged, stream_campaign,
+};
 
 /// Monte Carlo campaign of the lunar descent of Pontani, Celani & Carletta (2022).
 #[derive(Parser, Debug)]
@@ -41,6 +43,10 @@ struct Args {
     /// Re-fly run I of the campaign alone and write its full time history.
     #[arg(long)]
     run_index: Option<u64>,
+    /// With --run-index I: also write fsw_log_I.csv, every call of the flight computer in order
+    /// with its inputs and outputs (software-in-the-loop replay).
+    #[arg(long, requires = "run_index")]
+    fsw_log: bool,
     /// No progress bar and no tables on stdout (files are still written).
     #[arg(long)]
     quiet: bool,
@@ -152,7 +158,12 @@ fn print_report(text: String) -> ExitCode {
 }
 
 fn single_run(args: &Args, cfg: &Config, index: u64) -> ExitCode {
-    let flight = match fly_run(cfg, args.seed, index, args.dispersion_scale, true) {
+    let flown = if args.fsw_log {
+        fly_run_logged(cfg, args.seed, index, args.dispersion_scale).map(|(f, log)| (f, Some(log)))
+    } else {
+        fly_run(cfg, args.seed, index, args.dispersion_scale, true).map(|f| (f, None))
+    };
+    let (flight, fsw_log) = match flown {
         Ok(f) => f,
         Err(e) => return usage_error(e),
     };
@@ -160,6 +171,11 @@ fn single_run(args: &Args, cfg: &Config, index: u64) -> ExitCode {
     let path = match write_history(&args.out, index, history) {
         Ok(p) => p,
         Err(e) => return output_error(e),
+    };
+    let log_path = match fsw_log.map(|log| write_fsw_log_file(&args.out, index, &log).map(|p| (p, log))) {
+        Some(Ok((p, log))) => Some((p, log.calls.len())),
+        Some(Err(e)) => return output_error(e),
+        None => None,
     };
     if args.quiet {
         return ExitCode::SUCCESS;
@@ -186,5 +202,8 @@ fn single_run(args: &Args, cfg: &Config, index: u64) -> ExitCode {
         );
     }
     text += &format!("wrote {} ({} rows)\n", path.display(), history.len());
+    if let Some((p, calls)) = log_path {
+        text += &format!("wrote {} ({calls} flight-computer calls)\n", p.display());
+    }
     print_report(text)
 }

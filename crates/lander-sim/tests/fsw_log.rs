@@ -1,0 +1,82 @@
+//! Software-in-the-loop replay: the log of every flight-computer call of a run, fed to a fresh
+//! flight computer, gives every output again bit for bit; and the committed log of run 7 of the
+//! paper's campaign (replayed by the C program `examples/c/replay.c`) is still what this build
+//! records.
+
+use lander_sim::fsw_log::{self, FswLog, replay, write_fsw_log};
+use lander_sim::{Config, fly_run, fly_run_logged};
+
+fn text(log: &FswLog) -> String {
+    let mut out = Vec::new();
+    write_fsw_log(&mut out, log).unwrap();
+    String::from_utf8(out).unwrap()
+}
+
+/// The run flown with a log is the run flown without one, and its log replays bit for bit on a
+/// fresh flight computer built from the parameters the log records.
+#[test]
+fn a_logged_run_replays_bit_for_bit() {
+    for cfg in [Config::default(), Config::paper_rules()] {
+        let (flight, log) = fly_run_logged(&cfg, 1, 7, 1.0).unwrap();
+        assert_eq!(flight.record, fly_run(&cfg, 1, 7, 1.0, false).unwrap().record, "logging changes nothing");
+        assert!(flight.record.success);
+        let summary = replay(&text(&log)).unwrap_or_else(|e| panic!("replay: {e}"));
+        assert_eq!(summary.params, fsw_log::PARAMS.len());
+        assert_eq!(summary.calls.iter().sum::<usize>(), log.calls.len());
+        let solves = flight.record.guidance_solves as usize;
+        assert!(
+            summary.calls[0] >= solves && summary.calls[1] > 10 && summary.calls[2] > 3000,
+            "{summary:?}"
+        );
+        assert!(summary.values > 10 * log.calls.len() / 2, "{summary:?}");
+    }
+}
+
+/// A replay compares for real: one changed output digit, or one changed parameter, is found and
+/// named.
+#[test]
+fn a_replay_finds_a_changed_output_or_parameter() {
+    let (_, log) = fly_run_logged(&Config::default(), 1, 7, 1.0).unwrap();
+    let good = text(&log);
+    let lines: Vec<&str> = good.lines().collect();
+    let first_control = lines.iter().position(|l| l.starts_with("control,")).unwrap();
+    let mut changed: Vec<String> = lines.iter().map(|l| l.to_string()).collect();
+    // The torque of the first control cycle, one ulp away.
+    let cells: Vec<&str> = lines[first_control].split(',').collect();
+    let torque_col = fsw_log::COLUMNS.iter().position(|c| *c == "c_torque").unwrap();
+    let torque: f64 = cells[torque_col].parse().unwrap();
+    let mut new_cells: Vec<String> = cells.iter().map(|c| c.to_string()).collect();
+    new_cells[torque_col] = f64::from_bits(torque.to_bits() + 1).to_string();
+    changed[first_control] = new_cells.join(",");
+    let e = replay(&(changed.join("\n") + "\n")).unwrap_err();
+    assert!(e.contains(&format!("line {}", first_control + 1)) && e.contains("c_torque"), "{e}");
+
+    let param = good.replace("#param,control.gamma,100\n", "#param,control.gamma,101\n");
+    assert_ne!(param, good);
+    let e = replay(&param).unwrap_err();
+    assert!(e.contains("column"), "{e}");
+    let missing = good.replace("#param,control.gamma,100\n", "");
+    assert!(replay(&missing).unwrap_err().contains("control.gamma"));
+}
+
+/// `tests/data/fsw_log_7.csv`, the log the C program replays, is a fresh recording of run 7 of
+/// the paper's campaign (seed 1, this project's default configuration), byte for byte.
+#[test]
+fn the_committed_log_is_a_fresh_recording() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data/fsw_log_7.csv");
+    let committed = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("reading {path}: {e}"));
+    let (_, log) = fly_run_logged(&Config::default(), 1, 7, 1.0).unwrap();
+    let fresh = text(&log);
+    if committed != fresh {
+        let line = committed.lines().zip(fresh.lines()).position(|(a, b)| a != b);
+        panic!(
+            "tests/data/fsw_log_7.csv no longer matches a fresh recording of run 7 of seed 1 (first \
+             difference at line {}): the flight software or the simulator behaves differently. If \
+             the change is intended, regenerate the log and commit it:\n  cargo run --release --bin \
+             montecarlo -- --run-index 7 --seed 1 --fsw-log --quiet --out target/fsw && cp \
+             target/fsw/fsw_log_7.csv tests/data/fsw_log_7.csv",
+            line.map_or_else(|| "the end".to_string(), |l| (l + 1).to_string())
+        );
+    }
+    replay(&committed).unwrap();
+}
