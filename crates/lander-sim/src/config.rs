@@ -1,6 +1,7 @@
 //! The one configuration of a simulation or campaign: every parameter of docs/model.md §1-9.
 //!
-//! [`Config::paper`] is the paper's scenario (the embedded default). A TOML file that gives only
+//! [`Config::default`] is this project's configuration of the paper's scenario and
+//! [`Config::paper_rules`] the paper's literal rules. A TOML file that gives only
 //! some fields takes the rest from it; unknown keys are rejected. Angles are in degrees at this
 //! interface (field names end in `_deg` or `_deg_s`) and in radians everywhere inside.
 
