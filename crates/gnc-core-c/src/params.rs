@@ -157,12 +157,16 @@ impl From<&FlatSolverSettings> for GncFlatSettings {
 }
 
 impl From<&GncFlatSettings> for FlatSolverSettings {
+    // The update from the default keeps this compiling when gnc-core gains a field that has no C
+    // mirror yet: C callers then get its default (see `GncParams::to_rust`).
+    #[allow(clippy::needless_update)]
     fn from(s: &GncFlatSettings) -> Self {
         FlatSolverSettings {
             theta0_guess_deg: s.theta0_guess_deg,
             thetaf_guess_deg: s.thetaf_guess_deg,
             tolerance: s.tolerance,
             max_iterations: s.max_iterations,
+            ..FlatSolverSettings::default()
         }
     }
 }
@@ -228,6 +232,11 @@ fn flag(field: &str, v: u8) -> Result<bool, Failure> {
 impl GncParams {
     /// The Rust parameters, or the field whose value no Rust value has (a flag other than 0 or
     /// 1, an unknown law).
+    ///
+    /// Each section is built as an update of its default, so a field added to a gnc-core
+    /// parameter struct (which the TOML and Python see at once) does not break this crate:
+    /// until it gets a mirror here and in the header, C callers fly it at its default.
+    #[allow(clippy::needless_update)]
     pub(crate) fn to_rust(self) -> Result<FlightComputerParams, Failure> {
         let (a, b, c, v, m) = (&self.phase_a, &self.phase_b, &self.control, &self.vehicle, &self.moon);
         let guidance = match a.guidance {
@@ -245,6 +254,7 @@ impl GncParams {
                 dt: a.dt,
                 guidance,
                 flat: (&a.flat).into(),
+                ..PhaseAParams::default()
             },
             phase_b: BangOffBangParams {
                 dt: b.dt,
@@ -257,6 +267,7 @@ impl GncParams {
                 pad_lever: b.pad_lever,
                 v_r_guard: b.v_r_guard,
                 terminal_jet_horizon: b.terminal_jet_horizon,
+                ..BangOffBangParams::default()
             },
             control: ControlParams {
                 damping: c.damping,
@@ -268,8 +279,13 @@ impl GncParams {
                     "control.freeze_adaptation_when_saturated",
                     c.freeze_adaptation_when_saturated,
                 )?,
+                ..ControlParams::default()
             },
-            pwm: PwmParams { duty_cycle: self.pwm.duty_cycle, min_on_time: self.pwm.min_on_time },
+            pwm: PwmParams {
+                duty_cycle: self.pwm.duty_cycle,
+                min_on_time: self.pwm.min_on_time,
+                ..PwmParams::default()
+            },
             vehicle: VehicleModel {
                 thrust: v.thrust,
                 main_exhaust_velocity: v.main_exhaust_velocity,
