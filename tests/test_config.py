@@ -16,7 +16,8 @@ import pytest
 import pylander
 
 SECTIONS = [
-    "moon", "vehicle", "orbit", "phase_a", "phase_b", "control", "pwm", "dispersions", "envelope", "integrator",
+    "moon", "vehicle", "orbit", "phase_a", "phase_b", "control", "pwm", "thrust_estimation", "dispersions",
+    "envelope", "integrator", "navigation", "actuators", "mass_properties",
 ]
 
 

@@ -1,5 +1,8 @@
 //! One complete dispersed descent (periselenium to touchdown, about 7,600 PWM-limited segments)
-//! and a 100-run campaign on one thread: the simulator's throughput per core.
+//! and a 100-run campaign on one thread: the simulator's throughput per core; and the same
+//! campaign with the reference error budget (`configs/error-budget.toml`: the error model on the
+//! truth side, the thrust estimator, known delays and knowledge margin in the flight software),
+//! whose time against `campaign/100_runs_1_thread` is the cost of the error model.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use lander_sim::{CampaignOptions, Config, fly_run, run_campaign};
@@ -18,6 +21,11 @@ fn descent(c: &mut Criterion) {
     let one_thread = CampaignOptions { threads: Some(1), ..CampaignOptions::default() };
     group.bench_function("100_runs_1_thread", |b| {
         b.iter(|| black_box(run_campaign(&cfg, 1, 100, &one_thread).unwrap().summary.soft_touchdowns))
+    });
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../configs/error-budget.toml");
+    let budget = Config::from_toml_file(std::path::Path::new(path)).unwrap();
+    group.bench_function("100_runs_1_thread_error_budget", |b| {
+        b.iter(|| black_box(run_campaign(&budget, 1, 100, &one_thread).unwrap().summary.soft_touchdowns))
     });
     group.finish();
 }

@@ -102,6 +102,10 @@ class Config:
     def pwm(self) -> PwmSection:
         """PWM: the flight software's own section (gnc-core)."""
     @property
+    def thrust_estimation(self) -> ThrustEstimationSection:
+        """Thrust estimation from the accelerometer: the flight software's own section (gnc-core;
+        off by default)."""
+    @property
     def dispersions(self) -> DispersionsSection:
         """Monte Carlo dispersions."""
     @property
@@ -110,6 +114,15 @@ class Config:
     @property
     def integrator(self) -> IntegratorSection:
         """Integrator."""
+    @property
+    def navigation(self) -> NavigationSection:
+        """Navigation errors (model §11; all 0: perfect knowledge)."""
+    @property
+    def actuators(self) -> ActuatorsSection:
+        """Actuator errors (model §11; all 0: the nominal engine and jets)."""
+    @property
+    def mass_properties(self) -> MassPropertiesSection:
+        """Mass-property errors (model §11; 0: the nominal inertia)."""
     # END GENERATED SECTION PROPERTIES
 
 @disjoint_base
@@ -167,6 +180,9 @@ class VehicleSection(Section):
     """Blow-down time constant of the side jets, s: F_SJ(t) = F_SJ,0 exp(-t / tau)."""
     jet_exhaust_velocity: float
     """Side-jet effective exhaust velocity c_SJ, m/s."""
+    engine_arm: float
+    """Distance of the main engine's thrust point behind the centre of mass along -x_b, m: the
+    lever of a thrust misalignment (model §11; no effect without one)."""
 
 
 @final
@@ -252,6 +268,14 @@ class PhaseBSection(Section):
     and so the pads' velocities by ``pad_lever`` times that change, when no decision is left to
     correct them. Covering two intervals (0.4 s) also keeps the rate the final decision
     sees from changing in the interval before it."""
+    ignition_delay: float
+    """The main engine's ignition delay the flight software knows, s (0: the paper's
+    instantaneous engine): thrust starts this long after an on command. Steps 1-2 then
+    predict the braking burn from t_k+1 + ignition_delay (model §11)."""
+    shutdown_delay: float
+    """The main engine's shutdown delay the flight software knows, s (0: the paper's): thrust
+    stops this long after an off command, so the coast of step 1 starts with a burn of
+    this length when the engine was on."""
 
 
 @final
@@ -283,6 +307,15 @@ class PwmSection(Section):
     """Duty cycle DC, s (0.1): also the period of the controller and of its adaptation."""
     min_on_time: float
     """Minimum on-time t_on,min, s (0.01)."""
+
+
+@final
+class ThrustEstimationSection(Section):
+    """The ``[thrust_estimation]`` section: the flight software's thrust estimator."""
+
+    time_constant: float
+    """Time constant of the first-order filter on the measured thrust, s (0: no estimation,
+    the nominal thrust; the paper)."""
 
 
 @final
@@ -330,6 +363,75 @@ class IntegratorSection(Section):
     """Touchdown root-finding tolerance on the altitude, m."""
 
 
+@final
+class NavigationSection(Section):
+    """Navigation errors (model §11), 1-sigma. Biases are drawn once per run, noises at every
+    measurement instant. An absolute and a relative term are drawn independently (an offset and
+    a scale-factor error of the sensor)."""
+
+    altitude_bias: float
+    """Altitude offset bias, m."""
+    altitude_bias_rel: float
+    """Altitude scale-factor bias, fraction of the altitude."""
+    altitude_noise: float
+    """Altitude white noise, m."""
+    altitude_noise_rel: float
+    """Altitude white noise, fraction of the altitude."""
+    velocity_bias: float
+    """Velocity offset bias, m/s, drawn independently on v_r and v_t."""
+    velocity_bias_rel: float
+    """Velocity scale-factor bias, fraction of the surface-relative speed, on v_r and v_t."""
+    velocity_noise: float
+    """Velocity white noise, m/s, on v_r and v_t."""
+    velocity_noise_rel: float
+    """Velocity white noise, fraction of the surface-relative speed, on v_r and v_t."""
+    attitude_bias_deg: float
+    """Attitude bias, deg."""
+    attitude_noise_deg: float
+    """Attitude white noise, deg."""
+    rate_bias_deg_s: float
+    """Rate bias, deg/s."""
+    rate_noise_deg_s: float
+    """Rate white noise, deg/s."""
+    mass_bias_rel: float
+    """Mass-knowledge bias: the flight software's mass is m (1 + b)."""
+    accelerometer_bias: float
+    """Accelerometer bias on the specific force along x_b, m/s^2 (read only by a flight
+    computer whose ``[thrust_estimation]`` is on)."""
+    accelerometer_bias_rel: float
+    """Accelerometer scale-factor bias (fraction of the specific force)."""
+    accelerometer_noise: float
+    """Accelerometer white noise per sample, m/s^2."""
+
+
+@final
+class ActuatorsSection(Section):
+    """Actuator errors (model §11), 1-sigma per run; the delays are deterministic."""
+
+    thrust_bias_rel: float
+    """True main thrust T (1 + b)."""
+    exhaust_velocity_bias_rel: float
+    """True main exhaust velocity c_M (1 + b)."""
+    ignition_delay: float
+    """Time from an engine-on command to thrust, s (deterministic)."""
+    shutdown_delay: float
+    """Time from an engine-off command to no thrust, s (deterministic)."""
+    misalignment_deg: float
+    """Thrust direction off x_b in the plane of motion, deg."""
+    cm_offset: float
+    """Lateral offset of the centre of mass from the thrust axis, along y_b, m."""
+    jet_thrust_bias_rel: float
+    """True side-jet thrust F_SJ(t) (1 + b)."""
+
+
+@final
+class MassPropertiesSection(Section):
+    """Mass-property errors (model §11), 1-sigma per run."""
+
+    inertia_bias_rel: float
+    """True I_zz,0 (1 + b); the flight software keeps its configured estimate."""
+
+
 __all__ += [
     "MoonSection",
     "VehicleSection",
@@ -339,9 +441,13 @@ __all__ += [
     "PhaseBSection",
     "ControlSection",
     "PwmSection",
+    "ThrustEstimationSection",
     "DispersionsSection",
     "EnvelopeSection",
     "IntegratorSection",
+    "NavigationSection",
+    "ActuatorsSection",
+    "MassPropertiesSection",
 ]
 # END GENERATED SECTIONS
 
@@ -440,6 +546,7 @@ def simulate(
     initial: dict[str, float] | None = None,
     record: bool = True,
     dispersion_scale: float = 1.0,
+    error_scale: float = 1.0,
 ) -> Run:
     """Flies one descent (run ``run_index`` of campaign ``seed``, or from ``initial``)."""
 
@@ -469,6 +576,8 @@ class Campaign:
     @property
     def dispersion_scale(self) -> float: ...
     @property
+    def error_scale(self) -> float: ...
+    @property
     def config(self) -> Config: ...
     def to_pandas(self) -> Any: ...  # pandas.DataFrame
     def to_parquet(self, path: str | os.PathLike[str]) -> None: ...
@@ -487,6 +596,7 @@ def monte_carlo(
     seed: int = 1,
     threads: int | None = None,
     dispersion_scale: float = 1.0,
+    error_scale: float = 1.0,
     progress: bool = False,
 ) -> Campaign:
     """Runs a Monte Carlo campaign (GIL released; Ctrl-C raises ``KeyboardInterrupt``).
@@ -502,6 +612,7 @@ def run_chunk(
     end: int,
     dispersion_scale: float = 1.0,
     threads: int | None = None,
+    error_scale: float = 1.0,
 ) -> bytes:
     """Flies runs ``start..end`` of campaign ``seed``; returns their records as JSON bytes.
 
@@ -515,5 +626,6 @@ def summarize(
     dispersion_scale: float,
     chunks: list[bytes],
     wall_time_s: float = 0.0,
+    error_scale: float = 1.0,
 ) -> Campaign:
     """Builds a :class:`Campaign` from the chunks of :func:`run_chunk` (indices 0..runs once each)."""

@@ -89,19 +89,33 @@ def chunk_bounds(runs: int, chunk_size: int) -> list[tuple[int, int]]:
 
 
 def chunk_keys(
-    config_json: str, seed: int, dispersion_scale: float, bounds: list[tuple[int, int]]
+    config_json: str,
+    seed: int,
+    dispersion_scale: float,
+    bounds: list[tuple[int, int]],
+    error_scale: float = 1.0,
 ) -> list[str]:
     """The Dask task keys of the chunks ``bounds`` of a campaign (see the module documentation):
-    equal for equal (configuration JSON, seed, scale, bounds), different when any differs."""
-    token = hashlib.sha256(f"{config_json}|{seed}|{float(dispersion_scale)!r}".encode()).hexdigest()[:20]
+    equal for equal (configuration JSON, seed, scales, bounds), different when any differs. An
+    error scale other than 1 is appended to the hashed text as ``|<repr(float(error_scale))>``."""
+    text = f"{config_json}|{seed}|{float(dispersion_scale)!r}"
+    if float(error_scale) != 1.0:
+        text += f"|{float(error_scale)!r}"
+    token = hashlib.sha256(text.encode()).hexdigest()[:20]
     return [f"pylander-chunk-{token}-{s}-{e}" for s, e in bounds]
 
 
 def _run_chunk(
-    config_json: str, seed: int, start: int, end: int, dispersion_scale: float, threads: int | None
+    config_json: str,
+    seed: int,
+    start: int,
+    end: int,
+    dispersion_scale: float,
+    threads: int | None,
+    error_scale: float = 1.0,
 ) -> bytes:
     """Task body: flies runs ``start..end`` on a worker (see :func:`pylander._pylander.run_chunk`)."""
-    return _pylander.run_chunk(config_json, seed, start, end, dispersion_scale, threads)
+    return _pylander.run_chunk(config_json, seed, start, end, dispersion_scale, threads, error_scale)
 
 
 def _check_int(name: str, value: object, minimum: int, maximum: int, bound: str) -> int:
@@ -126,11 +140,12 @@ def monte_carlo(
     chunk_size: int = 1000,
     dispersion_scale: float = 1.0,
     threads_per_task: int | None = None,
+    error_scale: float = 1.0,
 ) -> Campaign:
     """Runs a Monte Carlo campaign on the Dask cluster of ``client``.
 
     Equal to ``pylander.monte_carlo(config, runs=runs, seed=seed,
-    dispersion_scale=dispersion_scale)`` run for run (the summary differs only in
+    dispersion_scale=dispersion_scale, error_scale=error_scale)`` run for run (the summary differs only in
     ``wall_time_s`` and ``runs_per_s``, measured here around the whole distributed run).
 
     ``chunk_size`` runs make one task; ``threads_per_task`` threads fly a task's runs on its
@@ -147,9 +162,12 @@ def monte_carlo(
     scale = float(dispersion_scale)
     if not (scale >= 0.0 and scale != float("inf")):
         raise ValueError(f"invalid argument `dispersion_scale` = {dispersion_scale}: must be finite and >= 0")
+    errors = float(error_scale)
+    if not (errors >= 0.0 and errors != float("inf")):
+        raise ValueError(f"invalid argument `error_scale` = {error_scale}: must be finite and >= 0")
     config_json = cfg.to_json()
     bounds = chunk_bounds(runs, chunk_size)
-    keys = chunk_keys(config_json, seed, scale, bounds)
+    keys = chunk_keys(config_json, seed, scale, bounds, errors)
 
     started = time.perf_counter()
     futures = client.map(
@@ -160,6 +178,7 @@ def monte_carlo(
         [e for _, e in bounds],
         [scale] * len(bounds),
         [threads_per_task] * len(bounds),
+        [errors] * len(bounds),
         key=keys,
         pure=True,
     )
@@ -169,7 +188,7 @@ def monte_carlo(
         del futures
     wall = time.perf_counter() - started
 
-    campaign = _pylander.summarize(config_json, seed, scale, list(chunks), wall)
+    campaign = _pylander.summarize(config_json, seed, scale, list(chunks), wall, errors)
     indices = campaign.runs["index"]
     if len(indices) != runs or not np.array_equal(indices, np.arange(runs)):
         raise RuntimeError(f"distributed campaign returned {len(indices)} runs, expected exactly 0..{runs}")

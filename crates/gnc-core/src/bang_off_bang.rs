@@ -55,6 +55,101 @@ pub struct BangOffBangParams {
     /// correct them. Covering two intervals (0.4 s) also keeps the rate the final decision
     /// sees from changing in the interval before it.
     pub terminal_jet_horizon: f64,
+    /// The main engine's ignition delay the flight software knows, s (0: the paper's
+    /// instantaneous engine): thrust starts this long after an on command. Steps 1-2 then
+    /// predict the braking burn from t_k+1 + ignition_delay (model §11).
+    pub ignition_delay: f64,
+    /// The main engine's shutdown delay the flight software knows, s (0: the paper's): thrust
+    /// stops this long after an off command, so the coast of step 1 starts with a burn of
+    /// this length when the engine was on.
+    pub shutdown_delay: f64,
+    /// The knowledge margin of step 6 (model §11; off by default, the paper's rule).
+    pub knowledge: KnowledgeMargin,
+}
+
+/// The knowledge margin of step 6 (`[phase_b.knowledge]`, model §11): what the flight software
+/// assumes about its navigation errors (1-sigma), and how many sigmas of margin it keeps.
+///
+/// Steps 1-2 predict the squared touchdown speed of the next braking burn,
+/// s = v_E1^2 - 2 a (h_1 - h_td) (negative when the burn stops the vehicle above h_td). An
+/// altitude error dh and a velocity error dv change it by 2 a dh and 2 v_E1 dv, so its sigma is
+/// sigma_s = 2 sqrt((a sigma_h)^2 + (v_E1 sigma_v)^2): centimetres of altitude are ~1 (m/s)^2 near
+/// the ground, where the touchdown speed itself is at most 1 m/s. With `sigmas` = k > 0, step 6
+/// moves its window [0, v_th^2] of s by the margins M_h = 2 k a sigma_h and M_v = 2 k |v_E1|
+/// sigma_v: the engine goes on when s exceeds v_th^2 - min(M_h, (1 - min_window) v_th^2) - M_v
+/// and off when s falls below -M_v. High and fast, M_v is large and every burn stops the vehicle
+/// above the ground; low and slow it shrinks, and the last burn starts from a low speed, with
+/// the altitude margin taken from the window.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+pub struct KnowledgeMargin {
+    /// Margin in sigmas, k (0: off).
+    pub sigmas: f64,
+    /// Altitude knowledge sigma, m.
+    pub altitude: f64,
+    /// Altitude knowledge sigma, fraction of the altitude.
+    pub altitude_rel: f64,
+    /// Radial-velocity knowledge sigma, m/s.
+    pub velocity: f64,
+    /// Radial-velocity knowledge sigma, fraction of |v_r|.
+    pub velocity_rel: f64,
+    /// Knowledge sigma of the engine's delays, s: a burn that starts dt later than predicted
+    /// lands as if the velocity were off by (a + g) dt.
+    pub delay: f64,
+    /// Fraction of the window v_th^2 the altitude margin always leaves open, in (0, 1] (0.25):
+    /// low and slow the altitude term would otherwise close the window, and every burn would
+    /// stop the vehicle above the ground (a hover limit cycle of the 0.2 s decisions).
+    pub min_window: f64,
+}
+
+impl Default for KnowledgeMargin {
+    /// Off (`sigmas` = 0), with `min_window` = 0.25.
+    fn default() -> Self {
+        KnowledgeMargin::OFF
+    }
+}
+
+impl KnowledgeMargin {
+    /// No margin (the paper's rule).
+    pub const OFF: KnowledgeMargin = KnowledgeMargin {
+        sigmas: 0.0,
+        altitude: 0.0,
+        altitude_rel: 0.0,
+        velocity: 0.0,
+        velocity_rel: 0.0,
+        delay: 0.0,
+        min_window: 0.25,
+    };
+
+    /// Reports every parameter out of its bound, naming the field (`knowledge.` prefixed by
+    /// the caller): every value finite and >= 0.
+    pub fn check(&self, report: &mut dyn FnMut(GncError)) {
+        GncError::check_non_negative(report, "knowledge.sigmas", self.sigmas);
+        GncError::check_non_negative(report, "knowledge.altitude", self.altitude);
+        GncError::check_non_negative(report, "knowledge.altitude_rel", self.altitude_rel);
+        GncError::check_non_negative(report, "knowledge.velocity", self.velocity);
+        GncError::check_non_negative(report, "knowledge.velocity_rel", self.velocity_rel);
+        GncError::check_non_negative(report, "knowledge.delay", self.delay);
+        GncError::check_finite(report, "knowledge.min_window", self.min_window);
+        GncError::check_that(
+            report,
+            self.min_window > 0.0 && self.min_window <= 1.0 || self.min_window.is_nan(),
+            "knowledge.min_window",
+            self.min_window,
+            "in (0, 1]",
+        );
+    }
+
+    /// The margins (M_h, M_v) = (2 k a sigma_h, 2 k |v| (sigma_v + (a + g) sigma_delay)) on
+    /// the squared touchdown speed, (m/s)^2, of the altitude and of the velocity and delay
+    /// knowledge, for the net braking acceleration `a_net`, gravity `g`, the altitude `h` and
+    /// the radial velocity `v` at the start of the burn.
+    pub fn margins(&self, a_net: f64, g: f64, h: f64, v: f64) -> (f64, f64) {
+        let sigma_h = self.altitude + self.altitude_rel * libm::fabs(h);
+        let sigma_v = self.velocity + self.velocity_rel * libm::fabs(v) + libm::fabs(a_net + g) * self.delay;
+        (2.0 * self.sigmas * libm::fabs(a_net) * sigma_h, 2.0 * self.sigmas * libm::fabs(v) * sigma_v)
+    }
 }
 
 /// Vehicle and body constants the predictions use.
@@ -224,6 +319,9 @@ impl BangOffBangParams {
             pad_lever: 0.0,
             v_r_guard: 0.0,
             terminal_jet_horizon: 0.0,
+            ignition_delay: 0.0,
+            shutdown_delay: 0.0,
+            knowledge: KnowledgeMargin::OFF,
         }
     }
 
@@ -274,6 +372,13 @@ impl BangOffBangParams {
         GncError::check_non_negative(report, "pad_lever", self.pad_lever);
         GncError::check_non_negative(report, "v_r_guard", self.v_r_guard);
         GncError::check_non_negative(report, "terminal_jet_horizon", self.terminal_jet_horizon);
+        for (name, delay) in
+            [("ignition_delay", self.ignition_delay), ("shutdown_delay", self.shutdown_delay)]
+        {
+            GncError::check_non_negative(report, name, delay);
+            GncError::check_that(report, delay < self.dt || delay.is_nan(), name, delay, "< dt");
+        }
+        self.knowledge.check(report);
     }
 
     /// The first violation [`BangOffBangParams::check`] reports.
@@ -369,6 +474,20 @@ impl BangOffBang {
         // Step 1: coast (no propulsion, vertical) over [t_k, t_k+1].
         let v_e1 = m.v_r - g * dt;
         let h1 = h + m.v_r * dt - 0.5 * g * dt * dt;
+        // With known engine delays (model §11): the engine, commanded off over [t_k, t_k+1],
+        // still burns for shutdown_delay if it was on, and a burn commanded at t_k+1 starts
+        // ignition_delay later. (h1, v_e1) becomes the state at the start of that burn; with
+        // no delays it is the paper's coast, bit for bit.
+        let (h1, v_e1) = if p.ignition_delay == 0.0 && p.shutdown_delay == 0.0 {
+            (h1, v_e1)
+        } else {
+            let t_burn = if engine_was_on { p.shutdown_delay } else { 0.0 };
+            let a_burn = self.thrust / m.mass - g;
+            let h_b = h + m.v_r * t_burn + 0.5 * a_burn * t_burn * t_burn;
+            let v_b = m.v_r + a_burn * t_burn;
+            let t_coast = dt + p.ignition_delay - t_burn;
+            (h_b + v_b * t_coast - 0.5 * g * t_coast * t_coast, v_b - g * t_coast)
+        };
 
         // Step 2: expected radial velocity at touchdown.
         let v_ef = if h1 <= h_td {
@@ -419,7 +538,22 @@ impl BangOffBang {
 
         let (jets, jet_rule) = self.allocate_jets(r11, v_t_rel, m.psi_dot);
         let threshold = p.v_r_threshold + p.v_r_guard + p.pad_lever * libm::fabs(m.psi_dot);
-        let (main_engine_on, main_rule) = self.main_engine(engine_was_on, v_ef, threshold, r11, eta_m);
+        let a_brake = self.thrust / m.mass - g;
+        let margins = p.knowledge.margins(a_brake, g, h1, v_e1);
+        let (main_engine_on, main_rule) = if p.knowledge.sigmas > 0.0 {
+            // The squared touchdown speed of the predicted burn (negative: it stops the vehicle
+            // -s / (2 a) above h_td; -infinity: it climbs).
+            let s = if v_ef.is_finite() {
+                v_ef * v_ef
+            } else if a_brake > 0.0 && v_e1 < 0.0 {
+                v_e1 * v_e1 - 2.0 * a_brake * (h1 - h_td)
+            } else {
+                f64::NEG_INFINITY
+            };
+            self.main_engine_with_margin(engine_was_on, s, threshold, margins, r11, eta_m)
+        } else {
+            self.main_engine(engine_was_on, v_ef, threshold, r11, eta_m)
+        };
         let a_net = if main_engine_on { self.thrust / m.mass } else { 0.0 } - g;
         let (jets, jet_rule) = if touches_down_within(h - h_td, m.v_r, a_net, p.terminal_jet_horizon) {
             (without_torque(jets), JetRule::TerminalInhibit)
@@ -496,6 +630,38 @@ impl BangOffBang {
             (true, MainEngineRule::Rule6c)
         } else {
             debug_assert!(v_ef > 0.0 && !tilted);
+            (false, MainEngineRule::Rule6d)
+        }
+    }
+}
+
+impl BangOffBang {
+    /// Step 6 with the knowledge margin `margin` = M > 0 ([`KnowledgeMargin`]), on the squared
+    /// touchdown speed `s` of the predicted burn: the window of the hysteresis is
+    /// [-M, threshold^2 - M]; the rules are those of [`BangOffBang::main_engine`] with
+    /// `threshold <= v_Ef <= 0` read as `s` in the window, `v_Ef < threshold` as
+    /// `s > threshold^2 - M` and `v_Ef > 0` as `s < -M`.
+    fn main_engine_with_margin(
+        &self,
+        engine_was_on: bool,
+        s: f64,
+        threshold: f64,
+        (m_h, m_v): (f64, f64),
+        r11: f64,
+        eta_m: f64,
+    ) -> (bool, MainEngineRule) {
+        let reach = if threshold < 0.0 { threshold * threshold } else { 0.0 };
+        let open = self.params.knowledge.min_window;
+        let (s_off, s_on) = (-m_v, reach - m_h.min((1.0 - open) * reach) - m_v);
+        let in_window = s_off <= s && s <= s_on;
+        let tilted = r11 < self.params.r11_attitude;
+        if (!engine_was_on && in_window) || (tilted && eta_m >= 0.0) {
+            (false, MainEngineRule::Rule6a)
+        } else if (engine_was_on && in_window) || (tilted && eta_m < 0.0) {
+            (true, MainEngineRule::Rule6b)
+        } else if s > s_on && !tilted {
+            (true, MainEngineRule::Rule6c)
+        } else {
             (false, MainEngineRule::Rule6d)
         }
     }

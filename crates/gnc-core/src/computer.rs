@@ -15,6 +15,7 @@ use crate::math::AttitudeCommand;
 use crate::measurement::DescentMeasurement;
 use crate::phase_a::{PhaseAGuidance, PhaseAParams, PhaseASolution, PhaseATarget};
 use crate::pwm::{Pwm, PwmParams, PwmPulse};
+use crate::thrust_estimation::{ThrustEstimationParams, ThrustEstimator};
 
 /// What the flight software knows of its vehicle (the nominal values of its design).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -80,6 +81,8 @@ pub struct FlightComputerParams {
     pub control: ControlParams,
     /// The modulator (`[pwm]`).
     pub pwm: PwmParams,
+    /// The thrust estimator (`[thrust_estimation]`; off by default).
+    pub thrust_estimation: ThrustEstimationParams,
     /// The vehicle as the flight software knows it.
     pub vehicle: VehicleModel,
     /// The Moon as the flight software knows it.
@@ -147,6 +150,7 @@ pub struct FlightComputer {
     jet_thrust0: f64,
     jet_tau: f64,
     active: Option<ActiveSolution>,
+    thrust: ThrustEstimator,
     engine_on: bool,
     freeze_adaptation_when_saturated: bool,
 }
@@ -158,6 +162,7 @@ impl FlightComputer {
     pub fn new(p: &FlightComputerParams) -> Result<Self, GncError> {
         p.phase_a.validate()?;
         p.control.validate()?;
+        p.thrust_estimation.validate()?;
         let v = &p.vehicle;
         let moon = &p.moon;
         GncError::positive("thrust", v.thrust)?;
@@ -194,9 +199,32 @@ impl FlightComputer {
             jet_thrust0: v.jet_thrust,
             jet_tau: v.jet_blowdown_time,
             active: None,
+            thrust: ThrustEstimator::new(&p.thrust_estimation, v.thrust, p.pwm.duty_cycle),
             engine_on: true,
             freeze_adaptation_when_saturated: k.freeze_adaptation_when_saturated,
         })
+    }
+
+    /// Whether the flight computer wants accelerometer samples
+    /// ([`FlightComputer::accelerometer_sample`]): its thrust estimator is on.
+    pub fn uses_accelerometer(&self) -> bool {
+        self.thrust.enabled()
+    }
+
+    /// The thrust the guidance of both phases uses, N: the nominal one, or the estimate.
+    pub fn thrust_estimate(&self) -> f64 {
+        self.thrust.thrust()
+    }
+
+    /// One accelerometer sample at a control cycle, before the cycle's guidance samples: the
+    /// specific force along x_b, m/s^2, with the measurement `m` (its mass). Updates the
+    /// thrust estimate ([`crate::thrust_estimation`]) that phase (a) and phase (b) predict with.
+    /// Constant work.
+    pub fn accelerometer_sample(&mut self, specific_force: f64, m: &DescentMeasurement) {
+        self.thrust.update(specific_force, m.mass);
+        let thrust = self.thrust.thrust();
+        self.target.thrust = thrust;
+        self.bang_off_bang.thrust = thrust;
     }
 
     /// The phase (a) solution in force, if any.

@@ -13,6 +13,7 @@
 //! - [`adaptive`]: adaptive attitude tracking that does not know the inertia (paper Eqs. 21-24).
 //! - [`pwm`]: pulse-width modulation of the side jets (paper Eq. 25).
 //! - [`phase_a`]: the phase (a) law chosen by configuration (the flat law today).
+//! - [`thrust_estimation`]: the main-engine thrust estimated from the accelerometer (model §11).
 //! - [`computer`]: the flight computer that runs them at their rates and keeps their state.
 //! - [`measurement`]: what the flight software measures, the input of every phase.
 //! - [`constants`]: the Moon and the paper's vehicle, written once.
@@ -33,10 +34,12 @@ pub mod math;
 pub mod measurement;
 pub mod phase_a;
 pub mod pwm;
+pub mod thrust_estimation;
 
 pub use adaptive::{AdaptiveAttitude, AdaptiveGains, ControlParams};
 pub use bang_off_bang::{
-    BangOffBang, BangOffBangCommand, BangOffBangParams, JetAllocation, JetRule, MainEngineRule,
+    BangOffBang, BangOffBangCommand, BangOffBangParams, JetAllocation, JetRule, KnowledgeMargin,
+    MainEngineRule,
 };
 pub use computer::{FlightComputer, FlightComputerParams, MoonModel, VehicleModel};
 pub use error::{GncError, GuidanceError};
@@ -48,3 +51,4 @@ pub use math::AttitudeCommand;
 pub use measurement::DescentMeasurement;
 pub use phase_a::{GuidanceLaw, PhaseAGuidance, PhaseAParams, PhaseASolution, PhaseATarget};
 pub use pwm::{Pwm, PwmParams, PwmPulse};
+pub use thrust_estimation::{ThrustEstimationParams, ThrustEstimator};

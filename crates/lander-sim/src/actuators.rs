@@ -7,6 +7,8 @@
 use gnc_core::{JetAllocation, PwmPulse};
 
 use crate::config::Config;
+use crate::draws::EngineDelays;
+use crate::error_model::ErrorDraws;
 
 /// What the side jets do over a segment (model §2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -73,20 +75,45 @@ pub struct ActuatorModel {
     pub c_jet: f64,
     /// Lever of the side-jet couple, the diameter D, m.
     pub diameter: f64,
+    /// (sin, cos) of the thrust misalignment delta (model §11): the main engine thrusts along
+    /// cos(delta) x_b + sin(delta) y_b.
+    pub misalignment: (f64, f64),
+    /// Torque of the burning main engine about the centre of mass, N m (model §11):
+    /// T (e cos delta - L sin delta) for a lateral centre-of-mass offset e and a thrust point L
+    /// behind the centre of mass; 0 for the nominal engine.
+    pub engine_torque: f64,
 }
 
 impl ActuatorModel {
-    /// The actuators of a configuration's vehicle.
+    /// The nominal actuators of a configuration's vehicle.
     pub fn new(cfg: &Config) -> Self {
+        Self::with_errors(cfg, &ErrorDraws::default())
+    }
+
+    /// The true actuators of one run (model §11): thrust T (1 + b_T), exhaust velocity
+    /// c_M (1 + b_c), side-jet thrust F_SJ (1 + b_j), the thrust misalignment delta and the
+    /// centre-of-mass offset e of the run's draws.
+    pub fn with_errors(cfg: &Config, e: &ErrorDraws) -> Self {
         let v = &cfg.vehicle;
+        let thrust = v.thrust * (1.0 + e.thrust_bias);
+        let (sin_m, cos_m) = libm::sincos(e.misalignment);
         Self {
-            thrust: v.thrust,
-            c_main: v.main_exhaust_velocity,
-            jet_thrust0: v.jet_thrust,
+            thrust,
+            c_main: v.main_exhaust_velocity * (1.0 + e.exhaust_velocity_bias),
+            jet_thrust0: v.jet_thrust * (1.0 + e.jet_thrust_bias),
             jet_tau: v.jet_blowdown_time,
             c_jet: v.jet_exhaust_velocity,
             diameter: v.diameter,
+            misalignment: (sin_m, cos_m),
+            engine_torque: thrust * (e.cm_offset * cos_m - v.engine_arm * sin_m),
         }
+    }
+
+    /// The true specific force along x_b, m/s^2, of the main engine (`on`) on a vehicle of mass
+    /// `mass`: what an accelerometer on the thrust axis reads (the side jets push along y_b or
+    /// make a couple, nothing along x_b).
+    pub fn specific_force(&self, on: bool, mass: f64) -> f64 {
+        if on { self.thrust * self.misalignment.1 / mass } else { 0.0 }
     }
 
     /// Thrust of one side jet at time t (pressurant blow-down), N.
@@ -116,13 +143,22 @@ impl ActuatorModel {
         let mut f_t = 0.0;
         let mut torque = 0.0;
         if act.main_engine {
-            f_r += self.thrust * cos_d;
-            f_t += self.thrust * sin_d;
+            if self.engine_torque == 0.0 && self.misalignment.0 == 0.0 {
+                f_r += self.thrust * cos_d;
+                f_t += self.thrust * sin_d;
+            } else {
+                // Thrust along cos(delta) x_b + sin(delta) y_b, x_b = (cos d, sin d),
+                // y_b = (-sin d, cos d).
+                let (sin_m, cos_m) = self.misalignment;
+                f_r += self.thrust * (cos_m * cos_d - sin_m * sin_d);
+                f_t += self.thrust * (cos_m * sin_d + sin_m * cos_d);
+                torque += self.engine_torque;
+            }
         }
         let f_jet = self.jet_thrust(t);
         match act.jets {
             Jets::Off => {}
-            Jets::Torque(sign) => torque = f64::from(sign) * self.diameter * f_jet,
+            Jets::Torque(sign) => torque += f64::from(sign) * self.diameter * f_jet,
             Jets::Translation(sign) => {
                 let f = 2.0 * f_jet * f64::from(sign);
                 f_r -= f * sin_d;
@@ -195,6 +231,62 @@ impl CycleSegments {
     }
 }
 
+/// The main engine's true state under its commands (model §11): thrust starts
+/// `ignition` seconds after an on command and stops `shutdown` seconds after an off command.
+/// The transition is an exact event of the integrator ([`MainEngine::next_switch`]). Delays
+/// shorter than phase_b.dt (validated) leave at most one transition pending.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MainEngine {
+    on: bool,
+    pending: Option<(f64, bool)>,
+    delays: EngineDelays,
+}
+
+impl MainEngine {
+    /// The engine commanded on at t = 0: burning from `delays.ignition`.
+    pub fn new(delays: EngineDelays) -> Self {
+        let mut engine = MainEngine { on: false, pending: None, delays };
+        engine.command(0.0, true);
+        engine
+    }
+
+    /// Whether the engine thrusts now.
+    pub fn on(&self) -> bool {
+        self.on
+    }
+
+    /// A command at time `t`: the engine follows after its delay (at once without one). A
+    /// command equal to the state in force cancels a pending transition.
+    pub fn command(&mut self, t: f64, on: bool) {
+        if on == self.on {
+            self.pending = None;
+            return;
+        }
+        let delay = if on { self.delays.ignition } else { self.delays.shutdown };
+        if delay > 0.0 {
+            self.pending = Some((t + delay, on));
+        } else {
+            self.on = on;
+            self.pending = None;
+        }
+    }
+
+    /// The time of the pending transition if it falls strictly inside (`t`, `end`).
+    pub fn next_switch(&self, t: f64, end: f64) -> Option<f64> {
+        self.pending.map(|(at, _)| at).filter(|at| *at > t && *at < end)
+    }
+
+    /// Applies the pending transition if it is due at time `t`.
+    pub fn settle(&mut self, t: f64) {
+        if let Some((at, on)) = self.pending
+            && at <= t
+        {
+            self.on = on;
+            self.pending = None;
+        }
+    }
+}
+
 fn sign(direction: f64) -> i8 {
     if direction < 0.0 { -1 } else { 1 }
 }
@@ -263,5 +355,51 @@ mod tests {
         assert_eq!(tr.torque, 0.0);
         assert!(((tr.f_r * tr.f_r + tr.f_t * tr.f_t).sqrt() - 400.0).abs() < 1e-9);
         assert!((tr.mass_flow - 400.0 / 2158.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn the_engine_follows_its_commands_after_the_delays() {
+        let delays = EngineDelays { ignition: 0.03, shutdown: 0.02 };
+        let mut e = MainEngine::new(delays);
+        assert!(!e.on());
+        assert_eq!(e.next_switch(0.0, 0.1), Some(0.03));
+        assert_eq!(e.next_switch(0.0, 0.03), None, "a switch at the end of a segment is not inside it");
+        e.settle(0.03);
+        assert!(e.on());
+        e.command(1.0, false);
+        assert!(e.on(), "still burning during the shutdown delay");
+        assert_eq!(e.next_switch(1.0, 1.1), Some(1.02));
+        e.settle(1.02);
+        assert!(!e.on());
+        // A command back to the state in force cancels the pending transition.
+        e.command(2.0, true);
+        e.command(2.01, false);
+        assert_eq!(e.next_switch(2.01, 3.0), None);
+        assert!(!e.on());
+        // Without delays the engine follows at once.
+        let mut ideal = MainEngine::new(EngineDelays::default());
+        assert!(ideal.on());
+        ideal.command(5.0, false);
+        assert!(!ideal.on());
+        assert_eq!(ideal.next_switch(0.0, 10.0), None);
+    }
+
+    #[test]
+    fn misalignment_and_offset_turn_the_thrust_and_make_a_torque() {
+        let mut cfg = Config::default();
+        cfg.vehicle.engine_arm = 0.9;
+        let e =
+            ErrorDraws { misalignment: 0.01, cm_offset: 0.004, thrust_bias: 0.02, ..ErrorDraws::default() };
+        let m = ActuatorModel::with_errors(&cfg, &e);
+        let d: f64 = 0.3;
+        let burn = Actuators { main_engine: true, jets: Jets::Off };
+        let l = m.loads(0.0, burn, d.sin(), d.cos());
+        let t = 4730.0 * 1.02;
+        assert!((l.f_r - t * (d + 0.01).cos()).abs() < 1e-9);
+        assert!((l.f_t - t * (d + 0.01).sin()).abs() < 1e-9);
+        assert!((l.torque - t * (0.004 * 0.01f64.cos() - 0.9 * 0.01f64.sin())).abs() < 1e-9);
+        assert!((l.mass_flow - t / 3000.0).abs() < 1e-15);
+        let coast = m.loads(0.0, Actuators::COAST, d.sin(), d.cos());
+        assert_eq!(coast.torque, 0.0, "no disturbance torque without the engine");
     }
 }

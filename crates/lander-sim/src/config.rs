@@ -9,9 +9,10 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 use gnc_core::constants::{moon, vehicle};
-use gnc_core::{BangOffBangParams, ControlParams, GncError, PhaseAParams, PwmParams};
+use gnc_core::{BangOffBangParams, ControlParams, GncError, PhaseAParams, PwmParams, ThrustEstimationParams};
 
 use crate::error::ConfigError;
+use crate::error_model::{ActuatorErrors, MassProperties, Navigation};
 
 /// Moon constants (model §1).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -53,6 +54,9 @@ pub struct Vehicle {
     pub jet_blowdown_time: f64,
     /// Side-jet effective exhaust velocity c_SJ, m/s.
     pub jet_exhaust_velocity: f64,
+    /// Distance of the main engine's thrust point behind the centre of mass along -x_b, m: the
+    /// lever of a thrust misalignment (model §11; no effect without one).
+    pub engine_arm: f64,
 }
 
 /// The initial orbit and nominal attitude at periselenium (paper Sect. 6).
@@ -136,12 +140,21 @@ pub struct Config {
     pub control: ControlParams,
     /// PWM: the flight software's own section (gnc-core).
     pub pwm: PwmParams,
+    /// Thrust estimation from the accelerometer: the flight software's own section (gnc-core;
+    /// off by default).
+    pub thrust_estimation: ThrustEstimationParams,
     /// Monte Carlo dispersions.
     pub dispersions: Dispersions,
     /// Soft-touchdown envelope.
     pub envelope: Envelope,
     /// Integrator.
     pub integrator: Integrator,
+    /// Navigation errors (model §11; all 0: perfect knowledge).
+    pub navigation: Navigation,
+    /// Actuator errors (model §11; all 0: the nominal engine and jets).
+    pub actuators: ActuatorErrors,
+    /// Mass-property errors (model §11; 0: the nominal inertia).
+    pub mass_properties: MassProperties,
 }
 
 impl Default for Moon {
@@ -164,6 +177,7 @@ impl Default for Vehicle {
             jet_thrust: vehicle::JET_THRUST,
             jet_blowdown_time: vehicle::JET_BLOWDOWN_TIME,
             jet_exhaust_velocity: vehicle::JET_EXHAUST_VELOCITY,
+            engine_arm: vehicle::CM_HEIGHT,
         }
     }
 }
@@ -358,6 +372,7 @@ impl Config {
         c.positive("vehicle.jet_thrust", v.jet_thrust);
         c.positive("vehicle.jet_blowdown_time", v.jet_blowdown_time);
         c.positive("vehicle.jet_exhaust_velocity", v.jet_exhaust_velocity);
+        c.non_negative("vehicle.engine_arm", v.engine_arm);
         if [v.thrust, v.mass, m.mu, m.radius].iter().all(|x| x.is_finite() && *x > 0.0) {
             let g_surface = m.mu / (m.radius * m.radius);
             let accel = v.thrust / v.mass;
@@ -392,6 +407,7 @@ impl Config {
         c.section("phase_b", |r| b.check(r));
         c.section("control", |r| self.control.check(r));
         c.section("pwm", |r| p.check(r));
+        c.section("thrust_estimation", |r| self.thrust_estimation.check(r));
         c.require(
             a.hover_altitude > v.cm_height || a.hover_altitude.is_nan() || v.cm_height.is_nan(),
             || {
@@ -448,6 +464,15 @@ impl Config {
         c.non_negative("envelope.tilt_max_deg", e.tilt_max_deg);
         c.non_negative("envelope.rate_max_deg_s", e.rate_max_deg_s);
 
+        for (name, sigma) in self.navigation.fields() {
+            c.non_negative(name, sigma);
+        }
+        for (name, sigma) in self.actuators.fields() {
+            c.non_negative(name, sigma);
+        }
+        c.non_negative("mass_properties.inertia_bias_rel", self.mass_properties.inertia_bias_rel);
+        self.check_delays(&mut c, 1.0);
+
         let i = &self.integrator;
         c.range("integrator.max_step", i.max_step, 1e-6, 1.0);
         c.positive("integrator.time_limit", i.time_limit);
@@ -461,6 +486,44 @@ impl Config {
         });
         c.range("integrator.touchdown_tolerance", i.touchdown_tolerance, 1e-9, 1e-3);
 
+        if errors.is_empty() { Ok(()) } else { Err(ConfigError::Invalid(errors)) }
+    }
+
+    /// Checks that the engine delays, multiplied by `error_scale`, stay shorter than phase_b.dt:
+    /// a command then takes effect before the next one (the simulator holds one pending
+    /// engine transition).
+    fn check_delays(&self, c: &mut Check<'_>, error_scale: f64) {
+        let dt = self.phase_b.dt;
+        for (name, delay) in [
+            ("actuators.ignition_delay", self.actuators.ignition_delay),
+            ("actuators.shutdown_delay", self.actuators.shutdown_delay),
+        ] {
+            let scaled = delay * error_scale;
+            c.require(scaled < dt || scaled.is_nan() || dt.is_nan(), || {
+                if error_scale == 1.0 {
+                    format!("{name} = {delay}: must be < phase_b.dt = {dt}")
+                } else {
+                    format!(
+                        "{name} = {delay}: times the error scale {error_scale} must be < phase_b.dt = {dt}"
+                    )
+                }
+            });
+        }
+    }
+
+    /// Validates the configuration with its error sigmas and delays multiplied by
+    /// `error_scale` (finite, >= 0): the scaled delays must stay below phase_b.dt.
+    pub fn validate_scaled(&self, error_scale: f64) -> Result<(), ConfigError> {
+        self.validate()?;
+        if !(error_scale.is_finite() && error_scale >= 0.0) {
+            return Err(ConfigError::Argument {
+                name: "error_scale",
+                value: error_scale.to_string(),
+                bound: "must be finite and >= 0",
+            });
+        }
+        let mut errors = Vec::new();
+        self.check_delays(&mut Check { errors: &mut errors }, error_scale);
         if errors.is_empty() { Ok(()) } else { Err(ConfigError::Invalid(errors)) }
     }
 

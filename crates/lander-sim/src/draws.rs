@@ -8,27 +8,100 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::config::Config;
+use crate::error_model::ErrorDraws;
 use crate::sampling::standard_normal_pair;
 use crate::sim::InitialState;
 
-/// Everything drawn for one run: today the dispersed initial state. The error model's draws
-/// join it here, each from a stream of its own so that the initial state of run i stays the
-/// same when they are switched on or scaled.
+/// The scale factors of a campaign: on every dispersion sigma, and on every error sigma and
+/// delay (model §11). A bare `f64` is a dispersion scale with the errors as configured.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Scales {
+    /// Multiplies every dispersion sigma (1 = the paper's).
+    pub dispersion: f64,
+    /// Multiplies every error sigma and both engine delays (1 = as configured).
+    pub error: f64,
+}
+
+impl Default for Scales {
+    fn default() -> Self {
+        Scales { dispersion: 1.0, error: 1.0 }
+    }
+}
+
+impl From<f64> for Scales {
+    /// The dispersion scale `dispersion`, the errors as configured.
+    fn from(dispersion: f64) -> Self {
+        Scales { dispersion, error: 1.0 }
+    }
+}
+
+/// Everything drawn for one run: the dispersed initial state and the error model's per-run
+/// draws, each from a stream of its own, so that the initial state of run i stays the same
+/// when the errors are switched on or scaled.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RunDraws {
-    /// The dispersed start.
+    /// The dispersed start (stream `index`).
     pub initial: InitialState,
+    /// The per-run error draws (stream `ERROR_STREAM | index`, [`ErrorDraws::draw`]).
+    pub errors: ErrorDraws,
+    /// The engine delays in force, s (the configured ones times the error scale).
+    pub delays: EngineDelays,
+    /// Campaign seed and run index, for the noise stream of the sensors.
+    pub stream: (u64, u64),
+    /// The error scale (multiplies the noise sigmas of the sensors).
+    pub error_scale: f64,
+}
+
+/// The main engine's delays of a run (model §11), s.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct EngineDelays {
+    /// From an on command to thrust.
+    pub ignition: f64,
+    /// From an off command to no thrust.
+    pub shutdown: f64,
 }
 
 impl RunDraws {
-    /// The draws of run `index` of campaign `seed`, dispersions scaled by `scale`.
-    pub fn draw(cfg: &Config, seed: u64, index: u64, scale: f64) -> Self {
-        RunDraws { initial: dispersed_initial(cfg, seed, index, scale) }
+    /// The draws of run `index` of campaign `seed`, dispersions and errors scaled by `scales`.
+    pub fn draw(cfg: &Config, seed: u64, index: u64, scales: impl Into<Scales>) -> Self {
+        let scales = scales.into();
+        let errors = ErrorDraws::draw(
+            &cfg.navigation,
+            &cfg.actuators,
+            &cfg.mass_properties,
+            seed,
+            index,
+            scales.error,
+        );
+        RunDraws {
+            initial: dispersed_initial(cfg, seed, index, scales.dispersion),
+            errors,
+            delays: EngineDelays::of(cfg, scales.error),
+            stream: (seed, index),
+            error_scale: scales.error,
+        }
     }
 
-    /// The draws of a run flown from a given start (no dispersion drawn).
-    pub fn from_initial(initial: InitialState) -> Self {
-        RunDraws { initial }
+    /// The draws of run `index` of campaign `seed` flown from a given start: the run's error
+    /// draws and noise stream, no dispersion.
+    pub fn with_initial(
+        cfg: &Config,
+        seed: u64,
+        index: u64,
+        scales: impl Into<Scales>,
+        initial: InitialState,
+    ) -> Self {
+        RunDraws { initial, ..Self::draw(cfg, seed, index, scales) }
+    }
+}
+
+impl EngineDelays {
+    /// The configured delays times `error_scale`.
+    pub fn of(cfg: &Config, error_scale: f64) -> Self {
+        EngineDelays {
+            ignition: cfg.actuators.ignition_delay * error_scale,
+            shutdown: cfg.actuators.shutdown_delay * error_scale,
+        }
     }
 }
 

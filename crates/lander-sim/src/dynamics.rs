@@ -9,6 +9,7 @@ use std::ops::{Add, Mul};
 
 use crate::actuators::{ActuatorModel, Actuators};
 use crate::config::Config;
+use crate::error_model::ErrorDraws;
 
 /// Truth state: position (r, xi), velocity (v_r, v_t), attitude (psi, psi'), mass.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -84,15 +85,21 @@ pub struct Model {
 }
 
 impl Model {
-    /// The truth model of a configuration.
+    /// The nominal truth model of a configuration.
     pub fn new(cfg: &Config) -> Self {
+        Self::with_errors(cfg, &ErrorDraws::default())
+    }
+
+    /// The truth model of one run (model §11): the true actuators of its draws and the true
+    /// inertia I_zz,0 (1 + b_I).
+    pub fn with_errors(cfg: &Config, e: &ErrorDraws) -> Self {
         Self {
             mu: cfg.moon.mu,
             radius: cfg.moon.radius,
             j2: cfg.moon.j2,
             m0: cfg.vehicle.mass,
-            izz0: cfg.vehicle.inertia_zz,
-            actuators: ActuatorModel::new(cfg),
+            izz0: cfg.vehicle.inertia_zz * (1.0 + e.inertia_bias),
+            actuators: ActuatorModel::with_errors(cfg, e),
         }
     }
 

@@ -18,6 +18,7 @@ pub fn flight_computer_params(cfg: &Config) -> FlightComputerParams {
         phase_b: cfg.phase_b,
         control: cfg.control,
         pwm: cfg.pwm,
+        thrust_estimation: cfg.thrust_estimation,
         vehicle: VehicleModel {
             thrust: v.thrust,
             main_exhaust_velocity: v.main_exhaust_velocity,

@@ -29,8 +29,18 @@ use gnc_core::{
 
 use crate::flight::Measurement;
 
-/// First line of every log: the format and its version.
+/// First line of a log of format 1: no accelerometer samples, the 36 columns before
+/// `specific_force` (every log of a flight computer without thrust estimation; the C program
+/// `examples/c/replay.c` reads this format).
 pub const TITLE: &str = "# gnc-core flight-software log, format 1";
+
+/// First line of a log of format 2: format 1 with the `accelerometer` calls of a flight
+/// computer that estimates its thrust ([`FlightComputer::accelerometer_sample`]), their input
+/// in the last column, `specific_force`.
+pub const TITLE_2: &str = "# gnc-core flight-software log, format 2";
+
+/// Columns of format 1: every column but the last.
+pub const FORMAT_1_COLUMNS: usize = 36;
 
 /// The leading columns that are the inputs of a call (`kind` ... `phase_b`).
 const INPUT_COLUMNS: usize = 10;
@@ -39,7 +49,7 @@ const INPUT_COLUMNS: usize = 10;
 const PARAM_PREFIX: &str = "#param,";
 
 /// The columns of a log line, in order.
-pub const COLUMNS: [&str; 36] = [
+pub const COLUMNS: [&str; 37] = [
     "kind",
     "t",
     "r",
@@ -76,6 +86,7 @@ pub const COLUMNS: [&str; 36] = [
     "c_torque",
     "c_on_time",
     "c_sign",
+    "specific_force",
 ];
 
 /// One call of the flight computer, with what it was given and what it returned.
@@ -110,6 +121,16 @@ pub enum FswCall {
         /// What it returned.
         output: ControlOutput,
     },
+    /// [`FlightComputer::accelerometer_sample`] at time `t` (no output: it updates the thrust
+    /// estimate, which the later calls' outputs show).
+    Accelerometer {
+        /// Time, s (not an input of the call; recorded for the reader).
+        t: f64,
+        /// The measurement.
+        m: Measurement,
+        /// The specific force along x_b, m/s^2.
+        specific_force: f64,
+    },
 }
 
 /// The calls of one run and the parameters of the flight computer that made them.
@@ -141,6 +162,8 @@ pub enum FswKind {
     PhaseB,
     /// [`FlightComputer::control_cycle`].
     Control,
+    /// [`FlightComputer::accelerometer_sample`].
+    Accelerometer,
 }
 
 /// What one call was given: its kind, time, measurement and phase flag.
@@ -154,16 +177,22 @@ pub struct FswInput {
     pub m: Measurement,
     /// The phase flag (false for phase (a) samples, true for phase (b) samples).
     pub phase_b: bool,
+    /// The accelerometer's specific force, m/s^2 (accelerometer samples; 0 for the others).
+    pub specific_force: f64,
 }
 
 impl FswInput {
     /// Makes this call on `fc` and returns it with the outputs of `fc`.
     pub fn call(&self, fc: &mut FlightComputer) -> FswCall {
-        let FswInput { kind, t, m, phase_b } = *self;
+        let FswInput { kind, t, m, phase_b, specific_force } = *self;
         match kind {
             FswKind::PhaseA => FswCall::PhaseA { t, m, result: fc.phase_a_sample(t, &m) },
             FswKind::PhaseB => FswCall::PhaseB { t, m, result: fc.phase_b_sample(&m) },
             FswKind::Control => FswCall::Control { t, m, phase_b, output: fc.control_cycle(t, &m, phase_b) },
+            FswKind::Accelerometer => {
+                fc.accelerometer_sample(specific_force, &m);
+                FswCall::Accelerometer { t, m, specific_force }
+            }
         }
     }
 }
@@ -172,15 +201,24 @@ impl FswCall {
     /// The inputs of this call.
     pub fn input(&self) -> FswInput {
         match *self {
-            FswCall::PhaseA { t, m, .. } => FswInput { kind: FswKind::PhaseA, t, m, phase_b: false },
-            FswCall::PhaseB { t, m, .. } => FswInput { kind: FswKind::PhaseB, t, m, phase_b: true },
-            FswCall::Control { t, m, phase_b, .. } => FswInput { kind: FswKind::Control, t, m, phase_b },
+            FswCall::PhaseA { t, m, .. } => {
+                FswInput { kind: FswKind::PhaseA, t, m, phase_b: false, specific_force: 0.0 }
+            }
+            FswCall::PhaseB { t, m, .. } => {
+                FswInput { kind: FswKind::PhaseB, t, m, phase_b: true, specific_force: 0.0 }
+            }
+            FswCall::Control { t, m, phase_b, .. } => {
+                FswInput { kind: FswKind::Control, t, m, phase_b, specific_force: 0.0 }
+            }
+            FswCall::Accelerometer { t, m, specific_force } => {
+                FswInput { kind: FswKind::Accelerometer, t, m, phase_b: false, specific_force }
+            }
         }
     }
 
     fn cells(&self) -> [Cell; COLUMNS.len()] {
         let mut c = [Cell::Empty; COLUMNS.len()];
-        let FswInput { kind, t, m, phase_b } = self.input();
+        let FswInput { kind, t, m, phase_b, .. } = self.input();
         c[0] = Cell::Text(kind_name(kind));
         c[1] = Cell::F64(t);
         for (cell, v) in c[2..9].iter_mut().zip([m.r, m.xi, m.v_r, m.v_t, m.psi, m.psi_dot, m.mass]) {
@@ -193,6 +231,7 @@ impl FswCall {
             FswCall::PhaseB { result: Ok(cmd), .. } => phase_b_cells(&mut c, cmd),
             FswCall::PhaseB { result: Err(_), .. } => c[10] = Cell::Text("invalid_argument"),
             FswCall::Control { output, .. } => control_cells(&mut c, output),
+            FswCall::Accelerometer { specific_force, .. } => c[36] = Cell::F64(*specific_force),
         }
         c
     }
@@ -231,6 +270,7 @@ fn kind_name(kind: FswKind) -> &'static str {
         FswKind::PhaseA => "phase_a",
         FswKind::PhaseB => "phase_b",
         FswKind::Control => "control",
+        FswKind::Accelerometer => "accelerometer",
     }
 }
 
@@ -273,6 +313,10 @@ pub struct Param {
     pub get: fn(&FlightComputerParams) -> String,
     /// Sets it from text; the error says why the text is not a value.
     pub set: fn(&mut FlightComputerParams, &str) -> Result<(), String>,
+    /// Written only when it differs from its default, and its default when a log does not
+    /// give it: the parameters added after format 1 (the error model's flight-software side),
+    /// so that a log of a flight computer that does not use them stays what it was.
+    pub optional: bool,
 }
 
 macro_rules! param {
@@ -284,7 +328,11 @@ macro_rules! param {
                 p.$($field).+ = v.parse().map_err(|e| format!("`{v}`: {e}"))?;
                 Ok(())
             },
+            optional: false,
         }
+    };
+    (optional $name:literal, $($field:ident).+) => {
+        Param { optional: true, ..param!($name, $($field).+) }
     };
 }
 
@@ -304,6 +352,7 @@ pub static PARAMS: &[Param] = &[
             }
             other => Err(format!("`{other}`: not a phase (a) law (flat)")),
         },
+        optional: false,
     },
     param!("phase_a.flat.theta0_guess_deg", phase_a.flat.theta0_guess_deg),
     param!("phase_a.flat.thetaf_guess_deg", phase_a.flat.thetaf_guess_deg),
@@ -337,6 +386,16 @@ pub static PARAMS: &[Param] = &[
     param!("moon.mu", moon.mu),
     param!("moon.radius", moon.radius),
     param!("moon.rotation_rate", moon.rotation_rate),
+    param!(optional "phase_b.ignition_delay", phase_b.ignition_delay),
+    param!(optional "phase_b.shutdown_delay", phase_b.shutdown_delay),
+    param!(optional "phase_b.knowledge.sigmas", phase_b.knowledge.sigmas),
+    param!(optional "phase_b.knowledge.altitude", phase_b.knowledge.altitude),
+    param!(optional "phase_b.knowledge.altitude_rel", phase_b.knowledge.altitude_rel),
+    param!(optional "phase_b.knowledge.velocity", phase_b.knowledge.velocity),
+    param!(optional "phase_b.knowledge.velocity_rel", phase_b.knowledge.velocity_rel),
+    param!(optional "phase_b.knowledge.delay", phase_b.knowledge.delay),
+    param!(optional "phase_b.knowledge.min_window", phase_b.knowledge.min_window),
+    param!(optional "thrust_estimation.time_constant", thrust_estimation.time_constant),
 ];
 
 impl FswLog {
@@ -353,17 +412,23 @@ impl FswLog {
 
 /// Writes `log` in the format of this module (module documentation).
 pub fn write_fsw_log<W: Write>(out: &mut W, log: &FswLog) -> io::Result<()> {
-    writeln!(out, "{TITLE}")?;
+    let format_2 = log.calls.iter().any(|c| matches!(c, FswCall::Accelerometer { .. }));
+    let columns = if format_2 { COLUMNS.len() } else { FORMAT_1_COLUMNS };
+    writeln!(out, "{}", if format_2 { TITLE_2 } else { TITLE })?;
     writeln!(out, "# {}", log.source)?;
     writeln!(out, "# f64 values: shortest round-trip decimal (strtod reads them back exactly)")?;
+    let defaults = FlightComputerParams::default();
     for p in PARAMS {
-        writeln!(out, "{PARAM_PREFIX}{},{}", p.name, (p.get)(&log.params))?;
+        let value = (p.get)(&log.params);
+        if !p.optional || value != (p.get)(&defaults) {
+            writeln!(out, "{PARAM_PREFIX}{},{value}", p.name)?;
+        }
     }
-    writeln!(out, "{}", COLUMNS.join(","))?;
+    writeln!(out, "{}", COLUMNS[..columns].join(","))?;
     let mut line = String::with_capacity(512);
     for call in &log.calls {
         line.clear();
-        for (i, cell) in call.cells().into_iter().enumerate() {
+        for (i, cell) in call.cells().into_iter().take(columns).enumerate() {
             if i > 0 {
                 line.push(',');
             }
@@ -380,8 +445,9 @@ pub fn write_fsw_log<W: Write>(out: &mut W, log: &FswLog) -> io::Result<()> {
 pub struct ReplaySummary {
     /// Parameters read.
     pub params: usize,
-    /// Calls replayed: phase (a) samples, phase (b) samples, control cycles.
-    pub calls: [usize; 3],
+    /// Calls replayed: phase (a) samples, phase (b) samples, control cycles, accelerometer
+    /// samples.
+    pub calls: [usize; 4],
     /// Output values compared (every non-empty output cell of every call, bit for bit).
     pub values: usize,
 }
@@ -391,10 +457,10 @@ fn parse_inputs(cells: &[&str]) -> Result<FswInput, String> {
     let f = |i: usize| {
         cells[i].parse::<f64>().map_err(|e| format!("column `{}`: `{}`: {e}", COLUMNS[i], cells[i]))
     };
-    let kind = [FswKind::PhaseA, FswKind::PhaseB, FswKind::Control]
+    let kind = [FswKind::PhaseA, FswKind::PhaseB, FswKind::Control, FswKind::Accelerometer]
         .into_iter()
         .find(|k| kind_name(*k) == cells[0])
-        .ok_or(format!("column `kind`: `{}` is not phase_a, phase_b or control", cells[0]))?;
+        .ok_or(format!("column `kind`: `{}` is not phase_a, phase_b, control or accelerometer", cells[0]))?;
     let m =
         Measurement { r: f(2)?, xi: f(3)?, v_r: f(4)?, v_t: f(5)?, psi: f(6)?, psi_dot: f(7)?, mass: f(8)? };
     let phase_b = match cells[9] {
@@ -402,7 +468,15 @@ fn parse_inputs(cells: &[&str]) -> Result<FswInput, String> {
         "1" => true,
         other => return Err(format!("column `phase_b`: `{other}` is not 0 or 1")),
     };
-    Ok(FswInput { kind, t: f(1)?, m, phase_b })
+    let specific_force = if kind == FswKind::Accelerometer {
+        if cells.len() <= FORMAT_1_COLUMNS {
+            return Err("an accelerometer call in a log of format 1 (no `specific_force` column)".into());
+        }
+        f(FORMAT_1_COLUMNS)?
+    } else {
+        0.0
+    };
+    Ok(FswInput { kind, t: f(1)?, m, phase_b, specific_force })
 }
 
 /// Whether the recorded text of a cell is `fresh`, bit for bit for a float.
@@ -437,21 +511,25 @@ pub fn replay(text: &str) -> Result<ReplaySummary, String> {
             break line;
         }
     };
-    if let Some(i) = seen.iter().position(|s| !s) {
+    if let Some(i) = seen.iter().zip(PARAMS).position(|(s, p)| !s && !p.optional) {
         return Err(format!("parameter `{}` is missing", PARAMS[i].name));
     }
-    if header != COLUMNS.join(",") {
-        return Err(format!("the header is not the columns of format 1: `{header}`"));
-    }
+    let columns = if header == COLUMNS[..FORMAT_1_COLUMNS].join(",") {
+        FORMAT_1_COLUMNS
+    } else if header == COLUMNS.join(",") {
+        COLUMNS.len()
+    } else {
+        return Err(format!("the header is not the columns of format 1 or 2: `{header}`"));
+    };
     let mut fc = FlightComputer::new(&params).map_err(|e| format!("the parameters: {e}"))?;
     for (n, line) in lines {
         let cells: Vec<&str> = line.split(',').collect();
-        if cells.len() != COLUMNS.len() {
-            return Err(format!("line {}: {} cells, not {}", n + 1, cells.len(), COLUMNS.len()));
+        if cells.len() != columns {
+            return Err(format!("line {}: {} cells, not {columns}", n + 1, cells.len()));
         }
         let input = parse_inputs(&cells).map_err(|e| format!("line {}: {e}", n + 1))?;
         let fresh = input.call(&mut fc);
-        for (i, cell) in fresh.cells().into_iter().enumerate() {
+        for (i, cell) in fresh.cells().into_iter().take(columns).enumerate() {
             if !same_cell(cells[i], cell) {
                 let mut replayed = String::new();
                 push_cell(&mut replayed, cell);
@@ -463,7 +541,8 @@ pub fn replay(text: &str) -> Result<ReplaySummary, String> {
                 ));
             }
         }
-        summary.values += fresh.cells()[INPUT_COLUMNS..].iter().filter(|c| **c != Cell::Empty).count();
+        summary.values +=
+            fresh.cells()[INPUT_COLUMNS..FORMAT_1_COLUMNS].iter().filter(|c| **c != Cell::Empty).count();
         summary.calls[input.kind as usize] += 1;
     }
     Ok(summary)

@@ -18,6 +18,7 @@ pub mod config;
 pub mod draws;
 pub mod dynamics;
 pub mod error;
+pub mod error_model;
 pub mod flight;
 pub mod fsw_log;
 pub mod montecarlo;
@@ -30,11 +31,12 @@ pub mod stats;
 pub mod table;
 
 pub use config::Config;
-pub use draws::{RunDraws, dispersed_initial};
+pub use draws::{RunDraws, Scales, dispersed_initial};
 pub use error::{ConfigError, FailureReason};
+pub use error_model::ErrorDraws;
 pub use montecarlo::{
-    Campaign, CampaignError, CampaignOptions, MAX_IN_MEMORY_RUNS, MAX_RUNS, fly_run, fly_run_logged,
-    run_campaign, run_range, stream_campaign,
+    Campaign, CampaignError, CampaignOptions, MAX_IN_MEMORY_RUNS, MAX_RUNS, fly_from, fly_run,
+    fly_run_logged, run_campaign, run_range, stream_campaign,
 };
 pub use sim::{Flight, GuidanceWork, HistoryRow, InitialState, RunRecord, Touchdown, fly};
 pub use stats::{Summary, SummaryAccumulator};

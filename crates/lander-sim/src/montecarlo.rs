@@ -14,7 +14,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use crate::config::Config;
-use crate::draws::RunDraws;
+use crate::draws::{RunDraws, Scales};
 use crate::error::{ConfigError, FailureReason};
 use crate::flight::{flight_computer, flight_computer_params};
 use crate::fsw_log::FswLog;
@@ -34,6 +34,9 @@ pub const MAX_IN_MEMORY_RUNS: u64 = 10_000_000;
 pub struct CampaignOptions<'a> {
     /// Dispersion scale factor (1 = the paper's).
     pub dispersion_scale: f64,
+    /// Error-model scale factor: multiplies every error sigma and both engine delays (1 = as
+    /// configured; model §11).
+    pub error_scale: f64,
     /// Worker threads; `None` uses rayon's global pool (all cores).
     pub threads: Option<usize>,
     /// Called from worker threads with the number of runs done so far.
@@ -45,7 +48,14 @@ pub struct CampaignOptions<'a> {
 
 impl Default for CampaignOptions<'_> {
     fn default() -> Self {
-        Self { dispersion_scale: 1.0, threads: None, progress: None, cancel: None }
+        Self { dispersion_scale: 1.0, error_scale: 1.0, threads: None, progress: None, cancel: None }
+    }
+}
+
+impl CampaignOptions<'_> {
+    /// The dispersion and error scales.
+    pub fn scales(&self) -> Scales {
+        Scales { dispersion: self.dispersion_scale, error: self.error_scale }
     }
 }
 
@@ -87,16 +97,16 @@ pub struct Campaign {
 /// in index order, before they go to the caller.
 const BLOCK: u64 = 8192;
 
-fn check_scale(scale: f64) -> Result<(), ConfigError> {
-    if scale.is_finite() && scale >= 0.0 {
-        Ok(())
-    } else {
-        Err(ConfigError::Argument {
+/// Checks the scales (finite, >= 0) and the configuration under its error scale.
+fn check_scales(cfg: &Config, scales: Scales) -> Result<(), ConfigError> {
+    if !(scales.dispersion.is_finite() && scales.dispersion >= 0.0) {
+        return Err(ConfigError::Argument {
             name: "dispersion_scale",
-            value: scale.to_string(),
+            value: scales.dispersion.to_string(),
             bound: "must be finite and >= 0",
-        })
+        });
     }
+    cfg.validate_scaled(scales.error)
 }
 
 fn check_runs(name: &'static str, runs: u64, max: u64, bound: &'static str) -> Result<(), ConfigError> {
@@ -109,17 +119,36 @@ fn check_runs(name: &'static str, runs: u64, max: u64, bound: &'static str) -> R
 
 /// Re-flies run `index` of campaign `seed` alone (with its history when asked): the same record
 /// as row `index` of the campaign, including a recorded failure for an invalid dispersed start.
+/// `scale` is the dispersion scale, or both scales ([`Scales`]).
 pub fn fly_run(
     cfg: &Config,
     seed: u64,
     index: u64,
-    scale: f64,
+    scale: impl Into<Scales>,
     record_history: bool,
 ) -> Result<Flight, ConfigError> {
-    cfg.validate()?;
-    check_scale(scale)?;
+    let scale = scale.into();
+    check_scales(cfg, scale)?;
     let fsw = flight_computer(cfg)?;
     Ok(fly_validated(cfg, index, &RunDraws::draw(cfg, seed, index, scale), record_history, fsw, None))
+}
+
+/// Flies run `index` of campaign `seed` from the given start `initial` (no dispersion drawn):
+/// the run's error draws and noise stream under `scales.error`.
+pub fn fly_from(
+    cfg: &Config,
+    seed: u64,
+    index: u64,
+    scales: impl Into<Scales>,
+    initial: crate::sim::InitialState,
+    record_history: bool,
+) -> Result<Flight, ConfigError> {
+    let scales = scales.into();
+    check_scales(cfg, scales)?;
+    initial.validate(cfg)?;
+    let fsw = flight_computer(cfg)?;
+    let draws = RunDraws::with_initial(cfg, seed, index, scales, initial);
+    Ok(fly_validated(cfg, index, &draws, record_history, fsw, None))
 }
 
 /// [`fly_run`] with its history and the log of every call of its flight computer
@@ -130,10 +159,10 @@ pub fn fly_run_logged(
     cfg: &Config,
     seed: u64,
     index: u64,
-    scale: f64,
+    scale: impl Into<Scales>,
 ) -> Result<(Flight, FswLog), ConfigError> {
-    cfg.validate()?;
-    check_scale(scale)?;
+    let scale = scale.into();
+    check_scales(cfg, scale)?;
     let fsw = flight_computer(cfg)?;
     let which = if *cfg == Config::default() {
         "Config::default()"
@@ -142,7 +171,11 @@ pub fn fly_run_logged(
     } else {
         "a custom configuration"
     };
-    let source = format!("run {index} of campaign seed {seed}, dispersion scale {scale}, {which}");
+    let errors = if scale.error == 1.0 { String::new() } else { format!(", error scale {}", scale.error) };
+    let source = format!(
+        "run {index} of campaign seed {seed}, dispersion scale {}{errors}, {which}",
+        scale.dispersion
+    );
     let mut log = FswLog::new(source, flight_computer_params(cfg));
     let draws = RunDraws::draw(cfg, seed, index, scale);
     let flight = fly_validated(cfg, index, &draws, true, fsw, Some(&mut log));
@@ -166,7 +199,7 @@ fn fly_isolated(cfg: &Config, index: u64, draws: &RunDraws, fsw: &FlightComputer
             .map(|s| (*s).to_string())
             .or_else(|| payload.downcast_ref::<String>().cloned())
             .unwrap_or_else(|| "panic with a non-text payload".to_string());
-        RunRecord::not_flown(cfg, index, draws.initial, FailureReason::Panic(message), fsw)
+        RunRecord::not_flown(cfg, index, draws, FailureReason::Panic(message), fsw)
     })
 }
 
@@ -193,7 +226,7 @@ impl Blocks<'_> {
                 if self.cancelled() {
                     return None;
                 }
-                let draws = RunDraws::draw(self.cfg, self.seed, i, self.opts.dispersion_scale);
+                let draws = RunDraws::draw(self.cfg, self.seed, i, self.opts.scales());
                 let record = fly_isolated(self.cfg, i, &draws, &self.fsw, self.fly);
                 let n = self.done.fetch_add(1, Ordering::Relaxed) + 1;
                 if let Some(p) = self.opts.progress {
@@ -255,8 +288,7 @@ fn stream_range(
     fly: &FlyFn,
     sink: &mut (dyn FnMut(&[RunRecord]) -> std::io::Result<()> + Send),
 ) -> Result<(), CampaignError> {
-    cfg.validate()?;
-    check_scale(opts.dispersion_scale)?;
+    check_scales(cfg, opts.scales())?;
     let fsw = flight_computer(cfg).map_err(ConfigError::from)?;
     let blocks = Blocks { cfg, seed, opts, fsw, done: AtomicUsize::new(0), fly };
     in_pool(opts.threads, || blocks.stream(start, end, sink))
@@ -347,7 +379,9 @@ fn stream_with(
         block.iter().for_each(|r| acc.push(r));
         sink(block)
     })?;
-    Ok(acc.finish(seed, opts.dispersion_scale, started.elapsed().as_secs_f64()))
+    let mut summary = acc.finish(seed, opts.dispersion_scale, started.elapsed().as_secs_f64());
+    summary.error_scale = opts.error_scale;
+    Ok(summary)
 }
 
 #[cfg(test)]

@@ -5,6 +5,7 @@
 
 use crate::actuators::{Actuators, Jets};
 use crate::config::Config;
+use crate::draws::{RunDraws, Scales};
 use crate::dynamics::{Model, State};
 use crate::error::{ConfigError, FailureReason};
 use crate::flight::flight_computer;
@@ -47,7 +48,11 @@ pub fn point_mass_phase_a(
         psi_dot: 0.0,
         m: cfg.vehicle.mass,
     };
-    let mut sensors = Sensors::new(cfg);
+    // Perfect navigation: the error model is scaled to zero.
+    let mut sensors = Sensors::new(
+        cfg,
+        &RunDraws::with_initial(cfg, 0, 0, Scales { dispersion: 0.0, error: 0.0 }, initial),
+    );
     let mut solves = 0;
     let mut k: u64 = 0;
     loop {

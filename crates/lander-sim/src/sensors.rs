@@ -1,38 +1,227 @@
-//! The sensors (model §6): what the flight software measures of the truth state at a sample
-//! instant. The paper's navigation is perfect, so today the measurement is the truth state
-//! itself; a navigation error model belongs here, on the truth side, and nowhere else.
+//! The sensors (model §6, §11): what the flight software measures of the truth state at a
+//! measurement instant (every control cycle; every call of the flight computer at that instant
+//! reads the same measurement).
+//!
+//! The navigation errors of `[navigation]` are applied here, on the truth side, and nowhere
+//! else: the run's biases ([`ErrorDraws`]) and a white noise drawn at each measurement instant
+//! from the run's own noise stream (`NOISE_STREAM | index`). With every error zero (the paper's
+//! perfect navigation) the measurement is the truth state itself, and nothing is drawn.
+
+use rand_chacha::ChaCha8Rng;
 
 use crate::config::Config;
+use crate::draws::RunDraws;
 use crate::dynamics::State;
+use crate::error_model::{ErrorDraws, NOISE_STREAM, stream};
 use crate::flight::Measurement;
+use crate::sampling::standard_normal_pair;
+
+/// Measurement-noise sigmas of a run (scaled), SI units and radians.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Noise {
+    altitude: f64,
+    altitude_rel: f64,
+    velocity: f64,
+    velocity_rel: f64,
+    attitude: f64,
+    rate: f64,
+    accelerometer: f64,
+}
 
 /// The sensors of one run.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Sensors;
+#[derive(Debug, Clone)]
+pub struct Sensors {
+    /// Perfect navigation: the measurement is the truth.
+    ideal: bool,
+    biases: ErrorDraws,
+    noise: Option<(Noise, ChaCha8Rng)>,
+    radius: f64,
+    rotation_rate: f64,
+    /// The accelerometer's noise draw of the current measurement instant.
+    accelerometer_noise: f64,
+}
 
 impl Sensors {
-    /// The sensors of a configuration (perfect navigation).
-    pub fn new(_cfg: &Config) -> Self {
-        Sensors
+    /// The sensors of run `draws` under the configuration `cfg` (its `[navigation]` noises,
+    /// times the run's error scale).
+    pub fn new(cfg: &Config, draws: &RunDraws) -> Self {
+        let n = &cfg.navigation;
+        let k = draws.error_scale;
+        let noise = n.has_noise().then(|| {
+            let sigmas = Noise {
+                altitude: n.altitude_noise * k,
+                altitude_rel: n.altitude_noise_rel * k,
+                velocity: n.velocity_noise * k,
+                velocity_rel: n.velocity_noise_rel * k,
+                attitude: n.attitude_noise_deg.to_radians() * k,
+                rate: n.rate_noise_deg_s.to_radians() * k,
+                accelerometer: n.accelerometer_noise * k,
+            };
+            (sigmas, stream(draws.stream.0, draws.stream.1, NOISE_STREAM))
+        });
+        let b = draws.errors;
+        let nav_bias = [
+            b.altitude_bias,
+            b.altitude_bias_rel,
+            b.velocity_bias_r,
+            b.velocity_bias_t,
+            b.velocity_bias_rel_r,
+            b.velocity_bias_rel_t,
+            b.attitude_bias,
+            b.rate_bias,
+            b.mass_bias,
+        ];
+        Sensors {
+            ideal: noise.is_none() && nav_bias.iter().all(|x| *x == 0.0),
+            biases: b,
+            noise,
+            radius: cfg.moon.radius,
+            rotation_rate: cfg.moon.rotation_rate,
+            accelerometer_noise: 0.0,
+        }
     }
 
-    /// The measurement of the truth state `s` at time `t`.
+    /// The accelerometer's reading at the current measurement instant (after
+    /// [`Sensors::measure`]) of the true specific force along x_b, `specific_force` (m/s^2):
+    /// f (1 + s_a) + b_a + the instant's noise (model §11).
+    pub fn accelerometer(&self, specific_force: f64) -> f64 {
+        let b = &self.biases;
+        specific_force * (1.0 + b.accelerometer_bias_rel) + b.accelerometer_bias + self.accelerometer_noise
+    }
+
+    /// The measurement of the truth state `s` at time `t` (model §11):
+    ///
+    /// - r + b_h + b_h,rel h + n_h (sigma_h + sigma_h,rel |h|), h = r - R_M;
+    /// - v_r + b_vr + b_vr,rel V + n_vr (sigma_v + sigma_v,rel V), the same on v_t, with V the
+    ///   surface-relative speed;
+    /// - psi + b_psi + n_psi sigma_psi, psi' + b_rate + n_rate sigma_rate;
+    /// - the mass m (1 + b_m);
+    ///
+    /// where every n is a standard normal drawn at this instant (three Box–Muller pairs, in the
+    /// order (h, v_r), (v_t, psi), (rate, accelerometer)); the accelerometer's draw is used by
+    /// [`Sensors::accelerometer`] at the same instant.
     pub fn measure(&mut self, _t: f64, s: &State) -> Measurement {
-        Measurement { r: s.r, xi: s.xi, v_r: s.v_r, v_t: s.v_t, psi: s.psi, psi_dot: s.psi_dot, mass: s.m }
+        let truth = Measurement {
+            r: s.r,
+            xi: s.xi,
+            v_r: s.v_r,
+            v_t: s.v_t,
+            psi: s.psi,
+            psi_dot: s.psi_dot,
+            mass: s.m,
+        };
+        if self.ideal {
+            return truth;
+        }
+        let b = &self.biases;
+        let h = s.r - self.radius;
+        let speed = libm::hypot(s.v_r, s.v_t - self.rotation_rate * s.r);
+        let mut e_h = b.altitude_bias + b.altitude_bias_rel * h;
+        let mut e_vr = b.velocity_bias_r + b.velocity_bias_rel_r * speed;
+        let mut e_vt = b.velocity_bias_t + b.velocity_bias_rel_t * speed;
+        let mut e_psi = b.attitude_bias;
+        let mut e_rate = b.rate_bias;
+        if let Some((sigma, rng)) = self.noise.as_mut() {
+            let (n_h, n_vr) = standard_normal_pair(rng);
+            let (n_vt, n_psi) = standard_normal_pair(rng);
+            let (n_rate, n_accel) = standard_normal_pair(rng);
+            self.accelerometer_noise = n_accel * sigma.accelerometer;
+            let sigma_v = sigma.velocity + sigma.velocity_rel * speed;
+            e_h += n_h * (sigma.altitude + sigma.altitude_rel * libm::fabs(h));
+            e_vr += n_vr * sigma_v;
+            e_vt += n_vt * sigma_v;
+            e_psi += n_psi * sigma.attitude;
+            e_rate += n_rate * sigma.rate;
+        }
+        Measurement {
+            r: truth.r + e_h,
+            v_r: truth.v_r + e_vr,
+            v_t: truth.v_t + e_vt,
+            psi: truth.psi + e_psi,
+            psi_dot: truth.psi_dot + e_rate,
+            mass: truth.mass * (1.0 + b.mass_bias),
+            ..truth
+        }
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sim::InitialState;
+
+    fn state() -> State {
+        State { r: 1.75e6, xi: 0.1, v_r: -3.0, v_t: 1600.0, psi: -1.2, psi_dot: 0.01, m: 1200.0 }
+    }
 
     #[test]
     fn perfect_navigation_measures_the_truth() {
-        let s = State { r: 1.75e6, xi: 0.1, v_r: -3.0, v_t: 1600.0, psi: -1.2, psi_dot: 0.01, m: 1200.0 };
-        let m = Sensors::new(&Config::default()).measure(12.0, &s);
+        let cfg = Config::default();
+        let s = state();
+        let draws = RunDraws::draw(&cfg, 1, 3, 1.0);
+        let m = Sensors::new(&cfg, &draws).measure(12.0, &s);
         assert_eq!(
             (m.r, m.xi, m.v_r, m.v_t, m.psi, m.psi_dot, m.mass),
             (s.r, s.xi, s.v_r, s.v_t, s.psi, s.psi_dot, s.m)
         );
+    }
+
+    #[test]
+    fn biases_add_as_the_model_states() {
+        let mut cfg = Config::default();
+        cfg.navigation.altitude_bias = 0.02;
+        cfg.navigation.altitude_bias_rel = 1e-3;
+        cfg.navigation.mass_bias_rel = 5e-3;
+        let draws = RunDraws::with_initial(&cfg, 1, 5, 1.0, InitialState::nominal(&cfg));
+        let b = draws.errors;
+        assert!(b.altitude_bias != 0.0 && b.altitude_bias_rel != 0.0 && b.mass_bias != 0.0);
+        let s = state();
+        let mut sensors = Sensors::new(&cfg, &draws);
+        let m = sensors.measure(0.0, &s);
+        let h = s.r - cfg.moon.radius;
+        assert_eq!(m.r, s.r + (b.altitude_bias + b.altitude_bias_rel * h));
+        assert_eq!(m.mass, s.m * (1.0 + b.mass_bias));
+        assert_eq!((m.v_r, m.v_t, m.psi, m.psi_dot), (s.v_r, s.v_t, s.psi, s.psi_dot));
+        // No noise configured: the same error at every instant.
+        assert_eq!(sensors.measure(1.0, &s), m);
+    }
+
+    #[test]
+    fn noise_has_the_configured_sigma_and_is_white() {
+        let mut cfg = Config::default();
+        cfg.navigation.altitude_noise = 0.02;
+        cfg.navigation.altitude_noise_rel = 1e-3;
+        cfg.navigation.rate_noise_deg_s = 0.002;
+        let draws = RunDraws::draw(&cfg, 1, 2, 1.0);
+        let mut sensors = Sensors::new(&cfg, &draws);
+        let s = state();
+        let h = s.r - cfg.moon.radius;
+        let sigma_h = 0.02 + 1e-3 * h;
+        let sigma_rate = 0.002f64.to_radians();
+        let n = 20_000;
+        let (mut sh, mut shh, mut srate2, mut lag1) = (0.0, 0.0, 0.0, 0.0);
+        let mut previous = 0.0;
+        for i in 0..n {
+            let m = sensors.measure(i as f64 * 0.1, &s);
+            let z = (m.r - s.r) / sigma_h;
+            sh += z;
+            shh += z * z;
+            srate2 += ((m.psi_dot - s.psi_dot) / sigma_rate).powi(2);
+            lag1 += z * previous;
+            previous = z;
+            assert_eq!(m.v_r, s.v_r, "no velocity noise configured");
+        }
+        let nf = n as f64;
+        // 4-sigma sampling bounds for a standard normal sample: mean 1/sqrt(n), rms
+        // 1/sqrt(2n), lag-1 autocorrelation 1/sqrt(n).
+        assert!((sh / nf).abs() < 4.0 / nf.sqrt());
+        assert!(((shh / nf).sqrt() - 1.0).abs() < 4.0 / (2.0 * nf).sqrt());
+        assert!(((srate2 / nf).sqrt() - 1.0).abs() < 4.0 / (2.0 * nf).sqrt());
+        assert!((lag1 / nf).abs() < 4.0 / nf.sqrt());
+        // The error scale multiplies the noise.
+        let scaled = RunDraws::draw(&cfg, 1, 2, crate::draws::Scales { dispersion: 1.0, error: 2.0 });
+        let a = Sensors::new(&cfg, &draws).measure(0.0, &s);
+        let b = Sensors::new(&cfg, &scaled).measure(0.0, &s);
+        assert!(((b.r - s.r) - 2.0 * (a.r - s.r)).abs() < 1e-9);
     }
 }

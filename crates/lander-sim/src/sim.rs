@@ -10,12 +10,13 @@ use serde::{Deserialize, Serialize};
 use gnc_core::math::wrap_pi;
 use gnc_core::{FlightComputer, GuidanceError, JetAllocation};
 
-use crate::actuators::{Actuators, CycleSegments, Jets};
+use crate::actuators::{Actuators, CycleSegments, Jets, MainEngine};
 use crate::config::Config;
 use crate::draws::RunDraws;
 use crate::dynamics::{Model, State};
 use crate::error::{ConfigError, FailureReason};
-use crate::flight::{PhaseASample, flight_computer};
+use crate::error_model::ErrorDraws;
+use crate::flight::{Measurement, PhaseASample, flight_computer};
 use crate::fsw_log::{FswCall, FswLog};
 use crate::sensors::Sensors;
 
@@ -155,6 +156,9 @@ pub struct RunRecord {
     /// The work of the run's phase (a) guidance solves (a failed solve's included): the last
     /// four columns of `runs.csv`, `guidance_iterations_max` ... `guidance_evaluations_total`.
     pub guidance_work: GuidanceWork,
+    /// The run's error draws (model §11; all zero without an error model): the `err_*`
+    /// columns of `runs.csv`.
+    pub errors: ErrorDraws,
 }
 
 /// The work of a run's phase (a) guidance solves: the largest and the total number of
@@ -189,14 +193,14 @@ impl RunRecord {
     pub fn not_flown(
         cfg: &Config,
         index: u64,
-        initial: InitialState,
+        draws: &RunDraws,
         failure: FailureReason,
         fsw: &FlightComputer,
     ) -> Self {
         let (inertia_estimate, inertia_rate_estimate) = fsw.inertia_estimates();
         RunRecord {
             index,
-            initial,
+            initial: draws.initial,
             success: false,
             failure: Some(failure),
             touchdown: None,
@@ -209,8 +213,9 @@ impl RunRecord {
             engine_switches: 0,
             inertia_estimate,
             inertia_rate_estimate,
-            inertia: cfg.vehicle.inertia_zz,
+            inertia: cfg.vehicle.inertia_zz * (1.0 + draws.errors.inertia_bias),
             guidance_work: GuidanceWork::default(),
+            errors: draws.errors,
         }
     }
 }
@@ -244,6 +249,11 @@ pub struct HistoryRow {
     pub mass: f64,
     /// Right ascension, rad.
     pub xi: f64,
+    /// Altitude the flight software measured at the start of the current control cycle, m.
+    pub measured_altitude: f64,
+    /// Radial velocity the flight software measured at the start of the current control
+    /// cycle, m/s.
+    pub measured_v_r: f64,
 }
 
 /// A flown run: its record, and its history when asked for.
@@ -265,6 +275,8 @@ struct Sim<'a> {
     model: Model,
     sensors: Sensors,
     fsw: FlightComputer,
+    /// The measurement of the current control cycle.
+    measured: Measurement,
     t: f64,
     s: State,
     r_touchdown: f64,
@@ -312,6 +324,8 @@ impl Sim<'_> {
                 jet_mode: act.jets.code(),
                 mass: s.m,
                 xi: s.xi,
+                measured_altitude: self.measured.r - self.model.radius,
+                measured_v_r: self.measured.v_r,
             });
         }
     }
@@ -466,7 +480,8 @@ pub fn check_envelope(cfg: &Config, td: &Touchdown) -> Result<(), String> {
     if bad.is_empty() { Ok(()) } else { Err(bad.join(", ")) }
 }
 
-/// Flies one descent from `initial` with the configuration `cfg` (validated here).
+/// Flies one descent from `initial` with the configuration `cfg` (validated here). An error
+/// model in `cfg` draws the errors of run `index` of seed 0.
 ///
 /// Never panics on a bad run: guidance errors, non-finite states, time-outs and crashes are
 /// recorded in the returned [`RunRecord`]. Only an invalid configuration or initial state is an
@@ -480,7 +495,8 @@ pub fn fly(
     cfg.validate()?;
     initial.validate(cfg)?;
     let fsw = flight_computer(cfg)?;
-    Ok(fly_validated(cfg, index, &RunDraws::from_initial(initial), record_history, fsw, None))
+    let draws = RunDraws::with_initial(cfg, 0, index, 1.0, initial);
+    Ok(fly_validated(cfg, index, &draws, record_history, fsw, None))
 }
 
 /// [`fly`] without re-validating (for campaigns, which validate once); every call of the flight
@@ -496,10 +512,10 @@ pub(crate) fn fly_validated(
     let initial = draws.initial;
     if let Err(e) = initial.validate(cfg) {
         let record =
-            RunRecord::not_flown(cfg, index, initial, FailureReason::InvalidInitial(e.to_string()), &fsw);
+            RunRecord::not_flown(cfg, index, draws, FailureReason::InvalidInitial(e.to_string()), &fsw);
         return Flight { record, history: record_history.then(Vec::new) };
     }
-    let model = Model::new(cfg);
+    let model = Model::with_errors(cfg, &draws.errors);
     let s = State {
         r: initial.r,
         xi: initial.xi,
@@ -512,8 +528,17 @@ pub(crate) fn fly_validated(
     let mut sim = Sim {
         cfg,
         model,
-        sensors: Sensors::new(cfg),
+        sensors: Sensors::new(cfg, draws),
         fsw,
+        measured: Measurement {
+            r: s.r,
+            xi: s.xi,
+            v_r: s.v_r,
+            v_t: s.v_t,
+            psi: s.psi,
+            psi_dot: s.psi_dot,
+            mass: s.m,
+        },
         t: 0.0,
         s,
         r_touchdown: cfg.moon.radius + cfg.vehicle.cm_height,
@@ -527,7 +552,8 @@ pub(crate) fn fly_validated(
     };
     let mut counters = Counters::default();
     let mut phase_change = None;
-    let outcome = descend(&mut sim, &mut counters, &mut phase_change);
+    let engine = MainEngine::new(draws.delays);
+    let outcome = descend(&mut sim, engine, &mut counters, &mut phase_change);
     let (success, failure, touchdown) = match outcome {
         Stop::Touchdown => {
             let td = sim.touchdown();
@@ -553,8 +579,9 @@ pub(crate) fn fly_validated(
         engine_switches: counters.engine_switches,
         inertia_estimate: sim.fsw.inertia_estimates().0,
         inertia_rate_estimate: sim.fsw.inertia_estimates().1,
-        inertia: cfg.vehicle.inertia_zz * sim.s.m / cfg.vehicle.mass,
+        inertia: sim.model.izz0 * sim.s.m / cfg.vehicle.mass,
         guidance_work: counters.guidance_work,
+        errors: draws.errors,
     };
     Flight { record, history: sim.history }
 }
@@ -562,7 +589,13 @@ pub(crate) fn fly_validated(
 /// The event loop: control cycles of length DC from the start of each phase; guidance samples
 /// every n_a (phase a) or n_b (phase b) cycles. Each cycle reads truth -> sensors -> flight
 /// computer -> actuators -> dynamics.
-fn descend(sim: &mut Sim<'_>, counters: &mut Counters, phase_change: &mut Option<PhaseChange>) -> Stop {
+/// The main engine follows its commands through `engine` (its delays are exact events).
+fn descend(
+    sim: &mut Sim<'_>,
+    mut engine: MainEngine,
+    counters: &mut Counters,
+    phase_change: &mut Option<PhaseChange>,
+) -> Stop {
     let cfg = sim.cfg;
     let dc = cfg.pwm.duty_cycle;
     let n_a = (cfg.phase_a.dt / dc).round() as u64;
@@ -575,12 +608,18 @@ fn descend(sim: &mut Sim<'_>, counters: &mut Counters, phase_change: &mut Option
     let mut main_on = true;
     let mut jets = JetAllocation::Attitude;
     let mut interval_start = 0.0;
-    sim.record(Actuators { main_engine: true, jets: Jets::Off });
+    sim.record(Actuators { main_engine: engine.on(), jets: Jets::Off });
     loop {
         let t_c = phase_start + j as f64 * dc;
         sim.t = t_c;
         // Truth -> sensors.
         let m = sim.sensors.measure(t_c, &sim.s);
+        sim.measured = m;
+        if sim.fsw.uses_accelerometer() {
+            let f = sim.sensors.accelerometer(sim.model.actuators.specific_force(engine.on(), sim.s.m));
+            sim.fsw.accelerometer_sample(f, &m);
+            sim.log(|| FswCall::Accelerometer { t: t_c, m, specific_force: f });
+        }
         // Sensors -> flight computer: the guidance samples, then the control cycle.
         if !phase_b && j.is_multiple_of(n_a) {
             let result = sim.fsw.phase_a_sample(t_c, &m);
@@ -609,6 +648,7 @@ fn descend(sim: &mut Sim<'_>, counters: &mut Counters, phase_change: &mut Option
                         counters.engine_switches += 1;
                     }
                     main_on = cmd.main_engine_on;
+                    engine.command(t_c, main_on);
                     jets = cmd.jets;
                     interval_start = t_c;
                 }
@@ -626,11 +666,18 @@ fn descend(sim: &mut Sim<'_>, counters: &mut Counters, phase_change: &mut Option
         let cycle_end = if phase_b { t_c + dc } else { (t_c + dc).min(phase_end) };
         let allocation = if phase_b { jets } else { JetAllocation::Attitude };
         let segments = CycleSegments::new(t_c, cycle_end, ctl.pulse, allocation, interval_start, dt_b);
-        // Actuators -> dynamics.
+        // Actuators -> dynamics, the engine's delayed transitions splitting the segments.
         for (end, jets) in segments.iter() {
-            let act = Actuators { main_engine: main_on || !phase_b, jets };
-            if let Err(stop) = sim.advance(end, act) {
-                return stop;
+            loop {
+                engine.settle(sim.t);
+                let switch = engine.next_switch(sim.t, end);
+                let act = Actuators { main_engine: engine.on(), jets };
+                if let Err(stop) = sim.advance(switch.unwrap_or(end), act) {
+                    return stop;
+                }
+                if switch.is_none() {
+                    break;
+                }
             }
         }
         if !phase_b && cycle_end >= phase_end {

@@ -111,6 +111,10 @@ pub struct PhaseChangeStats {
     pub tilt_deg: Option<Stats>,
 }
 
+fn unit_scale() -> f64 {
+    1.0
+}
+
 /// Everything `summary.json` holds.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
@@ -120,6 +124,9 @@ pub struct Summary {
     pub seed: u64,
     /// Dispersion scale factor.
     pub dispersion_scale: f64,
+    /// Error-model scale factor (model §11; 1 = the configured errors).
+    #[serde(default = "unit_scale")]
+    pub error_scale: f64,
     /// Runs that touched down (softly or not).
     pub touchdowns: usize,
     /// Runs that touched down inside the soft envelope.
@@ -237,6 +244,7 @@ impl SummaryAccumulator {
             runs,
             seed,
             dispersion_scale,
+            error_scale: 1.0,
             touchdowns: self.touchdown[0].n,
             soft_touchdowns: self.soft,
             failed_runs: self.failed_runs,

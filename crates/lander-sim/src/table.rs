@@ -101,6 +101,24 @@ pub static RUN_COLUMNS: &[Column<RunRecord>] = &[
     col!("guidance_evaluations_max", Int, |r| r.guidance_work.evaluations_max),
     col!("guidance_iterations_total", Int, |r| r.guidance_work.iterations_total),
     col!("guidance_evaluations_total", Int, |r| r.guidance_work.evaluations_total),
+    // The error model's per-run draws (model §11; 0 without one). SI units, deg for angles.
+    col!("err_altitude_bias", Float, |r| Some(r.errors.altitude_bias)),
+    col!("err_altitude_bias_rel", Float, |r| Some(r.errors.altitude_bias_rel)),
+    col!("err_velocity_bias_r", Float, |r| Some(r.errors.velocity_bias_r)),
+    col!("err_velocity_bias_t", Float, |r| Some(r.errors.velocity_bias_t)),
+    col!("err_velocity_bias_rel_r", Float, |r| Some(r.errors.velocity_bias_rel_r)),
+    col!("err_velocity_bias_rel_t", Float, |r| Some(r.errors.velocity_bias_rel_t)),
+    col!("err_attitude_bias_deg", Float, |r| Some(r.errors.attitude_bias.to_degrees())),
+    col!("err_rate_bias_deg_s", Float, |r| Some(r.errors.rate_bias.to_degrees())),
+    col!("err_mass_bias", Float, |r| Some(r.errors.mass_bias)),
+    col!("err_thrust_bias", Float, |r| Some(r.errors.thrust_bias)),
+    col!("err_exhaust_velocity_bias", Float, |r| Some(r.errors.exhaust_velocity_bias)),
+    col!("err_misalignment_deg", Float, |r| Some(r.errors.misalignment.to_degrees())),
+    col!("err_cm_offset", Float, |r| Some(r.errors.cm_offset)),
+    col!("err_jet_thrust_bias", Float, |r| Some(r.errors.jet_thrust_bias)),
+    col!("err_inertia_bias", Float, |r| Some(r.errors.inertia_bias)),
+    col!("err_accelerometer_bias", Float, |r| Some(r.errors.accelerometer_bias)),
+    col!("err_accelerometer_bias_rel", Float, |r| Some(r.errors.accelerometer_bias_rel)),
 ];
 
 /// Columns of `history_<I>.csv`, in order (SI units, radians).
@@ -118,6 +136,8 @@ pub static HISTORY_COLUMNS: &[Column<HistoryRow>] = &[
     col!("jet_mode", Int, |h| h.jet_mode),
     col!("mass", Float, |h| Some(h.mass)),
     col!("xi", Float, |h| Some(h.xi)),
+    col!("measured_altitude", Float, |h| Some(h.measured_altitude)),
+    col!("measured_v_r", Float, |h| Some(h.measured_v_r)),
 ];
 
 fn push_cell(line: &mut String, cell: &Cell) {

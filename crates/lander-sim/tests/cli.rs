@@ -63,7 +63,10 @@ fn run_index_writes_the_full_history_of_that_run() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let text = std::fs::read_to_string(d.join("history_3.csv")).unwrap();
     let header = text.lines().next().unwrap();
-    assert_eq!(header, "t,phase,altitude,v_r,v_t_rel,psi,psi_c,rate,torque,main_engine,jet_mode,mass,xi");
+    assert_eq!(
+        header,
+        "t,phase,altitude,v_r,v_t_rel,psi,psi_c,rate,torque,main_engine,jet_mode,mass,xi,measured_altitude,measured_v_r"
+    );
     assert!(text.lines().count() > 5000);
     std::fs::remove_dir_all(&d).ok();
 }

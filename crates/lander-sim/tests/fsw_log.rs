@@ -21,7 +21,7 @@ fn a_logged_run_replays_bit_for_bit() {
         assert_eq!(flight.record, fly_run(&cfg, 1, 7, 1.0, false).unwrap().record, "logging changes nothing");
         assert!(flight.record.success);
         let summary = replay(&text(&log)).unwrap_or_else(|e| panic!("replay: {e}"));
-        assert_eq!(summary.params, fsw_log::PARAMS.len());
+        assert_eq!(summary.params, fsw_log::PARAMS.iter().filter(|p| !p.optional).count());
         assert_eq!(summary.calls.iter().sum::<usize>(), log.calls.len());
         let solves = flight.record.guidance_solves as usize;
         assert!(
@@ -79,4 +79,39 @@ fn the_committed_log_is_a_fresh_recording() {
         );
     }
     replay(&committed).unwrap();
+}
+
+/// A run with the error budget (the thrust estimator on, the known delays and the knowledge
+/// margin in the flight software) logs format 2, with its accelerometer samples and its
+/// parameters beyond format 1, and replays bit for bit.
+#[test]
+fn a_run_with_the_error_budget_logs_format_2_and_replays() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/error-budget.toml");
+    let cfg = Config::from_toml_file(std::path::Path::new(path)).unwrap();
+    let (flight, log) = fly_run_logged(&cfg, 1, 3, 1.0).unwrap();
+    assert_eq!(flight.record, fly_run(&cfg, 1, 3, 1.0, false).unwrap().record, "logging changes nothing");
+    let text = text(&log);
+    assert!(text.starts_with(fsw_log::TITLE_2), "{}", &text[..80]);
+    for name in ["phase_b.ignition_delay", "phase_b.knowledge.sigmas", "thrust_estimation.time_constant"] {
+        assert!(text.contains(&format!("#param,{name},")), "{name} is not in the log");
+    }
+    let summary = replay(&text).unwrap_or_else(|e| panic!("replay: {e}"));
+    assert!(summary.calls[3] > 3000, "{summary:?}");
+    assert_eq!(summary.calls.iter().sum::<usize>(), log.calls.len());
+    // The accelerometer samples reach the flight computer: a reading of the burning engine 1%
+    // off changes the thrust estimate, and the next phase (a) solve's outputs no longer match.
+    let line = text
+        .lines()
+        .position(|l| {
+            l.starts_with("accelerometer,")
+                && l.rsplit(',').next().and_then(|f| f.parse::<f64>().ok()).is_some_and(|f| f > 1.0)
+        })
+        .unwrap();
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let mut cells: Vec<String> = lines[line].split(',').map(str::to_string).collect();
+    let f: f64 = cells[fsw_log::FORMAT_1_COLUMNS].parse().unwrap();
+    cells[fsw_log::FORMAT_1_COLUMNS] = (f * 1.01).to_string();
+    lines[line] = cells.join(",");
+    let e = replay(&(lines.join("\n") + "\n")).unwrap_err();
+    assert!(e.contains("column `a_"), "{e}");
 }

@@ -76,6 +76,11 @@ impl Campaign {
     fn dispersion_scale(&self) -> f64 {
         self.summary.dispersion_scale
     }
+    /// Error-model scale factor (every error sigma and both engine delays).
+    #[getter]
+    fn error_scale(&self) -> f64 {
+        self.summary.error_scale
+    }
     /// The configuration the campaign was flown with.
     #[getter]
     fn config(&self) -> Config {
@@ -121,7 +126,8 @@ impl Campaign {
         let idx = self.get(index)?.index.into_bound_py_any(py)?;
         let cfg = Config { inner: self.config.clone() }.into_bound_py_any(py)?;
         let seed = self.summary.seed.into_bound_py_any(py)?;
-        simulate(py, Some(&cfg), Some(&seed), Some(&idx), None, record, self.summary.dispersion_scale)
+        let s = &self.summary;
+        simulate(py, Some(&cfg), Some(&seed), Some(&idx), None, record, s.dispersion_scale, s.error_scale)
     }
     fn __len__(&self) -> usize {
         self.records.len()
@@ -159,8 +165,8 @@ impl Campaign {
 /// and the bound otherwise.
 #[pyfunction]
 #[pyo3(
-    signature = (config = None, *, runs = None, seed = None, threads = None, dispersion_scale = 1.0, progress = false),
-    text_signature = "(config=None, *, runs=100, seed=1, threads=None, dispersion_scale=1.0, progress=False)"
+    signature = (config = None, *, runs = None, seed = None, threads = None, dispersion_scale = 1.0, error_scale = 1.0, progress = false),
+    text_signature = "(config=None, *, runs=100, seed=1, threads=None, dispersion_scale=1.0, error_scale=1.0, progress=False)"
 )]
 pub fn monte_carlo(
     py: Python<'_>,
@@ -169,6 +175,7 @@ pub fn monte_carlo(
     seed: Option<&Bound<'_, PyAny>>,
     threads: Option<&Bound<'_, PyAny>>,
     dispersion_scale: f64,
+    error_scale: f64,
     progress: bool,
 ) -> PyLResult<Campaign> {
     let cfg = Config::resolve(config)?;
@@ -191,7 +198,13 @@ pub fn monte_carlo(
     } else {
         ProgressBar::hidden()
     };
-    let opts = CampaignOptions { dispersion_scale, threads, progress: Some(&report), cancel: Some(&cancel) };
+    let opts = CampaignOptions {
+        dispersion_scale,
+        error_scale,
+        threads,
+        progress: Some(&report),
+        cancel: Some(&cancel),
+    };
     let result = std::thread::scope(|scope| -> PyLResult<lander_sim::Campaign> {
         let worker = scope.spawn(|| lander_sim::run_campaign(&cfg, seed, runs, &opts));
         let interrupted = loop {
@@ -225,7 +238,7 @@ pub fn monte_carlo(
 /// ``end - start <= MAX_IN_MEMORY_RUNS`` (``ValueError`` naming the argument otherwise);
 /// ``threads`` is ``None`` (all cores) or in ``[1, MAX_THREADS]``.
 #[pyfunction]
-#[pyo3(signature = (config, seed, start, end, dispersion_scale = 1.0, threads = None))]
+#[pyo3(signature = (config, seed, start, end, dispersion_scale = 1.0, threads = None, error_scale = 1.0))]
 pub fn run_chunk<'py>(
     py: Python<'py>,
     config: Option<&Bound<'py, PyAny>>,
@@ -234,6 +247,7 @@ pub fn run_chunk<'py>(
     end: &Bound<'py, PyAny>,
     dispersion_scale: f64,
     threads: Option<&Bound<'py, PyAny>>,
+    error_scale: f64,
 ) -> PyLResult<Bound<'py, PyBytes>> {
     let cfg = resolve_json_or_config(config)?;
     let seed = arg_u64(seed, "seed", IntRange::U64)?;
@@ -255,7 +269,7 @@ pub fn run_chunk<'py>(
     }
     let threads = opt_threads(threads, "threads")?;
     let bytes = py.detach(|| -> Result<Vec<u8>, CampaignError> {
-        let opts = CampaignOptions { dispersion_scale, threads, ..CampaignOptions::default() };
+        let opts = CampaignOptions { dispersion_scale, error_scale, threads, ..CampaignOptions::default() };
         let records = lander_sim::run_range(&cfg, seed, start, end, &opts)?;
         Ok(serde_json::to_vec(&records).expect("records always serialise"))
     })?;
@@ -279,7 +293,7 @@ fn resolve_json_or_config(config: Option<&Bound<'_, PyAny>>) -> PyLResult<lander
 /// (``ValueError`` otherwise); the statistics are lander_sim::Summary::from_records with the
 /// given wall time.
 #[pyfunction]
-#[pyo3(signature = (config, seed, dispersion_scale, chunks, wall_time_s = 0.0))]
+#[pyo3(signature = (config, seed, dispersion_scale, chunks, wall_time_s = 0.0, error_scale = 1.0))]
 pub fn summarize(
     py: Python<'_>,
     config: Option<&Bound<'_, PyAny>>,
@@ -287,6 +301,7 @@ pub fn summarize(
     dispersion_scale: f64,
     chunks: Vec<Vec<u8>>,
     wall_time_s: f64,
+    error_scale: f64,
 ) -> PyLResult<Campaign> {
     let cfg = resolve_json_or_config(config)?;
     let seed = arg_u64(seed, "seed", IntRange::U64)?;
@@ -311,7 +326,8 @@ pub fn summarize(
                 ));
             }
         }
-        let summary = Summary::from_records(seed, dispersion_scale, &records, wall_time_s);
+        let mut summary = Summary::from_records(seed, dispersion_scale, &records, wall_time_s);
+        summary.error_scale = error_scale;
         Ok((records, summary))
     })?;
     Ok(Campaign { records, summary, config: cfg })

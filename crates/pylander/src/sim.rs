@@ -137,7 +137,8 @@ impl Run {
     }
     /// The time history as a dict of 1-D numpy arrays (columns of ``HISTORY_COLUMNS``:
     /// t, phase, altitude, v_r, v_t_rel, psi, psi_c, rate, torque, main_engine, jet_mode,
-    /// mass, xi; SI units, radians), or ``None`` when flown with ``record=False``.
+    /// mass, xi, measured_altitude, measured_v_r; SI units, radians), or ``None`` when flown
+    /// with ``record=False``.
     #[getter]
     fn history<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         match &self.flight.history {
@@ -179,12 +180,14 @@ impl Run {
 /// start of :func:`monte_carlo`, scaled by ``dispersion_scale``); ``simulate(initial=d)`` flies
 /// from the start ``d`` (dict r, xi, v_r, v_t, psi, psi_dot in SI units and radians; absent keys
 /// take the undispersed periselenium state), ignoring ``seed`` and ``dispersion_scale``.
-/// ``simulate(initial=run.initial)`` reproduces ``run`` exactly. ``record=True`` keeps the time
+/// ``simulate(initial=run.initial)`` reproduces ``run`` exactly for an ideal configuration; an
+/// error model then draws the errors of run ``run_index`` of seed 0. ``error_scale``
+/// multiplies every error sigma and both engine delays (model §11). ``record=True`` keeps the time
 /// history. ``config`` is a :class:`Config`, a partial dict, a TOML path or ``None`` (the defaults).
 #[pyfunction]
 #[pyo3(
-    signature = (config = None, *, seed = None, run_index = None, initial = None, record = true, dispersion_scale = 1.0),
-    text_signature = "(config=None, *, seed=1, run_index=0, initial=None, record=True, dispersion_scale=1.0)"
+    signature = (config = None, *, seed = None, run_index = None, initial = None, record = true, dispersion_scale = 1.0, error_scale = 1.0),
+    text_signature = "(config=None, *, seed=1, run_index=0, initial=None, record=True, dispersion_scale=1.0, error_scale=1.0)"
 )]
 pub fn simulate(
     py: Python<'_>,
@@ -194,6 +197,7 @@ pub fn simulate(
     initial: Option<&Bound<'_, PyAny>>,
     record: bool,
     dispersion_scale: f64,
+    error_scale: f64,
 ) -> PyLResult<Run> {
     let cfg = Config::resolve(config)?;
     let seed = opt_u64(seed, "seed", 1, IntRange::U64)?;
@@ -201,9 +205,15 @@ pub fn simulate(
     let (flight, seed) = match initial.filter(|i| !i.is_none()) {
         Some(init) => {
             let start = extract_initial(&cfg, init)?;
-            (py.detach(|| lander_sim::fly(&cfg, index, start, record))?, None)
+            cfg.validate_scaled(error_scale)?;
+            let scales = lander_sim::Scales { dispersion: 0.0, error: error_scale };
+            let flown = py.detach(|| lander_sim::fly_from(&cfg, 0, index, scales, start, record))?;
+            (flown, None)
         }
-        None => (py.detach(|| lander_sim::fly_run(&cfg, seed, index, dispersion_scale, record))?, Some(seed)),
+        None => {
+            let scales = lander_sim::Scales { dispersion: dispersion_scale, error: error_scale };
+            (py.detach(|| lander_sim::fly_run(&cfg, seed, index, scales, record))?, Some(seed))
+        }
     };
     Ok(Run { flight, config: cfg, seed })
 }

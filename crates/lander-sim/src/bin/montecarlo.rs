@@ -15,7 +15,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use lander_sim::report::{RunsCsv, tables, write_fsw_log_file, write_history, write_summary};
 use lander_sim::{
-    CampaignError, CampaignOptions, Config, MAX_RUNS, fly_run, fly_run_logged, stream_campaign,
+    CampaignError, CampaignOptions, Config, MAX_RUNS, Scales, fly_run, fly_run_logged, stream_campaign,
 };
 
 /// Monte Carlo campaign of the lunar descent of Pontani, Celani & Carletta (2022).
@@ -40,6 +40,10 @@ struct Args {
     /// Scale factor on every dispersion (1 = the paper's).
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     dispersion_scale: f64,
+    /// Scale factor on every error sigma and both engine delays of the error model (1 = as
+    /// configured in [navigation], [actuators] and [mass_properties]).
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    error_scale: f64,
     /// Re-fly run I of the campaign alone and write its full time history.
     #[arg(long)]
     run_index: Option<u64>,
@@ -82,6 +86,15 @@ fn main() -> ExitCode {
             args.dispersion_scale
         ));
     }
+    if !(args.error_scale.is_finite() && args.error_scale >= 0.0) {
+        return usage_error(format!(
+            "invalid value '{}' for '--error-scale': must be finite and >= 0",
+            args.error_scale
+        ));
+    }
+    if let Err(e) = cfg.validate_scaled(args.error_scale) {
+        return usage_error(format!("--error-scale {}: {e}", args.error_scale));
+    }
     if args.print_config {
         return print_report(cfg.to_toml_string());
     }
@@ -104,6 +117,7 @@ fn main() -> ExitCode {
     let progress = |done: usize| bar.set_position(done as u64);
     let opts = CampaignOptions {
         dispersion_scale: args.dispersion_scale,
+        error_scale: args.error_scale,
         threads: args.threads.map(|k| k as usize),
         progress: Some(&progress),
         cancel: None,
@@ -130,10 +144,11 @@ fn main() -> ExitCode {
     }
     let out = args.out.display();
     print_report(format!(
-        "{} runs, seed {}, dispersion scale {}\n{}wrote {out}/summary.json and {out}/runs.csv\n",
+        "{} runs, seed {}, dispersion scale {}, error scale {}\n{}wrote {out}/summary.json and {out}/runs.csv\n",
         summary.runs,
         args.seed,
         args.dispersion_scale,
+        args.error_scale,
         tables(&summary)
     ))
 }
@@ -158,10 +173,11 @@ fn print_report(text: String) -> ExitCode {
 }
 
 fn single_run(args: &Args, cfg: &Config, index: u64) -> ExitCode {
+    let scales = Scales { dispersion: args.dispersion_scale, error: args.error_scale };
     let flown = if args.fsw_log {
-        fly_run_logged(cfg, args.seed, index, args.dispersion_scale).map(|(f, log)| (f, Some(log)))
+        fly_run_logged(cfg, args.seed, index, scales).map(|(f, log)| (f, Some(log)))
     } else {
-        fly_run(cfg, args.seed, index, args.dispersion_scale, true).map(|f| (f, None))
+        fly_run(cfg, args.seed, index, scales, true).map(|f| (f, None))
     };
     let (flight, fsw_log) = match flown {
         Ok(f) => f,
