@@ -276,6 +276,44 @@ class PhaseBSection(Section):
     """The main engine's shutdown delay the flight software knows, s (0: the paper's): thrust
     stops this long after an off command, so the coast of step 1 starts with a burn of
     this length when the engine was on."""
+    @property
+    def knowledge(self) -> PhaseBKnowledgeSection:
+        """The knowledge margin of step 6 (model §11; off by default, the paper's rule)."""
+
+
+@final
+class PhaseBKnowledgeSection(Section):
+    """The knowledge margin of step 6 (``[phase_b.knowledge]``, model §11): what the flight software
+    assumes about its navigation errors (1-sigma), and how many sigmas of margin it keeps.
+
+    Steps 1-2 predict the squared touchdown speed of the next braking burn,
+    s = v_E1^2 - 2 a (h_1 - h_td) (negative when the burn stops the vehicle above h_td). An
+    altitude error dh and a velocity error dv change it by 2 a dh and 2 v_E1 dv, so its sigma is
+    sigma_s = 2 sqrt((a sigma_h)^2 + (v_E1 sigma_v)^2): centimetres of altitude are ~1 (m/s)^2 near
+    the ground, where the touchdown speed itself is at most 1 m/s. With ``sigmas`` = k > 0, step 6
+    moves its window [0, v_th^2] of s by the margins M_h = 2 k a sigma_h and M_v = 2 k |v_E1|
+    sigma_v: the engine goes on when s exceeds v_th^2 - min(M_h, (1 - min_window) v_th^2) - M_v
+    and off when s falls below -M_v. High and fast, M_v is large and every burn stops the vehicle
+    above the ground; low and slow it shrinks, and the last burn starts from a low speed, with
+    the altitude margin taken from the window."""
+
+    sigmas: float
+    """Margin in sigmas, k (0: off)."""
+    altitude: float
+    """Altitude knowledge sigma, m."""
+    altitude_rel: float
+    """Altitude knowledge sigma, fraction of the altitude."""
+    velocity: float
+    """Radial-velocity knowledge sigma, m/s."""
+    velocity_rel: float
+    """Radial-velocity knowledge sigma, fraction of |v_r|."""
+    delay: float
+    """Knowledge sigma of the engine's delays, s: a burn that starts dt later than predicted
+    lands as if the velocity were off by (a + g) dt."""
+    min_window: float
+    """Fraction of the window v_th^2 the altitude margin always leaves open, in (0, 1] (0.25):
+    low and slow the altitude term would otherwise close the window, and every burn would
+    stop the vehicle above the ground (a hover limit cycle of the 0.2 s decisions)."""
 
 
 @final
@@ -439,6 +477,7 @@ __all__ += [
     "PhaseASection",
     "PhaseAFlatSection",
     "PhaseBSection",
+    "PhaseBKnowledgeSection",
     "ControlSection",
     "PwmSection",
     "ThrustEstimationSection",
