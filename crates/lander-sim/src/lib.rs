@@ -14,6 +14,7 @@
 #![warn(missing_docs)]
 
 pub mod actuators;
+pub mod batch;
 pub mod config;
 pub mod draws;
 pub mod dynamics;
@@ -29,6 +30,7 @@ pub mod sim;
 pub mod stats;
 pub mod table;
 
+pub use batch::fly_batch;
 pub use config::Config;
 pub use draws::{RunDraws, dispersed_initial};
 pub use error::{ConfigError, FailureReason};

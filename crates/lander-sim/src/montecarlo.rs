@@ -150,15 +150,21 @@ pub fn fly_run_logged(
 }
 
 /// How one run of a campaign is flown: (config, index, draws, flight computer) -> record.
-type FlyFn = dyn Fn(&Config, u64, &RunDraws, FlightComputer) -> RunRecord + Sync;
+pub(crate) type FlyFn = dyn Fn(&Config, u64, &RunDraws, FlightComputer) -> RunRecord + Sync;
 
-fn fly_record(cfg: &Config, index: u64, draws: &RunDraws, fsw: FlightComputer) -> RunRecord {
+pub(crate) fn fly_record(cfg: &Config, index: u64, draws: &RunDraws, fsw: FlightComputer) -> RunRecord {
     fly_validated(cfg, index, draws, false, fsw, None).record
 }
 
 /// Flies one run with a panic caught at the run boundary: a panic becomes the run's recorded
 /// failure ([`FailureReason::Panic`] with its message) and the campaign goes on.
-fn fly_isolated(cfg: &Config, index: u64, draws: &RunDraws, fsw: &FlightComputer, fly: &FlyFn) -> RunRecord {
+pub(crate) fn fly_isolated(
+    cfg: &Config,
+    index: u64,
+    draws: &RunDraws,
+    fsw: &FlightComputer,
+    fly: &FlyFn,
+) -> RunRecord {
     let flown = catch_unwind(AssertUnwindSafe(|| fly(cfg, index, draws, fsw.clone())));
     flown.unwrap_or_else(|payload| {
         let message = payload
@@ -227,7 +233,7 @@ impl Blocks<'_> {
 }
 
 /// Runs `work` on `threads` worker threads (rayon's global pool when `None`).
-fn in_pool<T: Send>(
+pub(crate) fn in_pool<T: Send>(
     threads: Option<usize>,
     work: impl FnOnce() -> Result<T, CampaignError> + Send,
 ) -> Result<T, CampaignError> {
