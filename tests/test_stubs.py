@@ -12,6 +12,7 @@ from pathlib import Path
 import pytest
 
 import pylander
+import pylander.analysis
 import pylander.distributed
 import pylander.plots
 from common import require
@@ -90,7 +91,7 @@ def public(obj: object) -> list[tuple[str, object]]:
     return [(n, getattr(obj, n)) for n in names if not n.startswith("__")]
 
 
-@pytest.mark.parametrize("module", [pylander, pylander.distributed, pylander.plots])
+@pytest.mark.parametrize("module", [pylander, pylander.analysis, pylander.distributed, pylander.plots])
 def test_every_public_name_has_a_docstring(module: object) -> None:
     assert (module.__doc__ or "").strip()
     missing = []

@@ -11,6 +11,9 @@ The simulator is the Rust workspace's ``lander-sim`` crate; this package binds i
 - :func:`simulate` / :class:`Run`: one descent with its time history.
 - :func:`monte_carlo` / :class:`Campaign`: a Monte Carlo campaign (multi-threaded, GIL
   released, Ctrl-C stops it with ``KeyboardInterrupt``).
+- :func:`fly_batch`: descents from given starts (an (N, 6) array or a DataFrame), in parallel.
+- :mod:`pylander.analysis`: sensitivity (Spearman, PRCC, Sobol by SALib), robustness curves,
+  capture regions.
 - :mod:`pylander.distributed`: the same campaign on a Dask cluster.
 - :mod:`pylander.plots`: the paper's figures with matplotlib.
 - ``python -m pylander report``: a campaign report (figures and ``summary.json``).
@@ -26,6 +29,7 @@ Example::
 
 from ._pylander import (
     HISTORY_COLUMNS,
+    INITIAL_COLUMNS,
     RUN_COLUMNS,
     Campaign,
     Config,
@@ -46,6 +50,7 @@ from ._pylander import (
     VehicleSection,
     __version__,
     dispersed_initial,
+    fly_batch,
     mean_thrust_acceleration,
     monte_carlo,
     simulate,
@@ -54,6 +59,7 @@ from ._pylander import (
 
 __all__ = [
     "HISTORY_COLUMNS",
+    "INITIAL_COLUMNS",
     "RUN_COLUMNS",
     "Campaign",
     "Config",
@@ -74,6 +80,7 @@ __all__ = [
     "VehicleSection",
     "__version__",
     "dispersed_initial",
+    "fly_batch",
     "mean_thrust_acceleration",
     "monte_carlo",
     "simulate",

@@ -5,7 +5,14 @@ as the Rust ``montecarlo`` CLI), re-flies the first few runs with their time his
 the paper's figures as PNG (Agg backend):
 
 - ``fig2_phase_a.png``, ``fig3_phase_b.png``, ``fig4_torque.png`` (first re-flown run),
-  ``fig5_last_seconds.png``, ``touchdown_dispersion.png``.
+  ``fig5_last_seconds.png``, ``touchdown_dispersion.png``;
+- ``sensitivity.csv`` and ``tornado.png`` (:func:`pylander.analysis.sensitivity` of the campaign);
+- ``robustness.csv`` and ``robustness.png`` (P(soft) at 0x-3x the dispersions, ``--robustness-runs``
+  runs each; ``--no-robustness`` skips it);
+- ``capture_region.png`` (a ``--capture-grid`` x ``--capture-grid`` grid of initial altitude by
+  initial v_r; ``--no-capture-region`` skips it);
+- ``report.html``: one page with the tables and every figure, referencing only the files beside it
+  (readable offline).
 
 Exit codes (as the Rust CLI): 0 done, 1 an output file or directory cannot be written (the
 message names the path and the OS error), 2 bad arguments or configuration, 130 interrupted.
@@ -19,6 +26,9 @@ import sys
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
+from typing import Any
+
+import numpy as np
 
 
 class OutputError(Exception):
@@ -70,8 +80,32 @@ def _report(args: argparse.Namespace) -> int:
         figures["fig3_phase_b.png"] = plots.phase_b(reruns)
         figures["fig4_torque.png"] = plots.torque(reruns[0])
         figures["fig5_last_seconds.png"] = plots.last_seconds(reruns, seconds=args.last_seconds)
+    from . import analysis
+
+    sens = analysis.sensitivity(campaign)
+    _write(out / "sensitivity.csv", lambda: sens.to_csv(out / "sensitivity.csv", index=False))
+    if sens["prcc"].notna().any():
+        figures["tornado.png"] = plots.tornado(sens)
+    robust = None
+    if not args.no_robustness:
+        robust = analysis.robustness(
+            cfg, scales=(0.0, 1.0, 2.0, 3.0), runs=args.robustness_runs, seed=args.seed, threads=args.threads
+        )
+        _write(out / "robustness.csv", lambda: robust.to_csv(out / "robustness.csv", index=False))
+        figures["robustness.png"] = plots.robustness(robust)
+    region = None
+    if not args.no_capture_region:
+        g = args.capture_grid
+        s0 = cfg.dispersions.r0_sigma or 2000.0
+        region = analysis.capture_region(
+            cfg, x="r0", y="v_r0", x_offsets=np.linspace(-6 * s0, 4 * s0, g),
+            y_offsets=np.linspace(-400.0, 200.0, g), threads=args.threads,
+        )
+        figures["capture_region.png"] = plots.capture_region(region)
     for name, fig in figures.items():
         _write(out / name, lambda: fig.savefig(out / name, dpi=args.dpi))
+    html = _html(campaign, sens, robust, region, list(figures))
+    _write(out / "report.html", lambda: (out / "report.html").write_text(html, encoding="utf-8"))
 
     if not args.quiet:
         s = campaign.summary
@@ -82,8 +116,70 @@ def _report(args: argparse.Namespace) -> int:
             st = td.get(key)
             if st:
                 print(f"  {key:<17} mean {st['mean']:+.4g} {unit}, std {st['std']:.4g}")
-        print(f"wrote {out}/summary.json, runs.csv and {len(figures)} figures")
+        print(f"wrote {out}/summary.json, runs.csv, report.html and {len(figures)} figures")
     return 0
+
+
+_CAPTIONS = {
+    "touchdown_dispersion.png": "Touchdown v_r against v_t,R of every run, with the soft envelope.",
+    "fig2_phase_a.png": "Paper Fig. 2: phase (a) of the re-flown runs.",
+    "fig3_phase_b.png": "Paper Fig. 3: phase (b) of the re-flown runs.",
+    "fig4_torque.png": "Paper Fig. 4: commanded and modulated torque of the first run.",
+    "fig5_last_seconds.png": "Paper Fig. 5: the last seconds before touchdown.",
+    "tornado.png": "Partial rank correlation (PRCC) of each drawn input with each output, 95% intervals.",
+    "robustness.png": "P(soft) as the dispersions are scaled, Wilson 95% intervals.",
+    "capture_region.png": "Outcome of a grid of starts, with the 1- and 3-sigma dispersions and the braking "
+                          "boundary.",
+}
+
+
+def _html(campaign: Any, sens: Any, robust: Any, region: Any, figures: list[str]) -> str:
+    """report.html: the summary, sensitivity, robustness and capture-region tables and every
+    figure (relative links to the PNGs beside it; no script, no remote resource)."""
+    import html
+
+    import pandas as pd
+
+    s = campaign.summary
+    lo, hi = s["success_ci95"]
+    td = pd.DataFrame(
+        {k: {m: v.get(m) for m in ("mean", "std", "min", "max", "count")} for k, v in s["touchdown"].items() if v}
+    ).T
+    parts = [
+        "<!DOCTYPE html>",
+        '<html lang="en"><head><meta charset="utf-8"><title>pylander campaign report</title>',
+        "<style>body{font-family:sans-serif;max-width:1200px;margin:2em auto;padding:0 1em}"
+        "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:2px 8px;"
+        "text-align:right}img{max-width:100%;border:1px solid #ddd}figure{margin:2em 0}</style></head><body>",
+        "<h1>Campaign report</h1>",
+        f"<p>{s['runs']} runs, seed {s['seed']}, dispersion scale {s['dispersion_scale']:g}: "
+        f"<b>{s['soft_touchdowns']} soft touchdowns</b> (95% Wilson interval on P(soft): [{lo:.4f}, {hi:.4f}]); "
+        f"failures by reason: {html.escape(str(s['failures_by_reason'] or 'none'))}. "
+        'Files: <a href="summary.json">summary.json</a>, <a href="runs.csv">runs.csv</a>, '
+        '<a href="sensitivity.csv">sensitivity.csv</a>'
+        + (', <a href="robustness.csv">robustness.csv</a>' if robust is not None else "") + ".</p>",
+        "<h2>Touchdown statistics</h2>",
+        td.to_html(float_format=lambda v: f"{v:.4g}"),
+    ]
+    pivot = sens.pivot(index="input", columns="output", values="prcc")
+    parts += [
+        "<h2>Sensitivity (PRCC)</h2>",
+        "<p>Partial rank correlation of each drawn input (rows) with each output (columns); intervals in "
+        "sensitivity.csv.</p>",
+        pivot.to_html(float_format=lambda v: f"{v:+.3f}", na_rep="-"),
+    ]
+    if robust is not None:
+        r = robust.drop(columns=["failures"]).assign(failures=robust["failures"].map(lambda d: str(d) or "{}"))
+        parts += ["<h2>Robustness</h2>", r.to_html(index=False, float_format=lambda v: f"{v:.4g}")]
+    if region is not None:
+        frac = pd.Series(region.fractions(), name="share of the grid").to_frame()
+        parts += ["<h2>Capture region</h2>", frac.to_html(float_format=lambda v: f"{v:.3f}")]
+    parts.append("<h2>Figures</h2>")
+    for name in figures:
+        cap = html.escape(_CAPTIONS.get(name, name))
+        parts.append(f'<figure><img src="{html.escape(name)}" alt="{cap}"><figcaption>{cap}</figcaption></figure>')
+    parts.append("</body></html>")
+    return "\n".join(parts) + "\n"
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -99,6 +195,12 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--histories", type=int, default=10, help="runs re-flown for the time histories (default 10)")
     r.add_argument("--last-seconds", type=float, default=3.0, help="window of Fig. 5 (default 3 s)")
     r.add_argument("--dpi", type=int, default=120, help="resolution of the PNGs (default 120)")
+    r.add_argument("--no-robustness", action="store_true", help="skip the robustness curves (costly)")
+    r.add_argument("--robustness-runs", type=int, default=200,
+                   help="runs per (source, scale) of the robustness curves (default 200)")
+    r.add_argument("--no-capture-region", action="store_true", help="skip the capture-region map (costly)")
+    r.add_argument("--capture-grid", type=int, default=31,
+                   help="points per axis of the capture-region grid (default 31)")
     r.add_argument("--quiet", action="store_true", help="no progress bar and no summary on stdout")
     return p
 
@@ -109,6 +211,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "report":
         if args.runs < 1:
             print("pylander: --runs must be >= 1", file=sys.stderr)
+            return 2
+        if args.robustness_runs < 1 or args.capture_grid < 2:
+            print("pylander: --robustness-runs must be >= 1 and --capture-grid >= 2", file=sys.stderr)
             return 2
         if args.histories < 0:
             print("pylander: --histories must be >= 0", file=sys.stderr)

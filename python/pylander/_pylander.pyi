@@ -1,6 +1,7 @@
 """Type stubs of the native extension ``pylander._pylander`` (checked by ``mypy.stubtest``)."""
 
 import os
+from collections.abc import Mapping
 from typing import Any, Final, Literal, final, overload
 
 import numpy as np
@@ -13,6 +14,7 @@ __all__ = [
     "FlatSolution",
     "GuidanceError",
     "HISTORY_COLUMNS",
+    "INITIAL_COLUMNS",
     "MAX_IN_MEMORY_RUNS",
     "MAX_RUNS",
     "MAX_THREADS",
@@ -21,6 +23,7 @@ __all__ = [
     "Section",
     "__version__",
     "dispersed_initial",
+    "fly_batch",
     "mean_thrust_acceleration",
     "monte_carlo",
     "run_chunk",
@@ -517,3 +520,22 @@ def summarize(
     wall_time_s: float = 0.0,
 ) -> Campaign:
     """Builds a :class:`Campaign` from the chunks of :func:`run_chunk` (indices 0..runs once each)."""
+
+# ---------------------------------------------------------------------------------------------
+# Batches of descents from given starts
+
+INITIAL_COLUMNS: Final[list[str]]
+
+def fly_batch(
+    config: _ConfigLike,
+    initial_states: npt.ArrayLike | Mapping[str, Any] | Any,
+    *,
+    threads: int | None = None,
+) -> Any:  # pandas.DataFrame with the columns of RUN_COLUMNS
+    """Flies one descent from each start in parallel (GIL released; Ctrl-C raises
+    ``KeyboardInterrupt``); the records as a DataFrame, row ``i`` flown from start ``i``.
+
+    ``initial_states`` is an (N, 6) float array (columns ``INITIAL_COLUMNS``: r0, xi0, v_r0,
+    v_t0, psi0, rate0) or a DataFrame / dict with some of those columns; 1 to
+    ``MAX_IN_MEMORY_RUNS`` rows, finite values: ``ValueError`` naming the argument otherwise.
+    """

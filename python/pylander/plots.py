@@ -10,6 +10,12 @@ The figures are built without ``pyplot`` (no global state, any backend): save th
 - :func:`last_seconds` -- paper Fig. 5: the last seconds before touchdown.
 - :func:`touchdown_dispersion` -- touchdown v_r against v_t,R of a campaign with the soft
   envelope.
+- :func:`tornado` -- the rank correlations of :func:`pylander.analysis.sensitivity`, one panel
+  per output, inputs sorted by magnitude, with their 95% intervals.
+- :func:`robustness` -- P(soft) against the scale of each source
+  (:func:`pylander.analysis.robustness`), with Wilson intervals.
+- :func:`capture_region` -- the outcome map of :func:`pylander.analysis.capture_region` with the
+  dispersions' 1-sigma and 3-sigma ellipses and the braking boundary.
 
 The time-history functions take :class:`pylander.Run` objects flown with ``record=True``
 (``pylander.simulate`` or ``Campaign.rerun``).
@@ -25,7 +31,10 @@ from matplotlib.figure import Figure
 
 from ._pylander import Campaign, Run
 
-__all__ = ["phase_a", "phase_b", "torque", "last_seconds", "touchdown_dispersion"]
+__all__ = [
+    "phase_a", "phase_b", "torque", "last_seconds", "touchdown_dispersion", "tornado", "robustness",
+    "capture_region",
+]
 
 _History = dict[str, np.ndarray[Any, Any]]
 
@@ -228,4 +237,143 @@ def touchdown_dispersion(campaign: Campaign, *, figsize: tuple[float, float] = (
         f"Touchdown dispersion: {s['soft_touchdowns']}/{s['runs']} soft{extra} "
         f"(seed {s['seed']}, dispersion x{s['dispersion_scale']:g})"
     )
+    return fig
+
+
+# ---------------------------------------------------------------------------------------------
+# Analysis figures (pylander.analysis)
+
+# How an initial-state column is shown: (label, unit, factor from SI/radians).
+_AXES: dict[str, tuple[str, str, float]] = {
+    "r0": ("initial altitude offset $\\Delta r_0$", "km", 1e-3),
+    "xi0": ("initial right ascension offset $\\Delta\\xi_0$", "deg", 180.0 / np.pi),
+    "v_r0": ("initial radial velocity offset $\\Delta v_{r,0}$", "m/s", 1.0),
+    "v_t0": ("initial transverse velocity offset $\\Delta v_{t,0}$", "m/s", 1.0),
+    "psi0": ("initial attitude offset $\\Delta\\psi_0$", "deg", 180.0 / np.pi),
+    "rate0": ("initial rate offset $\\Delta\\dot\\psi_0$", "deg/s", 180.0 / np.pi),
+}
+
+_OUTCOME_COLORS: dict[str, Any] = {
+    "soft": (0.30, 0.69, 0.29),
+    "crash": (0.89, 0.10, 0.11),
+    "invalid_initial": (0.60, 0.60, 0.60),
+    "time_limit": (1.00, 0.50, 0.00),
+    "guidance": (0.60, 0.31, 0.64),
+    "non_finite": (0.65, 0.34, 0.16),
+    "mass_depleted": (0.97, 0.51, 0.75),
+    "panic": (0.0, 0.0, 0.0),
+}
+
+
+def tornado(
+    sensitivity: Any,
+    *,
+    outputs: Sequence[str] | None = None,
+    metric: str = "prcc",
+    figsize: tuple[float, float] | None = None,
+) -> Figure:
+    """Tornado chart of :func:`pylander.analysis.sensitivity`: one panel per output, a bar per
+    input (``metric`` ``"prcc"`` or ``"spearman"``), sorted by magnitude, with the 95% interval
+    as an error bar. Outputs whose coefficients are all NaN (e.g. ``success`` when every run
+    landed) are left out."""
+    if metric not in ("prcc", "spearman"):
+        raise ValueError(f"invalid argument `metric` = {metric!r}: 'prcc' or 'spearman'")
+    from .analysis import OUTPUTS
+
+    df = sensitivity
+    names = list(outputs) if outputs is not None else list(dict.fromkeys(df["output"]))
+    names = [o for o in names if df.loc[df["output"] == o, metric].notna().any()]
+    if not names:
+        raise ValueError("invalid argument `sensitivity`: no output with finite coefficients")
+    cols = min(len(names), 4)
+    rows = (len(names) + cols - 1) // cols
+    fig = Figure(figsize=figsize or (3.6 * cols, 0.4 + 2.9 * rows), layout="constrained")
+    axs = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
+    for ax, name in zip(axs, names):
+        d = df[df["output"] == name].copy()
+        d = d.assign(mag=d[metric].abs()).sort_values("mag")
+        vals = d[metric].to_numpy(dtype=float)
+        lo, hi = d[f"{metric}_lo"].to_numpy(dtype=float), d[f"{metric}_hi"].to_numpy(dtype=float)
+        err = np.vstack([vals - lo, hi - vals])
+        colors = ["tab:red" if v < 0 else "tab:blue" for v in vals]
+        ax.barh(d["input"], vals, xerr=err, color=colors, alpha=0.85, capsize=2)
+        ax.axvline(0.0, color="k", lw=0.6)
+        ax.set_xlim(-1.05, 1.05)
+        ax.set_title(OUTPUTS.get(name, name), fontsize=10)
+        ax.set_xlabel(f"{'PRCC' if metric == 'prcc' else 'Spearman rho'} (dimensionless)")
+        ax.grid(True, axis="x", alpha=0.3)
+    for ax in axs[len(names):]:
+        ax.set_visible(False)
+    n = int(df["n"].max()) if "n" in df else 0
+    fig.suptitle(
+        f"What drives the touchdown: {'partial rank' if metric == 'prcc' else 'Spearman rank'} correlation "
+        f"of each drawn input with each output ({n} runs; bars: 95% interval; red negative, blue positive)"
+    )
+    return fig
+
+
+def robustness(table: Any, *, figsize: tuple[float, float] = (7.5, 5.0)) -> Figure:
+    """P(soft touchdown) against the scale of each source of :func:`pylander.analysis.robustness`,
+    one line per source, with the Wilson 95% intervals as a band and error bars."""
+    fig = Figure(figsize=figsize, layout="constrained")
+    ax = fig.subplots()
+    for source, d in table.groupby("source", sort=False):
+        d = d.sort_values("scale")
+        x, p = d["scale"].to_numpy(float), d["p_soft"].to_numpy(float)
+        lo, hi = d["p_lo"].to_numpy(float), d["p_hi"].to_numpy(float)
+        yerr = np.clip(np.vstack([p - lo, hi - p]), 0.0, None)  # rounding can put p a hair outside
+        line = ax.errorbar(x, p, yerr=yerr, marker="o", capsize=3, label=str(source))
+        ax.fill_between(x, lo, hi, alpha=0.15, color=line[0].get_color())
+    ax.set_xlabel("scale on the source's sigmas (x the configured value)")
+    ax.set_ylabel("P(soft touchdown)")
+    ax.set_ylim(min(0.0, float(table["p_lo"].min())) if float(table["p_lo"].min()) < 0.5 else
+                max(0.0, float(table["p_lo"].min()) - 0.05), 1.01)
+    ax.grid(True, alpha=0.3)
+    ax.legend(title="source", loc="lower left")
+    runs = sorted(set(int(r) for r in table["runs"]))
+    ax.set_title(f"Robustness: P(soft) with Wilson 95% intervals ({'/'.join(map(str, runs))} runs per point)")
+    return fig
+
+
+def capture_region(region: Any, *, figsize: tuple[float, float] = (8.5, 6.5)) -> Figure:
+    """The outcome map of :func:`pylander.analysis.capture_region`: each start of the grid
+    coloured by its outcome (soft, crash, invalid start below the hover altitude, ...), the
+    1-sigma and 3-sigma ellipses of the dispersions on the two axes, the nominal start, and (for
+    altitude by radial velocity) the braking boundary v_r0 = -sqrt(2 (T/m0 - g0) h0)."""
+    from matplotlib.colors import BoundaryNorm, ListedColormap
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Ellipse, Patch
+
+    xl, xu, xf = _AXES[region.x]
+    yl, yu, yf = _AXES[region.y]
+    classes = [c for c in _OUTCOME_COLORS if (region.outcome == c).any()]
+    classes += sorted(set(np.unique(region.outcome)) - set(classes))
+    colors = [_OUTCOME_COLORS.get(c, (0.2, 0.2, 0.8)) for c in classes]
+    codes = np.vectorize(classes.index)(region.outcome)
+    fig = Figure(figsize=figsize, layout="constrained")
+    ax = fig.subplots()
+    ax.pcolormesh(
+        region.x_offsets * xf, region.y_offsets * yf, codes, shading="nearest",
+        cmap=ListedColormap(colors), norm=BoundaryNorm(np.arange(len(classes) + 1) - 0.5, len(classes)),
+    )
+    handles: list[Any] = []
+    total = region.outcome.size
+    for c, col in zip(classes, colors):
+        handles.append(Patch(facecolor=col, label=f"{c} ({int((region.outcome == c).sum())}/{total})"))
+    sx, sy = region.sigma[region.x] * xf, region.sigma[region.y] * yf
+    for k, ls in ((1, "-"), (3, "--")):
+        if sx > 0 and sy > 0:
+            ax.add_patch(Ellipse((0.0, 0.0), 2 * k * sx, 2 * k * sy, fill=False, color="k", lw=1.5, ls=ls))
+            handles.append(Line2D([], [], color="k", ls=ls, label=f"{k}-sigma dispersion"))
+    if np.isfinite(region.braking_boundary).any():
+        ax.plot(region.x_offsets * xf, region.braking_boundary * yf, color="navy", lw=1.5, ls=":")
+        handles.append(Line2D([], [], color="navy", ls=":", label=r"braking boundary $v_{r,0}^2 = 2(T/m_0-g)h_0$"))
+    ax.plot([0.0], [0.0], marker="+", color="k", ms=12, mew=2, ls="")
+    handles.append(Line2D([], [], marker="+", color="k", ms=10, mew=2, ls="", label="nominal start"))
+    ax.set_xlim(region.x_offsets.min() * xf, region.x_offsets.max() * xf)
+    ax.set_ylim(region.y_offsets.min() * yf, region.y_offsets.max() * yf)
+    ax.set_xlabel(f"{xl} ({xu})")
+    ax.set_ylabel(f"{yl} ({yu})")
+    ax.legend(handles=handles, loc="best", fontsize=8, framealpha=0.9)
+    ax.set_title(f"Capture region: outcome of {total} starts ({len(region.x_offsets)} x {len(region.y_offsets)} grid)")
     return fig

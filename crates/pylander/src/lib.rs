@@ -5,8 +5,10 @@
 //! - [`flat`]: phase (a) flat guidance, `solve_flat_guidance`, `mean_thrust_acceleration`.
 //! - [`sim`]: one descent, `simulate` and `Run`.
 //! - [`campaign`]: Monte Carlo campaigns, `monte_carlo`, `Campaign`, `run_chunk`, `summarize`.
+//! - [`batch`]: descents from given starts in parallel, `fly_batch`.
 //! - [`errors`]: the one mapping from Rust errors to Python exceptions.
 
+pub mod batch;
 pub mod campaign;
 pub mod config;
 pub mod convert;
@@ -27,6 +29,7 @@ fn _pylander(m: &Bound<'_, PyModule>) -> PyResult<()> {
     flat::register(m)?;
     sim::register(m)?;
     campaign::register(m)?;
+    batch::register(m)?;
     m.add("HISTORY_COLUMNS", convert::column_names(HISTORY_COLUMNS))?;
     m.add("RUN_COLUMNS", convert::column_names(RUN_COLUMNS))?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
