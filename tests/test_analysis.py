@@ -329,15 +329,15 @@ def test_report_html_references_only_files_beside_it(tmp_path: Path) -> None:
     for name in pngs:
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert page.tables >= 4  # touchdown statistics, sensitivity, robustness, capture region
-    # The costly parts can be skipped.
+    # The costly parts can be skipped; one run has nothing to correlate (no tornado, still a page).
     quick = tmp_path / "quick"
     proc = subprocess.run(
-        [sys.executable, "-m", "pylander", "report", "--runs", "8", "--out", str(quick), "--histories", "0",
+        [sys.executable, "-m", "pylander", "report", "--runs", "1", "--out", str(quick), "--histories", "0",
          "--dpi", "40", "--no-robustness", "--no-capture-region", "--quiet"],
         capture_output=True, text=True, timeout=600,
     )
     assert proc.returncode == 0, proc.stderr
-    assert not (quick / "robustness.png").exists() and not (quick / "capture_region.png").exists()
+    assert not any((quick / f).exists() for f in ("robustness.png", "capture_region.png", "tornado.png"))
     page = _Refs()
     page.feed((quick / "report.html").read_text(encoding="utf-8"))
     assert all((quick / r).is_file() for r in page.refs)

@@ -82,10 +82,14 @@ def _report(args: argparse.Namespace) -> int:
         figures["fig5_last_seconds.png"] = plots.last_seconds(reruns, seconds=args.last_seconds)
     from . import analysis
 
-    sens = analysis.sensitivity(campaign)
-    _write(out / "sensitivity.csv", lambda: sens.to_csv(out / "sensitivity.csv", index=False))
-    if sens["prcc"].notna().any():
-        figures["tornado.png"] = plots.tornado(sens)
+    try:
+        sens = analysis.sensitivity(campaign)
+    except ValueError:  # no input varies (one run, or --dispersion-scale 0): nothing to correlate
+        sens = None
+    if sens is not None:
+        _write(out / "sensitivity.csv", lambda: sens.to_csv(out / "sensitivity.csv", index=False))
+        if sens["prcc"].notna().any():
+            figures["tornado.png"] = plots.tornado(sens)
     robust = None
     if not args.no_robustness:
         robust = analysis.robustness(
@@ -155,19 +159,20 @@ def _html(campaign: Any, sens: Any, robust: Any, region: Any, figures: list[str]
         f"<p>{s['runs']} runs, seed {s['seed']}, dispersion scale {s['dispersion_scale']:g}: "
         f"<b>{s['soft_touchdowns']} soft touchdowns</b> (95% Wilson interval on P(soft): [{lo:.4f}, {hi:.4f}]); "
         f"failures by reason: {html.escape(str(s['failures_by_reason'] or 'none'))}. "
-        'Files: <a href="summary.json">summary.json</a>, <a href="runs.csv">runs.csv</a>, '
-        '<a href="sensitivity.csv">sensitivity.csv</a>'
+        'Files: <a href="summary.json">summary.json</a>, <a href="runs.csv">runs.csv</a>'
+        + (', <a href="sensitivity.csv">sensitivity.csv</a>' if sens is not None else "")
         + (', <a href="robustness.csv">robustness.csv</a>' if robust is not None else "") + ".</p>",
         "<h2>Touchdown statistics</h2>",
         td.to_html(float_format=lambda v: f"{v:.4g}"),
     ]
-    pivot = sens.pivot(index="input", columns="output", values="prcc")
-    parts += [
-        "<h2>Sensitivity (PRCC)</h2>",
-        "<p>Partial rank correlation of each drawn input (rows) with each output (columns); intervals in "
-        "sensitivity.csv.</p>",
-        pivot.to_html(float_format=lambda v: f"{v:+.3f}", na_rep="-"),
-    ]
+    if sens is not None:
+        pivot = sens.pivot(index="input", columns="output", values="prcc")
+        parts += [
+            "<h2>Sensitivity (PRCC)</h2>",
+            "<p>Partial rank correlation of each drawn input (rows) with each output (columns); intervals in "
+            "sensitivity.csv.</p>",
+            pivot.to_html(float_format=lambda v: f"{v:+.3f}", na_rep="-"),
+        ]
     if robust is not None:
         r = robust.drop(columns=["failures"]).assign(failures=robust["failures"].map(lambda d: str(d) or "{}"))
         parts += ["<h2>Robustness</h2>", r.to_html(index=False, float_format=lambda v: f"{v:.4g}")]
