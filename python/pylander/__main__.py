@@ -166,7 +166,9 @@ def _html(campaign: Any, sens: Any, robust: Any, region: Any, figures: list[str]
         td.to_html(float_format=lambda v: f"{v:.4g}"),
     ]
     if sens is not None:
-        pivot = sens.pivot(index="input", columns="output", values="prcc")
+        pivot = sens.pivot(index="input", columns="output", values="prcc").reindex(
+            index=list(dict.fromkeys(sens["input"])), columns=list(dict.fromkeys(sens["output"]))
+        )
         parts += [
             "<h2>Sensitivity (PRCC)</h2>",
             "<p>Partial rank correlation of each drawn input (rows) with each output (columns); intervals in "
