@@ -228,6 +228,23 @@ def test_a_section_source_scales_its_sigma_fields() -> None:
     assert a["soft"][0] == b.summary["soft_touchdowns"]
 
 
+def _sigma_sections() -> list[str]:
+    """The configuration sections with sigma fields: the dispersions today, and the error
+    model's sections (navigation, actuators, mass_properties) once it lands, tested here then."""
+    return [name for name, section in pylander.Config().to_dict().items()
+            if analysis._scale_sigmas(section, 1.0)[1] > 0]
+
+
+@pytest.mark.parametrize("section", _sigma_sections())
+def test_every_sigma_section_is_a_robustness_source(section: str) -> None:
+    cfg = pylander.Config()
+    scaled = analysis.scaled_config(cfg, section, 2.0).to_dict()[section]
+    fields, _ = analysis._scale_sigmas(cfg.to_dict()[section], 2.0)
+    assert scaled == fields
+    r = analysis.robustness(cfg, sources=[section], scales=[0.0], runs=20)
+    assert list(r["soft"]) == [20]  # that source off, the others at 1x: every run soft
+
+
 @pytest.mark.parametrize(
     ("source", "match"),
     [("nonsense", "unknown source 'nonsense'"), ("orbit", "'orbit' has no sigma field")],
