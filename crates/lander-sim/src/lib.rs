@@ -14,6 +14,7 @@
 #![warn(missing_docs)]
 
 pub mod actuators;
+pub mod campaign_dir;
 pub mod config;
 pub mod draws;
 pub mod dynamics;
@@ -21,6 +22,8 @@ pub mod error;
 pub mod flight;
 pub mod fsw_log;
 pub mod montecarlo;
+#[cfg(feature = "parquet")]
+pub mod parquet_runs;
 pub mod reference;
 pub mod report;
 pub mod sampling;
@@ -34,7 +37,7 @@ pub use draws::{RunDraws, dispersed_initial};
 pub use error::{ConfigError, FailureReason};
 pub use montecarlo::{
     Campaign, CampaignError, CampaignOptions, MAX_IN_MEMORY_RUNS, MAX_RUNS, fly_run, fly_run_logged,
-    run_campaign, run_range, stream_campaign,
+    run_campaign, run_range, stream_campaign, stream_runs,
 };
 pub use sim::{Flight, GuidanceWork, HistoryRow, InitialState, RunRecord, Touchdown, fly};
 pub use stats::{Summary, SummaryAccumulator};

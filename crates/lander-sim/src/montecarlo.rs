@@ -84,8 +84,10 @@ pub struct Campaign {
 }
 
 /// Runs flown per block of a campaign: the records of one block are held in memory at a time,
-/// in index order, before they go to the caller.
-const BLOCK: u64 = 8192;
+/// in index order, before they go to the caller (and a campaign directory is checkpointed after
+/// each block: [`crate::campaign_dir`]). 8192 runs are about 5 s on two cores: few enough that an
+/// interruption loses little, enough that the per-block barrier and fsync cost well under 1%.
+pub const BLOCK: u64 = 8192;
 
 fn check_scale(scale: f64) -> Result<(), ConfigError> {
     if scale.is_finite() && scale >= 0.0 {
@@ -178,6 +180,7 @@ struct Blocks<'a> {
     fsw: FlightComputer,
     done: AtomicUsize,
     fly: &'a FlyFn,
+    block: u64,
 }
 
 impl Blocks<'_> {
@@ -185,8 +188,9 @@ impl Blocks<'_> {
         self.opts.cancel.is_some_and(|c| c.load(Ordering::Relaxed))
     }
 
-    /// Flies runs `start..end` in parallel; their records in index order.
-    fn fly(&self, start: u64, end: u64) -> Result<Vec<RunRecord>, CampaignError> {
+    /// Flies runs `start..end` in parallel; their records in index order, and whether the
+    /// block is whole (false when cancelled: the records are then the finished prefix).
+    fn fly(&self, start: u64, end: u64) -> (Vec<RunRecord>, bool) {
         let results: Vec<Option<RunRecord>> = (start..end)
             .into_par_iter()
             .map(|i| {
@@ -202,13 +206,12 @@ impl Blocks<'_> {
                 Some(record)
             })
             .collect();
-        if self.cancelled() || results.iter().any(Option::is_none) {
-            return Err(CampaignError::Cancelled { done: self.done.load(Ordering::Relaxed) });
-        }
-        Ok(results.into_iter().flatten().collect())
+        let whole = results.iter().all(Option::is_some);
+        (results.into_iter().map_while(|r| r).collect(), whole)
     }
 
     /// Flies `start..end` block by block, handing each block's records to `sink` in index order.
+    /// When cancelled, the finished prefix of the block in flight still goes to `sink`.
     fn stream(
         &self,
         start: u64,
@@ -217,9 +220,15 @@ impl Blocks<'_> {
     ) -> Result<(), CampaignError> {
         let mut block_start = start;
         while block_start < end {
-            let block_end = end.min(block_start.saturating_add(BLOCK));
-            let records = self.fly(block_start, block_end)?;
-            sink(&records).map_err(CampaignError::Output)?;
+            let block_end = end.min(block_start.saturating_add(self.block));
+            let (records, whole) = self.fly(block_start, block_end);
+            if !records.is_empty() {
+                sink(&records).map_err(CampaignError::Output)?;
+            }
+            if !whole || self.cancelled() {
+                let done = block_start - start + records.len() as u64;
+                return Err(CampaignError::Cancelled { done: done as usize });
+            }
             block_start = block_end;
         }
         Ok(())
@@ -246,6 +255,7 @@ fn in_pool<T: Send>(
 
 /// Flies runs `start..end` of campaign `seed` and streams their records to `sink`, block by
 /// block in index order; `fly` flies one run.
+#[allow(clippy::too_many_arguments)]
 fn stream_range(
     cfg: &Config,
     seed: u64,
@@ -253,12 +263,14 @@ fn stream_range(
     end: u64,
     opts: &CampaignOptions<'_>,
     fly: &FlyFn,
+    block: u64,
     sink: &mut (dyn FnMut(&[RunRecord]) -> std::io::Result<()> + Send),
 ) -> Result<(), CampaignError> {
     cfg.validate()?;
     check_scale(opts.dispersion_scale)?;
     let fsw = flight_computer(cfg).map_err(ConfigError::from)?;
-    let blocks = Blocks { cfg, seed, opts, fsw, done: AtomicUsize::new(0), fly };
+    let block = block.max(1);
+    let blocks = Blocks { cfg, seed, opts, fsw, done: AtomicUsize::new(0), fly, block };
     in_pool(opts.threads, || blocks.stream(start, end, sink))
 }
 
@@ -294,7 +306,7 @@ pub fn run_range(
         .into());
     }
     let mut records = Vec::new();
-    stream_range(cfg, seed, start, end, opts, &fly_record, &mut |block| {
+    stream_range(cfg, seed, start, end, opts, &fly_record, BLOCK, &mut |block| {
         records.extend_from_slice(block);
         Ok(())
     })?;
@@ -333,6 +345,31 @@ pub fn stream_campaign(
     stream_with(cfg, seed, runs, opts, &fly_record, sink)
 }
 
+/// Flies runs `start..end` of campaign `seed`, handing their records to `sink` in blocks of
+/// `block` runs in index order (the unit of a resumable campaign, [`crate::campaign_dir`]).
+/// When `opts.cancel` is set, the finished prefix of the block in flight goes to `sink` and the
+/// result is [`CampaignError::Cancelled`] with the runs handed over. `end` is at most
+/// [`MAX_RUNS`]; the records do not depend on `block`.
+pub fn stream_runs(
+    cfg: &Config,
+    seed: u64,
+    start: u64,
+    end: u64,
+    block: u64,
+    opts: &CampaignOptions<'_>,
+    sink: &mut (dyn FnMut(&[RunRecord]) -> std::io::Result<()> + Send),
+) -> Result<(), CampaignError> {
+    if end < start || end > MAX_RUNS {
+        return Err(ConfigError::Argument {
+            name: "end",
+            value: end.to_string(),
+            bound: "must be in [start, 1000000000]",
+        }
+        .into());
+    }
+    stream_range(cfg, seed, start, end, opts, &fly_record, block, sink)
+}
+
 fn stream_with(
     cfg: &Config,
     seed: u64,
@@ -343,7 +380,7 @@ fn stream_with(
 ) -> Result<Summary, CampaignError> {
     let started = Instant::now();
     let mut acc = SummaryAccumulator::default();
-    stream_range(cfg, seed, 0, runs, opts, fly, &mut |block| {
+    stream_range(cfg, seed, 0, runs, opts, fly, BLOCK, &mut |block| {
         block.iter().for_each(|r| acc.push(r));
         sink(block)
     })?;

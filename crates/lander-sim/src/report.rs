@@ -143,7 +143,7 @@ impl RunsCsv {
 
 /// `sync_all` on a file that cannot be synced (a pipe, `/dev/full`) says so; that is not a write
 /// error.
-fn ignore_unsupported_sync(e: io::Error) -> io::Result<()> {
+pub(crate) fn ignore_unsupported_sync(e: io::Error) -> io::Result<()> {
     if e.kind() == io::ErrorKind::InvalidInput || e.raw_os_error() == Some(22) { Ok(()) } else { Err(e) }
 }
 

@@ -30,13 +30,36 @@ impl Stats {
     }
 }
 
-/// Streaming [`Stats`]: Welford's update (one pass, no cancellation), exact extremes.
-#[derive(Debug, Clone, Copy)]
+/// The most failed-run indices a summary lists (`failed_runs`, the smallest indices);
+/// `failed_runs_total` counts them all. Keeps a streaming summary in constant memory.
+pub const FAILED_RUNS_CAP: usize = 10_000;
+
+/// f64 fields serialised as their IEEE-754 bit patterns (u64), so that a saved accumulator
+/// (a campaign checkpoint) comes back bit for bit, infinities and NaN included.
+mod f64_bits {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_u64(x.to_bits())
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        u64::deserialize(d).map(f64::from_bits)
+    }
+}
+
+/// Streaming [`Stats`]: Welford's update (one pass, no cancellation), exact extremes. Its serde
+/// form (a checkpoint's) keeps every f64 as its bit pattern.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct StatsAccumulator {
     n: usize,
+    #[serde(with = "f64_bits")]
     mean: f64,
+    #[serde(with = "f64_bits")]
     m2: f64,
+    #[serde(with = "f64_bits")]
     min: f64,
+    #[serde(with = "f64_bits")]
     max: f64,
 }
 
@@ -55,6 +78,26 @@ impl StatsAccumulator {
         self.m2 += delta * (x - self.mean);
         self.min = self.min.min(x);
         self.max = self.max.max(x);
+    }
+
+    /// Adds another accumulator's values (Chan et al.'s parallel update): counts and extremes
+    /// exact, mean and variance equal to a single pass within rounding (not bit for bit).
+    pub fn merge(&mut self, other: &StatsAccumulator) {
+        if other.n == 0 {
+            return;
+        }
+        if self.n == 0 {
+            *self = *other;
+            return;
+        }
+        let (na, nb) = (self.n as f64, other.n as f64);
+        let n = na + nb;
+        let delta = other.mean - self.mean;
+        self.mean += delta * nb / n;
+        self.m2 += other.m2 + delta * delta * na * nb / n;
+        self.n += other.n;
+        self.min = self.min.min(other.min);
+        self.max = self.max.max(other.max);
     }
 
     /// The statistics so far, `None` before the first value.
@@ -124,8 +167,12 @@ pub struct Summary {
     pub touchdowns: usize,
     /// Runs that touched down inside the soft envelope.
     pub soft_touchdowns: usize,
-    /// Indices of the runs that did not land softly.
+    /// Indices of the runs that did not land softly: the smallest [`FAILED_RUNS_CAP`] of them
+    /// (all of them unless `failed_runs_total` is larger).
     pub failed_runs: Vec<u64>,
+    /// Runs that did not land softly (the length of `failed_runs` before the cap).
+    #[serde(default)]
+    pub failed_runs_total: usize,
     /// Failures counted by reason code.
     pub failures_by_reason: BTreeMap<String, usize>,
     /// Wilson score 95% interval on the probability of a soft touchdown.
@@ -144,6 +191,18 @@ pub struct Summary {
     pub jet_propellant_kg: Option<Stats>,
     /// Main-engine switches in phase (b).
     pub engine_switches: Option<Stats>,
+    /// Every run of the campaign is in these statistics (false: an interrupted campaign's
+    /// finished runs, to be completed with `montecarlo --resume`).
+    #[serde(default = "yes")]
+    pub complete: bool,
+    /// The runs file of the campaign directory: `"csv"` (runs.csv), `"parquet"` (runs.parquet),
+    /// `null` for a campaign held in memory.
+    #[serde(default)]
+    pub format: Option<String>,
+}
+
+fn yes() -> bool {
+    true
 }
 
 /// Wilson score interval for k successes out of n at the normal quantile z.
@@ -172,7 +231,10 @@ impl Summary {
 /// [`Summary`] built one record at a time, in constant memory apart from the failed-run list:
 /// what a streaming campaign keeps while its records go to disk. Records pushed in index order
 /// give the same bits as [`Summary::from_records`] over the same records.
-#[derive(Debug, Clone, Default)]
+///
+/// Its serde form is a campaign checkpoint's: every f64 as its bit pattern, so a resumed
+/// campaign's summary has the same bits as an uninterrupted one's.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct SummaryAccumulator {
     runs: usize,
     soft: usize,
@@ -194,6 +256,7 @@ impl SummaryAccumulator {
             self.soft += 1;
         } else {
             self.failed_runs.push(r.index);
+            self.cap_failed_runs(2 * FAILED_RUNS_CAP);
         }
         if let Some(f) = &r.failure {
             *self.failures_by_reason.entry(f.code().to_string()).or_insert(0) += 1;
@@ -221,13 +284,42 @@ impl SummaryAccumulator {
         }
     }
 
+    /// Keeps the smallest [`FAILED_RUNS_CAP`] failed-run indices once the list exceeds `limit`
+    /// (the order of pushes does not matter).
+    fn cap_failed_runs(&mut self, limit: usize) {
+        if self.failed_runs.len() > limit {
+            self.failed_runs.sort_unstable();
+            self.failed_runs.truncate(FAILED_RUNS_CAP);
+        }
+    }
+
+    /// Adds the runs of another accumulator (a chunk of the same campaign flown elsewhere):
+    /// counts, extremes and the failed-run list exact, means and standard deviations within
+    /// rounding of one accumulator over all the runs ([`StatsAccumulator::merge`]).
+    pub fn merge(&mut self, other: &SummaryAccumulator) {
+        self.runs += other.runs;
+        self.soft += other.soft;
+        self.failed_runs.extend_from_slice(&other.failed_runs);
+        self.cap_failed_runs(2 * FAILED_RUNS_CAP);
+        for (k, v) in &other.failures_by_reason {
+            *self.failures_by_reason.entry(k.clone()).or_insert(0) += v;
+        }
+        self.touchdown.iter_mut().zip(&other.touchdown).for_each(|(a, b)| a.merge(b));
+        for (pa, pb) in self.pads.iter_mut().zip(&other.pads) {
+            pa.iter_mut().zip(pb).for_each(|(a, b)| a.merge(b));
+        }
+        self.phase_change.iter_mut().zip(&other.phase_change).for_each(|(a, b)| a.merge(b));
+    }
+
     /// Runs pushed so far.
     pub fn runs(&self) -> usize {
         self.runs
     }
 
-    /// The campaign's statistics.
+    /// The campaign's statistics (`complete`, `format`: as for a finished in-memory campaign;
+    /// set them for an interrupted one or a campaign directory).
     pub fn finish(mut self, seed: u64, dispersion_scale: f64, wall_time_s: f64) -> Summary {
+        self.cap_failed_runs(FAILED_RUNS_CAP);
         self.failed_runs.sort_unstable();
         let runs = self.runs;
         let [v_r, v_t_rel, tilt_deg, rate_deg_s, time, propellant, jet_propellant, switches] =
@@ -240,6 +332,7 @@ impl SummaryAccumulator {
             touchdowns: self.touchdown[0].n,
             soft_touchdowns: self.soft,
             failed_runs: self.failed_runs,
+            failed_runs_total: runs - self.soft,
             failures_by_reason: self.failures_by_reason,
             success_ci95: wilson_interval(self.soft, runs, 1.959_963_984_540_054),
             wall_time_s,
@@ -266,6 +359,8 @@ impl SummaryAccumulator {
             },
             jet_propellant_kg: jet_propellant,
             engine_switches: switches,
+            complete: true,
+            format: None,
         }
     }
 }
@@ -285,6 +380,41 @@ mod tests {
         assert_eq!((s.min, s.max, s.count), (1.0, 16.0, 5));
         assert!(Stats::of(std::iter::empty()).is_none());
         assert_eq!(Stats::of([3.0]).unwrap().std, 0.0);
+    }
+
+    #[test]
+    fn merged_accumulators_match_one_pass_and_round_trip_bit_for_bit() {
+        let xs: Vec<f64> = (0..1000).map(|i| (f64::from(i) * 0.37).sin() * 1e3 + 5.0).collect();
+        let (mut a, mut b, mut all) =
+            (StatsAccumulator::default(), StatsAccumulator::default(), StatsAccumulator::default());
+        xs[..300].iter().for_each(|&x| a.push(x));
+        xs[300..].iter().for_each(|&x| b.push(x));
+        xs.iter().for_each(|&x| all.push(x));
+        a.merge(&b);
+        let (m, s) = (a.stats().unwrap(), all.stats().unwrap());
+        assert_eq!((m.min, m.max, m.count), (s.min, s.max, s.count));
+        assert!((m.mean - s.mean).abs() <= 1e-12 * s.mean.abs() && (m.std - s.std).abs() <= 1e-12 * s.std);
+        let empty = StatsAccumulator::default();
+        let json = serde_json::to_string(&empty).unwrap();
+        let back: StatsAccumulator = serde_json::from_str(&json).unwrap();
+        assert_eq!((back.min, back.max), (f64::INFINITY, f64::NEG_INFINITY));
+        let back: StatsAccumulator = serde_json::from_str(&serde_json::to_string(&all).unwrap()).unwrap();
+        assert_eq!(back, all);
+    }
+
+    #[test]
+    fn the_failed_run_list_keeps_the_smallest_indices_and_counts_all() {
+        let mut acc = SummaryAccumulator::default();
+        let n = 3 * FAILED_RUNS_CAP as u64;
+        for i in (0..n).rev() {
+            acc.runs += 1;
+            acc.failed_runs.push(i);
+            acc.cap_failed_runs(2 * FAILED_RUNS_CAP);
+        }
+        assert!(acc.failed_runs.len() <= 2 * FAILED_RUNS_CAP);
+        let s = acc.finish(1, 1.0, 0.0);
+        assert_eq!(s.failed_runs, (0..FAILED_RUNS_CAP as u64).collect::<Vec<_>>());
+        assert_eq!(s.failed_runs_total, n as usize);
     }
 
     #[test]

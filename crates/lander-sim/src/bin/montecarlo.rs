@@ -1,8 +1,11 @@
 //! `montecarlo`: fly the paper's Monte Carlo campaign (or any other) and print Tables 1 and 2.
 //!
-//! Exit codes: 0 done, 1 an output file could not be written, 2 bad arguments or configuration.
-//! The campaign streams: `runs.csv` grows block by block as the runs complete, so memory does
-//! not grow with `--runs`. A closed standard output (`montecarlo | head -1`) ends the printing
+//! Exit codes: 0 done, 1 an output file could not be written, 2 bad arguments or configuration
+//! (or a `--resume` that does not match the directory's manifest), 130 interrupted (SIGINT,
+//! SIGTERM: the finished runs are written and `summary.json` says `"complete": false`).
+//! The campaign streams: the runs file grows block by block as the runs complete, so memory does
+//! not grow with `--runs`, and the directory is checkpointed after every block
+//! (`lander_sim::campaign_dir`), so `--resume` continues a killed or interrupted campaign. A closed standard output (`montecarlo | head -1`) ends the printing
 //! quietly, after the files are written.
 
 use std::io::{IsTerminal, Write};
@@ -13,10 +16,12 @@ use std::time::Duration;
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use lander_sim::report::{RunsCsv, tables, write_fsw_log_file, write_history, write_summary};
-use lander_sim::{
-    CampaignError, CampaignOptions, Config, MAX_RUNS, fly_run, fly_run_logged, stream_campaign,
-};
+use lander_sim::campaign_dir::{DirError, Resume, RunsFormat, run_in_dir};
+use lander_sim::report::{tables, write_fsw_log_file, write_history};
+use lander_sim::{CampaignError, CampaignOptions, Config, MAX_RUNS, fly_run, fly_run_logged};
+
+/// Set by SIGINT / SIGTERM: the campaign stops after committing its finished runs.
+static INTERRUPTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
 /// Monte Carlo campaign of the lunar descent of Pontani, Celani & Carletta (2022).
 #[derive(Parser, Debug)]
@@ -59,6 +64,22 @@ struct Args {
     /// TOML and exit.
     #[arg(long)]
     print_config: bool,
+    /// Continue the campaign in --out (killed or interrupted), skipping every run already
+    /// written; the arguments must match its manifest.json (exit 2 naming what differs).
+    #[arg(long)]
+    resume: bool,
+    /// The runs file: runs.csv, or runs.parquet (needs a build with `--features parquet`).
+    #[arg(long, value_enum, default_value_t = Format::Csv)]
+    format: Format,
+}
+
+/// `--format`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+enum Format {
+    /// runs.csv.
+    Csv,
+    /// runs.parquet.
+    Parquet,
 }
 
 fn usage_error(msg: impl std::fmt::Display) -> ExitCode {
@@ -106,35 +127,51 @@ fn main() -> ExitCode {
         dispersion_scale: args.dispersion_scale,
         threads: args.threads.map(|k| k as usize),
         progress: Some(&progress),
-        cancel: None,
+        cancel: Some(&INTERRUPTED),
     };
-    let mut csv = match RunsCsv::create(&args.out) {
-        Ok(csv) => csv,
-        Err(e) => return output_error(e),
+    let format = match args.format {
+        Format::Csv => RunsFormat::Csv,
+        Format::Parquet => RunsFormat::Parquet,
     };
-    let summary = match stream_campaign(&cfg, args.seed, args.runs, &opts, &mut |block| csv.write(block)) {
+    if let Err(e) = ctrlc::set_handler(|| INTERRUPTED.store(true, std::sync::atomic::Ordering::Relaxed)) {
+        eprintln!(
+            "montecarlo: cannot handle SIGINT/SIGTERM ({e}); an interruption loses the block in flight"
+        );
+    }
+    let resume = if args.resume { Resume::Yes } else { Resume::No };
+    let summary = match run_in_dir(&cfg, args.seed, args.runs, &opts, &args.out, format, resume) {
         Ok(s) => s,
-        Err(CampaignError::Config(e)) => return usage_error(e),
-        Err(CampaignError::Output(e)) => return output_error(e),
+        Err(DirError::Campaign(CampaignError::Config(e))) => return usage_error(e),
+        Err(DirError::Campaign(CampaignError::Output(e)) | DirError::Io(e)) => return output_error(e),
+        Err(e @ (DirError::Mismatch { .. } | DirError::NothingToResume(_) | DirError::FormatUnavailable)) => {
+            return usage_error(e);
+        }
+        Err(e @ DirError::Interrupted { .. }) => {
+            bar.finish_and_clear();
+            eprintln!(
+                "montecarlo: {e}; wrote the finished runs and {}/summary.json (\"complete\": false); \
+                 continue with --resume",
+                args.out.display()
+            );
+            return ExitCode::from(130);
+        }
         Err(e) => {
             eprintln!("montecarlo: {e}");
             return ExitCode::FAILURE;
         }
     };
     bar.finish_and_clear();
-    if let Err(e) = csv.finish().and_then(|()| write_summary(&args.out, &summary)) {
-        return output_error(e);
-    }
     if args.quiet {
         return ExitCode::SUCCESS;
     }
     let out = args.out.display();
     print_report(format!(
-        "{} runs, seed {}, dispersion scale {}\n{}wrote {out}/summary.json and {out}/runs.csv\n",
+        "{} runs, seed {}, dispersion scale {}\n{}wrote {out}/summary.json and {out}/{}\n",
         summary.runs,
         args.seed,
         args.dispersion_scale,
-        tables(&summary)
+        tables(&summary),
+        format.file_name()
     ))
 }
 
