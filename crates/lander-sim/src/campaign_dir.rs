@@ -248,9 +248,11 @@ impl Checkpoint {
 }
 
 /// Writes `path` so that it holds either its old content or `bytes`, whatever the moment of a
-/// crash: a temporary file beside it, fsync, rename over it, fsync of the directory.
+/// crash: a temporary file beside it (`.NAME.tmp`: hidden, so that readers of a Parquet data
+/// set directory skip it), fsync, rename over it, fsync of the directory.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> io::Result<()> {
-    let tmp = path.with_extension("tmp");
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{name}.tmp"));
     {
         let mut f = fs::File::create(&tmp).map_err(path_error(&tmp))?;
         f.write_all(bytes).map_err(path_error(&tmp))?;
