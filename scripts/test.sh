@@ -27,6 +27,8 @@ echo "== cargo test"
 # Property tests draw the same cases on every machine and every run (saved failures in
 # tests/*.proptest-regressions are replayed first); scripts/soak.sh explores fresh seeds.
 PROPTEST_RNG_SEED="${PROPTEST_RNG_SEED:-20261212}" cargo test
+echo "== cargo test -p lander-sim --features parquet (runs.parquet, its resume)"
+cargo test -p lander-sim --features parquet --test resume --test cli --lib
 echo "== C interface: examples/c/replay.c against libgnc_core_c.a (flat vectors, log replay)"
 bash examples/c/build.sh
 echo "== benchmarks compile"
