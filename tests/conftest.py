@@ -20,7 +20,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def _montecarlo_binary() -> Path:
-    """target/release/montecarlo (or $PYLANDER_MONTECARLO), built by cargo when cargo is there."""
+    """target/release/montecarlo (or $PYLANDER_MONTECARLO), built by cargo when cargo is there
+    (with the ``parquet`` feature, for ``--format parquet``)."""
     env = os.environ.get("PYLANDER_MONTECARLO")
     if env:
         return Path(env)
@@ -29,7 +30,10 @@ def _montecarlo_binary() -> Path:
     if shutil.which("cargo") is not None:
         # Always (re)build: a stale binary would compare an old simulator with the new extension.
         subprocess.run(
-            ["cargo", "build", "--release", "--bin", "montecarlo"], cwd=ROOT, check=True, timeout=1800
+            ["cargo", "build", "--release", "-p", "lander-sim", "--features", "parquet", "--bin", "montecarlo"],
+            cwd=ROOT,
+            check=True,
+            timeout=1800,
         )
     elif not exe.exists():
         skip_or_fail("target/release/montecarlo is missing and cargo is not available to build it")
@@ -47,6 +51,12 @@ def cli_campaign_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
         timeout=600,
     )
     return out
+
+
+@pytest.fixture(scope="session")
+def montecarlo_exe() -> Path:
+    """The ``montecarlo`` binary (built with the ``parquet`` feature)."""
+    return _montecarlo_binary()
 
 
 @pytest.fixture(scope="session")

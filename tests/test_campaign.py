@@ -29,11 +29,14 @@ def test_summary_equals_the_cli_summary_json(campaign: pylander.Campaign, cli_ca
     cli = json.loads((cli_campaign_dir / "summary.json").read_text())
     ours = campaign.summary
     assert set(ours) == set(cli)
-    for key in set(cli) - TIMING_KEYS:
+    # The CLI's campaign is a directory with runs.csv; the in-memory campaign has no runs file.
+    assert (cli["format"], ours["format"], cli["complete"], ours["complete"]) == ("csv", None, True, True)
+    for key in set(cli) - TIMING_KEYS - {"format"}:
         assert same(ours[key], cli[key]), key
     assert ours["runs"] == CLI_RUNS and ours["seed"] == CLI_SEED
     assert ours["wall_time_s"] > 0 and ours["runs_per_s"] > 0
-    assert without_timing(json.loads(campaign.summary_json())) == without_timing(cli)
+    mine = {**without_timing(json.loads(campaign.summary_json())), "format": "csv"}
+    assert mine == without_timing(cli)
 
 
 def test_runs_equal_the_cli_runs_csv(campaign: pylander.Campaign, cli_campaign_dir: Path) -> None:

@@ -11,6 +11,8 @@ The simulator is the Rust workspace's ``lander-sim`` crate; this package binds i
 - :func:`simulate` / :class:`Run`: one descent with its time history.
 - :func:`monte_carlo` / :class:`Campaign`: a Monte Carlo campaign (multi-threaded, GIL
   released, Ctrl-C stops it with ``KeyboardInterrupt``).
+- :func:`read_campaign` / :class:`StoredCampaign`: a campaign directory written by the
+  ``montecarlo`` CLI (runs.csv or runs.parquet) or by ``distributed.monte_carlo(..., out=DIR)``.
 - :mod:`pylander.distributed`: the same campaign on a Dask cluster.
 - :mod:`pylander.plots`: the paper's figures with matplotlib.
 - ``python -m pylander report``: a campaign report (figures and ``summary.json``).
@@ -51,6 +53,7 @@ from ._pylander import (
     simulate,
     solve_flat_guidance,
 )
+from .stored import StoredCampaign, read_campaign
 
 __all__ = [
     "HISTORY_COLUMNS",
@@ -71,11 +74,13 @@ __all__ = [
     "PwmSection",
     "Run",
     "Section",
+    "StoredCampaign",
     "VehicleSection",
     "__version__",
     "dispersed_initial",
     "mean_thrust_acceleration",
     "monte_carlo",
+    "read_campaign",
     "simulate",
     "solve_flat_guidance",
 ]

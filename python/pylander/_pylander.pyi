@@ -517,3 +517,32 @@ def summarize(
     wall_time_s: float = 0.0,
 ) -> Campaign:
     """Builds a :class:`Campaign` from the chunks of :func:`run_chunk` (indices 0..runs once each)."""
+
+def prepare_campaign_dir(
+    config: _ConfigLike,
+    seed: int,
+    runs: int,
+    dispersion_scale: float,
+    chunk_size: int,
+    out: str | os.PathLike[str],
+) -> bool:
+    """Writes (or checks) the ``manifest.json`` of a distributed campaign's directory ``out``;
+    whether a campaign was already there. ``ValueError`` naming what differs from it."""
+
+def run_chunk_to_dir(
+    config: _ConfigLike,
+    seed: int,
+    start: int,
+    end: int,
+    dispersion_scale: float,
+    threads: int | None,
+    out: str | os.PathLike[str],
+) -> bytes:
+    """Flies runs ``start..end`` into ``out/runs.parquet/part-<start>.parquet`` and returns their
+    summary accumulator (JSON bytes); a chunk already in ``out`` is not flown again."""
+
+def merge_accumulators(chunks: list[bytes]) -> bytes:
+    """Merges chunk accumulators of :func:`run_chunk_to_dir` (in run order) into one."""
+
+def finish_campaign_dir(out: str | os.PathLike[str], chunks: list[bytes], wall_time_s: float) -> str:
+    """Reduces the chunk accumulators into the summary, writes ``out/summary.json``, returns it."""

@@ -18,6 +18,21 @@ Bounds: ``runs`` and ``chunk_size`` are at most ``MAX_IN_MEMORY_RUNS`` (10,000,0
 campaign is gathered in memory), ``threads_per_task`` at most ``MAX_THREADS``; beyond them, or
 for negative values, ``ValueError`` naming the argument and the bound.
 
+Campaigns of any size: ``out=DIR``
+---------------------------------
+With ``out=DIR``, each chunk's task writes its runs on the worker as
+``DIR/runs.parquet/part-<start>.parquet`` (one Parquet file per chunk, written atomically) and
+returns only its summary accumulator (a few kB, also kept as ``DIR/chunks/<start>-<end>.json``);
+no record goes through the client, whose memory does not grow with ``runs``. The summary is
+reduced from the accumulators in run order (counts, extremes and failures exact; means and
+standard deviations equal the local campaign's within rounding) and written as
+``DIR/summary.json``; the result is a :class:`pylander.stored.StoredCampaign` opened lazily from
+DIR (:func:`pylander.read_campaign`). DIR is resumable: ``DIR/manifest.json`` records the
+campaign, and calling again with the same arguments flies only the chunks without an
+accumulator (a different campaign in DIR is a ``ValueError`` naming what differs). The workers
+must share DIR's file system with each other and with the client. ``runs`` may then be up to
+``MAX_RUNS``; a chunk is still held in a worker's memory (``chunk_size <= MAX_IN_MEMORY_RUNS``).
+
 Needs ``pip install "pylander[dask]"`` (``dask[distributed]``), and pylander installed on every
 worker.
 
@@ -55,7 +70,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from . import _pylander
-from ._pylander import MAX_IN_MEMORY_RUNS, MAX_THREADS, Campaign, Config
+from ._pylander import MAX_IN_MEMORY_RUNS, MAX_RUNS, MAX_THREADS, Campaign, Config
+from .stored import StoredCampaign, read_campaign
 
 if TYPE_CHECKING:  # pragma: no cover
     from distributed import Client
@@ -104,6 +120,20 @@ def _run_chunk(
     return _pylander.run_chunk(config_json, seed, start, end, dispersion_scale, threads)
 
 
+def _run_chunk_to_dir(
+    config_json: str,
+    seed: int,
+    start: int,
+    end: int,
+    dispersion_scale: float,
+    threads: int | None,
+    out: str,
+) -> bytes:
+    """Task body with ``out=``: flies runs ``start..end`` on a worker into ``out`` and returns
+    their summary accumulator (see :func:`pylander._pylander.run_chunk_to_dir`)."""
+    return _pylander.run_chunk_to_dir(config_json, seed, start, end, dispersion_scale, threads, out)
+
+
 def _check_int(name: str, value: object, minimum: int, maximum: int, bound: str) -> int:
     """``value`` if it is an int in ``[minimum, maximum]``; else ``TypeError`` / ``ValueError``
     naming the argument and the bound (``bound``: the bound's name, e.g. ``MAX_IN_MEMORY_RUNS``)."""
@@ -126,7 +156,8 @@ def monte_carlo(
     chunk_size: int = 1000,
     dispersion_scale: float = 1.0,
     threads_per_task: int | None = None,
-) -> Campaign:
+    out: str | os.PathLike[str] | None = None,
+) -> Campaign | StoredCampaign:
     """Runs a Monte Carlo campaign on the Dask cluster of ``client``.
 
     Equal to ``pylander.monte_carlo(config, runs=runs, seed=seed,
@@ -137,9 +168,16 @@ def monte_carlo(
     worker (``None``: all the worker machine's cores). ``runs`` and ``chunk_size`` are at most
     ``MAX_IN_MEMORY_RUNS``, ``threads_per_task`` at most ``MAX_THREADS`` (``ValueError`` naming
     the argument and the bound beyond them).
+
+    With ``out=DIR`` the chunks are written to DIR on the workers and the result is the campaign
+    opened lazily from DIR (see the module documentation); ``runs`` may then be up to
+    ``MAX_RUNS``.
     """
     cfg = _as_config(config)
-    runs = _check_int("runs", runs, 1, MAX_IN_MEMORY_RUNS, "MAX_IN_MEMORY_RUNS: held in memory")
+    if out is not None:
+        runs = _check_int("runs", runs, 1, MAX_RUNS, "MAX_RUNS")
+    else:
+        runs = _check_int("runs", runs, 1, MAX_IN_MEMORY_RUNS, "MAX_IN_MEMORY_RUNS: held in memory")
     seed = _check_int("seed", seed, 0, _MAX_SEED, "2^64 - 1")
     chunk_size = _check_int("chunk_size", chunk_size, 1, MAX_IN_MEMORY_RUNS, "MAX_IN_MEMORY_RUNS")
     if threads_per_task is not None:
@@ -148,6 +186,8 @@ def monte_carlo(
     if not (scale >= 0.0 and scale != float("inf")):
         raise ValueError(f"invalid argument `dispersion_scale` = {dispersion_scale}: must be finite and >= 0")
     config_json = cfg.to_json()
+    if out is not None:
+        return _monte_carlo_to_dir(client, config_json, runs, seed, chunk_size, scale, threads_per_task, out)
     bounds = chunk_bounds(runs, chunk_size)
     keys = chunk_keys(config_json, seed, scale, bounds)
 
@@ -174,3 +214,52 @@ def monte_carlo(
     if len(indices) != runs or not np.array_equal(indices, np.arange(runs)):
         raise RuntimeError(f"distributed campaign returned {len(indices)} runs, expected exactly 0..{runs}")
     return campaign
+
+
+def _monte_carlo_to_dir(
+    client: Client,
+    config_json: str,
+    runs: int,
+    seed: int,
+    chunk_size: int,
+    scale: float,
+    threads_per_task: int | None,
+    out: str | os.PathLike[str],
+) -> StoredCampaign:
+    """:func:`monte_carlo` with ``out``: chunks written on the workers, accumulators reduced here.
+
+    The chunks are submitted in windows of a bounded number of tasks, so the client holds at
+    most that many futures and accumulators at a time whatever ``runs`` is."""
+    out_dir = os.path.abspath(os.fspath(out))
+    _pylander.prepare_campaign_dir(config_json, seed, runs, scale, chunk_size, out_dir)
+    # Keys as chunk_keys's, naming the directory too (the same campaign may go to two places).
+    token = chunk_keys(config_json, seed, scale, [(0, 0)])[0].rsplit("-", 2)[0]
+    token += "-dir" + hashlib.sha256(out_dir.encode()).hexdigest()[:8]
+    window = 256
+    started = time.perf_counter()
+    accumulators: list[bytes] = []
+    merged: list[bytes] = []
+    for w in range(0, runs, chunk_size * window):
+        part = [(s, min(s + chunk_size, runs)) for s in range(w, min(w + chunk_size * window, runs), chunk_size)]
+        futures = client.map(
+            _run_chunk_to_dir,
+            [config_json] * len(part),
+            [seed] * len(part),
+            [s for s, _ in part],
+            [e for _, e in part],
+            [scale] * len(part),
+            [threads_per_task] * len(part),
+            [out_dir] * len(part),
+            key=[f"{token}-{s}-{e}" for s, e in part],
+            pure=True,
+        )
+        try:
+            accumulators.extend(client.gather(futures))
+        finally:
+            del futures
+        # Fold the window's accumulators into one (in run order): constant memory on the client.
+        merged = [_pylander.merge_accumulators(merged + accumulators)]
+        accumulators = []
+    wall = time.perf_counter() - started
+    _pylander.finish_campaign_dir(out_dir, merged, wall)
+    return read_campaign(out_dir)

@@ -37,7 +37,7 @@ const THREADS: IntRange =
     IntRange { min: 1, max: MAX_THREADS, note: "MAX_THREADS: more than any machine has cores" };
 
 /// An optional `threads` argument (`None`: all cores), in [1, MAX_THREADS].
-fn opt_threads(threads: Option<&Bound<'_, PyAny>>, name: &str) -> PyLResult<Option<usize>> {
+pub(crate) fn opt_threads(threads: Option<&Bound<'_, PyAny>>, name: &str) -> PyLResult<Option<usize>> {
     threads.filter(|t| !t.is_none()).map(|t| arg_u64(t, name, THREADS).map(|t| t as usize)).transpose()
 }
 
@@ -262,7 +262,7 @@ pub fn run_chunk<'py>(
     Ok(PyBytes::new(py, &bytes))
 }
 
-fn resolve_json_or_config(config: Option<&Bound<'_, PyAny>>) -> PyLResult<lander_sim::Config> {
+pub(crate) fn resolve_json_or_config(config: Option<&Bound<'_, PyAny>>) -> PyLResult<lander_sim::Config> {
     if let Some(text) = config.and_then(|c| c.extract::<String>().ok())
         && text.trim_start().starts_with('{')
     {

@@ -8,7 +8,7 @@
 //! | `GuidanceError::{NoConvergence, Diverged}` | `pylander.GuidanceError` (a `RuntimeError`) |
 //! | `CampaignError::Cancelled` | `KeyboardInterrupt` |
 //! | `CampaignError::ThreadPool` | `RuntimeError` |
-//! | `CampaignError::Output` (a streaming campaign's sink) | `OSError` (the subclass of the I/O error) |
+//! | `CampaignError::Output` (a streaming campaign's sink), an I/O error of a campaign directory | `OSError` (the subclass of the I/O error) |
 //! | an argument of the bindings out of its bound (an int too large, negative or beyond a limit such as `MAX_IN_MEMORY_RUNS`) | `ValueError` naming the argument and the bound |
 
 use pyo3::PyErr;
@@ -81,6 +81,13 @@ impl From<RustGuidanceError> for Error {
 impl From<CampaignError> for Error {
     fn from(e: CampaignError) -> Self {
         Error::Campaign(e)
+    }
+}
+
+impl From<std::io::Error> for Error {
+    /// A file of a campaign directory (the message names it).
+    fn from(e: std::io::Error) -> Self {
+        Error::Campaign(CampaignError::Output(e))
     }
 }
 

@@ -5,6 +5,8 @@
 //! - [`flat`]: phase (a) flat guidance, `solve_flat_guidance`, `mean_thrust_acceleration`.
 //! - [`sim`]: one descent, `simulate` and `Run`.
 //! - [`campaign`]: Monte Carlo campaigns, `monte_carlo`, `Campaign`, `run_chunk`, `summarize`.
+//! - [`stored`]: campaign directories of distributed campaigns, `prepare_campaign_dir`,
+//!   `run_chunk_to_dir`, `finish_campaign_dir`.
 //! - [`errors`]: the one mapping from Rust errors to Python exceptions.
 
 pub mod campaign;
@@ -13,6 +15,7 @@ pub mod convert;
 pub mod errors;
 pub mod flat;
 pub mod sim;
+pub mod stored;
 
 use pyo3::prelude::*;
 
@@ -27,6 +30,7 @@ fn _pylander(m: &Bound<'_, PyModule>) -> PyResult<()> {
     flat::register(m)?;
     sim::register(m)?;
     campaign::register(m)?;
+    stored::register(m)?;
     m.add("HISTORY_COLUMNS", convert::column_names(HISTORY_COLUMNS))?;
     m.add("RUN_COLUMNS", convert::column_names(RUN_COLUMNS))?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

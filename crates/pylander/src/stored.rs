@@ -1,0 +1,175 @@
+//! Campaign directories written by distributed campaigns (`pylander.distributed.monte_carlo(...,
+//! out=DIR)`): the manifest, one Parquet part per chunk written on the worker, the chunk's
+//! summary accumulator beside it, and the summary reduced from the accumulators. The layout is
+//! lander_sim::campaign_dir's (`manifest.json`, `runs.parquet/part-<start>.parquet`,
+//! `summary.json`), plus `chunks/<start>-<end>.json`, the accumulator of each finished chunk.
+
+use std::path::{Path, PathBuf};
+
+use pyo3::prelude::*;
+use pyo3::types::PyBytes;
+
+use lander_sim::campaign_dir::{Manifest, RunsFormat, write_atomically};
+use lander_sim::parquet_runs::write_part;
+use lander_sim::report::write_summary;
+use lander_sim::{CampaignOptions, MAX_RUNS, SummaryAccumulator};
+
+use crate::campaign::{opt_threads, resolve_json_or_config};
+use crate::convert::{IntRange, arg_u64};
+use crate::errors::{Error, PyLResult};
+
+const RUN_BOUND: IntRange =
+    IntRange { min: 0, max: MAX_RUNS, note: "MAX_RUNS: the most runs one campaign may have" };
+const RUNS: IntRange =
+    IntRange { min: 1, max: MAX_RUNS, note: "MAX_RUNS: the most runs one campaign may have" };
+
+fn accumulator_path(out: &Path, start: u64, end: u64) -> PathBuf {
+    out.join("chunks").join(format!("{start:010}-{end:010}.json"))
+}
+
+/// Prepares the campaign directory ``out`` of a distributed campaign: writes its
+/// ``manifest.json`` (format parquet, blocks of ``chunk_size``), or checks the one there
+/// (``ValueError`` naming what differs: a directory holds one campaign). Returns whether a
+/// campaign was already there (its finished chunks are then skipped).
+#[pyfunction]
+#[pyo3(signature = (config, seed, runs, dispersion_scale, chunk_size, out))]
+pub fn prepare_campaign_dir(
+    config: Option<&Bound<'_, PyAny>>,
+    seed: &Bound<'_, PyAny>,
+    runs: &Bound<'_, PyAny>,
+    dispersion_scale: f64,
+    chunk_size: &Bound<'_, PyAny>,
+    out: PathBuf,
+) -> PyLResult<bool> {
+    let cfg = resolve_json_or_config(config)?;
+    let seed = arg_u64(seed, "seed", IntRange::U64)?;
+    let runs = arg_u64(runs, "runs", RUNS)?;
+    let chunk = arg_u64(chunk_size, "chunk_size", RUNS)?;
+    let asked = Manifest::with_blocks(&cfg, seed, runs, dispersion_scale, RunsFormat::Parquet, chunk);
+    if out.join("manifest.json").exists() {
+        let there = Manifest::read(&out)?;
+        let mut differences = there.differences(&asked);
+        if there.block_runs != asked.block_runs {
+            differences.push(format!(
+                "chunk_size: {} in the directory, {} asked",
+                there.block_runs, asked.block_runs
+            ));
+        }
+        if !differences.is_empty() {
+            return Err(Error::argument(
+                "out",
+                format!("{} holds another campaign: {}", out.display(), differences.join("; ")),
+            ));
+        }
+        return Ok(true);
+    }
+    asked.write(&out)?;
+    Ok(false)
+}
+
+/// Task body of a distributed campaign written to ``out``: flies runs ``start..end``, writes
+/// them as ``out/runs.parquet/part-<start>.parquet`` and their summary accumulator as
+/// ``out/chunks/<start>-<end>.json`` (each atomically, the part first), and returns the
+/// accumulator (JSON bytes, a few kB: no record goes back to the client). A chunk whose
+/// accumulator is already there is not flown again: its accumulator is returned.
+#[pyfunction]
+#[pyo3(signature = (config, seed, start, end, dispersion_scale, threads, out))]
+#[allow(clippy::too_many_arguments)]
+pub fn run_chunk_to_dir<'py>(
+    py: Python<'py>,
+    config: Option<&Bound<'py, PyAny>>,
+    seed: &Bound<'py, PyAny>,
+    start: &Bound<'py, PyAny>,
+    end: &Bound<'py, PyAny>,
+    dispersion_scale: f64,
+    threads: Option<&Bound<'py, PyAny>>,
+    out: PathBuf,
+) -> PyLResult<Bound<'py, PyBytes>> {
+    let cfg = resolve_json_or_config(config)?;
+    let seed = arg_u64(seed, "seed", IntRange::U64)?;
+    let start = arg_u64(start, "start", RUN_BOUND)?;
+    let end = arg_u64(end, "end", RUN_BOUND)?;
+    if end < start {
+        return Err(Error::argument("end", format!("{end} must be >= start ({start})")));
+    }
+    let threads = opt_threads(threads, "threads")?;
+    let acc_path = accumulator_path(&out, start, end);
+    let bytes = py.detach(|| -> PyLResult<Vec<u8>> {
+        if let Ok(done) = std::fs::read(&acc_path)
+            && serde_json::from_slice::<SummaryAccumulator>(&done).is_ok()
+        {
+            return Ok(done);
+        }
+        let opts = CampaignOptions { dispersion_scale, threads, ..CampaignOptions::default() };
+        let mut records = Vec::new();
+        let mut acc = SummaryAccumulator::default();
+        lander_sim::stream_runs(&cfg, seed, start, end, lander_sim::montecarlo::BLOCK, &opts, &mut |b| {
+            b.iter().for_each(|r| acc.push(r));
+            records.extend_from_slice(b);
+            Ok(())
+        })
+        .map_err(Error::Campaign)?;
+        write_part(&out.join("runs.parquet"), start, &records)?;
+        let json = serde_json::to_vec(&acc).expect("an accumulator always serialises");
+        std::fs::create_dir_all(out.join("chunks"))?;
+        write_atomically(&acc_path, &json)?;
+        Ok(json)
+    })?;
+    Ok(PyBytes::new(py, &bytes))
+}
+
+/// Reduces the accumulators of a distributed campaign's chunks (in run order) into its summary,
+/// writes it as ``out/summary.json`` (``"complete": true``, ``"format": "parquet"``) and returns
+/// its JSON text. Counts, extremes and failures are exact; means and standard deviations equal
+/// a single pass within rounding (lander_sim::SummaryAccumulator::merge).
+#[pyfunction]
+#[pyo3(signature = (out, chunks, wall_time_s))]
+pub fn finish_campaign_dir(
+    py: Python<'_>,
+    out: PathBuf,
+    chunks: Vec<Vec<u8>>,
+    wall_time_s: f64,
+) -> PyLResult<String> {
+    let manifest = Manifest::read(&out)?;
+    py.detach(|| -> PyLResult<String> {
+        let acc = merge(&chunks)?;
+        if acc.runs() as u64 != manifest.runs {
+            return Err(Error::argument(
+                "chunks",
+                format!("the chunks hold {} runs, the campaign {}", acc.runs(), manifest.runs),
+            ));
+        }
+        let mut summary = acc.finish(manifest.seed, manifest.dispersion_scale, wall_time_s);
+        summary.format = Some(RunsFormat::Parquet.name().to_string());
+        write_summary(&out, &summary)?;
+        Ok(serde_json::to_string_pretty(&summary).expect("a Summary always serialises") + "\n")
+    })
+}
+
+/// Merges chunk accumulators (in run order) into one (JSON bytes): what the client of a
+/// distributed campaign keeps while the chunks stream in.
+#[pyfunction]
+pub fn merge_accumulators<'py>(py: Python<'py>, chunks: Vec<Vec<u8>>) -> PyLResult<Bound<'py, PyBytes>> {
+    let acc = merge(&chunks)?;
+    Ok(PyBytes::new(py, &serde_json::to_vec(&acc).expect("an accumulator always serialises")))
+}
+
+fn merge(chunks: &[Vec<u8>]) -> PyLResult<SummaryAccumulator> {
+    let mut acc = SummaryAccumulator::default();
+    for (i, c) in chunks.iter().enumerate() {
+        let part: SummaryAccumulator = serde_json::from_slice(c).map_err(|e| {
+            Error::argument(format!("chunks[{i}]"), format!("not a run_chunk_to_dir result: {e}"))
+        })?;
+        acc.merge(&part);
+    }
+    Ok(acc)
+}
+
+/// Registers the functions of this file.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(prepare_campaign_dir, m)?)?;
+    m.add_function(wrap_pyfunction!(run_chunk_to_dir, m)?)?;
+    m.add_function(wrap_pyfunction!(finish_campaign_dir, m)?)?;
+    m.add_function(wrap_pyfunction!(merge_accumulators, m)?)?;
+    Ok(())
+}
