@@ -14,6 +14,8 @@ The simulator is the Rust workspace's ``lander-sim`` crate; this package binds i
 - :func:`fly_batch`: descents from given starts (an (N, 6) array or a DataFrame), in parallel.
 - :mod:`pylander.analysis`: sensitivity (Spearman, PRCC, Sobol by SALib), robustness curves,
   capture regions.
+- :func:`read_campaign` / :class:`StoredCampaign`: a campaign directory written by the
+  ``montecarlo`` CLI (runs.csv or runs.parquet) or by ``distributed.monte_carlo(..., out=DIR)``.
 - :mod:`pylander.distributed`: the same campaign on a Dask cluster.
 - :mod:`pylander.plots`: the paper's figures with matplotlib.
 - ``python -m pylander report``: a campaign report (figures and ``summary.json``).
@@ -61,6 +63,7 @@ from ._pylander import (
     simulate,
     solve_flat_guidance,
 )
+from .stored import StoredCampaign, read_campaign
 
 __all__ = [
     "HISTORY_COLUMNS",
@@ -87,12 +90,14 @@ __all__ = [
     "Run",
     "Section",
     "ThrustEstimationSection",
+    "StoredCampaign",
     "VehicleSection",
     "__version__",
     "dispersed_initial",
     "fly_batch",
     "mean_thrust_acceleration",
     "monte_carlo",
+    "read_campaign",
     "simulate",
     "solve_flat_guidance",
 ]

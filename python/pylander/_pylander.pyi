@@ -24,9 +24,13 @@ __all__ = [
     "__version__",
     "dispersed_initial",
     "fly_batch",
+    "finish_campaign_dir",
     "mean_thrust_acceleration",
+    "merge_accumulators",
     "monte_carlo",
+    "prepare_campaign_dir",
     "run_chunk",
+    "run_chunk_to_dir",
     "simulate",
     "solve_flat_guidance",
     "summarize",
@@ -690,3 +694,33 @@ def fly_batch(
     v_t0, psi0, rate0) or a DataFrame / dict with some of those columns; 1 to
     ``MAX_IN_MEMORY_RUNS`` rows, finite values: ``ValueError`` naming the argument otherwise.
     """
+def prepare_campaign_dir(
+    config: _ConfigLike,
+    seed: int,
+    runs: int,
+    dispersion_scale: float,
+    chunk_size: int,
+    out: str | os.PathLike[str],
+    error_scale: float = 1.0,
+) -> bool:
+    """Writes (or checks) the ``manifest.json`` of a distributed campaign's directory ``out``;
+    whether a campaign was already there. ``ValueError`` naming what differs from it."""
+
+def run_chunk_to_dir(
+    config: _ConfigLike,
+    seed: int,
+    start: int,
+    end: int,
+    dispersion_scale: float,
+    threads: int | None,
+    out: str | os.PathLike[str],
+    error_scale: float = 1.0,
+) -> bytes:
+    """Flies runs ``start..end`` into ``out/runs.parquet/part-<start>.parquet`` and returns their
+    summary accumulator (JSON bytes); a chunk already in ``out`` is not flown again."""
+
+def merge_accumulators(chunks: list[bytes]) -> bytes:
+    """Merges chunk accumulators of :func:`run_chunk_to_dir` (in run order) into one."""
+
+def finish_campaign_dir(out: str | os.PathLike[str], chunks: list[bytes], wall_time_s: float) -> str:
+    """Reduces the chunk accumulators into the summary, writes ``out/summary.json``, returns it."""

@@ -6,7 +6,8 @@
 //! panic boundary as a campaign: a defect of this software in one run becomes that run's
 //! recorded failure ([`crate::FailureReason::Panic`]), a start below the touchdown floor or with
 //! a non-finite value is recorded as `invalid_initial`, and the batch goes on. The records come
-//! back in slice order, the same bits on any number of threads.
+//! back in slice order, the same bits on any number of threads. With an error model (model
+//! §11) start `i` flies with the errors of run `i` of seed 0, as [`crate::fly`] does.
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
@@ -51,7 +52,7 @@ pub fn fly_batch(
                 if cancelled() {
                     return None;
                 }
-                let draws = RunDraws::from_initial(*start);
+                let draws = RunDraws::with_initial(cfg, 0, i as u64, 1.0, *start);
                 let record = fly_isolated(cfg, i as u64, &draws, &fsw, &fly_record);
                 let n = done.fetch_add(1, Ordering::Relaxed) + 1;
                 if let Some(p) = progress {

@@ -15,6 +15,7 @@
 
 pub mod actuators;
 pub mod batch;
+pub mod campaign_dir;
 pub mod config;
 pub mod draws;
 pub mod dynamics;
@@ -23,6 +24,8 @@ pub mod error_model;
 pub mod flight;
 pub mod fsw_log;
 pub mod montecarlo;
+#[cfg(feature = "parquet")]
+pub mod parquet_runs;
 pub mod reference;
 pub mod report;
 pub mod sampling;
@@ -38,7 +41,7 @@ pub use error::{ConfigError, FailureReason};
 pub use error_model::ErrorDraws;
 pub use montecarlo::{
     Campaign, CampaignError, CampaignOptions, MAX_IN_MEMORY_RUNS, MAX_RUNS, fly_from, fly_run,
-    fly_run_logged, run_campaign, run_range, stream_campaign,
+    fly_run_logged, run_campaign, run_range, stream_campaign, stream_runs,
 };
 pub use sim::{Flight, GuidanceWork, HistoryRow, InitialState, RunRecord, Touchdown, fly};
 pub use stats::{Summary, SummaryAccumulator};
