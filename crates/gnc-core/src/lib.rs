@@ -12,6 +12,8 @@
 //!   allocation of the side jets (paper Sect. 3.2).
 //! - [`adaptive`]: adaptive attitude tracking that does not know the inertia (paper Eqs. 21-24).
 //! - [`pwm`]: pulse-width modulation of the side jets (paper Eq. 25).
+//! - [`optimal`]: the true minimum-time phase (a) of a point mass (model §12), by indirect
+//!   shooting: the reference of the optimality gap and the optimal guidance law.
 //! - [`phase_a`]: the phase (a) law chosen by configuration (the flat law today).
 //! - [`computer`]: the flight computer that runs them at their rates and keeps their state.
 //! - [`measurement`]: what the flight software measures, the input of every phase.
@@ -31,6 +33,7 @@ pub mod error;
 pub mod flat;
 pub mod math;
 pub mod measurement;
+pub mod optimal;
 pub mod phase_a;
 pub mod pwm;
 
@@ -46,5 +49,8 @@ pub use flat::{
 };
 pub use math::AttitudeCommand;
 pub use measurement::DescentMeasurement;
+pub use optimal::{
+    OptimalGuess, OptimalGuidance, OptimalProblem, OptimalSettings, OptimalSolution, OptimalState,
+};
 pub use phase_a::{GuidanceLaw, PhaseAGuidance, PhaseAParams, PhaseASolution, PhaseATarget};
 pub use pwm::{Pwm, PwmParams, PwmPulse};

@@ -1,0 +1,143 @@
+//! Forward-mode dual numbers with three tangents: the value of a function and its derivatives
+//! along three directions in one evaluation. Integrating the state in this arithmetic carries
+//! the variational equations with it, so the sensitivities are the exact derivatives of the
+//! discrete RK4 map (model §12).
+
+use core::ops::{Add, Div, Mul, Neg, Sub};
+
+/// Arithmetic the equations of model §12 need: f64 for propagation, [`Dual3`] for shooting.
+pub(crate) trait Num:
+    Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> + Neg<Output = Self>
+{
+    /// A constant (zero tangents).
+    fn cst(v: f64) -> Self;
+    /// Multiplication by a plain number.
+    fn scale(self, k: f64) -> Self;
+    /// Square root.
+    fn sqrt(self) -> Self;
+}
+
+impl Num for f64 {
+    #[inline]
+    fn cst(v: f64) -> Self {
+        v
+    }
+    #[inline]
+    fn scale(self, k: f64) -> Self {
+        self * k
+    }
+    #[inline]
+    fn sqrt(self) -> Self {
+        libm::sqrt(self)
+    }
+}
+
+/// v + d . epsilon with three infinitesimal directions.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Dual3 {
+    pub v: f64,
+    pub d: [f64; 3],
+}
+
+impl Dual3 {
+    /// The variable number `k` of the three, at value `v`.
+    pub fn var(v: f64, k: usize) -> Self {
+        let mut d = [0.0; 3];
+        d[k] = 1.0;
+        Dual3 { v, d }
+    }
+}
+
+impl Add for Dual3 {
+    type Output = Self;
+    #[inline]
+    fn add(self, o: Self) -> Self {
+        Dual3 { v: self.v + o.v, d: [self.d[0] + o.d[0], self.d[1] + o.d[1], self.d[2] + o.d[2]] }
+    }
+}
+
+impl Sub for Dual3 {
+    type Output = Self;
+    #[inline]
+    fn sub(self, o: Self) -> Self {
+        Dual3 { v: self.v - o.v, d: [self.d[0] - o.d[0], self.d[1] - o.d[1], self.d[2] - o.d[2]] }
+    }
+}
+
+impl Mul for Dual3 {
+    type Output = Self;
+    #[inline]
+    fn mul(self, o: Self) -> Self {
+        Dual3 {
+            v: self.v * o.v,
+            d: [
+                self.d[0] * o.v + self.v * o.d[0],
+                self.d[1] * o.v + self.v * o.d[1],
+                self.d[2] * o.v + self.v * o.d[2],
+            ],
+        }
+    }
+}
+
+impl Div for Dual3 {
+    type Output = Self;
+    #[inline]
+    fn div(self, o: Self) -> Self {
+        let inv = 1.0 / o.v;
+        let q = self.v * inv;
+        Dual3 {
+            v: q,
+            d: [
+                (self.d[0] - q * o.d[0]) * inv,
+                (self.d[1] - q * o.d[1]) * inv,
+                (self.d[2] - q * o.d[2]) * inv,
+            ],
+        }
+    }
+}
+
+impl Neg for Dual3 {
+    type Output = Self;
+    #[inline]
+    fn neg(self) -> Self {
+        Dual3 { v: -self.v, d: [-self.d[0], -self.d[1], -self.d[2]] }
+    }
+}
+
+impl Num for Dual3 {
+    #[inline]
+    fn cst(v: f64) -> Self {
+        Dual3 { v, d: [0.0; 3] }
+    }
+    #[inline]
+    fn scale(self, k: f64) -> Self {
+        Dual3 { v: self.v * k, d: [self.d[0] * k, self.d[1] * k, self.d[2] * k] }
+    }
+    #[inline]
+    fn sqrt(self) -> Self {
+        let s = libm::sqrt(self.v);
+        let k = 0.5 / s;
+        Dual3 { v: s, d: [self.d[0] * k, self.d[1] * k, self.d[2] * k] }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn derivatives_of_a_rational_and_a_root() {
+        // f(x, y, z) = sqrt(x y) / (z - x) at (2, 8, 5): f = 4/3.
+        let (x, y, z) = (Dual3::var(2.0, 0), Dual3::var(8.0, 1), Dual3::var(5.0, 2));
+        let f = (x * y).sqrt() / (z - x);
+        assert!((f.v - 4.0 / 3.0).abs() < 1e-15);
+        // df/dx = (y / (2 sqrt(xy))) / (z - x) + sqrt(xy) / (z - x)^2 = 1/3 + 4/9.
+        assert!((f.d[0] - (1.0 / 3.0 + 4.0 / 9.0)).abs() < 1e-15);
+        // df/dy = (x / (2 sqrt(xy))) / (z - x) = 1/12.
+        assert!((f.d[1] - 1.0 / 12.0).abs() < 1e-15);
+        // df/dz = -sqrt(xy) / (z - x)^2 = -4/9.
+        assert!((f.d[2] + 4.0 / 9.0).abs() < 1e-15);
+        assert_eq!((-f).v, -f.v);
+        assert_eq!(f.scale(2.0).d[2], 2.0 * f.d[2]);
+    }
+}
