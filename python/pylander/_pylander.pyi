@@ -440,8 +440,13 @@ def simulate(
     initial: dict[str, float] | None = None,
     record: bool = True,
     dispersion_scale: float = 1.0,
+    optimality: bool = False,
 ) -> Run:
-    """Flies one descent (run ``run_index`` of campaign ``seed``, or from ``initial``)."""
+    """Flies one descent (run ``run_index`` of campaign ``seed``, or from ``initial``).
+
+    ``optimality=True`` also solves the run's minimum-time phase (a) (model §12) into the
+    record's ``phase_a_optimal_s`` and ``optimality_gap``.
+    """
 
 def dispersed_initial(
     config: _ConfigLike = None,
@@ -488,6 +493,7 @@ def monte_carlo(
     threads: int | None = None,
     dispersion_scale: float = 1.0,
     progress: bool = False,
+    optimality: bool = False,
 ) -> Campaign:
     """Runs a Monte Carlo campaign (GIL released; Ctrl-C raises ``KeyboardInterrupt``).
 

@@ -180,6 +180,9 @@ impl From<&FlightComputerParams> for GncParams {
                 dt: a.dt,
                 guidance: match a.guidance {
                     GuidanceLaw::Flat => GNC_GUIDANCE_LAW_FLAT,
+                    // Not in the C interface (yet): reported as the unknown law 1, which
+                    // `to_rust` rejects naming `phase_a.guidance`.
+                    GuidanceLaw::Optimal => 1,
                 },
                 flat: (&a.flat).into(),
             },
@@ -295,7 +298,12 @@ impl GncParams {
                 jet_thrust: v.jet_thrust,
                 jet_blowdown_time: v.jet_blowdown_time,
             },
-            moon: MoonModel { mu: m.mu, radius: m.radius, rotation_rate: m.rotation_rate },
+            moon: MoonModel {
+                mu: m.mu,
+                radius: m.radius,
+                rotation_rate: m.rotation_rate,
+                ..MoonModel::default()
+            },
         })
     }
 }

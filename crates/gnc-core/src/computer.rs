@@ -59,12 +59,14 @@ pub struct MoonModel {
     pub radius: f64,
     /// Rotation rate omega_M, rad/s.
     pub rotation_rate: f64,
+    /// J2 (the optimal law's gravity, model §12).
+    pub j2: f64,
 }
 
 impl Default for MoonModel {
     /// `crate::constants::moon`.
     fn default() -> Self {
-        MoonModel { mu: moon::MU, radius: moon::RADIUS, rotation_rate: moon::ROTATION_RATE }
+        MoonModel { mu: moon::MU, radius: moon::RADIUS, rotation_rate: moon::ROTATION_RATE, j2: moon::J2 }
     }
 }
 
@@ -168,6 +170,7 @@ impl FlightComputer {
         GncError::positive("mu", moon.mu)?;
         GncError::positive("radius", moon.radius)?;
         GncError::finite("rotation_rate", moon.rotation_rate)?;
+        GncError::finite("j2", moon.j2)?;
         let bang_off_bang =
             BangOffBang::new(p.phase_b, v.thrust, moon.mu, moon.radius, v.cm_height, moon.rotation_rate)?;
         let pwm = Pwm::from_params(&p.pwm, v.diameter)?;
@@ -184,6 +187,8 @@ impl FlightComputer {
             dt: p.phase_a.dt,
             x_f: moon.radius + p.phase_a.hover_altitude,
             vy_f: moon.rotation_rate * moon.radius,
+            radius: moon.radius,
+            j2: moon.j2,
         };
         Ok(Self {
             phase_a: PhaseAGuidance::new(&p.phase_a),
@@ -197,6 +202,12 @@ impl FlightComputer {
             engine_on: true,
             freeze_adaptation_when_saturated: k.freeze_adaptation_when_saturated,
         })
+    }
+
+    /// Whether `solution` is the fallback of the configured law (a flat solution flown by the
+    /// optimal law where its solve failed).
+    pub fn is_phase_a_fallback(&self, solution: &PhaseASolution) -> bool {
+        self.phase_a.is_fallback(solution)
     }
 
     /// The phase (a) solution in force, if any.

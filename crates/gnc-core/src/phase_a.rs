@@ -1,13 +1,15 @@
 //! Phase (a) guidance behind one type (model §3.1): the law that flies is chosen by
 //! configuration (`[phase_a] guidance`), and the flight computer sees only [`PhaseAGuidance`]
-//! and [`PhaseASolution`]. The flat law of [`crate::flat`] is the first variant; a new law is a
-//! new variant here and a module beside `flat`.
+//! and [`PhaseASolution`]. The flat law of [`crate::flat`] is the first variant, the true
+//! minimum-time law of [`crate::optimal`] (model §12) the second; a new law is a new variant
+//! here and a module beside `flat`.
 
 use crate::constants::scenario;
 use crate::error::{GncError, GuidanceError};
 use crate::flat::{FlatGuidance, FlatProblem, FlatSolution, FlatSolverSettings, mean_thrust_acceleration};
 use crate::math::AttitudeCommand;
 use crate::measurement::DescentMeasurement;
+use crate::optimal::{OptimalGuess, OptimalGuidance, OptimalProblem, OptimalSettings, OptimalSolution};
 
 /// Which law guides phase (a).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -17,6 +19,9 @@ pub enum GuidanceLaw {
     /// The paper's locally-flat near-optimal guidance (Eqs. 3-20).
     #[default]
     Flat,
+    /// The true minimum-time law (model §12): the point-mass problem with J2 and mass depletion
+    /// re-solved by shooting at every sample, the flat law its fallback.
+    Optimal,
 }
 
 /// Phase (a) as configured: the `[phase_a]` section of a configuration. The fields every law
@@ -33,6 +38,8 @@ pub struct PhaseAParams {
     pub guidance: GuidanceLaw,
     /// Settings of the flat law.
     pub flat: FlatSolverSettings,
+    /// Settings of the optimal law (`[phase_a.optimal]`).
+    pub optimal: OptimalSettings,
 }
 
 impl Default for PhaseAParams {
@@ -43,17 +50,20 @@ impl Default for PhaseAParams {
             dt: 5.0,
             guidance: GuidanceLaw::Flat,
             flat: FlatSolverSettings::default(),
+            optimal: OptimalSettings::default(),
         }
     }
 }
 
 impl PhaseAParams {
     /// Reports every parameter out of its bound, naming the field (`flat.` for the flat law's):
-    /// `hover_altitude > 0`, `dt > 0`, and [`FlatSolverSettings::check`].
+    /// `hover_altitude > 0`, `dt > 0`, [`FlatSolverSettings::check`] and
+    /// [`OptimalSettings::check`] (`optimal.` for the optimal law's).
     pub fn check(&self, report: &mut dyn FnMut(GncError)) {
         GncError::check_positive(report, "hover_altitude", self.hover_altitude);
         GncError::check_positive(report, "dt", self.dt);
         self.flat.check(&mut |e| report(GncError { name: flat_field(e.name), ..e }));
+        self.optimal.check(&mut |e| report(GncError { name: optimal_field(e.name), ..e }));
     }
 
     /// The first violation [`PhaseAParams::check`] reports.
@@ -69,6 +79,16 @@ fn flat_field(name: &'static str) -> &'static str {
         "thetaf_guess_deg" => "flat.thetaf_guess_deg",
         "tolerance" => "flat.tolerance",
         "max_iterations" => "flat.max_iterations",
+        other => other,
+    }
+}
+
+/// `optimal.<name>` for the fields of [`OptimalSettings`].
+fn optimal_field(name: &'static str) -> &'static str {
+    match name {
+        "steps" => "optimal.steps",
+        "tolerance" => "optimal.tolerance",
+        "max_iterations" => "optimal.max_iterations",
         other => other,
     }
 }
@@ -89,6 +109,10 @@ pub struct PhaseATarget {
     pub x_f: f64,
     /// Target transverse velocity v_y,f = omega_M R_M, m/s.
     pub vy_f: f64,
+    /// R_M, m (the J2 term of the optimal law).
+    pub radius: f64,
+    /// J2 (the optimal law; the flat law's gravity is mu / r_k^2).
+    pub j2: f64,
 }
 
 /// The phase (a) law in flight.
@@ -96,6 +120,13 @@ pub struct PhaseATarget {
 pub enum PhaseAGuidance {
     /// Locally-flat guidance (model §3.1).
     Flat(FlatGuidance),
+    /// The true minimum-time law (model §12), with the flat law as its fallback.
+    Optimal {
+        /// The optimal law.
+        optimal: OptimalGuidance,
+        /// The flat law, flown for a sample whose optimal solve fails.
+        flat: FlatGuidance,
+    },
 }
 
 /// A phase (a) solution of whichever law.
@@ -103,6 +134,8 @@ pub enum PhaseAGuidance {
 pub enum PhaseASolution {
     /// A solution of the flat law.
     Flat(FlatSolution),
+    /// A solution of the optimal law.
+    Optimal(OptimalSolution),
 }
 
 impl PhaseAGuidance {
@@ -110,15 +143,28 @@ impl PhaseAGuidance {
     pub fn new(params: &PhaseAParams) -> Self {
         match params.guidance {
             GuidanceLaw::Flat => PhaseAGuidance::Flat(FlatGuidance::new(params.flat)),
+            GuidanceLaw::Optimal => PhaseAGuidance::Optimal {
+                optimal: OptimalGuidance::new(params.optimal),
+                flat: FlatGuidance::new(params.flat),
+            },
         }
     }
 
     /// The most residual/Jacobian evaluations one [`PhaseAGuidance::solve`] can spend
-    /// ([`FlatSolverSettings::max_evaluations`] for the flat law).
+    /// ([`FlatSolverSettings::max_evaluations`] for the flat law; for the optimal law
+    /// [`OptimalSettings::max_evaluations`] shootings, then the flat fallback's evaluations).
     pub const fn max_evaluations(&self) -> u64 {
         match self {
             PhaseAGuidance::Flat(flat) => flat.settings.max_evaluations(),
+            PhaseAGuidance::Optimal { optimal, flat } => {
+                optimal.settings.max_evaluations() + flat.settings.max_evaluations()
+            }
         }
+    }
+
+    /// Whether `solution` is this law's fallback (a flat solution flown by the optimal law).
+    pub fn is_fallback(&self, solution: &PhaseASolution) -> bool {
+        matches!((self, solution), (PhaseAGuidance::Optimal { .. }, PhaseASolution::Flat(_)))
     }
 
     /// Solves the law's problem from the measured state `m`, warm-started from `warm` (the
@@ -137,15 +183,46 @@ impl PhaseAGuidance {
         warm: Option<PhaseASolution>,
     ) -> Result<PhaseASolution, GuidanceError> {
         match self {
-            PhaseAGuidance::Flat(flat) => {
-                let a =
-                    mean_thrust_acceleration(target.thrust, m.mass, target.main_exhaust_velocity, target.dt)?;
-                let g = target.mu / (m.r * m.r);
-                let problem = FlatProblem::new(m.r, m.v_r, m.v_t, g, a, target.x_f, target.vy_f)?;
-                let guess = warm.map(|PhaseASolution::Flat(s)| s.guess());
-                flat.solve(&problem, guess).map(PhaseASolution::Flat)
+            PhaseAGuidance::Flat(flat) => Self::solve_flat(flat, target, m, warm),
+            PhaseAGuidance::Optimal { optimal, flat } => {
+                let problem = OptimalProblem {
+                    r0: m.r,
+                    v_r0: m.v_r,
+                    v_t0: m.v_t,
+                    m0: m.mass,
+                    mu: target.mu,
+                    radius: target.radius,
+                    j2: target.j2,
+                    thrust: target.thrust,
+                    exhaust_velocity: target.main_exhaust_velocity,
+                    r_f: target.x_f,
+                    v_t_f: target.vy_f,
+                };
+                let guess = warm.map(|w| match w {
+                    PhaseASolution::Optimal(s) => s.guess(),
+                    PhaseASolution::Flat(s) => OptimalGuess::from_flat(&s.guess()),
+                });
+                match optimal.solve(&problem, guess) {
+                    Ok(s) => Ok(PhaseASolution::Optimal(s)),
+                    // The fallback: the flat law for this sample (warm from a flat solution).
+                    Err(_) => Self::solve_flat(flat, target, m, warm.filter(|w| w.as_flat().is_some())),
+                }
             }
         }
+    }
+
+    /// The flat law's solve (model §3.1).
+    fn solve_flat(
+        flat: &FlatGuidance,
+        target: &PhaseATarget,
+        m: &DescentMeasurement,
+        warm: Option<PhaseASolution>,
+    ) -> Result<PhaseASolution, GuidanceError> {
+        let a = mean_thrust_acceleration(target.thrust, m.mass, target.main_exhaust_velocity, target.dt)?;
+        let g = target.mu / (m.r * m.r);
+        let problem = FlatProblem::new(m.r, m.v_r, m.v_t, g, a, target.x_f, target.vy_f)?;
+        let guess = warm.and_then(|w| w.as_flat().map(|s| s.guess()));
+        flat.solve(&problem, guess).map(PhaseASolution::Flat)
     }
 }
 
@@ -154,6 +231,7 @@ impl PhaseASolution {
     pub fn t_go(&self) -> f64 {
         match self {
             PhaseASolution::Flat(s) => s.t_go,
+            PhaseASolution::Optimal(s) => s.t_f,
         }
     }
 
@@ -161,6 +239,7 @@ impl PhaseASolution {
     pub fn iterations(&self) -> u32 {
         match self {
             PhaseASolution::Flat(s) => s.iterations,
+            PhaseASolution::Optimal(s) => s.iterations,
         }
     }
 
@@ -169,6 +248,7 @@ impl PhaseASolution {
     pub fn evaluations(&self) -> u32 {
         match self {
             PhaseASolution::Flat(s) => s.evaluations,
+            PhaseASolution::Optimal(s) => s.evaluations,
         }
     }
 
@@ -184,6 +264,24 @@ impl PhaseASolution {
                     ..*s
                 })
             }
+            // The extremal propagated to the new sample (its state and costates), t_f - elapsed.
+            PhaseASolution::Optimal(s) => {
+                let state = s.state(elapsed);
+                let g = s.shifted(elapsed);
+                PhaseASolution::Optimal(OptimalSolution {
+                    problem: OptimalProblem {
+                        r0: state.r,
+                        v_r0: state.v_r,
+                        v_t0: state.v_t,
+                        m0: state.m,
+                        ..s.problem
+                    },
+                    angle: g.angle,
+                    lambda_r0: g.lambda_r0,
+                    t_f: g.t_f,
+                    ..*s
+                })
+            }
         }
     }
 
@@ -192,6 +290,7 @@ impl PhaseASolution {
     pub fn attitude_command(&self, xi_k: f64, tau: f64) -> AttitudeCommand {
         match self {
             PhaseASolution::Flat(s) => s.attitude_command(xi_k, tau),
+            PhaseASolution::Optimal(s) => s.attitude_command(xi_k, tau),
         }
     }
 
@@ -199,6 +298,15 @@ impl PhaseASolution {
     pub fn as_flat(&self) -> Option<&FlatSolution> {
         match self {
             PhaseASolution::Flat(s) => Some(s),
+            PhaseASolution::Optimal(_) => None,
+        }
+    }
+
+    /// The optimal law's solution, if this is one.
+    pub fn as_optimal(&self) -> Option<&OptimalSolution> {
+        match self {
+            PhaseASolution::Optimal(s) => Some(s),
+            PhaseASolution::Flat(_) => None,
         }
     }
 }

@@ -27,7 +27,7 @@ pub fn flight_computer_params(cfg: &Config) -> FlightComputerParams {
             jet_thrust: v.jet_thrust,
             jet_blowdown_time: v.jet_blowdown_time,
         },
-        moon: MoonModel { mu: m.mu, radius: m.radius, rotation_rate: m.rotation_rate },
+        moon: MoonModel { mu: m.mu, radius: m.radius, rotation_rate: m.rotation_rate, j2: m.j2 },
     }
 }
 

@@ -296,13 +296,18 @@ pub static PARAMS: &[Param] = &[
         name: "phase_a.guidance",
         get: |p| match p.phase_a.guidance {
             GuidanceLaw::Flat => "flat".to_string(),
+            GuidanceLaw::Optimal => "optimal".to_string(),
         },
         set: |p, v| match v {
             "flat" => {
                 p.phase_a.guidance = GuidanceLaw::Flat;
                 Ok(())
             }
-            other => Err(format!("`{other}`: not a phase (a) law (flat)")),
+            "optimal" => {
+                p.phase_a.guidance = GuidanceLaw::Optimal;
+                Ok(())
+            }
+            other => Err(format!("`{other}`: not a phase (a) law (flat, optimal)")),
         },
     },
     param!("phase_a.flat.theta0_guess_deg", phase_a.flat.theta0_guess_deg),

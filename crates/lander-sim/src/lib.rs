@@ -21,6 +21,7 @@ pub mod error;
 pub mod flight;
 pub mod fsw_log;
 pub mod montecarlo;
+pub mod optimality;
 pub mod reference;
 pub mod report;
 pub mod sampling;

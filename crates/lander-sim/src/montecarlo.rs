@@ -41,11 +41,14 @@ pub struct CampaignOptions<'a> {
     /// Set to stop the campaign early (runs not started are skipped; the campaign returns
     /// [`CampaignError::Cancelled`]).
     pub cancel: Option<&'a AtomicBool>,
+    /// Also solve each run's minimum-time phase (a) and record its optimality gap
+    /// ([`crate::optimality`]; off: nothing is computed).
+    pub optimality: bool,
 }
 
 impl Default for CampaignOptions<'_> {
     fn default() -> Self {
-        Self { dispersion_scale: 1.0, threads: None, progress: None, cancel: None }
+        Self { dispersion_scale: 1.0, threads: None, progress: None, cancel: None, optimality: false }
     }
 }
 
@@ -194,7 +197,10 @@ impl Blocks<'_> {
                     return None;
                 }
                 let draws = RunDraws::draw(self.cfg, self.seed, i, self.opts.dispersion_scale);
-                let record = fly_isolated(self.cfg, i, &draws, &self.fsw, self.fly);
+                let mut record = fly_isolated(self.cfg, i, &draws, &self.fsw, self.fly);
+                if self.opts.optimality {
+                    crate::optimality::annotate(self.cfg, &mut record);
+                }
                 let n = self.done.fetch_add(1, Ordering::Relaxed) + 1;
                 if let Some(p) = self.opts.progress {
                     p(n);

@@ -155,6 +155,17 @@ pub struct RunRecord {
     /// The work of the run's phase (a) guidance solves (a failed solve's included): the last
     /// four columns of `runs.csv`, `guidance_iterations_max` ... `guidance_evaluations_total`.
     pub guidance_work: GuidanceWork,
+    /// Minimum time of phase (a) from this run's start (model §12), s: only with
+    /// `--optimality` ([`crate::optimality`]), `None` otherwise or when its solve fails.
+    #[serde(default)]
+    pub phase_a_optimal_s: Option<f64>,
+    /// `phase_a_duration_s / phase_a_optimal_s - 1`: only with `--optimality`.
+    #[serde(default)]
+    pub optimality_gap: Option<f64>,
+    /// Phase (a) samples where the optimal law's solve failed and the flat law flew instead
+    /// (0 for the flat law).
+    #[serde(default)]
+    pub guidance_fallbacks: u32,
 }
 
 /// The work of a run's phase (a) guidance solves: the largest and the total number of
@@ -211,6 +222,9 @@ impl RunRecord {
             inertia_rate_estimate,
             inertia: cfg.vehicle.inertia_zz,
             guidance_work: GuidanceWork::default(),
+            phase_a_optimal_s: None,
+            optimality_gap: None,
+            guidance_fallbacks: 0,
         }
     }
 }
@@ -284,6 +298,7 @@ struct Counters {
     guidance_solves: u32,
     engine_switches: u32,
     guidance_work: GuidanceWork,
+    guidance_fallbacks: u32,
 }
 
 impl Sim<'_> {
@@ -555,6 +570,9 @@ pub(crate) fn fly_validated(
         inertia_rate_estimate: sim.fsw.inertia_estimates().1,
         inertia: cfg.vehicle.inertia_zz * sim.s.m / cfg.vehicle.mass,
         guidance_work: counters.guidance_work,
+        phase_a_optimal_s: None,
+        optimality_gap: None,
+        guidance_fallbacks: counters.guidance_fallbacks,
     };
     Flight { record, history: sim.history }
 }
@@ -589,6 +607,9 @@ fn descend(sim: &mut Sim<'_>, counters: &mut Counters, phase_change: &mut Option
                 Ok(PhaseASample::Solved(a)) => {
                     counters.guidance_solves += 1;
                     counters.guidance_work.push(a.solution.iterations(), a.solution.evaluations());
+                    if sim.fsw.is_phase_a_fallback(&a.solution) {
+                        counters.guidance_fallbacks += 1;
+                    }
                     phase_end = a.end_time();
                 }
                 Ok(PhaseASample::Kept(a)) => phase_end = a.end_time(),

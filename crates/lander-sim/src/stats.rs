@@ -144,6 +144,9 @@ pub struct Summary {
     pub jet_propellant_kg: Option<Stats>,
     /// Main-engine switches in phase (b).
     pub engine_switches: Option<Stats>,
+    /// Optimality gap of phase (a) (`--optimality`; `None` without it).
+    #[serde(default)]
+    pub optimality_gap: Option<Stats>,
 }
 
 /// Wilson score interval for k successes out of n at the normal quantile z.
@@ -184,6 +187,8 @@ pub struct SummaryAccumulator {
     pads: [[StatsAccumulator; 2]; 4],
     /// Phase change: duration, altitude, v_r, v_t_rel, tilt.
     phase_change: [StatsAccumulator; 5],
+    /// Optimality gap.
+    optimality_gap: StatsAccumulator,
 }
 
 impl SummaryAccumulator {
@@ -218,6 +223,9 @@ impl SummaryAccumulator {
         if let Some(p) = &r.phase_change {
             let values = [p.time, p.altitude, p.v_r, p.v_t_rel, p.tilt_deg];
             self.phase_change.iter_mut().zip(values).for_each(|(a, x)| a.push(x));
+        }
+        if let Some(g) = r.optimality_gap {
+            self.optimality_gap.push(g);
         }
     }
 
@@ -266,6 +274,7 @@ impl SummaryAccumulator {
             },
             jet_propellant_kg: jet_propellant,
             engine_switches: switches,
+            optimality_gap: self.optimality_gap.stats(),
         }
     }
 }

@@ -101,6 +101,10 @@ pub static RUN_COLUMNS: &[Column<RunRecord>] = &[
     col!("guidance_evaluations_max", Int, |r| r.guidance_work.evaluations_max),
     col!("guidance_iterations_total", Int, |r| r.guidance_work.iterations_total),
     col!("guidance_evaluations_total", Int, |r| r.guidance_work.evaluations_total),
+    // Issue 10 (model §12): empty unless the campaign ran with --optimality.
+    col!("phase_a_optimal_s", Float, |r| r.phase_a_optimal_s),
+    col!("optimality_gap", Float, |r| r.optimality_gap),
+    col!("guidance_fallbacks", Int, |r| r.guidance_fallbacks),
 ];
 
 /// Columns of `history_<I>.csv`, in order (SI units, radians).

@@ -121,7 +121,7 @@ impl Campaign {
         let idx = self.get(index)?.index.into_bound_py_any(py)?;
         let cfg = Config { inner: self.config.clone() }.into_bound_py_any(py)?;
         let seed = self.summary.seed.into_bound_py_any(py)?;
-        simulate(py, Some(&cfg), Some(&seed), Some(&idx), None, record, self.summary.dispersion_scale)
+        simulate(py, Some(&cfg), Some(&seed), Some(&idx), None, record, self.summary.dispersion_scale, false)
     }
     fn __len__(&self) -> usize {
         self.records.len()
@@ -156,11 +156,13 @@ impl Campaign {
 /// bar on stderr (when it is a terminal). ``config`` is a :class:`Config`, a partial dict, a
 /// TOML path or ``None`` (the defaults). ``runs`` is in ``[1, MAX_IN_MEMORY_RUNS]`` (every record
 /// is held in memory) and ``threads`` in ``[1, MAX_THREADS]``: ``ValueError`` naming the argument
-/// and the bound otherwise.
+/// and the bound otherwise. ``optimality=True`` also solves each run's minimum-time phase (a)
+/// (model §12): ``phase_a_optimal_s`` and ``optimality_gap`` in the records, the summary's
+/// ``optimality_gap`` statistics.
 #[pyfunction]
 #[pyo3(
-    signature = (config = None, *, runs = None, seed = None, threads = None, dispersion_scale = 1.0, progress = false),
-    text_signature = "(config=None, *, runs=100, seed=1, threads=None, dispersion_scale=1.0, progress=False)"
+    signature = (config = None, *, runs = None, seed = None, threads = None, dispersion_scale = 1.0, progress = false, optimality = false),
+    text_signature = "(config=None, *, runs=100, seed=1, threads=None, dispersion_scale=1.0, progress=False, optimality=False)"
 )]
 pub fn monte_carlo(
     py: Python<'_>,
@@ -170,6 +172,7 @@ pub fn monte_carlo(
     threads: Option<&Bound<'_, PyAny>>,
     dispersion_scale: f64,
     progress: bool,
+    optimality: bool,
 ) -> PyLResult<Campaign> {
     let cfg = Config::resolve(config)?;
     let runs = opt_u64(runs, "runs", 100, RUNS)?;
@@ -191,7 +194,13 @@ pub fn monte_carlo(
     } else {
         ProgressBar::hidden()
     };
-    let opts = CampaignOptions { dispersion_scale, threads, progress: Some(&report), cancel: Some(&cancel) };
+    let opts = CampaignOptions {
+        dispersion_scale,
+        threads,
+        progress: Some(&report),
+        cancel: Some(&cancel),
+        optimality,
+    };
     let result = std::thread::scope(|scope| -> PyLResult<lander_sim::Campaign> {
         let worker = scope.spawn(|| lander_sim::run_campaign(&cfg, seed, runs, &opts));
         let interrupted = loop {

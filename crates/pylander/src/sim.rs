@@ -181,10 +181,12 @@ impl Run {
 /// take the undispersed periselenium state), ignoring ``seed`` and ``dispersion_scale``.
 /// ``simulate(initial=run.initial)`` reproduces ``run`` exactly. ``record=True`` keeps the time
 /// history. ``config`` is a :class:`Config`, a partial dict, a TOML path or ``None`` (the defaults).
+/// ``optimality=True`` also solves the run's minimum-time phase (a) (model §12) into
+/// ``phase_a_optimal_s`` and ``optimality_gap`` of its record.
 #[pyfunction]
 #[pyo3(
-    signature = (config = None, *, seed = None, run_index = None, initial = None, record = true, dispersion_scale = 1.0),
-    text_signature = "(config=None, *, seed=1, run_index=0, initial=None, record=True, dispersion_scale=1.0)"
+    signature = (config = None, *, seed = None, run_index = None, initial = None, record = true, dispersion_scale = 1.0, optimality = false),
+    text_signature = "(config=None, *, seed=1, run_index=0, initial=None, record=True, dispersion_scale=1.0, optimality=False)"
 )]
 pub fn simulate(
     py: Python<'_>,
@@ -194,17 +196,21 @@ pub fn simulate(
     initial: Option<&Bound<'_, PyAny>>,
     record: bool,
     dispersion_scale: f64,
+    optimality: bool,
 ) -> PyLResult<Run> {
     let cfg = Config::resolve(config)?;
     let seed = opt_u64(seed, "seed", 1, IntRange::U64)?;
     let index = opt_u64(run_index, "run_index", 0, IntRange::U64)?;
-    let (flight, seed) = match initial.filter(|i| !i.is_none()) {
+    let (mut flight, seed) = match initial.filter(|i| !i.is_none()) {
         Some(init) => {
             let start = extract_initial(&cfg, init)?;
             (py.detach(|| lander_sim::fly(&cfg, index, start, record))?, None)
         }
         None => (py.detach(|| lander_sim::fly_run(&cfg, seed, index, dispersion_scale, record))?, Some(seed)),
     };
+    if optimality {
+        py.detach(|| lander_sim::optimality::annotate(&cfg, &mut flight.record));
+    }
     Ok(Run { flight, config: cfg, seed })
 }
 

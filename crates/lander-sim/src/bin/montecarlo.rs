@@ -59,6 +59,10 @@ struct Args {
     /// TOML and exit.
     #[arg(long)]
     print_config: bool,
+    /// Also solve each run's true minimum-time phase (a) (model §12) and record
+    /// phase_a_optimal_s and optimality_gap (runs.csv, summary.json).
+    #[arg(long)]
+    optimality: bool,
 }
 
 fn usage_error(msg: impl std::fmt::Display) -> ExitCode {
@@ -107,6 +111,7 @@ fn main() -> ExitCode {
         threads: args.threads.map(|k| k as usize),
         progress: Some(&progress),
         cancel: None,
+        optimality: args.optimality,
     };
     let mut csv = match RunsCsv::create(&args.out) {
         Ok(csv) => csv,
@@ -163,10 +168,13 @@ fn single_run(args: &Args, cfg: &Config, index: u64) -> ExitCode {
     } else {
         fly_run(cfg, args.seed, index, args.dispersion_scale, true).map(|f| (f, None))
     };
-    let (flight, fsw_log) = match flown {
+    let (mut flight, fsw_log) = match flown {
         Ok(f) => f,
         Err(e) => return usage_error(e),
     };
+    if args.optimality {
+        lander_sim::optimality::annotate(cfg, &mut flight.record);
+    }
     let history = flight.history.as_deref().unwrap_or_default();
     let path = match write_history(&args.out, index, history) {
         Ok(p) => p,
@@ -200,6 +208,12 @@ fn single_run(args: &Args, cfg: &Config, index: u64) -> ExitCode {
             "  touchdown at t = {:.2} s: v_r {:.4} m/s, v_t,R {:.4} m/s, tilt {:.3} deg, rate {:.3} deg/s, propellant {:.1} kg\n",
             td.time_of_flight_s, td.v_r, td.v_t_rel, td.tilt_deg, td.rate_deg_s, td.propellant_kg
         );
+    }
+    if let (Some(t), Some(g)) = (r.phase_a_optimal_s, r.optimality_gap) {
+        text += &format!("  phase (a) minimum time {t:.3} s, optimality gap {:.3}%\n", 100.0 * g);
+    }
+    if r.guidance_fallbacks > 0 {
+        text += &format!("  {} phase (a) samples fell back to the flat law\n", r.guidance_fallbacks);
     }
     text += &format!("wrote {} ({} rows)\n", path.display(), history.len());
     if let Some((p, calls)) = log_path {

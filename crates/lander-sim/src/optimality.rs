@@ -1,0 +1,54 @@
+//! The optimality gap of a run (model §12): the minimum time of phase (a) from the run's initial
+//! state and initial mass to the hover target, a point mass with the truth model's gravity (J2
+//! radial term), thrust and mass depletion, solved by [`gnc_core::optimal`], and
+//! `optimality_gap = phase_a_duration_s / phase_a_optimal_s - 1`.
+//!
+//! Asked for with `--optimality` (CLI), `CampaignOptions::optimality`, `optimality=True`
+//! (Python); without it the fields stay `None` (empty in runs.csv, NaN in pandas) and nothing
+//! is computed.
+
+use gnc_core::optimal::{OptimalGuidance, OptimalProblem, OptimalSettings};
+
+use crate::config::Config;
+use crate::sim::{InitialState, RunRecord};
+
+/// RK4 steps of the reference solve: 64 (t_f within ~3e-8 s of the converged value, shown by
+/// step halving in `gnc-core/tests/optimal_phase_a.rs`), independent of the flight law's
+/// `[phase_a.optimal]` settings.
+pub const REFERENCE_STEPS: u32 = 64;
+
+/// The minimum-time problem of `initial` with the configuration's truth model (mass: the
+/// configured initial mass).
+pub fn reference_problem(cfg: &Config, initial: &InitialState) -> OptimalProblem {
+    OptimalProblem {
+        r0: initial.r,
+        v_r0: initial.v_r,
+        v_t0: initial.v_t,
+        m0: cfg.vehicle.mass,
+        mu: cfg.moon.mu,
+        radius: cfg.moon.radius,
+        j2: cfg.moon.j2,
+        thrust: cfg.vehicle.thrust,
+        exhaust_velocity: cfg.vehicle.main_exhaust_velocity,
+        r_f: cfg.moon.radius + cfg.phase_a.hover_altitude,
+        v_t_f: cfg.moon.rotation_rate * cfg.moon.radius,
+    }
+}
+
+/// The minimum time of phase (a) from `initial` (s), `None` when the solve fails.
+pub fn minimum_time(cfg: &Config, initial: &InitialState) -> Option<f64> {
+    let settings = OptimalSettings { steps: REFERENCE_STEPS, ..OptimalSettings::default() };
+    let sol = OptimalGuidance::new(settings).solve(&reference_problem(cfg, initial), None).ok()?;
+    sol.t_f.is_finite().then_some(sol.t_f)
+}
+
+/// Fills `phase_a_optimal_s` and `optimality_gap` of a flown record (the gap only when phase
+/// (a) ended).
+pub fn annotate(cfg: &Config, record: &mut RunRecord) {
+    let optimal = minimum_time(cfg, &record.initial);
+    record.phase_a_optimal_s = optimal;
+    record.optimality_gap = match (record.phase_change, optimal) {
+        (Some(pc), Some(t)) if t > 0.0 => Some(pc.time / t - 1.0),
+        _ => None,
+    };
+}

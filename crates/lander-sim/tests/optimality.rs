@@ -1,0 +1,80 @@
+//! The optimality gap (`--optimality`, model §12) and the optimal guidance law
+//! (`phase_a.guidance = "optimal"`).
+
+use gnc_core::GuidanceLaw;
+use lander_sim::optimality::{annotate, minimum_time};
+use lander_sim::sim::InitialState;
+use lander_sim::{CampaignOptions, Config, fly, fly_run, run_campaign};
+
+/// The nominal start's minimum time is the check value of model §12, 360.11 s (the independent
+/// solver: 360.11219 s; the reference solve is good to ~1e-7 s).
+#[test]
+fn nominal_minimum_time_is_the_check_value() {
+    let cfg = Config::default();
+    let t = minimum_time(&cfg, &InitialState::nominal(&cfg)).unwrap();
+    assert!((t - 360.11).abs() < 0.05, "{t}");
+    assert!((t - 360.112_189_478_838).abs() < 1e-4, "{t}");
+}
+
+/// The paper's guidance from the nominal start flies phase (a) in 365.65 s: a gap of 1.54%
+/// (model §12), in the record with its minimum time.
+#[test]
+fn flat_gap_of_the_nominal_start() {
+    let cfg = Config::default();
+    let mut r = fly(&cfg, 0, InitialState::nominal(&cfg), false).unwrap().record;
+    assert_eq!((r.phase_a_optimal_s, r.optimality_gap), (None, None), "off: nothing computed");
+    annotate(&cfg, &mut r);
+    let gap = r.optimality_gap.unwrap();
+    assert!((gap - 0.0154).abs() < 0.0005, "{gap}");
+    assert_eq!(r.guidance_fallbacks, 0);
+}
+
+/// `optimality` on changes no flown number, only adds the two fields; off leaves them empty.
+#[test]
+fn optimality_option_only_adds_fields() {
+    let cfg = Config::default();
+    let off = run_campaign(&cfg, 1, 8, &CampaignOptions::default()).unwrap();
+    let on = run_campaign(&cfg, 1, 8, &CampaignOptions { optimality: true, ..CampaignOptions::default() })
+        .unwrap();
+    assert!(off.summary.optimality_gap.is_none());
+    let stats = on.summary.optimality_gap.unwrap();
+    assert_eq!(stats.count, 8);
+    // Model §12: eight dispersed runs measured 1.3% to 1.7%.
+    assert!(stats.min > 0.010 && stats.max < 0.020, "{stats:?}");
+    for (a, b) in off.records.iter().zip(&on.records) {
+        let mut b = b.clone();
+        b.phase_a_optimal_s = None;
+        b.optimality_gap = None;
+        assert_eq!(*a, b);
+    }
+}
+
+/// The optimal law flies the nominal start and a dispersed run softly with a phase (a) within
+/// 0.2% of the minimum time and no fallback. (The gap can be slightly negative: phase (a) ends
+/// when the last solution's time runs out, near but not exactly at the hover target.)
+#[test]
+fn optimal_law_flies_near_the_minimum_time() {
+    let mut cfg = Config::default();
+    cfg.phase_a.guidance = GuidanceLaw::Optimal;
+    for index in [0, 7] {
+        let mut r = fly_run(&cfg, 1, index, 1.0, false).unwrap().record;
+        annotate(&cfg, &mut r);
+        assert!(r.success, "run {index}: {:?}", r.failure);
+        assert_eq!(r.guidance_fallbacks, 0, "run {index}");
+        let gap = r.optimality_gap.unwrap();
+        assert!(gap.abs() < 0.002, "run {index}: gap {gap}");
+    }
+}
+
+/// Bad `[phase_a.optimal]` settings are errors naming the field.
+#[test]
+fn optimal_settings_are_validated() {
+    let mut cfg = Config::default();
+    cfg.phase_a.optimal.max_iterations = 0;
+    let e = cfg.validate().unwrap_err().to_string();
+    assert!(e.contains("optimal.max_iterations"), "{e}");
+    let toml = "[phase_a]\nguidance = \"optimal\"\n[phase_a.optimal]\nsteps = 48\n";
+    let cfg = Config::from_toml_str(toml).unwrap();
+    assert_eq!(cfg.phase_a.guidance, GuidanceLaw::Optimal);
+    assert_eq!(cfg.phase_a.optimal.steps, 48);
+}
