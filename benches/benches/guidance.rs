@@ -5,12 +5,14 @@
 //! 5 s along that solution with the closed form, update g = mu / r^2 and the mean thrust
 //! acceleration for the lighter vehicle, and solve sample k from the shifted solution.
 //! The cold case of the same id solves the same sample-k problem from the paper's guess.
-//! `flat/worst_case` is the hardest solve of the 10,000-run campaign.
+//! `flat/worst_case` is the hardest solve of the 10,000-run campaign. `optimal/cold` and
+//! `optimal/warm` are the optimal law's solves (model §12) as the flight computer makes them.
 
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use gnc_core::flat::{FlatGuess, FlatGuidance, FlatProblem, mean_thrust_acceleration};
+use gnc_core::{DescentMeasurement, GuidanceLaw, PhaseAGuidance, PhaseAParams, PhaseATarget};
 
 const MU: f64 = 4.902800066e12;
 const R_M: f64 = 1_737_400.0;
@@ -101,5 +103,66 @@ fn flat_worst_case(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, flat_guidance, flat_worst_case);
+/// The optimal law's solve (model §12) as the flight computer calls it
+/// ([`PhaseAGuidance::solve`] with `phase_a.guidance = "optimal"`):
+///
+/// - `optimal/cold`: the first sample, at the nominal periselenium, no previous solution (the
+///   first guess from two flat solves, then the shooting);
+/// - `optimal/warm`: the sample 5 s later, from the state the extremal reaches there with a
+///   small measured deviation (+0.5 m in r, -0.05 m/s in v_r, +0.05 m/s in v_t: the attitude
+///   lag of the closed loop), warm-started from the previous solution propagated to the sample.
+fn optimal_guidance(c: &mut Criterion) {
+    let params = PhaseAParams { guidance: GuidanceLaw::Optimal, ..PhaseAParams::default() };
+    let law = PhaseAGuidance::new(&params);
+    let target = PhaseATarget {
+        thrust: THRUST,
+        main_exhaust_velocity: C_M,
+        mu: MU,
+        dt: DT,
+        x_f: R_M + 50.0,
+        vy_f: OMEGA_M * R_M,
+        radius: R_M,
+        j2: 2.033e-4,
+    };
+    let rp = R_M + 15_000.0;
+    let v_p = (MU * (2.0 / rp - 1.0 / (R_M + 57_500.0))).sqrt();
+    let m0 = DescentMeasurement { r: rp, xi: 0.0, v_r: 0.0, v_t: v_p, psi: 0.0, psi_dot: 0.0, mass: M0 };
+    let first = law.solve(&target, &m0, None).unwrap();
+    let opt = *first.as_optimal().expect("the optimal law converges at periselenium");
+    let s = opt.state(DT);
+    let m1 = DescentMeasurement {
+        r: s.r + 0.5,
+        xi: s.dxi,
+        v_r: s.v_r - 0.05,
+        v_t: s.v_t + 0.05,
+        psi: 0.0,
+        psi_dot: 0.0,
+        mass: s.m,
+    };
+    let warm = first.shifted(DT);
+    let second = law.solve(&target, &m1, Some(warm)).unwrap();
+    assert!(second.as_optimal().is_some());
+    eprintln!(
+        "optimal: t_f {:.3} s cold ({} iterations, {} shootings), warm {} iterations, {} shootings",
+        opt.t_f,
+        first.iterations(),
+        first.evaluations(),
+        second.iterations(),
+        second.evaluations()
+    );
+    let mut group = c.benchmark_group("optimal");
+    group.bench_function("cold", |b| b.iter(|| law.solve(black_box(&target), black_box(&m0), None).unwrap()));
+    group.bench_function("warm", |b| {
+        b.iter(|| law.solve(black_box(&target), black_box(&m1), black_box(Some(warm))).unwrap())
+    });
+    // One shooting with its Jacobian (the unit of work of an iteration).
+    let p = opt.problem;
+    let g = opt.guess();
+    group.bench_function("shooting", |b| {
+        b.iter(|| black_box(&p).residuals_and_jacobian(black_box(&g), opt.steps).unwrap())
+    });
+    group.finish();
+}
+
+criterion_group!(benches, flat_guidance, flat_worst_case, optimal_guidance);
 criterion_main!(benches);

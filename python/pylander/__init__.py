@@ -38,6 +38,7 @@ from ._pylander import (
     MoonSection,
     OrbitSection,
     PhaseAFlatSection,
+    PhaseAOptimalSection,
     PhaseASection,
     PhaseBSection,
     PwmSection,
@@ -48,6 +49,7 @@ from ._pylander import (
     dispersed_initial,
     mean_thrust_acceleration,
     monte_carlo,
+    optimal_phase_a,
     simulate,
     solve_flat_guidance,
 )
@@ -66,6 +68,7 @@ __all__ = [
     "MoonSection",
     "OrbitSection",
     "PhaseAFlatSection",
+    "PhaseAOptimalSection",
     "PhaseASection",
     "PhaseBSection",
     "PwmSection",
@@ -76,6 +79,7 @@ __all__ = [
     "dispersed_initial",
     "mean_thrust_acceleration",
     "monte_carlo",
+    "optimal_phase_a",
     "simulate",
     "solve_flat_guidance",
 ]

@@ -23,6 +23,7 @@ __all__ = [
     "dispersed_initial",
     "mean_thrust_acceleration",
     "monte_carlo",
+    "optimal_phase_a",
     "run_chunk",
     "simulate",
     "solve_flat_guidance",
@@ -192,11 +193,14 @@ class PhaseASection(Section):
     """Altitude of the hover point that ends phase (a), H_int, m (50)."""
     dt: float
     """Guidance sampling interval dt_a, s (5)."""
-    guidance: Literal["flat"]
+    guidance: Literal["flat", "optimal"]
     """The law that flies phase (a) (``"flat"``)."""
     @property
     def flat(self) -> PhaseAFlatSection:
         """Settings of the flat law."""
+    @property
+    def optimal(self) -> PhaseAOptimalSection:
+        """Settings of the optimal law (``[phase_a.optimal]``)."""
 
 
 @final
@@ -211,6 +215,18 @@ class PhaseAFlatSection(Section):
     """Convergence tolerance on the max-abs residual (m and m/s)."""
     max_iterations: int
     """Maximum Newton iterations."""
+
+
+@final
+class PhaseAOptimalSection(Section):
+    """Solver settings of the optimal law: the ``[phase_a.optimal]`` section of a configuration."""
+
+    steps: int
+    """RK4 steps over [0, t_f] (32)."""
+    tolerance: float
+    """Convergence tolerance on the max-abs residual (m and m/s) (1e-6)."""
+    max_iterations: int
+    """Maximum Newton iterations per start (30)."""
 
 
 @final
@@ -336,6 +352,7 @@ __all__ += [
     "OrbitSection",
     "PhaseASection",
     "PhaseAFlatSection",
+    "PhaseAOptimalSection",
     "PhaseBSection",
     "ControlSection",
     "PwmSection",
@@ -447,6 +464,14 @@ def simulate(
     ``optimality=True`` also solves the run's minimum-time phase (a) (model §12) into the
     record's ``phase_a_optimal_s`` and ``optimality_gap``.
     """
+
+def optimal_phase_a(
+    config: _ConfigLike = None,
+    *,
+    initial: dict[str, float] | None = None,
+    samples: int = 200,
+) -> dict[str, Any]:
+    """The minimum-time phase (a) from ``initial`` (model §12): ``t_f`` and sampled lists."""
 
 def dispersed_initial(
     config: _ConfigLike = None,

@@ -10,6 +10,10 @@ The figures are built without ``pyplot`` (no global state, any backend): save th
 - :func:`last_seconds` -- paper Fig. 5: the last seconds before touchdown.
 - :func:`touchdown_dispersion` -- touchdown v_r against v_t,R of a campaign with the soft
   envelope.
+- :func:`optimal_vs_flown` -- one run's flown phase (a) beside the true minimum-time one (model
+  §12): altitude, v_r and thrust angle.
+- :func:`gap_vs_attitude_error` -- the optimality gap of a campaign's runs against their initial
+  attitude error (the campaign flown with ``optimality=True``).
 
 The time-history functions take :class:`pylander.Run` objects flown with ``record=True``
 (``pylander.simulate`` or ``Campaign.rerun``).
@@ -23,9 +27,17 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from ._pylander import Campaign, Run
+from ._pylander import Campaign, Run, optimal_phase_a
 
-__all__ = ["phase_a", "phase_b", "torque", "last_seconds", "touchdown_dispersion"]
+__all__ = [
+    "phase_a",
+    "phase_b",
+    "torque",
+    "last_seconds",
+    "touchdown_dispersion",
+    "optimal_vs_flown",
+    "gap_vs_attitude_error",
+]
 
 _History = dict[str, np.ndarray[Any, Any]]
 
@@ -228,4 +240,49 @@ def touchdown_dispersion(campaign: Campaign, *, figsize: tuple[float, float] = (
         f"Touchdown dispersion: {s['soft_touchdowns']}/{s['runs']} soft{extra} "
         f"(seed {s['seed']}, dispersion x{s['dispersion_scale']:g})"
     )
+    return fig
+
+
+def optimal_vs_flown(run: Run, *, figsize: tuple[float, float] = (12.0, 4.0)) -> Figure:
+    """The flown phase (a) of ``run`` (solid) beside the true minimum-time one from the same start
+    and mass (model §12, dashed): altitude (km), v_r (m/s) and the thrust angle theta (deg; thrust
+    = sin(theta) r_hat + cos(theta) t_hat, so the flown theta is 90 deg - (psi - xi))."""
+    h = _history(run)
+    opt = optimal_phase_a(run.config, initial=run.initial, samples=400)
+    m = h["phase"] == 0
+    t = h["t"][m]
+    fig = Figure(figsize=figsize, layout="constrained")
+    axs = fig.subplots(1, 3, sharex=True)
+    theta_flown = 90.0 - np.degrees(h["psi"][m] - h["xi"][m])
+    theta_flown = np.mod(theta_flown, 360.0)
+    flown = [h["altitude"][m] / 1000.0, h["v_r"][m], theta_flown]
+    t_opt = np.asarray(opt["t"])
+    best = [np.asarray(opt["altitude"]) / 1000.0, np.asarray(opt["v_r"]), np.asarray(opt["theta_deg"])]
+    labels = ["altitude (km)", "$v_r$ (m/s)", r"thrust angle $\theta$ (deg)"]
+    for ax, y, yo, label in zip(axs, flown, best, labels):
+        ax.plot(t, y, lw=1.0, label=f"flown ({t[-1]:.2f} s)")
+        ax.plot(t_opt, yo, lw=1.0, ls="--", label=f"minimum time ({opt['t_f']:.2f} s)")
+        ax.set_ylabel(label)
+        ax.set_xlabel("time (s)")
+    axs[0].legend(fontsize="small")
+    fig.suptitle(f"Phase (a) of run {run.index}: flown vs the true minimum-time transfer")
+    return fig
+
+
+def gap_vs_attitude_error(campaign: Campaign, *, figsize: tuple[float, float] = (7.5, 5.0)) -> Figure:
+    """The optimality gap (%) of each run against its initial attitude error: psi0 minus the
+    attitude of the minimum-time start (model §12, for the nominal start; deg). Needs a campaign
+    flown with ``optimality=True``."""
+    df = campaign.to_pandas()
+    if df["optimality_gap"].isna().all():
+        raise ValueError("invalid argument `campaign`: flown without optimality=True (no optimality_gap)")
+    opt = optimal_phase_a(campaign.config, samples=2)
+    psi_opt0 = float(opt["psi_deg"][0])
+    err = np.degrees(df["psi0"].to_numpy() - df["xi0"].to_numpy()) - psi_opt0
+    fig = Figure(figsize=figsize, layout="constrained")
+    ax = fig.subplots()
+    ax.scatter(err, 100.0 * df["optimality_gap"].to_numpy(), s=4, alpha=0.5)
+    ax.set_xlabel(r"initial attitude error $\psi_0 - \psi^*_0$ (deg)")
+    ax.set_ylabel("optimality gap of phase (a) (%)")
+    ax.set_title(f"Optimality gap against the initial attitude error ({len(df)} runs)")
     return fig

@@ -359,6 +359,7 @@ impl OptimalGuess {
 type M3 = [[f64; 3]; 3];
 
 /// Solves `a y = b` (3x3) by Gaussian elimination with partial pivoting; `None` when singular.
+#[allow(clippy::needless_range_loop)] // the indices are the algorithm's
 fn solve3(mut a: M3, mut b: [f64; 3]) -> Option<[f64; 3]> {
     for col in 0..3 {
         let mut piv = col;
@@ -425,6 +426,7 @@ impl Ctx<'_> {
     }
 
     /// Row- and column-equilibrated Jacobian and residual.
+    #[allow(clippy::needless_range_loop)]
     fn scaled(&self, pt: &Point) -> Option<(M3, [f64; 3], [f64; 3])> {
         let mut a = [[0.0; 3]; 3];
         for i in 0..3 {

@@ -164,6 +164,7 @@ impl Campaign {
     signature = (config = None, *, runs = None, seed = None, threads = None, dispersion_scale = 1.0, progress = false, optimality = false),
     text_signature = "(config=None, *, runs=100, seed=1, threads=None, dispersion_scale=1.0, progress=False, optimality=False)"
 )]
+#[allow(clippy::too_many_arguments)] // the Python signature
 pub fn monte_carlo(
     py: Python<'_>,
     config: Option<&Bound<'_, PyAny>>,

@@ -3,6 +3,7 @@
 //!
 //! - [`config`]: `Config` with validated section attributes.
 //! - [`flat`]: phase (a) flat guidance, `solve_flat_guidance`, `mean_thrust_acceleration`.
+//! - [`optimal`]: the minimum-time phase (a) of one start, `optimal_phase_a` (model §12).
 //! - [`sim`]: one descent, `simulate` and `Run`.
 //! - [`campaign`]: Monte Carlo campaigns, `monte_carlo`, `Campaign`, `run_chunk`, `summarize`.
 //! - [`errors`]: the one mapping from Rust errors to Python exceptions.
@@ -12,6 +13,7 @@ pub mod config;
 pub mod convert;
 pub mod errors;
 pub mod flat;
+pub mod optimal;
 pub mod sim;
 
 use pyo3::prelude::*;
@@ -27,6 +29,7 @@ fn _pylander(m: &Bound<'_, PyModule>) -> PyResult<()> {
     flat::register(m)?;
     sim::register(m)?;
     campaign::register(m)?;
+    optimal::register(m)?;
     m.add("HISTORY_COLUMNS", convert::column_names(HISTORY_COLUMNS))?;
     m.add("RUN_COLUMNS", convert::column_names(RUN_COLUMNS))?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

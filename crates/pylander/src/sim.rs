@@ -21,7 +21,7 @@ pub fn initial_dict<'py>(py: Python<'py>, s: &InitialState) -> PyResult<Bound<'p
     Ok(d)
 }
 
-fn extract_initial(cfg: &lander_sim::Config, obj: &Bound<'_, PyAny>) -> PyLResult<InitialState> {
+pub(crate) fn extract_initial(cfg: &lander_sim::Config, obj: &Bound<'_, PyAny>) -> PyLResult<InitialState> {
     let d = obj
         .cast::<PyDict>()
         .map_err(|_| Error::Type("initial must be a dict with keys r, xi, v_r, v_t, psi, psi_dot".into()))?;
@@ -188,6 +188,7 @@ impl Run {
     signature = (config = None, *, seed = None, run_index = None, initial = None, record = true, dispersion_scale = 1.0, optimality = false),
     text_signature = "(config=None, *, seed=1, run_index=0, initial=None, record=True, dispersion_scale=1.0, optimality=False)"
 )]
+#[allow(clippy::too_many_arguments)] // the Python signature
 pub fn simulate(
     py: Python<'_>,
     config: Option<&Bound<'_, PyAny>>,
