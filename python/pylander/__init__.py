@@ -47,6 +47,7 @@ from ._pylander import (
     NavigationSection,
     OrbitSection,
     PhaseAFlatSection,
+    PhaseAOptimalSection,
     PhaseASection,
     PhaseBKnowledgeSection,
     PhaseBSection,
@@ -60,6 +61,7 @@ from ._pylander import (
     fly_batch,
     mean_thrust_acceleration,
     monte_carlo,
+    optimal_phase_a,
     simulate,
     solve_flat_guidance,
 )
@@ -83,6 +85,7 @@ __all__ = [
     "NavigationSection",
     "OrbitSection",
     "PhaseAFlatSection",
+    "PhaseAOptimalSection",
     "PhaseASection",
     "PhaseBKnowledgeSection",
     "PhaseBSection",
@@ -98,6 +101,7 @@ __all__ = [
     "mean_thrust_acceleration",
     "monte_carlo",
     "read_campaign",
+    "optimal_phase_a",
     "simulate",
     "solve_flat_guidance",
 ]

@@ -29,6 +29,7 @@ __all__ = [
     "merge_accumulators",
     "monte_carlo",
     "prepare_campaign_dir",
+    "optimal_phase_a",
     "run_chunk",
     "run_chunk_to_dir",
     "simulate",
@@ -215,11 +216,14 @@ class PhaseASection(Section):
     """Altitude of the hover point that ends phase (a), H_int, m (50)."""
     dt: float
     """Guidance sampling interval dt_a, s (5)."""
-    guidance: Literal["flat"]
+    guidance: Literal["flat", "optimal"]
     """The law that flies phase (a) (``"flat"``)."""
     @property
     def flat(self) -> PhaseAFlatSection:
         """Settings of the flat law."""
+    @property
+    def optimal(self) -> PhaseAOptimalSection:
+        """Settings of the optimal law (``[phase_a.optimal]``)."""
 
 
 @final
@@ -234,6 +238,18 @@ class PhaseAFlatSection(Section):
     """Convergence tolerance on the max-abs residual (m and m/s)."""
     max_iterations: int
     """Maximum Newton iterations."""
+
+
+@final
+class PhaseAOptimalSection(Section):
+    """Solver settings of the optimal law: the ``[phase_a.optimal]`` section of a configuration."""
+
+    steps: int
+    """RK4 steps over [0, t_f] (32)."""
+    tolerance: float
+    """Convergence tolerance on the max-abs residual (m and m/s) (1e-6)."""
+    max_iterations: int
+    """Maximum Newton iterations per start (30)."""
 
 
 @final
@@ -483,6 +499,7 @@ __all__ += [
     "OrbitSection",
     "PhaseASection",
     "PhaseAFlatSection",
+    "PhaseAOptimalSection",
     "PhaseBSection",
     "PhaseBKnowledgeSection",
     "ControlSection",
@@ -593,8 +610,21 @@ def simulate(
     record: bool = True,
     dispersion_scale: float = 1.0,
     error_scale: float = 1.0,
+    optimality: bool = False,
 ) -> Run:
-    """Flies one descent (run ``run_index`` of campaign ``seed``, or from ``initial``)."""
+    """Flies one descent (run ``run_index`` of campaign ``seed``, or from ``initial``).
+
+    ``optimality=True`` also solves the run's minimum-time phase (a) (model §12) into the
+    record's ``phase_a_optimal_s`` and ``optimality_gap``.
+    """
+
+def optimal_phase_a(
+    config: _ConfigLike = None,
+    *,
+    initial: dict[str, float] | None = None,
+    samples: int = 200,
+) -> dict[str, Any]:
+    """The minimum-time phase (a) from ``initial`` (model §12): ``t_f`` and sampled lists."""
 
 def dispersed_initial(
     config: _ConfigLike = None,
@@ -644,6 +674,7 @@ def monte_carlo(
     dispersion_scale: float = 1.0,
     error_scale: float = 1.0,
     progress: bool = False,
+    optimality: bool = False,
 ) -> Campaign:
     """Runs a Monte Carlo campaign (GIL released; Ctrl-C raises ``KeyboardInterrupt``).
 

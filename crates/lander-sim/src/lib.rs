@@ -26,6 +26,7 @@ pub mod fsw_log;
 pub mod montecarlo;
 #[cfg(feature = "parquet")]
 pub mod parquet_runs;
+pub mod optimality;
 pub mod reference;
 pub mod report;
 pub mod sampling;

@@ -159,6 +159,17 @@ pub struct RunRecord {
     /// The run's error draws (model §11; all zero without an error model): the `err_*`
     /// columns of `runs.csv`.
     pub errors: ErrorDraws,
+    /// Minimum time of phase (a) from this run's start (model §12), s: only with
+    /// `--optimality` ([`crate::optimality`]), `None` otherwise or when its solve fails.
+    #[serde(default)]
+    pub phase_a_optimal_s: Option<f64>,
+    /// `phase_a_duration_s / phase_a_optimal_s - 1`: only with `--optimality`.
+    #[serde(default)]
+    pub optimality_gap: Option<f64>,
+    /// Phase (a) samples where the optimal law's solve failed and the flat law flew instead
+    /// (0 for the flat law).
+    #[serde(default)]
+    pub guidance_fallbacks: u32,
 }
 
 /// The work of a run's phase (a) guidance solves: the largest and the total number of
@@ -216,6 +227,9 @@ impl RunRecord {
             inertia: cfg.vehicle.inertia_zz * (1.0 + draws.errors.inertia_bias),
             guidance_work: GuidanceWork::default(),
             errors: draws.errors,
+            phase_a_optimal_s: None,
+            optimality_gap: None,
+            guidance_fallbacks: 0,
         }
     }
 }
@@ -296,6 +310,7 @@ struct Counters {
     guidance_solves: u32,
     engine_switches: u32,
     guidance_work: GuidanceWork,
+    guidance_fallbacks: u32,
 }
 
 impl Sim<'_> {
@@ -582,6 +597,9 @@ pub(crate) fn fly_validated(
         inertia: sim.model.izz0 * sim.s.m / cfg.vehicle.mass,
         guidance_work: counters.guidance_work,
         errors: draws.errors,
+        phase_a_optimal_s: None,
+        optimality_gap: None,
+        guidance_fallbacks: counters.guidance_fallbacks,
     };
     Flight { record, history: sim.history }
 }
@@ -628,6 +646,9 @@ fn descend(
                 Ok(PhaseASample::Solved(a)) => {
                     counters.guidance_solves += 1;
                     counters.guidance_work.push(a.solution.iterations(), a.solution.evaluations());
+                    if sim.fsw.is_phase_a_fallback(&a.solution) {
+                        counters.guidance_fallbacks += 1;
+                    }
                     phase_end = a.end_time();
                 }
                 Ok(PhaseASample::Kept(a)) => phase_end = a.end_time(),

@@ -206,6 +206,9 @@ pub struct Summary {
     /// `null` for a campaign held in memory.
     #[serde(default)]
     pub format: Option<String>,
+    /// Optimality gap of phase (a) (`--optimality`; `None` without it).
+    #[serde(default)]
+    pub optimality_gap: Option<Stats>,
 }
 
 fn yes() -> bool {
@@ -253,6 +256,8 @@ pub struct SummaryAccumulator {
     pads: [[StatsAccumulator; 2]; 4],
     /// Phase change: duration, altitude, v_r, v_t_rel, tilt.
     phase_change: [StatsAccumulator; 5],
+    /// Optimality gap.
+    optimality_gap: StatsAccumulator,
 }
 
 impl SummaryAccumulator {
@@ -288,6 +293,9 @@ impl SummaryAccumulator {
         if let Some(p) = &r.phase_change {
             let values = [p.time, p.altitude, p.v_r, p.v_t_rel, p.tilt_deg];
             self.phase_change.iter_mut().zip(values).for_each(|(a, x)| a.push(x));
+        }
+        if let Some(g) = r.optimality_gap {
+            self.optimality_gap.push(g);
         }
     }
 
@@ -369,6 +377,7 @@ impl SummaryAccumulator {
             engine_switches: switches,
             complete: true,
             format: None,
+            optimality_gap: self.optimality_gap.stats(),
         }
     }
 }

@@ -127,7 +127,8 @@ impl Campaign {
         let cfg = Config { inner: self.config.clone() }.into_bound_py_any(py)?;
         let seed = self.summary.seed.into_bound_py_any(py)?;
         let s = &self.summary;
-        simulate(py, Some(&cfg), Some(&seed), Some(&idx), None, record, s.dispersion_scale, s.error_scale)
+        let (dispersion, errors, optimality) = (s.dispersion_scale, s.error_scale, s.optimality_gap.is_some());
+        simulate(py, Some(&cfg), Some(&seed), Some(&idx), None, record, dispersion, errors, optimality)
     }
     fn __len__(&self) -> usize {
         self.records.len()
@@ -162,12 +163,15 @@ impl Campaign {
 /// bar on stderr (when it is a terminal). ``config`` is a :class:`Config`, a partial dict, a
 /// TOML path or ``None`` (the defaults). ``runs`` is in ``[1, MAX_IN_MEMORY_RUNS]`` (every record
 /// is held in memory) and ``threads`` in ``[1, MAX_THREADS]``: ``ValueError`` naming the argument
-/// and the bound otherwise.
+/// and the bound otherwise. ``optimality=True`` also solves each run's minimum-time phase (a)
+/// (model §12): ``phase_a_optimal_s`` and ``optimality_gap`` in the records, the summary's
+/// ``optimality_gap`` statistics.
 #[pyfunction]
 #[pyo3(
-    signature = (config = None, *, runs = None, seed = None, threads = None, dispersion_scale = 1.0, error_scale = 1.0, progress = false),
-    text_signature = "(config=None, *, runs=100, seed=1, threads=None, dispersion_scale=1.0, error_scale=1.0, progress=False)"
+    signature = (config = None, *, runs = None, seed = None, threads = None, dispersion_scale = 1.0, error_scale = 1.0, progress = false, optimality = false),
+    text_signature = "(config=None, *, runs=100, seed=1, threads=None, dispersion_scale=1.0, error_scale=1.0, progress=False, optimality=False)"
 )]
+#[allow(clippy::too_many_arguments)] // the Python signature
 pub fn monte_carlo(
     py: Python<'_>,
     config: Option<&Bound<'_, PyAny>>,
@@ -177,6 +181,7 @@ pub fn monte_carlo(
     dispersion_scale: f64,
     error_scale: f64,
     progress: bool,
+    optimality: bool,
 ) -> PyLResult<Campaign> {
     let cfg = Config::resolve(config)?;
     let runs = opt_u64(runs, "runs", 100, RUNS)?;
@@ -204,6 +209,7 @@ pub fn monte_carlo(
         threads,
         progress: Some(&report),
         cancel: Some(&cancel),
+        optimality,
     };
     let result = std::thread::scope(|scope| -> PyLResult<lander_sim::Campaign> {
         let worker = scope.spawn(|| lander_sim::run_campaign(&cfg, seed, runs, &opts));

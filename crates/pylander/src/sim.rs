@@ -21,7 +21,7 @@ pub fn initial_dict<'py>(py: Python<'py>, s: &InitialState) -> PyResult<Bound<'p
     Ok(d)
 }
 
-fn extract_initial(cfg: &lander_sim::Config, obj: &Bound<'_, PyAny>) -> PyLResult<InitialState> {
+pub(crate) fn extract_initial(cfg: &lander_sim::Config, obj: &Bound<'_, PyAny>) -> PyLResult<InitialState> {
     let d = obj
         .cast::<PyDict>()
         .map_err(|_| Error::Type("initial must be a dict with keys r, xi, v_r, v_t, psi, psi_dot".into()))?;
@@ -184,11 +184,14 @@ impl Run {
 /// error model then draws the errors of run ``run_index`` of seed 0. ``error_scale``
 /// multiplies every error sigma and both engine delays (model §11). ``record=True`` keeps the time
 /// history. ``config`` is a :class:`Config`, a partial dict, a TOML path or ``None`` (the defaults).
+/// ``optimality=True`` also solves the run's minimum-time phase (a) (model §12) into
+/// ``phase_a_optimal_s`` and ``optimality_gap`` of its record.
 #[pyfunction]
 #[pyo3(
-    signature = (config = None, *, seed = None, run_index = None, initial = None, record = true, dispersion_scale = 1.0, error_scale = 1.0),
-    text_signature = "(config=None, *, seed=1, run_index=0, initial=None, record=True, dispersion_scale=1.0, error_scale=1.0)"
+    signature = (config = None, *, seed = None, run_index = None, initial = None, record = true, dispersion_scale = 1.0, error_scale = 1.0, optimality = false),
+    text_signature = "(config=None, *, seed=1, run_index=0, initial=None, record=True, dispersion_scale=1.0, error_scale=1.0, optimality=False)"
 )]
+#[allow(clippy::too_many_arguments)] // the Python signature
 pub fn simulate(
     py: Python<'_>,
     config: Option<&Bound<'_, PyAny>>,
@@ -198,11 +201,12 @@ pub fn simulate(
     record: bool,
     dispersion_scale: f64,
     error_scale: f64,
+    optimality: bool,
 ) -> PyLResult<Run> {
     let cfg = Config::resolve(config)?;
     let seed = opt_u64(seed, "seed", 1, IntRange::U64)?;
     let index = opt_u64(run_index, "run_index", 0, IntRange::U64)?;
-    let (flight, seed) = match initial.filter(|i| !i.is_none()) {
+    let (mut flight, seed) = match initial.filter(|i| !i.is_none()) {
         Some(init) => {
             let start = extract_initial(&cfg, init)?;
             cfg.validate_scaled(error_scale)?;
@@ -215,6 +219,9 @@ pub fn simulate(
             (py.detach(|| lander_sim::fly_run(&cfg, seed, index, scales, record))?, Some(seed))
         }
     };
+    if optimality {
+        py.detach(|| lander_sim::optimality::annotate(&cfg, &mut flight.record));
+    }
     Ok(Run { flight, config: cfg, seed })
 }
 
