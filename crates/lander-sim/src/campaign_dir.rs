@@ -410,7 +410,10 @@ pub fn run_in_dir(
         .into());
     }
     cfg.validate_scaled(opts.error_scale).map_err(CampaignError::Config)?;
-    let asked = Manifest { error_scale: opts.error_scale, ..Manifest::new(cfg, seed, runs, opts.dispersion_scale, format) };
+    let asked = Manifest {
+        error_scale: opts.error_scale,
+        ..Manifest::new(cfg, seed, runs, opts.dispersion_scale, format)
+    };
     let (manifest, checkpoint) = match resume {
         Resume::Yes => {
             if !dir.join("manifest.json").exists() {

@@ -24,9 +24,9 @@ pub mod error_model;
 pub mod flight;
 pub mod fsw_log;
 pub mod montecarlo;
+pub mod optimality;
 #[cfg(feature = "parquet")]
 pub mod parquet_runs;
-pub mod optimality;
 pub mod reference;
 pub mod report;
 pub mod sampling;

@@ -127,7 +127,8 @@ impl Campaign {
         let cfg = Config { inner: self.config.clone() }.into_bound_py_any(py)?;
         let seed = self.summary.seed.into_bound_py_any(py)?;
         let s = &self.summary;
-        let (dispersion, errors, optimality) = (s.dispersion_scale, s.error_scale, s.optimality_gap.is_some());
+        let (dispersion, errors, optimality) =
+            (s.dispersion_scale, s.error_scale, s.optimality_gap.is_some());
         simulate(py, Some(&cfg), Some(&seed), Some(&idx), None, record, dispersion, errors, optimality)
     }
     fn __len__(&self) -> usize {
