@@ -246,6 +246,7 @@ pub fn monte_carlo(
 /// ``threads`` is ``None`` (all cores) or in ``[1, MAX_THREADS]``.
 #[pyfunction]
 #[pyo3(signature = (config, seed, start, end, dispersion_scale = 1.0, threads = None, error_scale = 1.0))]
+#[allow(clippy::too_many_arguments)] // the Python signature's arguments
 pub fn run_chunk<'py>(
     py: Python<'py>,
     config: Option<&Bound<'py, PyAny>>,
