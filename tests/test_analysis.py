@@ -232,14 +232,14 @@ def _sigma_sections() -> list[str]:
     """The configuration sections with sigma fields: the dispersions today, and the error
     model's sections (navigation, actuators, mass_properties) once it lands, tested here then."""
     return [name for name, section in pylander.Config().to_dict().items()
-            if analysis._scale_sigmas(section, 1.0)[1] > 0]
+            if analysis._scale_sigmas(section, 1.0, name in analysis.ERROR_SECTIONS)[1] > 0]
 
 
 @pytest.mark.parametrize("section", _sigma_sections())
 def test_every_sigma_section_is_a_robustness_source(section: str) -> None:
     cfg = pylander.Config()
     scaled = analysis.scaled_config(cfg, section, 2.0).to_dict()[section]
-    fields, _ = analysis._scale_sigmas(cfg.to_dict()[section], 2.0)
+    fields, _ = analysis._scale_sigmas(cfg.to_dict()[section], 2.0, section in analysis.ERROR_SECTIONS)
     assert scaled == fields
     r = analysis.robustness(cfg, sources=[section], scales=[0.0], runs=20)
     assert list(r["soft"]) == [20]  # that source off, the others at 1x: every run soft
@@ -358,3 +358,16 @@ def test_report_html_references_only_files_beside_it(tmp_path: Path) -> None:
     page = _Refs()
     page.feed((quick / "report.html").read_text(encoding="utf-8"))
     assert all((quick / r).is_file() for r in page.refs)
+
+
+def test_the_error_sections_are_robustness_sources_and_their_draws_sensitivity_inputs() -> None:
+    assert {"navigation", "actuators", "mass_properties"} <= set(_sigma_sections())
+    budget = pylander.Config.from_toml(Path(__file__).resolve().parent.parent / "configs" / "error-budget.toml")
+    doubled = analysis.scaled_config(budget, "actuators", 2.0)
+    assert doubled.actuators.thrust_bias_rel == 0.02 and doubled.actuators.ignition_delay == 0.06
+    assert doubled.navigation.to_dict() == budget.navigation.to_dict()
+    campaign = pylander.monte_carlo(budget, runs=60, seed=1)
+    s = analysis.sensitivity(campaign)
+    assert "err_thrust_bias" in set(s["input"]) and "err_altitude_bias" in set(s["input"])
+    r = analysis.robustness(budget, sources=["errors", "navigation"], scales=[0.0, 1.0], runs=20)
+    assert list(r["soft"]) == [20, 20, 20, 20]

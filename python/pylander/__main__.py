@@ -92,8 +92,15 @@ def _report(args: argparse.Namespace) -> int:
             figures["tornado.png"] = plots.tornado(sens)
     robust = None
     if not args.no_robustness:
+        # The dispersions, and each section of the error model the configuration switches on.
+        sections = cfg.to_dict()
+        sources = ["dispersions"] + [
+            name for name in analysis.ERROR_SECTIONS
+            if any(v for v in sections[name].values() if isinstance(v, (int, float)))
+        ]
         robust = analysis.robustness(
-            cfg, scales=(0.0, 1.0, 2.0, 3.0), runs=args.robustness_runs, seed=args.seed, threads=args.threads
+            cfg, scales=(0.0, 1.0, 2.0, 3.0), sources=sources, runs=args.robustness_runs, seed=args.seed,
+            threads=args.threads,
         )
         _write(out / "robustness.csv", lambda: robust.to_csv(out / "robustness.csv", index=False))
         figures["robustness.png"] = plots.robustness(robust)

@@ -405,17 +405,23 @@ def _has_keyword(func: Any, name: str) -> bool:
         return name in (getattr(func, "__text_signature__", None) or "")
 
 
-def _scale_sigmas(d: Any, scale: float) -> tuple[Any, int]:
-    """A copy of the dict ``d`` with every numeric field whose name contains ``sigma`` scaled
-    (recursively through sub-dicts), and how many were."""
+#: The error model's sections (model §11): every field is a 1-sigma value (or an engine delay),
+#: scaled as ``error_scale`` scales them.
+ERROR_SECTIONS = ("navigation", "actuators", "mass_properties")
+
+
+def _scale_sigmas(d: Any, scale: float, every: bool = False) -> tuple[Any, int]:
+    """A copy of the dict ``d`` with every numeric field whose name contains ``sigma`` (every
+    numeric field when ``every``: an error-model section) scaled (recursively through
+    sub-dicts), and how many were."""
     if not isinstance(d, dict):
         return d, 0
     out, count = {}, 0
     for k, v in d.items():
         if isinstance(v, dict):
-            out[k], c = _scale_sigmas(v, scale)
+            out[k], c = _scale_sigmas(v, scale, every)
             count += c
-        elif "sigma" in k and isinstance(v, (int, float)) and not isinstance(v, bool):
+        elif (every or "sigma" in k) and isinstance(v, (int, float)) and not isinstance(v, bool):
             out[k] = v * scale
             count += 1
         else:
@@ -424,7 +430,8 @@ def _scale_sigmas(d: Any, scale: float) -> tuple[Any, int]:
 
 
 def scaled_config(config: Config, section: str, scale: float) -> Config:
-    """``config`` with every ``*sigma*`` field of ``section`` multiplied by ``scale`` (through the
+    """``config`` with every ``*sigma*`` field of ``section`` (every field of an error-model
+    section, :data:`ERROR_SECTIONS`) multiplied by ``scale`` (through the
     dict round trip ``to_dict`` / ``from_dict``); ``ValueError`` naming the section when it does
     not exist or has no sigma field."""
     d = config.to_dict()
@@ -433,7 +440,7 @@ def scaled_config(config: Config, section: str, scale: float) -> Config:
             f"invalid argument `sources`: unknown source {section!r}: expected 'dispersions', 'errors' "
             f"or a configuration section with sigma fields ({', '.join(d)})"
         )
-    scaled, count = _scale_sigmas(d[section], scale)
+    scaled, count = _scale_sigmas(d[section], scale, section in ERROR_SECTIONS)
     if count == 0:
         raise ValueError(f"invalid argument `sources`: the section {section!r} has no sigma field to scale")
     d[section] = scaled
