@@ -369,5 +369,8 @@ def test_the_error_sections_are_robustness_sources_and_their_draws_sensitivity_i
     campaign = pylander.monte_carlo(budget, runs=60, seed=1)
     s = analysis.sensitivity(campaign)
     assert "err_thrust_bias" in set(s["input"]) and "err_altitude_bias" in set(s["input"])
-    r = analysis.robustness(budget, sources=["errors", "navigation"], scales=[0.0, 1.0], runs=20)
-    assert list(r["soft"]) == [20, 20, 20, 20]
+    r = analysis.robustness(budget, sources=["navigation"], scales=[0.0, 1.0], runs=20)
+    assert list(r["soft"]) == [20, 20]
+    # The budget at 1x through `error_scale` (at 0x the flight software would still compensate
+    # engine delays that are then gone: not the budget's design point).
+    assert list(analysis.robustness(budget, sources=["errors"], scales=[1.0], runs=20)["soft"]) == [20]

@@ -85,7 +85,9 @@ def test_the_history_has_the_measured_altitude_and_v_r() -> None:
     assert {"measured_altitude", "measured_v_r"} <= set(h.columns)
     err = (h["measured_altitude"] - h["altitude"]).to_numpy()[1:]
     assert np.all(np.isfinite(err)) and np.std(err) > 0.0
-    # Near the ground the error is centimetres (bias 2 cm + 0.1%, noise likewise; the row lags
-    # its measurement by at most a control cycle, ~0.1 m at 1 m/s).
-    low = h["altitude"] < 10.0
-    assert np.abs(err[low.to_numpy()[1:]]).max() < 0.5
+    # Near the ground the error is centimetres (bias 2 cm + 0.1%, noise likewise, well under
+    # 0.3 m at 6 sigma), plus the lag of a row behind its measurement: at most a control cycle
+    # (0.1 s) of descent, bounded here by 0.2 s at the row's own speed.
+    low = (h["altitude"] < 10.0).to_numpy()[1:]
+    v_r = h["v_r"].to_numpy()[1:]
+    assert np.all(np.abs(err[low]) <= 0.2 * np.abs(v_r[low]) + 0.3)

@@ -76,7 +76,7 @@ def test_history_columns_and_frame(reruns: list[pylander.Run]) -> None:
     assert list(h) == pylander.HISTORY_COLUMNS
     assert pylander.HISTORY_COLUMNS == [
         "t", "phase", "altitude", "v_r", "v_t_rel", "psi", "psi_c", "rate", "torque", "main_engine",
-        "jet_mode", "mass", "xi",
+        "jet_mode", "mass", "xi", "measured_altitude", "measured_v_r",
     ]
     n = len(h["t"])
     assert n > 1000 and all(v.shape == (n,) for v in h.values())

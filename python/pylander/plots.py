@@ -388,6 +388,9 @@ def capture_region(region: Any, *, figsize: tuple[float, float] = (8.5, 6.5)) ->
     ax.set_ylabel(f"{yl} ({yu})")
     ax.legend(handles=handles, loc="best", fontsize=8, framealpha=0.9)
     ax.set_title(f"Capture region: outcome of {total} starts ({len(region.x_offsets)} x {len(region.y_offsets)} grid)")
+    return fig
+
+
 def optimal_vs_flown(run: Run, *, figsize: tuple[float, float] = (12.0, 4.0)) -> Figure:
     """The flown phase (a) of ``run`` (solid) beside the true minimum-time one from the same start
     and mass (model §12, dashed): altitude (km), v_r (m/s) and the thrust angle theta (deg; thrust
