@@ -16,8 +16,9 @@ import pytest
 import pylander
 
 SECTIONS = [
-    "moon", "vehicle", "orbit", "phase_a", "phase_b", "control", "pwm", "thrust_estimation", "dispersions",
-    "envelope", "integrator", "navigation", "actuators", "mass_properties",
+    "moon", "vehicle", "orbit", "phase_a", "phase_b", "control", "pwm", "thrust_estimation",
+    "delay_estimation", "dispersions", "envelope", "integrator", "navigation", "actuators",
+    "mass_properties",
 ]
 
 

@@ -8,6 +8,7 @@ import signal
 import threading
 import time
 from collections.abc import Iterator
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -63,6 +64,17 @@ def test_config_and_scale_reach_the_workers(client: "distributed.Client") -> Non
     as_dict = pld.monte_carlo(client, {"vehicle": {"thrust": 5000.0}}, runs=6, seed=2, chunk_size=3,
                               dispersion_scale=0.5)
     assert_same_campaign(as_dict, local)
+
+
+def test_the_error_budget_and_its_scale_equal_the_local_campaign(client: "distributed.Client") -> None:
+    """The error model's draws and noise streams, and the flight software's estimators, are a
+    function of (config, seed, index, scales): the same runs on the workers as locally."""
+    budget = pylander.Config.from_toml(Path(__file__).parent.parent / "configs" / "error-budget.toml")
+    local = pylander.monte_carlo(budget, runs=8, seed=3, error_scale=2.0)
+    remote = pld.monte_carlo(client, budget, runs=8, seed=3, chunk_size=3, error_scale=2.0)
+    assert_same_campaign(remote, local)
+    assert remote.summary["error_scale"] == 2.0
+    assert (remote.to_pandas()["ignition_delay_estimate"] > 0.05).all()
 
 
 def recording_map(client: "distributed.Client", monkeypatch: pytest.MonkeyPatch) -> list[list[str]]:

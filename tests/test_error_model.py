@@ -26,11 +26,15 @@ def test_the_three_sections_are_sections_like_the_others() -> None:
         section = getattr(cfg, name)
         assert isinstance(section, cls)
         assert all(v == 0 for v in section.to_dict().values()), name
+    assert isinstance(cfg.delay_estimation, pylander.DelayEstimationSection)
+    assert cfg.delay_estimation.to_dict() == {"enabled": False, "prior_weight": 1.0}
     budget = pylander.Config.from_toml(BUDGET)
     assert budget.navigation.altitude_bias == 0.02
     assert budget.actuators.ignition_delay == 0.03
     assert budget.mass_properties.inertia_bias_rel == 0.1
-    assert budget.phase_b.knowledge.sigmas == 3.0
+    assert budget.phase_b.knowledge.sigmas == 4.0
+    assert budget.delay_estimation.enabled and budget.delay_estimation.prior_weight == 0.01
+    assert budget.control.inertia_estimate_max == 1.3
     assert pylander.Config.from_dict(budget.to_dict()) == budget
     cfg.navigation.altitude_noise = 0.05
     assert cfg.to_dict()["navigation"]["altitude_noise"] == 0.05

@@ -114,6 +114,10 @@ class Config:
         """Thrust estimation from the accelerometer: the flight software's own section (gnc-core;
         off by default)."""
     @property
+    def delay_estimation(self) -> DelayEstimationSection:
+        """Identification of the engine delays from the accelerometer: the flight software's own
+        section (gnc-core; off by default)."""
+    @property
     def dispersions(self) -> DispersionsSection:
         """Monte Carlo dispersions."""
     @property
@@ -358,6 +362,16 @@ class ControlSection(Section):
     """Anti-windup (this project's addition): skip the adaptation update in a control cycle whose
     torque command saturates the side jets (|M_c| >= M_max), where the law's premise
     M_z = M_c fails. ``false`` gives the paper's law."""
+    inertia_estimate_min: float
+    """Projection of the J_z estimate (this project's addition; 0 is the paper's unbounded law):
+    before each cycle the estimate is kept at or above this fraction of the flight software's
+    mass-scaled nominal inertia I_zz,0 m / m_0 (its mass estimate m, the vehicle's initial
+    mass m_0). 0: no lower bound."""
+    inertia_estimate_max: float
+    """Upper bound of the projection, the same fraction (0: no upper bound). Eq. 22 moves the
+    estimate little over a descent (no persistent excitation) while J_z falls with the mass,
+    so at touchdown the estimate stays near I_zz,0, about twice J_z; a vehicle whose inertia
+    is also well below nominal then sees a loop gain of 3-4 and a limit cycle of the jets."""
 
 
 @final
@@ -377,6 +391,16 @@ class ThrustEstimationSection(Section):
     time_constant: float
     """Time constant of the first-order filter on the measured thrust, s (0: no estimation,
     the nominal thrust; the paper)."""
+
+
+@final
+class DelayEstimationSection(Section):
+    """The ``[delay_estimation]`` section: the flight software's identification of the engine delays."""
+
+    enabled: bool
+    """Identify the delays in flight (false: the configured ``phase_b`` delays; the paper)."""
+    prior_weight: float
+    """How many observations the configured delay is worth in the mean (1)."""
 
 
 @final
@@ -457,12 +481,14 @@ class NavigationSection(Section):
     mass_bias_rel: float
     """Mass-knowledge bias: the flight software's mass is m (1 + b)."""
     accelerometer_bias: float
-    """Accelerometer bias on the specific force along x_b, m/s^2 (read only by a flight
-    computer whose ``[thrust_estimation]`` is on)."""
+    """Accelerometer bias on the specific force along x_b, m/s^2. The accelerometer delivers
+    the mean specific force over each control cycle (an IMU's delta-velocity divided by the
+    cycle), read only by a flight computer whose ``[thrust_estimation]`` or
+    ``[delay_estimation]`` is on."""
     accelerometer_bias_rel: float
     """Accelerometer scale-factor bias (fraction of the specific force)."""
     accelerometer_noise: float
-    """Accelerometer white noise per sample, m/s^2."""
+    """Accelerometer white noise per sample (per control cycle), m/s^2."""
 
 
 @final
@@ -505,6 +531,7 @@ __all__ += [
     "ControlSection",
     "PwmSection",
     "ThrustEstimationSection",
+    "DelayEstimationSection",
     "DispersionsSection",
     "EnvelopeSection",
     "IntegratorSection",

@@ -147,6 +147,24 @@ typedef struct {
   GncFlatSettings flat;
 } GncPhaseAParams;
 
+// The knowledge margin of step 6 (`[phase_b.knowledge]`, model §11).
+typedef struct {
+  // Margin in sigmas, k (0: off).
+  double sigmas;
+  // Altitude knowledge sigma, m.
+  double altitude;
+  // Altitude knowledge sigma, fraction of the altitude.
+  double altitude_rel;
+  // Radial-velocity knowledge sigma, m/s.
+  double velocity;
+  // Radial-velocity knowledge sigma, fraction of |v_r|.
+  double velocity_rel;
+  // Knowledge sigma of the engine's delays, s.
+  double delay;
+  // Fraction of the window v_th^2 the altitude margin always leaves open, in (0, 1] (0.25).
+  double min_window;
+} GncKnowledgeMargin;
+
 // Phase (b), the bang-off-bang scheme (`[phase_b]`).
 typedef struct {
   // Sampling interval dt_b, s (0.2).
@@ -169,6 +187,12 @@ typedef struct {
   double terminal_jet_horizon;
   // eta_M with the surface-relative velocity (1) or the inertial one (0).
   uint8_t surface_relative_eta;
+  // The main engine's ignition delay the flight software knows, s (0).
+  double ignition_delay;
+  // The main engine's shutdown delay the flight software knows, s (0).
+  double shutdown_delay;
+  // The knowledge margin of step 6 (off: `sigmas` = 0).
+  GncKnowledgeMargin knowledge;
 } GncPhaseBParams;
 
 // Attitude control (`[control]`).
@@ -185,6 +209,10 @@ typedef struct {
   double inertia_rate_estimate;
   // Anti-windup: no adaptation while the command saturates the jets (1; 0 is the paper's law).
   uint8_t freeze_adaptation_when_saturated;
+  // Lower bound of the J_z estimate's projection, fraction of I_zz,0 m / m_0 (0: none).
+  double inertia_estimate_min;
+  // Upper bound of the projection, the same fraction (0: none).
+  double inertia_estimate_max;
 } GncControlParams;
 
 // The modulator (`[pwm]`).
@@ -195,10 +223,26 @@ typedef struct {
   double min_on_time;
 } GncPwmParams;
 
+// The thrust estimator (`[thrust_estimation]`).
+typedef struct {
+  // Time constant of the filter on the measured thrust, s (0: the nominal thrust).
+  double time_constant;
+} GncThrustEstimationParams;
+
+// The identification of the engine delays (`[delay_estimation]`).
+typedef struct {
+  // 1: identify the delays from the accelerometer; 0: the configured ones (0).
+  uint8_t enabled;
+  // How many observations the configured delay is worth in the mean (1).
+  double prior_weight;
+} GncDelayEstimationParams;
+
 // The vehicle as the flight software knows it.
 typedef struct {
   // Main-engine thrust T, N (4730).
   double thrust;
+  // Initial mass m_0, kg (1283).
+  double mass;
   // Main-engine exhaust velocity c_M, m/s (3000).
   double main_exhaust_velocity;
   // Nominal I_zz,0, kg m^2 (819).
@@ -233,6 +277,10 @@ typedef struct {
   GncControlParams control;
   // The modulator.
   GncPwmParams pwm;
+  // The thrust estimator.
+  GncThrustEstimationParams thrust_estimation;
+  // The identification of the engine delays.
+  GncDelayEstimationParams delay_estimation;
   // The vehicle.
   GncVehicleModel vehicle;
   // The Moon.
@@ -392,6 +440,28 @@ void gnc_fc_destroy(GncFlightComputer *fc);
 // `fc` must be a live handle, `out` must point to a writable `uint64_t`.
 GncStatus gnc_fc_max_phase_a_evaluations(GncFlightComputer *fc,
                                          uint64_t *out);
+
+// Whether `fc` reads the accelerometer (`gnc_fc_accelerometer_sample`): its thrust estimator
+// or its delay identification is on. `*out` is 1 or 0.
+//
+// # Safety
+// `fc` must be a live handle, `out` must point to a writable `uint8_t`.
+GncStatus gnc_fc_uses_accelerometer(GncFlightComputer *fc,
+                                    uint8_t *out);
+
+// One accelerometer sample at the end of each control cycle from the end of the first, before
+// that instant's guidance samples (`FlightComputer::accelerometer_sample`): the mean specific
+// force along x_b over the cycle just ended, m/s^2 (the IMU's delta-velocity over the cycle
+// divided by its length), with the measurement `*m` of that instant. Updates the thrust and
+// delay estimates. Constant work; a non-finite sample is ignored.
+//
+// Status: `OK`; `NULL_POINTER`.
+//
+// # Safety
+// `fc` must be a live handle and `m` must point to a readable `GncMeasurement`.
+GncStatus gnc_fc_accelerometer_sample(GncFlightComputer *fc,
+                                      double mean_specific_force,
+                                      const GncMeasurement *m);
 
 // Phase (a) guidance sample at time `t` (`FlightComputer::phase_a_sample`): solves the flat
 // problem of `*m` warm-started from the solution in force, or keeps it with less than dt_a to

@@ -264,6 +264,48 @@ pub unsafe extern "C" fn gnc_fc_max_phase_a_evaluations(
     })
 }
 
+/// Whether `fc` reads the accelerometer (`gnc_fc_accelerometer_sample`): its thrust estimator
+/// or its delay identification is on. `*out` is 1 or 0.
+///
+/// # Safety
+/// `fc` must be a live handle, `out` must point to a writable `uint8_t`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn gnc_fc_uses_accelerometer(fc: *mut GncFlightComputer, out: *mut u8) -> GncStatus {
+    guarded(|| {
+        check_pointer(out.cast_const(), "out")?;
+        // SAFETY: the caller's contract.
+        let fc = unsafe { handle(fc) }?;
+        // SAFETY: checked; the caller's contract.
+        unsafe { write(out, u8::from(fc.uses_accelerometer())) };
+        Ok(())
+    })
+}
+
+/// One accelerometer sample at the end of each control cycle from the end of the first, before
+/// that instant's guidance samples (`FlightComputer::accelerometer_sample`): the mean specific
+/// force along x_b over the cycle just ended, m/s^2 (the IMU's delta-velocity over the cycle
+/// divided by its length), with the measurement `*m` of that instant. Updates the thrust and
+/// delay estimates. Constant work; a non-finite sample is ignored.
+///
+/// Status: `OK`; `NULL_POINTER`.
+///
+/// # Safety
+/// `fc` must be a live handle and `m` must point to a readable `GncMeasurement`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn gnc_fc_accelerometer_sample(
+    fc: *mut GncFlightComputer,
+    mean_specific_force: f64,
+    m: *const GncMeasurement,
+) -> GncStatus {
+    guarded(|| {
+        // SAFETY (handle, read): the caller's contract; NULL and alignment are checked.
+        let m = unsafe { read(m, "m") }?.to_rust();
+        let fc = unsafe { handle(fc) }?;
+        fc.accelerometer_sample(mean_specific_force, &m);
+        Ok(())
+    })
+}
+
 /// Phase (a) guidance sample at time `t` (`FlightComputer::phase_a_sample`): solves the flat
 /// problem of `*m` warm-started from the solution in force, or keeps it with less than dt_a to
 /// go. Worst case: `gnc_fc_max_phase_a_evaluations` evaluations of the closed form.

@@ -29,15 +29,17 @@ mod status;
 
 pub use computer::{
     GncControlOutput, GncFlightComputer, GncJetRule, GncJets, GncMainRule, GncMeasurement, GncPhaseAOutput,
-    GncPhaseBOutput, gnc_fc_control_cycle, gnc_fc_create, gnc_fc_destroy, gnc_fc_max_phase_a_evaluations,
-    gnc_fc_phase_a_sample, gnc_fc_phase_b_sample, gnc_jet_rule_name, gnc_jets_name, gnc_main_rule_name,
+    GncPhaseBOutput, gnc_fc_accelerometer_sample, gnc_fc_control_cycle, gnc_fc_create, gnc_fc_destroy,
+    gnc_fc_max_phase_a_evaluations, gnc_fc_phase_a_sample, gnc_fc_phase_b_sample, gnc_fc_uses_accelerometer,
+    gnc_jet_rule_name, gnc_jets_name, gnc_main_rule_name,
 };
 pub use flat::{
     GncFlatGuess, GncFlatProblem, GncFlatSolution, gnc_flat_max_evaluations, gnc_flat_residuals,
     gnc_flat_settings_default, gnc_flat_solve,
 };
 pub use params::{
-    GNC_GUIDANCE_LAW_FLAT, GncControlParams, GncFlatSettings, GncMoonModel, GncParams, GncPhaseAParams,
-    GncPhaseBParams, GncPwmParams, GncVehicleModel, gnc_params_default, gnc_params_paper_rules,
+    GNC_GUIDANCE_LAW_FLAT, GncControlParams, GncDelayEstimationParams, GncFlatSettings, GncKnowledgeMargin,
+    GncMoonModel, GncParams, GncPhaseAParams, GncPhaseBParams, GncPwmParams, GncThrustEstimationParams,
+    GncVehicleModel, gnc_params_default, gnc_params_paper_rules,
 };
 pub use status::{GncStatus, gnc_last_error_field, gnc_last_error_message, gnc_status_name};

@@ -4,8 +4,9 @@
 //! writes into these structs can be an invalid Rust value.
 
 use gnc_core::{
-    BangOffBangParams, ControlParams, FlatSolverSettings, FlightComputer, FlightComputerParams, GncError,
-    GuidanceLaw, MoonModel, PhaseAParams, PwmParams, VehicleModel,
+    BangOffBangParams, ControlParams, DelayEstimationParams, FlatSolverSettings, FlightComputer,
+    FlightComputerParams, GncError, GuidanceLaw, KnowledgeMargin, MoonModel, PhaseAParams, PwmParams,
+    ThrustEstimationParams, VehicleModel,
 };
 
 use crate::status::{Failure, GncStatus, check_pointer, guarded, write};
@@ -65,6 +66,34 @@ pub struct GncPhaseBParams {
     pub terminal_jet_horizon: f64,
     /// eta_M with the surface-relative velocity (1) or the inertial one (0).
     pub surface_relative_eta: u8,
+    /// The main engine's ignition delay the flight software knows, s (0).
+    pub ignition_delay: f64,
+    /// The main engine's shutdown delay the flight software knows, s (0).
+    pub shutdown_delay: f64,
+    /// The knowledge margin of step 6 (off: `sigmas` = 0).
+    pub knowledge: GncKnowledgeMargin,
+}
+
+/// The knowledge margin of step 6 (`[phase_b.knowledge]`, model §11).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GncKnowledgeMargin {
+    /// Margin in sigmas, k (0: off).
+    pub sigmas: f64,
+    /// Altitude knowledge sigma, m.
+    pub altitude: f64,
+    /// Altitude knowledge sigma, fraction of the altitude.
+    pub altitude_rel: f64,
+    /// Radial-velocity knowledge sigma, m/s.
+    pub velocity: f64,
+    /// Radial-velocity knowledge sigma, fraction of |v_r|.
+    pub velocity_rel: f64,
+    /// Knowledge sigma of the engine's delays, s.
+    pub delay: f64,
+    /// Fraction of the window v_th^2 the altitude margin always leaves open, in (0, 1] (0.25).
+    pub min_window: f64,
+    /// 1: the final coast rule (off when a free fall from now lands soft with the margin); 0: off.
+    pub final_coast: u8,
 }
 
 /// Attitude control (`[control]`).
@@ -83,6 +112,28 @@ pub struct GncControlParams {
     pub inertia_rate_estimate: f64,
     /// Anti-windup: no adaptation while the command saturates the jets (1; 0 is the paper's law).
     pub freeze_adaptation_when_saturated: u8,
+    /// Lower bound of the J_z estimate's projection, fraction of I_zz,0 m / m_0 (0: none).
+    pub inertia_estimate_min: f64,
+    /// Upper bound of the projection, the same fraction (0: none).
+    pub inertia_estimate_max: f64,
+}
+
+/// The thrust estimator (`[thrust_estimation]`).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GncThrustEstimationParams {
+    /// Time constant of the filter on the measured thrust, s (0: the nominal thrust).
+    pub time_constant: f64,
+}
+
+/// The identification of the engine delays (`[delay_estimation]`).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GncDelayEstimationParams {
+    /// 1: identify the delays from the accelerometer; 0: the configured ones (0).
+    pub enabled: u8,
+    /// How many observations the configured delay is worth in the mean (1).
+    pub prior_weight: f64,
 }
 
 /// The modulator (`[pwm]`).
@@ -101,6 +152,8 @@ pub struct GncPwmParams {
 pub struct GncVehicleModel {
     /// Main-engine thrust T, N (4730).
     pub thrust: f64,
+    /// Initial mass m_0, kg (1283).
+    pub mass: f64,
     /// Main-engine exhaust velocity c_M, m/s (3000).
     pub main_exhaust_velocity: f64,
     /// Nominal I_zz,0, kg m^2 (819).
@@ -139,6 +192,10 @@ pub struct GncParams {
     pub control: GncControlParams,
     /// The modulator.
     pub pwm: GncPwmParams,
+    /// The thrust estimator.
+    pub thrust_estimation: GncThrustEstimationParams,
+    /// The identification of the engine delays.
+    pub delay_estimation: GncDelayEstimationParams,
     /// The vehicle.
     pub vehicle: GncVehicleModel,
     /// The Moon.
@@ -197,6 +254,18 @@ impl From<&FlightComputerParams> for GncParams {
                 v_r_guard: b.v_r_guard,
                 terminal_jet_horizon: b.terminal_jet_horizon,
                 surface_relative_eta: u8::from(b.surface_relative_eta),
+                ignition_delay: b.ignition_delay,
+                shutdown_delay: b.shutdown_delay,
+                knowledge: GncKnowledgeMargin {
+                    sigmas: b.knowledge.sigmas,
+                    altitude: b.knowledge.altitude,
+                    altitude_rel: b.knowledge.altitude_rel,
+                    velocity: b.knowledge.velocity,
+                    velocity_rel: b.knowledge.velocity_rel,
+                    delay: b.knowledge.delay,
+                    min_window: b.knowledge.min_window,
+                    final_coast: u8::from(b.knowledge.final_coast),
+                },
             },
             control: GncControlParams {
                 damping: c.damping,
@@ -205,10 +274,18 @@ impl From<&FlightComputerParams> for GncParams {
                 inertia_estimate_factor: c.inertia_estimate_factor,
                 inertia_rate_estimate: c.inertia_rate_estimate,
                 freeze_adaptation_when_saturated: u8::from(c.freeze_adaptation_when_saturated),
+                inertia_estimate_min: c.inertia_estimate_min,
+                inertia_estimate_max: c.inertia_estimate_max,
             },
             pwm: GncPwmParams { duty_cycle: p.pwm.duty_cycle, min_on_time: p.pwm.min_on_time },
+            thrust_estimation: GncThrustEstimationParams { time_constant: p.thrust_estimation.time_constant },
+            delay_estimation: GncDelayEstimationParams {
+                enabled: u8::from(p.delay_estimation.enabled),
+                prior_weight: p.delay_estimation.prior_weight,
+            },
             vehicle: GncVehicleModel {
                 thrust: v.thrust,
+                mass: v.mass,
                 main_exhaust_velocity: v.main_exhaust_velocity,
                 inertia_zz: v.inertia_zz,
                 diameter: v.diameter,
@@ -270,6 +347,19 @@ impl GncParams {
                 pad_lever: b.pad_lever,
                 v_r_guard: b.v_r_guard,
                 terminal_jet_horizon: b.terminal_jet_horizon,
+                ignition_delay: b.ignition_delay,
+                shutdown_delay: b.shutdown_delay,
+                knowledge: KnowledgeMargin {
+                    sigmas: b.knowledge.sigmas,
+                    altitude: b.knowledge.altitude,
+                    altitude_rel: b.knowledge.altitude_rel,
+                    velocity: b.knowledge.velocity,
+                    velocity_rel: b.knowledge.velocity_rel,
+                    delay: b.knowledge.delay,
+                    min_window: b.knowledge.min_window,
+                    final_coast: flag("phase_b.knowledge.final_coast", b.knowledge.final_coast)?,
+                    ..KnowledgeMargin::default()
+                },
                 ..BangOffBangParams::default()
             },
             control: ControlParams {
@@ -282,6 +372,8 @@ impl GncParams {
                     "control.freeze_adaptation_when_saturated",
                     c.freeze_adaptation_when_saturated,
                 )?,
+                inertia_estimate_min: c.inertia_estimate_min,
+                inertia_estimate_max: c.inertia_estimate_max,
                 ..ControlParams::default()
             },
             pwm: PwmParams {
@@ -289,8 +381,18 @@ impl GncParams {
                 min_on_time: self.pwm.min_on_time,
                 ..PwmParams::default()
             },
+            thrust_estimation: ThrustEstimationParams {
+                time_constant: self.thrust_estimation.time_constant,
+                ..ThrustEstimationParams::default()
+            },
+            delay_estimation: DelayEstimationParams {
+                enabled: flag("delay_estimation.enabled", self.delay_estimation.enabled)?,
+                prior_weight: self.delay_estimation.prior_weight,
+                ..DelayEstimationParams::default()
+            },
             vehicle: VehicleModel {
                 thrust: v.thrust,
+                mass: v.mass,
                 main_exhaust_velocity: v.main_exhaust_velocity,
                 inertia_zz: v.inertia_zz,
                 diameter: v.diameter,
@@ -304,7 +406,7 @@ impl GncParams {
                 rotation_rate: m.rotation_rate,
                 ..MoonModel::default()
             },
-            // Not mirrored in the C interface yet: C callers fly without thrust estimation.
+            // Every section is mirrored; the update keeps this compiling when one is added.
             ..FlightComputerParams::default()
         })
     }
@@ -318,6 +420,8 @@ pub(crate) fn flight_computer(p: &FlightComputerParams) -> Result<FlightComputer
     section("phase_b.", p.phase_b.validate())?;
     section("control.", p.control.validate())?;
     section("pwm.", GncError::first(|report| p.pwm.check(report)))?;
+    section("thrust_estimation.", p.thrust_estimation.validate())?;
+    section("delay_estimation.", p.delay_estimation.validate())?;
     FlightComputer::new(p).map_err(|e| {
         // What is left are the models; gnc-core's own names for the same fields mapped back.
         let field = match e.name {
@@ -366,7 +470,20 @@ mod tests {
 
     #[test]
     fn the_mirror_is_the_rust_struct_both_ways() {
-        for p in [FlightComputerParams::default(), FlightComputerParams::paper_rules()] {
+        let mut budget = FlightComputerParams::default();
+        budget.phase_b.ignition_delay = 0.03;
+        budget.phase_b.shutdown_delay = 0.02;
+        budget.phase_b.knowledge = KnowledgeMargin {
+            sigmas: 4.0,
+            altitude: 0.028,
+            delay: 0.01,
+            final_coast: true,
+            ..KnowledgeMargin::OFF
+        };
+        budget.control.inertia_estimate_max = 1.3;
+        budget.thrust_estimation.time_constant = 2.0;
+        budget.delay_estimation = DelayEstimationParams { enabled: true, prior_weight: 0.01 };
+        for p in [FlightComputerParams::default(), FlightComputerParams::paper_rules(), budget] {
             assert_eq!(GncParams::from(&p).to_rust().unwrap(), p);
         }
     }
@@ -375,7 +492,7 @@ mod tests {
     fn invalid_parameters_name_their_section_and_field() {
         let good = GncParams::from(&FlightComputerParams::default());
         type Change = fn(&mut GncParams);
-        let cases: [(Change, &str); 10] = [
+        let cases: [(Change, &str); 15] = [
             (|p| p.phase_a.dt = 0.0, "phase_a.dt"),
             (|p| p.phase_a.flat.tolerance = f64::NAN, "phase_a.flat.tolerance"),
             (|p| p.phase_a.guidance = 7, "phase_a.guidance"),
@@ -386,6 +503,11 @@ mod tests {
             (|p| p.vehicle.thrust = 0.0, "vehicle.thrust"),
             (|p| p.vehicle.diameter = f64::INFINITY, "vehicle.diameter"),
             (|p| p.moon.radius = -5.0, "moon.radius"),
+            (|p| p.phase_b.knowledge.sigmas = -1.0, "phase_b.knowledge.sigmas"),
+            (|p| p.control.inertia_estimate_max = f64::NAN, "control.inertia_estimate_max"),
+            (|p| p.thrust_estimation.time_constant = -2.0, "thrust_estimation.time_constant"),
+            (|p| p.delay_estimation.enabled = 3, "delay_estimation.enabled"),
+            (|p| p.vehicle.mass = 0.0, "vehicle.mass"),
         ];
         for (change, field) in cases {
             let mut p = good;

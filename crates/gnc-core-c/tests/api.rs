@@ -116,6 +116,75 @@ fn the_flight_computer_gives_gnc_cores_bits() {
     }
 }
 
+/// The error budget's flight software (thrust estimation, delay identification, knowledge
+/// margin, inertia projection) through the C interface: the accelerometer samples of an
+/// ignition, a burn and a shutdown move the estimates exactly as in gnc-core, and the phase (b)
+/// sample that follows predicts with them.
+#[test]
+fn the_accelerometer_path_gives_gnc_cores_bits() {
+    let mut rust_params = FlightComputerParams::default();
+    rust_params.phase_b.ignition_delay = 0.03;
+    rust_params.phase_b.shutdown_delay = 0.02;
+    rust_params.phase_b.knowledge.sigmas = 4.0;
+    rust_params.phase_b.knowledge.altitude = 0.028;
+    rust_params.phase_b.knowledge.velocity = 0.022;
+    rust_params.control.inertia_estimate_max = 1.3;
+    rust_params.thrust_estimation.time_constant = 2.0;
+    rust_params.delay_estimation.enabled = true;
+    rust_params.delay_estimation.prior_weight = 0.01;
+    let mut p = defaults();
+    p.phase_b.ignition_delay = 0.03;
+    p.phase_b.shutdown_delay = 0.02;
+    p.phase_b.knowledge.sigmas = 4.0;
+    p.phase_b.knowledge.altitude = 0.028;
+    p.phase_b.knowledge.velocity = 0.022;
+    p.control.inertia_estimate_max = 1.3;
+    p.thrust_estimation.time_constant = 2.0;
+    p.delay_estimation.enabled = 1;
+    p.delay_estimation.prior_weight = 0.01;
+    let fc = create(&p).unwrap();
+    let mut reference = FlightComputer::new(&rust_params).unwrap();
+    let mut uses = 0;
+    // SAFETY: a live handle and a valid pointer.
+    assert_eq!(unsafe { gnc_fc_uses_accelerometer(fc, &mut uses) }, GncStatus::Ok);
+    assert_eq!(uses, 1);
+    let low =
+        GncMeasurement { r: R_M + 30.0, xi: 0.2, v_r: -3.0, v_t: 4.7, psi: 0.2, psi_dot: 0.0, mass: 700.0 };
+    // Ignition (40% of the cycle lost), a full cycle at 1% below nominal, then a phase (b)
+    // sample that commands the engine off, and the shutdown cycle.
+    let f_on = 4730.0 * 0.99 / 700.0;
+    for f in [0.6 * f_on, f_on] {
+        // SAFETY: a live handle and a valid pointer.
+        assert_eq!(unsafe { gnc_fc_accelerometer_sample(fc, f, &low) }, GncStatus::Ok);
+        reference.accelerometer_sample(f, &rust(&low));
+    }
+    let high = GncMeasurement { r: R_M + 45.0, v_r: -1.0, ..low };
+    let mut b = std::mem::MaybeUninit::<GncPhaseBOutput>::uninit();
+    // SAFETY: a live handle and valid pointers.
+    assert_eq!(unsafe { gnc_fc_phase_b_sample(fc, &high, b.as_mut_ptr()) }, GncStatus::Ok);
+    // SAFETY: written on OK.
+    let b = unsafe { b.assume_init() };
+    let w = reference.phase_b_sample(&rust(&high)).unwrap();
+    assert_eq!(b.main_engine_on, u8::from(w.main_engine_on));
+    assert_eq!([b.v_e1, b.v_ef].map(f64::to_bits), [w.v_e1, w.v_ef].map(f64::to_bits));
+    // SAFETY: a live handle and a valid pointer.
+    assert_eq!(unsafe { gnc_fc_accelerometer_sample(fc, 0.3 * f_on, &high) }, GncStatus::Ok);
+    reference.accelerometer_sample(0.3 * f_on, &rust(&high));
+    let (ignition, shutdown) = reference.engine_delays();
+    // The ignition cycle's thrust (60% of 0.99 T over the cycle), read against the latest
+    // thrust estimate.
+    let observed = 0.1 * (1.0 - 0.6 * 0.99 * 4730.0 / reference.thrust_estimate());
+    assert!((ignition - (0.03 * 0.01 + observed) / 1.01).abs() < 1e-12, "{ignition}");
+    if !w.main_engine_on {
+        assert!(shutdown > 0.02, "{shutdown}");
+    }
+    // SAFETY: a NULL measurement is refused, a live handle destroyed once.
+    unsafe {
+        assert_eq!(gnc_fc_accelerometer_sample(fc, 1.0, null()), GncStatus::NullPointer);
+        gnc_fc_destroy(fc);
+    }
+}
+
 #[test]
 fn invalid_parameters_and_measurements_are_named() {
     let mut p = defaults();

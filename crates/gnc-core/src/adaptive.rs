@@ -45,6 +45,16 @@ pub struct ControlParams {
     /// torque command saturates the side jets (|M_c| >= M_max), where the law's premise
     /// M_z = M_c fails. `false` gives the paper's law.
     pub freeze_adaptation_when_saturated: bool,
+    /// Projection of the J_z estimate (this project's addition; 0 is the paper's unbounded law):
+    /// before each cycle the estimate is kept at or above this fraction of the flight software's
+    /// mass-scaled nominal inertia I_zz,0 m / m_0 (its mass estimate m, the vehicle's initial
+    /// mass m_0). 0: no lower bound.
+    pub inertia_estimate_min: f64,
+    /// Upper bound of the projection, the same fraction (0: no upper bound). Eq. 22 moves the
+    /// estimate little over a descent (no persistent excitation) while J_z falls with the mass,
+    /// so at touchdown the estimate stays near I_zz,0, about twice J_z; a vehicle whose inertia
+    /// is also well below nominal then sees a loop gain of 3-4 and a limit cycle of the jets.
+    pub inertia_estimate_max: f64,
 }
 
 impl ControlParams {
@@ -58,7 +68,26 @@ impl ControlParams {
             inertia_estimate_factor: 1.0,
             inertia_rate_estimate: 0.0,
             freeze_adaptation_when_saturated: false,
+            inertia_estimate_min: 0.0,
+            inertia_estimate_max: 0.0,
         }
+    }
+
+    /// The projection interval [lo, hi] of the J_z estimate for a mass-scaled nominal inertia
+    /// `j_nominal` (kg m^2): the configured fractions of it, 0 and infinity where unbounded.
+    pub fn inertia_bounds(&self, j_nominal: f64) -> (f64, f64) {
+        let lo = if self.inertia_estimate_min > 0.0 { self.inertia_estimate_min * j_nominal } else { 0.0 };
+        let hi = if self.inertia_estimate_max > 0.0 {
+            self.inertia_estimate_max * j_nominal
+        } else {
+            f64::INFINITY
+        };
+        (lo, hi)
+    }
+
+    /// Whether the J_z estimate is projected (either bound set).
+    pub fn projects_inertia(&self) -> bool {
+        self.inertia_estimate_min > 0.0 || self.inertia_estimate_max > 0.0
     }
 
     /// The gains of Eq. 24 ([`AdaptiveGains::from_damping`]).
@@ -68,7 +97,8 @@ impl ControlParams {
 
     /// Reports every parameter out of its bound, naming the field: `damping` in [1e-6, 1e6],
     /// `natural_frequency > 0`, `gamma >= 0`, `inertia_estimate_factor > 0`,
-    /// `inertia_rate_estimate` finite.
+    /// `inertia_rate_estimate` finite, `inertia_estimate_min` and `inertia_estimate_max >= 0`,
+    /// and `inertia_estimate_min <= inertia_estimate_max` when both are set.
     pub fn check(&self, report: &mut dyn FnMut(GncError)) {
         GncError::check_finite(report, "damping", self.damping);
         GncError::check_that(
@@ -82,6 +112,15 @@ impl ControlParams {
         GncError::check_non_negative(report, "gamma", self.gamma);
         GncError::check_positive(report, "inertia_estimate_factor", self.inertia_estimate_factor);
         GncError::check_finite(report, "inertia_rate_estimate", self.inertia_rate_estimate);
+        GncError::check_non_negative(report, "inertia_estimate_min", self.inertia_estimate_min);
+        GncError::check_non_negative(report, "inertia_estimate_max", self.inertia_estimate_max);
+        GncError::check_that(
+            report,
+            self.inertia_estimate_max == 0.0 || self.inertia_estimate_min <= self.inertia_estimate_max,
+            "inertia_estimate_min",
+            self.inertia_estimate_min,
+            "<= inertia_estimate_max",
+        );
     }
 
     /// The first violation [`ControlParams::check`] reports.
@@ -303,6 +342,15 @@ impl AdaptiveAttitude {
         if j_new.is_finite() && jdot_new.is_finite() {
             self.j_hat = j_new;
             self.jdot_hat = jdot_new;
+        }
+    }
+
+    /// Projection of the J_z estimate onto [`lo`, `hi`] (robust adaptive control's parameter
+    /// projection, discrete form: the estimate leaves the interval only through Eq. 22 and is
+    /// put back on its boundary). Bounds that are not ordered leave the estimate unchanged.
+    pub fn project_inertia(&mut self, lo: f64, hi: f64) {
+        if lo <= hi {
+            self.j_hat = self.j_hat.clamp(lo, hi);
         }
     }
 

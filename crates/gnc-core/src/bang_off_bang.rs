@@ -101,6 +101,13 @@ pub struct KnowledgeMargin {
     /// low and slow the altitude term would otherwise close the window, and every burn would
     /// stop the vehicle above the ground (a hover limit cycle of the 0.2 s decisions).
     pub min_window: f64,
+    /// Final coast (this project's addition; false: off): the engine goes off, or stays off,
+    /// when a free fall from now (after the shutdown delay's burn if the engine was on) reaches
+    /// the touchdown altitude at a speed inside the threshold with the margin, i.e.
+    /// c + 2 k (g sigma_h + |v| sigma_v) <= v_th^2 with c = v^2 + 2 g (h - h_td). Near the ground
+    /// the burn's prediction s stays above the shifted window for a vehicle a few decimetres
+    /// up and slow, and it hovers in 0.2 s burns (up to minutes); the coast from there is soft.
+    pub final_coast: bool,
 }
 
 impl Default for KnowledgeMargin {
@@ -120,6 +127,7 @@ impl KnowledgeMargin {
         velocity_rel: 0.0,
         delay: 0.0,
         min_window: 0.25,
+        final_coast: false,
     };
 
     /// Reports every parameter out of its bound, naming the field (`knowledge.` prefixed by
@@ -550,7 +558,15 @@ impl BangOffBang {
             } else {
                 f64::NEG_INFINITY
             };
-            self.main_engine_with_margin(engine_was_on, s, threshold, margins, r11, eta_m)
+            // The final coast (model §11), for a vertical body only (step 6's tilt rules first).
+            let coast = p.knowledge.final_coast
+                && r11 >= p.r11_attitude
+                && self.final_coast_is_soft(m, engine_was_on, g, h - h_td, threshold);
+            if coast {
+                (false, MainEngineRule::Rule6a)
+            } else {
+                self.main_engine_with_margin(engine_was_on, s, threshold, margins, r11, eta_m)
+            }
         } else {
             self.main_engine(engine_was_on, v_ef, threshold, r11, eta_m)
         };
@@ -664,6 +680,36 @@ impl BangOffBang {
         } else {
             (false, MainEngineRule::Rule6d)
         }
+    }
+}
+
+impl BangOffBang {
+    /// The final-coast test of [`KnowledgeMargin::final_coast`]: the squared speed of a free fall
+    /// from the measured state (after a burn of `shutdown_delay` if the engine was on) down to
+    /// the touchdown altitude, `dh` above the centre of mass now, with the knowledge margin,
+    /// within the squared threshold.
+    fn final_coast_is_soft(
+        &self,
+        m: &DescentMeasurement,
+        engine_was_on: bool,
+        g: f64,
+        dh: f64,
+        threshold: f64,
+    ) -> bool {
+        let p = &self.params;
+        if threshold >= 0.0 || dh <= 0.0 {
+            return false;
+        }
+        let t_burn = if engine_was_on { p.shutdown_delay } else { 0.0 };
+        let a_burn = self.thrust / m.mass - g;
+        let dh = dh + m.v_r * t_burn + 0.5 * a_burn * t_burn * t_burn;
+        let v = m.v_r + a_burn * t_burn;
+        let k = &p.knowledge;
+        let sigma_h = k.altitude + k.altitude_rel * libm::fabs(dh);
+        let sigma_v = k.velocity + k.velocity_rel * libm::fabs(v);
+        let coast = v * v + 2.0 * g * dh;
+        let margin = 2.0 * k.sigmas * (g * sigma_h + libm::fabs(v) * sigma_v);
+        coast + margin <= threshold * threshold
     }
 }
 

@@ -10,6 +10,7 @@
 use crate::adaptive::{AdaptiveAttitude, ControlParams};
 use crate::bang_off_bang::{BangOffBang, BangOffBangCommand, BangOffBangParams};
 use crate::constants::{moon, vehicle};
+use crate::delay_estimation::{DelayEstimationParams, DelayEstimator, EngineCycle};
 use crate::error::{GncError, GuidanceError};
 use crate::math::AttitudeCommand;
 use crate::measurement::DescentMeasurement;
@@ -22,6 +23,8 @@ use crate::thrust_estimation::{ThrustEstimationParams, ThrustEstimator};
 pub struct VehicleModel {
     /// Main-engine thrust T, N.
     pub thrust: f64,
+    /// Initial mass m_0, kg (the reference of the mass-scaled nominal inertia I_zz,0 m / m_0).
+    pub mass: f64,
     /// Main-engine exhaust velocity c_M, m/s.
     pub main_exhaust_velocity: f64,
     /// Nominal I_zz,0, kg m^2 (the controller's initial estimate is a fraction of it).
@@ -41,6 +44,7 @@ impl Default for VehicleModel {
     fn default() -> Self {
         VehicleModel {
             thrust: vehicle::THRUST,
+            mass: vehicle::MASS,
             main_exhaust_velocity: vehicle::MAIN_EXHAUST_VELOCITY,
             inertia_zz: vehicle::INERTIA_ZZ,
             diameter: vehicle::DIAMETER,
@@ -85,6 +89,8 @@ pub struct FlightComputerParams {
     pub pwm: PwmParams,
     /// The thrust estimator (`[thrust_estimation]`; off by default).
     pub thrust_estimation: ThrustEstimationParams,
+    /// The identification of the engine delays (`[delay_estimation]`; off by default).
+    pub delay_estimation: DelayEstimationParams,
     /// The vehicle as the flight software knows it.
     pub vehicle: VehicleModel,
     /// The Moon as the flight software knows it.
@@ -153,8 +159,12 @@ pub struct FlightComputer {
     jet_tau: f64,
     active: Option<ActiveSolution>,
     thrust: ThrustEstimator,
+    delays: DelayEstimator,
     engine_on: bool,
     freeze_adaptation_when_saturated: bool,
+    control: ControlParams,
+    inertia_zz: f64,
+    initial_mass: f64,
 }
 
 impl FlightComputer {
@@ -165,9 +175,19 @@ impl FlightComputer {
         p.phase_a.validate()?;
         p.control.validate()?;
         p.thrust_estimation.validate()?;
+        p.delay_estimation.validate()?;
+        if p.delay_estimation.enabled && p.pwm.duty_cycle > p.phase_b.dt {
+            // An identified delay is below one duty cycle; phase (b) needs it below its dt.
+            return Err(GncError {
+                name: "duty_cycle",
+                value: p.pwm.duty_cycle,
+                bound: "<= phase_b.dt with delay_estimation on",
+            });
+        }
         let v = &p.vehicle;
         let moon = &p.moon;
         GncError::positive("thrust", v.thrust)?;
+        GncError::positive("mass", v.mass)?;
         GncError::positive("main_exhaust_velocity", v.main_exhaust_velocity)?;
         GncError::positive("inertia_zz", v.inertia_zz)?;
         GncError::positive("jet_thrust", v.jet_thrust)?;
@@ -205,15 +225,32 @@ impl FlightComputer {
             jet_tau: v.jet_blowdown_time,
             active: None,
             thrust: ThrustEstimator::new(&p.thrust_estimation, v.thrust, p.pwm.duty_cycle),
+            delays: DelayEstimator::new(
+                &p.delay_estimation,
+                p.phase_b.ignition_delay,
+                p.phase_b.shutdown_delay,
+                p.pwm.duty_cycle,
+            ),
             engine_on: true,
             freeze_adaptation_when_saturated: k.freeze_adaptation_when_saturated,
+            control: *k,
+            inertia_zz: v.inertia_zz,
+            initial_mass: v.mass,
         })
     }
 
     /// Whether the flight computer wants accelerometer samples
-    /// ([`FlightComputer::accelerometer_sample`]): its thrust estimator is on.
+    /// ([`FlightComputer::accelerometer_sample`]): its thrust estimator or its delay
+    /// identification is on.
     pub fn uses_accelerometer(&self) -> bool {
-        self.thrust.enabled()
+        self.thrust.enabled() || self.delays.enabled()
+    }
+
+    /// The engine delays phase (b) predicts with, s: (ignition, shutdown), as configured or as
+    /// identified ([`crate::delay_estimation`]).
+    pub fn engine_delays(&self) -> (f64, f64) {
+        let p = &self.bang_off_bang.params;
+        (p.ignition_delay, p.shutdown_delay)
     }
 
     /// The thrust the guidance of both phases uses, N: the nominal one, or the estimate.
@@ -221,15 +258,25 @@ impl FlightComputer {
         self.thrust.thrust()
     }
 
-    /// One accelerometer sample at a control cycle, before the cycle's guidance samples: the
-    /// specific force along x_b, m/s^2, with the measurement `m` (its mass). Updates the
-    /// thrust estimate ([`crate::thrust_estimation`]) that phase (a) and phase (b) predict with.
-    /// Constant work.
+    /// One accelerometer sample at the end of each control cycle (from the end of the first),
+    /// before the next cycle's guidance samples: the mean specific force along x_b over the
+    /// cycle just ended, m/s^2 (an IMU's delta-velocity over the cycle divided by its length),
+    /// with the measurement `m` (its mass). A cycle the engine burned through updates the thrust
+    /// estimate ([`crate::thrust_estimation`]) that phase (a) and phase (b) predict with; a
+    /// cycle that started with an ignition or a shutdown command updates the delay estimates
+    /// ([`crate::delay_estimation`]) phase (b) predicts with. Constant work.
     pub fn accelerometer_sample(&mut self, specific_force: f64, m: &DescentMeasurement) {
-        self.thrust.update(specific_force, m.mass);
+        let cycle = self.delays.update(specific_force, self.engine_on, m.mass, self.thrust.thrust());
+        if cycle == EngineCycle::Burning {
+            self.thrust.update(specific_force, m.mass);
+        }
         let thrust = self.thrust.thrust();
         self.target.thrust = thrust;
         self.bang_off_bang.thrust = thrust;
+        if self.delays.enabled() {
+            self.bang_off_bang.params.ignition_delay = self.delays.ignition_delay(thrust);
+            self.bang_off_bang.params.shutdown_delay = self.delays.shutdown_delay(thrust);
+        }
     }
 
     /// Whether `solution` is the fallback of the configured law (a flat solution flown by the
@@ -305,6 +352,10 @@ impl FlightComputer {
     pub fn control_cycle(&mut self, t: f64, m: &DescentMeasurement, phase_b: bool) -> ControlOutput {
         let command = self.attitude_command(t, m, phase_b);
         let jet_thrust = self.jet_thrust0 * libm::exp(-t / self.jet_tau);
+        if self.control.projects_inertia() {
+            let (lo, hi) = self.control.inertia_bounds(self.inertia_zz * m.mass / self.initial_mass);
+            self.attitude.project_inertia(lo, hi);
+        }
         let limit = if self.freeze_adaptation_when_saturated {
             self.pwm.max_torque(jet_thrust)
         } else {

@@ -16,6 +16,8 @@
 //!   shooting: the reference of the optimality gap and the optimal guidance law.
 //! - [`phase_a`]: the phase (a) law chosen by configuration (the flat law today).
 //! - [`thrust_estimation`]: the main-engine thrust estimated from the accelerometer (model §11).
+//! - [`delay_estimation`]: the main engine's ignition and shutdown delays identified from the
+//!   accelerometer (model §11).
 //! - [`computer`]: the flight computer that runs them at their rates and keeps their state.
 //! - [`measurement`]: what the flight software measures, the input of every phase.
 //! - [`constants`]: the Moon and the paper's vehicle, written once.
@@ -30,6 +32,7 @@ pub mod adaptive;
 pub mod bang_off_bang;
 pub mod computer;
 pub mod constants;
+pub mod delay_estimation;
 pub mod error;
 pub mod flat;
 pub mod math;
@@ -45,6 +48,7 @@ pub use bang_off_bang::{
     MainEngineRule,
 };
 pub use computer::{FlightComputer, FlightComputerParams, MoonModel, VehicleModel};
+pub use delay_estimation::{DelayEstimationParams, DelayEstimator};
 pub use error::{GncError, GuidanceError};
 pub use flat::{
     FlatGuess, FlatGuidance, FlatProblem, FlatSolution, FlatSolverSettings, FlatState,

@@ -647,3 +647,44 @@ fn terminal_jet_horizon_sees_a_dip_between_its_ends() {
     assert!(at(0.02) > H_TD);
     assert_ne!(short.command(&m, true).unwrap().jet_rule, JetRule::TerminalInhibit);
 }
+
+// ---------------------------------------------------------------- knowledge margin: final coast
+
+/// The knowledge margin of the error budget's flight software, with or without the final coast.
+fn with_margin(final_coast: bool) -> BangOffBang {
+    let knowledge = gnc_core::KnowledgeMargin {
+        sigmas: 4.0,
+        altitude: 0.028,
+        altitude_rel: 1.4e-3,
+        velocity: 0.022,
+        velocity_rel: 1.4e-4,
+        final_coast,
+        ..gnc_core::KnowledgeMargin::OFF
+    };
+    BangOffBang::with_params(BangOffBangParams { knowledge, ..BangOffBangParams::default() })
+}
+
+#[test]
+fn the_final_coast_keeps_the_engine_off_a_few_decimetres_up() {
+    // 0.1 m above touchdown, descending at 0.3 m/s, engine off. The burn's prediction puts s
+    // above the shifted window and the margin turns the engine on (6c: the vehicle would climb
+    // and hover); a free fall from here lands at sqrt(0.09 + 2 g 0.1) = 0.64 m/s, inside
+    // 0.995 m/s with the margin 2 k (g sigma_h + |v| sigma_v) = 0.42 (m/s)^2, so the final
+    // coast keeps it off.
+    let m = state(H_TD + 0.1, -0.3, 0.0, 0.0, 0.0);
+    let hover = with_margin(false).command(&m, false).unwrap();
+    assert!(hover.main_engine_on && hover.main_rule == MainEngineRule::Rule6c, "{hover:?}");
+    let coast = with_margin(true).command(&m, false).unwrap();
+    assert!(!coast.main_engine_on);
+    assert_eq!(coast.main_rule, MainEngineRule::Rule6a);
+    // Higher up the free fall would be hard: the rule does not act (the burn decides).
+    let high = state(H_TD + 0.6, -0.3, 0.0, 0.0, 0.0);
+    assert_eq!(
+        with_margin(true).command(&high, false).unwrap().main_engine_on,
+        with_margin(false).command(&high, false).unwrap().main_engine_on
+    );
+    let c = 0.09 + 2.0 * g_at(0.6) * 0.6;
+    assert!(c + 2.0 * 4.0 * (g_at(0.6) * 0.028 + 0.3 * 0.022) > 1.0, "the fall from 0.6 m is outside");
+    // Off by default: the same decision as without the rule, bit for bit.
+    assert!(!BangOffBangParams::default().knowledge.final_coast);
+}

@@ -130,6 +130,74 @@ fn a_control_cycle_modulates_the_adaptive_torque_with_the_modelled_blow_down() {
 }
 
 #[test]
+fn the_inertia_estimate_is_projected_onto_its_mass_scaled_bounds() {
+    // A vehicle at 700 kg: the mass-scaled nominal inertia is 819 * 700 / 1283 = 446.8 kg m^2,
+    // and the estimate, starting at 819, is put on the upper bound 1.3 * 446.8 before the
+    // cycle's torque is computed; then a lower bound above the estimate lifts it.
+    let mut params = FlightComputerParams::default();
+    params.control.inertia_estimate_max = 1.3;
+    let mut fc = FlightComputer::new(&params).unwrap();
+    let m = DescentMeasurement {
+        r: R_M + 40.0,
+        v_r: -2.0,
+        v_t: 4.6,
+        psi: 0.0,
+        psi_dot: 0.0,
+        mass: 700.0,
+        xi: 0.0,
+    };
+    let nominal = 819.0 * 700.0 / 1283.0;
+    let out = fc.control_cycle(300.0, &m, true);
+    let (j, _) = fc.inertia_estimates();
+    assert!(j <= 1.3 * nominal * (1.0 + 1e-12), "{j} vs {}", 1.3 * nominal);
+    // The torque used the projected estimate (Eq. 21 with Jh = 1.3 * nominal, psi' = 0).
+    let mut unbounded = FlightComputer::new(&FlightComputerParams::default()).unwrap();
+    let free = unbounded.control_cycle(300.0, &m, true);
+    assert!(
+        (out.torque / free.torque - 1.3 * nominal / 819.0).abs() < 1e-12,
+        "{} {}",
+        out.torque,
+        free.torque
+    );
+    params.control.inertia_estimate_min = 2.0;
+    params.control.inertia_estimate_max = 0.0;
+    let mut lifted = FlightComputer::new(&params).unwrap();
+    let m_full = DescentMeasurement { mass: 1283.0, ..m };
+    lifted.control_cycle(0.0, &m_full, true);
+    assert!(lifted.inertia_estimates().0 >= 2.0 * 819.0 * (1.0 - 1e-12));
+    // Off (both 0, the default): the paper's unbounded law, bit for bit.
+    let mut off = FlightComputer::new(&FlightComputerParams::default()).unwrap();
+    assert_eq!(off.control_cycle(300.0, &m, true), free);
+}
+
+#[test]
+fn the_engine_delays_phase_b_uses_follow_the_accelerometer() {
+    let mut params = FlightComputerParams::default();
+    params.phase_b.ignition_delay = 0.03;
+    params.phase_b.shutdown_delay = 0.02;
+    let m = DescentMeasurement { mass: 1283.0, ..periselenium() };
+    let f_on = 4730.0 / 1283.0;
+    // Off: samples change nothing, and without the thrust estimator the accelerometer is unused.
+    let mut fc = FlightComputer::new(&params).unwrap();
+    assert!(!fc.uses_accelerometer());
+    fc.accelerometer_sample(0.5 * f_on, &m);
+    assert_eq!(fc.engine_delays(), (0.03, 0.02));
+    // On: the ignition at t = 0 (half the first cycle without thrust) gives 50 ms.
+    params.delay_estimation.enabled = true;
+    params.delay_estimation.prior_weight = 1e-9;
+    let mut fc = FlightComputer::new(&params).unwrap();
+    assert!(fc.uses_accelerometer());
+    fc.accelerometer_sample(0.5 * f_on, &m);
+    let (ignition, shutdown) = fc.engine_delays();
+    assert!((ignition - 0.05).abs() < 1e-9, "{ignition}");
+    assert_eq!(shutdown, 0.02);
+    // Phase (b) needs the identified delays below its dt: a duty cycle longer than dt_b is named.
+    params.pwm.duty_cycle = 0.4;
+    params.pwm.min_on_time = 0.01;
+    assert_eq!(FlightComputer::new(&params).unwrap_err().name, "duty_cycle");
+}
+
+#[test]
 fn bad_parameters_are_named() {
     let p = FlightComputerParams::default();
     let err = |q: FlightComputerParams| FlightComputer::new(&q).unwrap_err().name;
@@ -145,6 +213,13 @@ fn bad_parameters_are_named() {
     );
     let control = ControlParams { inertia_estimate_factor: -1.0, ..p.control };
     assert_eq!(err(FlightComputerParams { control, ..p }), "inertia_estimate_factor");
+    let control = ControlParams { inertia_estimate_min: 1.2, inertia_estimate_max: 1.1, ..p.control };
+    assert_eq!(err(FlightComputerParams { control, ..p }), "inertia_estimate_min");
+    let control = ControlParams { inertia_estimate_max: -1.0, ..p.control };
+    assert_eq!(err(FlightComputerParams { control, ..p }), "inertia_estimate_max");
+    let delay_estimation = gnc_core::DelayEstimationParams { enabled: true, prior_weight: 0.0 };
+    assert_eq!(err(FlightComputerParams { delay_estimation, ..p }), "prior_weight");
+    assert_eq!(err(FlightComputerParams { vehicle: VehicleModel { mass: -1.0, ..p.vehicle }, ..p }), "mass");
     assert_eq!(
         err(FlightComputerParams { phase_b: BangOffBangParams { v_r_guard: -1.0, ..p.phase_b }, ..p }),
         "v_r_guard"

@@ -9,7 +9,10 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 use gnc_core::constants::{moon, vehicle};
-use gnc_core::{BangOffBangParams, ControlParams, GncError, PhaseAParams, PwmParams, ThrustEstimationParams};
+use gnc_core::{
+    BangOffBangParams, ControlParams, DelayEstimationParams, GncError, PhaseAParams, PwmParams,
+    ThrustEstimationParams,
+};
 
 use crate::error::ConfigError;
 use crate::error_model::{ActuatorErrors, MassProperties, Navigation};
@@ -143,6 +146,9 @@ pub struct Config {
     /// Thrust estimation from the accelerometer: the flight software's own section (gnc-core;
     /// off by default).
     pub thrust_estimation: ThrustEstimationParams,
+    /// Identification of the engine delays from the accelerometer: the flight software's own
+    /// section (gnc-core; off by default).
+    pub delay_estimation: DelayEstimationParams,
     /// Monte Carlo dispersions.
     pub dispersions: Dispersions,
     /// Soft-touchdown envelope.
@@ -408,6 +414,7 @@ impl Config {
         c.section("control", |r| self.control.check(r));
         c.section("pwm", |r| p.check(r));
         c.section("thrust_estimation", |r| self.thrust_estimation.check(r));
+        c.section("delay_estimation", |r| self.delay_estimation.check(r));
         c.require(
             a.hover_altitude > v.cm_height || a.hover_altitude.is_nan() || v.cm_height.is_nan(),
             || {

@@ -50,12 +50,14 @@ pub struct Navigation {
     pub rate_noise_deg_s: f64,
     /// Mass-knowledge bias: the flight software's mass is m (1 + b).
     pub mass_bias_rel: f64,
-    /// Accelerometer bias on the specific force along x_b, m/s^2 (read only by a flight
-    /// computer whose `[thrust_estimation]` is on).
+    /// Accelerometer bias on the specific force along x_b, m/s^2. The accelerometer delivers
+    /// the mean specific force over each control cycle (an IMU's delta-velocity divided by the
+    /// cycle), read only by a flight computer whose `[thrust_estimation]` or
+    /// `[delay_estimation]` is on.
     pub accelerometer_bias: f64,
     /// Accelerometer scale-factor bias (fraction of the specific force).
     pub accelerometer_bias_rel: f64,
-    /// Accelerometer white noise per sample, m/s^2.
+    /// Accelerometer white noise per sample (per control cycle), m/s^2.
     pub accelerometer_noise: f64,
 }
 

@@ -19,8 +19,10 @@ pub fn flight_computer_params(cfg: &Config) -> FlightComputerParams {
         control: cfg.control,
         pwm: cfg.pwm,
         thrust_estimation: cfg.thrust_estimation,
+        delay_estimation: cfg.delay_estimation,
         vehicle: VehicleModel {
             thrust: v.thrust,
+            mass: v.mass,
             main_exhaust_velocity: v.main_exhaust_velocity,
             inertia_zz: v.inertia_zz,
             diameter: v.diameter,

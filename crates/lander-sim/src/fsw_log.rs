@@ -400,7 +400,13 @@ pub static PARAMS: &[Param] = &[
     param!(optional "phase_b.knowledge.velocity_rel", phase_b.knowledge.velocity_rel),
     param!(optional "phase_b.knowledge.delay", phase_b.knowledge.delay),
     param!(optional "phase_b.knowledge.min_window", phase_b.knowledge.min_window),
+    param!(optional "phase_b.knowledge.final_coast", phase_b.knowledge.final_coast),
     param!(optional "thrust_estimation.time_constant", thrust_estimation.time_constant),
+    param!(optional "delay_estimation.enabled", delay_estimation.enabled),
+    param!(optional "delay_estimation.prior_weight", delay_estimation.prior_weight),
+    param!(optional "control.inertia_estimate_min", control.inertia_estimate_min),
+    param!(optional "control.inertia_estimate_max", control.inertia_estimate_max),
+    param!(optional "vehicle.mass", vehicle.mass),
 ];
 
 impl FswLog {

@@ -23,17 +23,39 @@ pub fn standard_normal_pair<R: Rng + ?Sized>(rng: &mut R) -> (f64, f64) {
     (radius * c, radius * s)
 }
 
+/// One pair of independent standard normal draws by Marsaglia's polar method: uniform points
+/// (x, y) of the square [-1, 1)^2 are drawn until 0 < s = x^2 + y^2 < 1 (probability pi / 4 per
+/// attempt), then (x, y) sqrt(-2 ln s / s). The same distribution as [`standard_normal_pair`]
+/// without its sine and cosine: the measurement noise, drawn at every control cycle, uses it.
+/// Every operation is IEEE arithmetic or a `libm` function, so the bits are the same on every
+/// machine; the number of uniforms consumed varies (4 / pi pairs on average).
+pub fn polar_normal_pair<R: Rng + ?Sized>(rng: &mut R) -> (f64, f64) {
+    loop {
+        let x = 2.0 * rng.random::<f64>() - 1.0;
+        let y = 2.0 * rng.random::<f64>() - 1.0;
+        let s = x * x + y * y;
+        if s > 0.0 && s < 1.0 {
+            let f = libm::sqrt(-2.0 * libm::log(s) / s);
+            return (x * f, y * f);
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
 
-    fn draws(n: usize) -> Vec<f64> {
+    type Pair = fn(&mut ChaCha8Rng) -> (f64, f64);
+    const GENERATORS: [(&str, Pair); 2] =
+        [("box-muller", standard_normal_pair::<ChaCha8Rng>), ("polar", polar_normal_pair::<ChaCha8Rng>)];
+
+    fn draws(pair: Pair, n: usize) -> Vec<f64> {
         let mut rng = ChaCha8Rng::seed_from_u64(42);
         let mut v = Vec::with_capacity(n);
         while v.len() < n {
-            let (a, b) = standard_normal_pair(&mut rng);
+            let (a, b) = pair(&mut rng);
             v.push(a);
             v.push(b);
         }
@@ -47,16 +69,21 @@ mod tests {
 
     #[test]
     fn draws_follow_the_standard_normal() {
-        let n = 400_000;
-        let mut v = draws(n);
+        for (name, pair) in GENERATORS {
+            follows_the_standard_normal(name, draws(pair, 400_000));
+        }
+    }
+
+    fn follows_the_standard_normal(name: &str, mut v: Vec<f64>) {
+        let n = v.len();
         let nf = n as f64;
         let mean = v.iter().sum::<f64>() / nf;
         let var = v.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / nf;
         let kurt = v.iter().map(|x| (x - mean).powi(4)).sum::<f64>() / nf / (var * var);
         // Sampling errors: mean 1/sqrt(n), variance sqrt(2/n), kurtosis sqrt(24/n); 5 sigma.
-        assert!(mean.abs() < 5.0 / nf.sqrt(), "mean {mean}");
-        assert!((var - 1.0).abs() < 5.0 * (2.0 / nf).sqrt(), "variance {var}");
-        assert!((kurt - 3.0).abs() < 5.0 * (24.0 / nf).sqrt(), "kurtosis {kurt}");
+        assert!(mean.abs() < 5.0 / nf.sqrt(), "{name}: mean {mean}");
+        assert!((var - 1.0).abs() < 5.0 * (2.0 / nf).sqrt(), "{name}: variance {var}");
+        assert!((kurt - 3.0).abs() < 5.0 * (24.0 / nf).sqrt(), "{name}: kurtosis {kurt}");
         // Kolmogorov-Smirnov against Phi: the 0.1% critical value is 1.95 / sqrt(n).
         v.sort_by(f64::total_cmp);
         let d = v
@@ -67,28 +94,51 @@ mod tests {
                 (f - i as f64 / nf).abs().max(((i + 1) as f64 / nf - f).abs())
             })
             .fold(0.0, f64::max);
-        assert!(d < 1.95 / nf.sqrt(), "KS distance {d}");
+        assert!(d < 1.95 / nf.sqrt(), "{name}: KS distance {d}");
         // The 3-sigma tails hold 0.27% of the mass.
         let tail = v.iter().filter(|x| x.abs() > 3.0).count() as f64 / nf;
         let p = 2.0 * (1.0 - phi(3.0));
-        assert!((tail - p).abs() < 5.0 * (p * (1.0 - p) / nf).sqrt(), "tail {tail} vs {p}");
+        assert!((tail - p).abs() < 5.0 * (p * (1.0 - p) / nf).sqrt(), "{name}: tail {tail} vs {p}");
     }
 
     #[test]
     fn the_two_draws_of_a_pair_are_uncorrelated() {
         let n = 200_000;
-        let mut rng = ChaCha8Rng::seed_from_u64(7);
-        let (mut sab, mut sa2b2) = (0.0, 0.0);
-        for _ in 0..n {
-            let (a, b) = standard_normal_pair(&mut rng);
-            sab += a * b;
-            sa2b2 += a * a * b * b;
+        for (name, pair) in GENERATORS {
+            let mut rng = ChaCha8Rng::seed_from_u64(7);
+            let (mut sab, mut sa2b2) = (0.0, 0.0);
+            for _ in 0..n {
+                let (a, b) = pair(&mut rng);
+                sab += a * b;
+                sa2b2 += a * a * b * b;
+            }
+            let nf = n as f64;
+            // E[ab] = 0 with sd 1/sqrt(n); E[a^2 b^2] = 1 for independent draws (sd sqrt(8/n)),
+            // 3 if they were the same variable.
+            assert!((sab / nf).abs() < 5.0 / nf.sqrt(), "{name}: {}", sab / nf);
+            assert!((sa2b2 / nf - 1.0).abs() < 5.0 * (8.0 / nf).sqrt(), "{name}: {}", sa2b2 / nf);
         }
-        let nf = n as f64;
-        // E[ab] = 0 with sd 1/sqrt(n); E[a^2 b^2] = 1 for independent draws (sd sqrt(8/n)),
-        // 3 if they were the same variable.
-        assert!((sab / nf).abs() < 5.0 / nf.sqrt(), "{}", sab / nf);
-        assert!((sa2b2 / nf - 1.0).abs() < 5.0 * (8.0 / nf).sqrt(), "{}", sa2b2 / nf);
+    }
+
+    /// The polar method's first pair of seed 1, stream 0, from its definition: the first point
+    /// of the square inside the unit disc, scaled.
+    #[test]
+    fn the_polar_pair_is_its_formula() {
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        rng.set_stream(0);
+        let (x, y, s) = loop {
+            let x = 2.0 * rng.random::<f64>() - 1.0;
+            let y = 2.0 * rng.random::<f64>() - 1.0;
+            let s = x * x + y * y;
+            if s > 0.0 && s < 1.0 {
+                break (x, y, s);
+            }
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        rng.set_stream(0);
+        let (a, b) = polar_normal_pair(&mut rng);
+        let f = libm::sqrt(-2.0 * libm::log(s) / s);
+        assert_eq!((a.to_bits(), b.to_bits()), ((x * f).to_bits(), (y * f).to_bits()));
     }
 
     /// The first pair of stream 0 of seed 1, bit for bit: ChaCha8 and libm are the same on

@@ -14,7 +14,7 @@ use crate::draws::RunDraws;
 use crate::dynamics::State;
 use crate::error_model::{ErrorDraws, NOISE_STREAM, stream};
 use crate::flight::Measurement;
-use crate::sampling::standard_normal_pair;
+use crate::sampling::polar_normal_pair;
 
 /// Measurement-noise sigmas of a run (scaled), SI units and radians.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -81,9 +81,10 @@ impl Sensors {
         }
     }
 
-    /// The accelerometer's reading at the current measurement instant (after
-    /// [`Sensors::measure`]) of the true specific force along x_b, `specific_force` (m/s^2):
-    /// f (1 + s_a) + b_a + the instant's noise (model §11).
+    /// The accelerometer's sample at the current measurement instant (after
+    /// [`Sensors::measure`]) of `specific_force` (m/s^2), the true specific force along x_b
+    /// averaged over the control cycle just ended: f (1 + s_a) + b_a + the instant's noise
+    /// (model §11).
     pub fn accelerometer(&self, specific_force: f64) -> f64 {
         let b = &self.biases;
         specific_force * (1.0 + b.accelerometer_bias_rel) + b.accelerometer_bias + self.accelerometer_noise
@@ -97,8 +98,8 @@ impl Sensors {
     /// - psi + b_psi + n_psi sigma_psi, psi' + b_rate + n_rate sigma_rate;
     /// - the mass m (1 + b_m);
     ///
-    /// where every n is a standard normal drawn at this instant (three Box–Muller pairs, in the
-    /// order (h, v_r), (v_t, psi), (rate, accelerometer)); the accelerometer's draw is used by
+    /// where every n is a standard normal drawn at this instant (three pairs of the polar method,
+    /// [`polar_normal_pair`], in the order (h, v_r), (v_t, psi), (rate, accelerometer)); the accelerometer's draw is used by
     /// [`Sensors::accelerometer`] at the same instant.
     pub fn measure(&mut self, _t: f64, s: &State) -> Measurement {
         let truth = Measurement {
@@ -122,9 +123,9 @@ impl Sensors {
         let mut e_psi = b.attitude_bias;
         let mut e_rate = b.rate_bias;
         if let Some((sigma, rng)) = self.noise.as_mut() {
-            let (n_h, n_vr) = standard_normal_pair(rng);
-            let (n_vt, n_psi) = standard_normal_pair(rng);
-            let (n_rate, n_accel) = standard_normal_pair(rng);
+            let (n_h, n_vr) = polar_normal_pair(rng);
+            let (n_vt, n_psi) = polar_normal_pair(rng);
+            let (n_rate, n_accel) = polar_normal_pair(rng);
             self.accelerometer_noise = n_accel * sigma.accelerometer;
             let sigma_v = sigma.velocity + sigma.velocity_rel * speed;
             e_h += n_h * (sigma.altitude + sigma.altitude_rel * libm::fabs(h));

@@ -170,6 +170,13 @@ pub struct RunRecord {
     /// (0 for the flat law).
     #[serde(default)]
     pub guidance_fallbacks: u32,
+    /// The ignition delay phase (b) predicted with at the end of the run, s: the configured
+    /// `phase_b.ignition_delay`, or the identified one with `[delay_estimation]` on.
+    #[serde(default)]
+    pub ignition_delay_estimate: f64,
+    /// The shutdown delay phase (b) predicted with at the end of the run, s.
+    #[serde(default)]
+    pub shutdown_delay_estimate: f64,
 }
 
 /// The work of a run's phase (a) guidance solves: the largest and the total number of
@@ -230,6 +237,8 @@ impl RunRecord {
             phase_a_optimal_s: None,
             optimality_gap: None,
             guidance_fallbacks: 0,
+            ignition_delay_estimate: fsw.engine_delays().0,
+            shutdown_delay_estimate: fsw.engine_delays().1,
         }
     }
 }
@@ -300,8 +309,20 @@ struct Sim<'a> {
     torque: f64,
     main_burn_time: f64,
     jet_propellant: f64,
+    /// The accelerometer's integral of the specific force along x_b since its last sample (the
+    /// delta-velocity of an IMU), m/s, kept only for a flight computer that reads it.
+    accelerometer: Option<DeltaV>,
     /// Every call of the flight computer, when asked for.
     fsw_log: Option<&'a mut FswLog>,
+}
+
+/// The specific force along x_b integrated over one accelerometer interval.
+#[derive(Debug, Clone, Copy, Default)]
+struct DeltaV {
+    /// Start of the interval, s.
+    since: f64,
+    /// Integral of the specific force over it, m/s.
+    dv: f64,
 }
 
 /// What the event loop counts besides the state.
@@ -345,10 +366,17 @@ impl Sim<'_> {
         }
     }
 
-    /// Closed-form bookkeeping of what the actuators spent over [t0, t0 + h].
-    fn account(&mut self, t0: f64, h: f64, act: Actuators) {
+    /// Closed-form bookkeeping of what the actuators spent over [t0, t0 + h], and the
+    /// accelerometer's integral over the step ending in state `end` (trapezoidal in 1 / m: the
+    /// thrust is constant over the step and the mass linear to within the jets' blow-down, a
+    /// relative error below 1e-8 over a 0.05 s step).
+    fn account(&mut self, t0: f64, h: f64, act: Actuators, end: &State) {
         if act.main_engine {
             self.main_burn_time += h;
+            if let Some(a) = self.accelerometer.as_mut() {
+                let act = &self.model.actuators;
+                a.dv += 0.5 * h * (act.specific_force(true, self.s.m) + act.specific_force(true, end.m));
+            }
         }
         if act.jets != Jets::Off {
             let jets = &self.model.actuators;
@@ -378,14 +406,15 @@ impl Sim<'_> {
             }
             if next.r <= self.r_touchdown {
                 let tau = self.touchdown_step(t0, act, step, next.r);
-                self.s = self.model.rk4_step(t0, &self.s, act, tau);
-                self.account(t0, tau, act);
+                let end = self.model.rk4_step(t0, &self.s, act, tau);
+                self.account(t0, tau, act, &end);
+                self.s = end;
                 self.t = t0 + tau;
                 self.record(act);
                 return Err(Stop::Touchdown);
             }
+            self.account(t0, step, act, &next);
             self.s = next;
-            self.account(t0, step, act);
             self.t = t1;
             self.record(act);
             if self.s.m <= self.cfg.vehicle.dry_mass {
@@ -563,8 +592,12 @@ pub(crate) fn fly_validated(
         torque: 0.0,
         main_burn_time: 0.0,
         jet_propellant: 0.0,
+        accelerometer: None,
         fsw_log,
     };
+    if sim.fsw.uses_accelerometer() {
+        sim.accelerometer = Some(DeltaV::default());
+    }
     let mut counters = Counters::default();
     let mut phase_change = None;
     let engine = MainEngine::new(draws.delays);
@@ -600,6 +633,8 @@ pub(crate) fn fly_validated(
         phase_a_optimal_s: None,
         optimality_gap: None,
         guidance_fallbacks: counters.guidance_fallbacks,
+        ignition_delay_estimate: sim.fsw.engine_delays().0,
+        shutdown_delay_estimate: sim.fsw.engine_delays().1,
     };
     Flight { record, history: sim.history }
 }
@@ -633,8 +668,12 @@ fn descend(
         // Truth -> sensors.
         let m = sim.sensors.measure(t_c, &sim.s);
         sim.measured = m;
-        if sim.fsw.uses_accelerometer() {
-            let f = sim.sensors.accelerometer(sim.model.actuators.specific_force(engine.on(), sim.s.m));
+        // The accelerometer's mean over the cycle just ended (none before the first).
+        if let Some(a) = sim.accelerometer
+            && t_c > a.since
+        {
+            let f = sim.sensors.accelerometer(a.dv / (t_c - a.since));
+            sim.accelerometer = Some(DeltaV { since: t_c, dv: 0.0 });
             sim.fsw.accelerometer_sample(f, &m);
             sim.log(|| FswCall::Accelerometer { t: t_c, m, specific_force: f });
         }

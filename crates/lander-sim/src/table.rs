@@ -123,6 +123,10 @@ pub static RUN_COLUMNS: &[Column<RunRecord>] = &[
     col!("phase_a_optimal_s", Float, |r| r.phase_a_optimal_s),
     col!("optimality_gap", Float, |r| r.optimality_gap),
     col!("guidance_fallbacks", Int, |r| r.guidance_fallbacks),
+    // The engine delays phase (b) predicted with at the end (configured, or identified from the
+    // accelerometer with [delay_estimation]), s.
+    col!("ignition_delay_estimate", Float, |r| Some(r.ignition_delay_estimate)),
+    col!("shutdown_delay_estimate", Float, |r| Some(r.shutdown_delay_estimate)),
 ];
 
 /// Columns of `history_<I>.csv`, in order (SI units, radians).

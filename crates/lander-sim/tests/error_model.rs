@@ -93,6 +93,72 @@ fn engine_delays_are_exact_events() {
 }
 
 #[test]
+fn the_engine_delays_are_identified_in_flight() {
+    // The budget's truth with delays unlike the flight software's configured 30 and 20 ms.
+    let mut cfg = budget();
+    cfg.actuators.ignition_delay = 0.05;
+    cfg.actuators.shutdown_delay = 0.035;
+    for index in 0..4 {
+        let r = fly_run(&cfg, 1, index, Scales::default(), false).unwrap().record;
+        assert!(r.success, "run {index}: {:?}", r.failure);
+        assert!(r.engine_switches >= 1, "run {index}: no shutdown seen");
+        // One observation's noise is DC sigma_a / f_on = 0.1 * 1.6e-3 / 3.7 = 4e-5 s; the
+        // accelerometer's bias moves it by 1e-5 s per sigma, its scale factor and the mass
+        // knowledge cancel (the thrust estimate reads the same accelerometer with the same mass).
+        // 5e-4 s is ten times the 1-sigma sum.
+        assert!(
+            (r.ignition_delay_estimate - 0.05).abs() < 5e-4,
+            "run {index}: {}",
+            r.ignition_delay_estimate
+        );
+        assert!(
+            (r.shutdown_delay_estimate - 0.035).abs() < 5e-4,
+            "run {index}: {}",
+            r.shutdown_delay_estimate
+        );
+    }
+    // Without the identification the flight software keeps its configured delays.
+    cfg.delay_estimation.enabled = false;
+    let r = fly_run(&cfg, 1, 0, Scales::default(), false).unwrap().record;
+    assert_eq!((r.ignition_delay_estimate, r.shutdown_delay_estimate), (0.03, 0.02));
+}
+
+#[test]
+fn the_accelerometer_reads_the_mean_specific_force_of_each_cycle() {
+    // Ideal sensors, a 40 ms ignition delay and the thrust estimator on: the first sample
+    // (t = 0.1 s) is the thrust acceleration over 60% of the cycle, the next ones T / m of a
+    // full cycle (the mass falls by 1.58 kg/s).
+    let mut cfg = Config::default();
+    cfg.actuators.ignition_delay = 0.04;
+    cfg.thrust_estimation.time_constant = 2.0;
+    let (_, log) = lander_sim::fly_run_logged(&cfg, 1, 0, Scales::default()).unwrap();
+    let samples: Vec<(f64, f64, f64)> = log
+        .calls
+        .iter()
+        .filter_map(|c| match c {
+            lander_sim::fsw_log::FswCall::Accelerometer { t, m, specific_force } => {
+                Some((*t, m.mass, *specific_force))
+            }
+            _ => None,
+        })
+        .collect();
+    let (t, _, f) = samples[0];
+    assert_eq!(t, 0.1, "no sample at t = 0: no cycle has ended");
+    let thrust = cfg.vehicle.thrust;
+    let m0 = cfg.vehicle.mass;
+    assert!((f - thrust / m0 * 0.6).abs() < 1e-3 * f, "{f}");
+    let mass_flow = thrust / cfg.vehicle.main_exhaust_velocity;
+    for &(t, mass, f) in &samples[1..20] {
+        // The mean of T / m over the cycle ending at t (the measurement's mass is m(t)): between
+        // T / m at the cycle's start and at its end, T / m at mid-cycle to within the jets'
+        // mass flow and the curvature of 1 / m, (dm / m)^2 ~ 1e-8.
+        assert!(f < thrust / mass && f > thrust / (mass + 0.1 * mass_flow * 1.1), "t = {t}: {f}");
+        let mid = thrust / (mass + 0.05 * mass_flow);
+        assert!((f - mid).abs() < 1e-5 * mid, "t = {t}: {f} vs {mid}");
+    }
+}
+
+#[test]
 fn history_rows_carry_the_measured_altitude_and_v_r() {
     let ideal = fly_run(&Config::default(), 1, 2, 1.0, true).unwrap().history.unwrap();
     assert!(ideal.iter().skip(1).all(|h| h.measured_v_r.is_finite()));

@@ -98,20 +98,23 @@ fn a_run_with_the_error_budget_logs_format_2_and_replays() {
     let summary = replay(&text).unwrap_or_else(|e| panic!("replay: {e}"));
     assert!(summary.calls[3] > 3000, "{summary:?}");
     assert_eq!(summary.calls.iter().sum::<usize>(), log.calls.len());
-    // The accelerometer samples reach the flight computer: a reading of the burning engine 1%
-    // off changes the thrust estimate, and the next phase (a) solve's outputs no longer match.
-    let line = text
-        .lines()
-        .position(|l| {
-            l.starts_with("accelerometer,")
-                && l.rsplit(',').next().and_then(|f| f.parse::<f64>().ok()).is_some_and(|f| f > 1.0)
-        })
-        .unwrap();
-    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
-    let mut cells: Vec<String> = lines[line].split(',').map(str::to_string).collect();
-    let f: f64 = cells[fsw_log::FORMAT_1_COLUMNS].parse().unwrap();
-    cells[fsw_log::FORMAT_1_COLUMNS] = (f * 1.01).to_string();
-    lines[line] = cells.join(",");
-    let e = replay(&(lines.join("\n") + "\n")).unwrap_err();
+    // The accelerometer samples reach the flight computer. The first (t = 0.1 s) is the
+    // ignition's cycle: 1% off, it changes the identified ignition delay, which only phase (b)
+    // uses. The second is a cycle of the burning engine: 1% off, it changes the thrust
+    // estimate, and the next phase (a) solve's outputs no longer match.
+    let samples: Vec<usize> =
+        text.lines().enumerate().filter(|(_, l)| l.starts_with("accelerometer,")).map(|(i, _)| i).collect();
+    let perturbed = |line: usize| {
+        let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+        let mut cells: Vec<String> = lines[line].split(',').map(str::to_string).collect();
+        let f: f64 = cells[fsw_log::FORMAT_1_COLUMNS].parse().unwrap();
+        assert!(f > 1.0, "line {line}: the engine burns, {f}");
+        cells[fsw_log::FORMAT_1_COLUMNS] = (f * 1.01).to_string();
+        lines[line] = cells.join(",");
+        replay(&(lines.join("\n") + "\n")).unwrap_err()
+    };
+    let e = perturbed(samples[0]);
+    assert!(e.contains("column `b_"), "{e}");
+    let e = perturbed(samples[1]);
     assert!(e.contains("column `a_"), "{e}");
 }
