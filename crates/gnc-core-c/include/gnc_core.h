@@ -163,6 +163,8 @@ typedef struct {
   double delay;
   // Fraction of the window v_th^2 the altitude margin always leaves open, in (0, 1] (0.25).
   double min_window;
+  // 1: the final coast rule (off when a free fall from now lands soft with the margin); 0: off.
+  uint8_t final_coast;
 } GncKnowledgeMargin;
 
 // Phase (b), the bang-off-bang scheme (`[phase_b]`).
