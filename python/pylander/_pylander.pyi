@@ -341,6 +341,13 @@ class PhaseBKnowledgeSection(Section):
     """Fraction of the window v_th^2 the altitude margin always leaves open, in (0, 1] (0.25):
     low and slow the altitude term would otherwise close the window, and every burn would
     stop the vehicle above the ground (a hover limit cycle of the 0.2 s decisions)."""
+    final_coast: bool
+    """Final coast (this project's addition; false: off): the engine goes off, or stays off,
+    when a free fall from now (after the shutdown delay's burn if the engine was on) reaches
+    the touchdown altitude at a speed inside the threshold with the margin, i.e.
+    c + 2 k (g sigma_h + |v| sigma_v) <= v_th^2 with c = v^2 + 2 g (h - h_td). Near the ground
+    the burn's prediction s stays above the shifted window for a vehicle a few decimetres
+    up and slow, and it hovers in 0.2 s burns (up to minutes); the coast from there is soft."""
 
 
 @final
