@@ -257,14 +257,18 @@ impl FlightComputer {
     /// Phase (a) guidance sample at time t: the configured law ([`PhaseAGuidance`]; the flat
     /// law of paper Eqs. 3-20 by default) solved from this measurement, warm-started from the
     /// previous solution shifted by the elapsed time (the law's own first guess at the first
-    /// sample). With less than dt_a to go the current solution is kept.
+    /// sample). With less than dt_a to go the current solution is kept, and so it is where the
+    /// law's terminal manoeuvre binds before the next sample (the optimal law's terminal tilt
+    /// limit, model §12: a re-solve on the cone's edge is ill-posed; never for the flat law).
     ///
     /// Worst case: one solve of the law, at most [`FlightComputer::max_phase_a_evaluations`]
     /// residual/Jacobian evaluations ([`crate::FlatGuidance::solve`] lists the rest of its
-    /// bounded work); a kept sample does constant work.
+    /// bounded work); a kept sample does constant work (the optimal law with a terminal tilt
+    /// limit: at most one propagation of the extremal, [`crate::optimal::OptimalSolution::state`]).
     pub fn phase_a_sample(&mut self, t: f64, m: &DescentMeasurement) -> Result<PhaseASample, GuidanceError> {
         if let Some(active) = self.active
-            && active.end_time() - t < self.target.dt
+            && (active.end_time() - t < self.target.dt
+                || active.solution.terminal_limit_binds(t + self.target.dt - active.t_k))
         {
             return Ok(PhaseASample::Kept(active));
         }

@@ -22,6 +22,11 @@
 //! - First guess: the flat solution (model §3.1) of the same state, lambda_v(0) along (L3, 1),
 //!   lambda_r(0) = L1 / |(L3, 1)|, t_f = t_go ([`OptimalGuess::from_flat`]).
 //!
+//! - Terminal tilt ([`TiltLimit`], the flight law's problem only): the thrust within a cone about
+//!   the local vertical that closes towards the hover point, so that phase (b) starts near upright
+//!   (the unconstrained extremal arrives 63 deg from vertical). [`TiltLimit::NONE`] is the
+//!   minimum-time problem itself, the reference of the optimality gap.
+//!
 //! No allocation, no recursion; every loop has a constant bound.
 
 mod dual;
@@ -43,13 +48,28 @@ pub struct OptimalSettings {
     pub tolerance: f64,
     /// Maximum Newton iterations per start (30).
     pub max_iterations: u32,
+    /// The flight problem's terminal tilt limit (model §12, "Terminal tilt"): the thrust within
+    /// this angle of the local vertical at the hover point, deg (35; 180 or more: no limit).
+    pub terminal_tilt_deg: f64,
+    /// Rate at which the tilt limit closes towards `terminal_tilt_deg`, deg/s (10).
+    pub terminal_tilt_rate_deg_s: f64,
+    /// Angular deceleration with which the limit comes to rest at the hover point, deg/s^2 (5).
+    pub terminal_tilt_accel_deg_s2: f64,
 }
 
 impl Default for OptimalSettings {
     /// 32 RK4 steps, residuals within 1e-6 m and m/s (t_f then within ~1e-7 s), at most 30
-    /// Newton iterations per start.
+    /// Newton iterations per start; the terminal tilt limit 35 deg, closing at 10 deg/s and
+    /// coming to rest at 5 deg/s^2 (model §12, "Terminal tilt", gives the reasons).
     fn default() -> Self {
-        OptimalSettings { steps: 32, tolerance: 1e-6, max_iterations: 30 }
+        OptimalSettings {
+            steps: 32,
+            tolerance: 1e-6,
+            max_iterations: 30,
+            terminal_tilt_deg: 35.0,
+            terminal_tilt_rate_deg_s: 10.0,
+            terminal_tilt_accel_deg_s2: 5.0,
+        }
     }
 }
 
@@ -72,6 +92,28 @@ impl OptimalSettings {
             f64::from(self.max_iterations),
             ">= 1",
         );
+        GncError::check_that(
+            report,
+            self.terminal_tilt_deg > 0.0,
+            "terminal_tilt_deg",
+            self.terminal_tilt_deg,
+            "> 0",
+        );
+        GncError::check_positive(report, "terminal_tilt_rate_deg_s", self.terminal_tilt_rate_deg_s);
+        GncError::check_positive(report, "terminal_tilt_accel_deg_s2", self.terminal_tilt_accel_deg_s2);
+    }
+
+    /// The terminal tilt limit of these settings ([`TiltLimit::NONE`] for
+    /// `terminal_tilt_deg >= 180`).
+    pub fn tilt_limit(&self) -> TiltLimit {
+        if self.terminal_tilt_deg >= 180.0 {
+            return TiltLimit::NONE;
+        }
+        TiltLimit {
+            final_tilt: self.terminal_tilt_deg.to_radians(),
+            rate: self.terminal_tilt_rate_deg_s.to_radians(),
+            accel: self.terminal_tilt_accel_deg_s2.to_radians(),
+        }
     }
 
     /// The first violation [`OptimalSettings::check`] reports.
@@ -113,6 +155,97 @@ pub struct OptimalProblem {
     pub r_f: f64,
     /// Target transverse velocity omega_M R_M, m/s (v_r,f = 0).
     pub v_t_f: f64,
+    /// The terminal tilt limit ([`TiltLimit::NONE`]: the minimum-time problem of model §12).
+    pub tilt_limit: TiltLimit,
+}
+
+/// A limit on the thrust's angle from the local vertical that closes towards the hover point
+/// (model §12, "Terminal tilt"): |tilt| <= theta_max(t_go) with t_go = t_f - t the time to go and
+///
+///     theta_max = theta_f + accel t_go^2 / 2                     (t_go <= rate / accel)
+///     theta_max = theta_f + rate t_go - rate^2 / (2 accel)       (beyond)
+///
+/// so the limit closes at `rate` and comes to rest at `theta_f` at the hover point (no limit
+/// where theta_max >= pi). Where the unconstrained direction -lambda_v / |lambda_v| is outside
+/// the cone, the thrust is on its edge on the same side (the Hamiltonian's minimum over the
+/// cone); the costate equations do not change (the thrust term does not depend on r or v).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TiltLimit {
+    /// theta_f, the limit at the hover point, rad (pi or more: no limit).
+    pub final_tilt: f64,
+    /// Closing rate, rad/s (> 0).
+    pub rate: f64,
+    /// Angular deceleration at the end, rad/s^2 (> 0).
+    pub accel: f64,
+}
+
+impl TiltLimit {
+    /// No limit: the minimum-time problem of model §12.
+    pub const NONE: TiltLimit = TiltLimit { final_tilt: core::f64::consts::PI, rate: 1.0, accel: 1.0 };
+
+    /// Whether the limit can bind anywhere.
+    #[inline]
+    pub fn is_active(&self) -> bool {
+        self.final_tilt < core::f64::consts::PI && self.rate > 0.0 && self.accel > 0.0
+    }
+
+    /// Checks the fields, naming the first bad one: `tilt_limit.final_tilt` > 0 (not NaN),
+    /// `tilt_limit.rate`, `tilt_limit.accel` finite and > 0.
+    pub fn validate(&self) -> Result<(), GncError> {
+        if !(self.final_tilt > 0.0) {
+            return Err(GncError { name: "tilt_limit.final_tilt", value: self.final_tilt, bound: "> 0" });
+        }
+        GncError::positive("tilt_limit.rate", self.rate)?;
+        GncError::positive("tilt_limit.accel", self.accel)?;
+        Ok(())
+    }
+
+    /// theta_max(t_go) (t_go clamped to >= 0) and its first and second derivatives with respect
+    /// to t_go.
+    pub fn bound(&self, t_go: f64) -> (f64, f64, f64) {
+        let tg = t_go.max(0.0);
+        let tb = self.rate / self.accel;
+        if tg <= tb {
+            (self.final_tilt + 0.5 * self.accel * tg * tg, self.accel * tg, self.accel)
+        } else {
+            (self.final_tilt + self.rate * tg - 0.5 * self.rate * tb, self.rate, 0.0)
+        }
+    }
+
+    /// theta_max at `t_go` in the arithmetic of the integration (the branch on its value).
+    #[inline]
+    fn bound_num<T: Num>(&self, t_go: T) -> T {
+        let tg = t_go.value();
+        let tb = self.rate / self.accel;
+        if tg <= 0.0 {
+            T::cst(self.final_tilt)
+        } else if tg <= tb {
+            T::cst(self.final_tilt) + (t_go * t_go).scale(0.5 * self.accel)
+        } else {
+            T::cst(self.final_tilt - 0.5 * self.rate * tb) + t_go.scale(self.rate)
+        }
+    }
+
+    /// The thrust direction on the cone's edge at `t_go` when the unconstrained one
+    /// -lambda_v / |lambda_v| (|lambda_v| = `n`) is outside it; `None` inside (or no limit).
+    #[inline]
+    fn edge<T: Num>(&self, lvr: T, lvt: T, n: T, t_go: T) -> Option<(T, T)> {
+        if !self.is_active() {
+            return None;
+        }
+        let (th, _, _) = self.bound(t_go.value());
+        if th >= core::f64::consts::PI {
+            return None;
+        }
+        // Inside when u_r = -lambda_vr / n >= cos(theta_max).
+        if -lvr.value() >= libm::cos(th) * n.value() {
+            return None;
+        }
+        let (sn, cs) = self.bound_num(t_go).sin_cos();
+        // The edge on the side of u_t = -lambda_vt / n.
+        let ut = if lvt.value() > 0.0 { -sn } else { sn };
+        Some((cs, ut))
+    }
 }
 
 /// The unknowns of the shooting: lambda_v(0) = (cos angle, sin angle) in (r_hat, t_hat),
@@ -191,9 +324,10 @@ const ARMIJO: f64 = 1e-4;
 /// Largest change of the angle in one step, rad.
 const MAX_ANGLE_STEP: f64 = 0.5;
 
-/// Time derivative of y = (r, v_r, v_t, m, lambda_r, lambda_vr, lambda_vt, xi) (model §12).
+/// Time derivative of y = (r, v_r, v_t, m, lambda_r, lambda_vr, lambda_vt, xi) (model §12),
+/// `t_go` before the hover point (where the terminal tilt limit may bind).
 #[inline]
-fn derivative<T: Num>(p: &OptimalProblem, y: &[T; 8]) -> [T; 8] {
+fn derivative<T: Num>(p: &OptimalProblem, y: &[T; 8], t_go: T) -> [T; 8] {
     let [r, vr, vt, m, lr, lvr, lvt, _] = *y;
     let inv_r = T::cst(1.0) / r;
     let inv_r2 = inv_r * inv_r;
@@ -201,13 +335,23 @@ fn derivative<T: Num>(p: &OptimalProblem, y: &[T; 8]) -> [T; 8] {
     // (3/2) mu R_M^2 J2 / r^4.
     let j2_term = (inv_r2 * inv_r2).scale(1.5 * p.mu * p.radius * p.radius * p.j2);
     let n = (lvr * lvr + lvt * lvt).sqrt();
-    // a_T / |lambda_v|: u = -lambda_v / |lambda_v|.
-    let k = T::cst(p.thrust) / (m * n);
+    // Thrust acceleration: a_T u with u = -lambda_v / |lambda_v|, or on the tilt cone's edge.
+    let (acc_r, acc_t) = match p.tilt_limit.edge(lvr, lvt, n, t_go) {
+        None => {
+            // a_T / |lambda_v|.
+            let k = T::cst(p.thrust) / (m * n);
+            (-(lvr * k), -(lvt * k))
+        }
+        Some((ur, ut)) => {
+            let a = T::cst(p.thrust) / m;
+            (a * ur, a * ut)
+        }
+    };
     let vt_r = vt * inv_r;
     [
         vr,
-        vt * vt_r - grav - j2_term - lvr * k,
-        -(vr * vt_r) - lvt * k,
+        vt * vt_r - grav - j2_term + acc_r,
+        -(vr * vt_r) + acc_t,
         T::cst(-p.thrust / p.exhaust_velocity),
         -(lvr * (grav.scale(2.0) * inv_r + j2_term.scale(4.0) * inv_r - vt_r * vt_r)
             + lvt * vr * vt_r * inv_r),
@@ -217,11 +361,12 @@ fn derivative<T: Num>(p: &OptimalProblem, y: &[T; 8]) -> [T; 8] {
     ]
 }
 
-/// One RK4 step of length h of y' = k f(y).
+/// One RK4 step of length h of y' = k f(y, t_go), the step starting `g0` before the hover point
+/// (a stage c h into the step is at t_go = g0 - k c h).
 #[inline]
-fn rk4<T: Num>(p: &OptimalProblem, y: &[T; 8], k: T, h: f64) -> [T; 8] {
-    let f = |y: &[T; 8]| {
-        let d = derivative(p, y);
+fn rk4<T: Num>(p: &OptimalProblem, y: &[T; 8], k: T, h: f64, g0: T) -> [T; 8] {
+    let f = |y: &[T; 8], t_go: T| {
+        let d = derivative(p, y, t_go);
         d.map(|di| k * di)
     };
     let add = |y: &[T; 8], d: &[T; 8], c: f64| {
@@ -231,10 +376,11 @@ fn rk4<T: Num>(p: &OptimalProblem, y: &[T; 8], k: T, h: f64) -> [T; 8] {
         }
         o
     };
-    let k1 = f(y);
-    let k2 = f(&add(y, &k1, 0.5 * h));
-    let k3 = f(&add(y, &k2, 0.5 * h));
-    let k4 = f(&add(y, &k3, h));
+    let g_half = g0 - k.scale(0.5 * h);
+    let k1 = f(y, g0);
+    let k2 = f(&add(y, &k1, 0.5 * h), g_half);
+    let k3 = f(&add(y, &k2, 0.5 * h), g_half);
+    let k4 = f(&add(y, &k3, h), g0 - k.scale(h));
     let mut o = *y;
     for i in 0..8 {
         o[i] = y[i] + (k1[i] + (k2[i] + k3[i]).scale(2.0) + k4[i]).scale(h / 6.0);
@@ -257,6 +403,7 @@ impl OptimalProblem {
         GncError::positive("exhaust_velocity", self.exhaust_velocity)?;
         GncError::positive("r_f", self.r_f)?;
         GncError::finite("v_t_f", self.v_t_f)?;
+        self.tilt_limit.validate()?;
         Ok(())
     }
 
@@ -292,8 +439,10 @@ impl OptimalProblem {
         ];
         let tf = Dual3::var(g.t_f, 2);
         let h = 1.0 / f64::from(steps);
-        for _ in 0..steps {
-            y = rk4(self, &y, tf, h);
+        for i in 0..steps {
+            // t_go at the step's start: t_f (1 - tau_i).
+            let g0 = tf.scale(1.0 - f64::from(i) * h);
+            y = rk4(self, &y, tf, h, g0);
         }
         let f = [y[0].v - self.r_f, y[1].v, y[2].v - self.v_t_f];
         let j = [y[0].d, y[1].d, y[2].d];
@@ -635,13 +784,13 @@ impl OptimalSolution {
         let p = &self.problem;
         let (s, c) = libm::sincos(self.angle);
         let mut y = [p.r0, p.v_r0, p.v_t0, p.m0, self.lambda_r0, c, s, 0.0];
-        let t = if t.is_nan() { 0.0 } else { t.max(0.0).min(self.t_f) };
+        let t = self.clamp_time(t);
         let h_max = self.t_f / f64::from(self.steps.max(1));
         let n = libm::ceil(t / h_max - 1e-9).max(0.0).min(f64::from(self.steps.max(1)));
         if n >= 1.0 {
             let h = t / n;
-            for _ in 0..(n as u32) {
-                y = rk4(p, &y, 1.0, h);
+            for i in 0..(n as u32) {
+                y = rk4(p, &y, 1.0, h, self.t_f - f64::from(i) * h);
             }
         }
         OptimalState {
@@ -656,11 +805,37 @@ impl OptimalSolution {
         }
     }
 
-    /// Thrust direction u = -lambda_v / |lambda_v| = (u_r, u_t) `t` seconds after the start.
+    /// Whether the terminal tilt limit binds `t` seconds after the start (the thrust on the edge
+    /// of the cone there). False without a limit, and without propagating where theta_max(t_go)
+    /// >= pi.
+    ///
+    /// Worst case: one [`OptimalSolution::state`].
+    pub fn tilt_limit_binds(&self, t: f64) -> bool {
+        let tl = &self.problem.tilt_limit;
+        let t_go = self.t_f - self.clamp_time(t);
+        if !tl.is_active() || tl.bound(t_go).0 >= core::f64::consts::PI {
+            return false;
+        }
+        let s = self.state(t);
+        let n = libm::hypot(s.lambda_vr, s.lambda_vt);
+        tl.edge(s.lambda_vr, s.lambda_vt, n, t_go).is_some()
+    }
+
+    /// `t` clamped to [0, t_f] (NaN: 0).
+    fn clamp_time(&self, t: f64) -> f64 {
+        if t.is_nan() { 0.0 } else { t.max(0.0).min(self.t_f) }
+    }
+
+    /// Thrust direction (u_r, u_t) `t` seconds after the start: u = -lambda_v / |lambda_v|, or
+    /// the edge of the terminal tilt cone where that is outside it ([`TiltLimit`]).
     pub fn thrust_direction(&self, t: f64) -> (f64, f64) {
         let s = self.state(t);
         let n = libm::hypot(s.lambda_vr, s.lambda_vt);
-        (-s.lambda_vr / n, -s.lambda_vt / n)
+        let t_go = self.t_f - self.clamp_time(t);
+        self.problem
+            .tilt_limit
+            .edge(s.lambda_vr, s.lambda_vt, n, t_go)
+            .unwrap_or((-s.lambda_vr / n, -s.lambda_vt / n))
     }
 
     /// The flat thrust angle theta of model §3.1 (thrust = sin theta r_hat + cos theta t_hat)
@@ -685,24 +860,36 @@ impl OptimalSolution {
     /// Commanded attitude and its derivatives `tau` after the start, for a start at right
     /// ascension `xi_k`: the body axis along u, psi_c = xi(tau) + atan2(u_t, u_r) (model §2,
     /// psi = xi + pi/2 - theta), with psi_c' and psi_c'' from the state and costate equations
-    /// (model §12) and their derivative along the extremal.
+    /// (model §12) and their derivative along the extremal. On the edge of the terminal tilt
+    /// cone the thrust is theta_max(t_go) from the vertical, and its derivatives are those of
+    /// theta_max ([`TiltLimit::bound`]).
     pub fn attitude_command(&self, xi_k: f64, tau: f64) -> AttitudeCommand {
         let s = self.state(tau);
+        let t_go = self.t_f - self.clamp_time(tau);
         let y = [s.r, s.v_r, s.v_t, s.m, s.lambda_r, s.lambda_vr, s.lambda_vt, s.dxi];
-        let d1 = derivative(&self.problem, &y);
-        // y'' = (df/dy) y': the directional derivative of f along y'.
+        let d1 = derivative(&self.problem, &y, t_go);
+        // y'' = (df/dy) y' + (df/dt_go) t_go': the derivative of f along the extremal.
         let yd: [Dual3; 8] = core::array::from_fn(|i| Dual3 { v: y[i], d: [d1[i], 0.0, 0.0] });
-        let d2 = derivative(&self.problem, &yd);
+        let d2 = derivative(&self.problem, &yd, Dual3 { v: t_go, d: [-1.0, 0.0, 0.0] });
         let (a, b) = (s.lambda_vr, s.lambda_vt);
-        let (a1, b1) = (d1[5], d1[6]);
-        let (a2, b2) = (d2[5].d[0], d2[6].d[0]);
-        let n2 = a * a + b * b;
-        let w = a * b1 - b * a1;
-        let w1 = a * b2 - b * a2;
-        let n21 = 2.0 * (a * a1 + b * b1);
-        let phi = libm::atan2(-b, -a);
-        let phi1 = w / n2;
-        let phi2 = w1 / n2 - w * n21 / (n2 * n2);
+        let n = libm::hypot(a, b);
+        let (phi, phi1, phi2) = match self.problem.tilt_limit.edge(a, b, n, t_go) {
+            Some((ur, ut)) => {
+                // psi - xi = +-theta_max(t_go), t_go' = -1.
+                let (_, th1, th2) = self.problem.tilt_limit.bound(t_go);
+                let side = if ut < 0.0 { -1.0 } else { 1.0 };
+                (libm::atan2(ut, ur), -side * th1, side * th2)
+            }
+            None => {
+                let (a1, b1) = (d1[5], d1[6]);
+                let (a2, b2) = (d2[5].d[0], d2[6].d[0]);
+                let n2 = a * a + b * b;
+                let w = a * b1 - b * a1;
+                let w1 = a * b2 - b * a2;
+                let n21 = 2.0 * (a * a1 + b * b1);
+                (libm::atan2(-b, -a), w / n2, w1 / n2 - w * n21 / (n2 * n2))
+            }
+        };
         let xi1 = s.v_t / s.r;
         let xi2 = d1[2] / s.r - s.v_t * s.v_r / (s.r * s.r);
         AttitudeCommand { psi: xi_k + s.dxi + phi, psi_dot: xi1 + phi1, psi_ddot: xi2 + phi2 }
@@ -739,6 +926,7 @@ mod tests {
             exhaust_velocity: 3000.0,
             r_f: 1_737_450.0,
             v_t_f: 2.6617e-6 * 1_737_400.0,
+            tilt_limit: TiltLimit::NONE,
         }
     }
 
@@ -790,6 +978,98 @@ mod tests {
             assert!(((c.psi - m.psi) / span - c0.psi_dot).abs() < 1e-7, "{tau}");
             assert!(((c.psi_dot - m.psi_dot) / span - c0.psi_ddot).abs() < 1e-8, "{tau}");
         }
+    }
+
+    /// The default settings' terminal tilt limit on the nominal start.
+    fn limited() -> OptimalProblem {
+        OptimalProblem { tilt_limit: OptimalSettings::default().tilt_limit(), ..nominal() }
+    }
+
+    /// With the terminal tilt limit the thrust stays inside the closing cone all along the
+    /// extremal, rides its edge into the hover point (the tilt there is the limit's final
+    /// value), and the minimum time grows by a little (the unconstrained extremal ends 63 deg
+    /// from vertical).
+    #[test]
+    fn tilt_limit_holds_along_the_extremal_and_ends_at_its_final_tilt() {
+        let gd = OptimalGuidance::default();
+        let free = gd.solve(&nominal(), None).unwrap();
+        let sol = gd.solve(&limited(), None).unwrap();
+        assert!(sol.residual <= 1e-6);
+        let tl = sol.problem.tilt_limit;
+        assert!(tl.is_active());
+        let n = 2000;
+        for i in 0..=n {
+            let t = sol.t_f * f64::from(i) / f64::from(n);
+            let (ur, ut) = sol.thrust_direction(t);
+            assert!((ur * ur + ut * ut - 1.0).abs() < 1e-12, "{t}");
+            let tilt = libm::atan2(ut.abs(), ur);
+            assert!(tilt <= tl.bound(sol.t_f - t).0 + 1e-9, "t {t}: tilt {} deg", tilt.to_degrees());
+        }
+        let (ur, ut) = sol.thrust_direction(sol.t_f);
+        assert!((libm::atan2(ut.abs(), ur) - tl.final_tilt).abs() < 1e-9);
+        assert!(sol.tilt_limit_binds(sol.t_f) && sol.tilt_limit_binds(sol.t_f - 1.0));
+        assert!(!sol.tilt_limit_binds(0.0) && !free.tilt_limit_binds(free.t_f));
+        let (ur, ut) = free.thrust_direction(free.t_f);
+        assert!(libm::atan2(ut.abs(), ur).to_degrees() > 60.0, "the free extremal ends tilted");
+        let extra = sol.t_f - free.t_f;
+        assert!(extra > 0.0 && extra < 0.01 * free.t_f, "{} vs {}", sol.t_f, free.t_f);
+    }
+
+    /// On the cone's edge the commanded attitude is theta_max(t_go) from the local vertical,
+    /// leaning back, and its derivatives are those of the bound (t_go' = -1) on top of xi's:
+    /// the tilt part agrees with finite differences of the command.
+    #[test]
+    fn attitude_command_on_the_cone_edge_follows_the_bound() {
+        let sol = OptimalGuidance::default().solve(&limited(), None).unwrap();
+        let tl = sol.problem.tilt_limit;
+        // Both pieces of the bound (parabolic up to rate / accel, then linear), away from the
+        // switch where theta_max'' jumps.
+        let tb = tl.rate / tl.accel;
+        for t_go in [0.2 * tb, 0.7 * tb, 1.4 * tb] {
+            let tau = sol.t_f - t_go;
+            assert!(sol.tilt_limit_binds(tau), "{t_go}");
+            let tilt = |tau: f64| {
+                let s = sol.state(tau);
+                let c = sol.attitude_command(0.0, tau);
+                let y = [s.r, s.v_r, s.v_t, s.m, s.lambda_r, s.lambda_vr, s.lambda_vt, s.dxi];
+                let d = derivative(&sol.problem, &y, sol.t_f - tau);
+                let xi2 = d[2] / s.r - s.v_t * s.v_r / (s.r * s.r);
+                (c.psi - s.dxi, c.psi_dot - s.v_t / s.r, c.psi_ddot - xi2)
+            };
+            let (th, th1, th2) = tl.bound(t_go);
+            let (p0, p1, p2) = tilt(tau);
+            assert!((p0 + th).abs() < 1e-12, "{t_go}: {p0} vs {th}");
+            assert!((p1 - th1).abs() < 1e-12 && (p2 + th2).abs() < 1e-12, "{t_go}: {p1} {p2}");
+            let h = 1e-4;
+            let (pp, pp1, _) = tilt(tau + h);
+            let (pm, pm1, _) = tilt(tau - h);
+            assert!(((pp - pm) / (2.0 * h) - p1).abs() < 1e-9, "{t_go}");
+            assert!(((pp1 - pm1) / (2.0 * h) - p2).abs() < 1e-9, "{t_go}");
+        }
+    }
+
+    #[test]
+    fn tilt_limit_of_the_settings() {
+        let s = OptimalSettings { terminal_tilt_deg: 180.0, ..OptimalSettings::default() };
+        assert_eq!(s.tilt_limit(), TiltLimit::NONE);
+        assert!(!TiltLimit::NONE.is_active());
+        let tl = OptimalSettings::default().tilt_limit();
+        // Parabolic for t_go <= rate / accel, then linear at `rate`, continuous in value and slope.
+        let tb = tl.rate / tl.accel;
+        let (a, da, _) = tl.bound(tb - 1e-9);
+        let (b, db, _) = tl.bound(tb + 1e-9);
+        assert!((a - b).abs() < 1e-9 && (da - db).abs() < 1e-8, "{a} {b} {da} {db}");
+        assert_eq!(tl.bound(0.0).0, tl.final_tilt);
+        assert_eq!(tl.bound(-1.0), tl.bound(0.0));
+        let s = OptimalSettings { terminal_tilt_rate_deg_s: 0.0, ..OptimalSettings::default() };
+        assert_eq!(s.validate().unwrap_err().name, "terminal_tilt_rate_deg_s");
+        let s = OptimalSettings { terminal_tilt_deg: f64::NAN, ..OptimalSettings::default() };
+        assert_eq!(s.validate().unwrap_err().name, "terminal_tilt_deg");
+        let s = OptimalSettings { terminal_tilt_accel_deg_s2: -1.0, ..OptimalSettings::default() };
+        assert_eq!(s.validate().unwrap_err().name, "terminal_tilt_accel_deg_s2");
+        let p = OptimalProblem { tilt_limit: TiltLimit { accel: f64::NAN, ..tl }, ..nominal() };
+        let e = OptimalGuidance::default().solve(&p, None).unwrap_err();
+        assert!(matches!(e, GuidanceError::InvalidInput(GncError { name: "tilt_limit.accel", .. })));
     }
 
     #[test]

@@ -89,6 +89,9 @@ fn optimal_field(name: &'static str) -> &'static str {
         "steps" => "optimal.steps",
         "tolerance" => "optimal.tolerance",
         "max_iterations" => "optimal.max_iterations",
+        "terminal_tilt_deg" => "optimal.terminal_tilt_deg",
+        "terminal_tilt_rate_deg_s" => "optimal.terminal_tilt_rate_deg_s",
+        "terminal_tilt_accel_deg_s2" => "optimal.terminal_tilt_accel_deg_s2",
         other => other,
     }
 }
@@ -197,6 +200,7 @@ impl PhaseAGuidance {
                     exhaust_velocity: target.main_exhaust_velocity,
                     r_f: target.x_f,
                     v_t_f: target.vy_f,
+                    tilt_limit: optimal.settings.tilt_limit(),
                 };
                 let guess = warm.map(|w| match w {
                     PhaseASolution::Optimal(s) => s.guess(),
@@ -282,6 +286,15 @@ impl PhaseASolution {
                     ..*s
                 })
             }
+        }
+    }
+
+    /// Whether a terminal manoeuvre of the law binds `tau` seconds after the sample: the optimal
+    /// law's terminal tilt limit ([`OptimalSolution::tilt_limit_binds`]); never for the flat law.
+    pub fn terminal_limit_binds(&self, tau: f64) -> bool {
+        match self {
+            PhaseASolution::Flat(_) => false,
+            PhaseASolution::Optimal(s) => s.tilt_limit_binds(tau),
         }
     }
 

@@ -2,7 +2,7 @@
 //! `tests/data/optimal_phase_a.json` (indirect shooting with an adaptive 8th-order integrator at
 //! rtol 1e-11, the nominal case also checked by a direct transcription: 360.1128 s).
 
-use gnc_core::optimal::{OptimalGuess, OptimalGuidance, OptimalProblem, OptimalSettings};
+use gnc_core::optimal::{OptimalGuess, OptimalGuidance, OptimalProblem, OptimalSettings, TiltLimit};
 use serde::Deserialize;
 
 #[derive(Debug, Deserialize)]
@@ -69,6 +69,7 @@ fn problem(v: &Vectors, c: &Case) -> OptimalProblem {
         exhaust_velocity: v.constants.exhaust_velocity,
         r_f: v.targets.r,
         v_t_f: v.targets.v_t,
+        tilt_limit: TiltLimit::NONE,
     }
 }
 

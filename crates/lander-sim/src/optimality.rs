@@ -7,7 +7,7 @@
 //! (Python); without it the fields stay `None` (empty in runs.csv, NaN in pandas) and nothing
 //! is computed.
 
-use gnc_core::optimal::{OptimalGuidance, OptimalProblem, OptimalSettings};
+use gnc_core::optimal::{OptimalGuidance, OptimalProblem, OptimalSettings, TiltLimit};
 
 use crate::config::Config;
 use crate::sim::{InitialState, RunRecord};
@@ -32,6 +32,8 @@ pub fn reference_problem(cfg: &Config, initial: &InitialState) -> OptimalProblem
         exhaust_velocity: cfg.vehicle.main_exhaust_velocity,
         r_f: cfg.moon.radius + cfg.phase_a.hover_altitude,
         v_t_f: cfg.moon.rotation_rate * cfg.moon.radius,
+        // The reference is the minimum-time problem itself: no terminal tilt limit.
+        tilt_limit: TiltLimit::NONE,
     }
 }
 

@@ -66,6 +66,49 @@ fn optimal_law_flies_near_the_minimum_time() {
     }
 }
 
+/// The terminal tilt limit of the optimal law (model §12, "Terminal tilt"): the nominal start
+/// and two dispersed runs enter phase (b) within a degree of the limit's final tilt (the
+/// unconstrained extremal arrives about 63 deg from vertical), near the hover target, and land
+/// softly. Without the limit the nominal start still arrives more than 55 deg from vertical.
+#[test]
+fn optimal_law_enters_phase_b_near_upright() {
+    let mut cfg = Config::default();
+    cfg.phase_a.guidance = GuidanceLaw::Optimal;
+    let limit = cfg.phase_a.optimal.terminal_tilt_deg;
+    assert!(limit < 45.0, "{limit}");
+    let nominal = fly(&cfg, 0, InitialState::nominal(&cfg), false).unwrap().record;
+    let runs = [
+        nominal,
+        fly_run(&cfg, 1, 3, 1.0, false).unwrap().record,
+        fly_run(&cfg, 1, 7, 1.0, false).unwrap().record,
+    ];
+    for r in &runs {
+        let pc = r.phase_change.unwrap();
+        assert!(pc.tilt_deg.abs() <= limit + 1.0, "run {}: tilt {} deg", r.index, pc.tilt_deg);
+        assert!((pc.altitude - 50.0).abs() < 1.5 && pc.v_r.abs() < 0.5 && pc.v_t_rel.abs() < 0.5, "{pc:?}");
+        assert!(r.success, "run {}: {:?}", r.index, r.failure);
+        assert_eq!(r.guidance_fallbacks, 0);
+    }
+    cfg.phase_a.optimal.terminal_tilt_deg = 180.0;
+    let free = fly(&cfg, 0, InitialState::nominal(&cfg), false).unwrap().record;
+    let tilt = free.phase_change.unwrap().tilt_deg;
+    assert!(tilt.abs() > 55.0, "{tilt}");
+}
+
+/// The flat law (the default) does not read `[phase_a.optimal]`: its records are bit for bit the
+/// same whatever the optimal law's settings (the committed flight-software log of run 7,
+/// `fsw_log.rs`, pins the flat law's numbers themselves).
+#[test]
+fn flat_law_ignores_the_optimal_settings() {
+    let cfg = Config::default();
+    let mut other = Config::default();
+    other.phase_a.optimal.terminal_tilt_deg = 180.0;
+    other.phase_a.optimal.steps = 16;
+    let a = run_campaign(&cfg, 1, 6, &CampaignOptions::default()).unwrap();
+    let b = run_campaign(&other, 1, 6, &CampaignOptions::default()).unwrap();
+    assert_eq!(a.records, b.records);
+}
+
 /// Bad `[phase_a.optimal]` settings are errors naming the field.
 #[test]
 fn optimal_settings_are_validated() {
@@ -77,4 +120,8 @@ fn optimal_settings_are_validated() {
     let cfg = Config::from_toml_str(toml).unwrap();
     assert_eq!(cfg.phase_a.guidance, GuidanceLaw::Optimal);
     assert_eq!(cfg.phase_a.optimal.steps, 48);
+    let mut cfg = Config::default();
+    cfg.phase_a.optimal.terminal_tilt_rate_deg_s = -1.0;
+    let e = cfg.validate().unwrap_err().to_string();
+    assert!(e.contains("optimal.terminal_tilt_rate_deg_s"), "{e}");
 }

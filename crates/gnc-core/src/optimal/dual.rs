@@ -15,6 +15,10 @@ pub(crate) trait Num:
     fn scale(self, k: f64) -> Self;
     /// Square root.
     fn sqrt(self) -> Self;
+    /// The value (the tangents dropped): what a branch decides on.
+    fn value(self) -> f64;
+    /// (sin, cos).
+    fn sin_cos(self) -> (Self, Self);
 }
 
 impl Num for f64 {
@@ -29,6 +33,14 @@ impl Num for f64 {
     #[inline]
     fn sqrt(self) -> Self {
         libm::sqrt(self)
+    }
+    #[inline]
+    fn value(self) -> f64 {
+        self
+    }
+    #[inline]
+    fn sin_cos(self) -> (Self, Self) {
+        libm::sincos(self)
     }
 }
 
@@ -119,6 +131,18 @@ impl Num for Dual3 {
         let k = 0.5 / s;
         Dual3 { v: s, d: [self.d[0] * k, self.d[1] * k, self.d[2] * k] }
     }
+    #[inline]
+    fn value(self) -> f64 {
+        self.v
+    }
+    #[inline]
+    fn sin_cos(self) -> (Self, Self) {
+        let (s, c) = libm::sincos(self.v);
+        (
+            Dual3 { v: s, d: [self.d[0] * c, self.d[1] * c, self.d[2] * c] },
+            Dual3 { v: c, d: [-self.d[0] * s, -self.d[1] * s, -self.d[2] * s] },
+        )
+    }
 }
 
 #[cfg(test)]
@@ -139,5 +163,11 @@ mod tests {
         assert!((f.d[2] + 4.0 / 9.0).abs() < 1e-15);
         assert_eq!((-f).v, -f.v);
         assert_eq!(f.scale(2.0).d[2], 2.0 * f.d[2]);
+        // sin and cos of x y at (0.5, 2): d/dx sin(xy) = y cos(xy), d/dy cos(xy) = -x sin(xy).
+        let (s, c) = (Dual3::var(0.5, 0) * Dual3::var(2.0, 1)).sin_cos();
+        assert!((s.v - libm::sin(1.0)).abs() < 1e-15 && (c.v - libm::cos(1.0)).abs() < 1e-15);
+        assert!((s.d[0] - 2.0 * libm::cos(1.0)).abs() < 1e-15);
+        assert!((c.d[1] + 0.5 * libm::sin(1.0)).abs() < 1e-15);
+        assert_eq!(s.value(), s.v);
     }
 }
