@@ -161,6 +161,10 @@ fn optimal_guidance(c: &mut Criterion) {
     group.bench_function("shooting", |b| {
         b.iter(|| black_box(&p).residuals_and_jacobian(black_box(&g), opt.steps).unwrap())
     });
+    // The same shooting without the Jacobian (the line search's trial points).
+    group.bench_function("residuals", |b| {
+        b.iter(|| black_box(&p).residuals(black_box(&g), opt.steps).unwrap())
+    });
     group.finish();
 }
 

@@ -10,22 +10,28 @@
 //!
 //! - Jacobian: the integration runs in forward-mode dual arithmetic with three tangents (the
 //!   variational equations of the scaled system, t_f a parameter of it), so the Jacobian is the
-//!   exact derivative of the discrete RK4 map: Newton converges quadratically to the discrete
-//!   solution.
+//!   exact derivative of the discrete RK4 map. Trial points of the line search are shot in plain
+//!   arithmetic ([`OptimalProblem::residuals`], about a third of the work), and an accepted step
+//!   updates the Jacobian by Broyden's rank-one formula while it converges fast (the merit down
+//!   by 100 or more per step); otherwise, and wherever a step on the updated Jacobian fails, the
+//!   exact Jacobian is shot again. The converged point is never shot for its Jacobian. A warm
+//!   solve is thus one exact shooting and two plain ones.
 //! - Step count: 32 steps by default (h = t_f / 32, 11.3 s at periselenium). RK4's global error
 //!   goes as h^4 (each halving divides the change of t_f by 16, tested): the minimum time of
 //!   the nominal start moves by 4.6e-7 s from 32 to 64 steps and by 2.8e-8 s from 64 to 128,
 //!   so 32 steps are within 1e-6 s of the converged value, three orders inside the 1 ms the
-//!   optimality gap needs, and the flight computer's warm solve (a few shootings of 128
-//!   right-hand sides) stays within its latency budget. At later samples t_f shrinks and h
-//!   with it.
+//!   optimality gap needs. The flight computer's warm solves use `warm_steps` (16: t_f within
+//!   1e-5 s of 64 steps, the attitude command over the next sample within 1e-5 rad on the
+//!   minimum-time problem and 1e-3 rad with the terminal tilt limit, tested). At later samples
+//!   t_f shrinks and h with it.
 //! - First guess: the flat solution (model §3.1) of the same state, lambda_v(0) along (L3, 1),
 //!   lambda_r(0) = L1 / |(L3, 1)|, t_f = t_go ([`OptimalGuess::from_flat`]).
-//!
 //! - Terminal tilt ([`TiltLimit`], the flight law's problem only): the thrust within a cone about
 //!   the local vertical that closes towards the hover point, so that phase (b) starts near upright
 //!   (the unconstrained extremal arrives 63 deg from vertical). [`TiltLimit::NONE`] is the
-//!   minimum-time problem itself, the reference of the optimality gap.
+//!   minimum-time problem itself, the reference of the optimality gap. With a limit the grid
+//!   gives the cone's window (the last seconds, where the thrust turns from the free direction
+//!   onto the cone's edge) its own steps ([`OptimalProblem::grid`]), chosen once per start.
 //!
 //! No allocation, no recursion; every loop has a constant bound.
 
@@ -42,8 +48,12 @@ use dual::{Dual3, Num};
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct OptimalSettings {
-    /// RK4 steps over [0, t_f] (32).
+    /// RK4 steps over [0, t_f] of a solve without a warm start (32).
     pub steps: u32,
+    /// RK4 steps over [0, t_f] of a solve from a warm start (16): the flight computer's
+    /// re-solve at every sample after the first (model §12: t_f within 1e-5 s of the
+    /// converged value, the attitude command over the next sample within 1e-5 rad).
+    pub warm_steps: u32,
     /// Convergence tolerance on the max-abs residual (m and m/s) (1e-6).
     pub tolerance: f64,
     /// Maximum Newton iterations per start (30).
@@ -64,6 +74,7 @@ impl Default for OptimalSettings {
     fn default() -> Self {
         OptimalSettings {
             steps: 32,
+            warm_steps: 16,
             tolerance: 1e-6,
             max_iterations: 30,
             terminal_tilt_deg: 35.0,
@@ -82,6 +93,13 @@ impl OptimalSettings {
             (4..=4096).contains(&self.steps),
             "steps",
             f64::from(self.steps),
+            "in [4, 4096]",
+        );
+        GncError::check_that(
+            report,
+            (4..=4096).contains(&self.warm_steps),
+            "warm_steps",
+            f64::from(self.warm_steps),
             "in [4, 4096]",
         );
         GncError::check_positive(report, "tolerance", self.tolerance);
@@ -162,13 +180,16 @@ pub struct OptimalProblem {
 /// A limit on the thrust's angle from the local vertical that closes towards the hover point
 /// (model §12, "Terminal tilt"): |tilt| <= theta_max(t_go) with t_go = t_f - t the time to go and
 ///
-///     theta_max = theta_f + accel t_go^2 / 2                     (t_go <= rate / accel)
-///     theta_max = theta_f + rate t_go - rate^2 / (2 accel)       (beyond)
+/// ```text
+/// theta_max = theta_f + accel t_go^2 / 2                 (t_go <= rate / accel)
+/// theta_max = theta_f + rate t_go - rate^2 / (2 accel)   (beyond)
+/// ```
 ///
 /// so the limit closes at `rate` and comes to rest at `theta_f` at the hover point (no limit
 /// where theta_max >= pi). Where the unconstrained direction -lambda_v / |lambda_v| is outside
 /// the cone, the thrust is on its edge on the same side (the Hamiltonian's minimum over the
-/// cone); the costate equations do not change (the thrust term does not depend on r or v).
+/// cone), reached through a C1 transition [`TILT_BAND`] wide; the costate equations do not
+/// change (the thrust term does not depend on r or v).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TiltLimit {
     /// theta_f, the limit at the hover point, rad (pi or more: no limit).
@@ -212,6 +233,24 @@ impl TiltLimit {
         }
     }
 
+    /// The time to go at which theta_max reaches 90 deg, s (0 without a limit or for
+    /// theta_f >= 90 deg): the shooting's grid gives this window its own RK4 steps
+    /// ([`OptimalProblem::grid`]), so the turn onto the edge is resolved however long the
+    /// horizon.
+    pub fn window(&self) -> f64 {
+        let half = core::f64::consts::FRAC_PI_2;
+        if !self.is_active() || self.final_tilt >= half {
+            return 0.0;
+        }
+        let d = half - self.final_tilt;
+        let tb = self.rate / self.accel;
+        if d <= 0.5 * self.rate * tb {
+            libm::sqrt(2.0 * d / self.accel)
+        } else {
+            (d + 0.5 * self.rate * tb) / self.rate
+        }
+    }
+
     /// theta_max at `t_go` in the arithmetic of the integration (the branch on its value).
     #[inline]
     fn bound_num<T: Num>(&self, t_go: T) -> T {
@@ -226,25 +265,79 @@ impl TiltLimit {
         }
     }
 
-    /// The thrust direction on the cone's edge at `t_go` when the unconstrained one
-    /// -lambda_v / |lambda_v| (|lambda_v| = `n`) is outside it; `None` inside (or no limit).
+    /// The thrust direction where the cone binds: `None` where the unconstrained direction
+    /// -lambda_v / |lambda_v| (|lambda_v| = `n`) is inside the cone by more than [`TILT_BAND`]
+    /// (or there is no limit), else the thrust at the tilt `smooth_min(tilt*, theta_max)` on
+    /// the side of u_t = -lambda_vt / n ([`smooth_min`]: the edge itself once the unconstrained
+    /// tilt tilt* is outside the cone by more than the band).
     #[inline]
     fn edge<T: Num>(&self, lvr: T, lvt: T, n: T, t_go: T) -> Option<(T, T)> {
         if !self.is_active() {
             return None;
         }
-        let (th, _, _) = self.bound(t_go.value());
+        // Far from the end theta_max >= pi: on the linear piece (t_go accel > rate) that is
+        // (theta_f + rate t_go - pi) accel >= rate^2 / 2, tested without a division (this runs
+        // at every right-hand side of the shooting).
+        let tg = t_go.value();
+        if tg * self.accel > self.rate
+            && (self.final_tilt + self.rate * tg - core::f64::consts::PI) * self.accel
+                >= 0.5 * self.rate * self.rate
+        {
+            return None;
+        }
+        let (th, _, _) = self.bound(tg);
         if th >= core::f64::consts::PI {
             return None;
         }
-        // Inside when u_r = -lambda_vr / n >= cos(theta_max).
-        if -lvr.value() >= libm::cos(th) * n.value() {
+        // Inside by more than the band when u_r = -lambda_vr / n >= cos(theta_max - band).
+        let inner = th - TILT_BAND;
+        if inner > 0.0 && -lvr.value() >= libm::cos(inner) * n.value() {
             return None;
         }
-        let (sn, cs) = self.bound_num(t_go).sin_cos();
-        // The edge on the side of u_t = -lambda_vt / n.
-        let ut = if lvt.value() > 0.0 { -sn } else { sn };
-        Some((cs, ut))
+        let side_negative = lvt.value() > 0.0;
+        let ut_abs = if side_negative { lvt } else { -lvt };
+        let tilt = smooth_min(ut_abs.atan2(-lvr), self.bound_num(t_go));
+        let (sn, cs) = tilt.sin_cos();
+        Some((cs, if side_negative { -sn } else { sn }))
+    }
+}
+
+/// Width of the transition between the free and the limited thrust tilt, rad (2 deg): the
+/// tilt is `smooth_min(tilt*, theta_max)`, continuously differentiable, so the shooting map is
+/// too (the hard minimum puts a kink in the discrete RK4 map wherever the junction crosses a
+/// stage). It departs from the hard minimum by at most a quarter of the band (0.5 deg, where
+/// tilt* = theta_max) and never leaves the cone.
+pub const TILT_BAND: f64 = 2.0 * core::f64::consts::PI / 180.0;
+
+/// min(a, b) with a C1 transition of width [`TILT_BAND`] = w in d = b - a: a for d >= w, b for
+/// d <= -w, a - (w - d)^2 / (4 w) between (<= min(a, b), equal to it and tangent to it at
+/// both ends of the band).
+#[inline]
+fn smooth_min<T: Num>(a: T, b: T) -> T {
+    let w = TILT_BAND;
+    let d = b - a;
+    let dv = d.value();
+    if dv >= w {
+        a
+    } else if dv <= -w {
+        b
+    } else {
+        let e = T::cst(w) - d;
+        a - (e * e).scale(0.25 / w)
+    }
+}
+
+/// smooth_min(a, b) with its first and second time derivatives, from those of a and b.
+fn smooth_min_derivatives(a: (f64, f64, f64), b: (f64, f64, f64)) -> (f64, f64, f64) {
+    let w = TILT_BAND;
+    let d = b.0 - a.0;
+    if d >= w {
+        a
+    } else if d <= -w {
+        b
+    } else {
+        let (e, e1, e2) = (w - d, a.1 - b.1, a.2 - b.2);
+        (a.0 - e * e / (4.0 * w), a.1 - e * e1 / (2.0 * w), a.2 - (e1 * e1 + e * e2) / (2.0 * w))
     }
 }
 
@@ -295,6 +388,9 @@ pub struct OptimalSolution {
     pub t_f: f64,
     /// RK4 steps of the shooting over [0, t_f].
     pub steps: u32,
+    /// Of those, the steps over the tilt limit's window ([`OptimalProblem::grid`]; 0: one
+    /// uniform grid).
+    pub window_steps: u32,
     /// Newton/LM steps taken, failed starts included.
     pub iterations: u32,
     /// Shootings spent (at most [`OptimalSettings::max_evaluations`]).
@@ -317,8 +413,15 @@ const MAX_STARTS: u32 = 4;
 const MAX_BACKTRACKS: u32 = 10;
 /// Dampings of one Levenberg-Marquardt step (1e-6 ... 1e9 by factors of 10).
 const LM_MAX_TRIES: u32 = 16;
-/// Most shootings of one iteration.
-const EVALUATIONS_PER_ITERATION: u32 = MAX_BACKTRACKS + 1 + LM_MAX_TRIES;
+/// Most shootings of one iteration: a line search on the updated Jacobian, the exact Jacobian
+/// at the same point and a second line search, the Levenberg-Marquardt dampings, and the exact
+/// Jacobian at the accepted point.
+const EVALUATIONS_PER_ITERATION: u32 = 2 * (MAX_BACKTRACKS + 1) + 1 + LM_MAX_TRIES + 1;
+/// An accepted step that leaves more than this fraction of the merit gets the exact Jacobian at
+/// its point (Broyden's update is kept only while it converges fast).
+const BROYDEN_PROGRESS: f64 = 1e-2;
+/// The shooting grid gives at least 1/WINDOW_SHARE of its steps to the tilt limit's window.
+const WINDOW_SHARE: u32 = 4;
 /// Armijo constant.
 const ARMIJO: f64 = 1e-4;
 /// Largest change of the angle in one step, rad.
@@ -412,6 +515,26 @@ impl OptimalProblem {
         self.m0 * self.exhaust_velocity / self.thrust
     }
 
+    /// The shooting's RK4 grid for `t_f` and `steps`: `(n1, n2, t_w)`, n1 equal steps over
+    /// [0, t_f - t_w] and n2 over the last t_w seconds. Without a tilt limit, or when t_f is
+    /// within the limit's window ([`TiltLimit::window`]) or `steps < 8`, one uniform grid:
+    /// `(steps, 0, 0)`. Otherwise at least a quarter of the steps, and never a coarser step than
+    /// on the free arc, resolve the window (where the thrust turns onto the cone's edge), the
+    /// rest the free arc before it. The solver chooses it once per start (from the start's t_f)
+    /// and keeps it through the iterations: the split jumps where steps t_w / t_f crosses an
+    /// integer.
+    pub fn grid(&self, t_f: f64, steps: u32) -> (u32, u32, f64) {
+        let t_w = self.tilt_limit.window();
+        if !(t_w > 0.0) || !(t_f > t_w) || steps < 8 {
+            return (steps, 0, 0.0);
+        }
+        // At least a quarter of the steps, and never a coarser step in the window than on the
+        // free arc.
+        let share = libm::ceil(f64::from(steps) * t_w / t_f) as u32;
+        let n2 = (steps / WINDOW_SHARE).max(share).min(steps - 2);
+        (steps - n2, n2, t_w)
+    }
+
     /// Residuals `(r(t_f) - r_f, v_r(t_f), v_t(t_f) - v_t,f)` (m, m/s, m/s) of the shooting from
     /// `g` with `steps` RK4 steps, and their exact Jacobian (columns: angle, lambda_r0, t_f).
     /// `None` when the integration is not finite or the mass runs out.
@@ -419,13 +542,27 @@ impl OptimalProblem {
     /// Worst case: `4 steps` evaluations of the right-hand side in dual arithmetic (one sqrt and
     /// three divisions each).
     pub fn residuals_and_jacobian(&self, g: &OptimalGuess, steps: u32) -> Option<([f64; 3], [[f64; 3]; 3])> {
-        if !(g.angle.is_finite() && g.lambda_r0.is_finite() && g.t_f.is_finite())
-            || g.t_f <= 0.0
-            || g.t_f >= self.burnout_time()
-            || steps == 0
-        {
+        self.shoot_dual(g, self.grid(g.t_f, steps))
+    }
+
+    /// Whether `g` can be shot on `grid` ((n1, n2, t_w) of [`OptimalProblem::grid`]).
+    fn shootable(&self, g: &OptimalGuess, grid: (u32, u32, f64)) -> bool {
+        g.angle.is_finite()
+            && g.lambda_r0.is_finite()
+            && g.t_f.is_finite()
+            && g.t_f > 0.0
+            && g.t_f < self.burnout_time()
+            && grid.0 + grid.1 > 0
+            && (grid.1 == 0 || g.t_f > grid.2)
+    }
+
+    /// [`OptimalProblem::residuals_and_jacobian`] on a given grid (the solver keeps one grid for
+    /// all the iterations of a start, so that the map it solves does not change under it).
+    fn shoot_dual(&self, g: &OptimalGuess, grid: (u32, u32, f64)) -> Option<([f64; 3], [[f64; 3]; 3])> {
+        if !self.shootable(g, grid) {
             return None;
         }
+        let steps = grid.0;
         let (s, c) = libm::sincos(g.angle);
         let mut y = [
             Dual3::cst(self.r0),
@@ -438,11 +575,25 @@ impl OptimalProblem {
             Dual3::cst(0.0),
         ];
         let tf = Dual3::var(g.t_f, 2);
-        let h = 1.0 / f64::from(steps);
-        for i in 0..steps {
-            // t_go at the step's start: t_f (1 - tau_i).
-            let g0 = tf.scale(1.0 - f64::from(i) * h);
-            y = rk4(self, &y, tf, h, g0);
+        let (n1, n2, t_w) = grid;
+        if n2 == 0 {
+            let h = 1.0 / f64::from(steps);
+            for i in 0..steps {
+                // t_go at the step's start: t_f (1 - tau_i).
+                let g0 = tf.scale(1.0 - f64::from(i) * h);
+                y = rk4(self, &y, tf, h, g0);
+            }
+        } else {
+            // The free arc, t_f - t_w long (its length carries the t_f tangent), then the window.
+            let d1 = tf - Dual3::cst(t_w);
+            let h = 1.0 / f64::from(n1);
+            for i in 0..n1 {
+                y = rk4(self, &y, d1, h, tf - d1.scale(f64::from(i) * h));
+            }
+            let h = 1.0 / f64::from(n2);
+            for i in 0..n2 {
+                y = rk4(self, &y, Dual3::cst(t_w), h, Dual3::cst(t_w * (1.0 - f64::from(i) * h)));
+            }
         }
         let f = [y[0].v - self.r_f, y[1].v, y[2].v - self.v_t_f];
         let j = [y[0].d, y[1].d, y[2].d];
@@ -450,6 +601,42 @@ impl OptimalProblem {
             && j.iter().all(|row| row.iter().all(|v| v.is_finite()))
             && y[3].v > 0.0;
         ok.then_some((f, j))
+    }
+
+    /// Residuals of the shooting from `g` as [`OptimalProblem::residuals_and_jacobian`] gives
+    /// them, without the Jacobian: the same RK4 map in plain arithmetic (about a quarter of the
+    /// work of the dual one), for the line search's trial points. `None` as there.
+    pub fn residuals(&self, g: &OptimalGuess, steps: u32) -> Option<[f64; 3]> {
+        self.shoot_value(g, self.grid(g.t_f, steps))
+    }
+
+    /// [`OptimalProblem::residuals`] on a given grid.
+    fn shoot_value(&self, g: &OptimalGuess, grid: (u32, u32, f64)) -> Option<[f64; 3]> {
+        if !self.shootable(g, grid) {
+            return None;
+        }
+        let steps = grid.0;
+        let (s, c) = libm::sincos(g.angle);
+        let mut y = [self.r0, self.v_r0, self.v_t0, self.m0, g.lambda_r0, c, s, 0.0];
+        let (n1, n2, t_w) = grid;
+        if n2 == 0 {
+            let h = 1.0 / f64::from(steps);
+            for i in 0..steps {
+                y = rk4(self, &y, g.t_f, h, g.t_f * (1.0 - f64::from(i) * h));
+            }
+        } else {
+            let d1 = g.t_f - t_w;
+            let h = 1.0 / f64::from(n1);
+            for i in 0..n1 {
+                y = rk4(self, &y, d1, h, g.t_f - d1 * (f64::from(i) * h));
+            }
+            let h = 1.0 / f64::from(n2);
+            for i in 0..n2 {
+                y = rk4(self, &y, t_w, h, t_w * (1.0 - f64::from(i) * h));
+            }
+        }
+        let f = [y[0] - self.r_f, y[1], y[2] - self.v_t_f];
+        (f.iter().all(|v| v.is_finite()) && y[3] > 0.0).then_some(f)
     }
 
     /// The flat problem (model §3.1) of the same start: g = mu / r0^2 and the mean thrust
@@ -546,13 +733,19 @@ fn solve3(mut a: M3, mut b: [f64; 3]) -> Option<[f64; 3]> {
 struct Point {
     u: OptimalGuess,
     f: [f64; 3],
+    /// The exact Jacobian at `u`, or its Broyden update from the last exact one.
     j: M3,
+    /// Whether `j` is exact.
+    exact: bool,
     m: f64,
 }
 
 struct Ctx<'a> {
     p: &'a OptimalProblem,
     steps: u32,
+    /// The grid of the current start ([`OptimalProblem::grid`] at its t_f), kept through its
+    /// iterations.
+    grid: (u32, u32, f64),
     dr: [f64; 3],
     tol: f64,
     max_iterations: u32,
@@ -560,18 +753,69 @@ struct Ctx<'a> {
 }
 
 impl Ctx<'_> {
+    fn merit(&self, f: &[f64; 3]) -> f64 {
+        0.5 * (0..3).map(|i| (f[i] * self.dr[i]) * (f[i] * self.dr[i])).sum::<f64>()
+    }
+
+    fn usable(u: &OptimalGuess) -> bool {
+        u.angle.is_finite() && u.lambda_r0.is_finite() && u.t_f.is_finite() && u.t_f > 0.0
+    }
+
+    /// The shooting with its exact Jacobian.
     fn eval(&mut self, u: OptimalGuess) -> Option<Point> {
-        if !(u.angle.is_finite() && u.lambda_r0.is_finite() && u.t_f.is_finite()) || u.t_f <= 0.0 {
+        if !Self::usable(&u) {
             return None;
         }
         self.evaluations = self.evaluations.saturating_add(1);
-        let (f, j) = self.p.residuals_and_jacobian(&u, self.steps)?;
-        let m = 0.5 * (0..3).map(|i| (f[i] * self.dr[i]) * (f[i] * self.dr[i])).sum::<f64>();
-        m.is_finite().then_some(Point { u, f, j, m })
+        let (f, j) = self.p.shoot_dual(&u, self.grid)?;
+        let m = self.merit(&f);
+        m.is_finite().then_some(Point { u, f, j, exact: true, m })
     }
 
-    fn converged(&self, pt: &Point) -> bool {
-        max_abs(&pt.f) <= self.tol
+    /// The shooting without the Jacobian (a trial point): residuals and merit.
+    fn eval_value(&mut self, u: &OptimalGuess) -> Option<([f64; 3], f64)> {
+        if !Self::usable(u) {
+            return None;
+        }
+        self.evaluations = self.evaluations.saturating_add(1);
+        let f = self.p.shoot_value(u, self.grid)?;
+        let m = self.merit(&f);
+        m.is_finite().then_some((f, m))
+    }
+
+    /// The trial point `u` accepted from `pt`: Broyden's update of `pt`'s Jacobian with the
+    /// step and the change of the residuals, measured in the scaled unknowns (`cs`), and the
+    /// exact Jacobian instead where the step made too little progress.
+    #[allow(clippy::needless_range_loop)]
+    fn accept(&mut self, pt: &Point, u: OptimalGuess, f: [f64; 3], m: f64, cs: &[f64; 3]) -> Option<Point> {
+        if self.converged(&f) {
+            return Some(Point { u, f, j: pt.j, exact: false, m });
+        }
+        if m > BROYDEN_PROGRESS * pt.m {
+            return self.eval(u);
+        }
+        let du = [u.angle - pt.u.angle, u.lambda_r0 - pt.u.lambda_r0, u.t_f - pt.u.t_f];
+        // Scaled step dy = du / cs; J += (df - J du) (du / cs^2)^T / |dy|^2.
+        let dy2: f64 = (0..3).map(|k| (du[k] / cs[k]) * (du[k] / cs[k])).sum();
+        if !(dy2.is_finite() && dy2 > 0.0) {
+            return self.eval(u);
+        }
+        let mut j = pt.j;
+        for i in 0..3 {
+            let r = (f[i] - pt.f[i]) - (j[i][0] * du[0] + j[i][1] * du[1] + j[i][2] * du[2]);
+            for k in 0..3 {
+                j[i][k] += r * du[k] / (cs[k] * cs[k] * dy2);
+            }
+        }
+        if j.iter().all(|row| row.iter().all(|v| v.is_finite())) {
+            Some(Point { u, f, j, exact: false, m })
+        } else {
+            self.eval(u)
+        }
+    }
+
+    fn converged(&self, f: &[f64; 3]) -> bool {
+        max_abs(f) <= self.tol
     }
 
     /// Row- and column-equilibrated Jacobian and residual.
@@ -606,6 +850,8 @@ impl Ctx<'_> {
         }
     }
 
+    /// A Newton step on `pt`'s Jacobian with a backtracking line search on value-only trial
+    /// points.
     fn newton_step(&mut self, pt: &Point) -> Option<Point> {
         let (a, r, cs) = self.scaled(pt)?;
         let y = solve3(a, [-r[0], -r[1], -r[2]])?;
@@ -619,10 +865,11 @@ impl Ctx<'_> {
             alpha = alpha.min(MAX_ANGLE_STEP / da);
         }
         for _ in 0..=MAX_BACKTRACKS {
-            if let Some(q) = self.eval(Self::step_to(pt, &y, &cs, alpha))
-                && q.m <= (1.0 - 2.0 * ARMIJO * alpha) * pt.m
+            let u = Self::step_to(pt, &y, &cs, alpha);
+            if let Some((f, m)) = self.eval_value(&u)
+                && m <= (1.0 - 2.0 * ARMIJO * alpha) * pt.m
             {
-                return Some(q);
+                return self.accept(pt, u, f, m, &cs);
             }
             alpha *= 0.5;
         }
@@ -647,11 +894,11 @@ impl Ctx<'_> {
             if let Some(y) = solve3(m, g) {
                 let u = Self::step_to(pt, &y, &cs, 1.0);
                 if u.t_f >= 0.25 * pt.u.t_f
-                    && let Some(q) = self.eval(u)
-                    && q.m < pt.m * (1.0 - 1e-9)
+                    && let Some((f, m)) = self.eval_value(&u)
+                    && m < pt.m * (1.0 - 1e-9)
                 {
                     *lambda = (*lambda * 0.1).max(1e-6);
-                    return Some(q);
+                    return self.accept(pt, u, f, m, &cs);
                 }
             }
             *lambda *= 10.0;
@@ -659,16 +906,28 @@ impl Ctx<'_> {
         None
     }
 
+    /// Newton's method from `start`: steps on Broyden's update of the last exact Jacobian while
+    /// they converge fast; where a step on the updated Jacobian fails, the exact Jacobian at the
+    /// same point and a Newton step on it; then Levenberg-Marquardt.
     fn run(&mut self, start: OptimalGuess) -> Result<(Point, u32), (u32, f64)> {
+        self.grid = self.p.grid(start.t_f, self.steps);
         let Some(mut pt) = self.eval(start) else {
             return Err((0, f64::INFINITY));
         };
         let mut lambda = 1e-3;
         for it in 0..self.max_iterations {
-            if self.converged(&pt) {
+            if self.converged(&pt.f) {
                 return Ok((pt, it));
             }
-            let next = match self.newton_step(&pt) {
+            let mut next = self.newton_step(&pt);
+            if next.is_none() && !pt.exact {
+                match self.eval(pt.u) {
+                    Some(q) => pt = q,
+                    None => return Err((it + 1, max_abs(&pt.f))),
+                }
+                next = self.newton_step(&pt);
+            }
+            let next = match next {
                 Some(q) => Some(q),
                 None => self.lm_step(&pt, &mut lambda),
             };
@@ -677,7 +936,7 @@ impl Ctx<'_> {
                 None => return Err((it + 1, max_abs(&pt.f))),
             }
         }
-        if self.converged(&pt) {
+        if self.converged(&pt.f) {
             Ok((pt, self.max_iterations))
         } else {
             Err((self.max_iterations, max_abs(&pt.f)))
@@ -701,8 +960,9 @@ impl OptimalGuidance {
     ///
     /// Converged when every residual is within `tolerance` (m and m/s).
     ///
-    /// Worst case: at most [`OptimalSettings::max_evaluations`] shootings of `steps` RK4 steps,
-    /// plus two flat solves for the first guess.
+    /// Worst case: at most [`OptimalSettings::max_evaluations`] shootings of `steps` RK4 steps
+    /// (`warm_steps` when a warm start is given, for every start of the solve), plus two flat
+    /// solves for the first guess.
     ///
     /// Errors: [`GuidanceError::InvalidInput`] naming the argument (problem fields, settings,
     /// `guess.*`); [`GuidanceError::NoConvergence`] when no start converges;
@@ -720,9 +980,11 @@ impl OptimalGuidance {
         }
         let sv = (p.v_r0.abs() + (p.v_t0 - p.v_t_f).abs()).max(1.0);
         let sx = (p.r0 - p.r_f).abs() + 100.0;
+        let steps = if guess.is_some() { self.settings.warm_steps } else { self.settings.steps };
         let mut ctx = Ctx {
             p,
-            steps: self.settings.steps,
+            steps,
+            grid: (steps, 0, 0.0),
             dr: [1.0 / sx, 1.0 / sv, 1.0 / sv],
             tol: self.settings.tolerance,
             max_iterations: self.settings.max_iterations,
@@ -749,7 +1011,8 @@ impl OptimalGuidance {
                         angle: libm::remainder(pt.u.angle, core::f64::consts::TAU),
                         lambda_r0: pt.u.lambda_r0,
                         t_f: pt.u.t_f,
-                        steps: self.settings.steps,
+                        steps,
+                        window_steps: ctx.grid.1,
                         iterations: total + it,
                         evaluations: ctx.evaluations,
                         residual: max_abs(&pt.f),
@@ -785,13 +1048,22 @@ impl OptimalSolution {
         let (s, c) = libm::sincos(self.angle);
         let mut y = [p.r0, p.v_r0, p.v_t0, p.m0, self.lambda_r0, c, s, 0.0];
         let t = self.clamp_time(t);
-        let h_max = self.t_f / f64::from(self.steps.max(1));
-        let n = libm::ceil(t / h_max - 1e-9).max(0.0).min(f64::from(self.steps.max(1)));
-        if n >= 1.0 {
-            let h = t / n;
-            for i in 0..(n as u32) {
-                y = rk4(p, &y, 1.0, h, self.t_f - f64::from(i) * h);
+        let (n1, n2, t_w) = self.grid();
+        // The shooting's grid ([`OptimalProblem::grid`]): the free arc, then the window.
+        let d1 = self.t_f - t_w;
+        let mut propagate = |t0: f64, span: f64, length: f64, steps: u32| {
+            let h_max = length / f64::from(steps.max(1));
+            let n = libm::ceil(span / h_max - 1e-9).max(0.0).min(f64::from(steps.max(1)));
+            if n >= 1.0 {
+                let h = span / n;
+                for i in 0..(n as u32) {
+                    y = rk4(p, &y, 1.0, h, self.t_f - t0 - f64::from(i) * h);
+                }
             }
+        };
+        propagate(0.0, t.min(d1), d1, n1);
+        if n2 > 0 && t > d1 {
+            propagate(d1, t - d1, t_w, n2);
         }
         OptimalState {
             r: y[0],
@@ -819,6 +1091,17 @@ impl OptimalSolution {
         let s = self.state(t);
         let n = libm::hypot(s.lambda_vr, s.lambda_vt);
         tl.edge(s.lambda_vr, s.lambda_vt, n, t_go).is_some()
+    }
+
+    /// The shooting's grid (n1, n2, t_w) of this solution ([`OptimalProblem::grid`]).
+    pub fn grid(&self) -> (u32, u32, f64) {
+        let steps = self.steps.max(1);
+        let t_w = self.problem.tilt_limit.window();
+        if self.window_steps == 0 || self.window_steps >= steps || !(self.t_f > t_w) {
+            (steps, 0, 0.0)
+        } else {
+            (steps - self.window_steps, self.window_steps, t_w)
+        }
     }
 
     /// `t` clamped to [0, t_f] (NaN: 0).
@@ -873,21 +1156,25 @@ impl OptimalSolution {
         let d2 = derivative(&self.problem, &yd, Dual3 { v: t_go, d: [-1.0, 0.0, 0.0] });
         let (a, b) = (s.lambda_vr, s.lambda_vt);
         let n = libm::hypot(a, b);
-        let (phi, phi1, phi2) = match self.problem.tilt_limit.edge(a, b, n, t_go) {
-            Some((ur, ut)) => {
-                // psi - xi = +-theta_max(t_go), t_go' = -1.
-                let (_, th1, th2) = self.problem.tilt_limit.bound(t_go);
-                let side = if ut < 0.0 { -1.0 } else { 1.0 };
-                (libm::atan2(ut, ur), -side * th1, side * th2)
-            }
-            None => {
-                let (a1, b1) = (d1[5], d1[6]);
-                let (a2, b2) = (d2[5].d[0], d2[6].d[0]);
-                let n2 = a * a + b * b;
-                let w = a * b1 - b * a1;
-                let w1 = a * b2 - b * a2;
-                let n21 = 2.0 * (a * a1 + b * b1);
-                (libm::atan2(-b, -a), w / n2, w1 / n2 - w * n21 / (n2 * n2))
+        let (a1, b1) = (d1[5], d1[6]);
+        let (a2, b2) = (d2[5].d[0], d2[6].d[0]);
+        let n2 = a * a + b * b;
+        let w = a * b1 - b * a1;
+        let w1 = a * b2 - b * a2;
+        let n21 = 2.0 * (a * a1 + b * b1);
+        // The free direction's angle from the vertical and its derivatives.
+        let free = (libm::atan2(-b, -a), w / n2, w1 / n2 - w * n21 / (n2 * n2));
+        let tl = &self.problem.tilt_limit;
+        let (phi, phi1, phi2) = match tl.edge(a, b, n, t_go) {
+            None => free,
+            Some(_) => {
+                // psi - xi = side tilt with tilt = smooth_min(tilt*, theta_max(t_go)), t_go' = -1,
+                // tilt* = side phi_free.
+                let side = if b > 0.0 { -1.0 } else { 1.0 };
+                let (th, th1, th2) = tl.bound(t_go);
+                let t =
+                    smooth_min_derivatives((side * free.0, side * free.1, side * free.2), (th, -th1, th2));
+                (side * t.0, side * t.1, side * t.2)
             }
         };
         let xi1 = s.v_t / s.r;
@@ -1046,6 +1333,45 @@ mod tests {
             assert!(((pp - pm) / (2.0 * h) - p1).abs() < 1e-9, "{t_go}");
             assert!(((pp1 - pm1) / (2.0 * h) - p2).abs() < 1e-9, "{t_go}");
         }
+    }
+
+    /// Through the band where the tilt passes from the free direction to the cone's edge
+    /// ([`smooth_min`]), the command's rate and acceleration agree with finite differences of
+    /// the command, and the tilt never exceeds the bound.
+    #[test]
+    fn attitude_command_through_the_band_matches_finite_differences() {
+        let sol = OptimalGuidance::default().solve(&limited(), None).unwrap();
+        let tl = sol.problem.tilt_limit;
+        let tilt = |tau: f64| {
+            let s = sol.state(tau);
+            let c = sol.attitude_command(0.0, tau);
+            let y = [s.r, s.v_r, s.v_t, s.m, s.lambda_r, s.lambda_vr, s.lambda_vt, s.dxi];
+            let d = derivative(&sol.problem, &y, sol.t_f - tau);
+            let xi2 = d[2] / s.r - s.v_t * s.v_r / (s.r * s.r);
+            (c.psi - s.dxi, c.psi_dot - s.v_t / s.r, c.psi_ddot - xi2)
+        };
+        let mut in_band = 0;
+        for i in 0..=40 {
+            // Off the bound's own switch at rate / accel = 2 s.
+            let t_go = 2.05 + 0.1 * f64::from(i);
+            let tau = sol.t_f - t_go;
+            let (p0, p1, p2) = tilt(tau);
+            let th = tl.bound(t_go).0;
+            assert!(p0.abs() <= th + 1e-12, "{t_go}");
+            if sol.tilt_limit_binds(tau) && (p0.abs() - th).abs() > 1e-9 {
+                in_band += 1;
+            }
+            let h = 1e-5;
+            let (pp, pp1, _) = tilt(tau + h);
+            let (pm, pm1, _) = tilt(tau - h);
+            assert!(((pp - pm) / (2.0 * h) - p1).abs() < 1e-8, "{t_go}: {} vs {p1}", (pp - pm) / (2.0 * h));
+            assert!(
+                ((pp1 - pm1) / (2.0 * h) - p2).abs() < 1e-6,
+                "{t_go}: {} vs {p2}",
+                (pp1 - pm1) / (2.0 * h)
+            );
+        }
+        assert!(in_band >= 2, "{in_band} samples in the band");
     }
 
     #[test]

@@ -87,6 +87,7 @@ fn flat_field(name: &'static str) -> &'static str {
 fn optimal_field(name: &'static str) -> &'static str {
     match name {
         "steps" => "optimal.steps",
+        "warm_steps" => "optimal.warm_steps",
         "tolerance" => "optimal.tolerance",
         "max_iterations" => "optimal.max_iterations",
         "terminal_tilt_deg" => "optimal.terminal_tilt_deg",

@@ -159,3 +159,47 @@ fn bad_input_names_the_argument() {
     let weak = OptimalProblem { thrust: 500.0, ..p };
     assert!(gd.solve(&weak, None).is_err());
 }
+
+/// The flight computer's warm solves use `warm_steps` (16) RK4 steps. Against the same warm
+/// solve at 64 steps, from a measured state off the extremal:
+/// - the minimum-time problem at an early sample: t_f within 1e-5 s and the attitude command
+///   over the next 5 s sample within 1e-5 rad (measured: 7.5e-6 s, 5e-7 rad);
+/// - the flight problem with its terminal tilt limit, at 355, 60, 14 and 10 s to go: within
+///   1e-4 s and 1e-3 rad (measured: at most 6.7e-5 s and 3.6e-4 rad = 0.02 deg, at 60 s to go).
+///   The tilt's transition into the cone is only continuously differentiable, which limits the
+///   accuracy near the end; 0.02 deg is inside the attitude loop's own tracking error, and the
+///   campaigns at 16 warm steps land every run (README).
+#[test]
+fn warm_solves_at_16_steps_match_64_steps() {
+    let v = vectors();
+    let free = problem(&v, &v.cases[0]);
+    let limited = OptimalProblem { tilt_limit: OptimalSettings::default().tilt_limit(), ..free };
+    let gd = OptimalGuidance::default();
+    assert_eq!(gd.settings.warm_steps, 16);
+    let fine = OptimalGuidance::new(OptimalSettings { warm_steps: 64, ..OptimalSettings::default() });
+    let cases = [
+        (free, 355.0, 1e-5, 1e-5),
+        (limited, 355.0, 1e-4, 1e-3),
+        (limited, 60.0, 1e-4, 1e-3),
+        (limited, 14.0, 1e-4, 1e-3),
+        (limited, 10.0, 1e-4, 1e-3),
+    ];
+    for (p, t_go, dt_bound, psi_bound) in cases {
+        let sol = gd.solve(&p, None).unwrap();
+        let t = sol.t_f - t_go;
+        let s = sol.state(t);
+        // A measured state off the extremal, as in the benchmark.
+        let later = OptimalProblem { r0: s.r + 0.5, v_r0: s.v_r - 0.05, v_t0: s.v_t + 0.05, m0: s.m, ..p };
+        let a = gd.solve(&later, Some(sol.shifted(t))).unwrap();
+        let b = fine.solve(&later, Some(sol.shifted(t))).unwrap();
+        assert_eq!((a.steps, b.steps), (16, 64));
+        let mut worst: f64 = 0.0;
+        for i in 0..=50 {
+            let tau = 0.1 * f64::from(i);
+            worst = worst.max((a.attitude_command(0.0, tau).psi - b.attitude_command(0.0, tau).psi).abs());
+        }
+        eprintln!("t_go {t_go}: t_f {:e} s, attitude {worst:e} rad", (a.t_f - b.t_f).abs());
+        assert!((a.t_f - b.t_f).abs() < dt_bound, "t_go {t_go}: {} vs {}", a.t_f, b.t_f);
+        assert!(worst < psi_bound, "t_go {t_go}: {worst}");
+    }
+}

@@ -19,6 +19,8 @@ pub(crate) trait Num:
     fn value(self) -> f64;
     /// (sin, cos).
     fn sin_cos(self) -> (Self, Self);
+    /// atan2(self, x).
+    fn atan2(self, x: Self) -> Self;
 }
 
 impl Num for f64 {
@@ -41,6 +43,10 @@ impl Num for f64 {
     #[inline]
     fn sin_cos(self) -> (Self, Self) {
         libm::sincos(self)
+    }
+    #[inline]
+    fn atan2(self, x: Self) -> Self {
+        libm::atan2(self, x)
     }
 }
 
@@ -143,6 +149,13 @@ impl Num for Dual3 {
             Dual3 { v: c, d: [-self.d[0] * s, -self.d[1] * s, -self.d[2] * s] },
         )
     }
+    #[inline]
+    fn atan2(self, x: Self) -> Self {
+        // d atan2(y, x) = (x dy - y dx) / (x^2 + y^2).
+        let k = 1.0 / (x.v * x.v + self.v * self.v);
+        let d = |i: usize| (x.v * self.d[i] - self.v * x.d[i]) * k;
+        Dual3 { v: libm::atan2(self.v, x.v), d: [d(0), d(1), d(2)] }
+    }
 }
 
 #[cfg(test)]
@@ -169,5 +182,9 @@ mod tests {
         assert!((s.d[0] - 2.0 * libm::cos(1.0)).abs() < 1e-15);
         assert!((c.d[1] + 0.5 * libm::sin(1.0)).abs() < 1e-15);
         assert_eq!(s.value(), s.v);
+        // atan2(y, x) at (1, 2): d/dy = x / (x^2 + y^2) = 0.4, d/dx = -y / (x^2 + y^2) = -0.2.
+        let a = Dual3::var(1.0, 0).atan2(Dual3::var(2.0, 1));
+        assert!((a.v - libm::atan2(1.0, 2.0)).abs() < 1e-15);
+        assert!((a.d[0] - 0.4).abs() < 1e-15 && (a.d[1] + 0.2).abs() < 1e-15 && a.d[2] == 0.0);
     }
 }
