@@ -213,7 +213,7 @@ impl TiltLimit {
     /// Checks the fields, naming the first bad one: `tilt_limit.final_tilt` > 0 (not NaN),
     /// `tilt_limit.rate`, `tilt_limit.accel` finite and > 0.
     pub fn validate(&self) -> Result<(), GncError> {
-        if !(self.final_tilt > 0.0) {
+        if self.final_tilt.is_nan() || self.final_tilt <= 0.0 {
             return Err(GncError { name: "tilt_limit.final_tilt", value: self.final_tilt, bound: "> 0" });
         }
         GncError::positive("tilt_limit.rate", self.rate)?;
@@ -525,7 +525,9 @@ impl OptimalProblem {
     /// integer.
     pub fn grid(&self, t_f: f64, steps: u32) -> (u32, u32, f64) {
         let t_w = self.tilt_limit.window();
-        if !(t_w > 0.0) || !(t_f > t_w) || steps < 8 {
+        // (Written so that a NaN t_f gives the uniform grid.)
+        let split = t_w > 0.0 && t_f > t_w && steps >= 8;
+        if !split {
             return (steps, 0, 0.0);
         }
         // At least a quarter of the steps, and never a coarser step in the window than on the
@@ -1097,7 +1099,8 @@ impl OptimalSolution {
     pub fn grid(&self) -> (u32, u32, f64) {
         let steps = self.steps.max(1);
         let t_w = self.problem.tilt_limit.window();
-        if self.window_steps == 0 || self.window_steps >= steps || !(self.t_f > t_w) {
+        let longer = self.t_f > t_w;
+        if self.window_steps == 0 || self.window_steps >= steps || !longer {
             (steps, 0, 0.0)
         } else {
             (steps - self.window_steps, self.window_steps, t_w)
