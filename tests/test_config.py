@@ -98,7 +98,8 @@ def test_to_dict_has_every_section_and_the_sections_expose_every_field() -> None
     assert repr(cfg.phase_a) == (
         "PhaseASection(hover_altitude=50.0, dt=5.0, guidance='flat', flat=PhaseAFlatSection(theta0_guess_deg=180.0, "
         "thetaf_guess_deg=120.0, tolerance=1e-09, max_iterations=50), optimal=PhaseAOptimalSection(steps=32, "
-        "tolerance=1e-06, max_iterations=30))"
+        "warm_steps=16, tolerance=1e-06, max_iterations=30, terminal_tilt_deg=35.0, terminal_tilt_rate_deg_s=10.0, "
+        "terminal_tilt_accel_deg_s2=5.0))"
     )
     with pytest.raises(TypeError, match="base"):
         pylander.Section(cfg)

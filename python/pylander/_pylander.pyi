@@ -245,11 +245,23 @@ class PhaseAOptimalSection(Section):
     """Solver settings of the optimal law: the ``[phase_a.optimal]`` section of a configuration."""
 
     steps: int
-    """RK4 steps over [0, t_f] (32)."""
+    """RK4 steps over [0, t_f] of a solve without a warm start (32)."""
+    warm_steps: int
+    """RK4 steps over [0, t_f] of a solve from a warm start (16): the flight computer's
+    re-solve at every sample after the first (model §12: against 64 steps, t_f within 1e-5 s
+    and the attitude command over the next sample within 1e-5 rad; with the terminal tilt
+    limit within 1e-4 s and 1e-3 rad)."""
     tolerance: float
     """Convergence tolerance on the max-abs residual (m and m/s) (1e-6)."""
     max_iterations: int
     """Maximum Newton iterations per start (30)."""
+    terminal_tilt_deg: float
+    """The flight problem's terminal tilt limit (model §12, "Terminal tilt"): the thrust within
+    this angle of the local vertical at the hover point, deg (35; 180 or more: no limit)."""
+    terminal_tilt_rate_deg_s: float
+    """Rate at which the tilt limit closes towards ``terminal_tilt_deg``, deg/s (10)."""
+    terminal_tilt_accel_deg_s2: float
+    """Angular deceleration with which the limit comes to rest at the hover point, deg/s^2 (5)."""
 
 
 @final

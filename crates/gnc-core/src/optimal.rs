@@ -51,8 +51,9 @@ pub struct OptimalSettings {
     /// RK4 steps over [0, t_f] of a solve without a warm start (32).
     pub steps: u32,
     /// RK4 steps over [0, t_f] of a solve from a warm start (16): the flight computer's
-    /// re-solve at every sample after the first (model §12: t_f within 1e-5 s of the
-    /// converged value, the attitude command over the next sample within 1e-5 rad).
+    /// re-solve at every sample after the first (model §12: against 64 steps, t_f within 1e-5 s
+    /// and the attitude command over the next sample within 1e-5 rad; with the terminal tilt
+    /// limit within 1e-4 s and 1e-3 rad).
     pub warm_steps: u32,
     /// Convergence tolerance on the max-abs residual (m and m/s) (1e-6).
     pub tolerance: f64,
