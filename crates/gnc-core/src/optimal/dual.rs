@@ -15,6 +15,12 @@ pub(crate) trait Num:
     fn scale(self, k: f64) -> Self;
     /// Square root.
     fn sqrt(self) -> Self;
+    /// The value (the tangents dropped): what a branch decides on.
+    fn value(self) -> f64;
+    /// (sin, cos).
+    fn sin_cos(self) -> (Self, Self);
+    /// atan2(self, x).
+    fn atan2(self, x: Self) -> Self;
 }
 
 impl Num for f64 {
@@ -29,6 +35,18 @@ impl Num for f64 {
     #[inline]
     fn sqrt(self) -> Self {
         libm::sqrt(self)
+    }
+    #[inline]
+    fn value(self) -> f64 {
+        self
+    }
+    #[inline]
+    fn sin_cos(self) -> (Self, Self) {
+        libm::sincos(self)
+    }
+    #[inline]
+    fn atan2(self, x: Self) -> Self {
+        libm::atan2(self, x)
     }
 }
 
@@ -119,6 +137,25 @@ impl Num for Dual3 {
         let k = 0.5 / s;
         Dual3 { v: s, d: [self.d[0] * k, self.d[1] * k, self.d[2] * k] }
     }
+    #[inline]
+    fn value(self) -> f64 {
+        self.v
+    }
+    #[inline]
+    fn sin_cos(self) -> (Self, Self) {
+        let (s, c) = libm::sincos(self.v);
+        (
+            Dual3 { v: s, d: [self.d[0] * c, self.d[1] * c, self.d[2] * c] },
+            Dual3 { v: c, d: [-self.d[0] * s, -self.d[1] * s, -self.d[2] * s] },
+        )
+    }
+    #[inline]
+    fn atan2(self, x: Self) -> Self {
+        // d atan2(y, x) = (x dy - y dx) / (x^2 + y^2).
+        let k = 1.0 / (x.v * x.v + self.v * self.v);
+        let d = |i: usize| (x.v * self.d[i] - self.v * x.d[i]) * k;
+        Dual3 { v: libm::atan2(self.v, x.v), d: [d(0), d(1), d(2)] }
+    }
 }
 
 #[cfg(test)]
@@ -139,5 +176,15 @@ mod tests {
         assert!((f.d[2] + 4.0 / 9.0).abs() < 1e-15);
         assert_eq!((-f).v, -f.v);
         assert_eq!(f.scale(2.0).d[2], 2.0 * f.d[2]);
+        // sin and cos of x y at (0.5, 2): d/dx sin(xy) = y cos(xy), d/dy cos(xy) = -x sin(xy).
+        let (s, c) = (Dual3::var(0.5, 0) * Dual3::var(2.0, 1)).sin_cos();
+        assert!((s.v - libm::sin(1.0)).abs() < 1e-15 && (c.v - libm::cos(1.0)).abs() < 1e-15);
+        assert!((s.d[0] - 2.0 * libm::cos(1.0)).abs() < 1e-15);
+        assert!((c.d[1] + 0.5 * libm::sin(1.0)).abs() < 1e-15);
+        assert_eq!(s.value(), s.v);
+        // atan2(y, x) at (1, 2): d/dy = x / (x^2 + y^2) = 0.4, d/dx = -y / (x^2 + y^2) = -0.2.
+        let a = Dual3::var(1.0, 0).atan2(Dual3::var(2.0, 1));
+        assert!((a.v - libm::atan2(1.0, 2.0)).abs() < 1e-15);
+        assert!((a.d[0] - 0.4).abs() < 1e-15 && (a.d[1] + 0.2).abs() < 1e-15 && a.d[2] == 0.0);
     }
 }
