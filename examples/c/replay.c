@@ -5,9 +5,11 @@
  *       tests/data/flat_guidance.json) to the tolerances of crates/gnc-core/tests/flat_guidance.rs,
  *       within the documented evaluation bound;
  *   (b) replays tests/data/fsw_log_7.csv, every flight-computer call of run 7 of the paper's
- *       campaign: a fresh flight computer built from the parameters the log records is fed the
- *       recorded inputs in order, and every output must equal the recorded one bit for bit
- *       (the log's decimals are shortest round-trip, so strtod gives back the exact doubles).
+ *       campaign, and tests/data/fsw_log_budget_3.csv, run 3 of seed 1 with the error budget
+ *       (format 2: the accelerometer samples, the flight software's error-budget parameters):
+ *       a fresh flight computer built from the parameters the log records is fed the recorded
+ *       inputs in order, and every output must equal the recorded one bit for bit (the log's
+ *       decimals are shortest round-trip, so strtod gives back the exact doubles).
  *
  * Exits 0 only if all of that holds. Build and run: bash examples/c/build.sh.
  */
@@ -23,6 +25,7 @@
 
 #define FLAT_CSV "tests/data/flat_guidance.csv"
 #define FSW_LOG "tests/data/fsw_log_7.csv"
+#define FSW_LOG_BUDGET "tests/data/fsw_log_budget_3.csv"
 #define MAX_LINE 4096
 #define MAX_CELLS 64
 
@@ -155,8 +158,12 @@ static int flat_vectors(void) {
 
 enum kind { F64, U32, FLAG, LAW };
 
-#define PARAM(section, field, kind) {#section "." #field, offsetof(GncParams, section.field), kind, 0}
-#define FLAT(field, kind) {"phase_a.flat." #field, offsetof(GncParams, phase_a.flat.field), kind, 0}
+#define PARAM(section, field, kind) {#section "." #field, offsetof(GncParams, section.field), kind, 0, 0}
+#define FLAT(field, kind) {"phase_a.flat." #field, offsetof(GncParams, phase_a.flat.field), kind, 0, 0}
+/* A parameter a log holds only when it differs from its default (format 2's). */
+#define OPTIONAL(section, field, kind) {#section "." #field, offsetof(GncParams, section.field), kind, 0, 1}
+#define KNOWLEDGE(field, kind) \
+    {"phase_b.knowledge." #field, offsetof(GncParams, phase_b.knowledge.field), kind, 0, 1}
 
 /* Every parameter of the log (lander_sim::fsw_log::PARAMS), at its place in GncParams. */
 static struct param {
@@ -164,6 +171,7 @@ static struct param {
     size_t offset;
     enum kind kind;
     int seen;
+    int optional;
 } params[] = {
     PARAM(phase_a, hover_altitude, F64),
     PARAM(phase_a, dt, F64),
@@ -200,6 +208,22 @@ static struct param {
     PARAM(moon, mu, F64),
     PARAM(moon, radius, F64),
     PARAM(moon, rotation_rate, F64),
+    OPTIONAL(phase_b, ignition_delay, F64),
+    OPTIONAL(phase_b, shutdown_delay, F64),
+    KNOWLEDGE(sigmas, F64),
+    KNOWLEDGE(altitude, F64),
+    KNOWLEDGE(altitude_rel, F64),
+    KNOWLEDGE(velocity, F64),
+    KNOWLEDGE(velocity_rel, F64),
+    KNOWLEDGE(delay, F64),
+    KNOWLEDGE(min_window, F64),
+    KNOWLEDGE(final_coast, FLAG),
+    OPTIONAL(thrust_estimation, time_constant, F64),
+    OPTIONAL(delay_estimation, enabled, FLAG),
+    OPTIONAL(delay_estimation, prior_weight, F64),
+    OPTIONAL(control, inertia_estimate_min, F64),
+    OPTIONAL(control, inertia_estimate_max, F64),
+    OPTIONAL(vehicle, mass, F64),
 };
 #define N_PARAMS (sizeof params / sizeof params[0])
 
@@ -250,7 +274,11 @@ static struct {
     int b_engine_on, b_main_rule, b_jets, b_attitude_fraction, b_direction, b_jet_rule, b_v_e1,
         b_v_ef, b_r11, b_eta_m;
     int c_psi_c, c_psi_c_dot, c_psi_c_ddot, c_torque, c_on_time, c_sign;
+    int specific_force; /* format 2 only, else -1 */
 } col;
+
+/* The log being replayed. */
+static const char *log_path;
 
 static int find_columns(char **cells, size_t n) {
     struct {
@@ -274,8 +302,14 @@ static int find_columns(char **cells, size_t n) {
             }
         }
         if (*want[w].index < 0) {
-            fail(FSW_LOG, 0, want[w].name);
+            fail(log_path, 0, want[w].name);
             return 0;
+        }
+    }
+    col.specific_force = -1;
+    for (size_t i = 0; i < n; i++) {
+        if (strcmp(cells[i], "specific_force") == 0) {
+            col.specific_force = (int)i;
         }
     }
     return 1;
@@ -368,10 +402,15 @@ static void replay_control(GncFlightComputer *fc, double t, const GncMeasurement
     same_int(col.c_sign, "c_sign", out.pulse_sign);
 }
 
-static int replay_log(void) {
-    FILE *f = fopen(FSW_LOG, "r");
+static int replay_log(const char *path) {
+    log_path = path;
+    compared = 0;
+    for (size_t i = 0; i < N_PARAMS; i++) {
+        params[i].seen = 0;
+    }
+    FILE *f = fopen(path, "r");
     if (f == NULL) {
-        fail("cannot open " FSW_LOG, 0, strerror(errno));
+        fail("cannot open the log", 0, path);
         return 0;
     }
     GncParams p;
@@ -381,7 +420,7 @@ static int replay_log(void) {
     long lineno = 0;
     size_t n_params = 0;
     GncFlightComputer *fc = NULL;
-    long calls[3] = {0, 0, 0};
+    long calls[4] = {0, 0, 0, 0};
     int failures_before = failures;
     while (fgets(line, sizeof line, f) != NULL) {
         lineno++;
@@ -400,7 +439,7 @@ static int replay_log(void) {
         if (fc == NULL) {
             /* The header line: every parameter read, then the flight computer. */
             for (size_t i = 0; i < N_PARAMS; i++) {
-                if (!params[i].seen) {
+                if (!params[i].seen && !params[i].optional) {
                     fail("parameter missing from the log", 0, params[i].name);
                 }
             }
@@ -423,8 +462,9 @@ static int replay_log(void) {
                  parse_f64(cells[col.v_t], &m.v_t) && parse_f64(cells[col.psi], &m.psi) &&
                  parse_f64(cells[col.psi_dot], &m.psi_dot) && parse_f64(cells[col.mass], &m.mass) &&
                  parse_i64(cells[col.phase_b], &phase_b) && (phase_b == 0 || phase_b == 1);
-        if (n != 36 || !ok) {
-            fail(FSW_LOG, lineno, "unreadable inputs");
+        size_t columns = col.specific_force < 0 ? 36 : 37;
+        if (n != columns || !ok) {
+            fail(path, lineno, "unreadable inputs");
             continue;
         }
         if (strcmp(cells[col.kind], "phase_a") == 0) {
@@ -436,24 +476,36 @@ static int replay_log(void) {
         } else if (strcmp(cells[col.kind], "control") == 0) {
             replay_control(fc, t, &m, (uint8_t)phase_b);
             calls[2]++;
+        } else if (strcmp(cells[col.kind], "accelerometer") == 0 && col.specific_force >= 0) {
+            /* No output: the sample moves the estimates, which the later calls' outputs show. */
+            double specific_force;
+            if (!parse_f64(cells[col.specific_force], &specific_force)) {
+                fail(path, lineno, "unreadable specific_force");
+                continue;
+            }
+            GncStatus st = gnc_fc_accelerometer_sample(fc, specific_force, &m);
+            same_text(col.status, "status", gnc_status_name(st));
+            calls[3]++;
         } else {
-            fail(FSW_LOG, lineno, "unknown kind");
+            fail(path, lineno, "unknown kind");
         }
     }
     fclose(f);
     gnc_fc_destroy(fc);
-    long total = calls[0] + calls[1] + calls[2];
+    long total = calls[0] + calls[1] + calls[2] + calls[3];
     int good = failures == failures_before && total > 0;
-    printf("replay %s: %zu parameters, %ld calls (%ld phase_a, %ld phase_b, %ld control), %ld "
-           "outputs compared bit for bit, %d differ\n",
-           FSW_LOG, n_params, total, calls[0], calls[1], calls[2], compared, failures - failures_before);
+    printf("replay %s: %zu parameters, %ld calls (%ld phase_a, %ld phase_b, %ld control, %ld "
+           "accelerometer), %ld outputs compared bit for bit, %d differ\n",
+           path, n_params, total, calls[0], calls[1], calls[2], calls[3], compared,
+           failures - failures_before);
     return good;
 }
 
 int main(void) {
     int flat = flat_vectors();
-    int log = replay_log();
-    if (flat && log && failures == 0) {
+    int log = replay_log(FSW_LOG);
+    int budget = replay_log(FSW_LOG_BUDGET);
+    if (flat && log && budget && failures == 0) {
         printf("OK\n");
         return 0;
     }

@@ -81,6 +81,31 @@ fn the_committed_log_is_a_fresh_recording() {
     replay(&committed).unwrap();
 }
 
+/// `tests/data/fsw_log_budget_3.csv`, the format-2 log the C program replays, is a fresh
+/// recording of run 3 of seed 1 with `configs/error-budget.toml`, byte for byte.
+#[test]
+fn the_committed_budget_log_is_a_fresh_recording() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data/fsw_log_budget_3.csv");
+    let committed = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("reading {path}: {e}"));
+    let budget = concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/error-budget.toml");
+    let cfg = Config::from_toml_file(std::path::Path::new(budget)).unwrap();
+    let (_, log) = fly_run_logged(&cfg, 1, 3, 1.0).unwrap();
+    let fresh = text(&log);
+    if committed != fresh {
+        let line = committed.lines().zip(fresh.lines()).position(|(a, b)| a != b);
+        panic!(
+            "tests/data/fsw_log_budget_3.csv no longer matches a fresh recording (first difference \
+             at line {}). If the change is intended, regenerate the log and commit it:\n  cargo run \
+             --release --bin montecarlo -- --config configs/error-budget.toml --run-index 3 --seed 1 \
+             --fsw-log --quiet --out target/fsw && cp target/fsw/fsw_log_3.csv \
+             tests/data/fsw_log_budget_3.csv",
+            line.map_or_else(|| "the end".to_string(), |l| (l + 1).to_string())
+        );
+    }
+    assert!(committed.starts_with(fsw_log::TITLE_2));
+    replay(&committed).unwrap();
+}
+
 /// A run with the error budget (the thrust estimator on, the known delays and the knowledge
 /// margin in the flight software) logs format 2, with its accelerometer samples and its
 /// parameters beyond format 1, and replays bit for bit.
