@@ -161,7 +161,6 @@ pub struct FlightComputer {
     thrust: ThrustEstimator,
     delays: DelayEstimator,
     engine_on: bool,
-    freeze_adaptation_when_saturated: bool,
     control: ControlParams,
     inertia_zz: f64,
     initial_mass: f64,
@@ -232,7 +231,6 @@ impl FlightComputer {
                 p.pwm.duty_cycle,
             ),
             engine_on: true,
-            freeze_adaptation_when_saturated: k.freeze_adaptation_when_saturated,
             control: *k,
             inertia_zz: v.inertia_zz,
             initial_mass: v.mass,
@@ -360,7 +358,7 @@ impl FlightComputer {
             let (lo, hi) = self.control.inertia_bounds(self.inertia_zz * m.mass / self.initial_mass);
             self.attitude.project_inertia(lo, hi);
         }
-        let limit = if self.freeze_adaptation_when_saturated {
+        let limit = if self.control.freeze_adaptation_when_saturated {
             self.pwm.max_torque(jet_thrust)
         } else {
             f64::INFINITY

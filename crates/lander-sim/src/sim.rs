@@ -569,6 +569,7 @@ pub(crate) fn fly_validated(
         psi_dot: initial.psi_dot,
         m: cfg.vehicle.mass,
     };
+    let accelerometer = fsw.uses_accelerometer().then(DeltaV::default);
     let mut sim = Sim {
         cfg,
         model,
@@ -592,12 +593,9 @@ pub(crate) fn fly_validated(
         torque: 0.0,
         main_burn_time: 0.0,
         jet_propellant: 0.0,
-        accelerometer: None,
+        accelerometer,
         fsw_log,
     };
-    if sim.fsw.uses_accelerometer() {
-        sim.accelerometer = Some(DeltaV::default());
-    }
     let mut counters = Counters::default();
     let mut phase_change = None;
     let engine = MainEngine::new(draws.delays);
