@@ -245,10 +245,15 @@ impl FlightComputer {
     }
 
     /// The engine delays phase (b) predicts with, s: (ignition, shutdown), as configured or as
-    /// identified ([`crate::delay_estimation`]).
+    /// identified ([`crate::delay_estimation`]: read against the current thrust estimate).
     pub fn engine_delays(&self) -> (f64, f64) {
-        let p = &self.bang_off_bang.params;
-        (p.ignition_delay, p.shutdown_delay)
+        if self.delays.enabled() {
+            let thrust = self.thrust.thrust();
+            (self.delays.ignition_delay(thrust), self.delays.shutdown_delay(thrust))
+        } else {
+            let p = &self.bang_off_bang.params;
+            (p.ignition_delay, p.shutdown_delay)
+        }
     }
 
     /// The thrust the guidance of both phases uses, N: the nominal one, or the estimate.
@@ -271,10 +276,6 @@ impl FlightComputer {
         let thrust = self.thrust.thrust();
         self.target.thrust = thrust;
         self.bang_off_bang.thrust = thrust;
-        if self.delays.enabled() {
-            self.bang_off_bang.params.ignition_delay = self.delays.ignition_delay(thrust);
-            self.bang_off_bang.params.shutdown_delay = self.delays.shutdown_delay(thrust);
-        }
     }
 
     /// Whether `solution` is the fallback of the configured law (a flat solution flown by the
@@ -325,10 +326,16 @@ impl FlightComputer {
     }
 
     /// Phase (b) guidance sample (paper Sect. 3.2): engine and side-jet allocation for the next
-    /// interval; the flight software remembers the engine command for its hysteresis.
+    /// interval; the flight software remembers the engine command for its hysteresis. With
+    /// delay identification, the delays it predicts with are read first
+    /// ([`FlightComputer::engine_delays`]; only here, where they are used).
     ///
     /// Worst case: constant work, that of [`BangOffBang::command`] (no loop).
     pub fn phase_b_sample(&mut self, m: &DescentMeasurement) -> Result<BangOffBangCommand, GncError> {
+        if self.delays.enabled() {
+            (self.bang_off_bang.params.ignition_delay, self.bang_off_bang.params.shutdown_delay) =
+                self.engine_delays();
+        }
         let cmd = self.bang_off_bang.command(m, self.engine_on)?;
         self.engine_on = cmd.main_engine_on;
         Ok(cmd)

@@ -75,9 +75,13 @@ pub struct ActuatorModel {
     pub c_jet: f64,
     /// Lever of the side-jet couple, the diameter D, m.
     pub diameter: f64,
-    /// (sin, cos) of the thrust misalignment delta (model §11): the main engine thrusts along
+    /// The thrust misalignment delta, rad (model §11): the main engine thrusts along
     /// cos(delta) x_b + sin(delta) y_b.
-    pub misalignment: (f64, f64),
+    pub misalignment: f64,
+    /// T cos(delta): the thrust along x_b, N.
+    pub axial_thrust: f64,
+    /// T sin(delta): the thrust along y_b, N.
+    pub lateral_thrust: f64,
     /// Torque of the burning main engine about the centre of mass, N m (model §11):
     /// T (e cos delta - L sin delta) for a lateral centre-of-mass offset e and a thrust point L
     /// behind the centre of mass; 0 for the nominal engine.
@@ -104,7 +108,9 @@ impl ActuatorModel {
             jet_tau: v.jet_blowdown_time,
             c_jet: v.jet_exhaust_velocity,
             diameter: v.diameter,
-            misalignment: (sin_m, cos_m),
+            misalignment: e.misalignment,
+            axial_thrust: thrust * cos_m,
+            lateral_thrust: thrust * sin_m,
             engine_torque: thrust * (e.cm_offset * cos_m - v.engine_arm * sin_m),
         }
     }
@@ -113,49 +119,75 @@ impl ActuatorModel {
     /// `mass`: what an accelerometer on the thrust axis reads (the side jets push along y_b or
     /// make a couple, nothing along x_b).
     pub fn specific_force(&self, on: bool, mass: f64) -> f64 {
-        if on { self.thrust * self.misalignment.1 / mass } else { 0.0 }
+        if on { self.axial_thrust / mass } else { 0.0 }
+    }
+
+    /// The blow-down factor exp(-t / tau) of the side jets at time t: F_SJ(t) = F_SJ(0) times it.
+    #[inline]
+    pub fn blowdown(&self, t: f64) -> f64 {
+        libm::exp(-t / self.jet_tau)
+    }
+
+    /// The blow-down factor at time t when `act` fires a jet, 0 otherwise (the exponential is
+    /// only evaluated when it is used).
+    #[inline]
+    pub fn blowdown_if_firing(&self, t: f64, act: Actuators) -> f64 {
+        if act.jets == Jets::Off { 0.0 } else { self.blowdown(t) }
     }
 
     /// Thrust of one side jet at time t (pressurant blow-down), N.
     #[inline]
     pub fn jet_thrust(&self, t: f64) -> f64 {
-        self.jet_thrust0 * libm::exp(-t / self.jet_tau)
+        self.jet_thrust0 * self.blowdown(t)
     }
 
     /// Mass flow out of the vehicle, kg/s (positive): main engine plus every firing jet.
     #[inline]
     pub fn mass_flow(&self, t: f64, act: Actuators) -> f64 {
+        self.mass_flow_with(act, self.blowdown_if_firing(t, act))
+    }
+
+    /// [`ActuatorModel::mass_flow`] with the blow-down factor of the instant given.
+    #[inline]
+    fn mass_flow_with(&self, act: Actuators, blowdown: f64) -> f64 {
         let main = if act.main_engine { self.thrust / self.c_main } else { 0.0 };
         let jets = match act.jets {
             Jets::Off => 0.0,
-            Jets::Torque(_) | Jets::Translation(_) => 2.0 * self.jet_thrust(t) / self.c_jet,
+            Jets::Torque(_) | Jets::Translation(_) => 2.0 * (self.jet_thrust0 * blowdown) / self.c_jet,
         };
         main + jets
     }
 
     /// Loads of `act` at time t on a body whose x_b makes the angle d with r_hat
     /// (`sin_d`, `cos_d`): x_b = (cos d, sin d), y_b = (-sin d, cos d) in (r_hat, t_hat). The
-    /// main engine thrusts along x_b; a torque pair gives sign * D F_SJ; a translation pair
+    /// main engine thrusts along cos(delta) x_b + sin(delta) y_b with the torque
+    /// T (e cos delta - L sin delta); a torque pair gives sign * D F_SJ; a translation pair
     /// 2 F_SJ along sign * y_b.
     #[inline]
     pub fn loads(&self, t: f64, act: Actuators, sin_d: f64, cos_d: f64) -> Loads {
+        self.loads_with(act, sin_d, cos_d, self.blowdown_if_firing(t, act))
+    }
+
+    /// [`ActuatorModel::loads`] with the blow-down factor of the instant given
+    /// ([`ActuatorModel::blowdown_if_firing`]): an RK4 step evaluates it once per distinct time.
+    #[inline]
+    pub fn loads_with(&self, act: Actuators, sin_d: f64, cos_d: f64, blowdown: f64) -> Loads {
         let mut f_r = 0.0;
         let mut f_t = 0.0;
         let mut torque = 0.0;
         if act.main_engine {
-            if self.engine_torque == 0.0 && self.misalignment.0 == 0.0 {
+            if self.engine_torque == 0.0 && self.misalignment == 0.0 {
                 f_r += self.thrust * cos_d;
                 f_t += self.thrust * sin_d;
             } else {
-                // Thrust along cos(delta) x_b + sin(delta) y_b, x_b = (cos d, sin d),
-                // y_b = (-sin d, cos d).
-                let (sin_m, cos_m) = self.misalignment;
-                f_r += self.thrust * (cos_m * cos_d - sin_m * sin_d);
-                f_t += self.thrust * (cos_m * sin_d + sin_m * cos_d);
+                // T cos(delta) x_b + T sin(delta) y_b.
+                let (t_x, t_y) = (self.axial_thrust, self.lateral_thrust);
+                f_r += t_x * cos_d - t_y * sin_d;
+                f_t += t_x * sin_d + t_y * cos_d;
                 torque += self.engine_torque;
             }
         }
-        let f_jet = self.jet_thrust(t);
+        let f_jet = self.jet_thrust0 * blowdown;
         match act.jets {
             Jets::Off => {}
             Jets::Torque(sign) => torque += f64::from(sign) * self.diameter * f_jet,
@@ -165,7 +197,7 @@ impl ActuatorModel {
                 f_t += f * cos_d;
             }
         }
-        Loads { f_r, f_t, torque, mass_flow: self.mass_flow(t, act) }
+        Loads { f_r, f_t, torque, mass_flow: self.mass_flow_with(act, blowdown) }
     }
 }
 
@@ -401,5 +433,11 @@ mod tests {
         assert!((l.mass_flow - t / 3000.0).abs() < 1e-15);
         let coast = m.loads(0.0, Actuators::COAST, d.sin(), d.cos());
         assert_eq!(coast.torque, 0.0, "no disturbance torque without the engine");
+        // A translation pair pushes along the body's y_b, not along the misaligned thrust.
+        let both =
+            m.loads(0.0, Actuators { main_engine: true, jets: Jets::Translation(1) }, d.sin(), d.cos());
+        let f_jets = 2.0 * m.jet_thrust(0.0);
+        assert!((both.f_r - (t * (d + 0.01).cos() - f_jets * d.sin())).abs() < 1e-9);
+        assert!((both.f_t - (t * (d + 0.01).sin() + f_jets * d.cos())).abs() < 1e-9);
     }
 }

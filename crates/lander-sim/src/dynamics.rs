@@ -7,7 +7,7 @@
 
 use std::ops::{Add, Mul};
 
-use crate::actuators::{ActuatorModel, Actuators};
+use crate::actuators::{ActuatorModel, Actuators, Jets};
 use crate::config::Config;
 use crate::error_model::ErrorDraws;
 
@@ -106,10 +106,17 @@ impl Model {
     /// Time derivative of the state (paper Eq. 1 with J2, Eq. 2 with J_z = I_zz,0 m / m0).
     #[inline]
     pub fn derivative(&self, t: f64, s: &State, act: Actuators) -> State {
+        self.derivative_with(s, act, self.actuators.blowdown_if_firing(t, act))
+    }
+
+    /// [`Model::derivative`] with the side jets' blow-down factor of the instant given
+    /// ([`ActuatorModel::blowdown_if_firing`](crate::actuators::ActuatorModel::blowdown_if_firing)).
+    #[inline]
+    fn derivative_with(&self, s: &State, act: Actuators, blowdown: f64) -> State {
         let inv_r = 1.0 / s.r;
         let inv_r2 = inv_r * inv_r;
         let (sin_d, cos_d) = libm::sincos(s.psi - s.xi);
-        let loads = self.actuators.loads(t, act, sin_d, cos_d);
+        let loads = self.actuators.loads_with(act, sin_d, cos_d, blowdown);
         let (f_r, f_t, torque) = (loads.f_r, loads.f_t, loads.torque);
         let inv_m = 1.0 / s.m;
         let m_dot = -loads.mass_flow;
@@ -130,11 +137,25 @@ impl Model {
     /// One classical RK4 step of length h from (t, s) with the actuators held.
     #[inline]
     pub fn rk4_step(&self, t: f64, s: &State, act: Actuators, h: f64) -> State {
-        let k1 = self.derivative(t, s, act);
-        let k2 = self.derivative(t + 0.5 * h, &(*s + k1 * (0.5 * h)), act);
-        let k3 = self.derivative(t + 0.5 * h, &(*s + k2 * (0.5 * h)), act);
-        let k4 = self.derivative(t + h, &(*s + k3 * h), act);
-        *s + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0)
+        self.rk4(t, s, act, h).0
+    }
+
+    /// [`Model::rk4_step`], with the side jets' blow-down factors at the step's two ends
+    /// (both 0 when no jet fires): the blow-down exponential is evaluated once per distinct
+    /// time of the step (t, t + h/2, t + h) and only while a jet fires.
+    #[inline]
+    pub fn rk4(&self, t: f64, s: &State, act: Actuators, h: f64) -> (State, [f64; 2]) {
+        let a = &self.actuators;
+        let (b0, b_mid, b1) = if act.jets == Jets::Off {
+            (0.0, 0.0, 0.0)
+        } else {
+            (a.blowdown(t), a.blowdown(t + 0.5 * h), a.blowdown(t + h))
+        };
+        let k1 = self.derivative_with(s, act, b0);
+        let k2 = self.derivative_with(&(*s + k1 * (0.5 * h)), act, b_mid);
+        let k3 = self.derivative_with(&(*s + k2 * (0.5 * h)), act, b_mid);
+        let k4 = self.derivative_with(&(*s + k3 * h), act, b1);
+        (*s + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0), [b0, b1])
     }
 
     /// Specific mechanical energy with the J2 potential (equatorial plane), J/kg: conserved on
@@ -149,7 +170,6 @@ impl Model {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::actuators::Jets;
 
     fn model() -> Model {
         Model::new(&Config::default())

@@ -58,7 +58,7 @@ pub fn point_mass_phase_a(
     loop {
         let t_k = k as f64 * cfg.phase_a.dt;
         // The body follows psi_c exactly: no rate is measured (the state's psi_dot stays 0).
-        let m = sensors.measure(t_k, &s);
+        let m = sensors.measure(&s, true);
         let sample = match fsw.phase_a_sample(t_k, &m) {
             Ok(sample) => sample,
             Err(e) => return Ok(Err(FailureReason::Guidance { t: t_k, message: e.to_string() })),

@@ -1,20 +1,26 @@
-//! The sensors (model §6, §11): what the flight software measures of the truth state at a
-//! measurement instant (every control cycle; every call of the flight computer at that instant
-//! reads the same measurement).
+//! The sensors (model §6, §11): what the flight software measures of the truth state.
+//!
+//! Every control cycle is a measurement instant of the attitude, the rate, the mass and the
+//! accelerometer. The altimeter and the velocimeter (r, v_r, v_t, with xi) are read at the
+//! navigation instants, the cycles where the flight software uses them: the guidance samples of
+//! phase (a) and every cycle of phase (b) (its attitude command is the local vertical). In
+//! between, the flight computer holds their last reading; its phase (a) control cycles read only
+//! the attitude, the rate and the mass (and the accelerometer).
 //!
 //! The navigation errors of `[navigation]` are applied here, on the truth side, and nowhere
 //! else: the run's biases ([`ErrorDraws`]) and a white noise drawn at each measurement instant
 //! from the run's own noise stream (`NOISE_STREAM | index`). With every error zero (the paper's
 //! perfect navigation) the measurement is the truth state itself, and nothing is drawn.
 
-use rand_chacha::ChaCha8Rng;
+use rand::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
 
 use crate::config::Config;
 use crate::draws::RunDraws;
 use crate::dynamics::State;
 use crate::error_model::{ErrorDraws, NOISE_STREAM, stream};
 use crate::flight::Measurement;
-use crate::sampling::polar_normal_pair;
+use crate::sampling::Ziggurat;
 
 /// Measurement-noise sigmas of a run (scaled), SI units and radians.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -28,17 +34,41 @@ struct Noise {
     accelerometer: f64,
 }
 
+/// The measurement noise of a run: its sigmas and its generator, a xoshiro256++ seeded from
+/// the run's noise stream (`NOISE_STREAM | index` of ChaCha8): the ziggurat takes one of its
+/// `u64` per draw, a few operations where ChaCha8 costs a buffered block.
+#[derive(Debug, Clone)]
+struct NoiseSource {
+    sigma: Noise,
+    rng: Xoshiro256PlusPlus,
+    ziggurat: &'static Ziggurat,
+}
+
+impl NoiseSource {
+    /// A standard normal draw scaled by `sigma`, or 0 without a draw when `sigma` is 0 (a
+    /// channel without noise draws nothing).
+    #[inline]
+    fn draw(&mut self, sigma: f64) -> f64 {
+        if sigma == 0.0 { 0.0 } else { sigma * self.ziggurat.sample(&mut self.rng) }
+    }
+}
+
+/// The altimeter's and the velocimeter's reading: (r, xi, v_r, v_t).
+type Position = (f64, f64, f64, f64);
+
 /// The sensors of one run.
 #[derive(Debug, Clone)]
 pub struct Sensors {
     /// Perfect navigation: the measurement is the truth.
     ideal: bool,
     biases: ErrorDraws,
-    noise: Option<(Noise, ChaCha8Rng)>,
+    noise: Option<NoiseSource>,
     radius: f64,
     rotation_rate: f64,
     /// The accelerometer's noise draw of the current measurement instant.
     accelerometer_noise: f64,
+    /// The altimeter's and the velocimeter's last reading.
+    held: Option<Position>,
 }
 
 impl Sensors {
@@ -57,7 +87,11 @@ impl Sensors {
                 rate: n.rate_noise_deg_s.to_radians() * k,
                 accelerometer: n.accelerometer_noise * k,
             };
-            (sigmas, stream(draws.stream.0, draws.stream.1, NOISE_STREAM))
+            NoiseSource {
+                sigma: sigmas,
+                rng: Xoshiro256PlusPlus::from_rng(&mut stream(draws.stream.0, draws.stream.1, NOISE_STREAM)),
+                ziggurat: Ziggurat::get(),
+            }
         });
         let b = draws.errors;
         let nav_bias = [
@@ -78,6 +112,7 @@ impl Sensors {
             radius: cfg.moon.radius,
             rotation_rate: cfg.moon.rotation_rate,
             accelerometer_noise: 0.0,
+            held: None,
         }
     }
 
@@ -90,29 +125,56 @@ impl Sensors {
         specific_force * (1.0 + b.accelerometer_bias_rel) + b.accelerometer_bias + self.accelerometer_noise
     }
 
-    /// The measurement of the truth state `s` at time `t` (model §11):
+    /// The measurement of the truth state `s` at a measurement instant, a navigation instant
+    /// when `navigation` (the first call always is one) (model §11):
     ///
-    /// - r + b_h + b_h,rel h + n_h (sigma_h + sigma_h,rel |h|), h = r - R_M;
-    /// - v_r + b_vr + b_vr,rel V + n_vr (sigma_v + sigma_v,rel V), the same on v_t, with V the
-    ///   surface-relative speed;
+    /// - at a navigation instant, r + b_h + b_h,rel h + n_h (sigma_h + sigma_h,rel |h|),
+    ///   h = r - R_M, and v_r + b_vr + b_vr,rel V + n_vr (sigma_v + sigma_v,rel V), the same on
+    ///   v_t, with V the surface-relative speed, and the true xi; otherwise the last reading;
     /// - psi + b_psi + n_psi sigma_psi, psi' + b_rate + n_rate sigma_rate;
     /// - the mass m (1 + b_m);
     ///
-    /// where every n is a standard normal drawn at this instant (three pairs of the polar method,
-    /// [`polar_normal_pair`], in the order (h, v_r), (v_t, psi), (rate, accelerometer)); the accelerometer's draw is used by
-    /// [`Sensors::accelerometer`] at the same instant.
-    pub fn measure(&mut self, _t: f64, s: &State) -> Measurement {
-        let truth = Measurement {
-            r: s.r,
-            xi: s.xi,
-            v_r: s.v_r,
-            v_t: s.v_t,
-            psi: s.psi,
-            psi_dot: s.psi_dot,
-            mass: s.m,
+    /// where every n is a standard normal drawn at this instant ([`Ziggurat::sample`]), in the
+    /// order h, v_r, v_t (at a navigation instant), psi, rate, accelerometer, each only when its
+    /// sigma is not zero; the accelerometer's draw is used by [`Sensors::accelerometer`] at the
+    /// same instant.
+    pub fn measure(&mut self, s: &State, navigation: bool) -> Measurement {
+        let position = match self.held {
+            Some(held) if !navigation => held,
+            _ => {
+                let p = self.read_position(s);
+                self.held = Some(p);
+                p
+            }
         };
+        let (r, xi, v_r, v_t) = position;
         if self.ideal {
-            return truth;
+            return Measurement { r, xi, v_r, v_t, psi: s.psi, psi_dot: s.psi_dot, mass: s.m };
+        }
+        let b = &self.biases;
+        let mut e_psi = b.attitude_bias;
+        let mut e_rate = b.rate_bias;
+        if let Some(noise) = self.noise.as_mut() {
+            e_psi += noise.draw(noise.sigma.attitude);
+            e_rate += noise.draw(noise.sigma.rate);
+            self.accelerometer_noise = noise.draw(noise.sigma.accelerometer);
+        }
+        Measurement {
+            r,
+            xi,
+            v_r,
+            v_t,
+            psi: s.psi + e_psi,
+            psi_dot: s.psi_dot + e_rate,
+            mass: s.m * (1.0 + b.mass_bias),
+        }
+    }
+
+    /// The altimeter's and the velocimeter's reading of `s` (the first part of
+    /// [`Sensors::measure`]).
+    fn read_position(&mut self, s: &State) -> Position {
+        if self.ideal {
+            return (s.r, s.xi, s.v_r, s.v_t);
         }
         let b = &self.biases;
         let h = s.r - self.radius;
@@ -120,29 +182,14 @@ impl Sensors {
         let mut e_h = b.altitude_bias + b.altitude_bias_rel * h;
         let mut e_vr = b.velocity_bias_r + b.velocity_bias_rel_r * speed;
         let mut e_vt = b.velocity_bias_t + b.velocity_bias_rel_t * speed;
-        let mut e_psi = b.attitude_bias;
-        let mut e_rate = b.rate_bias;
-        if let Some((sigma, rng)) = self.noise.as_mut() {
-            let (n_h, n_vr) = polar_normal_pair(rng);
-            let (n_vt, n_psi) = polar_normal_pair(rng);
-            let (n_rate, n_accel) = polar_normal_pair(rng);
-            self.accelerometer_noise = n_accel * sigma.accelerometer;
+        if let Some(noise) = self.noise.as_mut() {
+            let sigma = noise.sigma;
             let sigma_v = sigma.velocity + sigma.velocity_rel * speed;
-            e_h += n_h * (sigma.altitude + sigma.altitude_rel * libm::fabs(h));
-            e_vr += n_vr * sigma_v;
-            e_vt += n_vt * sigma_v;
-            e_psi += n_psi * sigma.attitude;
-            e_rate += n_rate * sigma.rate;
+            e_h += noise.draw(sigma.altitude + sigma.altitude_rel * libm::fabs(h));
+            e_vr += noise.draw(sigma_v);
+            e_vt += noise.draw(sigma_v);
         }
-        Measurement {
-            r: truth.r + e_h,
-            v_r: truth.v_r + e_vr,
-            v_t: truth.v_t + e_vt,
-            psi: truth.psi + e_psi,
-            psi_dot: truth.psi_dot + e_rate,
-            mass: truth.mass * (1.0 + b.mass_bias),
-            ..truth
-        }
+        (s.r + e_h, s.xi, s.v_r + e_vr, s.v_t + e_vt)
     }
 }
 
@@ -160,7 +207,7 @@ mod tests {
         let cfg = Config::default();
         let s = state();
         let draws = RunDraws::draw(&cfg, 1, 3, 1.0);
-        let m = Sensors::new(&cfg, &draws).measure(12.0, &s);
+        let m = Sensors::new(&cfg, &draws).measure(&s, true);
         assert_eq!(
             (m.r, m.xi, m.v_r, m.v_t, m.psi, m.psi_dot, m.mass),
             (s.r, s.xi, s.v_r, s.v_t, s.psi, s.psi_dot, s.m)
@@ -178,13 +225,47 @@ mod tests {
         assert!(b.altitude_bias != 0.0 && b.altitude_bias_rel != 0.0 && b.mass_bias != 0.0);
         let s = state();
         let mut sensors = Sensors::new(&cfg, &draws);
-        let m = sensors.measure(0.0, &s);
+        let m = sensors.measure(&s, true);
         let h = s.r - cfg.moon.radius;
         assert_eq!(m.r, s.r + (b.altitude_bias + b.altitude_bias_rel * h));
         assert_eq!(m.mass, s.m * (1.0 + b.mass_bias));
         assert_eq!((m.v_r, m.v_t, m.psi, m.psi_dot), (s.v_r, s.v_t, s.psi, s.psi_dot));
         // No noise configured: the same error at every instant.
-        assert_eq!(sensors.measure(1.0, &s), m);
+        assert_eq!(sensors.measure(&s, true), m);
+        assert_eq!(sensors.measure(&s, false), m);
+    }
+
+    /// Between navigation instants the altimeter's and the velocimeter's reading is held (and
+    /// draws nothing), while the attitude, the rate and the accelerometer are read afresh.
+    #[test]
+    fn the_position_is_read_at_navigation_instants_only() {
+        let cfg = Config::from_toml_str(include_str!("../../../configs/error-budget.toml")).unwrap();
+        let draws = RunDraws::draw(&cfg, 1, 4, 1.0);
+        let s = state();
+        let mut moved = s;
+        moved.r += 10.0;
+        moved.v_r += 1.0;
+        let mut a = Sensors::new(&cfg, &draws);
+        let first = a.measure(&s, false);
+        let held = a.measure(&moved, false);
+        assert_eq!((held.r, held.xi, held.v_r, held.v_t), (first.r, first.xi, first.v_r, first.v_t));
+        assert_ne!(held.psi, first.psi);
+        let read = a.measure(&moved, true);
+        assert!(read.r != first.r && read.v_r != first.v_r && read.v_t != first.v_t);
+        // The held instant drew only the attitude, the rate and the accelerometer: a second
+        // sensor that skips it draws the same position noise at the next navigation instant.
+        let mut b = Sensors::new(&cfg, &draws);
+        assert_eq!(b.measure(&s, true), first);
+        let mut c = Sensors::new(&cfg, &draws);
+        c.measure(&s, true);
+        for _ in 0..3 {
+            let mut rng = c.noise.as_ref().unwrap().rng.clone();
+            c.measure(&moved, false);
+            for _ in 0..3 {
+                crate::sampling::ziggurat_normal(&mut rng);
+            }
+            assert_eq!(rng, c.noise.as_ref().unwrap().rng);
+        }
     }
 
     #[test]
@@ -202,8 +283,8 @@ mod tests {
         let n = 20_000;
         let (mut sh, mut shh, mut srate2, mut lag1) = (0.0, 0.0, 0.0, 0.0);
         let mut previous = 0.0;
-        for i in 0..n {
-            let m = sensors.measure(i as f64 * 0.1, &s);
+        for _ in 0..n {
+            let m = sensors.measure(&s, true);
             let z = (m.r - s.r) / sigma_h;
             sh += z;
             shh += z * z;
@@ -221,8 +302,8 @@ mod tests {
         assert!((lag1 / nf).abs() < 4.0 / nf.sqrt());
         // The error scale multiplies the noise.
         let scaled = RunDraws::draw(&cfg, 1, 2, crate::draws::Scales { dispersion: 1.0, error: 2.0 });
-        let a = Sensors::new(&cfg, &draws).measure(0.0, &s);
-        let b = Sensors::new(&cfg, &scaled).measure(0.0, &s);
+        let a = Sensors::new(&cfg, &draws).measure(&s, true);
+        let b = Sensors::new(&cfg, &scaled).measure(&s, true);
         assert!(((b.r - s.r) - 2.0 * (a.r - s.r)).abs() < 1e-9);
     }
 }

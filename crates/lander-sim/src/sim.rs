@@ -272,10 +272,11 @@ pub struct HistoryRow {
     pub mass: f64,
     /// Right ascension, rad.
     pub xi: f64,
-    /// Altitude the flight software measured at the start of the current control cycle, m.
+    /// Altitude the flight software measured at the start of the current control cycle (the
+    /// altimeter's last reading: at the guidance samples of phase (a), every cycle of phase (b)), m.
     pub measured_altitude: f64,
     /// Radial velocity the flight software measured at the start of the current control
-    /// cycle, m/s.
+    /// cycle (the velocimeter's last reading), m/s.
     pub measured_v_r: f64,
 }
 
@@ -369,8 +370,9 @@ impl Sim<'_> {
     /// Closed-form bookkeeping of what the actuators spent over [t0, t0 + h], and the
     /// accelerometer's integral over the step ending in state `end` (trapezoidal in 1 / m: the
     /// thrust is constant over the step and the mass linear to within the jets' blow-down, a
-    /// relative error below 1e-8 over a 0.05 s step).
-    fn account(&mut self, t0: f64, h: f64, act: Actuators, end: &State) {
+    /// relative error below 1e-8 over a 0.05 s step). `blowdown` holds the side jets'
+    /// blow-down factors exp(-t / tau) at t0 and t0 + h ([`Model::rk4`]).
+    fn account(&mut self, h: f64, act: Actuators, end: &State, blowdown: [f64; 2]) {
         if act.main_engine {
             self.main_burn_time += h;
             if let Some(a) = self.accelerometer.as_mut() {
@@ -380,8 +382,7 @@ impl Sim<'_> {
         }
         if act.jets != Jets::Off {
             let jets = &self.model.actuators;
-            let tau = jets.jet_tau;
-            let impulse = jets.jet_thrust0 * tau * (libm::exp(-t0 / tau) - libm::exp(-(t0 + h) / tau));
+            let impulse = jets.jet_thrust0 * jets.jet_tau * (blowdown[0] - blowdown[1]);
             self.jet_propellant += 2.0 * impulse / jets.c_jet;
         }
     }
@@ -400,20 +401,20 @@ impl Sim<'_> {
             let t0 = self.t;
             let t1 = if i + 1 == n { t_end } else { t0 + h };
             let step = t1 - t0;
-            let next = self.model.rk4_step(t0, &self.s, act, step);
+            let (next, blowdown) = self.model.rk4(t0, &self.s, act, step);
             if !next.is_finite() {
                 return Err(Stop::Failed(FailureReason::NonFinite(t0)));
             }
             if next.r <= self.r_touchdown {
                 let tau = self.touchdown_step(t0, act, step, next.r);
-                let end = self.model.rk4_step(t0, &self.s, act, tau);
-                self.account(t0, tau, act, &end);
+                let (end, blowdown) = self.model.rk4(t0, &self.s, act, tau);
+                self.account(tau, act, &end, blowdown);
                 self.s = end;
                 self.t = t0 + tau;
                 self.record(act);
                 return Err(Stop::Touchdown);
             }
-            self.account(t0, step, act, &next);
+            self.account(step, act, &next, blowdown);
             self.s = next;
             self.t = t1;
             self.record(act);
@@ -663,8 +664,9 @@ fn descend(
     loop {
         let t_c = phase_start + j as f64 * dc;
         sim.t = t_c;
-        // Truth -> sensors.
-        let m = sim.sensors.measure(t_c, &sim.s);
+        // Truth -> sensors (the altimeter and the velocimeter at the navigation instants: the
+        // guidance samples of phase (a), every cycle of phase (b)).
+        let m = sim.sensors.measure(&sim.s, phase_b || j.is_multiple_of(n_a));
         sim.measured = m;
         // The accelerometer's mean over the cycle just ended (none before the first).
         if let Some(a) = sim.accelerometer
