@@ -116,6 +116,11 @@ impl Sensors {
         }
     }
 
+    /// The truth state `s` as a measurement (what perfect sensors read).
+    pub fn truth(s: &State) -> Measurement {
+        Measurement { r: s.r, xi: s.xi, v_r: s.v_r, v_t: s.v_t, psi: s.psi, psi_dot: s.psi_dot, mass: s.m }
+    }
+
     /// The accelerometer's sample at the current measurement instant (after
     /// [`Sensors::measure`]) of `specific_force` (m/s^2), the true specific force along x_b
     /// averaged over the control cycle just ended: f (1 + s_a) + b_a + the instant's noise
@@ -149,7 +154,7 @@ impl Sensors {
         };
         let (r, xi, v_r, v_t) = position;
         if self.ideal {
-            return Measurement { r, xi, v_r, v_t, psi: s.psi, psi_dot: s.psi_dot, mass: s.m };
+            return Measurement { r, xi, v_r, v_t, ..Self::truth(s) };
         }
         let b = &self.biases;
         let mut e_psi = b.attitude_bias;
