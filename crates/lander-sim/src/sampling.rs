@@ -210,7 +210,8 @@ mod tests {
             assert!((z.x[i] - x).abs() <= 4.0 * f64::EPSILON * x, "x_{i} = {} against {x}", z.x[i]);
         }
         // Each layer above the base: x_i (f_{i+1} - f_i) = V; the top one, closed at x = 0,
-        // to the 12 digits of V; the base: R f(R) + the tail = V.
+        // to 1e-9 of V (the published R and V agree to that: its area is V - 4.9e-12, as in
+        // rand_distr's table); the base: R f(R) + the tail = V.
         for i in 1..LAYERS {
             let area = z.x[i] * (z.f[i + 1] - z.f[i]);
             let tol = if i + 1 == LAYERS { 1e-11 } else { 1e-15 };
