@@ -15,7 +15,7 @@ use gnc_core::{
 };
 
 use crate::error::ConfigError;
-use crate::error_model::{ActuatorErrors, MassProperties, Navigation};
+use crate::model::error_model::{ActuatorErrors, MassProperties, Navigation};
 
 /// Moon constants (model §1).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -526,7 +526,7 @@ impl Config {
             return Err(ConfigError::Argument {
                 name: "error_scale",
                 value: error_scale.to_string(),
-                bound: "must be finite and >= 0",
+                bound: "must be finite and >= 0".into(),
             });
         }
         let mut errors = Vec::new();

@@ -1,6 +1,7 @@
 //! Errors of the simulator: a bad configuration or argument (caller's fault, reported before any
 //! run starts) and the reasons a single run can fail (recorded per run, never aborting a campaign).
 
+use std::borrow::Cow;
 use std::fmt;
 
 /// A configuration that cannot be used.
@@ -22,8 +23,8 @@ pub enum ConfigError {
         name: &'static str,
         /// The given value, as text.
         value: String,
-        /// The bound it violates.
-        bound: &'static str,
+        /// The bound it violates (formatted from the constant that sets it, where there is one).
+        bound: Cow<'static, str>,
     },
 }
 
@@ -42,7 +43,8 @@ pub enum FailureReason {
     Crash(String),
     /// Still flying at the time limit.
     TimeLimit(f64),
-    /// Phase (a) guidance could not solve at the given time.
+    /// The guidance failed at the given time: phase (a)'s solve, or phase (b)'s sample (its
+    /// error names what it rejected).
     Guidance {
         /// Simulation time of the failed sample, s.
         t: f64,

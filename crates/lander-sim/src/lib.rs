@@ -13,27 +13,22 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
-pub mod actuators;
-pub mod batch;
-pub mod campaign_dir;
+pub mod campaign;
 pub mod config;
-pub mod draws;
-pub mod dynamics;
 pub mod error;
-pub mod error_model;
 pub mod flight;
-pub mod fsw_log;
-pub mod montecarlo;
-pub mod optimality;
+pub mod model;
+pub mod output;
+
+// The crate's modules at their flat paths (`lander_sim::montecarlo`, `lander_sim::sim`, ...), so
+// that code written against them keeps compiling.
+pub use campaign::{batch, montecarlo, stats};
+pub use flight as sim;
+pub use flight::{fsw_log, optimality, reference};
+pub use model::{actuators, draws, dynamics, error_model, sampling, sensors};
 #[cfg(feature = "parquet")]
-pub mod parquet_runs;
-pub mod reference;
-pub mod report;
-pub mod sampling;
-pub mod sensors;
-pub mod sim;
-pub mod stats;
-pub mod table;
+pub use output::parquet_runs;
+pub use output::{campaign_dir, report, table};
 
 pub use batch::fly_batch;
 pub use config::Config;

@@ -12,9 +12,7 @@ const RUNS: u64 = 1500;
 const BLOCK: &str = "20";
 
 fn bin() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_montecarlo"));
-    c.env("LANDER_SIM_BLOCK_RUNS", BLOCK);
-    c
+    Command::new(env!("CARGO_BIN_EXE_montecarlo"))
 }
 
 fn tmp(name: &str) -> PathBuf {
@@ -24,11 +22,25 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 fn campaign_args(out: &Path, format: &str, runs: u64) -> Vec<String> {
-    ["--runs", &runs.to_string(), "--seed", "5", "--threads", "2", "--quiet", "--format", format, "--out"]
-        .iter()
-        .map(ToString::to_string)
-        .chain([out.to_str().unwrap().to_string()])
-        .collect()
+    let runs = runs.to_string();
+    [
+        "--runs",
+        &runs,
+        "--seed",
+        "5",
+        "--threads",
+        "2",
+        "--quiet",
+        "--block-runs",
+        BLOCK,
+        "--format",
+        format,
+        "--out",
+    ]
+    .iter()
+    .map(ToString::to_string)
+    .chain([out.to_str().unwrap().to_string()])
+    .collect()
 }
 
 fn run(args: &[String]) -> Output {
@@ -90,8 +102,10 @@ fn reference(format: &str, tag: &str) -> (PathBuf, serde_json::Value) {
 fn resume_and_compare(d: &Path, whole: &Path, whole_summary: &serde_json::Value, format: &str) {
     let mut args = campaign_args(d, format, RUNS);
     args.push("--resume".into());
-    // A resumed campaign keeps the manifest's blocks, whatever the environment says.
-    let out = bin().env("LANDER_SIM_BLOCK_RUNS", "7").args(&args).output().unwrap();
+    // A resumed campaign keeps the manifest's blocks, whatever --block-runs says.
+    let i = args.iter().position(|a| a == "--block-runs").unwrap();
+    args[i + 1] = "7".into();
+    let out = bin().args(&args).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(runs_bytes(d, format) == runs_bytes(whole, format), "{format}: the resumed runs file differs");
     assert_eq!(&summary_without_timing(d), whole_summary);

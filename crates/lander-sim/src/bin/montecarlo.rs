@@ -16,7 +16,8 @@ use std::time::Duration;
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use lander_sim::campaign_dir::{DirError, Resume, RunsFormat, run_in_dir};
+use lander_sim::campaign_dir::{DirError, DirOptions, Resume, RunsFormat, run_in_dir};
+use lander_sim::montecarlo::BLOCK;
 use lander_sim::report::{tables, write_fsw_log_file, write_history};
 use lander_sim::{CampaignError, CampaignOptions, Config, MAX_RUNS, Scales, fly_run, fly_run_logged};
 
@@ -72,6 +73,11 @@ struct Args {
     /// written; the arguments must match its manifest.json (exit 2 naming what differs).
     #[arg(long)]
     resume: bool,
+    /// Runs per checkpoint block of a new campaign directory (and per file of runs.parquet):
+    /// what a kill can lose at most. The runs do not depend on it; a resumed campaign keeps the
+    /// blocks of its manifest.
+    #[arg(long, default_value_t = BLOCK, value_parser = clap::value_parser!(u64).range(1..=MAX_RUNS))]
+    block_runs: u64,
     /// The runs file: runs.csv, or runs.parquet (needs a build with `--features parquet`).
     #[arg(long, value_enum, default_value_t = Format::Csv)]
     format: Format,
@@ -158,7 +164,8 @@ fn main() -> ExitCode {
         );
     }
     let resume = if args.resume { Resume::Yes } else { Resume::No };
-    let summary = match run_in_dir(&cfg, args.seed, args.runs, &opts, &args.out, format, resume) {
+    let dir_opts = DirOptions { format, resume, block_runs: args.block_runs };
+    let summary = match run_in_dir(&cfg, args.seed, args.runs, &opts, &args.out, &dir_opts) {
         Ok(s) => s,
         Err(DirError::Campaign(CampaignError::Config(e))) => return usage_error(e),
         Err(DirError::Campaign(CampaignError::Output(e)) | DirError::Io(e)) => return output_error(e),

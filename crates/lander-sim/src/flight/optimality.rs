@@ -10,7 +10,8 @@
 use gnc_core::optimal::{OptimalGuidance, OptimalProblem, OptimalSettings, TiltLimit};
 
 use crate::config::Config;
-use crate::sim::{InitialState, RunRecord};
+use crate::flight::record::RunRecord;
+use crate::model::initial::InitialState;
 
 /// RK4 steps of the reference solve: 64 (t_f within ~3e-8 s of the converged value, shown by
 /// step halving in `gnc-core/tests/optimal_phase_a.rs`), independent of the flight law's

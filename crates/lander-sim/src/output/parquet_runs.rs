@@ -24,10 +24,9 @@ use parquet::basic::{Compression, Encoding, ZstdLevel};
 use parquet::file::properties::WriterProperties;
 use parquet::schema::types::ColumnPath;
 
-use crate::campaign_dir::write_atomically;
-use crate::report::path_error;
-use crate::sim::RunRecord;
-use crate::table::{Cell, Column, Kind, RUN_COLUMNS};
+use crate::flight::record::RunRecord;
+use crate::output::fs::{path_error, write_atomically};
+use crate::output::table::{Cell, Column, Kind, RUN_COLUMNS};
 
 /// The Arrow schema of a table's columns.
 pub fn schema<R>(columns: &[Column<R>]) -> SchemaRef {
@@ -184,7 +183,7 @@ impl ParquetRuns {
     }
 }
 
-impl crate::campaign_dir::RunsWriter for ParquetRuns {
+impl crate::output::runs_file::RunsWriter for ParquetRuns {
     fn write(&mut self, first: u64, records: &[RunRecord]) -> io::Result<()> {
         write_part(&self.dir, first, records)?;
         self.parts += 1;

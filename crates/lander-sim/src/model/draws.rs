@@ -1,16 +1,17 @@
 //! The per-run draws of a campaign (model §7), produced in one place: run i of seed S draws
 //! from ChaCha8 stream i of the generator seeded with S, so every run has its own stream, can be
 //! re-flown alone, and a campaign gives the same numbers on any number of threads and in any
-//! chunking. The Gaussian draws are Box–Muller with `libm` ([`crate::sampling`]): the same bits
+//! chunking. The Gaussian draws are Box–Muller with `libm` ([`crate::model::sampling`]): the same bits
 //! on every machine.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::config::Config;
-use crate::error_model::ErrorDraws;
-use crate::sampling::standard_normal_pair;
-use crate::sim::InitialState;
+pub use crate::model::actuators::EngineDelays;
+use crate::model::error_model::ErrorDraws;
+use crate::model::initial::InitialState;
+use crate::model::sampling::standard_normal_pair;
 
 /// The scale factors of a campaign: on every dispersion sigma, and on every error sigma and
 /// delay (model §11). A bare `f64` is a dispersion scale with the errors as configured.
@@ -52,15 +53,6 @@ pub struct RunDraws {
     pub error_scale: f64,
 }
 
-/// The main engine's delays of a run (model §11), s.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct EngineDelays {
-    /// From an on command to thrust.
-    pub ignition: f64,
-    /// From an off command to no thrust.
-    pub shutdown: f64,
-}
-
 impl RunDraws {
     /// The draws of run `index` of campaign `seed`, dispersions and errors scaled by `scales`.
     pub fn draw(cfg: &Config, seed: u64, index: u64, scales: impl Into<Scales>) -> Self {
@@ -92,16 +84,6 @@ impl RunDraws {
         initial: InitialState,
     ) -> Self {
         RunDraws { initial, ..Self::draw(cfg, seed, index, scales) }
-    }
-}
-
-impl EngineDelays {
-    /// The configured delays times `error_scale`.
-    pub fn of(cfg: &Config, error_scale: f64) -> Self {
-        EngineDelays {
-            ignition: cfg.actuators.ignition_delay * error_scale,
-            shutdown: cfg.actuators.shutdown_delay * error_scale,
-        }
     }
 }
 

@@ -3,20 +3,20 @@
 //! paper's ideal scenario); [`ErrorDraws`] holds the per-run draws of one run.
 //!
 //! - `[navigation]`: what the sensors get wrong. A `*_bias` is drawn once per run, a `*_noise`
-//!   at every measurement instant ([`crate::sensors`]). Each quantity has an absolute term and,
+//!   at every measurement instant ([`crate::model::sensors`]). Each quantity has an absolute term and,
 //!   for altitude and velocity, a relative one (a fraction of the true magnitude).
 //! - `[actuators]`: what the main engine and the side jets do differently from their nominal
-//!   values ([`crate::actuators`]).
+//!   values ([`crate::model::actuators`]).
 //! - `[mass_properties]`: the true inertia.
 //!
 //! The flight software never sees these values: it flies with its own nominal models
-//! (`crate::flight`), and whatever it assumes about its errors is its own configuration.
+//! (`crate::flight::computer`), and whatever it assumes about its errors is its own configuration.
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::sampling::standard_normal_pair;
+use crate::model::sampling::standard_normal_pair;
 
 /// Navigation errors (model §11), 1-sigma. Biases are drawn once per run, noises at every
 /// measurement instant. An absolute and a relative term are drawn independently (an offset and

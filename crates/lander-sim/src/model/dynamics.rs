@@ -2,14 +2,14 @@
 //!
 //! The model knows nothing of the flight software: it takes the actuator state (main engine on or
 //! off, side jets off, in torque mode or in translation mode), asks the actuators
-//! ([`crate::actuators`]) for the forces, torque and mass flow they produce, and returns
+//! ([`crate::model::actuators`]) for the forces, torque and mass flow they produce, and returns
 //! derivatives.
 
 use std::ops::{Add, Mul};
 
-use crate::actuators::{ActuatorModel, Actuators, Jets};
 use crate::config::Config;
-use crate::error_model::ErrorDraws;
+use crate::model::actuators::{ActuatorModel, Actuators, Jets};
+use crate::model::error_model::ErrorDraws;
 
 /// Truth state: position (r, xi), velocity (v_r, v_t), attitude (psi, psi'), mass.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -110,7 +110,7 @@ impl Model {
     }
 
     /// [`Model::derivative`] with the side jets' blow-down factor of the instant given
-    /// ([`ActuatorModel::blowdown_if_firing`](crate::actuators::ActuatorModel::blowdown_if_firing)).
+    /// ([`ActuatorModel::blowdown_if_firing`](crate::model::actuators::ActuatorModel::blowdown_if_firing)).
     #[inline]
     fn derivative_with(&self, s: &State, act: Actuators, blowdown: f64) -> State {
         let inv_r = 1.0 / s.r;

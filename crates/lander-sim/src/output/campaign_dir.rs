@@ -19,63 +19,23 @@
 //! the block in flight is lost.
 
 use std::fs;
-use std::io::{self, BufWriter, Seek, SeekFrom, Write};
+use std::io;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
+use crate::campaign::montecarlo::{BLOCK, CampaignError, CampaignOptions, MAX_RUNS, stream_runs};
+use crate::campaign::stats::{Summary, SummaryAccumulator};
 use crate::config::Config;
-use crate::montecarlo::{BLOCK, CampaignError, CampaignOptions, MAX_RUNS, stream_runs};
-use crate::report::{path_error, write_summary};
-use crate::sim::RunRecord;
-use crate::stats::{Summary, SummaryAccumulator};
-use crate::table::{RUN_COLUMNS, write_csv_header, write_csv_rows};
+use crate::output::fs::{path_error, write_atomically};
+use crate::output::report::write_summary;
+pub use crate::output::runs_file::RunsFormat;
+use crate::output::runs_file::{CsvRuns, RunsWriter};
+use crate::output::table::RUN_COLUMNS;
 
 /// The version of the directory layout (`manifest_version`).
 pub const MANIFEST_VERSION: u32 = 1;
-
-/// The environment variable that sets the block size of a new campaign directory (runs per
-/// checkpoint, and per file of runs.parquet), for tests that interrupt small campaigns. The
-/// runs and the summary do not depend on it; it is recorded in the manifest, so a resumed
-/// campaign keeps its blocks.
-pub const BLOCK_ENV: &str = "LANDER_SIM_BLOCK_RUNS";
-
-/// The format of the runs file.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum RunsFormat {
-    /// `runs.csv`.
-    Csv,
-    /// `runs.parquet/` (needs the `parquet` feature).
-    Parquet,
-}
-
-impl RunsFormat {
-    /// `"csv"` or `"parquet"`.
-    pub fn name(self) -> &'static str {
-        match self {
-            RunsFormat::Csv => "csv",
-            RunsFormat::Parquet => "parquet",
-        }
-    }
-
-    /// The runs file's name in the directory.
-    pub fn file_name(self) -> &'static str {
-        match self {
-            RunsFormat::Csv => "runs.csv",
-            RunsFormat::Parquet => "runs.parquet",
-        }
-    }
-
-    /// Whether this build can write the format.
-    pub fn available(self) -> bool {
-        match self {
-            RunsFormat::Csv => true,
-            RunsFormat::Parquet => cfg!(feature = "parquet"),
-        }
-    }
-}
 
 fn unit_scale() -> f64 {
     1.0
@@ -108,14 +68,9 @@ pub struct Manifest {
 }
 
 impl Manifest {
-    /// The manifest of a new campaign, in blocks of [`BLOCK`] runs (or `$LANDER_SIM_BLOCK_RUNS`).
+    /// The manifest of a new campaign, in blocks of [`BLOCK`] runs.
     pub fn new(cfg: &Config, seed: u64, runs: u64, dispersion_scale: f64, format: RunsFormat) -> Self {
-        let block_runs = std::env::var(BLOCK_ENV)
-            .ok()
-            .and_then(|v| v.parse::<u64>().ok())
-            .filter(|b| *b >= 1)
-            .unwrap_or(BLOCK);
-        Self::with_blocks(cfg, seed, runs, dispersion_scale, format, block_runs)
+        Self::with_blocks(cfg, seed, runs, dispersion_scale, format, BLOCK)
     }
 
     /// The manifest of a new campaign in blocks of `block_runs` runs (a distributed campaign's
@@ -254,28 +209,6 @@ impl Checkpoint {
     }
 }
 
-/// Writes `path` so that it holds either its old content or `bytes`, whatever the moment of a
-/// crash: a temporary file beside it (`.NAME.tmp`: hidden, so that readers of a Parquet data
-/// set directory skip it), fsync, rename over it, fsync of the directory.
-pub fn write_atomically(path: &Path, bytes: &[u8]) -> io::Result<()> {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.tmp"));
-    {
-        let mut f = fs::File::create(&tmp).map_err(path_error(&tmp))?;
-        f.write_all(bytes).map_err(path_error(&tmp))?;
-        f.sync_all().map_err(path_error(&tmp))?;
-    }
-    fs::rename(&tmp, path).map_err(path_error(path))?;
-    sync_dir(path.parent().unwrap_or(Path::new(".")))
-}
-
-fn sync_dir(dir: &Path) -> io::Result<()> {
-    match fs::File::open(dir) {
-        Ok(d) => d.sync_all().or(Ok(())),
-        Err(e) => Err(path_error(dir)(e)),
-    }
-}
-
 /// Whether to continue the campaign already in the directory.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Resume {
@@ -283,6 +216,26 @@ pub enum Resume {
     No,
     /// Continue the directory's campaign from its checkpoint (its manifest must match).
     Yes,
+}
+
+/// How a campaign directory is written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct DirOptions {
+    /// The runs file's format.
+    pub format: RunsFormat,
+    /// Start afresh or continue the directory's campaign.
+    pub resume: Resume,
+    /// Runs per checkpoint (and per file of runs.parquet) of a new campaign, at least 1; the runs
+    /// and the summary do not depend on it. It is recorded in the manifest, so a resumed campaign
+    /// keeps the blocks it was started with.
+    pub block_runs: u64,
+}
+
+impl Default for DirOptions {
+    /// A new CSV campaign in blocks of [`BLOCK`] runs.
+    fn default() -> Self {
+        DirOptions { format: RunsFormat::Csv, resume: Resume::No, block_runs: BLOCK }
+    }
 }
 
 /// A campaign directory that could not be run, resumed or finished.
@@ -324,53 +277,6 @@ pub enum DirError {
     },
 }
 
-/// The runs file of a campaign directory as it grows.
-pub(crate) trait RunsWriter: Send {
-    /// Appends a block of records (runs `first..first + records.len()`).
-    fn write(&mut self, first: u64, records: &[RunRecord]) -> io::Result<()>;
-    /// Makes every record written durable; the runs file's committed length.
-    fn commit(&mut self) -> io::Result<u64>;
-}
-
-struct CsvRuns {
-    path: PathBuf,
-    out: BufWriter<fs::File>,
-}
-
-impl CsvRuns {
-    fn open(dir: &Path, resume_at: Option<u64>) -> io::Result<Self> {
-        let path = dir.join(RunsFormat::Csv.file_name());
-        let e = path_error(&path);
-        match resume_at {
-            Some(len) => {
-                let mut file = fs::OpenOptions::new().write(true).open(&path).map_err(e)?;
-                file.set_len(len).map_err(path_error(&path))?;
-                file.seek(SeekFrom::Start(len)).map_err(path_error(&path))?;
-                Ok(CsvRuns { out: BufWriter::new(file), path })
-            }
-            None => {
-                let file = fs::File::create(&path).map_err(e)?;
-                let mut csv = CsvRuns { out: BufWriter::new(file), path };
-                write_csv_header(&mut csv.out, RUN_COLUMNS).map_err(path_error(&csv.path))?;
-                Ok(csv)
-            }
-        }
-    }
-}
-
-impl RunsWriter for CsvRuns {
-    fn write(&mut self, _first: u64, records: &[RunRecord]) -> io::Result<()> {
-        write_csv_rows(&mut self.out, RUN_COLUMNS, records).map_err(path_error(&self.path))
-    }
-
-    fn commit(&mut self) -> io::Result<u64> {
-        self.out.flush().map_err(path_error(&self.path))?;
-        let file = self.out.get_mut();
-        file.sync_data().or_else(crate::report::ignore_unsupported_sync).map_err(path_error(&self.path))?;
-        file.stream_position().map_err(path_error(&self.path))
-    }
-}
-
 /// Opens the runs writer of `format` in `dir` (afresh, or at the checkpointed length).
 fn open_runs(
     dir: &Path,
@@ -380,7 +286,7 @@ fn open_runs(
     match format {
         RunsFormat::Csv => Ok(Box::new(CsvRuns::open(dir, resume_at)?)),
         #[cfg(feature = "parquet")]
-        RunsFormat::Parquet => Ok(Box::new(crate::parquet_runs::ParquetRuns::open(dir, resume_at)?)),
+        RunsFormat::Parquet => Ok(Box::new(crate::output::parquet_runs::ParquetRuns::open(dir, resume_at)?)),
         #[cfg(not(feature = "parquet"))]
         RunsFormat::Parquet => Err(DirError::FormatUnavailable),
     }
@@ -395,9 +301,17 @@ pub fn run_in_dir(
     runs: u64,
     opts: &CampaignOptions<'_>,
     dir: &Path,
-    format: RunsFormat,
-    resume: Resume,
+    dir_opts: &DirOptions,
 ) -> Result<Summary, DirError> {
+    let DirOptions { format, resume, block_runs } = *dir_opts;
+    if block_runs == 0 {
+        return Err(CampaignError::Config(crate::ConfigError::Argument {
+            name: "block_runs",
+            value: block_runs.to_string(),
+            bound: "must be >= 1".into(),
+        })
+        .into());
+    }
     if !format.available() && resume == Resume::No {
         return Err(DirError::FormatUnavailable);
     }
@@ -405,14 +319,14 @@ pub fn run_in_dir(
         return Err(CampaignError::Config(crate::ConfigError::Argument {
             name: "runs",
             value: runs.to_string(),
-            bound: "must be in [1, 1000000000]",
+            bound: format!("must be in [1, {MAX_RUNS}]").into(),
         })
         .into());
     }
     cfg.validate_scaled(opts.error_scale).map_err(CampaignError::Config)?;
     let asked = Manifest {
         error_scale: opts.error_scale,
-        ..Manifest::new(cfg, seed, runs, opts.dispersion_scale, format)
+        ..Manifest::with_blocks(cfg, seed, runs, opts.dispersion_scale, format, block_runs)
     };
     let (manifest, checkpoint) = match resume {
         Resume::Yes => {

@@ -13,12 +13,13 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use rayon::prelude::*;
 
+use crate::campaign::montecarlo::{CampaignError, MAX_IN_MEMORY_RUNS, fly_isolated, fly_record, in_pool};
 use crate::config::Config;
-use crate::draws::RunDraws;
 use crate::error::ConfigError;
-use crate::flight::flight_computer;
-use crate::montecarlo::{CampaignError, MAX_IN_MEMORY_RUNS, fly_isolated, fly_record, in_pool};
-use crate::sim::{InitialState, RunRecord};
+use crate::flight::computer::flight_computer;
+use crate::flight::record::RunRecord;
+use crate::model::draws::RunDraws;
+use crate::model::initial::InitialState;
 
 /// Flies one descent from each start of `initials` (at most [`MAX_IN_MEMORY_RUNS`]) in parallel
 /// on `threads` worker threads (rayon's global pool when `None`), and returns their records in
@@ -36,7 +37,7 @@ pub fn fly_batch(
         return Err(ConfigError::Argument {
             name: "initial_states",
             value: format!("{} starts", initials.len()),
-            bound: "must hold between 1 and 10000000 starts (MAX_IN_MEMORY_RUNS)",
+            bound: "must hold between 1 and 10000000 starts (MAX_IN_MEMORY_RUNS)".into(),
         }
         .into());
     }
@@ -71,8 +72,8 @@ pub fn fly_batch(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::draws::dispersed_initial;
-    use crate::montecarlo::{CampaignOptions, run_range};
+    use crate::campaign::montecarlo::{CampaignOptions, run_range};
+    use crate::model::draws::dispersed_initial;
 
     #[test]
     fn a_batch_of_a_campaigns_starts_is_that_campaign() {

@@ -5,288 +5,40 @@
 //! instant and the end of an attitude window of step 5(c) (exact, never rounded to a step), the
 //! phase change, and touchdown (found by root finding inside the last step).
 
-use serde::{Deserialize, Serialize};
-
 use gnc_core::math::wrap_pi;
 use gnc_core::{FlightComputer, GuidanceError, JetAllocation};
 
-use crate::actuators::{Actuators, CycleSegments, Jets, MainEngine};
 use crate::config::Config;
-use crate::draws::RunDraws;
-use crate::dynamics::{Model, State};
 use crate::error::{ConfigError, FailureReason};
-use crate::error_model::ErrorDraws;
-use crate::flight::{Measurement, PhaseASample, flight_computer};
-use crate::fsw_log::{FswCall, FswLog};
-use crate::sensors::Sensors;
+use crate::flight::computer::{Measurement, PhaseASample, flight_computer};
+use crate::flight::envelope::check_envelope;
+use crate::flight::fsw_log::{FswCall, FswLog};
+use crate::flight::record::{
+    Flight, GuidanceWork, HistoryRow, PadVelocity, PhaseChange, RunRecord, Touchdown,
+};
+use crate::model::actuators::{Actuators, CycleSegments, Jets, MainEngine};
+use crate::model::draws::RunDraws;
+use crate::model::dynamics::{Model, State};
+use crate::model::initial::InitialState;
+use crate::model::sensors::Sensors;
 
-/// Where a run starts: the (dispersed) state at periselenium, SI units and radians. The mass is
-/// always the configured initial mass.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct InitialState {
-    /// Radius, m.
-    pub r: f64,
-    /// Right ascension, rad.
-    pub xi: f64,
-    /// Radial velocity, m/s.
-    pub v_r: f64,
-    /// Transverse velocity, m/s.
-    pub v_t: f64,
-    /// Attitude, rad.
-    pub psi: f64,
-    /// Attitude rate psi', rad/s.
-    pub psi_dot: f64,
+/// The phase of the descent.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Phase {
+    /// Phase (a): from periselenium to the hover point.
+    A,
+    /// Phase (b): from the hover point to touchdown.
+    B,
 }
 
-impl InitialState {
-    /// The undispersed start of a configuration: periselenium, against the velocity.
-    pub fn nominal(cfg: &Config) -> Self {
-        Self {
-            r: cfg.moon.radius + cfg.orbit.periselenium_altitude,
-            xi: 0.0,
-            v_r: 0.0,
-            v_t: cfg.periselenium_speed(),
-            psi: cfg.orbit.psi0_deg.to_radians(),
-            psi_dot: cfg.orbit.rate0_deg_s.to_radians(),
+impl Phase {
+    /// The history's `phase` column: 0 = (a), 1 = (b).
+    fn code(self) -> u8 {
+        match self {
+            Phase::A => 0,
+            Phase::B => 1,
         }
     }
-
-    /// Rejects non-finite values and starts below the touchdown altitude, naming the field.
-    pub fn validate(&self, cfg: &Config) -> Result<(), ConfigError> {
-        for (name, v) in [
-            ("initial.r", self.r),
-            ("initial.xi", self.xi),
-            ("initial.v_r", self.v_r),
-            ("initial.v_t", self.v_t),
-            ("initial.psi", self.psi),
-            ("initial.psi_dot", self.psi_dot),
-        ] {
-            if !v.is_finite() {
-                return Err(ConfigError::Argument { name, value: v.to_string(), bound: "must be finite" });
-            }
-        }
-        let floor = cfg.moon.radius + cfg.phase_a.hover_altitude;
-        if self.r <= floor {
-            return Err(ConfigError::Argument {
-                name: "initial.r",
-                value: self.r.to_string(),
-                bound: "must be above R_M + phase_a.hover_altitude",
-            });
-        }
-        Ok(())
-    }
-}
-
-/// Velocity of one pad relative to the surface at touchdown.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct PadVelocity {
-    /// Radial component, m/s.
-    pub v_r: f64,
-    /// Transverse component relative to the surface, m/s.
-    pub v_t_rel: f64,
-}
-
-/// The state at touchdown (centre of mass at `vehicle.cm_height`).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Touchdown {
-    /// Time of flight from periselenium, s.
-    pub time_of_flight_s: f64,
-    /// Radial velocity of the centre of mass, m/s.
-    pub v_r: f64,
-    /// Transverse velocity relative to the surface, v_t - omega_M r, m/s.
-    pub v_t_rel: f64,
-    /// Tilt of x_b from the local vertical, psi - xi wrapped to (-180, 180], deg.
-    pub tilt_deg: f64,
-    /// Attitude rate psi', deg/s.
-    pub rate_deg_s: f64,
-    /// Propellant used since periselenium, kg.
-    pub propellant_kg: f64,
-    /// The four pads (model §2): 1 and 2 out of the plane, 3 at +y_b, 4 at -y_b.
-    pub pads: [PadVelocity; 4],
-}
-
-/// The state at the switch from phase (a) to phase (b).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct PhaseChange {
-    /// Time, s (the duration of phase (a)).
-    pub time: f64,
-    /// Altitude of the centre of mass, m.
-    pub altitude: f64,
-    /// Radial velocity, m/s.
-    pub v_r: f64,
-    /// Transverse velocity relative to the surface, m/s.
-    pub v_t_rel: f64,
-    /// Tilt from vertical, deg.
-    pub tilt_deg: f64,
-}
-
-/// Everything a run reports (one row of `runs.csv`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct RunRecord {
-    /// Run index in its campaign.
-    pub index: u64,
-    /// The (dispersed) start.
-    pub initial: InitialState,
-    /// Soft touchdown inside the envelope.
-    pub success: bool,
-    /// Why it failed, if it did.
-    pub failure: Option<FailureReason>,
-    /// The touchdown state, when the vehicle reached the ground.
-    pub touchdown: Option<Touchdown>,
-    /// The phase change, when phase (a) ended.
-    pub phase_change: Option<PhaseChange>,
-    /// Time at which the run ended, s.
-    pub end_time: f64,
-    /// Propellant used until the end of the run, kg.
-    pub propellant_kg: f64,
-    /// Propellant of the side jets, kg (integrated in closed form, for bookkeeping).
-    pub jet_propellant_kg: f64,
-    /// Main-engine burn time, s.
-    pub main_burn_time: f64,
-    /// Phase (a) guidance solves.
-    pub guidance_solves: u32,
-    /// Main-engine switches (on-off or off-on) in phase (b).
-    pub engine_switches: u32,
-    /// The controller's estimate of J_z at the end of the run, kg m^2.
-    pub inertia_estimate: f64,
-    /// The controller's estimate of J_z' at the end of the run, kg m^2/s.
-    pub inertia_rate_estimate: f64,
-    /// True J_z at the end of the run, kg m^2.
-    pub inertia: f64,
-    /// The work of the run's phase (a) guidance solves (a failed solve's included): the last
-    /// four columns of `runs.csv`, `guidance_iterations_max` ... `guidance_evaluations_total`.
-    pub guidance_work: GuidanceWork,
-    /// The run's error draws (model §11; all zero without an error model): the `err_*`
-    /// columns of `runs.csv`.
-    pub errors: ErrorDraws,
-    /// Minimum time of phase (a) from this run's start (model §12), s: only with
-    /// `--optimality` ([`crate::optimality`]), `None` otherwise or when its solve fails.
-    #[serde(default)]
-    pub phase_a_optimal_s: Option<f64>,
-    /// `phase_a_duration_s / phase_a_optimal_s - 1`: only with `--optimality`.
-    #[serde(default)]
-    pub optimality_gap: Option<f64>,
-    /// Phase (a) samples where the optimal law's solve failed and the flat law flew instead
-    /// (0 for the flat law).
-    #[serde(default)]
-    pub guidance_fallbacks: u32,
-    /// The ignition delay phase (b) predicted with at the end of the run, s: the configured
-    /// `phase_b.ignition_delay`, or the identified one with `[delay_estimation]` on.
-    #[serde(default)]
-    pub ignition_delay_estimate: f64,
-    /// The shutdown delay phase (b) predicted with at the end of the run, s.
-    #[serde(default)]
-    pub shutdown_delay_estimate: f64,
-}
-
-/// The work of a run's phase (a) guidance solves: the largest and the total number of
-/// iterations and of residual/Jacobian evaluations (`FlatSolution::iterations`,
-/// `FlatSolution::evaluations`), over every solve of the run, a solve that did not converge
-/// included.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-pub struct GuidanceWork {
-    /// Most iterations of one solve.
-    pub iterations_max: u32,
-    /// Most residual/Jacobian evaluations of one solve.
-    pub evaluations_max: u32,
-    /// Iterations of every solve.
-    pub iterations_total: u64,
-    /// Residual/Jacobian evaluations of every solve.
-    pub evaluations_total: u64,
-}
-
-impl GuidanceWork {
-    /// Counts one solve.
-    pub fn push(&mut self, iterations: u32, evaluations: u32) {
-        self.iterations_max = self.iterations_max.max(iterations);
-        self.evaluations_max = self.evaluations_max.max(evaluations);
-        self.iterations_total += u64::from(iterations);
-        self.evaluations_total += u64::from(evaluations);
-    }
-}
-
-impl RunRecord {
-    /// The record of a run that did not fly (an invalid start, or a panic caught at the run
-    /// boundary): the failure, the start, and the flight computer's initial estimates.
-    pub fn not_flown(
-        cfg: &Config,
-        index: u64,
-        draws: &RunDraws,
-        failure: FailureReason,
-        fsw: &FlightComputer,
-    ) -> Self {
-        let (inertia_estimate, inertia_rate_estimate) = fsw.inertia_estimates();
-        RunRecord {
-            index,
-            initial: draws.initial,
-            success: false,
-            failure: Some(failure),
-            touchdown: None,
-            phase_change: None,
-            end_time: 0.0,
-            propellant_kg: 0.0,
-            jet_propellant_kg: 0.0,
-            main_burn_time: 0.0,
-            guidance_solves: 0,
-            engine_switches: 0,
-            inertia_estimate,
-            inertia_rate_estimate,
-            inertia: cfg.vehicle.inertia_zz * (1.0 + draws.errors.inertia_bias),
-            guidance_work: GuidanceWork::default(),
-            errors: draws.errors,
-            phase_a_optimal_s: None,
-            optimality_gap: None,
-            guidance_fallbacks: 0,
-            ignition_delay_estimate: fsw.engine_delays().0,
-            shutdown_delay_estimate: fsw.engine_delays().1,
-        }
-    }
-}
-
-/// One row of a run's time history (SI units, radians).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct HistoryRow {
-    /// Time, s.
-    pub t: f64,
-    /// Phase: 0 = (a), 1 = (b).
-    pub phase: u8,
-    /// Altitude of the centre of mass, m.
-    pub altitude: f64,
-    /// Radial velocity, m/s.
-    pub v_r: f64,
-    /// Transverse velocity relative to the surface, m/s.
-    pub v_t_rel: f64,
-    /// Attitude, rad.
-    pub psi: f64,
-    /// Commanded attitude of the current control cycle, rad.
-    pub psi_c: f64,
-    /// Attitude rate, rad/s.
-    pub rate: f64,
-    /// Commanded torque of the current control cycle, N m.
-    pub torque: f64,
-    /// Main engine burning.
-    pub main_engine: bool,
-    /// Side jets: 0 off, +/-1 torque pair, +/-2 translation along +/-y_b.
-    pub jet_mode: i8,
-    /// Mass, kg.
-    pub mass: f64,
-    /// Right ascension, rad.
-    pub xi: f64,
-    /// Altitude the flight software measured at the start of the current control cycle (the
-    /// altimeter's last reading: at the guidance samples of phase (a), every cycle of phase (b)), m.
-    pub measured_altitude: f64,
-    /// Radial velocity the flight software measured at the start of the current control
-    /// cycle (the velocimeter's last reading), m/s.
-    pub measured_v_r: f64,
-}
-
-/// A flown run: its record, and its history when asked for.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Flight {
-    /// The run's results.
-    pub record: RunRecord,
-    /// Every step and event, when recorded.
-    pub history: Option<Vec<HistoryRow>>,
 }
 
 enum Stop {
@@ -305,25 +57,13 @@ struct Sim<'a> {
     s: State,
     r_touchdown: f64,
     history: Option<Vec<HistoryRow>>,
-    phase: u8,
+    phase: Phase,
     psi_c: f64,
     torque: f64,
     main_burn_time: f64,
     jet_propellant: f64,
-    /// The accelerometer's integral of the specific force along x_b since its last sample (the
-    /// delta-velocity of an IMU), m/s, kept only for a flight computer that reads it.
-    accelerometer: Option<DeltaV>,
     /// Every call of the flight computer, when asked for.
     fsw_log: Option<&'a mut FswLog>,
-}
-
-/// The specific force along x_b integrated over one accelerometer interval.
-#[derive(Debug, Clone, Copy, Default)]
-struct DeltaV {
-    /// Start of the interval, s.
-    since: f64,
-    /// Integral of the specific force over it, m/s.
-    dv: f64,
 }
 
 /// What the event loop counts besides the state.
@@ -349,7 +89,7 @@ impl Sim<'_> {
             let s = &self.s;
             h.push(HistoryRow {
                 t: self.t,
-                phase: self.phase,
+                phase: self.phase.code(),
                 altitude: s.r - self.model.radius,
                 v_r: s.v_r,
                 v_t_rel: s.v_t - self.cfg.moon.rotation_rate * s.r,
@@ -375,9 +115,10 @@ impl Sim<'_> {
     fn account(&mut self, h: f64, act: Actuators, end: &State, blowdown: [f64; 2]) {
         if act.main_engine {
             self.main_burn_time += h;
-            if let Some(a) = self.accelerometer.as_mut() {
+            if self.sensors.integrates_specific_force() {
                 let act = &self.model.actuators;
-                a.dv += 0.5 * h * (act.specific_force(true, self.s.m) + act.specific_force(true, end.m));
+                let (f0, f1) = (act.specific_force(true, self.s.m), act.specific_force(true, end.m));
+                self.sensors.integrate_specific_force(h, f0, f1);
             }
         }
         if act.jets != Jets::Off {
@@ -500,31 +241,6 @@ impl Sim<'_> {
     }
 }
 
-/// Checks a touchdown against the soft envelope; the error lists every violated bound.
-pub fn check_envelope(cfg: &Config, td: &Touchdown) -> Result<(), String> {
-    let e = &cfg.envelope;
-    let mut bad = Vec::new();
-    let mut velocity = |who: &str, v_r: f64, v_t_rel: f64| {
-        if !(e.v_r_min..=e.v_r_max).contains(&v_r) {
-            bad.push(format!("{who}v_r = {v_r:.4} m/s outside [{}, {}]", e.v_r_min, e.v_r_max));
-        }
-        if v_t_rel.abs() > e.v_t_rel_max {
-            bad.push(format!("{who}|v_t_rel| = {:.4} m/s > {}", v_t_rel.abs(), e.v_t_rel_max));
-        }
-    };
-    velocity("", td.v_r, td.v_t_rel);
-    for (i, p) in td.pads.iter().enumerate() {
-        velocity(&format!("pad {} ", i + 1), p.v_r, p.v_t_rel);
-    }
-    if td.tilt_deg.abs() > e.tilt_max_deg {
-        bad.push(format!("|tilt| = {:.3} deg > {}", td.tilt_deg.abs(), e.tilt_max_deg));
-    }
-    if td.rate_deg_s.abs() > e.rate_max_deg_s {
-        bad.push(format!("|rate| = {:.3} deg/s > {}", td.rate_deg_s.abs(), e.rate_max_deg_s));
-    }
-    if bad.is_empty() { Ok(()) } else { Err(bad.join(", ")) }
-}
-
 /// Flies one descent from `initial` with the configuration `cfg` (validated here). An error
 /// model in `cfg` draws the errors of run `index` of seed 0.
 ///
@@ -570,23 +286,23 @@ pub(crate) fn fly_validated(
         psi_dot: initial.psi_dot,
         m: cfg.vehicle.mass,
     };
-    let accelerometer = fsw.uses_accelerometer().then(DeltaV::default);
+    let sensors = Sensors::new(cfg, draws);
+    let sensors = if fsw.uses_accelerometer() { sensors.with_accelerometer() } else { sensors };
     let mut sim = Sim {
         cfg,
         model,
-        sensors: Sensors::new(cfg, draws),
+        sensors,
         fsw,
         measured: Sensors::truth(&s),
         t: 0.0,
         s,
         r_touchdown: cfg.moon.radius + cfg.vehicle.cm_height,
         history: record_history.then(|| Vec::with_capacity(16_384)),
-        phase: 0,
+        phase: Phase::A,
         psi_c: initial.psi,
         torque: 0.0,
         main_burn_time: 0.0,
         jet_propellant: 0.0,
-        accelerometer,
         fsw_log,
     };
     let mut counters = Counters::default();
@@ -645,7 +361,6 @@ fn descend(
     let n_a = (cfg.phase_a.dt / dc).round() as u64;
     let n_b = (cfg.phase_b.dt / dc).round() as u64;
     let dt_b = cfg.phase_b.dt;
-    let mut phase_b = false;
     let mut phase_start = 0.0;
     let mut phase_end = f64::INFINITY;
     let mut j: u64 = 0;
@@ -654,6 +369,7 @@ fn descend(
     let mut interval_start = 0.0;
     sim.record(Actuators { main_engine: engine.on(), jets: Jets::Off });
     loop {
+        let phase_b = sim.phase == Phase::B;
         let t_c = phase_start + j as f64 * dc;
         sim.t = t_c;
         // Truth -> sensors (the altimeter and the velocimeter at the navigation instants: the
@@ -661,11 +377,7 @@ fn descend(
         let m = sim.sensors.measure(&sim.s, phase_b || j.is_multiple_of(n_a));
         sim.measured = m;
         // The accelerometer's mean over the cycle just ended (none before the first).
-        if let Some(a) = sim.accelerometer
-            && t_c > a.since
-        {
-            let f = sim.sensors.accelerometer(a.dv / (t_c - a.since));
-            sim.accelerometer = Some(DeltaV { since: t_c, dv: 0.0 });
+        if let Some(f) = sim.sensors.accelerometer_sample(t_c) {
             sim.fsw.accelerometer_sample(f, &m);
             sim.log(|| FswCall::Accelerometer { t: t_c, m, specific_force: f });
         }
@@ -704,7 +416,7 @@ fn descend(
                     jets = cmd.jets;
                     interval_start = t_c;
                 }
-                Err(_) => return Stop::Failed(FailureReason::NonFinite(t_c)),
+                Err(e) => return Stop::Failed(FailureReason::Guidance { t: t_c, message: e.to_string() }),
             }
         }
         let ctl = sim.fsw.control_cycle(t_c, &m, phase_b);
@@ -734,8 +446,7 @@ fn descend(
         }
         if !phase_b && cycle_end >= phase_end {
             *phase_change = Some(sim.phase_change());
-            phase_b = true;
-            sim.phase = 1;
+            sim.phase = Phase::B;
             phase_start = phase_end;
             j = 0;
             continue;

@@ -6,11 +6,12 @@ use std::fs;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use crate::fsw_log::{FswLog, write_fsw_log};
-use crate::montecarlo::Campaign;
-use crate::sim::{HistoryRow, RunRecord};
-use crate::stats::{Stats, Summary};
-use crate::table::{HISTORY_COLUMNS, RUN_COLUMNS, write_csv, write_csv_header, write_csv_rows};
+use crate::campaign::montecarlo::Campaign;
+use crate::campaign::stats::{Stats, Summary};
+use crate::flight::fsw_log::{FswLog, write_fsw_log};
+use crate::flight::record::{HistoryRow, RunRecord};
+use crate::output::fs::{ignore_unsupported_sync, path_error};
+use crate::output::table::{HISTORY_COLUMNS, RUN_COLUMNS, write_csv, write_csv_header, write_csv_rows};
 
 /// The paper's Table 1: (quantity, unit, mean error, std).
 pub const PAPER_TABLE_1: [(&str, &str, f64, f64); 5] = [
@@ -98,11 +99,6 @@ pub fn tables(summary: &Summary) -> String {
     out
 }
 
-/// An output error that names the file: "PATH: the OS error".
-pub fn path_error(path: &Path) -> impl FnOnce(io::Error) -> io::Error + '_ {
-    move |e| io::Error::new(e.kind(), format!("{}: {e}", path.display()))
-}
-
 /// Writes `summary.json` into `dir` (created if needed).
 pub fn write_summary(dir: &Path, summary: &Summary) -> io::Result<()> {
     fs::create_dir_all(dir).map_err(path_error(dir))?;
@@ -141,12 +137,6 @@ impl RunsCsv {
     }
 }
 
-/// `sync_all` on a file that cannot be synced (a pipe, `/dev/full`) says so; that is not a write
-/// error.
-pub(crate) fn ignore_unsupported_sync(e: io::Error) -> io::Result<()> {
-    if e.kind() == io::ErrorKind::InvalidInput || e.raw_os_error() == Some(22) { Ok(()) } else { Err(e) }
-}
-
 /// Writes `summary.json` and `runs.csv` of a campaign into `dir` (created if needed).
 pub fn write_campaign(dir: &Path, campaign: &Campaign) -> io::Result<()> {
     write_summary(dir, &campaign.summary)?;
@@ -166,7 +156,7 @@ pub fn write_history(dir: &Path, index: u64, history: &[HistoryRow]) -> io::Resu
     Ok(path)
 }
 
-/// Writes `fsw_log_<index>.csv` into `dir` ([`crate::fsw_log`]).
+/// Writes `fsw_log_<index>.csv` into `dir` ([`crate::flight::fsw_log`]).
 pub fn write_fsw_log_file(dir: &Path, index: u64, log: &FswLog) -> io::Result<PathBuf> {
     fs::create_dir_all(dir).map_err(path_error(dir))?;
     let path = dir.join(format!("fsw_log_{index}.csv"));

@@ -4,7 +4,7 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-use crate::sim::RunRecord;
+use crate::flight::record::RunRecord;
 
 /// Mean, sample standard deviation, extremes and count of a sample.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

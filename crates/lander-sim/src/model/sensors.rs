@@ -16,11 +16,11 @@ use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 use crate::config::Config;
-use crate::draws::RunDraws;
-use crate::dynamics::State;
-use crate::error_model::{ErrorDraws, NOISE_STREAM, stream};
-use crate::flight::Measurement;
-use crate::sampling::Ziggurat;
+use crate::model::draws::RunDraws;
+use crate::model::dynamics::State;
+use crate::model::error_model::{ErrorDraws, NOISE_STREAM, stream};
+use crate::model::sampling::Ziggurat;
+use gnc_core::DescentMeasurement as Measurement;
 
 /// Measurement-noise sigmas of a run (scaled), SI units and radians.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -69,6 +69,18 @@ pub struct Sensors {
     accelerometer_noise: f64,
     /// The altimeter's and the velocimeter's last reading.
     held: Option<Position>,
+    /// The accelerometer's integral since its last sample, for a flight computer that reads it.
+    delta_v: Option<DeltaV>,
+}
+
+/// The true specific force along x_b integrated over one accelerometer interval (the
+/// delta-velocity of an IMU).
+#[derive(Debug, Clone, Copy, Default)]
+struct DeltaV {
+    /// Start of the interval, s.
+    since: f64,
+    /// Integral of the specific force over it, m/s.
+    dv: f64,
 }
 
 impl Sensors {
@@ -113,7 +125,43 @@ impl Sensors {
             rotation_rate: cfg.moon.rotation_rate,
             accelerometer_noise: 0.0,
             held: None,
+            delta_v: None,
         }
+    }
+
+    /// These sensors with the accelerometer's integration on (for a flight computer that reads
+    /// the accelerometer), its first interval starting at t = 0.
+    pub fn with_accelerometer(mut self) -> Self {
+        self.delta_v = Some(DeltaV::default());
+        self
+    }
+
+    /// Whether the accelerometer integrates the specific force ([`Sensors::with_accelerometer`]).
+    pub fn integrates_specific_force(&self) -> bool {
+        self.delta_v.is_some()
+    }
+
+    /// Adds an RK4 step of length `h` over which the true specific force along x_b goes from `f0`
+    /// to `f1` (m/s^2) to the accelerometer's integral: the trapezoid in 1 / m, exact to within
+    /// the jets' blow-down (the thrust is constant over the step and the mass linear), a relative
+    /// error below 1e-8 over a 0.05 s step. Nothing without the accelerometer.
+    pub fn integrate_specific_force(&mut self, h: f64, f0: f64, f1: f64) {
+        if let Some(a) = self.delta_v.as_mut() {
+            a.dv += 0.5 * h * (f0 + f1);
+        }
+    }
+
+    /// The accelerometer's sample at the measurement instant `t` (after [`Sensors::measure`]):
+    /// the mean specific force since the last sample, with the errors of
+    /// [`Sensors::accelerometer`]; the next interval starts at `t`. `None` without the
+    /// accelerometer, or at the start of its interval (no time has passed).
+    pub fn accelerometer_sample(&mut self, t: f64) -> Option<f64> {
+        let a = self.delta_v?;
+        if t <= a.since {
+            return None;
+        }
+        self.delta_v = Some(DeltaV { since: t, dv: 0.0 });
+        Some(self.accelerometer(a.dv / (t - a.since)))
     }
 
     /// The truth state `s` as a measurement (what perfect sensors read).
@@ -201,7 +249,7 @@ impl Sensors {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sim::InitialState;
+    use crate::model::initial::InitialState;
 
     fn state() -> State {
         State { r: 1.75e6, xi: 0.1, v_r: -3.0, v_t: 1600.0, psi: -1.2, psi_dot: 0.01, m: 1200.0 }
@@ -244,7 +292,7 @@ mod tests {
     /// draws nothing), while the attitude, the rate and the accelerometer are read afresh.
     #[test]
     fn the_position_is_read_at_navigation_instants_only() {
-        let cfg = Config::from_toml_str(include_str!("../../../configs/error-budget.toml")).unwrap();
+        let cfg = Config::from_toml_str(include_str!("../../../../configs/error-budget.toml")).unwrap();
         let draws = RunDraws::draw(&cfg, 1, 4, 1.0);
         let s = state();
         let mut moved = s;
@@ -267,7 +315,7 @@ mod tests {
             let mut rng = c.noise.as_ref().unwrap().rng.clone();
             c.measure(&moved, false);
             for _ in 0..3 {
-                crate::sampling::ziggurat_normal(&mut rng);
+                crate::model::sampling::ziggurat_normal(&mut rng);
             }
             assert_eq!(rng, c.noise.as_ref().unwrap().rng);
         }
@@ -306,7 +354,7 @@ mod tests {
         assert!(((srate2 / nf).sqrt() - 1.0).abs() < 4.0 / (2.0 * nf).sqrt());
         assert!((lag1 / nf).abs() < 4.0 / nf.sqrt());
         // The error scale multiplies the noise.
-        let scaled = RunDraws::draw(&cfg, 1, 2, crate::draws::Scales { dispersion: 1.0, error: 2.0 });
+        let scaled = RunDraws::draw(&cfg, 1, 2, crate::model::draws::Scales { dispersion: 1.0, error: 2.0 });
         let a = Sensors::new(&cfg, &draws).measure(&s, true);
         let b = Sensors::new(&cfg, &scaled).measure(&s, true);
         assert!(((b.r - s.r) - 2.0 * (a.r - s.r)).abs() < 1e-9);

@@ -4,7 +4,7 @@
 use std::fmt::Write as _;
 use std::io::{self, Write};
 
-use crate::sim::{HistoryRow, RunRecord};
+use crate::flight::record::{HistoryRow, RunRecord};
 
 /// A value in a table cell.
 #[derive(Debug, Clone, PartialEq)]

@@ -3,14 +3,14 @@
 //! loop and the PWM; the full simulation must stay close to it (model §3.1: about 366 s from the
 //! nominal periselenium, ending within 0.1 m of the hover altitude without J2).
 
-use crate::actuators::{Actuators, Jets};
 use crate::config::Config;
-use crate::draws::{RunDraws, Scales};
-use crate::dynamics::{Model, State};
 use crate::error::{ConfigError, FailureReason};
-use crate::flight::flight_computer;
-use crate::sensors::Sensors;
-use crate::sim::InitialState;
+use crate::flight::computer::flight_computer;
+use crate::model::actuators::{Actuators, Jets};
+use crate::model::draws::{RunDraws, Scales};
+use crate::model::dynamics::{Model, State};
+use crate::model::initial::InitialState;
+use crate::model::sensors::Sensors;
 
 /// End of phase (a) for the point mass.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -64,11 +64,11 @@ pub fn point_mass_phase_a(
             Err(e) => return Ok(Err(FailureReason::Guidance { t: t_k, message: e.to_string() })),
         };
         let active = match sample {
-            crate::flight::PhaseASample::Solved(a) => {
+            crate::flight::computer::PhaseASample::Solved(a) => {
                 solves += 1;
                 a
             }
-            crate::flight::PhaseASample::Kept(a) => a,
+            crate::flight::computer::PhaseASample::Kept(a) => a,
         };
         let t_end = (t_k + cfg.phase_a.dt).min(active.end_time());
         let span = t_end - t_k;

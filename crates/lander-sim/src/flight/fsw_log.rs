@@ -27,7 +27,7 @@ use gnc_core::{
     BangOffBangCommand, FlightComputer, FlightComputerParams, GncError, GuidanceError, GuidanceLaw,
 };
 
-use crate::flight::Measurement;
+use crate::flight::computer::Measurement;
 
 /// First line of a log of format 1: no accelerometer samples, the 36 columns before
 /// `specific_force` (every log of a flight computer without thrust estimation; the C program

@@ -3,7 +3,7 @@
 //! Run i of a campaign with seed S draws its dispersions from ChaCha8 stream i of the generator
 //! seeded with S: every run has its own independent stream, so a run can be re-flown alone and a
 //! campaign gives the same numbers on any number of threads and in any chunking. The simulator's
-//! transcendental functions, and the Gaussian draws of the dispersions ([`crate::sampling`]),
+//! transcendental functions, and the Gaussian draws of the dispersions ([`crate::model::sampling`]),
 //! come from the pure-Rust `libm` (not the platform's C library), so the numbers do not depend on
 //! the machine's libc either.
 
@@ -13,13 +13,14 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
+use crate::campaign::stats::{Summary, SummaryAccumulator};
 use crate::config::Config;
-use crate::draws::{RunDraws, Scales};
 use crate::error::{ConfigError, FailureReason};
-use crate::flight::{flight_computer, flight_computer_params};
-use crate::fsw_log::FswLog;
-use crate::sim::{Flight, RunRecord, fly_validated};
-use crate::stats::{Summary, SummaryAccumulator};
+use crate::flight::computer::{flight_computer, flight_computer_params};
+use crate::flight::descent::fly_validated;
+use crate::flight::fsw_log::FswLog;
+use crate::flight::record::{Flight, RunRecord};
+use crate::model::draws::{RunDraws, Scales};
 use gnc_core::FlightComputer;
 
 /// The most runs one campaign may have (`runs`, and the end of a run range): about ten days
@@ -45,7 +46,7 @@ pub struct CampaignOptions<'a> {
     /// [`CampaignError::Cancelled`]).
     pub cancel: Option<&'a AtomicBool>,
     /// Also solve each run's minimum-time phase (a) and record its optimality gap
-    /// ([`crate::optimality`]; off: nothing is computed).
+    /// ([`crate::flight::optimality`]; off: nothing is computed).
     pub optimality: bool,
 }
 
@@ -105,7 +106,7 @@ pub struct Campaign {
 
 /// Runs flown per block of a campaign: the records of one block are held in memory at a time,
 /// in index order, before they go to the caller (and a campaign directory is checkpointed after
-/// each block: [`crate::campaign_dir`]). 8192 runs are about 5 s on two cores: few enough that an
+/// each block: [`crate::output::campaign_dir`]). 8192 runs are about 5 s on two cores: few enough that an
 /// interruption loses little, enough that the per-block barrier and fsync cost well under 1%.
 pub const BLOCK: u64 = 8192;
 
@@ -115,17 +116,21 @@ fn check_scales(cfg: &Config, scales: Scales) -> Result<(), ConfigError> {
         return Err(ConfigError::Argument {
             name: "dispersion_scale",
             value: scales.dispersion.to_string(),
-            bound: "must be finite and >= 0",
+            bound: "must be finite and >= 0".into(),
         });
     }
     cfg.validate_scaled(scales.error)
 }
 
-fn check_runs(name: &'static str, runs: u64, max: u64, bound: &'static str) -> Result<(), ConfigError> {
+fn check_runs(name: &'static str, runs: u64, max: u64, held: &str) -> Result<(), ConfigError> {
     if (1..=max).contains(&runs) {
         Ok(())
     } else {
-        Err(ConfigError::Argument { name, value: runs.to_string(), bound })
+        Err(ConfigError::Argument {
+            name,
+            value: runs.to_string(),
+            bound: format!("must be in [1, {max}]{held}").into(),
+        })
     }
 }
 
@@ -152,7 +157,7 @@ pub fn fly_from(
     seed: u64,
     index: u64,
     scales: impl Into<Scales>,
-    initial: crate::sim::InitialState,
+    initial: crate::model::initial::InitialState,
     record_history: bool,
 ) -> Result<Flight, ConfigError> {
     let scales = scales.into();
@@ -164,7 +169,7 @@ pub fn fly_from(
 }
 
 /// [`fly_run`] with its history and the log of every call of its flight computer
-/// ([`crate::fsw_log`]), for software-in-the-loop replay. The log's source line names the run,
+/// ([`crate::flight::fsw_log`]), for software-in-the-loop replay. The log's source line names the run,
 /// the seed, the dispersion scale and the configuration (`Config::default()`,
 /// `Config::paper_rules()`, or a custom one).
 pub fn fly_run_logged(
@@ -249,7 +254,7 @@ impl Blocks<'_> {
                 let draws = RunDraws::draw(self.cfg, self.seed, i, self.opts.scales());
                 let mut record = fly_isolated(self.cfg, i, &draws, &self.fsw, self.fly);
                 if self.opts.optimality {
-                    crate::optimality::annotate(self.cfg, &mut record);
+                    crate::flight::optimality::annotate(self.cfg, &mut record);
                 }
                 let n = self.done.fetch_add(1, Ordering::Relaxed) + 1;
                 if let Some(p) = self.opts.progress {
@@ -295,7 +300,8 @@ pub(crate) fn in_pool<T: Send>(
     match threads {
         None => work(),
         Some(0) => {
-            Err(ConfigError::Argument { name: "threads", value: "0".into(), bound: "must be >= 1" }.into())
+            Err(ConfigError::Argument { name: "threads", value: "0".into(), bound: "must be >= 1".into() }
+                .into())
         }
         Some(k) => rayon::ThreadPoolBuilder::new()
             .num_threads(k)
@@ -336,15 +342,18 @@ pub fn run_range(
     opts: &CampaignOptions<'_>,
 ) -> Result<Vec<RunRecord>, CampaignError> {
     if end < start {
-        return Err(
-            ConfigError::Argument { name: "end", value: end.to_string(), bound: "must be >= start" }.into()
-        );
+        return Err(ConfigError::Argument {
+            name: "end",
+            value: end.to_string(),
+            bound: "must be >= start".into(),
+        }
+        .into());
     }
     if end > MAX_RUNS {
         return Err(ConfigError::Argument {
             name: "end",
             value: end.to_string(),
-            bound: "must be <= 1000000000",
+            bound: format!("must be <= {MAX_RUNS}").into(),
         }
         .into());
     }
@@ -352,7 +361,7 @@ pub fn run_range(
         return Err(ConfigError::Argument {
             name: "end - start",
             value: (end - start).to_string(),
-            bound: "must be <= 10000000 (records held in memory)",
+            bound: format!("must be <= {MAX_IN_MEMORY_RUNS} (records held in memory)").into(),
         }
         .into());
     }
@@ -372,7 +381,7 @@ pub fn run_campaign(
     runs: u64,
     opts: &CampaignOptions<'_>,
 ) -> Result<Campaign, CampaignError> {
-    check_runs("runs", runs, MAX_IN_MEMORY_RUNS, "must be in [1, 10000000] for a campaign held in memory")?;
+    check_runs("runs", runs, MAX_IN_MEMORY_RUNS, " for a campaign held in memory")?;
     let mut records = Vec::new();
     let summary = stream_campaign(cfg, seed, runs, opts, &mut |block| {
         records.extend_from_slice(block);
@@ -392,12 +401,12 @@ pub fn stream_campaign(
     opts: &CampaignOptions<'_>,
     sink: &mut (dyn FnMut(&[RunRecord]) -> std::io::Result<()> + Send),
 ) -> Result<Summary, CampaignError> {
-    check_runs("runs", runs, MAX_RUNS, "must be in [1, 1000000000]")?;
+    check_runs("runs", runs, MAX_RUNS, "")?;
     stream_with(cfg, seed, runs, opts, &fly_record, sink)
 }
 
 /// Flies runs `start..end` of campaign `seed`, handing their records to `sink` in blocks of
-/// `block` runs in index order (the unit of a resumable campaign, [`crate::campaign_dir`]).
+/// `block` runs in index order (the unit of a resumable campaign, [`crate::output::campaign_dir`]).
 /// When `opts.cancel` is set, the finished prefix of the block in flight goes to `sink` and the
 /// result is [`CampaignError::Cancelled`] with the runs handed over. `end` is at most
 /// [`MAX_RUNS`]; the records do not depend on `block`.
@@ -414,7 +423,7 @@ pub fn stream_runs(
         return Err(ConfigError::Argument {
             name: "end",
             value: end.to_string(),
-            bound: "must be in [start, 1000000000]",
+            bound: "must be in [start, 1000000000]".into(),
         }
         .into());
     }
@@ -443,7 +452,7 @@ fn stream_with(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::draws::dispersed_initial;
+    use crate::model::draws::dispersed_initial;
 
     #[test]
     fn a_panic_in_one_run_is_recorded_and_the_campaign_goes_on() {

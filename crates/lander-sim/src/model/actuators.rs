@@ -7,8 +7,26 @@
 use gnc_core::{JetAllocation, PwmPulse};
 
 use crate::config::Config;
-use crate::draws::EngineDelays;
-use crate::error_model::ErrorDraws;
+use crate::model::error_model::ErrorDraws;
+
+/// The main engine's delays of a run (model §11), s.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct EngineDelays {
+    /// From an on command to thrust.
+    pub ignition: f64,
+    /// From an off command to no thrust.
+    pub shutdown: f64,
+}
+
+impl EngineDelays {
+    /// The configured delays times `error_scale`.
+    pub fn of(cfg: &Config, error_scale: f64) -> Self {
+        EngineDelays {
+            ignition: cfg.actuators.ignition_delay * error_scale,
+            shutdown: cfg.actuators.shutdown_delay * error_scale,
+        }
+    }
+}
 
 /// What the side jets do over a segment (model §2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

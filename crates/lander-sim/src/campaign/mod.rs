@@ -1,0 +1,6 @@
+//! Monte Carlo campaigns (model §7): runs flown in parallel from their own streams, in memory or
+//! streamed in blocks, batches of given starts, and the statistics of a campaign.
+
+pub mod batch;
+pub mod montecarlo;
+pub mod stats;

@@ -1,0 +1,224 @@
+//! What a flown run reports: its record (one row of `runs.csv`), the touchdown and phase-change
+//! states, the work of its guidance solves, and its time history.
+
+use serde::{Deserialize, Serialize};
+
+use gnc_core::FlightComputer;
+
+use crate::config::Config;
+use crate::error::FailureReason;
+use crate::model::draws::RunDraws;
+use crate::model::error_model::ErrorDraws;
+use crate::model::initial::InitialState;
+
+/// Velocity of one pad relative to the surface at touchdown.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PadVelocity {
+    /// Radial component, m/s.
+    pub v_r: f64,
+    /// Transverse component relative to the surface, m/s.
+    pub v_t_rel: f64,
+}
+
+/// The state at touchdown (centre of mass at `vehicle.cm_height`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Touchdown {
+    /// Time of flight from periselenium, s.
+    pub time_of_flight_s: f64,
+    /// Radial velocity of the centre of mass, m/s.
+    pub v_r: f64,
+    /// Transverse velocity relative to the surface, v_t - omega_M r, m/s.
+    pub v_t_rel: f64,
+    /// Tilt of x_b from the local vertical, psi - xi wrapped to (-180, 180], deg.
+    pub tilt_deg: f64,
+    /// Attitude rate psi', deg/s.
+    pub rate_deg_s: f64,
+    /// Propellant used since periselenium, kg.
+    pub propellant_kg: f64,
+    /// The four pads (model §2): 1 and 2 out of the plane, 3 at +y_b, 4 at -y_b.
+    pub pads: [PadVelocity; 4],
+}
+
+/// The state at the switch from phase (a) to phase (b).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PhaseChange {
+    /// Time, s (the duration of phase (a)).
+    pub time: f64,
+    /// Altitude of the centre of mass, m.
+    pub altitude: f64,
+    /// Radial velocity, m/s.
+    pub v_r: f64,
+    /// Transverse velocity relative to the surface, m/s.
+    pub v_t_rel: f64,
+    /// Tilt from vertical, deg.
+    pub tilt_deg: f64,
+}
+
+/// Everything a run reports (one row of `runs.csv`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunRecord {
+    /// Run index in its campaign.
+    pub index: u64,
+    /// The (dispersed) start.
+    pub initial: InitialState,
+    /// Soft touchdown inside the envelope.
+    pub success: bool,
+    /// Why it failed, if it did.
+    pub failure: Option<FailureReason>,
+    /// The touchdown state, when the vehicle reached the ground.
+    pub touchdown: Option<Touchdown>,
+    /// The phase change, when phase (a) ended.
+    pub phase_change: Option<PhaseChange>,
+    /// Time at which the run ended, s.
+    pub end_time: f64,
+    /// Propellant used until the end of the run, kg.
+    pub propellant_kg: f64,
+    /// Propellant of the side jets, kg (integrated in closed form, for bookkeeping).
+    pub jet_propellant_kg: f64,
+    /// Main-engine burn time, s.
+    pub main_burn_time: f64,
+    /// Phase (a) guidance solves.
+    pub guidance_solves: u32,
+    /// Main-engine switches (on-off or off-on) in phase (b).
+    pub engine_switches: u32,
+    /// The controller's estimate of J_z at the end of the run, kg m^2.
+    pub inertia_estimate: f64,
+    /// The controller's estimate of J_z' at the end of the run, kg m^2/s.
+    pub inertia_rate_estimate: f64,
+    /// True J_z at the end of the run, kg m^2.
+    pub inertia: f64,
+    /// The work of the run's phase (a) guidance solves (a failed solve's included): the last
+    /// four columns of `runs.csv`, `guidance_iterations_max` ... `guidance_evaluations_total`.
+    pub guidance_work: GuidanceWork,
+    /// The run's error draws (model §11; all zero without an error model): the `err_*`
+    /// columns of `runs.csv`.
+    pub errors: ErrorDraws,
+    /// Minimum time of phase (a) from this run's start (model §12), s: only with
+    /// `--optimality` ([`crate::flight::optimality`]), `None` otherwise or when its solve fails.
+    #[serde(default)]
+    pub phase_a_optimal_s: Option<f64>,
+    /// `phase_a_duration_s / phase_a_optimal_s - 1`: only with `--optimality`.
+    #[serde(default)]
+    pub optimality_gap: Option<f64>,
+    /// Phase (a) samples where the optimal law's solve failed and the flat law flew instead
+    /// (0 for the flat law).
+    #[serde(default)]
+    pub guidance_fallbacks: u32,
+    /// The ignition delay phase (b) predicted with at the end of the run, s: the configured
+    /// `phase_b.ignition_delay`, or the identified one with `[delay_estimation]` on.
+    #[serde(default)]
+    pub ignition_delay_estimate: f64,
+    /// The shutdown delay phase (b) predicted with at the end of the run, s.
+    #[serde(default)]
+    pub shutdown_delay_estimate: f64,
+}
+
+/// The work of a run's phase (a) guidance solves: the largest and the total number of
+/// iterations and of residual/Jacobian evaluations (`FlatSolution::iterations`,
+/// `FlatSolution::evaluations`), over every solve of the run, a solve that did not converge
+/// included.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct GuidanceWork {
+    /// Most iterations of one solve.
+    pub iterations_max: u32,
+    /// Most residual/Jacobian evaluations of one solve.
+    pub evaluations_max: u32,
+    /// Iterations of every solve.
+    pub iterations_total: u64,
+    /// Residual/Jacobian evaluations of every solve.
+    pub evaluations_total: u64,
+}
+
+impl GuidanceWork {
+    /// Counts one solve.
+    pub fn push(&mut self, iterations: u32, evaluations: u32) {
+        self.iterations_max = self.iterations_max.max(iterations);
+        self.evaluations_max = self.evaluations_max.max(evaluations);
+        self.iterations_total += u64::from(iterations);
+        self.evaluations_total += u64::from(evaluations);
+    }
+}
+
+impl RunRecord {
+    /// The record of a run that did not fly (an invalid start, or a panic caught at the run
+    /// boundary): the failure, the start, and the flight computer's initial estimates.
+    pub fn not_flown(
+        cfg: &Config,
+        index: u64,
+        draws: &RunDraws,
+        failure: FailureReason,
+        fsw: &FlightComputer,
+    ) -> Self {
+        let (inertia_estimate, inertia_rate_estimate) = fsw.inertia_estimates();
+        RunRecord {
+            index,
+            initial: draws.initial,
+            success: false,
+            failure: Some(failure),
+            touchdown: None,
+            phase_change: None,
+            end_time: 0.0,
+            propellant_kg: 0.0,
+            jet_propellant_kg: 0.0,
+            main_burn_time: 0.0,
+            guidance_solves: 0,
+            engine_switches: 0,
+            inertia_estimate,
+            inertia_rate_estimate,
+            inertia: cfg.vehicle.inertia_zz * (1.0 + draws.errors.inertia_bias),
+            guidance_work: GuidanceWork::default(),
+            errors: draws.errors,
+            phase_a_optimal_s: None,
+            optimality_gap: None,
+            guidance_fallbacks: 0,
+            ignition_delay_estimate: fsw.engine_delays().0,
+            shutdown_delay_estimate: fsw.engine_delays().1,
+        }
+    }
+}
+
+/// One row of a run's time history (SI units, radians).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct HistoryRow {
+    /// Time, s.
+    pub t: f64,
+    /// Phase: 0 = (a), 1 = (b).
+    pub phase: u8,
+    /// Altitude of the centre of mass, m.
+    pub altitude: f64,
+    /// Radial velocity, m/s.
+    pub v_r: f64,
+    /// Transverse velocity relative to the surface, m/s.
+    pub v_t_rel: f64,
+    /// Attitude, rad.
+    pub psi: f64,
+    /// Commanded attitude of the current control cycle, rad.
+    pub psi_c: f64,
+    /// Attitude rate, rad/s.
+    pub rate: f64,
+    /// Commanded torque of the current control cycle, N m.
+    pub torque: f64,
+    /// Main engine burning.
+    pub main_engine: bool,
+    /// Side jets: 0 off, +/-1 torque pair, +/-2 translation along +/-y_b.
+    pub jet_mode: i8,
+    /// Mass, kg.
+    pub mass: f64,
+    /// Right ascension, rad.
+    pub xi: f64,
+    /// Altitude the flight software measured at the start of the current control cycle (the
+    /// altimeter's last reading: at the guidance samples of phase (a), every cycle of phase (b)), m.
+    pub measured_altitude: f64,
+    /// Radial velocity the flight software measured at the start of the current control
+    /// cycle (the velocimeter's last reading), m/s.
+    pub measured_v_r: f64,
+}
+
+/// A flown run: its record, and its history when asked for.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Flight {
+    /// The run's results.
+    pub record: RunRecord,
+    /// Every step and event, when recorded.
+    pub history: Option<Vec<HistoryRow>>,
+}

@@ -1,0 +1,10 @@
+//! What a campaign writes: the column tables of `runs.csv` and of a history, the report files,
+//! resumable campaign directories (and their Parquet parts), and the filesystem helpers.
+
+pub mod campaign_dir;
+pub mod fs;
+#[cfg(feature = "parquet")]
+pub mod parquet_runs;
+pub mod report;
+pub mod runs_file;
+pub mod table;

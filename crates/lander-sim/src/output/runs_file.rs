@@ -1,0 +1,96 @@
+//! The runs file of a campaign directory: its formats, and the writer that appends blocks of
+//! records and commits them (the CSV writer here; the Parquet one in
+//! [`crate::output::parquet_runs`]).
+
+use std::fs;
+use std::io::{self, BufWriter, Seek, SeekFrom, Write};
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::flight::record::RunRecord;
+use crate::output::fs::{ignore_unsupported_sync, path_error};
+use crate::output::table::{RUN_COLUMNS, write_csv_header, write_csv_rows};
+
+/// The format of the runs file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RunsFormat {
+    /// `runs.csv`.
+    Csv,
+    /// `runs.parquet/` (needs the `parquet` feature).
+    Parquet,
+}
+
+impl RunsFormat {
+    /// `"csv"` or `"parquet"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            RunsFormat::Csv => "csv",
+            RunsFormat::Parquet => "parquet",
+        }
+    }
+
+    /// The runs file's name in the directory.
+    pub fn file_name(self) -> &'static str {
+        match self {
+            RunsFormat::Csv => "runs.csv",
+            RunsFormat::Parquet => "runs.parquet",
+        }
+    }
+
+    /// Whether this build can write the format.
+    pub fn available(self) -> bool {
+        match self {
+            RunsFormat::Csv => true,
+            RunsFormat::Parquet => cfg!(feature = "parquet"),
+        }
+    }
+}
+
+/// The runs file of a campaign directory as it grows.
+pub(crate) trait RunsWriter: Send {
+    /// Appends a block of records (runs `first..first + records.len()`).
+    fn write(&mut self, first: u64, records: &[RunRecord]) -> io::Result<()>;
+    /// Makes every record written durable; the runs file's committed length.
+    fn commit(&mut self) -> io::Result<u64>;
+}
+
+pub(crate) struct CsvRuns {
+    path: PathBuf,
+    out: BufWriter<fs::File>,
+}
+
+impl CsvRuns {
+    pub(crate) fn open(dir: &Path, resume_at: Option<u64>) -> io::Result<Self> {
+        let path = dir.join(RunsFormat::Csv.file_name());
+        let e = path_error(&path);
+        match resume_at {
+            Some(len) => {
+                let mut file = fs::OpenOptions::new().write(true).open(&path).map_err(e)?;
+                file.set_len(len).map_err(path_error(&path))?;
+                file.seek(SeekFrom::Start(len)).map_err(path_error(&path))?;
+                Ok(CsvRuns { out: BufWriter::new(file), path })
+            }
+            None => {
+                let file = fs::File::create(&path).map_err(e)?;
+                let mut csv = CsvRuns { out: BufWriter::new(file), path };
+                write_csv_header(&mut csv.out, RUN_COLUMNS).map_err(path_error(&csv.path))?;
+                Ok(csv)
+            }
+        }
+    }
+}
+
+impl RunsWriter for CsvRuns {
+    fn write(&mut self, _first: u64, records: &[RunRecord]) -> io::Result<()> {
+        write_csv_rows(&mut self.out, RUN_COLUMNS, records).map_err(path_error(&self.path))
+    }
+
+    fn commit(&mut self) -> io::Result<u64> {
+        self.out.flush().map_err(path_error(&self.path))?;
+        let file = self.out.get_mut();
+        file.sync_data().or_else(ignore_unsupported_sync).map_err(path_error(&self.path))?;
+        file.stream_position().map_err(path_error(&self.path))
+    }
+}
