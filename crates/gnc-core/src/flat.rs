@@ -279,8 +279,7 @@ impl FlatSolverSettings {
     /// (one per damping 1e-9, 1e-8, ..., 1e12). The bound is not attained: a Levenberg-Marquardt
     /// step that needs many dampings leaves a large damping for the next one.
     pub const fn max_evaluations(&self) -> u64 {
-        solver::MAX_STARTS as u64
-            * (1 + self.max_iterations as u64 * solver::EVALUATIONS_PER_ITERATION as u64)
+        solver::METHOD.max_evaluations(self.max_iterations)
     }
 }
 

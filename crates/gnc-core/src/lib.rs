@@ -37,6 +37,7 @@ pub mod error;
 pub mod flat;
 pub mod math;
 pub mod measurement;
+mod newton;
 pub mod optimal;
 pub mod phase_a;
 pub mod pwm;

@@ -1,0 +1,158 @@
+//! The method on small systems whose roots and steps are known.
+
+use core::cell::Cell;
+
+use super::*;
+
+/// F(u) = (u0^2 - 4, u1 - u0, u2 - target) with an optional limit on the step of u0, recording
+/// the unknowns of its evaluations.
+struct Toy {
+    target: f64,
+    /// Largest |d u0| of one step (infinite: none).
+    max_u0_step: f64,
+    /// Whether `converged_when_stalled` accepts.
+    accept_stalled: bool,
+    /// Evaluations with the Jacobian, and without.
+    exact: Cell<u32>,
+    values: Cell<u32>,
+    /// u of the second evaluation (the first trial point).
+    first_trial: Cell<Option<[f64; 3]>>,
+    /// A constant added to the first residual's square (no root for > 0).
+    offset: f64,
+}
+
+impl Toy {
+    fn new(target: f64) -> Self {
+        Toy {
+            target,
+            max_u0_step: f64::INFINITY,
+            accept_stalled: false,
+            exact: Cell::new(0),
+            values: Cell::new(0),
+            first_trial: Cell::new(None),
+            offset: 0.0,
+        }
+    }
+
+    fn record(&self, u: &[f64; 3]) {
+        if self.exact.get() + self.values.get() == 1 && self.first_trial.get().is_none() {
+            self.first_trial.set(Some(*u));
+        }
+    }
+
+    fn f(&self, u: &[f64; 3]) -> [f64; 3] {
+        [u[0] * u[0] - 4.0 + self.offset, u[1] - u[0], u[2] - self.target]
+    }
+}
+
+impl Equations for Toy {
+    fn row_scales(&self) -> [f64; 3] {
+        [1.0, 1.0, 1.0]
+    }
+
+    fn residuals_and_jacobian(&self, u: &[f64; 3]) -> Option<([f64; 3], M3)> {
+        self.record(u);
+        self.exact.set(self.exact.get() + 1);
+        Some((self.f(u), [[2.0 * u[0], 0.0, 0.0], [-1.0, 1.0, 0.0], [0.0, 0.0, 1.0]]))
+    }
+
+    fn residuals(&self, u: &[f64; 3]) -> Option<[f64; 3]> {
+        self.record(u);
+        self.values.set(self.values.get() + 1);
+        Some(self.f(u))
+    }
+
+    fn step_limit(&self, d: &[f64; 3]) -> f64 {
+        let a = d[0].abs();
+        if a > self.max_u0_step { self.max_u0_step / a } else { 1.0 }
+    }
+
+    fn converged(&self, _u: &[f64; 3], f: &[f64; 3]) -> bool {
+        max_abs(f) <= 1e-12
+    }
+
+    fn converged_when_stalled(&self, _u: &[f64; 3], _f: &[f64; 3]) -> bool {
+        self.accept_stalled
+    }
+}
+
+const EXACT: Method = Method {
+    max_starts: 2,
+    damping: Damping { start: 1e-3, min: 1e-9, max: 1e12, max_tries: damping_tries(1e-9, 1e12) },
+    jacobian: JacobianUpdate::Exact,
+};
+
+const BROYDEN: Method = Method { jacobian: JacobianUpdate::Broyden { progress: 1e-2 }, ..EXACT };
+
+#[test]
+fn both_jacobians_converge_to_the_root_within_the_bound() {
+    for method in [EXACT, BROYDEN] {
+        let mut eq = Toy::new(3.0);
+        let c = solve(&mut eq, &method, 30, |i| (i == 0).then_some([1.0, 0.0, 1.0])).unwrap();
+        for (k, root) in [2.0, 2.0, 3.0].iter().enumerate() {
+            assert!((c.u[k] - root).abs() < 1e-12, "{method:?}: {:?}", c.u);
+        }
+        assert!(c.residual <= 1e-12);
+        assert_eq!(c.evaluations, eq.exact.get() + eq.values.get());
+        assert!(u64::from(c.evaluations) <= method.max_evaluations(30));
+        match method.jacobian {
+            // Every point with its Jacobian.
+            JacobianUpdate::Exact => assert_eq!(eq.values.get(), 0),
+            // The trial points without it.
+            JacobianUpdate::Broyden { .. } => assert!(eq.values.get() > 0 && eq.exact.get() < c.evaluations),
+        }
+    }
+}
+
+/// The Newton step from t = 1 towards t = 0.001 is cut where the duration reaches a quarter of
+/// itself, and so is every later step: the iteration needs five steps to get there.
+#[test]
+fn a_step_shrinks_the_duration_at_most_four_fold() {
+    let mut eq = Toy::new(0.001);
+    let c = solve(&mut eq, &EXACT, 30, |i| (i == 0).then_some([2.0, 2.0, 1.0])).unwrap();
+    let first = eq.first_trial.get().unwrap();
+    assert!((first[2] - MIN_DURATION_RATIO).abs() < 1e-15, "{first:?}");
+    assert!((c.u[2] - 0.001).abs() < 1e-12);
+    assert!(c.iterations >= 5, "{}", c.iterations);
+}
+
+#[test]
+fn the_equations_limit_their_own_steps() {
+    let mut eq = Toy { max_u0_step: 0.5, ..Toy::new(1.0) };
+    let c = solve(&mut eq, &EXACT, 30, |i| (i == 0).then_some([8.0, 8.0, 1.0])).unwrap();
+    // The full Newton step in u0 from 8 is -3.75: cut to 0.5.
+    let first = eq.first_trial.get().unwrap();
+    assert!((first[0] - 7.5).abs() < 1e-14, "{first:?}");
+    assert!((c.u[0] - 2.0).abs() < 1e-12);
+}
+
+/// Without a root (u0^2 + 1 = 0) the merit has a floor: the start fails within its bound,
+/// unless the equations accept the stalled point; with no start at all the solve says so.
+#[test]
+fn a_stalled_start_fails_or_is_accepted_as_the_equations_say() {
+    let start = |i: u32| (i == 0).then_some([0.5, 0.5, 1.0]);
+    let mut eq = Toy { offset: 5.0, ..Toy::new(1.0) };
+    let e = solve(&mut eq, &EXACT, 30, start).unwrap_err();
+    let Failure::NoConvergence { evaluations, residual, .. } = e else { panic!("{e:?}") };
+    assert!(u64::from(evaluations) <= 1 + 30 * u64::from(EXACT.evaluations_per_iteration()));
+    assert!(residual >= 1.0, "{residual}");
+    let mut eq = Toy { offset: 5.0, accept_stalled: true, ..Toy::new(1.0) };
+    let c = solve(&mut eq, &EXACT, 30, start).unwrap();
+    assert!(c.u[0].abs() < 1e-3, "{:?}", c.u);
+    let mut eq = Toy::new(1.0);
+    assert_eq!(solve(&mut eq, &EXACT, 30, |_| None), Err(Failure::NoStart));
+    // A start that cannot be evaluated (duration <= 0) is skipped for the next one.
+    let c = solve(&mut eq, &EXACT, 30, |i| Some(if i == 0 { [2.0, 2.0, -1.0] } else { [2.0, 2.0, 1.0] }));
+    assert_eq!(c.unwrap().u, [2.0, 2.0, 1.0]);
+}
+
+#[test]
+fn the_damping_tries_count_the_loop_and_the_bound_adds_them_up() {
+    assert_eq!(damping_tries(1e-9, 1e12), 22);
+    assert_eq!(damping_tries(1e13, 1e12), 0);
+    assert_eq!(EXACT.evaluations_per_iteration(), MAX_BACKTRACKS + 1 + 22);
+    assert_eq!(BROYDEN.evaluations_per_iteration(), 2 * (MAX_BACKTRACKS + 1) + 1 + 22 + 1);
+    assert_eq!(EXACT.max_evaluations(5), 2 * (1 + 5 * 33));
+    assert_eq!(target_scales(-900.0, -3.0, 0.5), [1.0 / 1000.0, 1.0 / 3.5, 1.0 / 3.5]);
+    assert_eq!(target_scales(0.0, 0.0, 0.0), [1.0 / 100.0, 1.0, 1.0]);
+}

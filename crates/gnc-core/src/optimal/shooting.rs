@@ -1,0 +1,247 @@
+//! The shooting of the optimal law (model §12): the state and costate equations, fixed-step RK4
+//! over the scaled time, and the target residuals with their exact Jacobian (dual arithmetic) or
+//! without it (plain arithmetic).
+
+use super::dual::{Dual3, Num};
+use super::problem::{OptimalGuess, OptimalProblem};
+
+/// The shooting grid gives at least 1/WINDOW_SHARE of its steps to the tilt limit's window.
+const WINDOW_SHARE: u32 = 4;
+
+/// Time derivative of y = (r, v_r, v_t, m, lambda_r, lambda_vr, lambda_vt, xi) (model §12),
+/// `t_go` before the hover point (where the terminal tilt limit may bind).
+#[inline]
+pub(super) fn derivative<T: Num>(p: &OptimalProblem, y: &[T; 8], t_go: T) -> [T; 8] {
+    let [r, vr, vt, m, lr, lvr, lvt, _] = *y;
+    let inv_r = T::cst(1.0) / r;
+    let inv_r2 = inv_r * inv_r;
+    let grav = inv_r2.scale(p.mu);
+    // (3/2) mu R_M^2 J2 / r^4.
+    let j2_term = (inv_r2 * inv_r2).scale(1.5 * p.mu * p.radius * p.radius * p.j2);
+    let n = (lvr * lvr + lvt * lvt).sqrt();
+    // Thrust acceleration: a_T u with u = -lambda_v / |lambda_v|, or on the tilt cone's edge.
+    let (acc_r, acc_t) = match p.tilt_limit.edge(lvr, lvt, n, t_go) {
+        None => {
+            // a_T / |lambda_v|.
+            let k = T::cst(p.thrust) / (m * n);
+            (-(lvr * k), -(lvt * k))
+        }
+        Some((ur, ut)) => {
+            let a = T::cst(p.thrust) / m;
+            (a * ur, a * ut)
+        }
+    };
+    let vt_r = vt * inv_r;
+    [
+        vr,
+        vt * vt_r - grav - j2_term + acc_r,
+        -(vr * vt_r) + acc_t,
+        T::cst(-p.thrust / p.exhaust_velocity),
+        -(lvr * (grav.scale(2.0) * inv_r + j2_term.scale(4.0) * inv_r - vt_r * vt_r)
+            + lvt * vr * vt_r * inv_r),
+        -lr + lvt * vt_r,
+        -(lvr * vt_r).scale(2.0) + lvt * vr * inv_r,
+        vt_r,
+    ]
+}
+
+/// One RK4 step of length h of y' = k f(y, t_go), the step starting `g0` before the hover point
+/// (a stage c h into the step is at t_go = g0 - k c h).
+#[inline]
+pub(super) fn rk4<T: Num>(p: &OptimalProblem, y: &[T; 8], k: T, h: f64, g0: T) -> [T; 8] {
+    let f = |y: &[T; 8], t_go: T| {
+        let d = derivative(p, y, t_go);
+        d.map(|di| k * di)
+    };
+    let add = |y: &[T; 8], d: &[T; 8], c: f64| {
+        let mut o = *y;
+        for i in 0..8 {
+            o[i] = y[i] + d[i].scale(c);
+        }
+        o
+    };
+    let g_half = g0 - k.scale(0.5 * h);
+    let k1 = f(y, g0);
+    let k2 = f(&add(y, &k1, 0.5 * h), g_half);
+    let k3 = f(&add(y, &k2, 0.5 * h), g_half);
+    let k4 = f(&add(y, &k3, h), g0 - k.scale(h));
+    let mut o = *y;
+    for i in 0..8 {
+        o[i] = y[i] + (k1[i] + (k2[i] + k3[i]).scale(2.0) + k4[i]).scale(h / 6.0);
+    }
+    o
+}
+
+impl OptimalProblem {
+    /// The shooting's RK4 grid for `t_f` and `steps`: `(n1, n2, t_w)`, n1 equal steps over
+    /// [0, t_f - t_w] and n2 over the last t_w seconds. Without a tilt limit, or when t_f is
+    /// within the limit's window ([`TiltLimit::window`]) or `steps < 8`, one uniform grid:
+    /// `(steps, 0, 0)`. Otherwise at least a quarter of the steps, and never a coarser step than
+    /// on the free arc, resolve the window (where the thrust turns onto the cone's edge), the
+    /// rest the free arc before it. The solver chooses it once per start (from the start's t_f)
+    /// and keeps it through the iterations: the split jumps where steps t_w / t_f crosses an
+    /// integer.
+    pub fn grid(&self, t_f: f64, steps: u32) -> (u32, u32, f64) {
+        let t_w = self.tilt_limit.window();
+        // (Written so that a NaN t_f gives the uniform grid.)
+        let split = t_w > 0.0 && t_f > t_w && steps >= 8;
+        if !split {
+            return (steps, 0, 0.0);
+        }
+        // At least a quarter of the steps, and never a coarser step in the window than on the
+        // free arc.
+        let share = libm::ceil(f64::from(steps) * t_w / t_f) as u32;
+        let n2 = (steps / WINDOW_SHARE).max(share).min(steps - 2);
+        (steps - n2, n2, t_w)
+    }
+
+    /// Residuals `(r(t_f) - r_f, v_r(t_f), v_t(t_f) - v_t,f)` (m, m/s, m/s) of the shooting from
+    /// `g` with `steps` RK4 steps, and their exact Jacobian (columns: angle, lambda_r0, t_f).
+    /// `None` when the integration is not finite or the mass runs out.
+    ///
+    /// Worst case: `4 steps` evaluations of the right-hand side in dual arithmetic (one sqrt and
+    /// three divisions each).
+    pub fn residuals_and_jacobian(&self, g: &OptimalGuess, steps: u32) -> Option<([f64; 3], [[f64; 3]; 3])> {
+        self.shoot_dual(g, self.grid(g.t_f, steps))
+    }
+
+    /// Whether `g` can be shot on `grid` ((n1, n2, t_w) of [`OptimalProblem::grid`]).
+    fn shootable(&self, g: &OptimalGuess, grid: (u32, u32, f64)) -> bool {
+        g.angle.is_finite()
+            && g.lambda_r0.is_finite()
+            && g.t_f.is_finite()
+            && g.t_f > 0.0
+            && g.t_f < self.burnout_time()
+            && grid.0 + grid.1 > 0
+            && (grid.1 == 0 || g.t_f > grid.2)
+    }
+
+    /// [`OptimalProblem::residuals_and_jacobian`] on a given grid (the solver keeps one grid for
+    /// all the iterations of a start, so that the map it solves does not change under it).
+    pub(super) fn shoot_dual(
+        &self,
+        g: &OptimalGuess,
+        grid: (u32, u32, f64),
+    ) -> Option<([f64; 3], [[f64; 3]; 3])> {
+        if !self.shootable(g, grid) {
+            return None;
+        }
+        let steps = grid.0;
+        let (s, c) = libm::sincos(g.angle);
+        let mut y = [
+            Dual3::cst(self.r0),
+            Dual3::cst(self.v_r0),
+            Dual3::cst(self.v_t0),
+            Dual3::cst(self.m0),
+            Dual3::var(g.lambda_r0, 1),
+            Dual3 { v: c, d: [-s, 0.0, 0.0] },
+            Dual3 { v: s, d: [c, 0.0, 0.0] },
+            Dual3::cst(0.0),
+        ];
+        let tf = Dual3::var(g.t_f, 2);
+        let (n1, n2, t_w) = grid;
+        if n2 == 0 {
+            let h = 1.0 / f64::from(steps);
+            for i in 0..steps {
+                // t_go at the step's start: t_f (1 - tau_i).
+                let g0 = tf.scale(1.0 - f64::from(i) * h);
+                y = rk4(self, &y, tf, h, g0);
+            }
+        } else {
+            // The free arc, t_f - t_w long (its length carries the t_f tangent), then the window.
+            let d1 = tf - Dual3::cst(t_w);
+            let h = 1.0 / f64::from(n1);
+            for i in 0..n1 {
+                y = rk4(self, &y, d1, h, tf - d1.scale(f64::from(i) * h));
+            }
+            let h = 1.0 / f64::from(n2);
+            for i in 0..n2 {
+                y = rk4(self, &y, Dual3::cst(t_w), h, Dual3::cst(t_w * (1.0 - f64::from(i) * h)));
+            }
+        }
+        let f = [y[0].v - self.r_f, y[1].v, y[2].v - self.v_t_f];
+        let j = [y[0].d, y[1].d, y[2].d];
+        let ok = f.iter().all(|v| v.is_finite())
+            && j.iter().all(|row| row.iter().all(|v| v.is_finite()))
+            && y[3].v > 0.0;
+        ok.then_some((f, j))
+    }
+
+    /// Residuals of the shooting from `g` as [`OptimalProblem::residuals_and_jacobian`] gives
+    /// them, without the Jacobian: the same RK4 map in plain arithmetic (about a quarter of the
+    /// work of the dual one), for the line search's trial points. `None` as there.
+    pub fn residuals(&self, g: &OptimalGuess, steps: u32) -> Option<[f64; 3]> {
+        self.shoot_value(g, self.grid(g.t_f, steps))
+    }
+
+    /// [`OptimalProblem::residuals`] on a given grid.
+    pub(super) fn shoot_value(&self, g: &OptimalGuess, grid: (u32, u32, f64)) -> Option<[f64; 3]> {
+        if !self.shootable(g, grid) {
+            return None;
+        }
+        let steps = grid.0;
+        let (s, c) = libm::sincos(g.angle);
+        let mut y = [self.r0, self.v_r0, self.v_t0, self.m0, g.lambda_r0, c, s, 0.0];
+        let (n1, n2, t_w) = grid;
+        if n2 == 0 {
+            let h = 1.0 / f64::from(steps);
+            for i in 0..steps {
+                y = rk4(self, &y, g.t_f, h, g.t_f * (1.0 - f64::from(i) * h));
+            }
+        } else {
+            let d1 = g.t_f - t_w;
+            let h = 1.0 / f64::from(n1);
+            for i in 0..n1 {
+                y = rk4(self, &y, d1, h, g.t_f - d1 * (f64::from(i) * h));
+            }
+            let h = 1.0 / f64::from(n2);
+            for i in 0..n2 {
+                y = rk4(self, &y, t_w, h, t_w * (1.0 - f64::from(i) * h));
+            }
+        }
+        let f = [y[0] - self.r_f, y[1], y[2] - self.v_t_f];
+        (f.iter().all(|v| v.is_finite()) && y[3] > 0.0).then_some(f)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::optimal::OptimalGuess;
+    use crate::optimal::fixtures::nominal;
+
+    #[test]
+    fn jacobian_matches_central_differences() {
+        let p = nominal();
+        let g = OptimalGuess { angle: 1.5, lambda_r0: 0.0021, t_f: 358.0 };
+        let (_, j) = p.residuals_and_jacobian(&g, 32).unwrap();
+        let hs = [1e-6, 1e-8, 1e-4];
+        for k in 0..3 {
+            let mut gp = g;
+            let mut gm = g;
+            match k {
+                0 => {
+                    gp.angle += hs[0];
+                    gm.angle -= hs[0];
+                }
+                1 => {
+                    gp.lambda_r0 += hs[1];
+                    gm.lambda_r0 -= hs[1];
+                }
+                _ => {
+                    gp.t_f += hs[2];
+                    gm.t_f -= hs[2];
+                }
+            }
+            let fp = p.residuals_and_jacobian(&gp, 32).unwrap().0;
+            let fm = p.residuals_and_jacobian(&gm, 32).unwrap().0;
+            for i in 0..3 {
+                let fd = (fp[i] - fm[i]) / (2.0 * hs[k]);
+                assert!(
+                    (fd - j[i][k]).abs() <= 1e-5 * j[i][k].abs().max(1.0),
+                    "{i} {k}: {fd} vs {}",
+                    j[i][k]
+                );
+            }
+        }
+    }
+}
