@@ -160,21 +160,24 @@ impl KnowledgeMargin {
     }
 }
 
-/// Vehicle and body constants the predictions use.
+/// The scheme's parameters with the vehicle and body constants the predictions use, validated
+/// when built ([`BangOffBang::new`], [`BangOffBang::with_params`]) and when changed
+/// ([`BangOffBang::set_thrust`], [`BangOffBang::set_engine_delays`]), so that
+/// [`BangOffBang::command`] checks only its measurement.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BangOffBang {
     /// Scheme parameters.
-    pub params: BangOffBangParams,
+    params: BangOffBangParams,
     /// Main-engine thrust, N.
-    pub thrust: f64,
+    thrust: f64,
     /// mu, m^3/s^2.
-    pub mu: f64,
+    mu: f64,
     /// Surface radius R_M, m.
-    pub surface_radius: f64,
+    surface_radius: f64,
     /// Height of the centre of mass above the pads, m (0.95): its altitude at touchdown.
-    pub cm_height: f64,
+    cm_height: f64,
     /// Lunar rotation rate, rad/s.
-    pub omega_moon: f64,
+    omega_moon: f64,
 }
 
 /// Which rule of step 5 allocated the side jets.
@@ -380,13 +383,19 @@ impl BangOffBangParams {
         GncError::check_non_negative(report, "pad_lever", self.pad_lever);
         GncError::check_non_negative(report, "v_r_guard", self.v_r_guard);
         GncError::check_non_negative(report, "terminal_jet_horizon", self.terminal_jet_horizon);
+        self.check_delays(report);
+        self.knowledge.check(report);
+    }
+
+    /// Reports the engine delays out of their bound: `ignition_delay`, `shutdown_delay` >= 0
+    /// and < dt.
+    fn check_delays(&self, report: &mut dyn FnMut(GncError)) {
         for (name, delay) in
             [("ignition_delay", self.ignition_delay), ("shutdown_delay", self.shutdown_delay)]
         {
             GncError::check_non_negative(report, name, delay);
             GncError::check_that(report, delay < self.dt || delay.is_nan(), name, delay, "< dt");
         }
-        self.knowledge.check(report);
     }
 
     /// The first violation [`BangOffBangParams::check`] reports.
@@ -406,13 +415,14 @@ impl Default for BangOffBangParams {
 impl Default for BangOffBang {
     /// [`BangOffBangParams::default`] with the paper's vehicle and Moon (`crate::constants`).
     fn default() -> Self {
-        Self::with_params(BangOffBangParams::default())
+        Self::with_valid_params(BangOffBangParams::default())
     }
 }
 
 impl BangOffBang {
-    /// The scheme `params` with the paper's vehicle and Moon (`crate::constants`).
-    pub const fn with_params(params: BangOffBangParams) -> Self {
+    /// `params` with the paper's vehicle and Moon (`crate::constants`), unchecked: only for
+    /// parameters valid by construction (the paper's rules and this project's defaults, tested).
+    const fn with_valid_params(params: BangOffBangParams) -> Self {
         BangOffBang {
             params,
             thrust: vehicle::THRUST,
@@ -423,12 +433,21 @@ impl BangOffBang {
         }
     }
 
-    /// The paper's literal rules ([`BangOffBangParams::paper_rules`]) with its vehicle.
-    pub const fn paper_rules() -> Self {
-        Self::with_params(BangOffBangParams::paper_rules())
+    /// The scheme `params` with the paper's vehicle and Moon (`crate::constants`); the error
+    /// names the parameter out of its bound ([`BangOffBangParams::validate`]).
+    pub fn with_params(params: BangOffBangParams) -> Result<Self, GncError> {
+        params.validate()?;
+        Ok(Self::with_valid_params(params))
     }
 
-    /// Validated constructor (see [`BangOffBang::validate`]).
+    /// The paper's literal rules ([`BangOffBangParams::paper_rules`]) with its vehicle.
+    pub const fn paper_rules() -> Self {
+        Self::with_valid_params(BangOffBangParams::paper_rules())
+    }
+
+    /// Validated constructor: the parameters within their bounds ([`BangOffBangParams::validate`]),
+    /// `thrust > 0`, `mu > 0`, `surface_radius > 0`, `cm_height >= 0`, `omega_moon` finite; the
+    /// error names the field.
     pub fn new(
         params: BangOffBangParams,
         thrust: f64,
@@ -442,10 +461,8 @@ impl BangOffBang {
         Ok(s)
     }
 
-    /// Checks the parameters ([`BangOffBangParams::validate`]) and the constants: `thrust > 0`,
-    /// `mu > 0`, `surface_radius > 0`, `cm_height >= 0`, `omega_moon` finite. The error
-    /// names the field.
-    pub fn validate(&self) -> Result<(), GncError> {
+    /// The checks of [`BangOffBang::new`].
+    fn validate(&self) -> Result<(), GncError> {
         self.params.validate()?;
         GncError::positive("thrust", self.thrust)?;
         GncError::positive("mu", self.mu)?;
@@ -455,22 +472,69 @@ impl BangOffBang {
         Ok(())
     }
 
+    /// Scheme parameters.
+    pub fn params(&self) -> &BangOffBangParams {
+        &self.params
+    }
+
+    /// Main-engine thrust the predictions use, N.
+    pub fn thrust(&self) -> f64 {
+        self.thrust
+    }
+
+    /// mu, m^3/s^2.
+    pub fn mu(&self) -> f64 {
+        self.mu
+    }
+
+    /// Surface radius R_M, m.
+    pub fn surface_radius(&self) -> f64 {
+        self.surface_radius
+    }
+
+    /// Height of the centre of mass above the pads, m: its altitude at touchdown.
+    pub fn cm_height(&self) -> f64 {
+        self.cm_height
+    }
+
+    /// Lunar rotation rate, rad/s.
+    pub fn omega_moon(&self) -> f64 {
+        self.omega_moon
+    }
+
+    /// Sets the thrust the predictions use (the flight computer's estimate, model §11); the
+    /// error names `thrust` unless it is finite and > 0 (the scheme is then unchanged).
+    pub fn set_thrust(&mut self, thrust: f64) -> Result<(), GncError> {
+        GncError::positive("thrust", thrust)?;
+        self.thrust = thrust;
+        Ok(())
+    }
+
+    /// Sets the engine delays the predictions use, s (the flight computer's identified ones,
+    /// model §11); the error names `ignition_delay` or `shutdown_delay` unless both are >= 0
+    /// and < dt (the scheme is then unchanged).
+    pub fn set_engine_delays(&mut self, ignition_delay: f64, shutdown_delay: f64) -> Result<(), GncError> {
+        let p = BangOffBangParams { ignition_delay, shutdown_delay, ..self.params };
+        GncError::first(|report| p.check_delays(report))?;
+        self.params = p;
+        Ok(())
+    }
+
     /// Steps 1-6 of paper Sect. 3.2 (model §3.2) for the measured state and the previous engine
     /// command (`engine_was_on`: the main engine was on over [t_k-1, t_k]).
     ///
-    /// Errors: a parameter that fails [`BangOffBang::validate`], or a measurement field that is
-    /// not finite (`r`, `xi`, `v_r`, `v_t`, `psi`, `psi_dot`, `mass`) or not > 0 (`r`, `mass`),
-    /// named. Never a NaN in the result.
+    /// Errors: a measurement field that is not finite (`r`, `xi`, `v_r`, `v_t`, `psi`,
+    /// `psi_dot`, `mass`) or not > 0 (`r`, `mass`), named (the parameters were checked when the
+    /// scheme was built or changed). Never a NaN in the result.
     ///
-    /// Worst case: constant work, no loop: the validation (a fixed list of comparisons), at
-    /// most one `sqrt` (step 2), one `sin` and one `cos` (steps 3-4), and the terminal-horizon
-    /// test (one parabola at two or three instants).
+    /// Worst case: constant work, no loop: the measurement's validation (a fixed list of
+    /// comparisons), at most one `sqrt` (step 2), one `sin` and one `cos` (steps 3-4), and the
+    /// terminal-horizon test (one parabola at two or three instants).
     pub fn command(
         &self,
         m: &DescentMeasurement,
         engine_was_on: bool,
     ) -> Result<BangOffBangCommand, GncError> {
-        self.validate()?;
         m.validate()?;
         let p = &self.params;
 

@@ -251,7 +251,7 @@ impl FlightComputer {
             let thrust = self.thrust.thrust();
             (self.delays.ignition_delay(thrust), self.delays.shutdown_delay(thrust))
         } else {
-            let p = &self.bang_off_bang.params;
+            let p = self.bang_off_bang.params();
             (p.ignition_delay, p.shutdown_delay)
         }
     }
@@ -273,9 +273,7 @@ impl FlightComputer {
         if cycle == EngineCycle::Burning {
             self.thrust.update(specific_force, m.mass);
         }
-        let thrust = self.thrust.thrust();
-        self.target.thrust = thrust;
-        self.bang_off_bang.thrust = thrust;
+        self.target.thrust = self.thrust.thrust();
     }
 
     /// Whether `solution` is the fallback of the configured law (a flat solution flown by the
@@ -327,14 +325,18 @@ impl FlightComputer {
 
     /// Phase (b) guidance sample (paper Sect. 3.2): engine and side-jet allocation for the next
     /// interval; the flight software remembers the engine command for its hysteresis. With
-    /// delay identification, the delays it predicts with are read first
-    /// ([`FlightComputer::engine_delays`]; only here, where they are used).
+    /// thrust estimation the thrust it predicts with, and with delay identification the delays
+    /// ([`FlightComputer::engine_delays`]), are set first (only here, where they are used; the
+    /// error names a value out of its bound).
     ///
     /// Worst case: constant work, that of [`BangOffBang::command`] (no loop).
     pub fn phase_b_sample(&mut self, m: &DescentMeasurement) -> Result<BangOffBangCommand, GncError> {
+        if self.thrust.enabled() {
+            self.bang_off_bang.set_thrust(self.thrust.thrust())?;
+        }
         if self.delays.enabled() {
-            (self.bang_off_bang.params.ignition_delay, self.bang_off_bang.params.shutdown_delay) =
-                self.engine_delays();
+            let (ignition, shutdown) = self.engine_delays();
+            self.bang_off_bang.set_engine_delays(ignition, shutdown)?;
         }
         let cmd = self.bang_off_bang.command(m, self.engine_on)?;
         self.engine_on = cmd.main_engine_on;

@@ -127,7 +127,7 @@ fn braking_prediction_matches_hand_value_and_simulation() {
 #[test]
 fn stopping_exactly_at_touchdown_is_a_zero_speed_touchdown() {
     // Construct v_r so that v_E1^2 = 2 a_net (h1 - h_td) with a tiny margin on either side.
-    let b = BangOffBang { omega_moon: 0.0, ..bob() };
+    let b = BangOffBang::new(*bob().params(), T, MU, R_M, H_TD, 0.0).unwrap();
     let h = 30.0;
     let g = g_at(h);
     let a_net = T / MASS - g;
@@ -174,7 +174,7 @@ fn stopping_exactly_at_touchdown_is_a_zero_speed_touchdown() {
 #[test]
 fn weak_engine_never_stops() {
     // a_T < g: the engine cannot stop the fall; v_Ef is finite and faster than v_E1.
-    let b = BangOffBang { thrust: 1000.0, ..bob() };
+    let b = BangOffBang::new(*bob().params(), 1000.0, MU, R_M, H_TD, OMEGA).unwrap();
     let m = DescentMeasurement { mass: 1000.0, ..state(30.0, -0.5, 0.0, 0.0, 0.0) };
     let c = b.command(&m, true).unwrap();
     let g = g_at(30.0);
@@ -196,10 +196,11 @@ fn direction_cosine_and_eta() {
     // Surface-relative: eta = v_r cos + v_t,R sin.
     assert!((c.eta_m - (-2.0 * tilt.cos() + 3.0 * tilt.sin())).abs() < 1e-9);
     // Inertial option: eta = v_r cos + v_t sin.
-    let b = BangOffBang {
-        params: BangOffBangParams { surface_relative_eta: false, ..BangOffBangParams::paper_rules() },
-        ..bob()
-    };
+    let b = BangOffBang::with_params(BangOffBangParams {
+        surface_relative_eta: false,
+        ..BangOffBangParams::paper_rules()
+    })
+    .unwrap();
     let c = b.command(&m, true).unwrap();
     assert!((c.eta_m - (-2.0 * tilt.cos() + m.v_t * tilt.sin())).abs() < 1e-9);
     // Angle independent of the 2 pi winding.
@@ -244,10 +245,11 @@ fn rule_5a_rate_gate() {
     // Below the gate, or with the gate disabled, 5(b) translates.
     let c = bob().command(&state(40.0, -1.0, 0.5, 0.0, 1.9_f64.to_radians()), true).unwrap();
     assert_eq!(c.jet_rule, JetRule::Rule5b);
-    let b = BangOffBang {
-        params: BangOffBangParams { rate_gate_deg_s: -1.0, ..BangOffBangParams::paper_rules() },
-        ..bob()
-    };
+    let b = BangOffBang::with_params(BangOffBangParams {
+        rate_gate_deg_s: -1.0,
+        ..BangOffBangParams::paper_rules()
+    })
+    .unwrap();
     let c = b.command(&state(40.0, -1.0, 0.5, 0.0, fast), true).unwrap();
     assert_eq!(c.jet_rule, JetRule::Rule5b);
     // The paper's 5(a) conditions come first.
@@ -295,7 +297,7 @@ fn rule_5c_split() {
 
 /// Instance with omega_M = 0 so that v_t,R equals v_t exactly (threshold equalities).
 fn no_rotation() -> BangOffBang {
-    BangOffBang { omega_moon: 0.0, ..bob() }
+    BangOffBang::new(*bob().params(), T, MU, R_M, H_TD, 0.0).unwrap()
 }
 
 #[test]
@@ -307,10 +309,15 @@ fn rule_5d_jets_off() {
     assert_eq!(c.jet_rule, JetRule::Rule5d);
     assert_eq!(c.jets, JetAllocation::Off);
     // With zero tolerance, an exact hover in horizontal velocity.
-    let b = BangOffBang {
-        params: BangOffBangParams { v_t_rel_tolerance: 0.0, ..BangOffBangParams::paper_rules() },
-        ..no_rotation()
-    };
+    let b = BangOffBang::new(
+        BangOffBangParams { v_t_rel_tolerance: 0.0, ..BangOffBangParams::paper_rules() },
+        T,
+        MU,
+        R_M,
+        H_TD,
+        0.0,
+    )
+    .unwrap();
     let c = b.command(&DescentMeasurement { v_t: 0.0, ..m }, true).unwrap();
     assert_eq!(c.jet_rule, JetRule::Rule5d);
 }
@@ -464,8 +471,8 @@ fn bad_parameters_name_field() {
     let ours = BangOffBangParams { pad_lever: 1.0, v_r_guard: 0.005, terminal_jet_horizon: 0.4, ..p };
     assert_eq!(BangOffBangParams::default(), ours);
     assert!(p.validate().is_ok() && ours.validate().is_ok());
-    assert!(bob().validate().is_ok());
-    assert_eq!(BangOffBang::default(), BangOffBang { params: ours, ..bob() });
+    assert_eq!(BangOffBang::with_params(p), Ok(bob()));
+    assert_eq!(BangOffBang::with_params(ours), Ok(BangOffBang::default()));
     let perr = |q: BangOffBangParams| q.validate().unwrap_err().name;
     assert_eq!(perr(BangOffBangParams { dt: 0.0, ..p }), "dt");
     assert_eq!(perr(BangOffBangParams { dt: f64::NAN, ..p }), "dt");
@@ -494,22 +501,41 @@ fn bad_parameters_name_field() {
     assert_eq!(BangOffBang::new(p, T, MU, R_M, H_TD, f64::NAN).unwrap_err().name, "omega_moon");
     let bad_dt = BangOffBangParams { dt: -0.2, ..p };
     assert_eq!(BangOffBang::new(bad_dt, T, MU, R_M, H_TD, OMEGA).unwrap_err().name, "dt");
-    // command() checks the parameters of a hand-built instance too.
-    let b = BangOffBang { thrust: f64::NAN, ..bob() };
-    assert_eq!(b.command(&state(40.0, -1.0, 0.0, 0.0, 0.0), true).unwrap_err().name, "thrust");
+    assert_eq!(BangOffBang::with_params(bad_dt).unwrap_err().name, "dt");
+}
+
+/// The flight computer's changes of the thrust and the delays are checked where they are made,
+/// and a rejected change leaves the scheme as it was.
+#[test]
+fn changed_thrust_and_delays_are_validated() {
+    let mut b = bob();
+    assert_eq!(b.set_thrust(f64::NAN).unwrap_err().name, "thrust");
+    assert_eq!(b.set_thrust(0.0).unwrap_err().name, "thrust");
+    assert_eq!(b.set_engine_delays(0.2, 0.0).unwrap_err().name, "ignition_delay");
+    assert_eq!(b.set_engine_delays(0.05, -0.01).unwrap_err().name, "shutdown_delay");
+    assert_eq!(b.set_engine_delays(f64::NAN, 0.0).unwrap_err().name, "ignition_delay");
+    assert_eq!(b, bob());
+    b.set_thrust(4000.0).unwrap();
+    b.set_engine_delays(0.05, 0.03).unwrap();
+    assert_eq!((b.thrust(), b.params().ignition_delay, b.params().shutdown_delay), (4000.0, 0.05, 0.03));
+    let delayed = BangOffBangParams { ignition_delay: 0.05, shutdown_delay: 0.03, ..*bob().params() };
+    assert_eq!(b, BangOffBang::new(delayed, 4000.0, MU, R_M, H_TD, OMEGA).unwrap());
 }
 
 #[test]
 fn paper_constants() {
     let b = bob();
-    assert_eq!(b.params.dt, 0.2);
-    assert_eq!(b.params.v_r_threshold, -1.0);
-    assert_eq!(b.params.r11_attitude, 0.9);
-    assert_eq!(b.params.r11_vertical, 0.999);
-    assert_eq!(b.params.v_t_rel_tolerance, 0.1);
-    assert!((b.params.rate_gate().unwrap() - 2.0_f64.to_radians()).abs() < 1e-15);
-    assert!(b.params.surface_relative_eta);
-    assert_eq!((b.thrust, b.mu, b.surface_radius, b.cm_height, b.omega_moon), (T, MU, R_M, H_TD, OMEGA));
+    assert_eq!(b.params().dt, 0.2);
+    assert_eq!(b.params().v_r_threshold, -1.0);
+    assert_eq!(b.params().r11_attitude, 0.9);
+    assert_eq!(b.params().r11_vertical, 0.999);
+    assert_eq!(b.params().v_t_rel_tolerance, 0.1);
+    assert!((b.params().rate_gate().unwrap() - 2.0_f64.to_radians()).abs() < 1e-15);
+    assert!(b.params().surface_relative_eta);
+    assert_eq!(
+        (b.thrust(), b.mu(), b.surface_radius(), b.cm_height(), b.omega_moon()),
+        (T, MU, R_M, H_TD, OMEGA)
+    );
 }
 
 // ---------------------------------------------------------------- pad margin of step 6
@@ -523,10 +549,9 @@ fn pad_lever_raises_the_lower_threshold_by_the_pad_speed() {
     let paper = bob().command(&m, false).unwrap();
     assert!((paper.v_ef + 0.991_64).abs() < 1e-5, "{}", paper.v_ef);
     assert_eq!((paper.main_engine_on, paper.main_rule), (false, MainEngineRule::Rule6a));
-    let pads = BangOffBang {
-        params: BangOffBangParams { pad_lever: 1.0, ..BangOffBangParams::paper_rules() },
-        ..bob()
-    };
+    let pads =
+        BangOffBang::with_params(BangOffBangParams { pad_lever: 1.0, ..BangOffBangParams::paper_rules() })
+            .unwrap();
     // Threshold -1 + 0.02 = -0.98 > v_Ef: the engine goes on (6c).
     let c = pads.command(&m, false).unwrap();
     assert_eq!((c.main_engine_on, c.main_rule), (true, MainEngineRule::Rule6c));
@@ -534,21 +559,19 @@ fn pad_lever_raises_the_lower_threshold_by_the_pad_speed() {
     let still = state(H_TD + 0.001, -0.99, 0.0, 0.0, 0.0);
     assert_eq!(pads.command(&still, false).unwrap().main_rule, MainEngineRule::Rule6a);
     // Negative levers are rejected by name.
-    let bad = BangOffBang {
-        params: BangOffBangParams { pad_lever: -1.0, ..BangOffBangParams::paper_rules() },
-        ..bob()
-    };
-    assert_eq!(bad.command(&m, false).unwrap_err().name, "pad_lever");
+    let bad =
+        BangOffBang::with_params(BangOffBangParams { pad_lever: -1.0, ..BangOffBangParams::paper_rules() });
+    assert_eq!(bad.unwrap_err().name, "pad_lever");
 }
 
 #[test]
 fn v_r_guard_raises_the_lower_threshold_by_the_guard_band() {
     // The coast of the pad-lever test, without rotation: v_Ef = -0.99164 m/s, inside [-1, 0].
     let m = state(H_TD + 0.001, -0.99, 0.0, 0.0, 0.0);
-    let with_guard = |v_r_guard: f64| BangOffBang {
-        params: BangOffBangParams { v_r_guard, ..BangOffBangParams::paper_rules() },
-        ..bob()
+    let guarded = |v_r_guard: f64| {
+        BangOffBang::with_params(BangOffBangParams { v_r_guard, ..BangOffBangParams::paper_rules() })
     };
+    let with_guard = |v_r_guard: f64| guarded(v_r_guard).unwrap();
     // A band of 5 mm/s puts the threshold at -0.995 < v_Ef: the paper's decision stands (6a).
     let narrow = with_guard(0.005).command(&m, false).unwrap();
     assert!((narrow.v_ef + 0.991_64).abs() < 1e-5, "{}", narrow.v_ef);
@@ -559,29 +582,28 @@ fn v_r_guard_raises_the_lower_threshold_by_the_guard_band() {
     // The band adds to the pad margin: 5 mm/s + 1 m * 0.003 rad/s = 8 mm/s leaves the threshold
     // at -0.992 < v_Ef; 5 mm/s + 1 m * 0.004 rad/s = 9 mm/s raises it to -0.991 > v_Ef.
     let both = |rate: f64| {
-        let b = BangOffBang {
-            params: BangOffBangParams {
-                v_r_guard: 0.005,
-                pad_lever: 1.0,
-                ..BangOffBangParams::paper_rules()
-            },
-            ..bob()
-        };
+        let b = BangOffBang::with_params(BangOffBangParams {
+            v_r_guard: 0.005,
+            pad_lever: 1.0,
+            ..BangOffBangParams::paper_rules()
+        })
+        .unwrap();
         b.command(&state(H_TD + 0.001, -0.99, 0.0, 0.0, rate), false).unwrap().main_rule
     };
     assert_eq!(both(0.003), MainEngineRule::Rule6a);
     assert_eq!(both(0.004), MainEngineRule::Rule6c);
-    assert_eq!(with_guard(-0.01).command(&m, false).unwrap_err().name, "v_r_guard");
+    assert_eq!(guarded(-0.01).unwrap_err().name, "v_r_guard");
 }
 
 // ---------------------------------------------------------------- terminal horizon (this project)
 
 /// The paper's scheme with torque pulses stopped 0.4 s before the predicted touchdown.
 fn with_horizon() -> BangOffBang {
-    BangOffBang {
-        params: BangOffBangParams { terminal_jet_horizon: 0.4, ..BangOffBangParams::paper_rules() },
-        ..bob()
-    }
+    BangOffBang::with_params(BangOffBangParams {
+        terminal_jet_horizon: 0.4,
+        ..BangOffBangParams::paper_rules()
+    })
+    .unwrap()
 }
 
 #[test]
@@ -640,10 +662,11 @@ fn terminal_jet_horizon_sees_a_dip_between_its_ends() {
     assert!(at(0.4) > H_TD && at(0.5 / a) < H_TD, "{} {}", at(0.4), at(0.5 / a));
     assert_eq!(c.jet_rule, JetRule::TerminalInhibit);
     // A shorter horizon that ends before the dip does not inhibit.
-    let short = BangOffBang {
-        params: BangOffBangParams { terminal_jet_horizon: 0.02, ..BangOffBangParams::paper_rules() },
-        ..bob()
-    };
+    let short = BangOffBang::with_params(BangOffBangParams {
+        terminal_jet_horizon: 0.02,
+        ..BangOffBangParams::paper_rules()
+    })
+    .unwrap();
     assert!(at(0.02) > H_TD);
     assert_ne!(short.command(&m, true).unwrap().jet_rule, JetRule::TerminalInhibit);
 }
@@ -661,7 +684,7 @@ fn with_margin(final_coast: bool) -> BangOffBang {
         final_coast,
         ..gnc_core::KnowledgeMargin::OFF
     };
-    BangOffBang::with_params(BangOffBangParams { knowledge, ..BangOffBangParams::default() })
+    BangOffBang::with_params(BangOffBangParams { knowledge, ..BangOffBangParams::default() }).unwrap()
 }
 
 #[test]
