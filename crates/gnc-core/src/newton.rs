@@ -23,6 +23,8 @@
 
 mod linalg;
 
+use crate::error::GuidanceError;
+
 pub(crate) use linalg::{M3, max_abs, solve3};
 
 use linalg::all_finite;
@@ -195,6 +197,18 @@ pub(crate) enum Failure {
         /// Best max-abs residual of a failed start (infinite if none could be evaluated).
         residual: f64,
     },
+}
+
+impl Failure {
+    /// The guidance error of this failure; `no_start` says why a law had no start.
+    pub fn into_error(self, no_start: &'static str) -> GuidanceError {
+        match self {
+            Failure::NoStart => GuidanceError::Diverged { reason: no_start },
+            Failure::NoConvergence { iterations, evaluations, residual } => {
+                GuidanceError::NoConvergence { iterations, evaluations, residual }
+            }
+        }
+    }
 }
 
 /// Solves `eq` from the starts `start(0)`, `start(1)`, ... (at most `method.max_starts`; `None`:

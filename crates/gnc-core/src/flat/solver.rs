@@ -29,7 +29,7 @@
 
 use super::{FlatGuess, FlatGuidance, FlatProblem, FlatSolution};
 use crate::error::GuidanceError;
-use crate::newton::{self, Damping, Equations, Failure, JacobianUpdate, M3, Method};
+use crate::newton::{self, Damping, Equations, JacobianUpdate, M3, Method};
 
 /// Starts a solve may try: the warm start, the paper's guess (Eq. 19), two bang-bang guesses.
 const MAX_STARTS: u32 = 4;
@@ -63,16 +63,6 @@ const STALLED_ULPS: f64 = 64.0;
 /// Bisection steps of one bang-bang guess.
 const BANG_BANG_BISECTIONS: u32 = 60;
 
-/// The unknowns (L1, L3, t_go) as the solver's vector.
-fn unknowns(g: &FlatGuess) -> [f64; 3] {
-    [g.lambda1, g.lambda3, g.t_go]
-}
-
-/// The solver's vector as the unknowns.
-fn guess(u: &[f64; 3]) -> FlatGuess {
-    FlatGuess { lambda1: u[0], lambda3: u[1], t_go: u[2] }
-}
-
 /// The three target equations of one problem, with the flat law's convergence test.
 struct TargetEquations<'a> {
     p: &'a FlatProblem,
@@ -97,7 +87,7 @@ impl Equations for TargetEquations<'_> {
     }
 
     fn residuals_and_jacobian(&self, u: &[f64; 3]) -> Option<([f64; 3], M3)> {
-        Some(self.p.residuals_and_jacobian(&guess(u)))
+        Some(self.p.residuals_and_jacobian(&FlatGuess { lambda1: u[0], lambda3: u[1], t_go: u[2] }))
     }
 
     fn converged(&self, u: &[f64; 3], f: &[f64; 3]) -> bool {
@@ -186,7 +176,7 @@ pub(super) fn solve(
             2 => bang_bang_guess(p, 1.0),
             _ => bang_bang_guess(p, 1.6),
         };
-        start.map(|s| unknowns(&s))
+        start.map(|s| [s.lambda1, s.lambda3, s.t_go])
     };
     match newton::solve(&mut eq, &METHOD, g.settings.max_iterations, start) {
         Ok(c) => Ok(FlatSolution {
@@ -197,12 +187,9 @@ pub(super) fn solve(
             evaluations: c.evaluations,
             residual: c.residual,
         }),
-        Err(Failure::NoStart) => Err(GuidanceError::Diverged {
-            reason: "no usable first guess: v_y0 <= v_y,f cannot be reached (the thrust of Eq. 15 always opposes v_y)",
-        }),
-        Err(Failure::NoConvergence { iterations, evaluations, residual }) => {
-            Err(GuidanceError::NoConvergence { iterations, evaluations, residual })
-        }
+        Err(failure) => Err(failure.into_error(
+            "no usable first guess: v_y0 <= v_y,f cannot be reached (the thrust of Eq. 15 always opposes v_y)",
+        )),
     }
 }
 

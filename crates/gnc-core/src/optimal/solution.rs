@@ -267,6 +267,17 @@ mod tests {
         assert!(extra > 0.0 && extra < 0.01 * free.t_f, "{} vs {}", sol.t_f, free.t_f);
     }
 
+    /// The commanded attitude `tau` after the start less its part from xi (the local vertical's
+    /// angle and its derivatives): the thrust's tilt and its first two derivatives.
+    fn tilt_part(sol: &OptimalSolution, tau: f64) -> (f64, f64, f64) {
+        let s = sol.state(tau);
+        let c = sol.attitude_command(0.0, tau);
+        let y = [s.r, s.v_r, s.v_t, s.m, s.lambda_r, s.lambda_vr, s.lambda_vt, s.dxi];
+        let d = derivative(&sol.problem, &y, sol.t_f - tau);
+        let xi2 = d[2] / s.r - s.v_t * s.v_r / (s.r * s.r);
+        (c.psi - s.dxi, c.psi_dot - s.v_t / s.r, c.psi_ddot - xi2)
+    }
+
     /// On the cone's edge the commanded attitude is theta_max(t_go) from the local vertical,
     /// leaning back, and its derivatives are those of the bound (t_go' = -1) on top of xi's:
     /// the tilt part agrees with finite differences of the command.
@@ -280,14 +291,7 @@ mod tests {
         for t_go in [0.2 * tb, 0.7 * tb, 1.4 * tb] {
             let tau = sol.t_f - t_go;
             assert!(sol.tilt_limit_binds(tau), "{t_go}");
-            let tilt = |tau: f64| {
-                let s = sol.state(tau);
-                let c = sol.attitude_command(0.0, tau);
-                let y = [s.r, s.v_r, s.v_t, s.m, s.lambda_r, s.lambda_vr, s.lambda_vt, s.dxi];
-                let d = derivative(&sol.problem, &y, sol.t_f - tau);
-                let xi2 = d[2] / s.r - s.v_t * s.v_r / (s.r * s.r);
-                (c.psi - s.dxi, c.psi_dot - s.v_t / s.r, c.psi_ddot - xi2)
-            };
+            let tilt = |tau: f64| tilt_part(&sol, tau);
             let (th, th1, th2) = tl.bound(t_go);
             let (p0, p1, p2) = tilt(tau);
             assert!((p0 + th).abs() < 1e-12, "{t_go}: {p0} vs {th}");
@@ -301,20 +305,13 @@ mod tests {
     }
 
     /// Through the band where the tilt passes from the free direction to the cone's edge
-    /// ([`smooth_min`]), the command's rate and acceleration agree with finite differences of
+    /// (`smooth_min` of the tilt limit), the command's rate and acceleration agree with finite differences of
     /// the command, and the tilt never exceeds the bound.
     #[test]
     fn attitude_command_through_the_band_matches_finite_differences() {
         let sol = OptimalGuidance::default().solve(&limited(), None).unwrap();
         let tl = sol.problem.tilt_limit;
-        let tilt = |tau: f64| {
-            let s = sol.state(tau);
-            let c = sol.attitude_command(0.0, tau);
-            let y = [s.r, s.v_r, s.v_t, s.m, s.lambda_r, s.lambda_vr, s.lambda_vt, s.dxi];
-            let d = derivative(&sol.problem, &y, sol.t_f - tau);
-            let xi2 = d[2] / s.r - s.v_t * s.v_r / (s.r * s.r);
-            (c.psi - s.dxi, c.psi_dot - s.v_t / s.r, c.psi_ddot - xi2)
-        };
+        let tilt = |tau: f64| tilt_part(&sol, tau);
         let mut in_band = 0;
         for i in 0..=40 {
             // Off the bound's own switch at rate / accel = 2 s.

@@ -16,7 +16,7 @@
 
 use super::{OptimalGuess, OptimalGuidance, OptimalProblem, OptimalSolution};
 use crate::error::GuidanceError;
-use crate::newton::{self, Damping, Equations, Failure, JacobianUpdate, M3, Method};
+use crate::newton::{self, Damping, Equations, JacobianUpdate, M3, Method};
 
 /// Scales of the flat solution's t_f for the starts after the warm one: as it is, 3% shorter and
 /// 3% longer.
@@ -45,11 +45,6 @@ pub(super) const METHOD: Method = Method {
     },
     jacobian: JacobianUpdate::Broyden { progress: BROYDEN_PROGRESS },
 };
-
-/// The unknowns (angle, lambda_r0, t_f) as the solver's vector.
-fn unknowns(g: &OptimalGuess) -> [f64; 3] {
-    [g.angle, g.lambda_r0, g.t_f]
-}
 
 /// The solver's vector as the unknowns.
 fn guess(u: &[f64; 3]) -> OptimalGuess {
@@ -113,7 +108,7 @@ pub(super) fn solve(
                 f.map(|g| OptimalGuess { t_f: g.t_f * scale, ..g })
             }
         };
-        start.map(|s| unknowns(&s))
+        start.map(|s| [s.angle, s.lambda_r0, s.t_f])
     };
     match newton::solve(&mut eq, &METHOD, g.settings.max_iterations, start) {
         Ok(c) => Ok(OptimalSolution {
@@ -127,12 +122,7 @@ pub(super) fn solve(
             evaluations: c.evaluations,
             residual: c.residual,
         }),
-        Err(Failure::NoStart) => {
-            Err(GuidanceError::Diverged { reason: "no usable first guess for the optimal law" })
-        }
-        Err(Failure::NoConvergence { iterations, evaluations, residual }) => {
-            Err(GuidanceError::NoConvergence { iterations, evaluations, residual })
-        }
+        Err(failure) => Err(failure.into_error("no usable first guess for the optimal law")),
     }
 }
 
