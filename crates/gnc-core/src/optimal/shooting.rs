@@ -75,7 +75,7 @@ pub(super) fn rk4<T: Num>(p: &OptimalProblem, y: &[T; 8], k: T, h: f64, g0: T) -
 impl OptimalProblem {
     /// The shooting's RK4 grid for `t_f` and `steps`: `(n1, n2, t_w)`, n1 equal steps over
     /// [0, t_f - t_w] and n2 over the last t_w seconds. Without a tilt limit, or when t_f is
-    /// within the limit's window ([`TiltLimit::window`]) or `steps < 8`, one uniform grid:
+    /// within the limit's window ([`super::TiltLimit::window`]) or `steps < 8`, one uniform grid:
     /// `(steps, 0, 0)`. Otherwise at least a quarter of the steps, and never a coarser step than
     /// on the free arc, resolve the window (where the thrust turns onto the cone's edge), the
     /// rest the free arc before it. The solver chooses it once per start (from the start's t_f)

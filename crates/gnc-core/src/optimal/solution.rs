@@ -47,7 +47,7 @@ pub struct OptimalSolution {
     pub window_steps: u32,
     /// Newton/LM steps taken, failed starts included.
     pub iterations: u32,
-    /// Shootings spent (at most [`OptimalSettings::max_evaluations`]).
+    /// Shootings spent (at most [`super::OptimalSettings::max_evaluations`]).
     pub evaluations: u32,
     /// Final max-abs residual (m and m/s).
     pub residual: f64,
@@ -131,7 +131,7 @@ impl OptimalSolution {
     }
 
     /// Thrust direction (u_r, u_t) `t` seconds after the start: u = -lambda_v / |lambda_v|, or
-    /// the edge of the terminal tilt cone where that is outside it ([`TiltLimit`]).
+    /// the edge of the terminal tilt cone where that is outside it ([`super::TiltLimit`]).
     pub fn thrust_direction(&self, t: f64) -> (f64, f64) {
         let s = self.state(t);
         let n = libm::hypot(s.lambda_vr, s.lambda_vt);
@@ -166,7 +166,7 @@ impl OptimalSolution {
     /// psi = xi + pi/2 - theta), with psi_c' and psi_c'' from the state and costate equations
     /// (model §12) and their derivative along the extremal. On the edge of the terminal tilt
     /// cone the thrust is theta_max(t_go) from the vertical, and its derivatives are those of
-    /// theta_max ([`TiltLimit::bound`]).
+    /// theta_max ([`super::TiltLimit::bound`]).
     pub fn attitude_command(&self, xi_k: f64, tau: f64) -> AttitudeCommand {
         let s = self.state(tau);
         let t_go = self.t_f - self.clamp_time(tau);

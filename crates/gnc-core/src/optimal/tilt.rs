@@ -62,7 +62,7 @@ impl TiltLimit {
 
     /// The time to go at which theta_max reaches 90 deg, s (0 without a limit or for
     /// theta_f >= 90 deg): the shooting's grid gives this window its own RK4 steps
-    /// ([`OptimalProblem::grid`]), so the turn onto the edge is resolved however long the
+    /// ([`super::OptimalProblem::grid`]), so the turn onto the edge is resolved however long the
     /// horizon.
     pub fn window(&self) -> f64 {
         let half = core::f64::consts::FRAC_PI_2;
