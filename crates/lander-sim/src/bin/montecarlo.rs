@@ -16,7 +16,7 @@ use std::time::Duration;
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use lander_sim::campaign_dir::{DirError, DirOptions, Resume, RunsFormat, run_in_dir};
+use lander_sim::campaign_dir::{DirError, DirOptions, Resume, RunsFormat, run_in_dir, verify};
 use lander_sim::montecarlo::BLOCK;
 use lander_sim::report::{tables, write_fsw_log_file, write_history};
 use lander_sim::{CampaignError, CampaignOptions, Config, MAX_RUNS, Scales, fly_run, fly_run_logged};
@@ -69,6 +69,11 @@ struct Args {
     /// TOML and exit.
     #[arg(long)]
     print_config: bool,
+    /// Check the campaign directory DIR without flying anything: its manifest and checkpoint
+    /// parse, and its runs file holds every committed run as committed (length and CRC-32C).
+    /// Exit 0 when intact, 2 naming the damaged file and what is wrong.
+    #[arg(long, value_name = "DIR")]
+    verify: Option<PathBuf>,
     /// Continue the campaign in --out (killed or interrupted), skipping every run already
     /// written; the arguments must match its manifest.json (exit 2 naming what differs).
     #[arg(long)]
@@ -103,6 +108,9 @@ fn usage_error(msg: impl std::fmt::Display) -> ExitCode {
 
 fn main() -> ExitCode {
     let args = Args::parse();
+    if let Some(dir) = &args.verify {
+        return verify_dir(dir);
+    }
     let base = if args.paper_rules { Config::paper_rules() } else { Config::default() };
     let cfg = match &args.config {
         Some(path) => match Config::from_toml_file_over(&base, path) {
@@ -169,7 +177,13 @@ fn main() -> ExitCode {
         Ok(s) => s,
         Err(DirError::Campaign(CampaignError::Config(e))) => return usage_error(e),
         Err(DirError::Campaign(CampaignError::Output(e)) | DirError::Io(e)) => return output_error(e),
-        Err(e @ (DirError::Mismatch { .. } | DirError::NothingToResume(_) | DirError::FormatUnavailable)) => {
+        Err(
+            e @ (DirError::Mismatch { .. }
+            | DirError::NothingToResume(_)
+            | DirError::FormatUnavailable
+            | DirError::Damaged(_)
+            | DirError::Locked(_)),
+        ) => {
             return usage_error(e);
         }
         Err(e @ DirError::Interrupted { .. }) => {
@@ -200,6 +214,41 @@ fn main() -> ExitCode {
         tables(&summary),
         format.file_name()
     ))
+}
+
+/// `--verify DIR`: what the directory commits, or the damage (exit 2).
+fn verify_dir(dir: &std::path::Path) -> ExitCode {
+    match verify(dir) {
+        Ok(v) => {
+            let m = &v.manifest;
+            let state = if v.complete() {
+                "complete".to_string()
+            } else {
+                "incomplete (resume with --resume)".into()
+            };
+            println!(
+                "{}: intact; {} of {} runs committed (seed {}, {}), {state}",
+                dir.display(),
+                v.committed_runs,
+                m.runs,
+                m.seed,
+                m.format.file_name()
+            );
+            if v.uncommitted_bytes > 0 {
+                println!(
+                    "{} bytes past the committed runs: the block in flight when the campaign stopped \
+                     (--resume drops them)",
+                    v.uncommitted_bytes
+                );
+            }
+            ExitCode::SUCCESS
+        }
+        Err(DirError::Io(e)) => {
+            eprintln!("montecarlo: cannot read {e}");
+            ExitCode::FAILURE
+        }
+        Err(e) => usage_error(e),
+    }
 }
 
 fn output_error(e: std::io::Error) -> ExitCode {

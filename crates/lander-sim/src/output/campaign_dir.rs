@@ -29,6 +29,9 @@ use crate::campaign::montecarlo::{BLOCK, CampaignError, CampaignOptions, MAX_RUN
 use crate::campaign::stats::{Summary, SummaryAccumulator};
 use crate::config::Config;
 use crate::output::fs::{path_error, write_atomically};
+use crate::output::integrity::{
+    CheckError, Committed, Damage, DirLock, LockError, PartEntry, check_csv, check_parts,
+};
 use crate::output::report::write_summary;
 pub use crate::output::runs_file::RunsFormat;
 use crate::output::runs_file::{CsvRuns, RunsWriter};
@@ -132,12 +135,11 @@ impl Manifest {
         write_atomically(&dir.join("manifest.json"), json.as_bytes())
     }
 
-    /// Reads `dir/manifest.json`.
-    pub fn read(dir: &Path) -> io::Result<Manifest> {
+    /// Reads `dir/manifest.json`; one that does not parse is [`DirError::Damaged`].
+    pub fn read(dir: &Path) -> Result<Manifest, DirError> {
         let path = dir.join("manifest.json");
         let text = fs::read_to_string(&path).map_err(path_error(&path))?;
-        serde_json::from_str(&text)
-            .map_err(|e| io::Error::new(io::ErrorKind::InvalidData, format!("{}: {e}", path.display())))
+        serde_json::from_str(&text).map_err(|e| Damage::new(&path, format!("not a manifest: {e}")).into())
     }
 }
 
@@ -184,6 +186,12 @@ pub struct Checkpoint {
     pub next_run: u64,
     /// The committed length of the runs file: bytes of runs.csv, files of runs.parquet.
     pub runs_file_len: u64,
+    /// CRC-32C of runs.csv's committed bytes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub runs_file_crc32c: Option<u32>,
+    /// The committed parts of runs.parquet, with their lengths and CRC-32C.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub parts: Vec<PartEntry>,
     /// Wall time spent on the campaign so far (over every session), s.
     pub wall_time_s: f64,
     /// The summary accumulator over runs `0..next_run`.
@@ -191,15 +199,32 @@ pub struct Checkpoint {
 }
 
 impl Checkpoint {
-    /// Reads `dir/checkpoint.json`, `None` when there is none.
-    pub fn read(dir: &Path) -> io::Result<Option<Checkpoint>> {
+    /// Reads `dir/checkpoint.json`, `None` when there is none; one that does not parse is
+    /// [`DirError::Damaged`].
+    pub fn read(dir: &Path) -> Result<Option<Checkpoint>, DirError> {
         let path = dir.join("checkpoint.json");
         match fs::read_to_string(&path) {
             Ok(text) => serde_json::from_str(&text)
                 .map(Some)
-                .map_err(|e| io::Error::new(io::ErrorKind::InvalidData, format!("{}: {e}", path.display()))),
+                .map_err(|e| Damage::new(&path, format!("not a checkpoint: {e}")).into()),
             Err(e) if e.kind() == io::ErrorKind::NotFound => Ok(None),
-            Err(e) => Err(path_error(&path)(e)),
+            Err(e) => Err(path_error(&path)(e).into()),
+        }
+    }
+
+    /// What the checkpoint commits of the runs file.
+    pub fn committed(&self) -> Committed {
+        Committed { len: self.runs_file_len, crc32c: self.runs_file_crc32c, parts: self.parts.clone() }
+    }
+
+    fn at(next_run: u64, committed: Committed, wall_time_s: f64, accumulator: SummaryAccumulator) -> Self {
+        Checkpoint {
+            next_run,
+            runs_file_len: committed.len,
+            runs_file_crc32c: committed.crc32c,
+            parts: committed.parts,
+            wall_time_s,
+            accumulator,
         }
     }
 
@@ -255,6 +280,14 @@ pub enum DirError {
         /// What differs ([`Manifest::differences`]).
         differences: Vec<String>,
     },
+    /// A file of the directory does not hold what the directory commits (a truncated or changed
+    /// runs file, a missing or altered Parquet part, a manifest or checkpoint that does not
+    /// parse): nothing was written.
+    #[error("damaged campaign directory: {0}")]
+    Damaged(#[from] Damage),
+    /// Another campaign holds the directory's lock.
+    #[error("{0}")]
+    Locked(LockError),
     /// The format is not in this build.
     #[error(
         "--format parquet is not in this build: build montecarlo with the `parquet` feature \
@@ -277,16 +310,94 @@ pub enum DirError {
     },
 }
 
-/// Opens the runs writer of `format` in `dir` (afresh, or at the checkpointed length).
+impl From<CheckError> for DirError {
+    fn from(e: CheckError) -> Self {
+        match e {
+            CheckError::Damaged(d) => DirError::Damaged(d),
+            CheckError::Io(e) => DirError::Io(e),
+        }
+    }
+}
+
+impl From<LockError> for DirError {
+    fn from(e: LockError) -> Self {
+        match e {
+            LockError::Io(e) => DirError::Io(e),
+            held @ LockError::Held { .. } => DirError::Locked(held),
+        }
+    }
+}
+
+/// What [`verify`] found in a campaign directory that holds everything it commits.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Verified {
+    /// The directory's manifest.
+    pub manifest: Manifest,
+    /// Runs committed by the checkpoint (0 without one).
+    pub committed_runs: u64,
+    /// Bytes of runs.csv past the committed prefix (the block in flight when the campaign
+    /// stopped; a resume drops them); 0 for Parquet.
+    pub uncommitted_bytes: u64,
+    /// CRC-32C of runs.csv's committed prefix (`None` for Parquet or without a checkpoint).
+    csv_crc32c: Option<u32>,
+    checkpoint: Option<Checkpoint>,
+}
+
+impl Verified {
+    /// Whether every run of the campaign is committed.
+    pub fn complete(&self) -> bool {
+        self.committed_runs == self.manifest.runs
+    }
+}
+
+/// Checks a campaign directory without writing anything: the manifest and the checkpoint parse,
+/// and the runs file holds every committed run as committed (the length and CRC-32C of
+/// runs.csv's committed prefix, or each committed part of runs.parquet).
+pub fn verify(dir: &Path) -> Result<Verified, DirError> {
+    if !dir.join("manifest.json").exists() {
+        return Err(DirError::NothingToResume(dir.to_path_buf()));
+    }
+    let manifest = Manifest::read(dir)?;
+    let checkpoint = Checkpoint::read(dir)?;
+    let (mut uncommitted_bytes, mut csv_crc32c) = (0, None);
+    if let Some(c) = &checkpoint {
+        if c.next_run > manifest.runs {
+            return Err(Damage::new(
+                &dir.join("checkpoint.json"),
+                format!("commits {} runs of a campaign of {}", c.next_run, manifest.runs),
+            )
+            .into());
+        }
+        match manifest.format {
+            RunsFormat::Csv => {
+                let found = check_csv(&dir.join(RunsFormat::Csv.file_name()), &c.committed())?;
+                uncommitted_bytes = found.beyond;
+                csv_crc32c = Some(found.crc32c);
+            }
+            RunsFormat::Parquet => check_parts(&dir.join(RunsFormat::Parquet.file_name()), &c.committed())?,
+        }
+    }
+    let committed_runs = checkpoint.as_ref().map_or(0, |c| c.next_run);
+    Ok(Verified { manifest, committed_runs, uncommitted_bytes, csv_crc32c, checkpoint })
+}
+
+/// Opens the runs writer of `format` in `dir`: afresh, or at what the verified checkpoint
+/// commits.
 fn open_runs(
     dir: &Path,
     format: RunsFormat,
-    resume_at: Option<u64>,
+    resume_at: Option<&Verified>,
 ) -> Result<Box<dyn RunsWriter>, DirError> {
     match format {
-        RunsFormat::Csv => Ok(Box::new(CsvRuns::open(dir, resume_at)?)),
+        RunsFormat::Csv => {
+            let at = resume_at.and_then(|v| Some((v.checkpoint.as_ref()?.runs_file_len, v.csv_crc32c?)));
+            Ok(Box::new(CsvRuns::open(dir, at)?))
+        }
         #[cfg(feature = "parquet")]
-        RunsFormat::Parquet => Ok(Box::new(crate::output::parquet_runs::ParquetRuns::open(dir, resume_at)?)),
+        RunsFormat::Parquet => {
+            let keep = resume_at.and_then(|v| v.checkpoint.as_ref()).map(|c| c.parts.as_slice());
+            Ok(Box::new(crate::output::parquet_runs::ParquetRuns::open(dir, keep)?))
+        }
         #[cfg(not(feature = "parquet"))]
         RunsFormat::Parquet => Err(DirError::FormatUnavailable),
     }
@@ -328,7 +439,10 @@ pub fn run_in_dir(
         error_scale: opts.error_scale,
         ..Manifest::with_blocks(cfg, seed, runs, opts.dispersion_scale, format, block_runs)
     };
-    let (manifest, checkpoint) = match resume {
+    // One writer at a time: the lock is taken before anything is written, and held until the
+    // campaign returns.
+    let _lock = DirLock::acquire(dir)?;
+    let verified = match resume {
         Resume::Yes => {
             if !dir.join("manifest.json").exists() {
                 return Err(DirError::NothingToResume(dir.to_path_buf()));
@@ -341,36 +455,31 @@ pub fn run_in_dir(
             if !format.available() {
                 return Err(DirError::FormatUnavailable);
             }
-            (manifest, Checkpoint::read(dir)?)
+            Some(verify(dir)?)
         }
         Resume::No => {
-            fs::create_dir_all(dir).map_err(path_error(dir))?;
             for stale in ["checkpoint.json", "manifest.json"] {
                 remove_if_present(&dir.join(stale))?;
             }
             asked.write(dir)?;
-            (asked, None)
+            None
         }
     };
+    let manifest = verified.as_ref().map_or(asked, |v| v.manifest.clone());
     let started = Instant::now();
-    let (mut acc, next_run, previous_wall, mut writer) = match checkpoint {
-        Some(c) => {
-            let writer = open_runs(dir, format, Some(c.runs_file_len))?;
-            (c.accumulator, c.next_run, c.wall_time_s, writer)
-        }
-        None => {
-            let mut writer = open_runs(dir, format, None)?;
-            let len = writer.commit()?;
-            let c = Checkpoint {
-                next_run: 0,
-                runs_file_len: len,
-                wall_time_s: 0.0,
-                accumulator: SummaryAccumulator::default(),
-            };
-            c.write(dir)?;
-            (c.accumulator, 0, 0.0, writer)
-        }
-    };
+    let (mut acc, next_run, previous_wall, mut writer) =
+        match verified.as_ref().and_then(|v| v.checkpoint.clone()) {
+            Some(c) => {
+                let writer = open_runs(dir, format, verified.as_ref())?;
+                (c.accumulator, c.next_run, c.wall_time_s, writer)
+            }
+            None => {
+                let mut writer = open_runs(dir, format, None)?;
+                let c = Checkpoint::at(0, writer.commit()?, 0.0, SummaryAccumulator::default());
+                c.write(dir)?;
+                (c.accumulator, 0, 0.0, writer)
+            }
+        };
     let mut next = next_run;
     let block = manifest.block_runs;
     let result = stream_runs(cfg, seed, next_run, runs, block, opts, &mut |records| {
@@ -381,16 +490,11 @@ pub fn run_in_dir(
             return Ok(());
         }
         writer.write(first, records)?;
-        let len = writer.commit()?;
+        let committed = writer.commit()?;
         records.iter().for_each(|r| acc.push(r));
         next = first + records.len() as u64;
-        let c = Checkpoint {
-            next_run: next,
-            runs_file_len: len,
-            wall_time_s: previous_wall + started.elapsed().as_secs_f64(),
-            accumulator: acc.clone(),
-        };
-        c.write(dir)
+        let wall = previous_wall + started.elapsed().as_secs_f64();
+        Checkpoint::at(next, committed, wall, acc.clone()).write(dir)
     });
     let wall = previous_wall + started.elapsed().as_secs_f64();
     let finish = |acc: SummaryAccumulator, complete: bool| {

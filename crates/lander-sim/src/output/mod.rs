@@ -3,6 +3,7 @@
 
 pub mod campaign_dir;
 pub mod fs;
+pub mod integrity;
 #[cfg(feature = "parquet")]
 pub mod parquet_runs;
 pub mod report;

@@ -26,6 +26,7 @@ use parquet::schema::types::ColumnPath;
 
 use crate::flight::record::RunRecord;
 use crate::output::fs::{path_error, write_atomically};
+use crate::output::integrity::{Committed, PartEntry, crc32c_append};
 use crate::output::table::{Cell, Column, Kind, RUN_COLUMNS};
 
 /// The Arrow schema of a table's columns.
@@ -119,11 +120,17 @@ pub fn part_name(first: u64) -> String {
 
 /// Writes `records` (runs `first..`) as the part `dir/part-<first>.parquet`, atomically.
 pub fn write_part(dir: &Path, first: u64, records: &[RunRecord]) -> io::Result<PathBuf> {
+    write_part_entry(dir, first, records).map(|entry| dir.join(entry.name))
+}
+
+/// [`write_part`], returning what a checkpoint commits of the part (name, length, CRC-32C).
+pub fn write_part_entry(dir: &Path, first: u64, records: &[RunRecord]) -> io::Result<PartEntry> {
     fs::create_dir_all(dir).map_err(path_error(dir))?;
-    let path = dir.join(part_name(first));
+    let name = part_name(first);
+    let path = dir.join(&name);
     let bytes = runs_parquet_bytes(records).map_err(path_error(&path))?;
     write_atomically(&path, &bytes)?;
-    Ok(path)
+    Ok(PartEntry { name, len: bytes.len() as u64, crc32c: crc32c_append(0, &bytes) })
 }
 
 /// The part files of a runs.parquet directory, sorted (in run order).
@@ -143,13 +150,13 @@ pub fn parts(dir: &Path) -> io::Result<Vec<PathBuf>> {
 /// The runs.parquet directory of a campaign directory as it grows: one part per block.
 pub(crate) struct ParquetRuns {
     dir: PathBuf,
-    parts: u64,
+    parts: Vec<PartEntry>,
 }
 
 impl ParquetRuns {
-    /// Opens `dir/runs.parquet`: afresh (an old one removed), or keeping its first `resume_at`
-    /// parts (later ones, and temporary files, removed).
-    pub(crate) fn open(dir: &Path, resume_at: Option<u64>) -> io::Result<Self> {
+    /// Opens `dir/runs.parquet`: afresh (an old one removed), or keeping the verified committed
+    /// parts `keep` (every other file, and temporary files, removed).
+    pub(crate) fn open(dir: &Path, resume_at: Option<&[PartEntry]>) -> io::Result<Self> {
         let dir = dir.join("runs.parquet");
         match resume_at {
             None => {
@@ -157,27 +164,18 @@ impl ParquetRuns {
                     fs::remove_dir_all(&dir).map_err(path_error(&dir))?;
                 }
                 fs::create_dir_all(&dir).map_err(path_error(&dir))?;
-                Ok(ParquetRuns { dir, parts: 0 })
+                Ok(ParquetRuns { dir, parts: Vec::new() })
             }
             Some(keep) => {
                 fs::create_dir_all(&dir).map_err(path_error(&dir))?;
-                let existing = parts(&dir)?;
-                if (existing.len() as u64) < keep {
-                    return Err(io::Error::new(
-                        io::ErrorKind::InvalidData,
-                        format!("{}: {} parts, the checkpoint counts {keep}", dir.display(), existing.len()),
-                    ));
-                }
-                for extra in &existing[keep as usize..] {
-                    fs::remove_file(extra).map_err(path_error(extra))?;
-                }
                 for entry in fs::read_dir(&dir).map_err(path_error(&dir))? {
                     let path = entry.map_err(path_error(&dir))?.path();
-                    if path.extension().is_some_and(|e| e == "tmp") {
+                    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+                    if !keep.iter().any(|p| p.name == name) {
                         fs::remove_file(&path).map_err(path_error(&path))?;
                     }
                 }
-                Ok(ParquetRuns { dir, parts: keep })
+                Ok(ParquetRuns { dir, parts: keep.to_vec() })
             }
         }
     }
@@ -185,12 +183,11 @@ impl ParquetRuns {
 
 impl crate::output::runs_file::RunsWriter for ParquetRuns {
     fn write(&mut self, first: u64, records: &[RunRecord]) -> io::Result<()> {
-        write_part(&self.dir, first, records)?;
-        self.parts += 1;
+        self.parts.push(write_part_entry(&self.dir, first, records)?);
         Ok(())
     }
 
-    fn commit(&mut self) -> io::Result<u64> {
-        Ok(self.parts)
+    fn commit(&mut self) -> io::Result<Committed> {
+        Ok(Committed { len: self.parts.len() as u64, crc32c: None, parts: self.parts.clone() })
     }
 }

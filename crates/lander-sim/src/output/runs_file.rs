@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::flight::record::RunRecord;
 use crate::output::fs::{ignore_unsupported_sync, path_error};
+use crate::output::integrity::{Committed, crc32c_append};
 use crate::output::table::{RUN_COLUMNS, write_csv_header, write_csv_rows};
 
 /// The format of the runs file.
@@ -52,45 +53,61 @@ impl RunsFormat {
 pub(crate) trait RunsWriter: Send {
     /// Appends a block of records (runs `first..first + records.len()`).
     fn write(&mut self, first: u64, records: &[RunRecord]) -> io::Result<()>;
-    /// Makes every record written durable; the runs file's committed length.
-    fn commit(&mut self) -> io::Result<u64>;
+    /// Makes every record written durable; what the runs file now commits (its length and
+    /// checksums, [`Committed`]).
+    fn commit(&mut self) -> io::Result<Committed>;
 }
 
 pub(crate) struct CsvRuns {
     path: PathBuf,
     out: BufWriter<fs::File>,
+    /// CRC-32C of every byte written.
+    crc32c: u32,
 }
 
 impl CsvRuns {
-    pub(crate) fn open(dir: &Path, resume_at: Option<u64>) -> io::Result<Self> {
+    /// Opens `dir/runs.csv`: afresh (the header written), or at a verified committed prefix of
+    /// `len` bytes whose CRC-32C is `crc32c` (what lies past it is dropped).
+    pub(crate) fn open(dir: &Path, resume_at: Option<(u64, u32)>) -> io::Result<Self> {
         let path = dir.join(RunsFormat::Csv.file_name());
         let e = path_error(&path);
         match resume_at {
-            Some(len) => {
+            Some((len, crc32c)) => {
                 let mut file = fs::OpenOptions::new().write(true).open(&path).map_err(e)?;
                 file.set_len(len).map_err(path_error(&path))?;
                 file.seek(SeekFrom::Start(len)).map_err(path_error(&path))?;
-                Ok(CsvRuns { out: BufWriter::new(file), path })
+                Ok(CsvRuns { out: BufWriter::new(file), path, crc32c })
             }
             None => {
                 let file = fs::File::create(&path).map_err(e)?;
-                let mut csv = CsvRuns { out: BufWriter::new(file), path };
-                write_csv_header(&mut csv.out, RUN_COLUMNS).map_err(path_error(&csv.path))?;
+                let mut header = Vec::new();
+                write_csv_header(&mut header, RUN_COLUMNS)?;
+                let mut csv = CsvRuns { out: BufWriter::new(file), path, crc32c: 0 };
+                csv.append(&header)?;
                 Ok(csv)
             }
         }
+    }
+
+    /// Writes `bytes` and adds them to the checksum.
+    fn append(&mut self, bytes: &[u8]) -> io::Result<()> {
+        self.crc32c = crc32c_append(self.crc32c, bytes);
+        self.out.write_all(bytes).map_err(path_error(&self.path))
     }
 }
 
 impl RunsWriter for CsvRuns {
     fn write(&mut self, _first: u64, records: &[RunRecord]) -> io::Result<()> {
-        write_csv_rows(&mut self.out, RUN_COLUMNS, records).map_err(path_error(&self.path))
+        let mut rows = Vec::new();
+        write_csv_rows(&mut rows, RUN_COLUMNS, records)?;
+        self.append(&rows)
     }
 
-    fn commit(&mut self) -> io::Result<u64> {
+    fn commit(&mut self) -> io::Result<Committed> {
         self.out.flush().map_err(path_error(&self.path))?;
         let file = self.out.get_mut();
         file.sync_data().or_else(ignore_unsupported_sync).map_err(path_error(&self.path))?;
-        file.stream_position().map_err(path_error(&self.path))
+        let len = file.stream_position().map_err(path_error(&self.path))?;
+        Ok(Committed { len, crc32c: Some(self.crc32c), parts: Vec::new() })
     }
 }

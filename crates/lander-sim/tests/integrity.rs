@@ -1,0 +1,192 @@
+//! The integrity of campaign directories through the `montecarlo` binary: a directory whose
+//! committed runs are damaged is never resumed (exit 2 naming the file, nothing written), a
+//! manifest or checkpoint that does not parse is exit 2, `--verify` checks without flying, and
+//! a second campaign on a directory that one is writing is exit 2.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_montecarlo"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("lander-sim-integrity-{name}-{}", std::process::id()));
+    let _ = fs::remove_dir_all(&d);
+    d
+}
+
+/// A finished campaign of 12 runs in blocks of 4 (three checkpoints) in `dir`.
+fn campaign(dir: &Path, format: &str, extra: &[&str]) -> Output {
+    let mut c = bin();
+    c.args([
+        "--runs",
+        "12",
+        "--seed",
+        "3",
+        "--threads",
+        "1",
+        "--quiet",
+        "--block-runs",
+        "4",
+        "--format",
+        format,
+    ]);
+    c.args(extra).arg("--out").arg(dir);
+    c.output().expect("the binary runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Every file of `dir` (recursively) with its bytes, sorted by path.
+fn snapshot(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                out.push((p.clone(), fs::read(&p).unwrap()));
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+fn committed_len(dir: &Path) -> u64 {
+    let c: serde_json::Value =
+        serde_json::from_slice(&fs::read(dir.join("checkpoint.json")).unwrap()).unwrap();
+    c["runs_file_len"].as_u64().unwrap()
+}
+
+fn resume(dir: &Path, format: &str) -> Output {
+    campaign(dir, format, &["--resume"])
+}
+
+#[test]
+fn a_truncated_runs_csv_is_not_resumed() {
+    let d = tmp("truncated");
+    assert!(campaign(&d, "csv", &[]).status.success());
+    let len = committed_len(&d);
+    let f = fs::OpenOptions::new().write(true).open(d.join("runs.csv")).unwrap();
+    f.set_len(100).unwrap();
+    drop(f);
+    let before = snapshot(&d);
+    let out = resume(&d, "csv");
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    let msg = stderr(&out);
+    assert!(msg.contains(&format!("runs.csv: holds 100 bytes, its checkpoint commits {len}")), "{msg}");
+    assert_eq!(snapshot(&d), before, "a refused resume wrote into the directory");
+    let v = bin().arg("--verify").arg(&d).output().unwrap();
+    assert_eq!(v.status.code(), Some(2));
+    assert!(stderr(&v).contains("holds 100 bytes"), "{}", stderr(&v));
+    fs::remove_dir_all(&d).ok();
+}
+
+#[test]
+fn a_changed_committed_byte_is_not_resumed() {
+    let d = tmp("changed");
+    assert!(campaign(&d, "csv", &[]).status.success());
+    let path = d.join("runs.csv");
+    let mut bytes = fs::read(&path).unwrap();
+    let i = bytes.len() / 2;
+    bytes[i] = if bytes[i] == b'1' { b'2' } else { b'1' };
+    fs::write(&path, &bytes).unwrap();
+    let out = resume(&d, "csv");
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(stderr(&out).contains("changed after they were committed"), "{}", stderr(&out));
+    fs::remove_dir_all(&d).ok();
+}
+
+#[test]
+fn a_checkpoint_or_manifest_that_does_not_parse_is_exit_2_naming_it() {
+    for file in ["checkpoint.json", "manifest.json"] {
+        let d = tmp(&format!("parse-{file}"));
+        assert!(campaign(&d, "csv", &[]).status.success());
+        fs::write(d.join(file), b"{ not json").unwrap();
+        let out = resume(&d, "csv");
+        assert_eq!(out.status.code(), Some(2), "{file}: {}", stderr(&out));
+        let msg = stderr(&out);
+        assert!(msg.contains(file) && msg.contains("damaged campaign directory"), "{msg}");
+        assert!(!msg.contains("cannot write"), "a read error reported as a write error: {msg}");
+        fs::remove_dir_all(&d).ok();
+    }
+}
+
+#[test]
+fn verify_reports_an_intact_directory_and_the_block_in_flight() {
+    let d = tmp("verify");
+    assert!(campaign(&d, "csv", &[]).status.success());
+    let v = bin().arg("--verify").arg(&d).output().unwrap();
+    assert!(v.status.success(), "{}", stderr(&v));
+    let text = String::from_utf8_lossy(&v.stdout).into_owned();
+    assert!(text.contains("intact; 12 of 12 runs committed"), "{text}");
+    // Bytes past the committed prefix are a block in flight, not damage; a resume drops them.
+    let mut f = fs::OpenOptions::new().append(true).open(d.join("runs.csv")).unwrap();
+    std::io::Write::write_all(&mut f, b"7,partial row").unwrap();
+    drop(f);
+    let v = bin().arg("--verify").arg(&d).output().unwrap();
+    assert!(v.status.success(), "{}", stderr(&v));
+    assert!(String::from_utf8_lossy(&v.stdout).contains("13 bytes past the committed runs"));
+    let missing = bin().arg("--verify").arg(d.join("nowhere")).output().unwrap();
+    assert_eq!(missing.status.code(), Some(2));
+    fs::remove_dir_all(&d).ok();
+}
+
+#[test]
+fn a_second_campaign_on_a_directory_being_written_is_exit_2() {
+    let d = tmp("lock");
+    let mut first = bin()
+        .args(["--runs", "1000000", "--seed", "1", "--threads", "1", "--quiet", "--block-runs", "1", "--out"])
+        .arg(&d)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while !d.join("checkpoint.json").exists() {
+        assert!(start.elapsed() < Duration::from_secs(60), "the first campaign did not start");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let second = bin().args(["--runs", "5", "--seed", "2", "--quiet", "--out"]).arg(&d).output().unwrap();
+    first.kill().unwrap();
+    first.wait().unwrap();
+    assert_eq!(second.status.code(), Some(2), "{}", stderr(&second));
+    assert!(stderr(&second).contains("is being written by another campaign"), "{}", stderr(&second));
+    let manifest: serde_json::Value =
+        serde_json::from_slice(&fs::read(d.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(manifest["seed"], 1, "the second campaign wrote the manifest");
+    // The killed campaign's lock went with its process: the directory resumes.
+    let out = bin().arg("--verify").arg(&d).output().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let fresh = bin().args(["--runs", "3", "--seed", "2", "--quiet", "--out"]).arg(&d).output().unwrap();
+    assert!(fresh.status.success(), "no stale lock after kill -9: {}", stderr(&fresh));
+    fs::remove_dir_all(&d).ok();
+}
+
+#[cfg(feature = "parquet")]
+#[test]
+fn a_missing_or_altered_parquet_part_is_not_resumed() {
+    let d = tmp("parquet");
+    assert!(campaign(&d, "parquet", &[]).status.success());
+    let part = d.join("runs.parquet").join("part-0000000004.parquet");
+    let mut bytes = fs::read(&part).unwrap();
+    let i = bytes.len() / 2;
+    bytes[i] ^= 0x55;
+    fs::write(&part, &bytes).unwrap();
+    let out = resume(&d, "parquet");
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(stderr(&out).contains("part-0000000004.parquet: has CRC-32C"), "{}", stderr(&out));
+    fs::remove_file(&part).unwrap();
+    let out = resume(&d, "parquet");
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(stderr(&out).contains("part-0000000004.parquet: missing"), "{}", stderr(&out));
+    fs::remove_dir_all(&d).ok();
+}
