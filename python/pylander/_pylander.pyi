@@ -11,6 +11,7 @@ from typing_extensions import Self, disjoint_base
 __all__ = [
     "Campaign",
     "Config",
+    "CampaignDirLock",
     "FlatSolution",
     "GuidanceError",
     "HISTORY_COLUMNS",
@@ -25,6 +26,7 @@ __all__ = [
     "dispersed_initial",
     "fly_batch",
     "finish_campaign_dir",
+    "lock_campaign_dir",
     "mean_thrust_acceleration",
     "merge_accumulators",
     "monte_carlo",
@@ -35,6 +37,7 @@ __all__ = [
     "simulate",
     "solve_flat_guidance",
     "summarize",
+    "verify_campaign",
 ]
 
 __version__: Final[str]
@@ -801,3 +804,19 @@ def merge_accumulators(chunks: list[bytes]) -> bytes:
 
 def finish_campaign_dir(out: str | os.PathLike[str], chunks: list[bytes], wall_time_s: float) -> str:
     """Reduces the chunk accumulators into the summary, writes ``out/summary.json``, returns it."""
+
+def verify_campaign(path: str | os.PathLike[str]) -> dict[str, int]:
+    """Checks the campaign directory ``path`` without writing anything: ``runs``,
+    ``committed_runs``, ``uncommitted_bytes``, ``complete`` (0 or 1); ``ValueError`` naming the
+    damaged file (a truncated or changed runs file, a missing or altered part, a manifest or
+    checkpoint that does not parse)."""
+
+class CampaignDirLock:
+    """The exclusive lock of a campaign directory (:func:`lock_campaign_dir`)."""
+
+    def release(self) -> None:
+        """Releases the lock (also when the object is garbage-collected)."""
+
+def lock_campaign_dir(out: str | os.PathLike[str]) -> CampaignDirLock:
+    """Takes the exclusive lock of the campaign directory ``out`` without waiting:
+    ``ValueError`` when another campaign holds it."""

@@ -253,6 +253,27 @@ def _monte_carlo_to_dir(
     The chunks are submitted in windows of a bounded number of tasks, so the client holds at
     most that many futures and accumulators at a time whatever ``runs`` is."""
     out_dir = os.path.abspath(os.fspath(out))
+    # One campaign at a time writes a directory: a second client on it is a ValueError; each
+    # chunk's part has a lock of its own on the workers (run_chunk_to_dir).
+    lock = _pylander.lock_campaign_dir(out_dir)
+    try:
+        return _fly_to_dir(client, config_json, runs, seed, chunk_size, scale, threads_per_task, out_dir, errors)
+    finally:
+        lock.release()
+
+
+def _fly_to_dir(
+    client: Client,
+    config_json: str,
+    runs: int,
+    seed: int,
+    chunk_size: int,
+    scale: float,
+    threads_per_task: int | None,
+    out_dir: str,
+    errors: float,
+) -> StoredCampaign:
+    """The body of :func:`_monte_carlo_to_dir`, under the directory's lock."""
     _pylander.prepare_campaign_dir(config_json, seed, runs, scale, chunk_size, out_dir, errors)
     # Keys as chunk_keys's, naming the directory too (the same campaign may go to two places).
     token = chunk_keys(config_json, seed, scale, [(0, 0)], errors)[0].rsplit("-", 2)[0]

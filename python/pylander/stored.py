@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from ._pylander import RUN_COLUMNS, Config, Run, simulate
+from ._pylander import RUN_COLUMNS, Config, Run, simulate, verify_campaign
 
 __all__ = ["StoredCampaign", "read_campaign"]
 
@@ -32,6 +32,12 @@ class StoredCampaign:
         summary_path = self.path / "summary.json"
         if not summary_path.exists():
             raise FileNotFoundError(f"{summary_path}: not a campaign directory (no summary.json)")
+        if (self.path / "manifest.json").exists():
+            # Damage (a truncated or changed runs file, a missing or altered part, a manifest or
+            # checkpoint that does not parse) is a ValueError naming the file.
+            self.verified: dict[str, int] | None = verify_campaign(str(self.path))
+        else:
+            self.verified = None
         self._summary: dict[str, Any] = json.loads(summary_path.read_text())
         manifest_path = self.path / "manifest.json"
         self.manifest: dict[str, Any] | None = (
@@ -130,6 +136,7 @@ class StoredCampaign:
 
 def read_campaign(path: str | os.PathLike[str]) -> StoredCampaign:
     """Opens the campaign directory ``path`` (``runs.csv`` or ``runs.parquet``, ``summary.json``):
-    the summary now, the per-run table when first used. Parquet needs pyarrow
-    (``pip install "pylander[parquet]"``)."""
+    the summary now, the per-run table when first used. The directory is verified first (what
+    its checkpoint or chunk files commit, by length and CRC-32C): a damaged one is a
+    ``ValueError`` naming the file. Parquet needs pyarrow (``pip install "pylander[parquet]"``)."""
     return StoredCampaign(path)

@@ -9,6 +9,7 @@
 //! | `CampaignError::Cancelled` | `KeyboardInterrupt` |
 //! | `CampaignError::ThreadPool` | `RuntimeError` |
 //! | `CampaignError::Output` (a streaming campaign's sink), an I/O error of a campaign directory | `OSError` (the subclass of the I/O error) |
+//! | `DirError` of a campaign directory: damaged, locked by another campaign, not a campaign | `ValueError` naming the file and what is wrong |
 //! | an argument of the bindings out of its bound (an int too large, negative or beyond a limit such as `MAX_IN_MEMORY_RUNS`) | `ValueError` naming the argument and the bound |
 
 use pyo3::PyErr;
@@ -16,6 +17,7 @@ use pyo3::create_exception;
 use pyo3::exceptions::{PyKeyboardInterrupt, PyOSError, PyRuntimeError, PyTypeError, PyValueError};
 
 use gnc_core::{GncError, GuidanceError as RustGuidanceError};
+use lander_sim::campaign_dir::DirError;
 use lander_sim::{CampaignError, ConfigError};
 
 create_exception!(
@@ -44,6 +46,9 @@ pub enum Error {
         /// What is wrong with it.
         message: String,
     },
+    /// A campaign directory that cannot be used as asked: damaged (a file does not hold what the
+    /// directory commits), written by another campaign, or not a campaign.
+    Directory(String),
     /// An argument of the wrong Python type.
     Type(String),
     /// A Python exception raised along the way, passed through unchanged.
@@ -91,6 +96,16 @@ impl From<std::io::Error> for Error {
     }
 }
 
+impl From<DirError> for Error {
+    fn from(e: DirError) -> Self {
+        match e {
+            DirError::Campaign(c) => Error::Campaign(c),
+            DirError::Io(io) => Error::Campaign(CampaignError::Output(io)),
+            other => Error::Directory(other.to_string()),
+        }
+    }
+}
+
 impl From<PyErr> for Error {
     fn from(e: PyErr) -> Self {
         Error::Python(e)
@@ -120,6 +135,7 @@ impl From<Error> for PyErr {
             Error::Argument { name, message } => {
                 PyValueError::new_err(format!("invalid argument `{name}`: {message}"))
             }
+            Error::Directory(msg) => PyValueError::new_err(msg),
             Error::Type(msg) => PyTypeError::new_err(msg),
             Error::Python(p) => p,
         }

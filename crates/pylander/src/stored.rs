@@ -9,8 +9,11 @@ use std::path::{Path, PathBuf};
 use pyo3::prelude::*;
 use pyo3::types::PyBytes;
 
-use lander_sim::campaign_dir::{Manifest, RunsFormat, write_atomically};
-use lander_sim::parquet_runs::write_part;
+use serde::{Deserialize, Serialize};
+
+use lander_sim::campaign_dir::{DirError, Manifest, RunsFormat, verify, write_atomically};
+use lander_sim::output::integrity::{Committed, DirLock, PartEntry, check_parts};
+use lander_sim::parquet_runs::write_part_entry;
 use lander_sim::report::write_summary;
 use lander_sim::{CampaignOptions, MAX_RUNS, SummaryAccumulator};
 
@@ -25,6 +28,83 @@ const RUNS: IntRange =
 
 fn accumulator_path(out: &Path, start: u64, end: u64) -> PathBuf {
     out.join("chunks").join(format!("{start:010}-{end:010}.json"))
+}
+
+/// A finished chunk's file `chunks/<start>-<end>.json`: its summary accumulator (the fields at
+/// the top level, so that it reads as one) and what it committed of runs.parquet.
+#[derive(Serialize, Deserialize)]
+struct ChunkFile {
+    #[serde(flatten)]
+    accumulator: SummaryAccumulator,
+    part: PartEntry,
+}
+
+/// The exclusive lock of a campaign directory (``DIR/.lock``), held by the client of a
+/// distributed campaign from its manifest to its summary: a second campaign on the directory
+/// is a ``ValueError`` naming it. The operating system releases it if the process dies.
+#[pyclass(module = "pylander._pylander")]
+pub struct CampaignDirLock {
+    lock: Option<DirLock>,
+}
+
+#[pymethods]
+impl CampaignDirLock {
+    /// Releases the lock (also when the object is garbage-collected).
+    fn release(&mut self) {
+        self.lock = None;
+    }
+}
+
+/// Takes the exclusive lock of the campaign directory ``out`` (created if needed), without
+/// waiting: ``ValueError`` when another campaign holds it.
+#[pyfunction]
+pub fn lock_campaign_dir(out: PathBuf) -> PyLResult<CampaignDirLock> {
+    let lock = DirLock::acquire(&out).map_err(DirError::from)?;
+    Ok(CampaignDirLock { lock: Some(lock) })
+}
+
+/// Checks the campaign directory ``path`` without writing anything and returns what it
+/// commits (``runs``, ``committed_runs``, ``uncommitted_bytes``, ``complete``): a ``montecarlo
+/// --out`` directory against its checkpoint (the length and CRC-32C of runs.csv's committed
+/// prefix, or each Parquet part's), a distributed one against its chunk files (each finished
+/// chunk's part, its length and CRC-32C). ``ValueError`` naming the file and what is wrong when
+/// the directory is damaged (a manifest or checkpoint that does not parse, a runs file shorter
+/// than committed, a changed committed byte, a missing or altered part).
+#[pyfunction]
+pub fn verify_campaign(
+    py: Python<'_>,
+    path: PathBuf,
+) -> PyLResult<std::collections::BTreeMap<&'static str, u64>> {
+    py.detach(|| -> PyLResult<_> {
+        let v = verify(&path)?;
+        let mut committed_runs = v.committed_runs;
+        let chunks = path.join("chunks");
+        if !path.join("checkpoint.json").exists() && chunks.is_dir() {
+            committed_runs = 0;
+            for entry in std::fs::read_dir(&chunks)? {
+                let file = entry?.path();
+                if file.extension().is_none_or(|e| e != "json") {
+                    continue;
+                }
+                let chunk: ChunkFile = serde_json::from_slice(&std::fs::read(&file)?).map_err(|e| {
+                    Error::Directory(format!(
+                        "damaged campaign directory: {}: not a chunk file: {e}",
+                        file.display()
+                    ))
+                })?;
+                let committed = Committed { len: 1, crc32c: None, parts: vec![chunk.part] };
+                check_parts(&path.join("runs.parquet"), &committed)
+                    .map_err(|e| Error::Directory(format!("damaged campaign directory: {e}")))?;
+                committed_runs += chunk.accumulator.runs() as u64;
+            }
+        }
+        Ok(std::collections::BTreeMap::from([
+            ("runs", v.manifest.runs),
+            ("committed_runs", committed_runs),
+            ("uncommitted_bytes", v.uncommitted_bytes),
+            ("complete", u64::from(committed_runs == v.manifest.runs)),
+        ]))
+    })
 }
 
 /// Prepares the campaign directory ``out`` of a distributed campaign: writes its
@@ -101,10 +181,19 @@ pub fn run_chunk_to_dir<'py>(
     let threads = opt_threads(threads, "threads")?;
     let acc_path = accumulator_path(&out, start, end);
     let bytes = py.detach(|| -> PyLResult<Vec<u8>> {
-        if let Ok(done) = std::fs::read(&acc_path)
-            && serde_json::from_slice::<SummaryAccumulator>(&done).is_ok()
-        {
-            return Ok(done);
+        let done = |path: &Path| -> Option<Vec<u8>> {
+            let bytes = std::fs::read(path).ok()?;
+            serde_json::from_slice::<ChunkFile>(&bytes).is_ok().then_some(bytes)
+        };
+        if let Some(bytes) = done(&acc_path) {
+            return Ok(bytes);
+        }
+        // One writer per part: a second task of the same chunk (a retry, another client) waits
+        // for the first and then finds its chunk file.
+        std::fs::create_dir_all(out.join("chunks"))?;
+        let _lock = DirLock::wait(&out.join("chunks").join(format!(".{start:010}-{end:010}.lock")))?;
+        if let Some(bytes) = done(&acc_path) {
+            return Ok(bytes);
         }
         let opts = CampaignOptions { dispersion_scale, error_scale, threads, ..CampaignOptions::default() };
         let mut records = Vec::new();
@@ -115,9 +204,9 @@ pub fn run_chunk_to_dir<'py>(
             Ok(())
         })
         .map_err(Error::Campaign)?;
-        write_part(&out.join("runs.parquet"), start, &records)?;
-        let json = serde_json::to_vec(&acc).expect("an accumulator always serialises");
-        std::fs::create_dir_all(out.join("chunks"))?;
+        let part = write_part_entry(&out.join("runs.parquet"), start, &records)?;
+        let json = serde_json::to_vec(&ChunkFile { accumulator: acc, part })
+            .expect("a chunk file always serialises");
         write_atomically(&acc_path, &json)?;
         Ok(json)
     })?;
@@ -178,5 +267,8 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run_chunk_to_dir, m)?)?;
     m.add_function(wrap_pyfunction!(finish_campaign_dir, m)?)?;
     m.add_function(wrap_pyfunction!(merge_accumulators, m)?)?;
+    m.add_function(wrap_pyfunction!(verify_campaign, m)?)?;
+    m.add_function(wrap_pyfunction!(lock_campaign_dir, m)?)?;
+    m.add_class::<CampaignDirLock>()?;
     Ok(())
 }

@@ -28,7 +28,8 @@ use serde::{Deserialize, Serialize};
 use crate::campaign::montecarlo::{BLOCK, CampaignError, CampaignOptions, MAX_RUNS, stream_runs};
 use crate::campaign::stats::{Summary, SummaryAccumulator};
 use crate::config::Config;
-use crate::output::fs::{path_error, write_atomically};
+use crate::output::fs::path_error;
+pub use crate::output::fs::write_atomically;
 use crate::output::integrity::{
     CheckError, Committed, Damage, DirLock, LockError, PartEntry, check_csv, check_parts,
 };

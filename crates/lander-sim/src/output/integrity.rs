@@ -207,17 +207,24 @@ pub enum LockError {
     Io(#[from] io::Error),
 }
 
+fn open_lock_file(lock: &Path) -> io::Result<File> {
+    fs::OpenOptions::new().create(true).truncate(false).write(true).open(lock).map_err(path_error(lock))
+}
+
 impl DirLock {
+    /// Waits for the exclusive lock of the file `lock` (created if needed): what serialises the
+    /// writers of one part of a campaign written by several processes.
+    pub fn wait(lock: &Path) -> io::Result<DirLock> {
+        let file = open_lock_file(lock)?;
+        file.lock().map_err(path_error(lock))?;
+        Ok(DirLock { _file: file })
+    }
+
     /// Takes the exclusive lock of `dir` (created if needed) without waiting.
     pub fn acquire(dir: &Path) -> Result<DirLock, LockError> {
         fs::create_dir_all(dir).map_err(path_error(dir))?;
         let lock = dir.join(LOCK_FILE);
-        let file = fs::OpenOptions::new()
-            .create(true)
-            .truncate(false)
-            .write(true)
-            .open(&lock)
-            .map_err(path_error(&lock))?;
+        let file = open_lock_file(&lock)?;
         match file.try_lock() {
             Ok(()) => Ok(DirLock { _file: file }),
             Err(TryLockError::WouldBlock) => Err(LockError::Held { dir: dir.to_path_buf(), lock }),

@@ -1,0 +1,74 @@
+"""The integrity of campaign directories from Python: ``read_campaign`` verifies what a
+directory commits (a damaged one is a ``ValueError`` naming the file), and one campaign at a time
+writes a directory (the client lock of ``distributed.monte_carlo(..., out=DIR)``; one writer per
+chunk on the workers)."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import pytest
+
+import pylander
+from pylander import _pylander
+
+CONFIG = pylander.Config().to_json()
+
+
+def test_a_truncated_runs_csv_is_a_value_error(cli_campaign_dir: Path, tmp_path: Path) -> None:
+    d = tmp_path / "cli"
+    shutil.copytree(cli_campaign_dir, d)
+    assert pylander.read_campaign(d).verified == {
+        "runs": 20, "committed_runs": 20, "uncommitted_bytes": 0, "complete": 1
+    }
+    with open(d / "runs.csv", "r+b") as f:
+        f.truncate(100)
+    with pytest.raises(ValueError, match=r"runs\.csv: holds 100 bytes, its checkpoint commits \d+"):
+        pylander.read_campaign(d)
+
+
+def test_a_checkpoint_that_does_not_parse_is_a_value_error(cli_campaign_dir: Path, tmp_path: Path) -> None:
+    d = tmp_path / "cli"
+    shutil.copytree(cli_campaign_dir, d)
+    (d / "checkpoint.json").write_text("{ not json")
+    with pytest.raises(ValueError, match=r"checkpoint\.json: not a checkpoint"):
+        pylander.read_campaign(d)
+
+
+def _chunked_dir(out: Path) -> None:
+    """A distributed campaign's directory of two chunks, written without a cluster."""
+    _pylander.prepare_campaign_dir(CONFIG, 4, 6, 1.0, 3, str(out))
+    chunks = [_pylander.run_chunk_to_dir(CONFIG, 4, s, s + 3, 1.0, 1, str(out)) for s in (0, 3)]
+    _pylander.finish_campaign_dir(str(out), chunks, 0.0)
+
+
+def test_an_altered_or_missing_part_is_a_value_error(tmp_path: Path) -> None:
+    _chunked_dir(tmp_path)
+    assert pylander.read_campaign(tmp_path).verified["committed_runs"] == 6
+    part = tmp_path / "runs.parquet" / "part-0000000003.parquet"
+    data = bytearray(part.read_bytes())
+    data[len(data) // 2] ^= 0x55
+    part.write_bytes(bytes(data))
+    with pytest.raises(ValueError, match=r"part-0000000003\.parquet: has CRC-32C"):
+        pylander.read_campaign(tmp_path)
+    part.unlink()
+    with pytest.raises(ValueError, match=r"part-0000000003\.parquet: missing"):
+        pylander.read_campaign(tmp_path)
+
+
+def test_a_chunk_already_written_is_not_flown_again(tmp_path: Path) -> None:
+    _chunked_dir(tmp_path)
+    part = tmp_path / "runs.parquet" / "part-0000000000.parquet"
+    before = part.stat().st_mtime_ns
+    again = _pylander.run_chunk_to_dir(CONFIG, 4, 0, 3, 1.0, 1, str(tmp_path))
+    assert part.stat().st_mtime_ns == before
+    assert b'"part"' in again
+
+
+def test_one_campaign_at_a_time_holds_a_directory(tmp_path: Path) -> None:
+    lock = _pylander.lock_campaign_dir(str(tmp_path))
+    with pytest.raises(ValueError, match="is being written by another campaign"):
+        _pylander.lock_campaign_dir(str(tmp_path))
+    lock.release()
+    _pylander.lock_campaign_dir(str(tmp_path)).release()
