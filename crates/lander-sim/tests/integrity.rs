@@ -190,3 +190,125 @@ fn a_missing_or_altered_parquet_part_is_not_resumed() {
     assert!(stderr(&out).contains("part-0000000004.parquet: missing"), "{}", stderr(&out));
     fs::remove_dir_all(&d).ok();
 }
+
+/// A tmpfs of `kib` KiB mounted at `dir` (as root), or `None` with the reason; under `CI=true`
+/// a machine that cannot mount one fails the test instead.
+fn small_filesystem(dir: &Path, kib: u32) -> Option<Mount> {
+    fs::create_dir_all(dir).unwrap();
+    let out =
+        Command::new("mount").args(["-t", "tmpfs", "-o", &format!("size={kib}k"), "tmpfs"]).arg(dir).output();
+    match out {
+        Ok(o) if o.status.success() => Some(Mount(dir.to_path_buf())),
+        other => {
+            let why = match other {
+                Ok(o) => String::from_utf8_lossy(&o.stderr).into_owned(),
+                Err(e) => e.to_string(),
+            };
+            assert!(
+                std::env::var("CI").map_or(true, |v| v != "true"),
+                "CI=true: the fault-injection test needs a tmpfs (run as root): {why}"
+            );
+            eprintln!("skipped: cannot mount a tmpfs (needs root): {why}");
+            None
+        }
+    }
+}
+
+/// A mounted tmpfs, unmounted on drop.
+struct Mount(PathBuf);
+
+impl Mount {
+    /// Frees space: the filesystem grows to `kib` KiB.
+    fn grow(&self, kib: u32) {
+        let ok = Command::new("mount")
+            .args(["-o", &format!("remount,size={kib}k")])
+            .arg(&self.0)
+            .status()
+            .is_ok_and(|s| s.success());
+        assert!(ok, "cannot remount the tmpfs");
+    }
+}
+
+impl Drop for Mount {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg(&self.0).status();
+    }
+}
+
+/// Fills a small filesystem during a campaign: exit 1 naming the file and the OS error; once
+/// space is freed, `--resume` completes a directory equal to an uninterrupted campaign's.
+fn full_disk_then_resume(format: &str, runs_file: &str) {
+    let args = |out: &Path, resume: bool| {
+        let mut c = bin();
+        c.args([
+            "--runs",
+            "400",
+            "--seed",
+            "9",
+            "--threads",
+            "2",
+            "--quiet",
+            "--block-runs",
+            "20",
+            "--format",
+            format,
+        ]);
+        if resume {
+            c.arg("--resume");
+        }
+        c.arg("--out").arg(out);
+        c.output().unwrap()
+    };
+    let whole = tmp(&format!("whole-{format}"));
+    assert!(args(&whole, false).status.success());
+    let root = tmp(&format!("full-{format}"));
+    let Some(mount) = small_filesystem(&root, 96) else { return };
+    let d = root.join("campaign");
+    let out = args(&d, false);
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    let msg = stderr(&out);
+    assert!(msg.contains("No space left on device") && msg.contains(&root.display().to_string()), "{msg}");
+    mount.grow(4096);
+    let out = args(&d, true);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let files = |dir: &Path| -> Vec<(PathBuf, Vec<u8>)> {
+        snapshot(&dir.join(runs_file))
+            .into_iter()
+            .map(|(p, b)| (p.strip_prefix(dir).unwrap().to_path_buf(), b))
+            .collect()
+    };
+    let runs_of = |dir: &Path| {
+        if format == "csv" {
+            vec![(PathBuf::new(), fs::read(dir.join(runs_file)).unwrap())]
+        } else {
+            files(dir)
+        }
+    };
+    assert!(
+        runs_of(&d) == runs_of(&whole),
+        "{format}: the resumed runs differ from the uninterrupted campaign's"
+    );
+    let summary = |dir: &Path| {
+        let mut s: serde_json::Value =
+            serde_json::from_slice(&fs::read(dir.join("summary.json")).unwrap()).unwrap();
+        let o = s.as_object_mut().unwrap();
+        o.remove("wall_time_s");
+        o.remove("runs_per_s");
+        s
+    };
+    assert_eq!(summary(&d), summary(&whole));
+    drop(mount);
+    fs::remove_dir_all(&root).ok();
+    fs::remove_dir_all(&whole).ok();
+}
+
+#[test]
+fn a_full_disk_during_a_csv_campaign_resumes_to_the_same_directory() {
+    full_disk_then_resume("csv", "runs.csv");
+}
+
+#[cfg(feature = "parquet")]
+#[test]
+fn a_full_disk_during_a_parquet_campaign_resumes_to_the_same_directory() {
+    full_disk_then_resume("parquet", "runs.parquet");
+}
