@@ -31,6 +31,7 @@ echo "== cargo test -p lander-sim --features parquet (runs.parquet, its resume)"
 cargo test -p lander-sim --features parquet --test resume --test cli --lib
 echo "== C interface: examples/c/replay.c against libgnc_core_c.a (flat vectors, log replay)"
 bash examples/c/build.sh
+echo "== C interface under AddressSanitizer, UndefinedBehaviorSanitizer and valgrind"; bash scripts/check_c.sh
 echo "== benchmarks compile"
 cargo bench --no-run -q
 echo "== python virtual environment ($VENV)"
