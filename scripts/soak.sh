@@ -2,10 +2,13 @@
 # Property-test soak: every proptest property with many more cases than the suite runs, from a
 # fresh random seed each time (no PROPTEST_RNG_SEED). A failure is saved by proptest into
 # crates/*/tests/*.proptest-regressions: commit that file, and the suite replays the case.
-#   bash scripts/soak.sh [cases]      (default 100000; the descent property uses cases / 100)
+#   bash scripts/soak.sh [cases]      (default 100000; the descent property uses cases / 100, the
+#   fuzzing of the configuration and log readers cases / 10, of the command line cases / 1000)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cases="${1:-100000}"
 unset PROPTEST_RNG_SEED
 PROPTEST_CASES="$cases" cargo test -p gnc-core --test flat_guidance
 PROPTEST_CASES="$((cases / 100))" cargo test -p lander-sim --test robustness
+PROPTEST_CASES="$((cases / 10))" cargo test -p lander-sim --test fuzz -- --skip any_command_line
+PROPTEST_CASES="$((cases / 1000 + 1))" cargo test -p lander-sim --test fuzz any_command_line
