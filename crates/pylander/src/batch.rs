@@ -71,11 +71,14 @@ fn extract_starts(
     let mut columns: Vec<(usize, Vec<f64>)> = Vec::new();
     let is_table = obj.is_instance_of::<PyDict>() || obj.hasattr("columns")?;
     if is_table {
-        let keys: Vec<String> = if obj.is_instance_of::<PyDict>() {
-            obj.cast::<PyDict>().map_err(PyErr::from)?.keys().extract()?
+        let keys = if obj.is_instance_of::<PyDict>() {
+            obj.cast::<PyDict>().map_err(PyErr::from)?.keys().into_any()
         } else {
-            obj.getattr("columns")?.call_method0("tolist")?.extract()?
+            obj.getattr("columns")?.call_method0("tolist")?
         };
+        let keys: Vec<String> = keys
+            .extract()
+            .map_err(|e| Error::Type(format!("the column names of initial_states must be str: {e}")))?;
         for k in &keys {
             if !run_columns.contains(&k.as_str()) {
                 return Err(Error::argument(
@@ -91,7 +94,13 @@ fn extract_starts(
         for (j, name) in INITIAL_COLUMNS.iter().enumerate() {
             if keys.iter().any(|k| k == name) {
                 let column = obj.get_item(*name)?;
-                check_rows(column.len()?)?;
+                let rows = column.len().map_err(|_| {
+                    Error::Type(format!(
+                        "column `{name}` of initial_states must be a sequence of floats, not {}",
+                        column.get_type().name().map(|n| n.to_string()).unwrap_or_default()
+                    ))
+                })?;
+                check_rows(rows)?;
                 columns.push((j, float_column(py, &column, name)?));
             }
         }

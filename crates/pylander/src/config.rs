@@ -22,7 +22,7 @@ use std::path::PathBuf;
 
 use pyo3::exceptions::PyAttributeError;
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyCFunction, PyDict, PyInt, PyString, PyTuple, PyType};
+use pyo3::types::{PyBool, PyCFunction, PyDict, PyString, PyTuple, PyType};
 use serde::Deserialize;
 use serde_json::Value;
 
@@ -83,14 +83,16 @@ fn json_value(current: &Value, value: &Bound<'_, PyAny>, name: &str) -> PyLResul
             Value::from(v)
         }
         Value::Number(_) => {
-            if value.is_instance_of::<PyBool>()
-                || !(value.is_instance_of::<PyInt>() || value.hasattr("__index__")?)
-            {
-                return Err(Error::Type(format!("`{name}` must be an int, not {}", type_name(value))));
-            }
-            if let Ok(u) = value.extract::<u64>() {
+            // An int, or what `operator.index` makes one of (a numpy integer scalar; not an
+            // array, whose `__index__` raises).
+            let index = value.py().import("operator")?.call_method1("index", (value,));
+            let index = match index {
+                Ok(i) if !value.is_instance_of::<PyBool>() => i,
+                _ => return Err(Error::Type(format!("`{name}` must be an int, not {}", type_name(value)))),
+            };
+            if let Ok(u) = index.extract::<u64>() {
                 Value::from(u)
-            } else if let Ok(i) = value.extract::<i64>() {
+            } else if let Ok(i) = index.extract::<i64>() {
                 Value::from(i)
             } else {
                 return Err(Error::argument(name, "an integer beyond 64 bits is out of range"));

@@ -129,13 +129,24 @@ impl FieldValue for bool {
 }
 
 /// A configuration field's value; a wrong type is a `TypeError` naming the field (an int out
-/// of range is a `ValueError`).
+/// of range, of the field's int type or of a float, is a `ValueError`).
 pub fn extract_field<T: FieldValue>(obj: &Bound<'_, PyAny>, field: &str) -> PyLResult<T> {
     if let Some(v) = T::extract_value(obj) {
         return Ok(v);
     }
-    if T::TYPE == "int" && obj.is_instance_of::<PyInt>() && !obj.is_instance_of::<PyBool>() {
-        return Err(Error::argument(field, format!("{obj} is out of range for an unsigned 32-bit int")));
+    if obj.is_instance_of::<PyInt>() && !obj.is_instance_of::<PyBool>() {
+        match T::TYPE {
+            "int" => {
+                return Err(Error::argument(
+                    field,
+                    format!("{obj} is out of range for an unsigned 32-bit int"),
+                ));
+            }
+            "float" => {
+                return Err(Error::argument(field, "an integer beyond the range of a float (|x| < 1.8e308)"));
+            }
+            _ => {}
+        }
     }
     Err(Error::Type(format!("`{field}` must be a {}, not {}", T::TYPE, type_name(obj))))
 }
