@@ -8,6 +8,7 @@ from __future__ import annotations
 import fcntl
 import json
 import os
+import select
 import shutil
 import subprocess
 import tempfile
@@ -83,8 +84,9 @@ class Chromium:
 
     def _read_message(self, deadline: float) -> dict[str, Any]:
         while b"\0" not in self._buffer:
-            if time.monotonic() > deadline:
-                raise BrowserError("no message from the browser in time")
+            remaining = deadline - time.monotonic()
+            if remaining <= 0 or not select.select([self._from_browser], [], [], remaining)[0]:
+                raise BrowserError(f"no message from the browser within {self.timeout} s")
             chunk = os.read(self._from_browser, 1 << 16)
             if not chunk:
                 raise BrowserError(f"the browser exited: {self._stderr()}")
