@@ -72,3 +72,31 @@ def test_one_campaign_at_a_time_holds_a_directory(tmp_path: Path) -> None:
         _pylander.lock_campaign_dir(str(tmp_path))
     lock.release()
     _pylander.lock_campaign_dir(str(tmp_path)).release()
+
+
+def test_rerun_of_a_stored_error_scale_campaign_is_its_record(montecarlo_exe: Path, tmp_path: Path) -> None:
+    """A failed run of a campaign flown at twice the error budget re-flies to the same failure,
+    bit for bit: the rerun takes the directory's error scale."""
+    budget = Path(__file__).resolve().parents[1] / "configs" / "error-budget.toml"
+    import subprocess
+
+    subprocess.run(
+        [str(montecarlo_exe), "--config", str(budget), "--error-scale", "3", "--runs", "60", "--seed", "1",
+         "--quiet", "--out", str(tmp_path)],
+        check=True, timeout=600,
+    )
+    stored = pylander.read_campaign(tmp_path)
+    assert stored.error_scale == 3.0
+    table = stored.to_pandas()
+    failed = table.index[~table["success"].astype(bool)]
+    assert len(failed) > 0, "the campaign at 3x the budget should have a failed run to re-fly"
+    i = int(failed[0])
+    run = stored.rerun(i, record=False)
+    row = table.iloc[i]
+    assert not run.success
+    assert run.record["failure"]["code"] == row["failure"]
+    assert run.record["end_time"] == float(row["end_time_s"])
+    assert run.record["propellant_kg"] == float(row["propellant_kg"])
+    # At the budget as configured the same start flies otherwise: the scale matters here.
+    plain = pylander.simulate(stored.config, seed=1, run_index=i, record=False)
+    assert plain.record["end_time"] != run.record["end_time"]

@@ -74,6 +74,13 @@ class StoredCampaign:
         return float(self._summary["dispersion_scale"])
 
     @property
+    def error_scale(self) -> float:
+        """Error-model scale factor the campaign was flown with (``summary.json``, or the
+        manifest; 1 for a directory that records none)."""
+        recorded = self._summary.get("error_scale", (self.manifest or {}).get("error_scale", 1.0))
+        return float(recorded)
+
+    @property
     def config(self) -> Config:
         """The configuration of the campaign (from ``manifest.json``; the defaults without one)."""
         if self.manifest is None:
@@ -115,12 +122,18 @@ class StoredCampaign:
         return out
 
     def rerun(self, index: int, *, record: bool = True) -> Run:
-        """Re-flies run ``index`` alone (with its history when ``record``)."""
+        """Re-flies run ``index`` alone (with its history when ``record``), with every parameter
+        the directory records: configuration, seed, dispersion and error scales."""
         runs = int(self._summary["runs"])
         if isinstance(index, bool) or not isinstance(index, int) or not 0 <= index < runs:
             raise ValueError(f"invalid argument `index` = {index!r}: must be an integer in [0, {runs - 1}]")
         return simulate(
-            self.config, seed=self.seed, run_index=index, record=record, dispersion_scale=self.dispersion_scale
+            self.config,
+            seed=self.seed,
+            run_index=index,
+            record=record,
+            dispersion_scale=self.dispersion_scale,
+            error_scale=self.error_scale,
         )
 
     def __len__(self) -> int:
