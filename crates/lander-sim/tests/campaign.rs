@@ -1,63 +1,117 @@
 //! Campaign-level tests: determinism across threads and chunkings, failure isolation, and the
-//! paper's statistics (Tables 1 and 2) on the default 100-run campaign.
+//! default 100-run campaign's statistics (pinned to this build, and against the paper's Tables 1
+//! and 2 within sampling error).
+
+mod pinned;
 
 use lander_sim::report::write_campaign;
 use lander_sim::{CampaignOptions, Config, fly_run, run_campaign, run_range};
+use pinned::Pinned;
 
 fn opts(threads: usize) -> CampaignOptions<'static> {
     CampaignOptions { threads: Some(threads), ..CampaignOptions::default() }
 }
 
-#[test]
-fn the_default_campaign_reproduces_the_papers_tables() {
-    let cfg = Config::default();
-    let c = run_campaign(&cfg, 1, 100, &CampaignOptions::default()).unwrap();
-    let s = &c.summary;
+/// The paper's default campaign: seed 1, 100 runs, every run a soft touchdown.
+fn default_campaign() -> lander_sim::Campaign {
+    let c = run_campaign(&Config::default(), 1, 100, &CampaignOptions::default()).unwrap();
     assert_eq!(
-        s.soft_touchdowns,
+        c.summary.soft_touchdowns,
         100,
         "failed runs {:?}: {:?}",
-        s.failed_runs,
+        c.summary.failed_runs,
         c.records.iter().filter_map(|r| r.failure.as_ref()).collect::<Vec<_>>()
     );
+    c
+}
+
+/// The statistics of the default campaign are those of this build, pinned in
+/// `tests/data/pinned/campaign_100_seed1.json` (see `pinned` for the tolerance;
+/// `LANDER_BLESS=1 cargo test -p lander-sim --test campaign` rewrites it).
+#[test]
+fn the_default_campaign_keeps_this_builds_pinned_statistics() {
+    let c = default_campaign();
+    let s = &c.summary;
     let t = &s.touchdown;
-    let v_r = t.v_r.unwrap();
-    let v_t = t.v_t_rel.unwrap();
-    let tilt = t.tilt_deg.unwrap();
-    let rate = t.rate_deg_s.unwrap();
-    let tof = t.time_of_flight_s.unwrap();
-    // The campaign is a pure function of (config, seed, runs): libm for every transcendental
-    // function, Box-Muller draws, no fused multiply-add, so the same bits on any IEEE-754
-    // machine. The values are pinned to those of this build; the tolerance, 1e-9 of each
-    // quantity's unit, only absorbs last-digit differences (a different compiler's libm
-    // rounding, say), while any change of behaviour moves a mean by 1e-5 or more (one pulse
-    // more or less in one run). Paper, for comparison: -0.603 +/- 0.182, 1.14e-2 +/- 5.86e-2,
-    // tilt std 0.195 deg, rate std 0.385 deg/s, 378.3 +/- 5.8 s.
-    let pinned = |name: &str, got: f64, want: f64| {
-        assert!((got - want).abs() <= 1e-9 * want.abs().max(1.0), "{name}: {got} (pinned {want})");
-    };
-    pinned("v_r mean", v_r.mean, -0.6989955544589108);
-    pinned("v_r std", v_r.std, 0.18310576005040524);
-    pinned("v_t_rel mean", v_t.mean, 0.0057089567711751865);
-    pinned("v_t_rel std", v_t.std, 0.05156137692765726);
-    pinned("tilt mean", tilt.mean, -0.027768058104788808);
-    pinned("tilt std", tilt.std, 0.10564970113520326);
-    pinned("rate mean", rate.mean, -0.04967927885229627);
-    pinned("rate std", rate.std, 0.23038159334837346);
-    pinned("t_f mean", tof.mean, 375.80775763085995);
-    pinned("t_f std", tof.std, 5.056893404218167);
-    let prop = t.propellant_kg.unwrap();
-    pinned("propellant mean", prop.mean, 583.4509072494258);
-    pinned("propellant std", prop.std, 7.85728607677937);
-    pinned("pad 3 v_r min", s.pads[2].v_r.unwrap().min, -0.9889643051051253);
-    pinned("pad 4 v_r min", s.pads[3].v_r.unwrap().min, -0.9940194105019197);
-    pinned("phase (a) mean", s.phase_change.duration_s.unwrap().mean, 365.74699758826546);
+    let mut pinned = Pinned::open("campaign_100_seed1");
+    for (name, stats) in [
+        ("v_r", t.v_r),
+        ("v_t_rel", t.v_t_rel),
+        ("tilt", t.tilt_deg),
+        ("rate", t.rate_deg_s),
+        ("t_f", t.time_of_flight_s),
+        ("propellant", t.propellant_kg),
+        ("phase (a)", s.phase_change.duration_s),
+    ] {
+        let stats = stats.unwrap();
+        pinned.check(&format!("{name} mean"), stats.mean);
+        pinned.check(&format!("{name} std"), stats.std);
+    }
+    for (i, pad) in s.pads.iter().enumerate() {
+        let v_r = pad.v_r.unwrap();
+        pinned.check(&format!("pad {} v_r min", i + 1), v_r.min);
+    }
+    pinned.finish();
     // Pads 1 and 2 are out of the plane: identical to each other (Table 2).
     assert_eq!(s.pads[0], s.pads[1]);
-    for p in &s.pads {
-        assert!((p.v_r.unwrap().mean - v_r.mean).abs() < 0.05);
-    }
     assert!(s.success_ci95[0] > 0.95 && s.success_ci95[1] == 1.0);
+}
+
+/// The paper's Tables 1 and 2 (SPEC §8), 100 runs, beside this campaign's 100 runs of another
+/// random stream: both are samples, so a mean differs from the paper's by sampling error of
+/// standard deviation sqrt(s_paper^2 + s_ours^2) / sqrt(100), and a standard deviation (of a
+/// near-Gaussian quantity) by sqrt((s_paper^2 + s_ours^2) / (2 * 100)). Each comparison allows
+/// 4 such standard errors (a false alarm once in 16,000 comparisons for a faithful model).
+/// The tilt and rate spreads are not compared: the paper's 0.195 deg and 0.385 deg/s are larger
+/// than this model's (and than the independent SciPy implementation's, 0.066 deg and 0.236
+/// deg/s), a departure the README documents; the check is that ours are the smaller.
+#[test]
+fn the_default_campaign_agrees_with_the_papers_tables_within_sampling_error() {
+    const N: f64 = 100.0;
+    const K: f64 = 4.0;
+    let c = default_campaign();
+    let t = &c.summary.touchdown;
+    let mean_agrees = |name: &str, ours: lander_sim::stats::Stats, paper_mean: f64, paper_std: f64| {
+        let se = ((paper_std * paper_std + ours.std * ours.std) / N).sqrt();
+        let z = (ours.mean - paper_mean) / se;
+        assert!(
+            z.abs() <= K,
+            "{name} mean: {} vs the paper's {paper_mean} ({z:.2} standard errors)",
+            ours.mean
+        );
+    };
+    let std_agrees = |name: &str, ours: lander_sim::stats::Stats, paper_std: f64| {
+        let se = ((paper_std * paper_std + ours.std * ours.std) / (2.0 * N)).sqrt();
+        let z = (ours.std - paper_std) / se;
+        assert!(z.abs() <= K, "{name} std: {} vs the paper's {paper_std} ({z:.2} standard errors)", ours.std);
+    };
+    // Table 1: (mean, std) of v_r,f, v_t,R,f, psi_f error, psi'_f and t_f.
+    let table_1 = [
+        ("v_r", t.v_r, -0.603, 0.182),
+        ("v_t_rel", t.v_t_rel, 1.14e-2, 5.86e-2),
+        ("tilt", t.tilt_deg, -2.82e-3, 0.195),
+        ("rate", t.rate_deg_s, 1.29e-2, 0.385),
+        ("t_f", t.time_of_flight_s, 378.3, 5.8),
+    ];
+    for (name, ours, mean, std) in table_1 {
+        mean_agrees(name, ours.unwrap(), mean, std);
+    }
+    for (name, ours, _, std) in &table_1[..2] {
+        std_agrees(name, ours.unwrap(), *std);
+    }
+    std_agrees("t_f", t.time_of_flight_s.unwrap(), 5.8);
+    assert!(t.tilt_deg.unwrap().std < 0.195 && t.rate_deg_s.unwrap().std < 0.385);
+    // Table 2, per pad: v_r,f -0.603 on all four, std 0.182/0.182/0.184/0.181; v_t,R,f 1.12e-2
+    // on all four, std 5.84e-2/5.84e-2/5.85e-2/5.84e-2.
+    let v_r_std = [0.182, 0.182, 0.184, 0.181];
+    let v_t_std = [5.84e-2, 5.84e-2, 5.85e-2, 5.84e-2];
+    for (i, pad) in c.summary.pads.iter().enumerate() {
+        let name = format!("pad {}", i + 1);
+        mean_agrees(&format!("{name} v_r"), pad.v_r.unwrap(), -0.603, v_r_std[i]);
+        std_agrees(&format!("{name} v_r"), pad.v_r.unwrap(), v_r_std[i]);
+        mean_agrees(&format!("{name} v_t_rel"), pad.v_t_rel.unwrap(), 1.12e-2, v_t_std[i]);
+        std_agrees(&format!("{name} v_t_rel"), pad.v_t_rel.unwrap(), v_t_std[i]);
+    }
 }
 
 #[test]

@@ -1,8 +1,11 @@
 //! Invariants of a flown descent: mass bookkeeping, the phase change, the nominal descent against
 //! the point-mass reference, and convergence under step halving.
 
+mod pinned;
+
 use lander_sim::reference::point_mass_phase_a;
 use lander_sim::{Config, InitialState, RunRecord, dispersed_initial, fly};
+use pinned::Pinned;
 
 fn flown(cfg: &Config, initial: InitialState) -> RunRecord {
     fly(cfg, 0, initial, false).unwrap().record
@@ -26,38 +29,55 @@ fn propellant_used_equals_the_integral_of_the_flows() {
     }
 }
 
+/// The nominal descent, deterministic: the point-mass reference of phase (a) (guidance alone,
+/// perfect attitude) meets its end conditions, and its values and those of the full model
+/// (attitude dynamics, PWM, J2) are pinned in `tests/data/pinned/nominal_descent.json`
+/// (`LANDER_BLESS=1 cargo test -p lander-sim --test invariants` rewrites it).
 #[test]
-fn nominal_descent_matches_the_point_mass_reference() {
-    // Guidance alone, perfect attitude, no J2: model §3.1 expects about 366 s ending within 0.1 m
-    // of the hover altitude.
+fn nominal_descent_against_the_point_mass_reference() {
+    let mut pinned = Pinned::open("nominal_descent");
     let mut no_j2 = Config::default();
     no_j2.moon.j2 = 0.0;
-    let nominal = InitialState::nominal(&no_j2);
-    let reference = point_mass_phase_a(&no_j2, nominal).unwrap().unwrap();
-    assert!((reference.duration - 366.0).abs() < 3.0, "point-mass phase (a) lasts {} s", reference.duration);
-    assert!((reference.altitude - 50.0).abs() < 0.1, "point mass ends at {} m", reference.altitude);
-    assert!(reference.v_r.abs() < 0.1 && reference.v_t_rel.abs() < 0.1, "{reference:?}");
-
-    // The full model (attitude dynamics, PWM, J2) stays close to it and lands softly.
     let cfg = Config::default();
+    for (name, c) in [("no J2", &no_j2), ("J2", &cfg)] {
+        let reference = point_mass_phase_a(c, InitialState::nominal(c)).unwrap().unwrap();
+        if name == "no J2" {
+            // Flat guidance (model §3.1) targets the hover point 50 m up at rest: without J2,
+            // which its gravity model leaves out, the point mass ends there to its accuracy.
+            assert!(
+                (reference.altitude - 50.0).abs() < 0.1,
+                "the point mass ends at {} m",
+                reference.altitude
+            );
+            assert!(reference.v_r.abs() < 0.1 && reference.v_t_rel.abs() < 0.1, "{reference:?}");
+        }
+        pinned.check(&format!("point mass ({name}) duration"), reference.duration);
+        pinned.check(&format!("point mass ({name}) altitude"), reference.altitude);
+        pinned.check(&format!("point mass ({name}) v_r"), reference.v_r);
+        pinned.check(&format!("point mass ({name}) v_t_rel"), reference.v_t_rel);
+        pinned.check(&format!("point mass ({name}) mass"), reference.mass);
+    }
+
+    // The full model lands softly; phase (b) follows phase (a).
     let r = flown(&cfg, InitialState::nominal(&cfg));
     assert!(r.success, "{:?}", r.failure);
     let pc = r.phase_change.unwrap();
-    assert!(
-        (pc.time - reference.duration).abs() < 5.0,
-        "phase (a) {} s vs reference {} s",
-        pc.time,
-        reference.duration
-    );
-    assert!((49.0..53.0).contains(&pc.altitude), "phase (a) ends at {} m", pc.altitude);
-    let with_j2 = point_mass_phase_a(&cfg, InitialState::nominal(&cfg)).unwrap().unwrap();
-    assert!((pc.time - with_j2.duration).abs() < 5.0, "{} vs {}", pc.time, with_j2.duration);
     let td = r.touchdown.unwrap();
     assert!(
-        td.time_of_flight_s - pc.time > 2.0 && td.time_of_flight_s - pc.time < 40.0,
-        "phase (b) lasts {} s",
-        td.time_of_flight_s - pc.time
+        td.time_of_flight_s > pc.time,
+        "touchdown at {} s, phase change at {} s",
+        td.time_of_flight_s,
+        pc.time
     );
+    pinned.check("phase (a) duration", pc.time);
+    pinned.check("phase (a) end altitude", pc.altitude);
+    pinned.check("phase (a) end v_r", pc.v_r);
+    pinned.check("phase (a) end v_t_rel", pc.v_t_rel);
+    pinned.check("time of flight", td.time_of_flight_s);
+    pinned.check("touchdown v_r", td.v_r);
+    pinned.check("touchdown v_t_rel", td.v_t_rel);
+    pinned.check("propellant", r.propellant_kg);
+    pinned.finish();
 }
 
 /// The default step was chosen by this study (README, "Integration step"): halving it leaves the

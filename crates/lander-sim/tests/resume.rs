@@ -7,9 +7,14 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-/// Runs of the interrupted campaigns, and their block size (checkpoints every BLOCK runs).
-const RUNS: u64 = 1500;
-const BLOCK: &str = "20";
+/// Runs of the interrupted campaigns, their block size (a checkpoint every BLOCK runs) and the
+/// checkpoint after which they are stopped. A scenario is about blocks and crash points, not run
+/// counts: the stop lands part-way through one of the 60 blocks, at least KILL_AT runs in, while
+/// RUNS - KILL_AT runs (a few hundred milliseconds of a debug build) are still to fly, far longer
+/// than the 5 ms between two looks at the checkpoint.
+const RUNS: u64 = 300;
+const BLOCK: &str = "5";
+const KILL_AT: u64 = 50;
 
 fn bin() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_montecarlo"));
@@ -101,11 +106,11 @@ fn resume_and_compare(d: &Path, whole: &Path, whole_summary: &serde_json::Value,
 fn sigkill_then_resume(format: &str) {
     let (whole, whole_summary) = reference(format, "kill");
     let d = tmp(&format!("killed-{format}"));
-    let mut child = start_and_wait(&campaign_args(&d, format, RUNS), &d, 200);
+    let mut child = start_and_wait(&campaign_args(&d, format, RUNS), &d, KILL_AT);
     child.kill().unwrap(); // SIGKILL
     child.wait().unwrap();
     let done = next_run(&d);
-    assert!((200..RUNS).contains(&done), "killed after {done} runs");
+    assert!((KILL_AT..RUNS).contains(&done), "killed after {done} runs");
     resume_and_compare(&d, &whole, &whole_summary, format);
     std::fs::remove_dir_all(&whole).ok();
 }
@@ -113,7 +118,7 @@ fn sigkill_then_resume(format: &str) {
 fn sigint_then_resume(format: &str) {
     let (whole, whole_summary) = reference(format, "int");
     let d = tmp(&format!("interrupted-{format}"));
-    let child = start_and_wait(&campaign_args(&d, format, RUNS), &d, 200);
+    let child = start_and_wait(&campaign_args(&d, format, RUNS), &d, KILL_AT);
     let kill = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
     assert!(kill.success());
     let out = child.wait_with_output().unwrap();
@@ -122,7 +127,7 @@ fn sigint_then_resume(format: &str) {
     assert!(stderr.contains("interrupted") && stderr.contains("--resume"), "{stderr}");
     let partial = summary_without_timing(&d);
     let done = next_run(&d);
-    assert!((200..RUNS).contains(&done), "interrupted after {done} runs");
+    assert!((KILL_AT..RUNS).contains(&done), "interrupted after {done} runs");
     assert_eq!(partial["complete"], false);
     assert_eq!(partial["runs"].as_u64(), Some(done), "the partial summary counts the written runs");
     resume_and_compare(&d, &whole, &whole_summary, format);
