@@ -1,50 +1,134 @@
 #!/usr/bin/env bash
 # The whole test suite: formatting, lints, the no_std builds (host and bare metal), the Rust
-# tests, the C program of the C interface (examples/c/build.sh), then the Python
-# package (built in release mode and installed into the virtual environment .venv, created here
-# when absent; $PYLANDER_VENV chooses another directory) and its tests.
+# tests, the C program of the C interface (examples/c/build.sh), the release `montecarlo` binary,
+# then the Python package (built in release mode and installed into the virtual environment
+# .venv, created here when absent; $PYLANDER_VENV chooses another directory) and its tests.
+#
+#   bash scripts/test.sh          the default tier (what CI runs)
+#   bash scripts/test.sh --slow   the default tier and the slow tier: the Rust tests marked
+#                                 #[ignore] (with their reason) and the pytest tests marked slow
+#
+# Every build is made once per profile and feature set, and no test runs twice:
+#   - clippy and `cargo test` build lander-sim with its `parquet` feature (the feature set that
+#     includes everything); the only code without it is the message of a binary built without
+#     Parquet support, linted and tested in the stage "lander-sim without parquet";
+#   - the benches are type-checked and linted by clippy (--all-targets). `cargo bench --no-run`
+#     would add only their release code generation and linking: pure Rust without a build script
+#     or foreign code, which cannot fail once the code type-checks, for the price of a release
+#     build of criterion and its dependencies. It is not run here;
+#   - the release `montecarlo` (with `parquet`) shares the release build of lander-sim with the
+#     Python extension (same features), and pytest uses it through $PYLANDER_MONTECARLO.
+# Each stage prints `== name` and `-- name: N s`; a table of the stage times ends the output
+# (also when a stage fails).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+SLOW=0
+for arg in "$@"; do
+    case "$arg" in
+    --slow) SLOW=1 ;;
+    -h | --help)
+        sed -n '2,10p' "$0" | sed 's/^# \{0,1\}//'
+        exit 0
+        ;;
+    *)
+        echo "scripts/test.sh: unknown argument \`$arg\` (expected --slow or --help)" >&2
+        exit 2
+        ;;
+    esac
+done
+
 VENV="${PYLANDER_VENV:-.venv}"
 PY="$VENV/bin/python"
-
-echo "== cargo fmt --check"
-cargo fmt --all --check
-echo "== cargo clippy (workspace, all targets)"
-cargo clippy --workspace --all-targets -- -D warnings
-echo "== gnc-core without std"
-cargo build -p gnc-core --no-default-features
-echo "== gnc-core on bare metal (thumbv7em-none-eabihf: Cortex-M4F/M7), without and with serde"
-BARE_METAL=thumbv7em-none-eabihf
-if [ ! -d "$(rustc --print sysroot)/lib/rustlib/$BARE_METAL" ]; then
-    echo "the Rust target $BARE_METAL is not installed: rustup target add $BARE_METAL" >&2
-    exit 1
-fi
-cargo build -p gnc-core --no-default-features --target "$BARE_METAL"
-cargo build -p gnc-core --no-default-features --features serde --target "$BARE_METAL"
-echo "== cargo test"
+TARGET_DIR="${CARGO_TARGET_DIR:-target}"
+case "$TARGET_DIR" in
+/*) ;;
+*) TARGET_DIR="$PWD/$TARGET_DIR" ;;
+esac
 # Property tests draw the same cases on every machine and every run (saved failures in
 # tests/*.proptest-regressions are replayed first); scripts/soak.sh explores fresh seeds.
-PROPTEST_RNG_SEED="${PROPTEST_RNG_SEED:-20261212}" cargo test
-echo "== cargo test -p lander-sim --features parquet (runs.parquet, its resume)"
-cargo test -p lander-sim --features parquet --test resume --test cli --lib
-echo "== C interface: examples/c/replay.c against libgnc_core_c.a (flat vectors, log replay)"
-bash examples/c/build.sh
-echo "== benchmarks compile"
-cargo bench --no-run -q
-echo "== python virtual environment ($VENV)"
-if ! { [ -x "$PY" ] && "$PY" -c 'import sys; assert sys.prefix != sys.base_prefix' >/dev/null 2>&1 &&
-    "$PY" -m pip --version >/dev/null 2>&1; }; then
-    python3 -m venv --clear "$VENV" || {
-        echo "cannot create the virtual environment $VENV with \`python3 -m venv\`" \
-            "(on Debian/Ubuntu: apt-get install python3-venv)" >&2
-        exit 1
-    }
-    "$PY" -m pip install -q --upgrade pip
-fi
-"$PY" -m pip install -q "maturin>=1.9.4,<2"
-echo "== python package"
-"$PY" -m pip install -q ".[test]"
-echo "== pytest"
-"$PY" -m pytest -q tests
+export PROPTEST_RNG_SEED="${PROPTEST_RNG_SEED:-20261212}"
+
+STAGE_NAMES=()
+STAGE_TIMES=()
+CURRENT=""
+START=$SECONDS
+
+summary() {
+    local status=$?
+    [ "${#STAGE_NAMES[@]}" -gt 0 ] || [ -n "$CURRENT" ] || return "$status"
+    echo
+    echo "== stage times"
+    local i
+    for i in "${!STAGE_NAMES[@]}"; do
+        printf '%6d s  %s\n' "${STAGE_TIMES[$i]}" "${STAGE_NAMES[$i]}"
+    done
+    if [ -n "$CURRENT" ]; then
+        printf '%6s    %s (FAILED, exit %d)\n' "" "$CURRENT" "$status"
+    fi
+    printf '%6d s  total\n' "$((SECONDS - START))"
+    return "$status"
+}
+trap summary EXIT
+
+# stage NAME COMMAND...: runs COMMAND as a stage; its failure ends the script (set -e).
+stage() {
+    local name="$1" t0=$SECONDS
+    shift
+    echo "== $name"
+    CURRENT="$name"
+    "$@"
+    CURRENT=""
+    echo "-- $name: $((SECONDS - t0)) s"
+    STAGE_NAMES+=("$name")
+    STAGE_TIMES+=("$((SECONDS - t0))")
+}
+
+BARE_METAL=thumbv7em-none-eabihf
+bare_metal() {
+    if [ ! -d "$(rustc --print sysroot)/lib/rustlib/$BARE_METAL" ]; then
+        echo "the Rust target $BARE_METAL is not installed: rustup target add $BARE_METAL" >&2
+        return 1
+    fi
+    cargo build -p gnc-core --no-default-features --target "$BARE_METAL"
+    cargo build -p gnc-core --no-default-features --features serde --target "$BARE_METAL"
+}
+
+IGNORED=()
+[ "$SLOW" = 1 ] && IGNORED=(--include-ignored)
+
+without_parquet() {
+    cargo clippy -p lander-sim --all-targets -- -D warnings
+    cargo test -p lander-sim --test resume parquet_without_the_feature
+}
+
+venv() {
+    if ! { [ -x "$PY" ] && "$PY" -c 'import sys; assert sys.prefix != sys.base_prefix' >/dev/null 2>&1 &&
+        "$PY" -m pip --version >/dev/null 2>&1; }; then
+        python3 -m venv --clear "$VENV" || {
+            echo "cannot create the virtual environment $VENV with \`python3 -m venv\`" \
+                "(on Debian/Ubuntu: apt-get install python3-venv)" >&2
+            return 1
+        }
+        "$PY" -m pip install -q --upgrade pip
+    fi
+    "$PY" -m pip install -q "maturin>=1.9.4,<2"
+}
+
+MARKERS=(-m "not slow")
+[ "$SLOW" = 1 ] && MARKERS=()
+
+stage "cargo fmt --check" cargo fmt --all --check
+stage "cargo clippy (workspace, all targets, lander-sim/parquet)" \
+    cargo clippy --workspace --all-targets --features lander-sim/parquet -- -D warnings
+stage "gnc-core without std" cargo build -p gnc-core --no-default-features
+stage "gnc-core on bare metal ($BARE_METAL: Cortex-M4F/M7), without and with serde" bare_metal
+stage "cargo test (lander-sim/parquet)" cargo test --features lander-sim/parquet -- "${IGNORED[@]}"
+stage "lander-sim without parquet (clippy, the binary's message)" without_parquet
+stage "C interface: examples/c/replay.c against libgnc_core_c.a" bash examples/c/build.sh
+stage "montecarlo release binary (parquet)" \
+    cargo build --release -p lander-sim --features parquet --bin montecarlo
+export PYLANDER_MONTECARLO="$TARGET_DIR/release/montecarlo"
+stage "python virtual environment ($VENV)" venv
+stage "python package (maturin, release)" "$PY" -m pip install -q ".[test]"
+stage "pytest${MARKERS:+ -m \"not slow\"}" "$PY" -m pytest -q "${MARKERS[@]}" tests

@@ -26,6 +26,9 @@ use gnc_core::FlightComputer;
 /// on two cores. Larger counts are refused with [`ConfigError::Argument`] naming `runs`.
 pub const MAX_RUNS: u64 = 1_000_000_000;
 
+/// The most worker threads a campaign may ask for: more than any machine has cores.
+pub const MAX_THREADS: u64 = 1024;
+
 /// The most runs whose records one call may hold in memory ([`run_campaign`], [`run_range`]):
 /// about 3.5 GB of records. The CLI streams its campaign and is bounded by [`MAX_RUNS`] only.
 pub const MAX_IN_MEMORY_RUNS: u64 = 10_000_000;

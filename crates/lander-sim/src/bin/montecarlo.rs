@@ -17,6 +17,7 @@ use clap::Parser;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use lander_sim::campaign_dir::{DirError, Resume, RunsFormat, run_in_dir};
+use lander_sim::montecarlo::MAX_THREADS;
 use lander_sim::report::{tables, write_fsw_log_file, write_history};
 use lander_sim::{CampaignError, CampaignOptions, Config, MAX_RUNS, Scales, fly_run, fly_run_logged};
 
@@ -33,8 +34,8 @@ struct Args {
     /// Campaign seed: run i draws from stream i of this seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Worker threads (default: all cores).
-    #[arg(long, value_parser = clap::value_parser!(u64).range(1..1025))]
+    /// Worker threads (default: all cores; at most 1024).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=MAX_THREADS))]
     threads: Option<u64>,
     /// TOML configuration; absent fields keep the defaults (or the paper's rules, --paper-rules).
     #[arg(long)]
