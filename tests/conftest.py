@@ -1,4 +1,5 @@
-"""Shared fixtures: a small campaign, the Rust CLI's output for the same seed, re-flown runs."""
+"""Shared fixtures: a small campaign, the Rust CLI's output for the same seed, re-flown runs, and
+the session's Dask cluster."""
 
 from __future__ import annotations
 
@@ -6,7 +7,9 @@ import os
 import shutil
 import subprocess
 import sys
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 import pytest
@@ -14,17 +17,22 @@ import pytest
 matplotlib.use("Agg")
 
 import pylander  # noqa: E402
-from common import CLI_RUNS, CLI_SEED, skip_or_fail  # noqa: E402
+from common import CLI_RUNS, CLI_SEED, require, skip_or_fail  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def _montecarlo_binary() -> Path:
-    """target/release/montecarlo (or $PYLANDER_MONTECARLO), built by cargo when cargo is there
-    (with the ``parquet`` feature, for ``--format parquet``)."""
+    """$PYLANDER_MONTECARLO, the release ``montecarlo`` binary with the ``parquet`` feature that
+    scripts/test.sh builds before pytest; without it (pytest run alone), target/release/montecarlo
+    built here by cargo when cargo is there (with the ``parquet`` feature, for ``--format
+    parquet``)."""
     env = os.environ.get("PYLANDER_MONTECARLO")
     if env:
-        return Path(env)
+        exe = Path(env)
+        if not exe.is_file():
+            skip_or_fail(f"PYLANDER_MONTECARLO={env} is not a file")
+        return exe
     target = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
     exe = target / "release" / ("montecarlo.exe" if sys.platform == "win32" else "montecarlo")
     if shutil.which("cargo") is not None:
@@ -69,3 +77,14 @@ def campaign() -> pylander.Campaign:
 def reruns(campaign: pylander.Campaign) -> list[pylander.Run]:
     """The first three runs of the campaign, re-flown with their histories."""
     return [campaign.rerun(i) for i in range(3)]
+
+
+@pytest.fixture(scope="session")
+def client() -> Iterator[Any]:
+    """The session's Dask cluster, two worker processes of one thread each (nannies restart a
+    killed worker), and its client: started once, for every test that needs a cluster."""
+    distributed = require("distributed", "dask")
+    with distributed.LocalCluster(
+        n_workers=2, processes=True, threads_per_worker=1, dashboard_address=":0", silence_logs=50
+    ) as cluster, distributed.Client(cluster) as c:
+        yield c

@@ -228,21 +228,57 @@ def test_a_section_source_scales_its_sigma_fields() -> None:
     assert a["soft"][0] == b.summary["soft_touchdowns"]
 
 
+BUDGET = Path(__file__).resolve().parents[1] / "configs" / "error-budget.toml"
+
+
 def _sigma_sections() -> list[str]:
-    """The configuration sections with sigma fields: the dispersions today, and the error
-    model's sections (navigation, actuators, mass_properties) once it lands, tested here then."""
+    """The configuration sections with sigma fields: the dispersions and the error model's
+    sections (navigation, actuators, mass_properties)."""
     return [name for name, section in pylander.Config().to_dict().items()
             if analysis._scale_sigmas(section, 1.0, name in analysis.ERROR_SECTIONS)[1] > 0]
 
 
+def _same_runs(a: pylander.Campaign, b: pylander.Campaign) -> bool:
+    ra, rb = a.runs, b.runs
+    return list(ra) == list(rb) and all(np.array_equal(ra[k], rb[k], equal_nan=True) for k in ra)
+
+
+def test_the_sigma_sections_are_the_dispersions_and_the_error_model() -> None:
+    assert set(_sigma_sections()) == {"dispersions", *analysis.ERROR_SECTIONS}
+
+
 @pytest.mark.parametrize("section", _sigma_sections())
 def test_every_sigma_section_is_a_robustness_source(section: str) -> None:
-    cfg = pylander.Config()
-    scaled = analysis.scaled_config(cfg, section, 2.0).to_dict()[section]
-    fields, _ = analysis._scale_sigmas(cfg.to_dict()[section], 2.0, section in analysis.ERROR_SECTIONS)
-    assert scaled == fields
-    r = analysis.robustness(cfg, sources=[section], scales=[0.0], runs=20)
-    assert list(r["soft"]) == [20]  # that source off, the others at 1x: every run soft
+    """On the error budget (every sigma section nonzero): scaling the section scales its fields,
+    changes the campaign's draws and outcomes, and at 0 gives the ideal section's campaign (no
+    dispersion, or that part of the error model off); robustness reports those campaigns."""
+    runs = 12
+    cfg = pylander.Config.from_toml(BUDGET)
+    section_dict = cfg.to_dict()[section]
+    doubled = analysis.scaled_config(cfg, section, 2.0)
+    fields, count = analysis._scale_sigmas(section_dict, 2.0, section in analysis.ERROR_SECTIONS)
+    assert doubled.to_dict()[section] == fields and count > 0
+    assert fields != section_dict, f"the error budget's {section} has no nonzero sigma"
+
+    base = pylander.monte_carlo(cfg, runs=runs, seed=1)
+    twice = pylander.monte_carlo(doubled, runs=runs, seed=1)
+    assert not _same_runs(base, twice), f"doubling {section} changes nothing"
+
+    off = pylander.monte_carlo(analysis.scaled_config(cfg, section, 0.0), runs=runs, seed=1)
+    if section == "dispersions":
+        # No dispersion: every run starts at the nominal state, as with dispersion_scale = 0.
+        assert _same_runs(off, pylander.monte_carlo(cfg, runs=runs, seed=1, dispersion_scale=0.0))
+        for column in pylander.INITIAL_COLUMNS:
+            assert np.all(off.runs[column] == off.runs[column][0]), column
+    else:
+        # That part of the error model off: the ideal section of the default configuration.
+        ideal = cfg.to_dict()
+        ideal[section] = pylander.Config().to_dict()[section]
+        assert _same_runs(off, pylander.monte_carlo(pylander.Config.from_dict(ideal), runs=runs, seed=1))
+
+    r = analysis.robustness(cfg, sources=[section], scales=[0.0, 2.0], runs=runs)
+    assert list(r["soft"]) == [off.summary["soft_touchdowns"], twice.summary["soft_touchdowns"]]
+    assert list(r["failures"]) == [off.summary["failures_by_reason"], twice.summary["failures_by_reason"]]
 
 
 @pytest.mark.parametrize(
@@ -254,13 +290,20 @@ def test_unknown_sources_are_errors_naming_them(source: str, match: str) -> None
         analysis.robustness(sources=[source], runs=10)
 
 
-def test_errors_source_needs_the_error_model() -> None:
-    if analysis._has_keyword(pylander.monte_carlo, "error_scale"):
-        r = analysis.robustness(sources=["errors"], scales=[0, 1], runs=20)
-        assert list(r["soft"]) == [20, 20]
-    else:
-        with pytest.raises(ValueError, match="error_scale"):
-            analysis.robustness(sources=["errors"], runs=10)
+def test_the_errors_source_scales_the_whole_error_model() -> None:
+    """Source 'errors' is monte_carlo's error_scale: at 0 the error budget's campaign is the one
+    without any error section, at 2 the campaign with every error sigma doubled."""
+    runs = 12
+    cfg = pylander.Config.from_toml(BUDGET)
+    r = analysis.robustness(cfg, sources=["errors"], scales=[0.0, 2.0], runs=runs)
+    ideal = cfg.to_dict()
+    for section in analysis.ERROR_SECTIONS:
+        ideal[section] = pylander.Config().to_dict()[section]
+    off = pylander.monte_carlo(pylander.Config.from_dict(ideal), runs=runs, seed=1)
+    assert _same_runs(off, pylander.monte_carlo(cfg, runs=runs, seed=1, error_scale=0.0))
+    twice = pylander.monte_carlo(cfg, runs=runs, seed=1, error_scale=2.0)
+    assert list(r["soft"]) == [off.summary["soft_touchdowns"], twice.summary["soft_touchdowns"]]
+    assert list(r["failures"]) == [off.summary["failures_by_reason"], twice.summary["failures_by_reason"]]
 
 
 def test_wilson_interval() -> None:

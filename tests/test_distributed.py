@@ -7,7 +7,6 @@ import os
 import signal
 import threading
 import time
-from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -21,14 +20,6 @@ import pylander.distributed as pld  # noqa: E402
 
 RUNS = 40
 SEED = 11
-
-
-@pytest.fixture(scope="module")
-def client() -> Iterator["distributed.Client"]:
-    with distributed.LocalCluster(
-        n_workers=2, processes=True, threads_per_worker=1, dashboard_address=":0", silence_logs=40
-    ) as cluster, distributed.Client(cluster) as c:
-        yield c
 
 
 @pytest.fixture(scope="module")
@@ -176,29 +167,34 @@ def test_module_documents_starting_a_cluster() -> None:
     assert "dask scheduler" in doc and "dask worker" in doc
 
 
-def test_a_lost_worker_is_recomputed_without_losing_or_duplicating_runs() -> None:
+def test_a_lost_worker_is_recomputed_without_losing_or_duplicating_runs(client: "distributed.Client") -> None:
     """Kill one of two worker processes mid-campaign: Dask recomputes its chunks (pure tasks with
-    deterministic keys) and the result is still exactly the local campaign."""
-    runs, seed = 6000, 5
+    deterministic keys) and the result is still exactly the local campaign. The session's
+    cluster restarts the killed process (its nanny) for the tests that follow.
+
+    The campaign is 40 chunks of 50 runs, about a second per worker; the worker dies after
+    0.2 s, while chunks are in flight (asserted)."""
+    runs, seed = 2000, 5
     local = pylander.monte_carlo(runs=runs, seed=seed)
-    with distributed.LocalCluster(
-        n_workers=2, processes=True, threads_per_worker=1, dashboard_address=":0", silence_logs=50
-    ) as cluster, distributed.Client(cluster) as c:
-        c.wait_for_workers(2)
-        victim, pid = sorted(c.run(os.getpid).items())[0]
-        killed_at: list[float] = []
+    client.wait_for_workers(2)
+    victim, pid = sorted(client.run(os.getpid).items())[0]
+    killed_at: list[float] = []
 
-        def kill() -> None:
-            time.sleep(0.5)
-            os.kill(pid, signal.SIGKILL)
-            killed_at.append(time.perf_counter())
+    def kill() -> None:
+        time.sleep(0.2)
+        os.kill(pid, signal.SIGKILL)
+        killed_at.append(time.perf_counter())
 
-        killer = threading.Thread(target=kill)
+    killer = threading.Thread(target=kill)
+    try:
         killer.start()
-        remote = pld.monte_carlo(c, runs=runs, seed=seed, chunk_size=150, threads_per_task=1)
+        remote = pld.monte_carlo(client, runs=runs, seed=seed, chunk_size=50, threads_per_task=1)
         finished_at = time.perf_counter()
         killer.join()
         assert killed_at and killed_at[0] < finished_at, "the worker must die while the campaign runs"
-        assert victim not in c.scheduler_info()["workers"], "the killed worker process is gone"
+        assert victim not in client.scheduler_info()["workers"], "the killed worker process is gone"
+    finally:
+        killer.join()
+        client.wait_for_workers(2, timeout=120)
     assert_same_campaign(remote, local)
     np.testing.assert_array_equal(remote.runs["index"], np.arange(runs))

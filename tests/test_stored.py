@@ -9,7 +9,6 @@ import json
 import math
 import shutil
 import subprocess
-from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -58,16 +57,6 @@ def test_read_campaign_opens_the_cli_runs_parquet(
     assert frame["v_r"].dtype == np.float64
 
 
-@pytest.fixture(scope="module")
-def client() -> Iterator["object"]:
-    distributed = require("distributed", "dask")
-    require("pyarrow", "parquet")
-    with distributed.LocalCluster(
-        n_workers=2, processes=True, threads_per_worker=1, dashboard_address=":0", silence_logs=40
-    ) as cluster, distributed.Client(cluster) as c:
-        yield c
-
-
 def close(a: object, b: object) -> bool:
     """Equal, floats within 1e-12 relative (the merged accumulators' means and deviations)."""
     if isinstance(a, float) and isinstance(b, float):
@@ -80,6 +69,7 @@ def close(a: object, b: object) -> bool:
 
 
 def test_dask_out_writes_parquet_chunks_equal_to_the_local_campaign(client: object, tmp_path: Path) -> None:
+    require("pyarrow", "parquet")
     import pylander.distributed as pld
 
     runs, seed, chunk = 300, 4, 40
@@ -115,6 +105,7 @@ def test_dask_out_writes_parquet_chunks_equal_to_the_local_campaign(client: obje
 
 
 def test_dask_out_takes_more_runs_than_memory_allows_in_its_bound(client: object, tmp_path: Path) -> None:
+    require("pyarrow", "parquet")
     import pylander.distributed as pld
 
     with pytest.raises(ValueError, match="MAX_RUNS"):

@@ -18,15 +18,22 @@ import pylander.plots
 from common import require
 
 
-def test_stubtest() -> None:
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_stubs_match_the_runtime_and_the_package_type_checks() -> None:
+    """One cold mypy build: stubtest over the installed package (with the settings of
+    pyproject.toml) builds every module of it, the stubs of the extension included, fails on
+    any mypy error in them (the package's type check), then compares each module with its
+    runtime (the stubs' check)."""
     require("mypy")
     proc = subprocess.run(
-        [sys.executable, "-m", "mypy.stubtest", "pylander._pylander"], capture_output=True, text=True, timeout=300
+        [sys.executable, "-m", "mypy.stubtest", "pylander", "--mypy-config-file", str(ROOT / "pyproject.toml")],
+        capture_output=True, text=True, timeout=600,
     )
     assert proc.returncode == 0, proc.stdout + proc.stderr
-
-
-ROOT = Path(__file__).resolve().parents[1]
+    modules = len(list((ROOT / "python" / "pylander").glob("*.py"))) + 1  # and _pylander.pyi
+    assert f"no issues found in {modules} modules" in proc.stdout, proc.stdout
 
 
 def test_generated_sections_are_up_to_date() -> None:
@@ -107,16 +114,3 @@ def test_every_public_name_has_a_docstring(module: object) -> None:
                 if not (getattr(member, "__doc__", None) or "").strip():
                     missing.append(f"{name}.{attr}")
     assert not missing, missing
-
-
-def test_package_type_checks() -> None:
-    """mypy over python/pylander (settings in pyproject.toml) finds no errors."""
-    require("mypy")
-    from pathlib import Path
-
-    root = Path(__file__).resolve().parents[1]
-    proc = subprocess.run(
-        [sys.executable, "-m", "mypy", "--config-file", str(root / "pyproject.toml"), str(root / "python" / "pylander")],
-        capture_output=True, text=True, timeout=300, cwd=root,
-    )
-    assert proc.returncode == 0, proc.stdout + proc.stderr

@@ -29,6 +29,7 @@ __all__ = [
     "merge_accumulators",
     "monte_carlo",
     "prepare_campaign_dir",
+    "resolve_config",
     "optimal_phase_a",
     "run_chunk",
     "run_chunk_to_dir",
@@ -46,7 +47,7 @@ MAX_IN_MEMORY_RUNS: Final[int]
 """lander_sim::MAX_IN_MEMORY_RUNS (10,000,000): the most run records one in-memory call may hold
 (``monte_carlo``'s ``runs``, a chunk's ``end - start``)."""
 MAX_THREADS: Final[int]
-"""The most worker threads a campaign or chunk may ask for (1024)."""
+"""lander_sim::montecarlo::MAX_THREADS (1024): the most worker threads a campaign or chunk may ask for."""
 
 _ArrayLike = npt.ArrayLike
 _FloatArray = npt.NDArray[np.float64]
@@ -742,6 +743,9 @@ def run_chunk(
     ``0 <= start <= end <= MAX_RUNS`` and ``end - start <= MAX_IN_MEMORY_RUNS``; ``threads`` is
     ``None`` or in ``[1, MAX_THREADS]``: ``ValueError`` naming the argument and the bound otherwise.
     """
+
+def resolve_config(config: _ConfigLike) -> Config:
+    """The :class:`Config` of a ``config`` argument as every function reads it."""
 
 def summarize(
     config: _ConfigLike,

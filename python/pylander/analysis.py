@@ -24,7 +24,6 @@ touchdown ``v_r``, the worst pad's ``v_r`` (``worst_pad_v_r``: the lowest of the
 
 from __future__ import annotations
 
-import inspect
 import math
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -398,13 +397,6 @@ def sobol(
 # ---------------------------------------------------------------------------------------------
 # Robustness
 
-def _has_keyword(func: Any, name: str) -> bool:
-    try:
-        return name in inspect.signature(func).parameters
-    except (TypeError, ValueError):
-        return name in (getattr(func, "__text_signature__", None) or "")
-
-
 #: The error model's sections (model §11): every field is a 1-sigma value (or an engine delay),
 #: scaled as ``error_scale`` scales them.
 ERROR_SECTIONS = ("navigation", "actuators", "mass_properties")
@@ -449,14 +441,7 @@ def scaled_config(config: Config, section: str, scale: float) -> Config:
 
 def _check_sources(cfg: Config, sources: Sequence[str]) -> None:
     for s in sources:
-        if s == "dispersions":
-            continue
-        if s == "errors":
-            if not _has_keyword(monte_carlo, "error_scale"):
-                raise ValueError(
-                    "invalid argument `sources`: source 'errors' needs the error model (monte_carlo's "
-                    "`error_scale` keyword), which this build does not have"
-                )
+        if s in ("dispersions", "errors"):
             continue
         scaled_config(cfg, s, 1.0)  # raises for an unknown source or one without sigmas
 
@@ -476,7 +461,7 @@ def robustness(
 
     Sources: ``"dispersions"`` (the initial-state dispersions, ``monte_carlo``'s
     ``dispersion_scale``), ``"errors"`` (every error sigma at once, ``monte_carlo``'s
-    ``error_scale``, once the error model exists), or the name of any configuration section with
+    ``error_scale``), or the name of any configuration section with
     sigma fields (e.g. ``"navigation"``): every numeric field of the section whose name contains
     ``sigma`` is multiplied by the scale. An unknown source is a ``ValueError`` naming it.
 
@@ -499,7 +484,7 @@ def robustness(
             if source == "dispersions":
                 c = monte_carlo(cfg, runs=runs, seed=seed, threads=threads, dispersion_scale=scale)
             elif source == "errors":
-                c = monte_carlo(cfg, runs=runs, seed=seed, threads=threads, error_scale=scale)  # type: ignore[call-arg]
+                c = monte_carlo(cfg, runs=runs, seed=seed, threads=threads, error_scale=scale)
             else:
                 c = monte_carlo(scaled_config(cfg, source, scale), runs=runs, seed=seed, threads=threads)
             s = c.summary

@@ -81,19 +81,6 @@ __all__ = ["monte_carlo", "chunk_bounds", "chunk_keys"]
 _MAX_SEED = 2**64 - 1
 
 
-def _as_config(config: Config | dict[str, Any] | str | os.PathLike[str] | None) -> Config:
-    """The :class:`Config` of a config-like argument (``None``: the defaults, ``Config()``)."""
-    if config is None:
-        return Config()
-    if isinstance(config, Config):
-        return config
-    if isinstance(config, dict):
-        return Config.from_dict(config)
-    if isinstance(config, (str, os.PathLike)):
-        return Config.from_toml(config)
-    raise TypeError(f"config must be a Config, a dict, a TOML path or None, not {type(config).__name__}")
-
-
 def chunk_bounds(runs: int, chunk_size: int) -> list[tuple[int, int]]:
     """The ``(start, end)`` bounds of the chunks covering ``0..runs``.
 
@@ -149,6 +136,33 @@ def _run_chunk_to_dir(
     return _pylander.run_chunk_to_dir(config_json, seed, start, end, dispersion_scale, threads, out, error_scale)
 
 
+def _map_chunks(
+    client: Client,
+    task: Any,
+    bounds: list[tuple[int, int]],
+    keys: list[str],
+    before: tuple[Any, ...],
+    after: tuple[Any, ...],
+) -> list[bytes]:
+    """Runs ``task(*before, start, end, *after)`` for each chunk ``(start, end)`` of ``bounds`` on
+    the cluster (pure tasks named ``keys``: a lost worker's chunks are recomputed, not
+    duplicated) and gathers the results in the order of ``bounds``."""
+    n = len(bounds)
+    futures = client.map(
+        task,
+        *([value] * n for value in before),
+        [s for s, _ in bounds],
+        [e for _, e in bounds],
+        *([value] * n for value in after),
+        key=keys,
+        pure=True,
+    )
+    try:
+        return list(client.gather(futures))
+    finally:
+        del futures
+
+
 def _check_int(name: str, value: object, minimum: int, maximum: int, bound: str) -> int:
     """``value`` if it is an int in ``[minimum, maximum]``; else ``TypeError`` / ``ValueError``
     naming the argument and the bound (``bound``: the bound's name, e.g. ``MAX_IN_MEMORY_RUNS``)."""
@@ -190,7 +204,7 @@ def monte_carlo(
     opened lazily from DIR (see the module documentation); ``runs`` may then be up to
     ``MAX_RUNS``.
     """
-    cfg = _as_config(config)
+    cfg = _pylander.resolve_config(config)
     if out is not None:
         runs = _check_int("runs", runs, 1, MAX_RUNS, "MAX_RUNS")
     else:
@@ -212,25 +226,10 @@ def monte_carlo(
     keys = chunk_keys(config_json, seed, scale, bounds, errors)
 
     started = time.perf_counter()
-    futures = client.map(
-        _run_chunk,
-        [config_json] * len(bounds),
-        [seed] * len(bounds),
-        [s for s, _ in bounds],
-        [e for _, e in bounds],
-        [scale] * len(bounds),
-        [threads_per_task] * len(bounds),
-        [errors] * len(bounds),
-        key=keys,
-        pure=True,
-    )
-    try:
-        chunks = client.gather(futures)
-    finally:
-        del futures
+    chunks = _map_chunks(client, _run_chunk, bounds, keys, (config_json, seed), (scale, threads_per_task, errors))
     wall = time.perf_counter() - started
 
-    campaign = _pylander.summarize(config_json, seed, scale, list(chunks), wall, errors)
+    campaign = _pylander.summarize(config_json, seed, scale, chunks, wall, errors)
     indices = campaign.runs["index"]
     if len(indices) != runs or not np.array_equal(indices, np.arange(runs)):
         raise RuntimeError(f"distributed campaign returned {len(indices)} runs, expected exactly 0..{runs}")
@@ -263,23 +262,10 @@ def _monte_carlo_to_dir(
     merged: list[bytes] = []
     for w in range(0, runs, chunk_size * window):
         part = [(s, min(s + chunk_size, runs)) for s in range(w, min(w + chunk_size * window, runs), chunk_size)]
-        futures = client.map(
-            _run_chunk_to_dir,
-            [config_json] * len(part),
-            [seed] * len(part),
-            [s for s, _ in part],
-            [e for _, e in part],
-            [scale] * len(part),
-            [threads_per_task] * len(part),
-            [out_dir] * len(part),
-            [errors] * len(part),
-            key=[f"{token}-{s}-{e}" for s, e in part],
-            pure=True,
-        )
-        try:
-            accumulators.extend(client.gather(futures))
-        finally:
-            del futures
+        accumulators.extend(_map_chunks(
+            client, _run_chunk_to_dir, part, [f"{token}-{s}-{e}" for s, e in part], (config_json, seed),
+            (scale, threads_per_task, out_dir, errors),
+        ))
         # Fold the window's accumulators into one (in run order): constant memory on the client.
         merged = [_pylander.merge_accumulators(merged + accumulators)]
         accumulators = []

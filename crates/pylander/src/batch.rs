@@ -1,7 +1,6 @@
 //! A batch of descents from given starts: `fly_batch` (GIL released, interruptible).
 
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Duration;
+use std::sync::atomic::AtomicBool;
 
 use numpy::{PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
@@ -10,18 +9,14 @@ use pyo3::types::PyDict;
 use lander_sim::table::RUN_COLUMNS;
 use lander_sim::{InitialState, MAX_IN_MEMORY_RUNS};
 
+use crate::args::opt_threads;
 use crate::config::Config;
-use crate::convert::{IntRange, arg_u64, columns_to_dict};
+use crate::convert::columns_to_dict;
 use crate::errors::{Error, PyLResult};
+use crate::interrupt::interruptible;
 
 /// The runs.csv names of the initial state, in the column order of an (N, 6) array.
 pub const INITIAL_COLUMNS: [&str; 6] = ["r0", "xi0", "v_r0", "v_t0", "psi0", "rate0"];
-
-const THREADS: IntRange = IntRange {
-    min: 1,
-    max: crate::campaign::MAX_THREADS,
-    note: "MAX_THREADS: more than any machine has cores",
-};
 
 fn set(s: &mut InitialState, column: usize, v: f64) {
     match column {
@@ -175,30 +170,14 @@ pub fn fly_batch<'py>(
 ) -> PyLResult<Bound<'py, PyAny>> {
     let cfg = Config::resolve(config)?;
     let starts = extract_starts(py, &cfg, initial_states)?;
-    let threads = threads.filter(|t| !t.is_none()).map(|t| arg_u64(t, "threads", THREADS)).transpose()?;
+    let threads = opt_threads(threads, "threads")?;
     let cancel = AtomicBool::new(false);
-    let records = std::thread::scope(|scope| -> PyLResult<Vec<lander_sim::RunRecord>> {
-        let worker = scope
-            .spawn(|| lander_sim::fly_batch(&cfg, &starts, threads.map(|t| t as usize), None, Some(&cancel)));
-        let interrupted = loop {
-            if worker.is_finished() {
-                break None;
-            }
-            py.detach(|| std::thread::sleep(Duration::from_millis(20)));
-            if let Err(e) = py.check_signals() {
-                cancel.store(true, Ordering::Relaxed);
-                break Some(e);
-            }
-        };
-        let outcome = py.detach(|| worker.join());
-        if let Some(e) = interrupted {
-            return Err(Error::Python(e));
-        }
-        match outcome {
-            Ok(res) => Ok(res?),
-            Err(panic) => std::panic::resume_unwind(panic),
-        }
-    })?;
+    let records = interruptible(
+        py,
+        &cancel,
+        || lander_sim::fly_batch(&cfg, &starts, threads, None, Some(&cancel)),
+        || {},
+    )??;
     let dict = columns_to_dict(py, RUN_COLUMNS, &records)?;
     Ok(py.import("pandas")?.getattr("DataFrame")?.call1((dict,))?)
 }

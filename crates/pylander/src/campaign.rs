@@ -4,42 +4,22 @@
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::time::Duration;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use pyo3::IntoPyObjectExt;
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 
+use lander_sim::montecarlo::MAX_THREADS;
 use lander_sim::table::{RUN_COLUMNS, write_csv};
 use lander_sim::{CampaignError, CampaignOptions, MAX_IN_MEMORY_RUNS, MAX_RUNS, RunRecord, Summary};
 
+use crate::args::{IN_MEMORY_RUNS, in_memory_run_range, opt_threads};
 use crate::config::Config;
 use crate::convert::{IntRange, arg_u64, columns_to_dict, opt_u64, to_py};
 use crate::errors::{Error, PyLResult};
+use crate::interrupt::interruptible;
 use crate::sim::{initial_dict, simulate, touchdown_dict};
-
-/// The most worker threads a campaign or chunk may ask for (``threads``): more than any machine
-/// has cores, and small enough that the thread pool's per-thread state cannot exhaust memory.
-pub const MAX_THREADS: u64 = 1024;
-
-/// `runs` of an in-memory campaign and the size of one chunk: every record is held in memory.
-const RUNS: IntRange = IntRange {
-    min: 1,
-    max: MAX_IN_MEMORY_RUNS,
-    note: "MAX_IN_MEMORY_RUNS: the most run records one in-memory call may hold",
-};
-/// A run index bounding a range of runs (`start`, `end` of a chunk).
-const RUN_BOUND: IntRange =
-    IntRange { min: 0, max: MAX_RUNS, note: "MAX_RUNS: the most runs one campaign may have" };
-/// `threads`.
-const THREADS: IntRange =
-    IntRange { min: 1, max: MAX_THREADS, note: "MAX_THREADS: more than any machine has cores" };
-
-/// An optional `threads` argument (`None`: all cores), in [1, MAX_THREADS].
-pub(crate) fn opt_threads(threads: Option<&Bound<'_, PyAny>>, name: &str) -> PyLResult<Option<usize>> {
-    threads.filter(|t| !t.is_none()).map(|t| arg_u64(t, name, THREADS).map(|t| t as usize)).transpose()
-}
 
 /// A finished Monte Carlo campaign: one record per run in index order and its statistics.
 #[pyclass(frozen, module = "pylander._pylander", name = "Campaign")]
@@ -185,7 +165,7 @@ pub fn monte_carlo(
     optimality: bool,
 ) -> PyLResult<Campaign> {
     let cfg = Config::resolve(config)?;
-    let runs = opt_u64(runs, "runs", 100, RUNS)?;
+    let runs = opt_u64(runs, "runs", 100, IN_MEMORY_RUNS)?;
     let seed = opt_u64(seed, "seed", 1, IntRange::U64)?;
     let threads = opt_threads(threads, "threads")?;
 
@@ -212,29 +192,14 @@ pub fn monte_carlo(
         cancel: Some(&cancel),
         optimality,
     };
-    let result = std::thread::scope(|scope| -> PyLResult<lander_sim::Campaign> {
-        let worker = scope.spawn(|| lander_sim::run_campaign(&cfg, seed, runs, &opts));
-        let interrupted = loop {
-            if worker.is_finished() {
-                break None;
-            }
-            py.detach(|| std::thread::sleep(Duration::from_millis(50)));
-            bar.set_position(done.load(Ordering::Relaxed) as u64);
-            if let Err(e) = py.check_signals() {
-                cancel.store(true, Ordering::Relaxed);
-                break Some(e);
-            }
-        };
-        let outcome = py.detach(|| worker.join());
-        bar.finish_and_clear();
-        if let Some(e) = interrupted {
-            return Err(Error::Python(e));
-        }
-        match outcome {
-            Ok(res) => Ok(res?),
-            Err(panic) => std::panic::resume_unwind(panic),
-        }
-    })?;
+    let result = interruptible(
+        py,
+        &cancel,
+        || lander_sim::run_campaign(&cfg, seed, runs, &opts),
+        || bar.set_position(done.load(Ordering::Relaxed) as u64),
+    );
+    bar.finish_and_clear();
+    let result = result??;
     Ok(Campaign { records: result.records, summary: result.summary, config: cfg })
 }
 
@@ -257,24 +222,9 @@ pub fn run_chunk<'py>(
     threads: Option<&Bound<'py, PyAny>>,
     error_scale: f64,
 ) -> PyLResult<Bound<'py, PyBytes>> {
-    let cfg = resolve_json_or_config(config)?;
+    let cfg = Config::resolve(config)?;
     let seed = arg_u64(seed, "seed", IntRange::U64)?;
-    let start = arg_u64(start, "start", RUN_BOUND)?;
-    let end = arg_u64(end, "end", RUN_BOUND)?;
-    if end < start {
-        return Err(Error::argument("end", format!("{end} must be >= start ({start})")));
-    }
-    if end - start > RUNS.max {
-        return Err(Error::argument(
-            "end",
-            format!(
-                "the chunk {start}..{end} has {} runs: end - start must be at most {} ({})",
-                end - start,
-                RUNS.max,
-                RUNS.note
-            ),
-        ));
-    }
+    let (start, end) = in_memory_run_range(start, end)?;
     let threads = opt_threads(threads, "threads")?;
     let bytes = py.detach(|| -> Result<Vec<u8>, CampaignError> {
         let opts = CampaignOptions { dispersion_scale, error_scale, threads, ..CampaignOptions::default() };
@@ -282,18 +232,6 @@ pub fn run_chunk<'py>(
         Ok(serde_json::to_vec(&records).expect("records always serialise"))
     })?;
     Ok(PyBytes::new(py, &bytes))
-}
-
-pub(crate) fn resolve_json_or_config(config: Option<&Bound<'_, PyAny>>) -> PyLResult<lander_sim::Config> {
-    if let Some(text) = config.and_then(|c| c.extract::<String>().ok())
-        && text.trim_start().starts_with('{')
-    {
-        let cfg: lander_sim::Config =
-            serde_json::from_str(&text).map_err(|e| lander_sim::ConfigError::Parse(e.to_string()))?;
-        cfg.validate()?;
-        return Ok(cfg);
-    }
-    Config::resolve(config)
 }
 
 /// Builds the :class:`Campaign` of a distributed run from the chunks of :func:`run_chunk`
@@ -311,7 +249,7 @@ pub fn summarize(
     wall_time_s: f64,
     error_scale: f64,
 ) -> PyLResult<Campaign> {
-    let cfg = resolve_json_or_config(config)?;
+    let cfg = Config::resolve(config)?;
     let seed = arg_u64(seed, "seed", IntRange::U64)?;
     let (records, summary) = py.detach(|| -> PyLResult<(Vec<RunRecord>, Summary)> {
         let mut records = Vec::new();

@@ -232,7 +232,9 @@ impl Config {
         Ok(Config { inner })
     }
 
-    /// Accepts a `Config`, a (partial) dict, a path to a TOML file, or `None` (the defaults).
+    /// The one reading of a `config` argument: a `Config`, a (partial) dict, the JSON text of
+    /// `Config.to_json` (a str starting with `{`: how distributed campaigns ship it to their
+    /// workers), a path to a TOML file, or `None` (the defaults); validated.
     pub fn resolve(obj: Option<&Bound<'_, PyAny>>) -> PyLResult<lander_sim::Config> {
         let Some(obj) = obj.filter(|o| !o.is_none()) else {
             return Ok(lander_sim::Config::default());
@@ -243,11 +245,19 @@ impl Config {
         if obj.is_instance_of::<PyDict>() {
             return Ok(Self::from_py_dict(obj)?.inner);
         }
+        if let Ok(text) = obj.cast::<PyString>()
+            && text.to_str()?.trim_start().starts_with('{')
+        {
+            let cfg: lander_sim::Config = serde_json::from_str(text.to_str()?)
+                .map_err(|e| lander_sim::ConfigError::Parse(e.to_string()))?;
+            cfg.validate()?;
+            return Ok(cfg);
+        }
         if let Ok(path) = obj.extract::<PathBuf>() {
             return Ok(lander_sim::Config::from_toml_file(&path)?);
         }
         Err(Error::Type(format!(
-            "config must be a pylander.Config, a dict, a path to a TOML file or None, not {}",
+            "config must be a pylander.Config, a dict, its JSON text, a path to a TOML file or None, not {}",
             obj.get_type().name()?
         )))
     }
@@ -654,10 +664,18 @@ fn make_section_class<'py>(
     Ok(cls)
 }
 
+/// The :class:`Config` of a ``config`` argument as every function reads it (a Config, a partial
+/// dict, its JSON text, a TOML path or ``None``): for the Python modules of the package.
+#[pyfunction]
+fn resolve_config(config: Option<&Bound<'_, PyAny>>) -> PyLResult<Config> {
+    Ok(Config { inner: Config::resolve(config)? })
+}
+
 /// Registers `Config`, `Section` and one section class per section of lander_sim::Config
-/// (properties of `Config`).
+/// (properties of `Config`), and `resolve_config`.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
+    m.add_function(wrap_pyfunction!(resolve_config, m)?)?;
     m.add_class::<Config>()?;
     m.add_class::<Section>()?;
     let docs = StubDocs::parse(STUB);

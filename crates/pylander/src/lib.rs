@@ -9,14 +9,18 @@
 //! - [`batch`]: descents from given starts in parallel, `fly_batch`.
 //! - [`stored`]: campaign directories of distributed campaigns, `prepare_campaign_dir`,
 //!   `run_chunk_to_dir`, `finish_campaign_dir`.
+//! - [`args`]: the checks of the arguments the campaign functions share (runs, ranges, threads).
+//! - [`interrupt`]: long computations with the GIL released that Ctrl-C stops.
 //! - [`errors`]: the one mapping from Rust errors to Python exceptions.
 
+pub mod args;
 pub mod batch;
 pub mod campaign;
 pub mod config;
 pub mod convert;
 pub mod errors;
 pub mod flat;
+pub mod interrupt;
 pub mod optimal;
 pub mod sim;
 pub mod stored;

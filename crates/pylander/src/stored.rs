@@ -12,16 +12,12 @@ use pyo3::types::PyBytes;
 use lander_sim::campaign_dir::{Manifest, RunsFormat, write_atomically};
 use lander_sim::parquet_runs::write_part;
 use lander_sim::report::write_summary;
-use lander_sim::{CampaignOptions, MAX_RUNS, SummaryAccumulator};
+use lander_sim::{CampaignOptions, SummaryAccumulator};
 
-use crate::campaign::{opt_threads, resolve_json_or_config};
+use crate::args::{RUNS, opt_threads, run_range};
+use crate::config::Config;
 use crate::convert::{IntRange, arg_u64};
 use crate::errors::{Error, PyLResult};
-
-const RUN_BOUND: IntRange =
-    IntRange { min: 0, max: MAX_RUNS, note: "MAX_RUNS: the most runs one campaign may have" };
-const RUNS: IntRange =
-    IntRange { min: 1, max: MAX_RUNS, note: "MAX_RUNS: the most runs one campaign may have" };
 
 fn accumulator_path(out: &Path, start: u64, end: u64) -> PathBuf {
     out.join("chunks").join(format!("{start:010}-{end:010}.json"))
@@ -42,7 +38,7 @@ pub fn prepare_campaign_dir(
     out: PathBuf,
     error_scale: f64,
 ) -> PyLResult<bool> {
-    let cfg = resolve_json_or_config(config)?;
+    let cfg = Config::resolve(config)?;
     let seed = arg_u64(seed, "seed", IntRange::U64)?;
     let runs = arg_u64(runs, "runs", RUNS)?;
     let chunk = arg_u64(chunk_size, "chunk_size", RUNS)?;
@@ -91,13 +87,9 @@ pub fn run_chunk_to_dir<'py>(
     out: PathBuf,
     error_scale: f64,
 ) -> PyLResult<Bound<'py, PyBytes>> {
-    let cfg = resolve_json_or_config(config)?;
+    let cfg = Config::resolve(config)?;
     let seed = arg_u64(seed, "seed", IntRange::U64)?;
-    let start = arg_u64(start, "start", RUN_BOUND)?;
-    let end = arg_u64(end, "end", RUN_BOUND)?;
-    if end < start {
-        return Err(Error::argument("end", format!("{end} must be >= start ({start})")));
-    }
+    let (start, end) = run_range(start, end)?;
     let threads = opt_threads(threads, "threads")?;
     let acc_path = accumulator_path(&out, start, end);
     let bytes = py.detach(|| -> PyLResult<Vec<u8>> {
