@@ -216,6 +216,15 @@ def test_robustness_of_the_dispersions(tmp_path: Path) -> None:
     fig.savefig(tmp_path / "r.png", dpi=40)
 
 
+@pytest.mark.slow
+def test_robustness_reproduces_the_larger_campaigns_of_the_results() -> None:
+    """docs/results.md, "Larger campaigns": 10,000 runs of seed 1 at 1x, 2x and 3x the
+    dispersions land 10000, 9974 and 9715 soft."""
+    r = analysis.robustness(scales=[1, 2, 3], runs=10_000, seed=1)
+    assert list(r["soft"]) == [10_000, 9_974, 9_715]
+    assert r["failures"][1] == {"crash": 26}
+
+
 def test_a_section_source_scales_its_sigma_fields() -> None:
     cfg = pylander.Config()
     scaled = analysis.scaled_config(cfg, "dispersions", 3.0)
@@ -231,20 +240,21 @@ def test_a_section_source_scales_its_sigma_fields() -> None:
 BUDGET = Path(__file__).resolve().parents[1] / "configs" / "error-budget.toml"
 
 
+#: The sections with sigma fields that are neither the dispersions nor the error model's, and
+#: their sigma fields at 0: phase (b)'s knowledge margin, in sigmas of the navigation errors.
+NO_MARGIN = {"phase_b": {"knowledge": {"sigmas": 0.0}}}
+
+
 def _sigma_sections() -> list[str]:
-    """The configuration sections with sigma fields: the dispersions and the error model's
-    sections (navigation, actuators, mass_properties)."""
+    """The configuration sections with sigma fields: the dispersions, the error model's sections
+    (navigation, actuators, mass_properties) and those of :data:`NO_MARGIN`."""
     return [name for name, section in pylander.Config().to_dict().items()
             if analysis._scale_sigmas(section, 1.0, name in analysis.ERROR_SECTIONS)[1] > 0]
 
 
 def _same_runs(a: pylander.Campaign, b: pylander.Campaign) -> bool:
-    ra, rb = a.runs, b.runs
-    return list(ra) == list(rb) and all(np.array_equal(ra[k], rb[k], equal_nan=True) for k in ra)
-
-
-def test_the_sigma_sections_are_the_dispersions_and_the_error_model() -> None:
-    assert set(_sigma_sections()) == {"dispersions", *analysis.ERROR_SECTIONS}
+    """The same per-run tables (NaN where both have none)."""
+    return bool(a.to_pandas().equals(b.to_pandas()))
 
 
 @pytest.mark.parametrize("section", _sigma_sections())
@@ -270,11 +280,15 @@ def test_every_sigma_section_is_a_robustness_source(section: str) -> None:
         assert _same_runs(off, pylander.monte_carlo(cfg, runs=runs, seed=1, dispersion_scale=0.0))
         for column in pylander.INITIAL_COLUMNS:
             assert np.all(off.runs[column] == off.runs[column][0]), column
-    else:
+    elif section in analysis.ERROR_SECTIONS:
         # That part of the error model off: the ideal section of the default configuration.
         ideal = cfg.to_dict()
         ideal[section] = pylander.Config().to_dict()[section]
         assert _same_runs(off, pylander.monte_carlo(pylander.Config.from_dict(ideal), runs=runs, seed=1))
+    else:
+        no_margin = cfg.copy()
+        no_margin.update({section: NO_MARGIN[section]})
+        assert _same_runs(off, pylander.monte_carlo(no_margin, runs=runs, seed=1))
 
     r = analysis.robustness(cfg, sources=[section], scales=[0.0, 2.0], runs=runs)
     assert list(r["soft"]) == [off.summary["soft_touchdowns"], twice.summary["soft_touchdowns"]]
