@@ -230,3 +230,14 @@ fn every_failure_path_of_a_run_is_recorded() {
     only(&c, "time_limit");
     assert!(c.records.iter().all(|r| (100.0..100.2).contains(&r.end_time)));
 }
+
+/// docs/results.md, "Larger campaigns": 10,000 runs of seed 1 at the paper's dispersions, every
+/// one soft, no pad below -0.9948 m/s (rounded there to 4 decimals).
+#[test]
+#[ignore = "10,000 descents (about a minute of a debug build): the slow tier, scripts/test.sh --slow"]
+fn ten_thousand_runs_at_the_papers_dispersions_all_land_soft() {
+    let c = run_campaign(&Config::default(), 1, 10_000, &CampaignOptions::default()).unwrap();
+    assert_eq!(c.summary.soft_touchdowns, 10_000, "failures {:?}", c.summary.failures_by_reason);
+    let lowest_pad = c.summary.pads.iter().map(|p| p.v_r.unwrap().min).fold(f64::INFINITY, f64::min);
+    assert!((lowest_pad - -0.9948).abs() < 5e-5, "lowest pad v_r {lowest_pad}");
+}
