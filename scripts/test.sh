@@ -18,8 +18,9 @@
 #     build of criterion and its dependencies. It is not run here;
 #   - the release `montecarlo` (with `parquet`) shares the release build of lander-sim with the
 #     Python extension (same features), and pytest uses it through $PYLANDER_MONTECARLO.
-# Each stage prints `== name` and `-- name: N s`; a table of the stage times ends the output
-# (also when a stage fails).
+# Each stage prints `== name` and `-- name: N s (C s CPU)`, its wall time and the CPU time of
+# its processes (user + system: what the stage costs whatever else the machine runs); a table of
+# the stage times ends the output (also when a stage fails).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -51,6 +52,7 @@ export PROPTEST_RNG_SEED="${PROPTEST_RNG_SEED:-20261212}"
 
 STAGE_NAMES=()
 STAGE_TIMES=()
+STAGE_CPU=()
 CURRENT=""
 START=$SECONDS
 
@@ -60,28 +62,46 @@ summary() {
     echo
     echo "== stage times"
     local i
+    printf '%8s  %8s  %s\n' "wall" "CPU" "stage"
     for i in "${!STAGE_NAMES[@]}"; do
-        printf '%6d s  %s\n' "${STAGE_TIMES[$i]}" "${STAGE_NAMES[$i]}"
+        printf '%6d s  %6d s  %s\n' "${STAGE_TIMES[$i]}" "${STAGE_CPU[$i]}" "${STAGE_NAMES[$i]}"
     done
     if [ -n "$CURRENT" ]; then
-        printf '%6s    %s (FAILED, exit %d)\n' "" "$CURRENT" "$status"
+        printf '%8s  %8s  %s (FAILED, exit %d)\n' "" "" "$CURRENT" "$status"
     fi
-    printf '%6d s  total\n' "$((SECONDS - START))"
+    read_cpu
+    rm -f "$TIMES_FILE"
+    printf '%6d s  %6d s  total\n' "$((SECONDS - START))" "$CPU_NOW"
     return "$status"
 }
 trap summary EXIT
 
+# CPU_NOW: the CPU seconds (user + system) of this shell's finished child processes so far (the
+# second line of the builtin `times`, which must run in this shell, not in a subshell).
+TIMES_FILE="$(mktemp)"
+CPU_NOW=0
+read_cpu() {
+    times >"$TIMES_FILE"
+    CPU_NOW=$(awk 'NR == 2 { t = 0; for (i = 1; i <= 2; i++) { split($i, a, "m"); t += a[1] * 60 + a[2] }
+        printf "%d", t }' "$TIMES_FILE")
+}
+
 # stage NAME COMMAND...: runs COMMAND as a stage; its failure ends the script (set -e).
 stage() {
-    local name="$1" t0=$SECONDS
+    local name="$1" t0=$SECONDS c0
+    read_cpu
+    c0=$CPU_NOW
     shift
     echo "== $name"
     CURRENT="$name"
     "$@"
     CURRENT=""
-    echo "-- $name: $((SECONDS - t0)) s"
+    read_cpu
+    local wall=$((SECONDS - t0)) cpu=$((CPU_NOW - c0))
+    echo "-- $name: $wall s ($cpu s CPU)"
     STAGE_NAMES+=("$name")
-    STAGE_TIMES+=("$((SECONDS - t0))")
+    STAGE_TIMES+=("$wall")
+    STAGE_CPU+=("$cpu")
 }
 
 BARE_METAL=thumbv7em-none-eabihf
