@@ -9,6 +9,9 @@
 #                                 #[ignore] (with their reason) and the pytest tests marked slow
 #
 # Every build is made once per profile and feature set, and no test runs twice:
+#   - the no_std builds of gnc-core (host, bare metal) are `cargo check`: an rlib's code
+#     generation adds nothing to what proves it builds without std (every item of std it used
+#     would be a resolution error), and it skips optimising nalgebra three more times;
 #   - clippy and `cargo test` build lander-sim with its `parquet` feature (the feature set that
 #     includes everything); the only code without it is the message of a binary built without
 #     Parquet support, linted and tested in the stage "lander-sim without parquet";
@@ -110,8 +113,8 @@ bare_metal() {
         echo "the Rust target $BARE_METAL is not installed: rustup target add $BARE_METAL" >&2
         return 1
     fi
-    cargo build -p gnc-core --no-default-features --target "$BARE_METAL"
-    cargo build -p gnc-core --no-default-features --features serde --target "$BARE_METAL"
+    cargo check -p gnc-core --no-default-features --target "$BARE_METAL"
+    cargo check -p gnc-core --no-default-features --features serde --target "$BARE_METAL"
 }
 
 IGNORED=()
@@ -141,7 +144,7 @@ MARKERS=(-m "not slow")
 stage "cargo fmt --check" cargo fmt --all --check
 stage "cargo clippy (workspace, all targets, lander-sim/parquet)" \
     cargo clippy --workspace --all-targets --features lander-sim/parquet -- -D warnings
-stage "gnc-core without std" cargo build -p gnc-core --no-default-features
+stage "gnc-core without std" cargo check -p gnc-core --no-default-features
 stage "gnc-core on bare metal ($BARE_METAL: Cortex-M4F/M7), without and with serde" bare_metal
 stage "cargo test (lander-sim/parquet)" cargo test --features lander-sim/parquet -- "${IGNORED[@]}"
 stage "lander-sim without parquet (clippy, the binary's message)" without_parquet

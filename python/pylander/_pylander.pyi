@@ -815,6 +815,7 @@ def verify_campaign(path: str | os.PathLike[str]) -> dict[str, int]:
     damaged file (a truncated or changed runs file, a missing or altered part, a manifest or
     checkpoint that does not parse)."""
 
+@final
 class CampaignDirLock:
     """The exclusive lock of a campaign directory (:func:`lock_campaign_dir`)."""
 
