@@ -256,40 +256,25 @@ def _monte_carlo_to_dir(
     # chunk's part has a lock of its own on the workers (run_chunk_to_dir).
     lock = _pylander.lock_campaign_dir(out_dir)
     try:
-        return _fly_to_dir(client, config_json, runs, seed, chunk_size, scale, threads_per_task, out_dir, errors)
+        _pylander.prepare_campaign_dir(config_json, seed, runs, scale, chunk_size, out_dir, errors)
+        # Keys as chunk_keys's, naming the directory too (the same campaign may go to two places).
+        token = chunk_keys(config_json, seed, scale, [(0, 0)], errors)[0].rsplit("-", 2)[0]
+        token += "-dir" + hashlib.sha256(out_dir.encode()).hexdigest()[:8]
+        window = 256
+        started = time.perf_counter()
+        accumulators: list[bytes] = []
+        merged: list[bytes] = []
+        for w in range(0, runs, chunk_size * window):
+            part = [(s, min(s + chunk_size, runs)) for s in range(w, min(w + chunk_size * window, runs), chunk_size)]
+            accumulators.extend(_map_chunks(
+                client, _run_chunk_to_dir, part, [f"{token}-{s}-{e}" for s, e in part], (config_json, seed),
+                (scale, threads_per_task, out_dir, errors),
+            ))
+            # Fold the window's accumulators into one (in run order): constant memory on the client.
+            merged = [_pylander.merge_accumulators(merged + accumulators)]
+            accumulators = []
+        wall = time.perf_counter() - started
+        _pylander.finish_campaign_dir(out_dir, merged, wall)
+        return read_campaign(out_dir)
     finally:
         lock.release()
-
-
-def _fly_to_dir(
-    client: Client,
-    config_json: str,
-    runs: int,
-    seed: int,
-    chunk_size: int,
-    scale: float,
-    threads_per_task: int | None,
-    out_dir: str,
-    errors: float,
-) -> StoredCampaign:
-    """The body of :func:`_monte_carlo_to_dir`, under the directory's lock."""
-    _pylander.prepare_campaign_dir(config_json, seed, runs, scale, chunk_size, out_dir, errors)
-    # Keys as chunk_keys's, naming the directory too (the same campaign may go to two places).
-    token = chunk_keys(config_json, seed, scale, [(0, 0)], errors)[0].rsplit("-", 2)[0]
-    token += "-dir" + hashlib.sha256(out_dir.encode()).hexdigest()[:8]
-    window = 256
-    started = time.perf_counter()
-    accumulators: list[bytes] = []
-    merged: list[bytes] = []
-    for w in range(0, runs, chunk_size * window):
-        part = [(s, min(s + chunk_size, runs)) for s in range(w, min(w + chunk_size * window, runs), chunk_size)]
-        accumulators.extend(_map_chunks(
-            client, _run_chunk_to_dir, part, [f"{token}-{s}-{e}" for s, e in part], (config_json, seed),
-            (scale, threads_per_task, out_dir, errors),
-        ))
-        # Fold the window's accumulators into one (in run order): constant memory on the client.
-        merged = [_pylander.merge_accumulators(merged + accumulators)]
-        accumulators = []
-    wall = time.perf_counter() - started
-    _pylander.finish_campaign_dir(out_dir, merged, wall)
-    return read_campaign(out_dir)

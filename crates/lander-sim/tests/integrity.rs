@@ -312,3 +312,41 @@ fn a_full_disk_during_a_csv_campaign_resumes_to_the_same_directory() {
 fn a_full_disk_during_a_parquet_campaign_resumes_to_the_same_directory() {
     full_disk_then_resume("parquet", "runs.parquet");
 }
+
+#[test]
+fn from_dir_re_flies_a_run_with_the_manifests_parameters() {
+    let d = tmp("from");
+    let budget = concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/error-budget.toml");
+    let out = bin()
+        .args(["--config", budget, "--error-scale", "3", "--runs", "40", "--seed", "1", "--quiet", "--out"])
+        .arg(&d)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let csv = fs::read_to_string(d.join("runs.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let (success, index) = (
+        header.iter().position(|c| *c == "success").unwrap(),
+        header.iter().position(|c| *c == "index").unwrap(),
+    );
+    let failed: Vec<String> = lines
+        .map(|l| l.split(',').collect::<Vec<_>>())
+        .filter(|row| row[success] == "false")
+        .map(|row| row[index].to_string())
+        .collect();
+    assert!(!failed.is_empty(), "40 runs at 3x the budget should hold a failure");
+    let again = bin()
+        .args(["--run-index", &failed[0], "--from"])
+        .arg(&d)
+        .arg("--out")
+        .arg(d.join("rerun"))
+        .output()
+        .unwrap();
+    assert!(again.status.success(), "{}", stderr(&again));
+    let text = String::from_utf8_lossy(&again.stdout).into_owned();
+    assert!(text.contains("error scale 3") && text.contains("FAILED"), "{text}");
+    let clash = bin().args(["--run-index", "0", "--seed", "2", "--from"]).arg(&d).output().unwrap();
+    assert_eq!(clash.status.code(), Some(2), "--from takes the seed from the manifest");
+    fs::remove_dir_all(&d).ok();
+}

@@ -16,7 +16,7 @@ use std::time::Duration;
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use lander_sim::campaign_dir::{DirError, DirOptions, Resume, RunsFormat, run_in_dir, verify};
+use lander_sim::campaign_dir::{DirError, DirOptions, Manifest, Resume, RunsFormat, run_in_dir, verify};
 use lander_sim::montecarlo::{BLOCK, MAX_THREADS};
 use lander_sim::report::{tables, write_fsw_log_file, write_history};
 use lander_sim::{CampaignError, CampaignOptions, Config, MAX_RUNS, Scales, fly_run, fly_run_logged};
@@ -53,6 +53,16 @@ struct Args {
     /// Re-fly run I of the campaign alone and write its full time history.
     #[arg(long)]
     run_index: Option<u64>,
+    /// With --run-index I: re-fly run I of the campaign directory DIR with every parameter its
+    /// manifest records (configuration, seed, dispersion and error scales), instead of the
+    /// command line's.
+    #[arg(
+        long,
+        value_name = "DIR",
+        requires = "run_index",
+        conflicts_with_all = ["config", "seed", "dispersion_scale", "error_scale", "paper_rules"]
+    )]
+    from: Option<PathBuf>,
     /// With --run-index I: also write fsw_log_I.csv, every call of the flight computer in order
     /// with its inputs and outputs (software-in-the-loop replay).
     #[arg(long, requires = "run_index")]
@@ -138,7 +148,27 @@ fn main() -> ExitCode {
         return print_report(cfg.to_toml_string());
     }
     if let Some(index) = args.run_index {
-        return single_run(&args, &cfg, index);
+        let Some(dir) = &args.from else {
+            let scales = Scales { dispersion: args.dispersion_scale, error: args.error_scale };
+            return single_run(&args, &cfg, args.seed, scales, index);
+        };
+        let manifest = match Manifest::read(dir) {
+            Ok(m) => m,
+            Err(e) => return usage_error(format!("--from {}: {e}", dir.display())),
+        };
+        let stored: Config = match serde_json::from_value(manifest.config.clone()) {
+            Ok(c) => c,
+            Err(e) => return usage_error(format!("--from {}: manifest.json's config: {e}", dir.display())),
+        };
+        if index >= manifest.runs {
+            return usage_error(format!(
+                "--run-index {index}: the campaign in {} has runs 0..{}",
+                dir.display(),
+                manifest.runs
+            ));
+        }
+        let scales = Scales { dispersion: manifest.dispersion_scale, error: manifest.error_scale };
+        return single_run(&args, &stored, manifest.seed, scales, index);
     }
 
     let show_progress = !args.quiet && std::io::stderr().is_terminal();
@@ -270,12 +300,11 @@ fn print_report(text: String) -> ExitCode {
     }
 }
 
-fn single_run(args: &Args, cfg: &Config, index: u64) -> ExitCode {
-    let scales = Scales { dispersion: args.dispersion_scale, error: args.error_scale };
+fn single_run(args: &Args, cfg: &Config, seed: u64, scales: Scales, index: u64) -> ExitCode {
     let flown = if args.fsw_log {
-        fly_run_logged(cfg, args.seed, index, scales).map(|(f, log)| (f, Some(log)))
+        fly_run_logged(cfg, seed, index, scales).map(|(f, log)| (f, Some(log)))
     } else {
-        fly_run(cfg, args.seed, index, scales, true).map(|f| (f, None))
+        fly_run(cfg, seed, index, scales, true).map(|f| (f, None))
     };
     let (mut flight, fsw_log) = match flown {
         Ok(f) => f,
@@ -299,8 +328,9 @@ fn single_run(args: &Args, cfg: &Config, index: u64) -> ExitCode {
     }
     let r = &flight.record;
     let mut text = format!(
-        "run {index} of seed {}: {}\n",
-        args.seed,
+        "run {index} of seed {seed} (dispersion scale {}, error scale {}): {}\n",
+        scales.dispersion,
+        scales.error,
         if r.success { "soft touchdown" } else { "FAILED" }
     );
     if let Some(f) = &r.failure {
