@@ -1,26 +1,29 @@
 #!/usr/bin/env bash
-# The whole test suite: formatting, lints, the no_std builds (host and bare metal), the Rust
-# tests, the C program of the C interface (examples/c/build.sh), the release `montecarlo` binary,
-# then the Python package (built in release mode and installed into the virtual environment
-# .venv, created here when absent; $PYLANDER_VENV chooses another directory) and its tests.
+# The whole test suite: formatting, lints, the no_std builds (bare metal), the Rust tests, the C
+# program of the C interface (examples/c/build.sh), then the Python package (built in release
+# mode and installed into the virtual environment .venv, created here when absent; $PYLANDER_VENV
+# chooses another directory) and its tests.
 #
 #   bash scripts/test.sh          the default tier (what CI runs)
 #   bash scripts/test.sh --slow   the default tier and the slow tier: the Rust tests marked
 #                                 #[ignore] (with their reason) and the pytest tests marked slow
 #
 # Every build is made once per profile and feature set, and no test runs twice:
-#   - the no_std builds of gnc-core (host, bare metal) are `cargo check`: an rlib's code
-#     generation adds nothing to what proves it builds without std (every item of std it used
-#     would be a resolution error), and it skips optimising nalgebra three more times;
+#   - the no_std builds of gnc-core are `cargo check` for a bare-metal target (without and with
+#     serde): an rlib's code generation adds nothing to what proves it builds without std (every
+#     item of std it used would be a resolution error on a target that has no std), and a
+#     host check without std would prove nothing more;
 #   - clippy and `cargo test` build lander-sim with its `parquet` feature (the feature set that
 #     includes everything); the only code without it is the message of a binary built without
-#     Parquet support, linted and tested in the stage "lander-sim without parquet";
+#     Parquet support, linted and tested in the stage "lander-sim without parquet", which runs
+#     first so that the `montecarlo` binary the Rust tests leave in target/debug has Parquet;
 #   - the benches are type-checked and linted by clippy (--all-targets). `cargo bench --no-run`
 #     would add only their release code generation and linking: pure Rust without a build script
 #     or foreign code, which cannot fail once the code type-checks, for the price of a release
 #     build of criterion and its dependencies. It is not run here;
-#   - the release `montecarlo` (with `parquet`) shares the release build of lander-sim with the
-#     Python extension (same features), and pytest uses it through $PYLANDER_MONTECARLO.
+#   - pytest runs that `montecarlo` (the test profile's, with `parquet`, through
+#     $PYLANDER_MONTECARLO): a release build of the binary would compile every dependency once
+#     more for no check the Rust tests and the release build of the Python extension do not make.
 # Each stage prints `== name` and `-- name: N s (C s CPU)`, its wall time and the CPU time of
 # its processes (user + system: what the stage costs whatever else the machine runs); a table of
 # the stage times ends the output (also when a stage fails).
@@ -144,15 +147,12 @@ MARKERS=(-m "not slow")
 stage "cargo fmt --check" cargo fmt --all --check
 stage "cargo clippy (workspace, all targets, lander-sim/parquet)" \
     cargo clippy --workspace --all-targets --features lander-sim/parquet -- -D warnings
-stage "gnc-core without std" cargo check -p gnc-core --no-default-features
 stage "gnc-core on bare metal ($BARE_METAL: Cortex-M4F/M7), without and with serde" bare_metal
-stage "cargo test (lander-sim/parquet)" cargo test --features lander-sim/parquet -- "${IGNORED[@]}"
 stage "lander-sim without parquet (clippy, the binary's message)" without_parquet
+stage "cargo test (lander-sim/parquet)" cargo test --features lander-sim/parquet -- "${IGNORED[@]}"
 stage "C interface: examples/c/replay.c against libgnc_core_c.a" bash examples/c/build.sh
 stage "C interface under AddressSanitizer, UndefinedBehaviorSanitizer and valgrind" bash scripts/check_c.sh
-stage "montecarlo release binary (parquet)" \
-    cargo build --release -p lander-sim --features parquet --bin montecarlo
-export PYLANDER_MONTECARLO="$TARGET_DIR/release/montecarlo"
+export PYLANDER_MONTECARLO="$TARGET_DIR/debug/montecarlo"
 stage "python virtual environment ($VENV)" venv
 stage "python package (maturin, release)" "$PY" -m pip install -q ".[test]"
 stage "pytest${MARKERS:+ -m \"not slow\"}" "$PY" -m pytest -q "${MARKERS[@]}" tests

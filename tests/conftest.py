@@ -23,10 +23,10 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def _montecarlo_binary() -> Path:
-    """$PYLANDER_MONTECARLO, the release ``montecarlo`` binary with the ``parquet`` feature that
-    scripts/test.sh builds before pytest; without it (pytest run alone), target/release/montecarlo
-    built here by cargo when cargo is there (with the ``parquet`` feature, for ``--format
-    parquet``)."""
+    """$PYLANDER_MONTECARLO, a ``montecarlo`` binary with the ``parquet`` feature (scripts/test.sh
+    points it at the one its Rust tests built); without it (pytest run alone),
+    target/release/montecarlo built here by cargo when cargo is there (with the ``parquet``
+    feature, for ``--format parquet``)."""
     env = os.environ.get("PYLANDER_MONTECARLO")
     if env:
         exe = Path(env)
