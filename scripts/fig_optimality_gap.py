@@ -1,4 +1,4 @@
-"""docs/optimality_gap_vs_attitude.png from the runs.csv of the two 10,000-run campaigns of the README
+"""docs/optimality_gap_vs_attitude.png from the runs.csv of the two 10,000-run campaigns of docs/results.md
 (flat10k/ and opt10k/, run with --optimality); needs numpy, pandas, matplotlib."""
 import math
 import numpy as np

@@ -1,4 +1,4 @@
-"""Measures a distributed campaign written to a directory (README, Performance): the client's
+"""Measures a distributed campaign written to a directory (docs/performance.md): the client's
 peak resident memory and the equality with the local campaign, run for run.
 
     python scripts/measure_dask_out.py RUNS [CHUNK_SIZE]

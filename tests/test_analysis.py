@@ -321,7 +321,7 @@ def test_the_errors_source_scales_the_whole_error_model() -> None:
 
 
 def test_wilson_interval() -> None:
-    assert analysis.wilson_interval(100, 100) == pytest.approx((0.963, 1.0), abs=5e-4)  # README
+    assert analysis.wilson_interval(100, 100) == pytest.approx((0.963, 1.0), abs=5e-4)  # the README's validation
     lo, hi = analysis.wilson_interval(9715, 10000)
     assert (lo, hi) == pytest.approx((0.9681, 0.9746), abs=5e-5)  # docs/results.md, 3x
 

@@ -11,7 +11,7 @@ use gnc_core::{
 
 use crate::status::{Failure, GncStatus, check_pointer, guarded, write};
 
-/// `GncPhaseAParams::guidance` of the paper's locally-flat law (the only law today).
+/// `GncPhaseAParams::guidance` of the paper's locally-flat law (the only law of the C interface).
 pub const GNC_GUIDANCE_LAW_FLAT: u32 = 0;
 
 /// Settings of the flat solver (`[phase_a.flat]`).

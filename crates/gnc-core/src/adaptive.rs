@@ -130,8 +130,8 @@ impl ControlParams {
 }
 
 impl Default for ControlParams {
-    /// This project's controller: the paper's law with anti-windup (README, "Where this project
-    /// departs").
+    /// This project's controller: the paper's law with anti-windup (docs/results.md,
+    /// "Departures from the paper").
     fn default() -> Self {
         Self { freeze_adaptation_when_saturated: true, ..Self::paper_rules() }
     }

@@ -406,7 +406,7 @@ impl BangOffBangParams {
 
 impl Default for BangOffBangParams {
     /// This project's scheme: the paper's rules with a pad lever of 1 m, a guard band of 5 mm/s
-    /// and a terminal jet horizon of 0.4 s (README, "Where this project departs").
+    /// and a terminal jet horizon of 0.4 s (docs/results.md, "Departures from the paper").
     fn default() -> Self {
         Self { pad_lever: 1.0, v_r_guard: 0.005, terminal_jet_horizon: 0.4, ..Self::paper_rules() }
     }

@@ -14,7 +14,7 @@
 //! - [`pwm`]: pulse-width modulation of the side jets (paper Eq. 25).
 //! - [`optimal`]: the true minimum-time phase (a) of a point mass (model §12), by indirect
 //!   shooting: the reference of the optimality gap and the optimal guidance law.
-//! - [`phase_a`]: the phase (a) law chosen by configuration (the flat law today).
+//! - [`phase_a`]: the phase (a) law chosen by configuration (`flat`, the default, or `optimal`).
 //! - [`thrust_estimation`]: the main-engine thrust estimated from the accelerometer (model §11).
 //! - [`delay_estimation`]: the main engine's ignition and shutdown delays identified from the
 //!   accelerometer (model §11).

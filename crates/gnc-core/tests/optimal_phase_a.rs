@@ -77,7 +77,7 @@ fn with_steps(steps: u32) -> OptimalGuidance {
     OptimalGuidance::new(OptimalSettings { steps, ..OptimalSettings::default() })
 }
 
-/// The nominal start: 360.11 s (model §12), within 0.05 s as the issue asks, and within 1 ms of
+/// The nominal start: 360.11 s (model §12), within 0.05 s, and within 1 ms of
 /// the independent solution (the accuracy the optimality gap needs).
 #[test]
 fn nominal_minimum_time_is_360_11_s() {
@@ -168,7 +168,7 @@ fn bad_input_names_the_argument() {
 ///   1e-4 s and 1e-3 rad (measured: at most 6.7e-5 s and 3.6e-4 rad = 0.02 deg, at 60 s to go).
 ///   The tilt's transition into the cone is only continuously differentiable, which limits the
 ///   accuracy near the end; 0.02 deg is inside the attitude loop's own tracking error, and the
-///   campaigns at 16 warm steps land every run (README).
+///   campaigns at 16 warm steps land every run (docs/results.md, "Optimality").
 #[test]
 fn warm_solves_at_16_steps_match_64_steps() {
     let v = vectors();

@@ -213,7 +213,8 @@ impl Default for Envelope {
 
 impl Default for Integrator {
     fn default() -> Self {
-        // max_step: chosen by the convergence study in tests/convergence.rs and the README.
+        // max_step: chosen by the step-halving study of docs/results.md ("Integration step"),
+        // checked by tests/invariants.rs.
         Self { max_step: 0.05, time_limit: 1000.0, touchdown_tolerance: 1e-8 }
     }
 }
@@ -485,9 +486,11 @@ impl Config {
         c.positive("integrator.time_limit", i.time_limit);
         let steps = i.time_limit / i.max_step + 3.0 * i.time_limit / p.duty_cycle;
         c.require(steps.is_nan() || steps <= MAX_STEPS_PER_RUN, || {
+            let longest = MAX_STEPS_PER_RUN / (1.0 / i.max_step + 3.0 / p.duty_cycle);
             format!(
-                "integrator.time_limit = {}: time_limit / integrator.max_step + 3 time_limit / pwm.duty_cycle \
-                 = {steps:.3e} steps must be <= {MAX_STEPS_PER_RUN:e} (the work and history of one run)",
+                "integrator.time_limit = {}: must be <= {longest:.2} s, where time_limit / integrator.max_step \
+                 + 3 time_limit / pwm.duty_cycle reaches {MAX_STEPS_PER_RUN:e} steps (the work and history of \
+                 one run)",
                 i.time_limit
             )
         });
@@ -630,7 +633,7 @@ mod tests {
             (Box::new(|c| c.pwm.min_on_time = 0.2), "pwm.min_on_time", "< duty_cycle"),
             (Box::new(|c| c.integrator.max_step = 0.0), "integrator.max_step", "[0.000001, 1]"),
             (Box::new(|c| c.integrator.time_limit = 1e300), "integrator.time_limit", "<= 1e7"),
-            (Box::new(|c| c.integrator.max_step = 1e-5), "integrator.time_limit", "1.000e8 steps"),
+            (Box::new(|c| c.integrator.max_step = 1e-5), "integrator.time_limit", "must be <= 99.97 s"),
             (Box::new(|c| c.phase_b.r11_attitude = 0.9995), "phase_b.r11_attitude", "< r11_vertical"),
             (Box::new(|c| c.control.natural_frequency = -4.0), "control.natural_frequency", "> 0"),
             (Box::new(|c| c.envelope.v_r_min = 1.0), "envelope.v_r_min", "<= envelope.v_r_max"),

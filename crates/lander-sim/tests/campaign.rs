@@ -64,7 +64,7 @@ fn the_default_campaign_keeps_this_builds_pinned_statistics() {
 /// 4 such standard errors (a false alarm once in 16,000 comparisons for a faithful model).
 /// The tilt and rate spreads are not compared: the paper's 0.195 deg and 0.385 deg/s are larger
 /// than this model's (and than the independent SciPy implementation's, 0.066 deg and 0.236
-/// deg/s), a departure the README documents; the check is that ours are the smaller.
+/// deg/s), a departure docs/model.md §8 documents; the check is that ours are the smaller.
 #[test]
 fn the_default_campaign_agrees_with_the_papers_tables_within_sampling_error() {
     const N: f64 = 100.0;

@@ -203,8 +203,8 @@ fn bad_error_values_are_refused_by_name() {
 }
 
 /// The reference budget with the flight software's answer to it (configs/error-budget.toml):
-/// the first 48 runs of seed 1 land. (The README's 10,000-run campaign is the measurement:
-/// 10,000 of 10,000; 48 runs keep the debug-build test short.) Without the flight software's
+/// the first 48 runs of seed 1 land. (The 10,000-run campaign of docs/results.md, "Error
+/// budget", is the measurement; 48 runs keep the debug-build test short.) Without the flight software's
 /// side the same errors crash runs, which the first 48 already show.
 #[test]
 fn the_budget_lands_with_the_flight_softwares_answer_and_not_without_it() {

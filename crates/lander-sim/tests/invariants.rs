@@ -80,13 +80,13 @@ fn nominal_descent_against_the_point_mass_reference() {
     pinned.finish();
 }
 
-/// The default step was chosen by this study (README, "Integration step"): halving it leaves the
+/// The default step was chosen by this study (docs/results.md, "Integration step"): halving it leaves the
 /// touchdown velocities of the paper's campaign within 1 mm/s, except where a discrete decision
 /// of the flight software flips. The attitude loop limit-cycles with torque commands near the PWM
 /// threshold M_min, so a difference of 1e-8 rad can add or drop a 10 ms pulse; after that the two
-/// runs are different (equally valid) descents. With the current defaults no run of seed 1 does
-/// (an earlier version of the phase (b) thresholds flipped run 34), as the README states: the
-/// test asserts exactly that, so a change that makes any run step-sensitive fails here.
+/// runs are different (equally valid) descents. With the defaults no run of seed 1 does, as
+/// docs/results.md states: the test asserts exactly that, so a change that makes any run
+/// step-sensitive fails here.
 #[test]
 fn halving_the_step_changes_touchdown_velocities_by_less_than_a_millimetre_per_second() {
     let cfg = Config::default();
@@ -163,7 +163,7 @@ fn anti_windup_keeps_the_inertia_estimate_and_the_touchdown_rate_in_bounds() {
     assert!((a.inertia_estimate - cfg.vehicle.inertia_zz).abs() < 0.01 * cfg.vehicle.inertia_zz);
 }
 
-/// Why torque pulses stop 0.4 s before the predicted touchdown: in run 245 of seed 1, without
+/// Why torque pulses end 0.4 s before the predicted touchdown: in run 245 of seed 1, without
 /// the terminal horizon, the PWM dead zone lets the command build up until a pulse fires 1 ms
 /// before contact, after the last guidance decision; the rate jumps from -0.07 to +0.43 deg/s
 /// and pad 3, 1 m off the axis, lands at -1.0006 m/s. With the horizon the rate the last

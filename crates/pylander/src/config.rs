@@ -109,7 +109,7 @@ fn json_value(current: &Value, value: &Bound<'_, PyAny>, name: &str) -> PyLResul
                 "`{name}` is a section: set its fields, or give a dict to from_dict/update"
             )));
         }
-        // Anything else (none today): whatever JSON the value has, checked by serde.
+        // Anything else (no field has such a type): whatever JSON the value has, checked by serde.
         Value::Null | Value::Array(_) => {
             let text: String = value.py().import("json")?.call_method1("dumps", (value,))?.extract()?;
             serde_json::from_str(&text).map_err(|e| Error::Type(format!("`{name}`: {e}")))?

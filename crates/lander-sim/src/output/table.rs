@@ -119,7 +119,7 @@ pub static RUN_COLUMNS: &[Column<RunRecord>] = &[
     col!("err_inertia_bias", Float, |r| Some(r.errors.inertia_bias)),
     col!("err_accelerometer_bias", Float, |r| Some(r.errors.accelerometer_bias)),
     col!("err_accelerometer_bias_rel", Float, |r| Some(r.errors.accelerometer_bias_rel)),
-    // Issue 10 (model §12): empty unless the campaign ran with --optimality.
+    // Model §12: empty unless the campaign ran with --optimality.
     col!("phase_a_optimal_s", Float, |r| r.phase_a_optimal_s),
     col!("optimality_gap", Float, |r| r.optimality_gap),
     col!("guidance_fallbacks", Int, |r| r.guidance_fallbacks),
