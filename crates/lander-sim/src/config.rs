@@ -488,8 +488,8 @@ impl Config {
         c.require(steps.is_nan() || steps <= MAX_STEPS_PER_RUN, || {
             let longest = MAX_STEPS_PER_RUN / (1.0 / i.max_step + 3.0 / p.duty_cycle);
             format!(
-                "integrator.time_limit = {}: must be <= {longest:.2} s, where time_limit / integrator.max_step \
-                 + 3 time_limit / pwm.duty_cycle reaches {MAX_STEPS_PER_RUN:e} steps (the work and history of \
+                "integrator.time_limit = {}: must be <= {longest:.2} s, so that time_limit / integrator.max_step \
+                 + 3 time_limit / pwm.duty_cycle <= {MAX_STEPS_PER_RUN:e} steps (the work and history of \
                  one run)",
                 i.time_limit
             )
