@@ -193,7 +193,7 @@ pub struct Checkpoint {
     /// The committed parts of runs.parquet, with their lengths and CRC-32C.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub parts: Vec<PartEntry>,
-    /// Wall time spent on the campaign so far (over every session), s.
+    /// Wall time spent on the campaign so far (the first invocation and every resume), s.
     pub wall_time_s: f64,
     /// The summary accumulator over runs `0..next_run`.
     pub accumulator: SummaryAccumulator,
