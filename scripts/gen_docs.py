@@ -413,24 +413,30 @@ class ColumnDoc:
     field: str
 
 
-def parse_columns(static: str) -> tuple[str, list[tuple[str, str, str, str, int]]]:
-    """The row type and the (name, kind, var, expr, line) of each ``col!`` of a static."""
+def parse_columns(static: str) -> tuple[str, list[tuple[str, str, str, str, int, str]]]:
+    """The row type and the (name, kind, var, expr, line, comment above) of each ``col!``."""
     lines = (ROOT / TABLE_RS).read_text(encoding="utf-8").splitlines()
     start = next((i for i, line in enumerate(lines) if re.match(rf"pub static {static}: &\[Column<(\w+)>\]", line)), None)
     if start is None:
         raise GenError(f"{TABLE_RS}: no `pub static {static}: &[Column<...>]`")
     row = re.match(rf"pub static {static}: &\[Column<(\w+)>\]", lines[start]).group(1)  # type: ignore[union-attr]
     cols = []
+    comment: list[str] = []
     for i in range(start + 1, len(lines)):
         line = lines[i]
         if line.startswith("];"):
             break
-        if line.strip().startswith("//") or not line.strip():
+        if line.strip().startswith("//"):
+            comment.append(line.strip().lstrip("/").strip())
+            continue
+        if not line.strip():
+            comment = []
             continue
         m = COL_RE.match(line)
         if not m:
             raise GenError(f"{TABLE_RS}:{i + 1}: not a `col!(\"name\", Kind, |r| expr),` line: {line.strip()}")
-        cols.append((m.group(1), m.group(2), m.group(3), m.group(4), i + 1))
+        cols.append((m.group(1), m.group(2), m.group(3), m.group(4), i + 1, " ".join(comment)))
+        comment = []
     return row, cols
 
 
@@ -468,8 +474,15 @@ def columns_doc(src: Sources, static: str) -> tuple[Item, list[ColumnDoc]]:
     row_name, cols = parse_columns(static)
     row = src.by_name(row_name)
     out = []
-    for name, kind, var, expr, line in cols:
-        chain, enum = trace(src, row, var, expr, line)
+    for name, kind, var, expr, line, comment in cols:
+        try:
+            chain, enum = trace(src, row, var, expr, line)
+        except GenError as e:
+            # A column computed from no documented field: its `//` comment above describes it.
+            if not comment:
+                raise GenError(f"{e}; document the field it reads, or put a `//` comment above the column")
+            out.append(ColumnDoc(name, KINDS[kind], unit_of(name, comment, relative=False), comment, "-"))
+            continue
         member, _ = chain[-1]
         meaning = md_text(member.doc)
         if enum is not None:
