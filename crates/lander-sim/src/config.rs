@@ -492,8 +492,61 @@ impl Config {
             )
         });
         c.range("integrator.touchdown_tolerance", i.touchdown_tolerance, 1e-9, 1e-3);
+        if c.errors.is_empty() {
+            self.check_braking(&mut c);
+        }
 
         if errors.is_empty() { Ok(()) } else { Err(ConfigError::Invalid(errors)) }
+    }
+
+    /// The surface-relative speed at the nominal periselenium, v_t - omega_M r_p, m/s: what
+    /// phase (a) must remove.
+    pub fn braking_speed(&self) -> f64 {
+        let r_p = self.moon.radius + self.orbit.periselenium_altitude;
+        self.periselenium_speed() - self.moon.rotation_rate * r_p
+    }
+
+    /// A lower bound on the time the main engine needs to brake the nominal start, s: the burn
+    /// at full thrust whose velocity change c ln(m0 / m) (Tsiolkovsky, with the mass flow
+    /// T / c) equals the surface-relative speed v0 ([`Config::braking_speed`]),
+    /// t = (m0 c / T) (1 - exp(-v0 / c)). Any descent takes at least that: the horizontal
+    /// velocity change alone needs it, whatever the thrust's direction, and holding the
+    /// vehicle against gravity only adds to it.
+    pub fn min_braking_time(&self) -> f64 {
+        let v = &self.vehicle;
+        let c = v.main_exhaust_velocity;
+        v.mass * c / v.thrust * -libm::expm1(-self.braking_speed() / c)
+    }
+
+    /// The nominal start must be brakeable: within the time limit at full thrust
+    /// ([`Config::min_braking_time`]), and with the propellant above the dry mass
+    /// (c ln(m0 / m_dry) >= v0). Called on an otherwise valid configuration.
+    fn check_braking(&self, c: &mut Check<'_>) {
+        let v = &self.vehicle;
+        let v0 = self.braking_speed();
+        let limit = self.integrator.time_limit;
+        let t_min = self.min_braking_time();
+        c.require(t_min < limit, || {
+            let thrust_min = v.mass * v.main_exhaust_velocity * -libm::expm1(-v0 / v.main_exhaust_velocity) / limit;
+            format!(
+                "vehicle.thrust = {}: cannot brake the nominal start within integrator.time_limit = {limit} s: \
+                 removing the surface-relative speed v0 = {v0:.1} m/s takes at least (m0 c / T)(1 - exp(-v0 / c)) \
+                 = {t_min:.1} s at full thrust; must be > {thrust_min:.1} N (or a longer time limit)",
+                v.thrust
+            )
+        });
+        if v.dry_mass > 0.0 {
+            let dv = v.main_exhaust_velocity * libm::log(v.mass / v.dry_mass);
+            c.require(dv > v0, || {
+                format!(
+                    "vehicle.dry_mass = {}: the propellant cannot brake the nominal start: its velocity change \
+                     c ln(m0 / m_dry) = {dv:.1} m/s must exceed the surface-relative speed v0 = {v0:.1} m/s, \
+                     so dry_mass must be < {:.1} kg",
+                    v.dry_mass,
+                    v.mass * libm::exp(-v0 / v.main_exhaust_velocity)
+                )
+            });
+        }
     }
 
     /// Checks that the engine delays, multiplied by `error_scale`, stay shorter than phase_b.dt:
@@ -634,11 +687,43 @@ mod tests {
             (Box::new(|c| c.phase_b.r11_attitude = 0.9995), "phase_b.r11_attitude", "< r11_vertical"),
             (Box::new(|c| c.control.natural_frequency = -4.0), "control.natural_frequency", "> 0"),
             (Box::new(|c| c.envelope.v_r_min = 1.0), "envelope.v_r_min", "<= envelope.v_r_max"),
+            (
+                Box::new(|c| {
+                    c.vehicle.thrust = 2200.0;
+                    c.integrator.time_limit = 700.0;
+                }),
+                "vehicle.thrust",
+                "cannot brake the nominal start within integrator.time_limit = 700 s",
+            ),
+            (Box::new(|c| c.vehicle.dry_mass = 900.0), "vehicle.dry_mass", "cannot brake the nominal start"),
         ];
         for (edit, field, bound) in cases {
             let msg = invalid(edit);
             assert!(msg.contains(field) && msg.contains(bound), "expected {field} / {bound} in: {msg}");
         }
+    }
+
+    #[test]
+    fn the_braking_bound_is_the_rocket_equation() {
+        let mut cfg = Config::default();
+        // v0 = 1692.338 m/s - omega_M r_p = 1687.676 m/s; the default engine needs at least
+        // (1283 * 3000 / 4730)(1 - exp(-v0 / 3000)) = 350.1 s (it flies phase (a) in ~370 s).
+        let v0 = cfg.braking_speed();
+        assert!((v0 - (1692.338352097378 - 2.6617e-6 * 1_752_400.0)).abs() < 1e-9, "{v0}");
+        let t = cfg.min_braking_time();
+        let expected = 1283.0 * 3000.0 / 4730.0 * (1.0 - (-v0 / 3000.0).exp());
+        assert!((t - expected).abs() < 1e-9 && (t - 350.11).abs() < 0.01, "{t}");
+        // A burn of exactly that time at full thrust gives exactly v0 (Tsiolkovsky).
+        let m_end = 1283.0 - 4730.0 / 3000.0 * t;
+        assert!((3000.0 * (1283.0 / m_end).ln() - v0).abs() < 1e-9);
+        // The bound in the message is the thrust at which t_min equals the time limit.
+        cfg.vehicle.thrust = 2200.0;
+        cfg.integrator.time_limit = 700.0;
+        let msg = cfg.validate().unwrap_err().to_string();
+        let thrust_min = 1283.0 * 3000.0 * (1.0 - (-v0 / 3000.0).exp()) / 700.0;
+        assert!(msg.contains(&format!("must be > {thrust_min:.1} N")), "{msg}");
+        cfg.vehicle.thrust = thrust_min * 1.001;
+        cfg.validate().unwrap();
     }
 
     #[test]

@@ -218,17 +218,19 @@ fn every_failure_path_of_a_run_is_recorded() {
             .all(|r| r.end_time == 0.0 && r.failure.as_ref().unwrap().to_string().contains("t = 0.000"))
     );
 
-    // 40 kg of propellant lasts 25 s at 1.58 kg/s.
-    let c = campaign(|c| c.vehicle.dry_mass = c.vehicle.mass - 40.0);
+    // 558 kg of propellant (the least dry mass the configuration takes is 731 kg: less could
+    // not brake the start at all) lasts 354 s at 1.58 kg/s, which phase (a) outlasts.
+    let c = campaign(|c| c.vehicle.dry_mass = 725.0);
     only(&c, "mass_depleted");
     for r in &c.records {
-        assert!((r.propellant_kg - 40.0).abs() < 0.1 && (24.0..26.0).contains(&r.end_time), "{r:?}");
+        assert!((r.propellant_kg - 558.0).abs() < 0.1 && r.end_time >= 353.8, "{r:?}");
     }
 
-    // Phase (a) takes over 350 s: a 100 s limit stops every run in flight.
-    let c = campaign(|c| c.integrator.time_limit = 100.0);
+    // Phase (a) takes over 352 s (the configuration takes no limit under 350.1 s, the least
+    // braking time): a 352 s limit stops every run in flight.
+    let c = campaign(|c| c.integrator.time_limit = 352.0);
     only(&c, "time_limit");
-    assert!(c.records.iter().all(|r| (100.0..100.2).contains(&r.end_time)));
+    assert!(c.records.iter().all(|r| (352.0..352.2).contains(&r.end_time)));
 }
 
 /// docs/results.md, "Larger campaigns": 10,000 runs of seed 1 at the paper's dispersions, every

@@ -180,7 +180,10 @@ pub struct Summary {
     /// Runs that did not land softly (the length of `failed_runs` before the cap).
     #[serde(default)]
     pub failed_runs_total: usize,
-    /// Failures counted by reason code.
+    /// Failures counted by reason code, and the crashes counted by envelope bound missed
+    /// (`crash:<bound>`, the bound named by its runs.csv column: `crash:v_r`, `crash:pad2_v_r`,
+    /// `crash:rate_deg_s`, ...; a crash that missed several bounds counts in each, so these
+    /// add up to at least `crash`).
     pub failures_by_reason: BTreeMap<String, usize>,
     /// Wilson score 95% interval on the probability of a soft touchdown.
     pub success_ci95: [f64; 2],
@@ -272,6 +275,9 @@ impl SummaryAccumulator {
         }
         if let Some(f) = &r.failure {
             *self.failures_by_reason.entry(f.code().to_string()).or_insert(0) += 1;
+            for bound in r.envelope_misses.names() {
+                *self.failures_by_reason.entry(format!("{}:{bound}", f.code())).or_insert(0) += 1;
+            }
         }
         if let Some(t) = &r.touchdown {
             let values = [

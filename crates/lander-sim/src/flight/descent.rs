@@ -11,7 +11,7 @@ use gnc_core::{FlightComputer, GuidanceError, JetAllocation};
 use crate::config::Config;
 use crate::error::{ConfigError, FailureReason};
 use crate::flight::computer::{Measurement, PhaseASample, flight_computer};
-use crate::flight::envelope::check_envelope;
+use crate::flight::envelope::{EnvelopeMisses, check_envelope};
 use crate::flight::fsw_log::{FswCall, FswLog};
 use crate::flight::record::{
     Flight, GuidanceWork, HistoryRow, PadVelocity, PhaseChange, RunRecord, Touchdown,
@@ -309,15 +309,15 @@ pub(crate) fn fly_validated(
     let mut phase_change = None;
     let engine = MainEngine::new(draws.delays);
     let outcome = descend(&mut sim, engine, &mut counters, &mut phase_change);
-    let (success, failure, touchdown) = match outcome {
+    let (success, failure, touchdown, envelope_misses) = match outcome {
         Stop::Touchdown => {
             let td = sim.touchdown();
             match check_envelope(cfg, &td) {
-                Ok(()) => (true, None, Some(td)),
-                Err(why) => (false, Some(FailureReason::Crash(why)), Some(td)),
+                Ok(()) => (true, None, Some(td), EnvelopeMisses::NONE),
+                Err((why, misses)) => (false, Some(FailureReason::Crash(why)), Some(td), misses),
             }
         }
-        Stop::Failed(reason) => (false, Some(reason), None),
+        Stop::Failed(reason) => (false, Some(reason), None, EnvelopeMisses::NONE),
     };
     let record = RunRecord {
         index,
@@ -342,6 +342,7 @@ pub(crate) fn fly_validated(
         guidance_fallbacks: counters.guidance_fallbacks,
         ignition_delay_estimate: sim.fsw.engine_delays().0,
         shutdown_delay_estimate: sim.fsw.engine_delays().1,
+        envelope_misses,
     };
     Flight { record, history: sim.history }
 }

@@ -89,6 +89,56 @@ pub const COLUMNS: [&str; 37] = [
     "specific_force",
 ];
 
+/// The type of a log column's values (an empty cell is a value of none).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ColumnType {
+    /// f64.
+    Float,
+    /// An integer (counts, flags 0/1, a pulse's sign).
+    Int,
+    /// A name (`kind`, `status`, the rules and the jet allocation).
+    Text,
+}
+
+/// The type of each column of [`COLUMNS`], in order.
+pub const COLUMN_TYPES: [ColumnType; 37] = {
+    use ColumnType::{Float as F, Int as I, Text as T};
+    [
+        T, F, F, F, F, F, F, F, F, I, T, T, F, F, F, F, F, I, I, F, I, T, T, F, F, T, F, F, F, F, F, F, F,
+        F, F, I, F,
+    ]
+};
+
+/// One cell of a log line: a value of its column's [`ColumnType`], or nothing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LogCell {
+    /// A float.
+    F64(f64),
+    /// An integer.
+    Int(i64),
+    /// A name.
+    Text(&'static str),
+    /// No value (a column of another kind of call).
+    Empty,
+}
+
+/// The log as a table: one row of [`COLUMNS`] per call, in order (the lines of
+/// [`write_fsw_log`], every column of format 2, as values).
+pub fn log_rows(log: &FswLog) -> impl Iterator<Item = [LogCell; COLUMNS.len()]> + '_ {
+    log.calls.iter().map(|c| c.cells().map(LogCell::from))
+}
+
+impl From<Cell> for LogCell {
+    fn from(c: Cell) -> Self {
+        match c {
+            Cell::F64(x) => LogCell::F64(x),
+            Cell::Int(i) => LogCell::Int(i),
+            Cell::Text(s) => LogCell::Text(s),
+            Cell::Empty => LogCell::Empty,
+        }
+    }
+}
+
 /// One call of the flight computer, with what it was given and what it returned.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum FswCall {
@@ -557,4 +607,34 @@ pub fn replay(text: &str) -> Result<ReplaySummary, String> {
         summary.calls[input.kind as usize] += 1;
     }
     Ok(summary)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Config;
+
+    #[test]
+    fn every_cell_of_a_logged_run_has_its_columns_type() {
+        let mut cfg: Config = Config::default();
+        cfg.thrust_estimation.time_constant = 0.5; // accelerometer calls too (format 2)
+        let (_, log) = crate::campaign::montecarlo::fly_run_logged(&cfg, 1, 0, 1.0).unwrap();
+        let mut seen = [false; COLUMNS.len()];
+        for row in log_rows(&log) {
+            for (j, cell) in row.iter().enumerate() {
+                let ok = match (cell, COLUMN_TYPES[j]) {
+                    (LogCell::F64(_), ColumnType::Float)
+                    | (LogCell::Int(_), ColumnType::Int)
+                    | (LogCell::Text(_), ColumnType::Text) => true,
+                    (LogCell::Empty, _) => continue,
+                    _ => false,
+                };
+                assert!(ok, "column {}: {cell:?}", COLUMNS[j]);
+                seen[j] = true;
+            }
+        }
+        assert_eq!(log_rows(&log).count(), log.calls.len());
+        let unseen: Vec<_> = COLUMNS.iter().zip(seen).filter(|(_, s)| !s).map(|(c, _)| *c).collect();
+        assert!(unseen.is_empty(), "never written: {unseen:?}");
+    }
 }

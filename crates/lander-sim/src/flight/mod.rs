@@ -15,7 +15,7 @@ pub use computer::{
     ActiveSolution, ControlOutput, Measurement, PhaseASample, flight_computer, flight_computer_params,
 };
 pub use descent::fly;
-pub use envelope::check_envelope;
+pub use envelope::{EnvelopeMisses, check_envelope};
 pub use record::{Flight, GuidanceWork, HistoryRow, PadVelocity, PhaseChange, RunRecord, Touchdown};
 
 pub use crate::model::initial::InitialState;

@@ -7,6 +7,7 @@ use gnc_core::FlightComputer;
 
 use crate::config::Config;
 use crate::error::FailureReason;
+use crate::flight::envelope::EnvelopeMisses;
 use crate::model::draws::RunDraws;
 use crate::model::error_model::ErrorDraws;
 use crate::model::initial::InitialState;
@@ -111,6 +112,10 @@ pub struct RunRecord {
     /// The shutdown delay phase (b) predicted with at the end of the run, s.
     #[serde(default)]
     pub shutdown_delay_estimate: f64,
+    /// The envelope bounds a crash missed (model §5; empty for any other run): the
+    /// `missed_bounds` column of `runs.csv`.
+    #[serde(default)]
+    pub envelope_misses: EnvelopeMisses,
 }
 
 /// The work of a run's phase (a) guidance solves: the largest and the total number of
@@ -173,6 +178,7 @@ impl RunRecord {
             guidance_fallbacks: 0,
             ignition_delay_estimate: fsw.engine_delays().0,
             shutdown_delay_estimate: fsw.engine_delays().1,
+            envelope_misses: EnvelopeMisses::NONE,
         }
     }
 }

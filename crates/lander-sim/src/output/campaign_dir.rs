@@ -467,6 +467,14 @@ pub fn run_in_dir(
         }
     };
     let manifest = verified.as_ref().map_or(asked, |v| v.manifest.clone());
+    // A finished campaign resumed: nothing to fly, and its summary (with the wall time of the
+    // sessions that flew it) stays as written.
+    if let Some(c) = verified.as_ref().and_then(|v| v.checkpoint.as_ref())
+        && c.next_run == runs
+        && let Some(done) = finished_summary(dir, runs)
+    {
+        return Ok(done);
+    }
     let started = Instant::now();
     let (mut acc, next_run, previous_wall, mut writer) =
         match verified.as_ref().and_then(|v| v.checkpoint.clone()) {
@@ -518,6 +526,13 @@ pub fn run_in_dir(
         }
         Err(e) => Err(e.into()),
     }
+}
+
+/// The directory's summary.json when it is a finished campaign's of `runs` runs.
+fn finished_summary(dir: &Path, runs: u64) -> Option<Summary> {
+    let text = fs::read_to_string(dir.join("summary.json")).ok()?;
+    let summary: Summary = serde_json::from_str(&text).ok()?;
+    (summary.complete && summary.runs as u64 == runs).then_some(summary)
 }
 
 fn remove_if_present(path: &Path) -> io::Result<()> {

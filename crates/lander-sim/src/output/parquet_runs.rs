@@ -1,8 +1,9 @@
 //! `runs.parquet`: the per-run table as Apache Parquet (feature `parquet`), with the columns of
 //! [`RUN_COLUMNS`] (one definition with runs.csv: a column added there appears here), typed:
 //! floats as nullable float64 (null where runs.csv has an empty cell), integers int64, flags
-//! boolean, text utf8. zstd-compressed; floats byte-stream-split encoded (which lets zstd
-//! compress their exponent bytes).
+//! boolean, text as nullable utf8 (null where runs.csv has an empty cell: a run with no
+//! failure). zstd-compressed; floats byte-stream-split encoded (which lets zstd compress their
+//! exponent bytes).
 //!
 //! A campaign directory's `runs.parquet` is a data set directory of one file per block,
 //! `part-<first run index, 10 digits>.parquet`, each written whole (temporary file, fsync,
@@ -38,7 +39,7 @@ pub fn schema<R>(columns: &[Column<R>]) -> SchemaRef {
                 Kind::Float => (DataType::Float64, true),
                 Kind::Int => (DataType::Int64, false),
                 Kind::Bool => (DataType::Boolean, false),
-                Kind::Text => (DataType::Utf8, false),
+                Kind::Text => (DataType::Utf8, true),
             };
             Field::new(c.name, t, nullable)
         })
@@ -79,6 +80,7 @@ pub fn record_batch<R>(columns: &[Column<R>], rows: &[R]) -> io::Result<RecordBa
                 Kind::Text => {
                     let mut b = StringBuilder::new();
                     rows.iter().for_each(|r| match (c.get)(r) {
+                        Cell::Text(x) if x.is_empty() => b.append_null(),
                         Cell::Text(x) => b.append_value(x),
                         other => unreachable!("a text column gave {other:?}"),
                     });

@@ -34,7 +34,12 @@ fn cell(s: Option<Stats>, f: impl Fn(&Stats) -> f64) -> String {
     s.map(|s| format!("{:>10.4}", f(&s))).unwrap_or_else(|| format!("{:>10}", "-"))
 }
 
-/// Text tables in the layout of the paper's Tables 1 and 2, with the paper's values beside.
+/// The failed runs the report names (the smallest indices; summary.json lists more).
+pub const FAILED_RUNS_SHOWN: usize = 10;
+
+/// Text tables in the layout of the paper's Tables 1 and 2, with the paper's values beside
+/// (labelled as the paper's vehicle: they are what the paper reports for its lander and
+/// scenario, whatever the configuration flown).
 pub fn tables(summary: &Summary) -> String {
     let mut out = String::new();
     let t = &summary.touchdown;
@@ -44,6 +49,7 @@ pub fn tables(summary: &Summary) -> String {
         "Table 1: touchdown statistics, {} of {} runs touched down ({} soft)",
         summary.touchdowns, summary.runs, summary.soft_touchdowns
     );
+    let _ = writeln!(out, "(\"paper\": the paper's Table 1, for the paper's vehicle and scenario)");
     let _ = writeln!(
         out,
         "{:<12}{:>7} {:>10} {:>10} {:>10} {:>10} {:>10} {:>10}",
@@ -59,7 +65,10 @@ pub fn tables(summary: &Summary) -> String {
             cell(s, |s| s.max)
         );
     }
-    let _ = writeln!(out, "\nTable 2: pad velocities at touchdown (m/s)");
+    let _ = writeln!(
+        out,
+        "\nTable 2: pad velocities at touchdown (m/s; \"paper\": the paper's Table 2, the paper's vehicle)"
+    );
     let _ = writeln!(
         out,
         "{:<6} {:>10} {:>10} {:>10} {:>10} | {:>10} {:>10} {:>10} {:>10}",
@@ -92,8 +101,15 @@ pub fn tables(summary: &Summary) -> String {
             d.mean, d.std, h.mean, h.std
         );
     }
-    if !summary.failed_runs.is_empty() {
-        let _ = writeln!(out, "failed runs: {:?} ({:?})", summary.failed_runs, summary.failures_by_reason);
+    if summary.failed_runs_total > 0 {
+        let first = &summary.failed_runs[..summary.failed_runs.len().min(FAILED_RUNS_SHOWN)];
+        let listed = first.iter().map(u64::to_string).collect::<Vec<_>>().join(", ");
+        let more = if summary.failed_runs_total > first.len() { ", ..." } else { "" };
+        let _ = writeln!(
+            out,
+            "failed runs: {} (runs {listed}{more}; every one in runs.csv), by reason {:?}",
+            summary.failed_runs_total, summary.failures_by_reason
+        );
     }
     let _ = writeln!(out, "wall time {:.3} s, {:.1} runs/s", summary.wall_time_s, summary.runs_per_s);
     out

@@ -127,6 +127,9 @@ pub static RUN_COLUMNS: &[Column<RunRecord>] = &[
     // accelerometer with [delay_estimation]), s.
     col!("ignition_delay_estimate", Float, |r| Some(r.ignition_delay_estimate)),
     col!("shutdown_delay_estimate", Float, |r| Some(r.shutdown_delay_estimate)),
+    // The envelope bounds a crash missed (model §5), `;`-separated, each named by the column of
+    // the value it bounds (`v_r`, `pad2_v_r`, `rate_deg_s`, ...); empty for any other run.
+    col!("missed_bounds", Text, |r| r.envelope_misses.joined()),
 ];
 
 /// Columns of `history_<I>.csv`, in order (SI units, radians).
