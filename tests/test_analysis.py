@@ -222,7 +222,9 @@ def test_robustness_reproduces_the_larger_campaigns_of_the_results() -> None:
     dispersions land 10000, 9974 and 9715 soft."""
     r = analysis.robustness(scales=[1, 2, 3], runs=10_000, seed=1)
     assert list(r["soft"]) == [10_000, 9_974, 9_715]
-    assert r["failures"][1] == {"crash": 26}
+    failures = r["failures"][1]
+    assert {k: v for k, v in failures.items() if ":" not in k} == {"crash": 26}
+    assert failures and all(0 < v <= 26 for k, v in failures.items() if k.startswith("crash:"))
 
 
 def test_a_section_source_scales_its_sigma_fields() -> None:

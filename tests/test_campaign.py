@@ -61,8 +61,9 @@ def test_runs_equal_the_cli_runs_csv(campaign: pylander.Campaign, cli_campaign_d
             np.testing.assert_array_equal(ours.to_numpy(), expected, err_msg=col)
         else:
             kinds[col] = "text"
-            expected = ["" if pd.isna(x) else str(x) for x in theirs]  # empty CSV cells read as NaN
-            assert ours.astype(str).tolist() == expected, col
+            # A run with no text (a soft touchdown's failure) is null in both: an empty CSV cell.
+            expected = [None if pd.isna(x) else str(x) for x in theirs]
+            assert [None if pd.isna(x) else str(x) for x in ours] == expected, col
     assert kinds["index"] == "int" and kinds["success"] == "bool" and kinds["failure"] == "text"
     assert kinds["v_r"] == "float"
 

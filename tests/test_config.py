@@ -252,8 +252,8 @@ def test_update_is_atomic() -> None:
     cfg.update({"phase_a": {"flat": {"tolerance": 1e-10}}})
     assert cfg.phase_a.flat.tolerance == 1e-10
     # dry_mass above the current mass is only valid together with the new mass
-    cfg.update({"vehicle": {"mass": 2000.0, "dry_mass": 1500.0, "thrust": 9000.0}})
-    assert (cfg.vehicle.mass, cfg.vehicle.dry_mass) == (2000.0, 1500.0)
+    cfg.update({"vehicle": {"mass": 2000.0, "dry_mass": 1100.0, "thrust": 9000.0}})
+    assert (cfg.vehicle.mass, cfg.vehicle.dry_mass) == (2000.0, 1100.0)
     before = cfg.to_dict()
     with pytest.raises(ValueError, match=r"vehicle\.dry_mass"):
         cfg.update({"vehicle": {"dry_mass": 3000.0}, "moon": {"j2": 0.0}})

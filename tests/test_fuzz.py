@@ -266,7 +266,7 @@ def test_fly_batch_of_any_input_is_a_table_or_a_clear_error(config: Any, states:
     assert list(runs.columns) == pylander.RUN_COLUMNS
     assert list(runs["index"]) == list(range(len(runs))) and len(runs) >= 1
     # Every run ends in a record: soft, or failed with its reason.
-    assert (runs["success"] == (runs["failure"] == "")).all()
+    assert (runs["success"] == runs["failure"].isna()).all()
 
 
 @pytest.mark.parametrize(

@@ -9,9 +9,9 @@ CSV and Parquet differ in what a cell can say, and the comparison states it:
   column with no value at all, or with whole numbers only, reads as text or as an integer when
   a reader guesses), so the CSV is read with the Parquet file's types;
 - an integer column (index, counts) is int64 and a flag (success) boolean in both, never null;
-- a text column (failure, failure_detail) is never null in Parquet: a successful run has the
-  empty string. In CSV an empty string is an empty cell, which DuckDB and polars read as null:
-  the only difference, and the CSV's null must stand exactly where Parquet has "".
+- a text column (failure, failure_detail, missed_bounds) is null where a run has no text (a
+  soft touchdown's failure), in Parquet as in CSV (an empty cell, which DuckDB and polars read
+  as null): a query for nulls finds the same runs in both.
 
 Floats must be equal bit for bit (the CSV's decimals are shortest round-trip).
 """
@@ -95,15 +95,14 @@ def bits(x: Any) -> Any:
 
 def assert_same_columns(parquet: dict[str, list[Any]], csv: dict[str, list[Any]], kinds: dict[str, str]) -> None:
     """Column by column: floats bit for bit with nulls in the same rows, integers and flags equal,
-    text equal with the CSV's null standing for Parquet's empty string (and only there)."""
+    text equal with nulls in the same rows (never an empty string)."""
     assert list(parquet) == list(csv) == pylander.RUN_COLUMNS
     for name, kind in kinds.items():
         p, c = parquet[name], csv[name]
         assert len(p) == len(c), name
         if kind == "U":
-            assert None not in p, f"{name}: a null text cell in Parquet"
-            assert [i for i, x in enumerate(c) if x is None] == [i for i, x in enumerate(p) if x == ""], name
-            assert [x if x is not None else "" for x in c] == p, name
+            assert "" not in p and "" not in c, f"{name}: an empty string, not null"
+            assert p == c, name
         elif kind == "f":
             assert [bits(x) for x in p] == [bits(x) for x in c], name
             assert not any(isinstance(x, float) and math.isnan(x) for x in p), f"{name}: NaN, not null"
@@ -116,7 +115,8 @@ def assert_has_nulls_and_failures(parquet: dict[str, list[Any]]) -> None:
     and runs stopped at the time limit (null touchdown columns)."""
     assert parquet["index"] == list(range(RUNS))
     failure = parquet["failure"]
-    assert {f: failure.count(f) for f in set(failure)} == {"": 13, "crash": 7, "time_limit": 20}
+    assert {f: failure.count(f) for f in set(failure)} == {None: 13, "crash": 7, "time_limit": 20}
+    assert [b is not None for b in parquet["missed_bounds"]] == [f == "crash" for f in failure]
     assert [v is None for v in parquet["v_r"]] == [f == "time_limit" for f in failure]
     assert all(x is None for x in parquet["optimality_gap"])  # no --optimality: a column of nulls
 

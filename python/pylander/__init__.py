@@ -8,7 +8,9 @@ The simulator is the Rust workspace's ``lander-sim`` crate; this package binds i
   (``cfg.vehicle.thrust = 5000.0``, ``cfg.phase_a.flat.tolerance = 1e-9``); ``Config()`` is this
   project's configuration, ``Config.paper_rules()`` the paper's literal rules. The section
   classes (:class:`Section` and its subclasses) follow the Rust parameter structs.
-- :func:`simulate` / :class:`Run`: one descent with its time history.
+- :func:`simulate` / :class:`Run`: one descent with its time history (and, with
+  ``fsw_log=True``, the flight software's call log, :attr:`Run.fsw_log`); given a campaign
+  (``simulate(campaign, run_index=i)``), run ``i`` of it with every parameter it records.
 - :func:`monte_carlo` / :class:`Campaign`: a Monte Carlo campaign (multi-threaded, GIL
   released, Ctrl-C stops it with ``KeyboardInterrupt``).
 - :func:`fly_batch`: descents from given starts (an (N, 6) array or a DataFrame), in parallel.
@@ -30,8 +32,10 @@ Example::
 """
 
 from ._pylander import (
+    FSW_LOG_COLUMNS,
     HISTORY_COLUMNS,
     INITIAL_COLUMNS,
+    RUN_COLUMN_KINDS,
     RUN_COLUMNS,
     ActuatorsSection,
     Campaign,
@@ -63,14 +67,28 @@ from ._pylander import (
     mean_thrust_acceleration,
     monte_carlo,
     optimal_phase_a,
-    simulate,
     solve_flat_guidance,
 )
-from .stored import StoredCampaign, read_campaign
+from .stored import StoredCampaign, read_campaign, simulate
+
+#: The submodules reached as attributes (``pylander.analysis``) are imported when first used:
+#: ``import pylander`` stays light (matplotlib, Dask and SALib load only with their module).
+_SUBMODULES = ("analysis", "distributed", "plots")
+
+
+def __getattr__(name: str) -> object:
+    if name in _SUBMODULES:
+        import importlib
+
+        return importlib.import_module(f"{__name__}.{name}")
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = [
+    "FSW_LOG_COLUMNS",
     "HISTORY_COLUMNS",
     "INITIAL_COLUMNS",
+    "RUN_COLUMN_KINDS",
     "RUN_COLUMNS",
     "ActuatorsSection",
     "Campaign",

@@ -11,6 +11,9 @@ the paper's figures as PNG (Agg backend):
   runs each; ``--no-robustness`` skips it);
 - ``capture_region.png`` (a ``--capture-grid`` x ``--capture-grid`` grid of initial altitude by
   initial v_r; ``--no-capture-region`` skips it);
+- ``timeline_<I>.png`` (:func:`pylander.plots.timeline`) of the ``--timelines`` worst runs
+  (:func:`pylander.plots.worst_runs`: the failed ones first), re-flown with the flight
+  software's log;
 - ``report.html``: one page with the tables and every figure, referencing only the files beside it
   (readable offline).
 
@@ -53,7 +56,7 @@ def _report(args: argparse.Namespace) -> int:
 
     matplotlib.use("Agg")
 
-    from . import Config, monte_carlo, plots
+    from . import Config, monte_carlo, plots, simulate
 
     cfg = Config.from_toml(args.config) if args.config else Config()
     campaign = monte_carlo(
@@ -62,6 +65,7 @@ def _report(args: argparse.Namespace) -> int:
         seed=args.seed,
         threads=args.threads,
         dispersion_scale=args.dispersion_scale,
+        error_scale=args.error_scale,
         progress=not args.quiet,
     )
     out = Path(args.out)
@@ -80,6 +84,8 @@ def _report(args: argparse.Namespace) -> int:
         figures["fig3_phase_b.png"] = plots.phase_b(reruns)
         figures["fig4_torque.png"] = plots.torque(reruns[0])
         figures["fig5_last_seconds.png"] = plots.last_seconds(reruns, seconds=args.last_seconds)
+    for i in plots.worst_runs(campaign, args.timelines):
+        figures[f"timeline_{i}.png"] = plots.timeline(simulate(campaign, run_index=i, fsw_log=True))
     from . import analysis
 
     try:
@@ -102,6 +108,7 @@ def _report(args: argparse.Namespace) -> int:
             cfg, scales=(0.0, 1.0, 2.0, 3.0), sources=sources, runs=args.robustness_runs, seed=args.seed,
             threads=args.threads,
         )
+        robust = robust[robust["runs"] > 0]  # a scale the configuration cannot take (warned)
         _write(out / "robustness.csv", lambda: robust.to_csv(out / "robustness.csv", index=False))
         figures["robustness.png"] = plots.robustness(robust)
     region = None
@@ -144,6 +151,14 @@ _CAPTIONS = {
 }
 
 
+def _caption(name: str) -> str:
+    if name.startswith("timeline_"):
+        i = name[len("timeline_"):-len(".png")]
+        return (f"Run {i} (one of the worst runs): engine command and state, jets, measured and true altitude "
+                "and v_r, step 6's window against the predicted v_Ef.")
+    return _CAPTIONS.get(name, name)
+
+
 def _html(campaign: Any, sens: Any, robust: Any, region: Any, figures: list[str]) -> str:
     """report.html: the summary, sensitivity, robustness and capture-region tables and every
     figure (relative links to the PNGs beside it; no script, no remote resource)."""
@@ -163,7 +178,8 @@ def _html(campaign: Any, sens: Any, robust: Any, region: Any, figures: list[str]
         "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:2px 8px;"
         "text-align:right}img{max-width:100%;border:1px solid #ddd}figure{margin:2em 0}</style></head><body>",
         "<h1>Campaign report</h1>",
-        f"<p>{s['runs']} runs, seed {s['seed']}, dispersion scale {s['dispersion_scale']:g}: "
+        f"<p>{s['runs']} runs, seed {s['seed']}, dispersion scale {s['dispersion_scale']:g}, "
+        f"error scale {s['error_scale']:g}: "
         f"<b>{s['soft_touchdowns']} soft touchdowns</b> (95% Wilson interval on P(soft): [{lo:.4f}, {hi:.4f}]); "
         f"failures by reason: {html.escape(str(s['failures_by_reason'] or 'none'))}. "
         'Files: <a href="summary.json">summary.json</a>, <a href="runs.csv">runs.csv</a>'
@@ -190,7 +206,7 @@ def _html(campaign: Any, sens: Any, robust: Any, region: Any, figures: list[str]
         parts += ["<h2>Capture region</h2>", frac.to_html(float_format=lambda v: f"{v:.3f}")]
     parts.append("<h2>Figures</h2>")
     for name in figures:
-        cap = html.escape(_CAPTIONS.get(name, name))
+        cap = html.escape(_caption(name))
         parts.append(f'<figure><img src="{html.escape(name)}" alt="{cap}"><figcaption>{cap}</figcaption></figure>')
     parts.append("</body></html>")
     return "\n".join(parts) + "\n"
@@ -206,6 +222,10 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--config", help="TOML configuration; absent fields take the default values")
     r.add_argument("--threads", type=int, default=None, help="worker threads (default: all cores)")
     r.add_argument("--dispersion-scale", type=float, default=1.0, help="scale on every dispersion")
+    r.add_argument("--error-scale", type=float, default=1.0,
+                   help="scale on every error sigma and both engine delays of the error model (default 1)")
+    r.add_argument("--timelines", type=int, default=3,
+                   help="worst runs drawn by plots.timeline, failed ones first (default 3; 0: none)")
     r.add_argument("--histories", type=int, default=10, help="runs re-flown for the time histories (default 10)")
     r.add_argument("--last-seconds", type=float, default=3.0, help="window of Fig. 5 (default 3 s)")
     r.add_argument("--dpi", type=int, default=120, help="resolution of the PNGs (default 120)")
@@ -229,8 +249,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.robustness_runs < 1 or args.capture_grid < 2:
             print("pylander: --robustness-runs must be >= 1 and --capture-grid >= 2", file=sys.stderr)
             return 2
-        if args.histories < 0:
-            print("pylander: --histories must be >= 0", file=sys.stderr)
+        if args.histories < 0 or args.timelines < 0:
+            print("pylander: --histories and --timelines must be >= 0", file=sys.stderr)
             return 2
         try:
             return _report(args)

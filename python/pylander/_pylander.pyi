@@ -6,6 +6,7 @@ from typing import Any, Final, Literal, final, overload
 
 import numpy as np
 import numpy.typing as npt
+import pandas as pd
 from typing_extensions import Self, disjoint_base
 
 __all__ = [
@@ -14,12 +15,14 @@ __all__ = [
     "CampaignDirLock",
     "FlatSolution",
     "GuidanceError",
+    "FSW_LOG_COLUMNS",
     "HISTORY_COLUMNS",
     "INITIAL_COLUMNS",
     "MAX_IN_MEMORY_RUNS",
     "MAX_RUNS",
     "MAX_THREADS",
     "RUN_COLUMNS",
+    "RUN_COLUMN_KINDS",
     "Run",
     "Section",
     "__version__",
@@ -44,6 +47,11 @@ __all__ = [
 __version__: Final[str]
 HISTORY_COLUMNS: Final[list[str]]
 RUN_COLUMNS: Final[list[str]]
+RUN_COLUMN_KINDS: Final[dict[str, Literal["float", "int", "bool", "text"]]]
+"""The kind of each runs.csv column (what to parse it as: a float column of whole numbers is
+still float; an empty text cell is null)."""
+FSW_LOG_COLUMNS: Final[list[str]]
+"""The columns of :attr:`Run.fsw_log` and of the CLI's ``fsw_log_<I>.csv`` (docs/outputs-fsw-log.md)."""
 MAX_RUNS: Final[int]
 """lander_sim::MAX_RUNS (1,000,000,000): the most runs one campaign may have (``run_chunk``'s ``end``)."""
 MAX_IN_MEMORY_RUNS: Final[int]
@@ -647,7 +655,9 @@ class Run:
     def record(self) -> dict[str, Any]: ...
     @property
     def history(self) -> dict[str, npt.NDArray[Any]] | None: ...
-    def history_frame(self) -> Any: ...  # pandas.DataFrame
+    def history_frame(self) -> pd.DataFrame: ...
+    @property
+    def fsw_log(self) -> pd.DataFrame | None: ...
     @property
     def config(self) -> Config: ...
 
@@ -661,11 +671,13 @@ def simulate(
     dispersion_scale: float = 1.0,
     error_scale: float = 1.0,
     optimality: bool = False,
+    fsw_log: bool = False,
 ) -> Run:
     """Flies one descent (run ``run_index`` of campaign ``seed``, or from ``initial``).
 
     ``optimality=True`` also solves the run's minimum-time phase (a) (model §12) into the
-    record's ``phase_a_optimal_s`` and ``optimality_gap``.
+    record's ``phase_a_optimal_s`` and ``optimality_gap``. ``fsw_log=True`` logs every call of
+    the flight computer (:attr:`Run.fsw_log`; a seeded run only).
     """
 
 def optimal_phase_a(
@@ -705,7 +717,7 @@ class Campaign:
     def error_scale(self) -> float: ...
     @property
     def config(self) -> Config: ...
-    def to_pandas(self) -> Any: ...  # pandas.DataFrame
+    def to_pandas(self) -> pd.DataFrame: ...
     def to_parquet(self, path: str | os.PathLike[str]) -> None: ...
     def to_csv(self, path: str | os.PathLike[str]) -> None: ...
     # ``index`` is in ``0..len(self)``: ``ValueError`` naming ``index`` otherwise (negative too).
@@ -770,7 +782,7 @@ def fly_batch(
     initial_states: npt.ArrayLike | Mapping[str, Any] | Any,
     *,
     threads: int | None = None,
-) -> Any:  # pandas.DataFrame with the columns of RUN_COLUMNS
+) -> pd.DataFrame:  # the columns of RUN_COLUMNS
     """Flies one descent from each start in parallel (GIL released; Ctrl-C raises
     ``KeyboardInterrupt``); the records as a DataFrame, row ``i`` flown from start ``i``.
 

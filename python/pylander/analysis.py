@@ -25,15 +25,24 @@ touchdown ``v_r``, the worst pad's ``v_r`` (``worst_pad_v_r``: the lowest of the
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from statistics import NormalDist
-from typing import Any
+from typing import Any, TypeAlias
 
 import numpy as np
 import pandas as pd
 
 from ._pylander import INITIAL_COLUMNS, Campaign, Config, fly_batch, monte_carlo
+from .stored import StoredCampaign
+
+#: What the analyses take as a campaign: one in memory, one opened from its directory
+#: (:func:`pylander.read_campaign`, a Dask ``out=`` campaign), or a runs table.
+CampaignLike: TypeAlias = Campaign | StoredCampaign | pd.DataFrame | Mapping[str, Any]
+#: What the analyses take as a configuration: a :class:`Config`, ``None`` (the defaults), or a
+#: campaign (its configuration).
+ConfigLike: TypeAlias = Config | Campaign | StoredCampaign | None
 
 __all__ = [
     "INPUTS",
@@ -101,12 +110,21 @@ def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[f
     return (max(0.0, centre - half), min(1.0, centre + half))
 
 
-def _frame(data: Campaign | pd.DataFrame | Mapping[str, Any]) -> pd.DataFrame:
+def _frame(data: CampaignLike) -> pd.DataFrame:
     if isinstance(data, pd.DataFrame):
         return data
-    if isinstance(data, Campaign):
+    if isinstance(data, (Campaign, StoredCampaign)):
         return data.to_pandas()
     return pd.DataFrame(dict(data))
+
+
+def _config(config: ConfigLike) -> Config:
+    """The configuration of ``config``: itself, the defaults for ``None``, a campaign's."""
+    if config is None:
+        return Config()
+    if isinstance(config, (Campaign, StoredCampaign)):
+        return config.config
+    return config
 
 
 def outputs_of(runs: pd.DataFrame) -> pd.DataFrame:
@@ -162,7 +180,7 @@ def _default_inputs(df: pd.DataFrame) -> list[str]:
 
 
 def sensitivity(
-    campaign: Campaign | pd.DataFrame | Mapping[str, Any],
+    campaign: CampaignLike,
     *,
     inputs: Sequence[str] | None = None,
     outputs: Mapping[str, Any] | pd.DataFrame | None = None,
@@ -174,8 +192,8 @@ def sensitivity(
     ``output``, ``n`` (runs with a finite output), ``spearman``, ``spearman_lo``,
     ``spearman_hi``, ``prcc``, ``prcc_lo``, ``prcc_hi``.
 
-    ``campaign`` is a :class:`pylander.Campaign` or a runs table (``to_pandas()``, ``runs.csv``
-    read by pandas, or any DataFrame). ``inputs`` defaults to :data:`INPUTS` and every ``err_*``
+    ``campaign`` is a :class:`pylander.Campaign`, a :class:`pylander.StoredCampaign` or a runs
+    table (``to_pandas()``, ``runs.csv`` read by pandas, or any DataFrame). ``inputs`` defaults to :data:`INPUTS` and every ``err_*``
     column present; inputs that do not vary (a zero sigma) are left out. ``outputs`` defaults to
     :data:`OUTPUTS` computed from the table (:func:`outputs_of`); a DataFrame or mapping of
     columns (as long as the table) gives other outputs (synthetic data, for instance). Runs
@@ -331,14 +349,14 @@ def sobol_model(
     return pd.DataFrame(rows)
 
 
-def dispersion_inputs(config: Config | None = None, scale: float = 1.0) -> dict[str, tuple[str, float, float]]:
+def dispersion_inputs(config: ConfigLike = None, scale: float = 1.0) -> dict[str, tuple[str, float, float]]:
     """The dispersions of ``config`` as independent normal inputs of :func:`sobol` (SI units,
     radians): ``r0`` with ``r0_sigma``, ``v_r0`` and ``v_t0`` each with ``v0_sigma / sqrt(2)``
     (the per-component standard deviation of the campaign's velocity error of sigma ``v0_sigma``
     in a uniform direction), ``psi0`` and ``rate0`` with their sigmas; means at the nominal start.
     Sobol indices need independent inputs, hence the two velocity components instead of the
     campaign's (magnitude, direction) pair."""
-    cfg = config if config is not None else Config()
+    cfg = _config(config)
     d = cfg.dispersions
     nom = _nominal(cfg)
     sd = {
@@ -358,7 +376,7 @@ def _nominal(cfg: Config) -> dict[str, float]:
 
 
 def sobol(
-    config: Config | None = None,
+    config: ConfigLike = None,
     *,
     inputs: Mapping[str, Sequence[Any]] | None = None,
     n: int = 1024,
@@ -376,7 +394,7 @@ def sobol(
     :data:`OUTPUTS` (default all but ``success``). The whole design (``n (k + 2)`` descents) is
     flown in one parallel batch, GIL released.
     """
-    cfg = config if config is not None else Config()
+    cfg = _config(config)
     spec = dict(inputs) if inputs is not None else dispersion_inputs(cfg)
     unknown = [k for k in spec if k not in INITIAL_COLUMNS]
     if unknown:
@@ -447,7 +465,7 @@ def _check_sources(cfg: Config, sources: Sequence[str]) -> None:
 
 
 def robustness(
-    config: Config | None = None,
+    config: ConfigLike = None,
     *,
     scales: Iterable[float] = (0.0, 1.0, 2.0, 3.0),
     sources: Sequence[str] = ("dispersions",),
@@ -468,9 +486,13 @@ def robustness(
     Each (source, scale) is a campaign of ``runs`` runs of ``seed`` (the same draws, scaled). A
     long-format DataFrame, one row per (source, scale): ``source``, ``scale``, ``runs``,
     ``soft``, ``p_soft``, ``p_lo``, ``p_hi`` (Wilson interval at ``confidence``) and
-    ``failures`` (dict failure code -> count).
+    ``failures`` (dict failure code -> count, as ``failures_by_reason``), and ``error``:
+    ``None``, or why the case could not be flown (a scale that makes the configuration invalid,
+    e.g. engine delays scaled past phase_b.dt). Such a case is a row with 0 runs and NaN
+    probabilities, with a warning naming it; the other cases are flown and kept.
+    ``config`` is a :class:`Config`, ``None`` (the defaults) or a campaign (its configuration).
     """
-    cfg = config if config is not None else Config()
+    cfg = _config(config)
     scales = [float(s) for s in scales]
     if not scales or any(not (math.isfinite(s) and s >= 0) for s in scales):
         raise ValueError(f"invalid argument `scales` = {scales}: need at least one, each finite and >= 0")
@@ -481,18 +503,26 @@ def robustness(
     rows = []
     for source in sources:
         for scale in scales:
-            if source == "dispersions":
-                c = monte_carlo(cfg, runs=runs, seed=seed, threads=threads, dispersion_scale=scale)
-            elif source == "errors":
-                c = monte_carlo(cfg, runs=runs, seed=seed, threads=threads, error_scale=scale)
-            else:
-                c = monte_carlo(scaled_config(cfg, source, scale), runs=runs, seed=seed, threads=threads)
+            try:
+                if source == "dispersions":
+                    c = monte_carlo(cfg, runs=runs, seed=seed, threads=threads, dispersion_scale=scale)
+                elif source == "errors":
+                    c = monte_carlo(cfg, runs=runs, seed=seed, threads=threads, error_scale=scale)
+                else:
+                    c = monte_carlo(scaled_config(cfg, source, scale), runs=runs, seed=seed, threads=threads)
+            except ValueError as e:
+                warnings.warn(f"robustness: {source} at scale {scale:g} not flown: {e}", stacklevel=2)
+                rows.append({
+                    "source": source, "scale": scale, "runs": 0, "soft": 0, "p_soft": math.nan,
+                    "p_lo": math.nan, "p_hi": math.nan, "failures": {}, "error": str(e),
+                })
+                continue
             s = c.summary
             lo, hi = wilson_interval(s["soft_touchdowns"], s["runs"], confidence)
             rows.append({
                 "source": source, "scale": scale, "runs": s["runs"], "soft": s["soft_touchdowns"],
                 "p_soft": s["soft_touchdowns"] / s["runs"], "p_lo": lo, "p_hi": hi,
-                "failures": dict(s["failures_by_reason"]),
+                "failures": dict(s["failures_by_reason"]), "error": None,
             })
     return pd.DataFrame(rows)
 
@@ -543,7 +573,7 @@ class CaptureRegion:
 
 
 def capture_region(
-    config: Config | None = None,
+    config: ConfigLike = None,
     *,
     x: str = "r0",
     y: str = "v_r0",
@@ -560,7 +590,7 @@ def capture_region(
     v_r0 default -400 to +200 m/s). The other columns keep the nominal start. The grid is flown in
     one parallel batch (:func:`pylander.fly_batch`).
     """
-    cfg = config if config is not None else Config()
+    cfg = _config(config)
     for name, col in (("x", x), ("y", y)):
         if col not in INITIAL_COLUMNS:
             raise ValueError(f"invalid argument `{name}` = {col!r}: must be one of {INITIAL_COLUMNS}")
@@ -581,7 +611,7 @@ def capture_region(
     nom = _nominal(cfg)
     gx, gy = np.meshgrid(xs, ys)
     runs = fly_batch(cfg, {x: nom[x] + gx.ravel(), y: nom[y] + gy.ravel()}, threads=threads)
-    outcome = np.where(runs["success"].to_numpy(), "soft", runs["failure"].to_numpy().astype(str))
+    outcome = np.where(runs["success"].to_numpy(), "soft", runs["failure"].fillna("").to_numpy().astype(str))
     outcome = np.where(outcome == "", "not soft", outcome)
     runs = runs.assign(dx=gx.ravel(), dy=gy.ravel(), outcome=outcome)
     boundary = np.full(len(xs), np.nan)

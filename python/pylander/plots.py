@@ -20,6 +20,9 @@ The figures are built without ``pyplot`` (no global state, any backend): save th
   §12): altitude, v_r and thrust angle.
 - :func:`gap_vs_attitude_error` -- the optimality gap of a campaign's runs against their initial
   attitude error (the campaign flown with ``optimality=True``).
+- :func:`timeline` -- one run as its flight software saw it: engine command against the engine's
+  state, jet mode and pulses, measured against true altitude and v_r, step 6's window against
+  the predicted v_Ef, and the failure marked (a run flown with ``fsw_log=True``).
 
 The time-history functions take :class:`pylander.Run` objects flown with ``record=True``
 (``pylander.simulate`` or ``Campaign.rerun``).
@@ -46,6 +49,8 @@ __all__ = [
     "capture_region",
     "optimal_vs_flown",
     "gap_vs_attitude_error",
+    "timeline",
+    "worst_runs",
 ]
 
 _History = dict[str, np.ndarray[Any, Any]]
@@ -433,4 +438,114 @@ def gap_vs_attitude_error(campaign: Campaign, *, figsize: tuple[float, float] = 
     ax.set_xlabel(r"initial attitude error $\psi_0 - \psi^*_0$ (deg)")
     ax.set_ylabel("optimality gap of phase (a) (%)")
     ax.set_title(f"Optimality gap against the initial attitude error ({len(df)} runs)")
+    return fig
+
+
+def worst_runs(campaign: Any, n: int = 3) -> list[int]:
+    """The ``n`` runs of a campaign (in memory or stored) furthest from a soft touchdown: the
+    failed runs first (in index order), then the soft ones by their worst pad's v_r (the
+    lowest first)."""
+    df = campaign.to_pandas()
+    pads = df[[f"pad{i}_v_r" for i in range(1, 5)]].min(axis=1)
+    order = df.assign(_soft=df["success"].astype(bool), _pad=pads.fillna(-np.inf)).sort_values(
+        ["_soft", "_pad", "index"], kind="stable"
+    )
+    return [int(i) for i in order["index"].head(max(n, 0))]
+
+
+def timeline(run: Run, *, start: float | None = None, figsize: tuple[float, float] = (11.0, 12.0)) -> Figure:
+    """One run as its flight software saw it, against time (``start`` to the end of the run;
+    default: 2 s before the phase change). ``run`` is flown with ``record=True`` and
+    ``fsw_log=True`` (``pylander.simulate(campaign, run_index=i, fsw_log=True)``):
+
+    1. the main engine: the command of each guidance sample (phase (a) burns throughout) and the
+       engine's actual state (the delays show between them);
+    2. the side jets: the mode of the history (0 off, +/-1 torque pair, +/-2 translation) and the
+       PWM pulse of each control cycle (on-time, signed);
+    3. altitude, true and measured;
+    4. v_r, true and measured;
+    5. step 6 of phase (b) (SPEC §5): the predicted touchdown velocity v_Ef of each sample
+       (+inf drawn at the top edge) and v_E1, against the window [phase_b.v_r_threshold, 0] of
+       rules 6(a)/6(b) (without the margins of ``phase_b.knowledge``), each sample's rule named;
+
+    with the end of the run marked in every panel and its failure in the title.
+    """
+    h = _history(run)
+    log = run.fsw_log
+    if log is None:
+        raise ValueError(
+            f"run {run.index} was flown without fsw_log=True: the timeline needs the flight software's log"
+        )
+    t = h["t"]
+    t0 = _phase_b_start(h) - 2.0 if start is None else float(start)
+    t_end = float(t[-1])
+    if not t0 < t_end:
+        raise ValueError(f"invalid argument `start` = {start}: must be before the end of the run ({t_end:.3f} s)")
+    keep = t >= t0
+    fig = Figure(figsize=figsize, layout="constrained")
+    axes = fig.subplots(5, 1, sharex=True)
+    lt = log["t"].to_numpy(float)
+    b = log[(log["kind"] == "phase_b") & (lt >= t0)]
+    a = log[(log["kind"] == "phase_a") & (lt >= t0)]
+    c = log[(log["kind"] == "control") & (lt >= t0)]
+
+    ax = axes[0]
+    ax.step(t[keep], h["main_engine"][keep].astype(float), where="post", color="k", label="engine state (truth)")
+    cmd_t = np.concatenate([a["t"].to_numpy(float), b["t"].to_numpy(float)])
+    cmd = np.concatenate([np.ones(len(a)), b["b_engine_on"].astype(float).to_numpy()])
+    if len(cmd_t):
+        ax.step(cmd_t, cmd, where="post", color="tab:orange", ls="--", label="engine command (guidance)")
+    ax.set_yticks([0, 1], ["off", "on"])
+    ax.set_ylabel("main engine")
+    ax.legend(loc="center left", fontsize="small")
+
+    ax = axes[1]
+    ax.step(t[keep], h["jet_mode"][keep], where="post", color="k", label="jet mode")
+    pulse = (c["c_on_time"].astype(float) * c["c_sign"].astype(float)).to_numpy()
+    ax2 = ax.twinx()
+    ax2.vlines(c["t"].to_numpy(float), 0.0, pulse, color="tab:blue", alpha=0.6, label="PWM pulse")
+    ax2.set_ylabel("pulse on-time x sign (s)")
+    ax.set_ylabel("jet mode")
+    ax.legend(loc="upper left", fontsize="small")
+    ax2.legend(loc="upper right", fontsize="small")
+
+    for ax, true, meas, label in (
+        (axes[2], "altitude", "measured_altitude", "altitude (m)"),
+        (axes[3], "v_r", "measured_v_r", "v_r (m/s)"),
+    ):
+        ax.plot(t[keep], h[true][keep], color="k", label="true")
+        ax.plot(t[keep], h[meas][keep], color="tab:red", ls="--", label="measured")
+        ax.set_ylabel(label)
+        ax.legend(loc="best", fontsize="small")
+
+    ax = axes[4]
+    v_th = float(run.config.phase_b.v_r_threshold)
+    ax.axhspan(v_th, 0.0, color="tab:green", alpha=0.15, label=f"window [{v_th:g}, 0] m/s (6a/6b)")
+    bt = b["t"].to_numpy(float)
+    v_ef = b["b_v_ef"].to_numpy(float)
+    v_e1 = b["b_v_e1"].to_numpy(float)
+    finite = np.isfinite(v_ef)
+    ax.plot(bt[finite], v_ef[finite], "o", ms=3, color="tab:purple", label="predicted v_Ef")
+    ax.plot(bt, v_e1, ".", ms=2, color="tab:gray", label="v_E1")
+    if len(bt):
+        lo = float(np.nanmin(np.concatenate([v_ef[finite], v_e1, [v_th]])))
+        hi = max(1.0, float(np.nanmax(np.concatenate([v_ef[finite], [0.0]]))))
+        top = hi + 0.1 * (hi - lo)
+        ax.plot(bt[~finite], np.full((~finite).sum(), top), "^", ms=4, color="tab:purple", label="v_Ef = +inf")
+        ax.set_ylim(lo - 0.1 * (hi - lo), top + 0.1 * (hi - lo))
+        rules = b["b_main_rule"].to_numpy(object)
+        for i in np.flatnonzero(np.r_[True, rules[1:] != rules[:-1]]):
+            ax.annotate(str(rules[i]), (bt[i], top), fontsize="x-small", xytext=(0, -10), textcoords="offset points")
+    ax.set_ylabel("step 6 (m/s)")
+    ax.set_xlabel("time from periselenium (s)")
+    ax.legend(loc="lower left", fontsize="small")
+
+    failure = run.touchdown.get("failure_detail") or None
+    for ax in axes:
+        ax.axvline(t_end, color="tab:red" if failure else "tab:green", lw=1.0)
+        ax.grid(True, alpha=0.3)
+    outcome = f"FAILED: {failure}" if failure else "soft touchdown"
+    if len(outcome) > 140:
+        outcome = outcome[:137] + "..."
+    fig.suptitle(f"Run {run.index}: {outcome} (end at {t_end:.2f} s, red/green line)", fontsize="medium")
     return fig

@@ -15,10 +15,17 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pandas as pd
 
-from ._pylander import RUN_COLUMNS, Config, Run, simulate, verify_campaign
+from ._pylander import RUN_COLUMN_KINDS, RUN_COLUMNS, Campaign, Config, Run, verify_campaign
+from ._pylander import simulate as _simulate
 
-__all__ = ["StoredCampaign", "read_campaign"]
+#: numpy dtype of each kind of runs.csv column (RUN_COLUMN_KINDS), as Parquet and in-memory
+#: campaigns have them.
+_CSV_DTYPES = {"float": "float64", "int": "int64", "bool": "bool", "text": "object"}
+"""(Text is read as ``object``, then made pandas' own text column, null where empty.)"""
+
+__all__ = ["StoredCampaign", "read_campaign", "simulate"]
 
 
 class StoredCampaign:
@@ -87,26 +94,35 @@ class StoredCampaign:
             return Config()
         return Config.from_json(json.dumps(self.manifest["config"]))
 
-    def to_pandas(self) -> Any:
-        """The per-run table as a pandas DataFrame (columns ``RUN_COLUMNS``, in run order)."""
+    def to_pandas(self) -> pd.DataFrame:
+        """The per-run table as a pandas DataFrame (columns ``RUN_COLUMNS``, in run order), with
+        the same dtypes from runs.csv as from runs.parquet and :meth:`pylander.Campaign.to_pandas`:
+        each column's kind (``RUN_COLUMN_KINDS``: float64 even where every value is a whole
+        number, int64, bool, and pandas' text column, null where a run has no text, e.g. the
+        ``failure`` of a soft touchdown)."""
         if self._frame is None:
-            import pandas as pd
-
             if self.format == "parquet":
                 frame = pd.read_parquet(self.path / "runs.parquet")
             else:
                 # Floats are written in Rust's shortest round-trip form: parse them exactly
                 # (pandas 3 does by default and deprecates the argument).
                 exact = {} if int(pd.__version__.split(".")[0]) >= 3 else {"float_precision": "round_trip"}
+                header = (self.path / "runs.csv").open(encoding="utf-8").readline().rstrip("\n").split(",")
                 frame = pd.read_csv(
                     self.path / "runs.csv",
                     keep_default_na=False,
                     na_values=[""],
-                    dtype={c: str for c in ("failure", "failure_detail")},
+                    dtype={c: _CSV_DTYPES[RUN_COLUMN_KINDS[c]] for c in header if RUN_COLUMN_KINDS.get(c) in ("float", "text")},
                     **exact,
                 )
-                for name in ("failure", "failure_detail"):
-                    frame[name] = frame[name].fillna("")
+            for name, kind in RUN_COLUMN_KINDS.items():
+                if name in frame.columns and kind == "text":
+                    # Null where empty, in pandas' own text column (object with None in pandas 2,
+                    # `str` with NaN in pandas 3), as the in-memory table and runs.parquet have it.
+                    values = [None if v is None or v != v or v == "" else v for v in frame[name].astype(object)]
+                    frame[name] = pd.Series(values, index=frame.index)
+                elif name in frame.columns:
+                    frame[name] = frame[name].astype(_CSV_DTYPES[kind])
             frame = frame.sort_values("index", kind="stable").reset_index(drop=True)
             self._frame = frame
         return self._frame
@@ -116,9 +132,12 @@ class StoredCampaign:
         """Per-run table as a dict of 1-D numpy columns (as :attr:`pylander.Campaign.runs`)."""
         frame = self.to_pandas()
         out: dict[str, np.ndarray] = {}
-        for name in RUN_COLUMNS:
+        for name in (c for c in RUN_COLUMNS if c in frame.columns):  # a directory of an older build has fewer
             col = frame[name]
-            out[name] = col.to_numpy(dtype=float) if col.dtype.kind == "f" else col.to_numpy()
+            if RUN_COLUMN_KINDS[name] == "text":
+                out[name] = np.array(["" if v is None or v != v else str(v) for v in col], dtype=str)
+            else:
+                out[name] = col.to_numpy(dtype=float) if col.dtype.kind == "f" else col.to_numpy()
         return out
 
     def rerun(self, index: int, *, record: bool = True) -> Run:
@@ -127,7 +146,7 @@ class StoredCampaign:
         runs = int(self._summary["runs"])
         if isinstance(index, bool) or not isinstance(index, int) or not 0 <= index < runs:
             raise ValueError(f"invalid argument `index` = {index!r}: must be an integer in [0, {runs - 1}]")
-        return simulate(
+        return _simulate(
             self.config,
             seed=self.seed,
             run_index=index,
@@ -153,3 +172,48 @@ def read_campaign(path: str | os.PathLike[str]) -> StoredCampaign:
     its checkpoint or chunk files commit, by length and CRC-32C): a damaged one is a
     ``ValueError`` naming the file. Parquet needs pyarrow (``pip install "pylander[parquet]"``)."""
     return StoredCampaign(path)
+
+
+def simulate(
+    config: Config | Campaign | StoredCampaign | dict[str, Any] | str | os.PathLike[str] | None = None,
+    *,
+    seed: int | None = None,
+    run_index: int | None = None,
+    initial: dict[str, float] | None = None,
+    record: bool = True,
+    dispersion_scale: float | None = None,
+    error_scale: float | None = None,
+    optimality: bool = False,
+    fsw_log: bool = False,
+) -> Run:
+    """Flies one descent (:func:`pylander._pylander.simulate`).
+
+    ``simulate(seed=s, run_index=i)`` is run ``i`` of the campaign of seed ``s`` (defaults: seed
+    1, run 0, scales 1); ``simulate(initial=d)`` flies from the start ``d``. ``config`` is a
+    :class:`Config`, a partial dict, its JSON text, a TOML path or ``None`` (the defaults), or a
+    campaign (:class:`pylander.Campaign`, :class:`StoredCampaign`): run ``run_index`` of that
+    campaign, with every parameter it records (configuration, seed, dispersion and error
+    scales); a ``seed`` or scale given with a campaign must be its own (``ValueError``
+    otherwise). ``fsw_log=True`` also logs every call of the flight computer
+    (:attr:`Run.fsw_log`, the CLI's ``--fsw-log``).
+    """
+    if isinstance(config, (Campaign, StoredCampaign)):
+        recorded = {"seed": config.seed, "dispersion_scale": config.dispersion_scale, "error_scale": config.error_scale}
+        for name, given in (("seed", seed), ("dispersion_scale", dispersion_scale), ("error_scale", error_scale)):
+            if given is not None and given != recorded[name]:
+                raise ValueError(
+                    f"invalid argument `{name}` = {given!r}: the campaign was flown with {name} = {recorded[name]!r}"
+                )
+        seed, dispersion_scale, error_scale = config.seed, config.dispersion_scale, config.error_scale
+        config = config.config
+    return _simulate(
+        config,
+        seed=seed if seed is not None else 1,
+        run_index=run_index if run_index is not None else 0,
+        initial=initial,
+        record=record,
+        dispersion_scale=dispersion_scale if dispersion_scale is not None else 1.0,
+        error_scale=error_scale if error_scale is not None else 1.0,
+        optimality=optimality,
+        fsw_log=fsw_log,
+    )

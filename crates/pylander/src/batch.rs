@@ -11,7 +11,7 @@ use lander_sim::{InitialState, MAX_IN_MEMORY_RUNS};
 
 use crate::args::opt_threads;
 use crate::config::Config;
-use crate::convert::columns_to_dict;
+use crate::convert::columns_to_frame;
 use crate::errors::{Error, PyLResult};
 use crate::interrupt::interruptible;
 
@@ -187,8 +187,7 @@ pub fn fly_batch<'py>(
         || lander_sim::fly_batch(&cfg, &starts, threads, None, Some(&cancel)),
         || {},
     )??;
-    let dict = columns_to_dict(py, RUN_COLUMNS, &records)?;
-    Ok(py.import("pandas")?.getattr("DataFrame")?.call1((dict,))?)
+    Ok(columns_to_frame(py, RUN_COLUMNS, &records)?)
 }
 
 /// Registers the functions of this file.

@@ -16,7 +16,7 @@ use lander_sim::{CampaignError, CampaignOptions, MAX_IN_MEMORY_RUNS, MAX_RUNS, R
 
 use crate::args::{IN_MEMORY_RUNS, in_memory_run_range, opt_threads};
 use crate::config::Config;
-use crate::convert::{IntRange, arg_u64, columns_to_dict, opt_u64, to_py};
+use crate::convert::{IntRange, arg_u64, columns_to_dict, columns_to_frame, opt_u64, to_py};
 use crate::errors::{Error, PyLResult};
 use crate::interrupt::interruptible;
 use crate::sim::{initial_dict, simulate, touchdown_dict};
@@ -68,8 +68,7 @@ impl Campaign {
     }
     /// The per-run table as a pandas DataFrame (the columns of :attr:`runs`).
     fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let dict = columns_to_dict(py, RUN_COLUMNS, &self.records)?;
-        py.import("pandas")?.getattr("DataFrame")?.call1((dict,))
+        columns_to_frame(py, RUN_COLUMNS, &self.records)
     }
     /// Writes the per-run table as Parquet (needs pyarrow: ``pip install pylander[parquet]``).
     fn to_parquet(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
@@ -109,7 +108,7 @@ impl Campaign {
         let s = &self.summary;
         let (dispersion, errors, optimality) =
             (s.dispersion_scale, s.error_scale, s.optimality_gap.is_some());
-        simulate(py, Some(&cfg), Some(&seed), Some(&idx), None, record, dispersion, errors, optimality)
+        simulate(py, Some(&cfg), Some(&seed), Some(&idx), None, record, dispersion, errors, optimality, false)
     }
     fn __len__(&self) -> usize {
         self.records.len()

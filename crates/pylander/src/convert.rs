@@ -245,6 +245,48 @@ pub fn columns_to_dict<'py, R>(
     Ok(dict)
 }
 
+/// A table as a pandas DataFrame: the columns of [`columns_to_dict`], but for text columns,
+/// which are null where the table has no text (a run with no failure), as runs.csv's empty
+/// cell and runs.parquet's null.
+pub fn columns_to_frame<'py, R>(
+    py: Python<'py>,
+    columns: &[Column<R>],
+    rows: &[R],
+) -> PyResult<Bound<'py, PyAny>> {
+    let dict = columns_to_dict(py, columns, rows)?;
+    for c in columns.iter().filter(|c| c.kind == Kind::Text) {
+        let v: Vec<Option<String>> = rows
+            .iter()
+            .map(|r| match (c.get)(r) {
+                Cell::Text(s) if !s.is_empty() => Some(s),
+                _ => None,
+            })
+            .collect();
+        // A list, for pandas to make its own text column of it (object with None in pandas 2,
+        // `str` with NaN in pandas 3), as it does reading runs.parquet.
+        dict.set_item(c.name, PyList::new(py, v)?)?;
+    }
+    py.import("pandas")?.getattr("DataFrame")?.call1((dict,))
+}
+
+/// The kind of each column of a table: name -> ``"float"``, ``"int"``, ``"bool"`` or ``"text"``
+/// (what a reader of runs.csv must parse each column as: a float column of whole numbers is
+/// still float, an empty text cell is null).
+pub fn column_kinds<R>(columns: &[Column<R>]) -> std::collections::BTreeMap<&'static str, &'static str> {
+    columns
+        .iter()
+        .map(|c| {
+            let kind = match c.kind {
+                Kind::Float => "float",
+                Kind::Int => "int",
+                Kind::Bool => "bool",
+                Kind::Text => "text",
+            };
+            (c.name, kind)
+        })
+        .collect()
+}
+
 /// Column names of a table.
 pub fn column_names<R>(columns: &[Column<R>]) -> Vec<&'static str> {
     columns.iter().map(|c| c.name).collect()

@@ -43,6 +43,7 @@ fn _pylander(m: &Bound<'_, PyModule>) -> PyResult<()> {
     optimal::register(m)?;
     m.add("HISTORY_COLUMNS", convert::column_names(HISTORY_COLUMNS))?;
     m.add("RUN_COLUMNS", convert::column_names(RUN_COLUMNS))?;
+    m.add("RUN_COLUMN_KINDS", convert::column_kinds(RUN_COLUMNS))?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

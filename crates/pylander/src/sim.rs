@@ -3,6 +3,7 @@
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
+use lander_sim::fsw_log::{COLUMN_TYPES, COLUMNS, ColumnType, FswLog, LogCell, PARAMS, log_rows};
 use lander_sim::table::HISTORY_COLUMNS;
 use lander_sim::{Flight, InitialState, RunRecord};
 
@@ -81,6 +82,7 @@ pub struct Run {
     flight: Flight,
     config: lander_sim::Config,
     seed: Option<u64>,
+    fsw_log: Option<FswLog>,
 }
 
 impl Run {
@@ -155,6 +157,20 @@ impl Run {
         let dict = columns_to_dict(py, HISTORY_COLUMNS, h)?;
         Ok(py.import("pandas")?.getattr("DataFrame")?.call1((dict,))?)
     }
+    /// The flight software's call log as a pandas DataFrame, or ``None`` unless flown with
+    /// ``fsw_log=True``: one row per call of the flight computer, in order, with the columns
+    /// of ``FSW_LOG_COLUMNS`` (the CLI's ``--fsw-log`` file, docs/outputs-fsw-log.md); floats
+    /// are float64 (NaN where the call has no such value), integers nullable ``Int64``, names
+    /// ``object`` (``None`` where empty). ``attrs["params"]`` holds the flight computer's
+    /// parameters (name -> value text, the file's ``#param`` lines), ``attrs["source"]`` what
+    /// was flown.
+    #[getter]
+    fn fsw_log<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        match &self.fsw_log {
+            Some(log) => fsw_log_frame(py, log),
+            None => Ok(py.None().into_bound(py)),
+        }
+    }
     /// The configuration the run was flown with.
     #[getter]
     fn config(&self) -> Config {
@@ -188,8 +204,8 @@ impl Run {
 /// ``phase_a_optimal_s`` and ``optimality_gap`` of its record.
 #[pyfunction]
 #[pyo3(
-    signature = (config = None, *, seed = None, run_index = None, initial = None, record = true, dispersion_scale = 1.0, error_scale = 1.0, optimality = false),
-    text_signature = "(config=None, *, seed=1, run_index=0, initial=None, record=True, dispersion_scale=1.0, error_scale=1.0, optimality=False)"
+    signature = (config = None, *, seed = None, run_index = None, initial = None, record = true, dispersion_scale = 1.0, error_scale = 1.0, optimality = false, fsw_log = false),
+    text_signature = "(config=None, *, seed=1, run_index=0, initial=None, record=True, dispersion_scale=1.0, error_scale=1.0, optimality=False, fsw_log=False)"
 )]
 #[allow(clippy::too_many_arguments)] // the Python signature
 pub fn simulate(
@@ -202,11 +218,30 @@ pub fn simulate(
     dispersion_scale: f64,
     error_scale: f64,
     optimality: bool,
+    fsw_log: bool,
 ) -> PyLResult<Run> {
     let cfg = Config::resolve(config)?;
     let seed = opt_u64(seed, "seed", 1, IntRange::U64)?;
     let index = opt_u64(run_index, "run_index", 0, IntRange::U64)?;
-    let (mut flight, seed) = match initial.filter(|i| !i.is_none()) {
+    let initial = initial.filter(|i| !i.is_none());
+    if fsw_log {
+        if initial.is_some() {
+            return Err(Error::argument(
+                "fsw_log",
+                "logs a run of a campaign seed: give seed and run_index, not initial",
+            ));
+        }
+        let scales = lander_sim::Scales { dispersion: dispersion_scale, error: error_scale };
+        let (mut flight, log) = py.detach(|| lander_sim::fly_run_logged(&cfg, seed, index, scales))?;
+        if !record {
+            flight.history = None;
+        }
+        if optimality {
+            py.detach(|| lander_sim::optimality::annotate(&cfg, &mut flight.record));
+        }
+        return Ok(Run { flight, config: cfg, seed: Some(seed), fsw_log: Some(log) });
+    }
+    let (mut flight, seed) = match initial {
         Some(init) => {
             let start = extract_initial(&cfg, init)?;
             cfg.validate_scaled(error_scale)?;
@@ -222,7 +257,7 @@ pub fn simulate(
     if optimality {
         py.detach(|| lander_sim::optimality::annotate(&cfg, &mut flight.record));
     }
-    Ok(Run { flight, config: cfg, seed })
+    Ok(Run { flight, config: cfg, seed, fsw_log: None })
 }
 
 /// The dispersed start of run ``run_index`` of campaign ``seed`` (dict r, xi, v_r, v_t, psi,
@@ -251,9 +286,46 @@ pub fn dispersed_initial<'py>(
     Ok(initial_dict(py, &lander_sim::dispersed_initial(&cfg, seed, index, dispersion_scale))?)
 }
 
+/// The log of [`Run::fsw_log`] as a DataFrame.
+fn fsw_log_frame<'py>(py: Python<'py>, log: &FswLog) -> PyResult<Bound<'py, PyAny>> {
+    let rows: Vec<_> = log_rows(log).collect();
+    let pd = py.import("pandas")?;
+    let dict = PyDict::new(py);
+    for (j, (name, kind)) in COLUMNS.iter().zip(COLUMN_TYPES).enumerate() {
+        let value: Bound<'py, PyAny> = match kind {
+            ColumnType::Float => {
+                let v: Vec<f64> =
+                    rows.iter().map(|r| if let LogCell::F64(x) = r[j] { x } else { f64::NAN }).collect();
+                numpy::PyArray1::from_vec(py, v).into_any()
+            }
+            ColumnType::Int => {
+                let v: Vec<Option<i64>> =
+                    rows.iter().map(|r| if let LogCell::Int(i) = r[j] { Some(i) } else { None }).collect();
+                pd.call_method1("array", (PyList::new(py, v)?, "Int64"))?
+            }
+            ColumnType::Text => {
+                let v: Vec<Option<&str>> =
+                    rows.iter().map(|r| if let LogCell::Text(t) = r[j] { Some(t) } else { None }).collect();
+                py.import("numpy")?.call_method1("array", (PyList::new(py, v)?, "object"))?
+            }
+        };
+        dict.set_item(*name, value)?;
+    }
+    let frame = pd.getattr("DataFrame")?.call1((dict,))?;
+    let params = PyDict::new(py);
+    for p in PARAMS {
+        params.set_item(p.name, (p.get)(&log.params))?;
+    }
+    let attrs = frame.getattr("attrs")?;
+    attrs.set_item("params", params)?;
+    attrs.set_item("source", &log.source)?;
+    Ok(frame)
+}
+
 /// Registers the functions and classes of this file.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Run>()?;
+    m.add("FSW_LOG_COLUMNS", COLUMNS.to_vec())?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(dispersed_initial, m)?)?;
     Ok(())

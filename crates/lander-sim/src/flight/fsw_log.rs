@@ -104,8 +104,8 @@ pub enum ColumnType {
 pub const COLUMN_TYPES: [ColumnType; 37] = {
     use ColumnType::{Float as F, Int as I, Text as T};
     [
-        T, F, F, F, F, F, F, F, F, I, T, T, F, F, F, F, F, I, I, F, I, T, T, F, F, T, F, F, F, F, F, F, F,
-        F, F, I, F,
+        T, F, F, F, F, F, F, F, F, I, T, T, F, F, F, F, F, I, I, F, I, T, T, F, F, T, F, F, F, F, F, F, F, F,
+        F, I, F,
     ]
 };
 
