@@ -218,12 +218,13 @@ fn every_failure_path_of_a_run_is_recorded() {
             .all(|r| r.end_time == 0.0 && r.failure.as_ref().unwrap().to_string().contains("t = 0.000"))
     );
 
-    // 558 kg of propellant (the least dry mass the configuration takes is 731 kg: less could
-    // not brake the start at all) lasts 354 s at 1.58 kg/s, which phase (a) outlasts.
+    // 558 kg of propellant (the configuration takes no dry mass above 731 kg: the rest could
+    // not brake the start at all) lasts 354 s at 1.58 kg/s, less what the side jets use, and
+    // phase (a) outlasts it.
     let c = campaign(|c| c.vehicle.dry_mass = 725.0);
     only(&c, "mass_depleted");
     for r in &c.records {
-        assert!((r.propellant_kg - 558.0).abs() < 0.1 && r.end_time >= 353.8, "{r:?}");
+        assert!((r.propellant_kg - 558.0).abs() < 0.1 && (350.0..354.0).contains(&r.end_time), "{r:?}");
     }
 
     // Phase (a) takes over 352 s (the configuration takes no limit under 350.1 s, the least
