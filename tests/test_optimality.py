@@ -44,7 +44,9 @@ def test_campaign_gap_columns_and_summary() -> None:
     d = on.to_pandas()
     np.testing.assert_allclose(d["optimality_gap"], d["phase_a_duration_s"] / d["phase_a_optimal_s"] - 1.0,
                                rtol=0, atol=1e-15)
-    assert pylander.RUN_COLUMNS[-5:-2] == ["phase_a_optimal_s", "optimality_gap", "guidance_fallbacks"]
+    at = pylander.RUN_COLUMNS.index("phase_a_optimal_s")
+    assert pylander.RUN_COLUMNS[at:at + 3] == ["phase_a_optimal_s", "optimality_gap", "guidance_fallbacks"]
+    assert pylander.RUN_COLUMNS[at - 1] == "err_accelerometer_bias_rel"  # right after the err_* columns
 
 
 def test_optimal_law_from_python(tmp_path: Path) -> None:
