@@ -362,6 +362,13 @@ impl FlightComputer {
     /// (blow-down), [`AdaptiveAttitude::step_with_limit`] (two `fmod`) and [`Pwm::modulate`].
     pub fn control_cycle(&mut self, t: f64, m: &DescentMeasurement, phase_b: bool) -> ControlOutput {
         let command = self.attitude_command(t, m, phase_b);
+        self.control_cycle_to(t, m, command)
+    }
+
+    /// One control cycle at time t towards a given attitude command (the hold of a coast before
+    /// ignition, SPEC 13.4): [`FlightComputer::control_cycle`] with `command` in place of the
+    /// phase's own. Constant work, as there.
+    pub fn control_cycle_to(&mut self, t: f64, m: &DescentMeasurement, command: AttitudeCommand) -> ControlOutput {
         let jet_thrust = self.jet_thrust0 * libm::exp(-t / self.jet_tau);
         if self.control.projects_inertia() {
             let (lo, hi) = self.control.inertia_bounds(self.inertia_zz * m.mass / self.initial_mass);

@@ -107,6 +107,39 @@ pub struct Envelope {
     pub rate_max_deg_s: f64,
 }
 
+/// The landing site and the ignition rule of a descent to it (SPEC 13). Without a site
+/// (`site_downrange_km` absent, the default) the descent is the paper's: ignition at t = 0 and a
+/// free final downrange, and nothing else of this section is read.
+///
+/// The other fields are the flight software's ignition settings (SPEC 13.4); their defaults serve
+/// the shipped scenario (`configs/pinpoint.toml`, the ideal world): setting the site alone is
+/// enough.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Target {
+    /// Surface distance of the site downrange of the start's ground point at t = 0, km
+    /// (SPEC 13.1: the site is fixed on the rotating Moon, xi_site(t) = s_site / R_M +
+    /// omega_M t). Absent: the paper's free-range descent.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub site_downrange_km: Option<f64>,
+    /// The longest coast before ignition, s: a run whose flight computer has not ignited by then
+    /// fails (`site_unreachable`).
+    pub coast_limit_s: f64,
+    /// Ignition margin, km: the flight computer ignites when the site is within the predicted
+    /// reach of the braking arc plus this margin (SPEC 13.4; 0 serves the ideal world, where
+    /// thrust and mass are known).
+    pub ignition_margin_km: f64,
+    /// Latest-ignition floor, m: the flight computer ignites no later than when the predicted
+    /// arc's lowest altitude falls to it (SPEC 13.4), whatever the reach.
+    pub ignition_floor_m: f64,
+}
+
+impl Default for Target {
+    fn default() -> Self {
+        Target { site_downrange_km: None, coast_limit_s: 200.0, ignition_margin_km: 0.0, ignition_floor_m: 10.0 }
+    }
+}
+
 /// The most integration steps and event segments one run may take (about 1 GB of history
 /// rows): see [`Integrator::time_limit`]. The paper's scenario allows 5e4.
 pub const MAX_STEPS_PER_RUN: f64 = 1e7;
@@ -161,6 +194,8 @@ pub struct Config {
     pub actuators: ActuatorErrors,
     /// Mass-property errors (model §11; 0: the nominal inertia).
     pub mass_properties: MassProperties,
+    /// The landing site and its ignition rule (SPEC 13; no site: the paper's free range).
+    pub target: Target,
 }
 
 impl Default for Moon {
@@ -348,9 +383,19 @@ impl Config {
         Self::from_toml_file_over(&Config::default(), path)
     }
 
-    /// The whole configuration as TOML.
+    /// The whole configuration as TOML. An absent site (the free-range descent) is written as
+    /// a comment of the `[target]` section, so that the text reads back to the same
+    /// configuration.
     pub fn to_toml_string(&self) -> String {
-        toml::to_string_pretty(self).expect("a Config always serialises to TOML")
+        let text = toml::to_string_pretty(self).expect("a Config always serialises to TOML");
+        if self.target.site_downrange_km.is_some() {
+            return text;
+        }
+        text.replacen(
+            "[target]\n",
+            "[target]\n# site_downrange_km: absent, the paper's free-range descent (no site, no coast)\n",
+            1,
+        )
     }
 
     /// Checks every value for physical sense; the error lists each offending field with its bound.
@@ -480,6 +525,36 @@ impl Config {
         c.non_negative("mass_properties.inertia_bias_rel", self.mass_properties.inertia_bias_rel);
         self.check_delays(&mut c, 1.0);
 
+        let t = &self.target;
+        if let Some(site) = t.site_downrange_km {
+            c.non_negative("target.site_downrange_km", site);
+        }
+        c.range("target.coast_limit_s", t.coast_limit_s, 1.0, 1000.0);
+        c.require(
+            t.coast_limit_s < self.integrator.time_limit
+                || t.coast_limit_s.is_nan()
+                || self.integrator.time_limit.is_nan(),
+            || {
+                format!(
+                    "target.coast_limit_s = {}: must be < integrator.time_limit = {}",
+                    t.coast_limit_s, self.integrator.time_limit
+                )
+            },
+        );
+        c.range("target.ignition_margin_km", t.ignition_margin_km, -50.0, 50.0);
+        c.finite("target.ignition_floor_m", t.ignition_floor_m);
+        c.require(
+            (0.0..a.hover_altitude).contains(&t.ignition_floor_m)
+                || t.ignition_floor_m.is_nan()
+                || a.hover_altitude.is_nan(),
+            || {
+                format!(
+                    "target.ignition_floor_m = {}: must be in [0, phase_a.hover_altitude = {})",
+                    t.ignition_floor_m, a.hover_altitude
+                )
+            },
+        );
+
         let i = &self.integrator;
         c.range("integrator.max_step", i.max_step, 1e-6, 1.0);
         c.positive("integrator.time_limit", i.time_limit);
@@ -493,6 +568,11 @@ impl Config {
         });
         c.range("integrator.touchdown_tolerance", i.touchdown_tolerance, 1e-9, 1e-3);
 
+        if errors.is_empty()
+            && let Some(why) = crate::model::site::unreachable_site(self)
+        {
+            errors.push(why);
+        }
         if errors.is_empty() { Ok(()) } else { Err(ConfigError::Invalid(errors)) }
     }
 

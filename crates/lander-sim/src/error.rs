@@ -57,6 +57,9 @@ pub enum FailureReason {
     MassDepleted(f64),
     /// The dispersed start is not a valid initial state (e.g. below the hover altitude).
     InvalidInitial(String),
+    /// With a landing site: no ignition by `target.coast_limit_s` (the site is beyond the
+    /// start's reach); the time of the sample that gave up, s.
+    SiteUnreachable(f64),
     /// The run panicked (a defect of this software, caught at the run boundary so that the rest
     /// of the campaign is unaffected); the panic's message.
     Panic(String),
@@ -64,7 +67,7 @@ pub enum FailureReason {
 
 impl FailureReason {
     /// A short machine-readable code: crash, time_limit, guidance, non_finite, mass_depleted,
-    /// invalid_initial, panic.
+    /// invalid_initial, site_unreachable, panic.
     pub fn code(&self) -> &'static str {
         match self {
             FailureReason::Crash(_) => "crash",
@@ -73,6 +76,7 @@ impl FailureReason {
             FailureReason::NonFinite(_) => "non_finite",
             FailureReason::MassDepleted(_) => "mass_depleted",
             FailureReason::InvalidInitial(_) => "invalid_initial",
+            FailureReason::SiteUnreachable(_) => "site_unreachable",
             FailureReason::Panic(_) => "panic",
         }
     }
@@ -87,6 +91,9 @@ impl fmt::Display for FailureReason {
             FailureReason::NonFinite(t) => write!(f, "non_finite: state became non-finite at t = {t:.3} s"),
             FailureReason::MassDepleted(t) => write!(f, "mass_depleted: at t = {t:.3} s"),
             FailureReason::InvalidInitial(why) => write!(f, "invalid_initial: {why}"),
+            FailureReason::SiteUnreachable(t) => {
+                write!(f, "site_unreachable: no ignition by the coast limit (t = {t:.3} s)")
+            }
             FailureReason::Panic(message) => write!(f, "panic: {message}"),
         }
     }

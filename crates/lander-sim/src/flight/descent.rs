@@ -4,9 +4,18 @@
 //! Events: every control/PWM cycle start (the guidance samples fall on them), every PWM switch-off
 //! instant and the end of an attitude window of step 5(c) (exact, never rounded to a step), the
 //! phase change, and touchdown (found by root finding inside the last step).
+//!
+//! With a landing site (`[target]`, SPEC 13.4) the vehicle first coasts, engine off, its
+//! attitude held at the ignition attitude, until the flight computer's ignition rule
+//! ([`crate::flight::ignition`]) decides; the engine, the phase (a) sample grid, its
+//! navigation instants and the accelerometer's estimators start at ignition. Without a site
+//! none of this runs: ignition is at t = 0.
 
 use gnc_core::math::wrap_pi;
 use gnc_core::{FlightComputer, GuidanceError, JetAllocation};
+
+use crate::flight::ignition::{Ignition, IgnitionDecision};
+use crate::model::site::Site;
 
 use crate::config::Config;
 use crate::error::{ConfigError, FailureReason};
@@ -25,6 +34,8 @@ use crate::model::sensors::Sensors;
 /// The phase of the descent.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Phase {
+    /// The coast before ignition (with a landing site only).
+    Coast,
     /// Phase (a): from periselenium to the hover point.
     A,
     /// Phase (b): from the hover point to touchdown.
@@ -32,9 +43,10 @@ enum Phase {
 }
 
 impl Phase {
-    /// The history's `phase` column: 0 = (a), 1 = (b).
+    /// The history's `phase` column: 0 = (a), 1 = (b), 2 = the coast before ignition.
     fn code(self) -> u8 {
         match self {
+            Phase::Coast => 2,
             Phase::A => 0,
             Phase::B => 1,
         }
@@ -64,6 +76,8 @@ struct Sim<'a> {
     jet_propellant: f64,
     /// Every call of the flight computer, when asked for.
     fsw_log: Option<&'a mut FswLog>,
+    /// The landing site, if any.
+    site: Option<Site>,
 }
 
 /// What the event loop counts besides the state.
@@ -103,6 +117,7 @@ impl Sim<'_> {
                 xi: s.xi,
                 measured_altitude: self.measured.r - self.model.radius,
                 measured_v_r: self.measured.v_r,
+                site_downrange: self.site.map(|site| site.miss(s.xi, self.t)),
             });
         }
     }
@@ -205,6 +220,61 @@ impl Sim<'_> {
         b
     }
 
+    /// The coast before ignition (SPEC 13.4): control cycles of length DC from t = 0, engine off,
+    /// the attitude loop holding the ignition attitude; at every dt_a a navigation instant and a
+    /// sample of the ignition rule. Returns the ignition time (the last cycle cut there), or the
+    /// run's end: `site_unreachable` when no ignition is decided by `target.coast_limit_s`.
+    fn coast_to_ignition(&mut self, mut ignition: Ignition) -> Result<f64, Stop> {
+        let cfg = self.cfg;
+        let dc = cfg.pwm.duty_cycle;
+        let dt_a = cfg.phase_a.dt;
+        let n_a = (dt_a / dc).round() as u64;
+        let limit = cfg.target.coast_limit_s;
+        let off = |jets| Actuators { main_engine: false, jets };
+        let mut t_ignition: Option<f64> = None;
+        self.record(off(Jets::Off));
+        let mut j: u64 = 0;
+        loop {
+            let t_c = j as f64 * dc;
+            self.t = t_c;
+            let navigation = j.is_multiple_of(n_a);
+            let m = self.sensors.measure(&self.s, navigation);
+            self.measured = m;
+            // The engine is off: the accelerometer's coast samples are no observation of its
+            // thrust or delays (its estimators start at ignition).
+            let _ = self.sensors.accelerometer_sample(t_c);
+            if navigation && t_ignition.is_none() {
+                if t_c > limit {
+                    return Err(Stop::Failed(FailureReason::SiteUnreachable(t_c)));
+                }
+                if let IgnitionDecision::Ignite(t) = ignition.sample(t_c, &m, dt_a) {
+                    if t <= t_c {
+                        return Ok(t_c);
+                    }
+                    t_ignition = Some(t);
+                }
+            }
+            let command = ignition.coast_attitude(t_c, &m);
+            let ctl = self.fsw.control_cycle_to(t_c, &m, command);
+            if !(ctl.torque.is_finite() && ctl.command.psi.is_finite()) {
+                return Err(Stop::Failed(FailureReason::NonFinite(t_c)));
+            }
+            self.psi_c = ctl.command.psi;
+            self.torque = ctl.torque;
+            let cycle_end = t_ignition.map_or(t_c + dc, |t| t.min(t_c + dc));
+            let segments =
+                CycleSegments::new(t_c, cycle_end, ctl.pulse, JetAllocation::Attitude, 0.0, cfg.phase_b.dt);
+            for (end, jets) in segments.iter() {
+                self.advance(end, off(jets))?;
+            }
+            if t_ignition == Some(cycle_end) {
+                let _ = self.sensors.accelerometer_sample(cycle_end);
+                return Ok(cycle_end);
+            }
+            j += 1;
+        }
+    }
+
     fn phase_change(&self) -> PhaseChange {
         let s = &self.s;
         PhaseChange {
@@ -213,6 +283,7 @@ impl Sim<'_> {
             v_r: s.v_r,
             v_t_rel: s.v_t - self.cfg.moon.rotation_rate * s.r,
             tilt_deg: wrap_pi(s.psi - s.xi).to_degrees(),
+            xi: s.xi,
         }
     }
 
@@ -304,11 +375,27 @@ pub(crate) fn fly_validated(
         main_burn_time: 0.0,
         jet_propellant: 0.0,
         fsw_log,
+        site: Site::of(cfg),
     };
     let mut counters = Counters::default();
     let mut phase_change = None;
-    let engine = MainEngine::new(draws.delays);
-    let outcome = descend(&mut sim, engine, &mut counters, &mut phase_change);
+    let mut coast_s = None;
+    let outcome = match Ignition::of(cfg) {
+        None => descend(&mut sim, MainEngine::new(draws.delays), 0.0, &mut counters, &mut phase_change),
+        Some(ignition) => {
+            sim.phase = Phase::Coast;
+            match coast(&mut sim, ignition) {
+                Ok(t_ignition) => {
+                    coast_s = Some(t_ignition);
+                    sim.phase = Phase::A;
+                    let mut engine = MainEngine::off(draws.delays);
+                    engine.command(t_ignition, true);
+                    descend(&mut sim, engine, t_ignition, &mut counters, &mut phase_change)
+                }
+                Err(stop) => stop,
+            }
+        }
+    };
     let (success, failure, touchdown) = match outcome {
         Stop::Touchdown => {
             let td = sim.touchdown();
@@ -319,6 +406,8 @@ pub(crate) fn fly_validated(
         }
         Stop::Failed(reason) => (false, Some(reason), None),
     };
+    let site = sim.site;
+    let miss = |xi: f64, t: f64| site.map(|site| site.miss(xi, t));
     let record = RunRecord {
         index,
         initial,
@@ -342,17 +431,29 @@ pub(crate) fn fly_validated(
         guidance_fallbacks: counters.guidance_fallbacks,
         ignition_delay_estimate: sim.fsw.engine_delays().0,
         shutdown_delay_estimate: sim.fsw.engine_delays().1,
+        site_downrange_km: cfg.target.site_downrange_km,
+        coast_s,
+        miss_m: touchdown.and_then(|td| miss(sim.s.xi, td.time_of_flight_s)),
+        hover_miss_m: phase_change.and_then(|pc| miss(pc.xi, pc.time)),
+        fsw_miss_m: touchdown.and_then(|td| miss(sim.measured.xi, td.time_of_flight_s)),
     };
     Flight { record, history: sim.history }
 }
 
-/// The event loop: control cycles of length DC from the start of each phase; guidance samples
+/// The coast of a descent to a site, then its ignition time ([`Sim::coast_to_ignition`]).
+fn coast(sim: &mut Sim<'_>, ignition: Ignition) -> Result<f64, Stop> {
+    sim.coast_to_ignition(ignition)
+}
+
+/// The event loop from ignition at `t_ignition` (0 without a site): control cycles of length DC
+/// from the start of each phase; guidance samples
 /// every n_a (phase a) or n_b (phase b) cycles. Each cycle reads truth -> sensors -> flight
 /// computer -> actuators -> dynamics.
 /// The main engine follows its commands through `engine` (its delays are exact events).
 fn descend(
     sim: &mut Sim<'_>,
     mut engine: MainEngine,
+    t_ignition: f64,
     counters: &mut Counters,
     phase_change: &mut Option<PhaseChange>,
 ) -> Stop {
@@ -361,12 +462,12 @@ fn descend(
     let n_a = (cfg.phase_a.dt / dc).round() as u64;
     let n_b = (cfg.phase_b.dt / dc).round() as u64;
     let dt_b = cfg.phase_b.dt;
-    let mut phase_start = 0.0;
+    let mut phase_start = t_ignition;
     let mut phase_end = f64::INFINITY;
     let mut j: u64 = 0;
     let mut main_on = true;
     let mut jets = JetAllocation::Attitude;
-    let mut interval_start = 0.0;
+    let mut interval_start = t_ignition;
     sim.record(Actuators { main_engine: engine.on(), jets: Jets::Off });
     loop {
         let phase_b = sim.phase == Phase::B;

@@ -52,6 +52,9 @@ pub struct PhaseChange {
     pub v_t_rel: f64,
     /// Tilt from vertical, deg.
     pub tilt_deg: f64,
+    /// Right ascension, rad (the hover point's miss, with a site).
+    #[serde(default)]
+    pub xi: f64,
 }
 
 /// Everything a run reports (one row of `runs.csv`).
@@ -111,6 +114,24 @@ pub struct RunRecord {
     /// The shutdown delay phase (b) predicted with at the end of the run, s.
     #[serde(default)]
     pub shutdown_delay_estimate: f64,
+    /// The landing site, km downrange of the start's ground point (SPEC 13.1): `None` for the
+    /// free-range descent (and then so are the four fields below).
+    #[serde(default)]
+    pub site_downrange_km: Option<f64>,
+    /// The coast before ignition: the ignition time, s (SPEC 13.4).
+    #[serde(default)]
+    pub coast_s: Option<f64>,
+    /// The miss at touchdown, m: R_M (xi_td - xi_site(t_td)), signed, positive beyond the site
+    /// (SPEC 13.1).
+    #[serde(default)]
+    pub miss_m: Option<f64>,
+    /// The miss of the hover point (the end of phase (a)), m.
+    #[serde(default)]
+    pub hover_miss_m: Option<f64>,
+    /// The miss the flight software believes at touchdown (its measured right ascension against
+    /// the site), m.
+    #[serde(default)]
+    pub fsw_miss_m: Option<f64>,
 }
 
 /// The work of a run's phase (a) guidance solves: the largest and the total number of
@@ -173,6 +194,11 @@ impl RunRecord {
             guidance_fallbacks: 0,
             ignition_delay_estimate: fsw.engine_delays().0,
             shutdown_delay_estimate: fsw.engine_delays().1,
+            site_downrange_km: cfg.target.site_downrange_km,
+            coast_s: None,
+            miss_m: None,
+            hover_miss_m: None,
+            fsw_miss_m: None,
         }
     }
 }
@@ -182,7 +208,7 @@ impl RunRecord {
 pub struct HistoryRow {
     /// Time, s.
     pub t: f64,
-    /// Phase: 0 = (a), 1 = (b).
+    /// Phase: 0 = (a), 1 = (b), 2 = the coast before ignition (with a site).
     pub phase: u8,
     /// Altitude of the centre of mass, m.
     pub altitude: f64,
@@ -212,6 +238,10 @@ pub struct HistoryRow {
     /// Radial velocity the flight software measured at the start of the current control
     /// cycle (the velocimeter's last reading), m/s.
     pub measured_v_r: f64,
+    /// Position along track relative to the site, m (the miss of the current position,
+    /// SPEC 13.1; `None` without a site).
+    #[serde(default)]
+    pub site_downrange: Option<f64>,
 }
 
 /// A flown run: its record, and its history when asked for.

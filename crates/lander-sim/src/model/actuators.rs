@@ -300,6 +300,11 @@ impl MainEngine {
         engine
     }
 
+    /// The engine off, not commanded (a coast before ignition, SPEC 13.4).
+    pub fn off(delays: EngineDelays) -> Self {
+        MainEngine { on: false, pending: None, delays }
+    }
+
     /// Whether the engine thrusts now.
     pub fn on(&self) -> bool {
         self.on

@@ -59,6 +59,14 @@ pub struct Navigation {
     pub accelerometer_bias_rel: f64,
     /// Accelerometer white noise per sample (per control cycle), m/s^2.
     pub accelerometer_noise: f64,
+    /// Along-track position bias, m (SPEC 13.5: the knowledge of a terrain-relative navigation
+    /// fix against its map): the measured right ascension is xi + b / R_M. Applied only with a
+    /// landing site (`[target] site_downrange_km`): a free-range descent does not use its
+    /// position along track.
+    pub downrange_bias: f64,
+    /// Along-track position white noise per navigation instant, m (applied only with a site, as
+    /// `downrange_bias`; drawn from a stream of its own).
+    pub downrange_noise: f64,
 }
 
 /// Actuator errors (model §11), 1-sigma per run; the delays are deterministic.
@@ -91,7 +99,7 @@ pub struct MassProperties {
 
 impl Navigation {
     /// `(field, value)` of every sigma, for validation and scaling.
-    pub fn fields(&self) -> [(&'static str, f64); 16] {
+    pub fn fields(&self) -> [(&'static str, f64); 18] {
         [
             ("navigation.altitude_bias", self.altitude_bias),
             ("navigation.altitude_bias_rel", self.altitude_bias_rel),
@@ -109,6 +117,8 @@ impl Navigation {
             ("navigation.accelerometer_bias", self.accelerometer_bias),
             ("navigation.accelerometer_bias_rel", self.accelerometer_bias_rel),
             ("navigation.accelerometer_noise", self.accelerometer_noise),
+            ("navigation.downrange_bias", self.downrange_bias),
+            ("navigation.downrange_noise", self.downrange_noise),
         ]
     }
 
@@ -181,6 +191,9 @@ pub struct ErrorDraws {
     pub accelerometer_bias: f64,
     /// Accelerometer scale-factor bias.
     pub accelerometer_bias_rel: f64,
+    /// Along-track position bias, m (used only with a landing site).
+    #[serde(default)]
+    pub downrange_bias: f64,
 }
 
 /// The stream of run `index`'s error draws: bit 63 set, so it never meets a dispersion stream
@@ -188,6 +201,9 @@ pub struct ErrorDraws {
 pub const ERROR_STREAM: u64 = 1 << 63;
 /// The stream of run `index`'s measurement noise: bit 62 set.
 pub const NOISE_STREAM: u64 = 1 << 62;
+/// The stream of run `index`'s along-track position noise: bit 61 set (a stream of its own, so
+/// that the other noises keep their draws when it is on).
+pub const DOWNRANGE_NOISE_STREAM: u64 = 1 << 61;
 
 /// A generator of run `index` of campaign `seed` on the stream family `family`.
 pub fn stream(seed: u64, index: u64, family: u64) -> ChaCha8Rng {
@@ -204,7 +220,8 @@ impl ErrorDraws {
     /// (velocity_bias_r, velocity_bias_t), (velocity_bias_rel_r, velocity_bias_rel_t),
     /// (attitude_bias, rate_bias), (mass_bias, thrust_bias), (exhaust_velocity_bias,
     /// misalignment), (cm_offset, jet_thrust_bias), (inertia_bias, accelerometer_bias),
-    /// (accelerometer_bias_rel, unused).
+    /// (accelerometer_bias_rel, downrange_bias): the last draw of the last pair, so that every
+    /// other draw keeps the value it had before the along-track bias existed.
     pub fn draw(
         nav: &Navigation,
         act: &ActuatorErrors,
@@ -223,7 +240,7 @@ impl ErrorDraws {
         let (z_c, z_mis) = pair();
         let (z_cm, z_j) = pair();
         let (z_i, z_ab) = pair();
-        let (z_ar, _) = pair();
+        let (z_ar, z_dr) = pair();
         let k = scale;
         ErrorDraws {
             altitude_bias: z_h * nav.altitude_bias * k,
@@ -243,6 +260,7 @@ impl ErrorDraws {
             inertia_bias: z_i * mp.inertia_bias_rel * k,
             accelerometer_bias: z_ab * nav.accelerometer_bias * k,
             accelerometer_bias_rel: z_ar * nav.accelerometer_bias_rel * k,
+            downrange_bias: z_dr * nav.downrange_bias * k,
         }
     }
 }

@@ -9,3 +9,4 @@ pub mod error_model;
 pub mod initial;
 pub mod sampling;
 pub mod sensors;
+pub mod site;

@@ -18,7 +18,7 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use crate::config::Config;
 use crate::model::draws::RunDraws;
 use crate::model::dynamics::State;
-use crate::model::error_model::{ErrorDraws, NOISE_STREAM, stream};
+use crate::model::error_model::{DOWNRANGE_NOISE_STREAM, ErrorDraws, NOISE_STREAM, stream};
 use crate::model::sampling::Ziggurat;
 use gnc_core::DescentMeasurement as Measurement;
 
@@ -71,6 +71,26 @@ pub struct Sensors {
     held: Option<Position>,
     /// The accelerometer's integral since its last sample, for a flight computer that reads it.
     delta_v: Option<DeltaV>,
+    /// The along-track position error, with a landing site only.
+    downrange: Option<Downrange>,
+}
+
+/// The along-track position error of a run with a landing site (SPEC 13.5): the run's bias and
+/// a white noise per navigation instant from the run's own stream (`DOWNRANGE_NOISE_STREAM |
+/// index`), both in metres of surface along track.
+#[derive(Debug, Clone)]
+struct Downrange {
+    bias: f64,
+    sigma: f64,
+    rng: Xoshiro256PlusPlus,
+    ziggurat: &'static Ziggurat,
+}
+
+impl Downrange {
+    /// The error of this navigation instant, m.
+    fn error(&mut self) -> f64 {
+        if self.sigma == 0.0 { self.bias } else { self.bias + self.sigma * self.ziggurat.sample(&mut self.rng) }
+    }
 }
 
 /// The true specific force along x_b integrated over one accelerometer interval (the
@@ -117,8 +137,20 @@ impl Sensors {
             b.rate_bias,
             b.mass_bias,
         ];
+        let sigma = n.downrange_noise * k;
+        let downrange = (cfg.target.site_downrange_km.is_some() && (b.downrange_bias != 0.0 || sigma != 0.0))
+            .then(|| Downrange {
+                bias: b.downrange_bias,
+                sigma,
+                rng: Xoshiro256PlusPlus::from_rng(&mut stream(
+                    draws.stream.0,
+                    draws.stream.1,
+                    DOWNRANGE_NOISE_STREAM,
+                )),
+                ziggurat: Ziggurat::get(),
+            });
         Sensors {
-            ideal: noise.is_none() && nav_bias.iter().all(|x| *x == 0.0),
+            ideal: noise.is_none() && downrange.is_none() && nav_bias.iter().all(|x| *x == 0.0),
             biases: b,
             noise,
             radius: cfg.moon.radius,
@@ -126,6 +158,7 @@ impl Sensors {
             accelerometer_noise: 0.0,
             held: None,
             delta_v: None,
+            downrange,
         }
     }
 
@@ -242,7 +275,11 @@ impl Sensors {
             e_vr += noise.draw(sigma_v);
             e_vt += noise.draw(sigma_v);
         }
-        (s.r + e_h, s.xi, s.v_r + e_vr, s.v_t + e_vt)
+        let xi = match self.downrange.as_mut() {
+            Some(d) => s.xi + d.error() / self.radius,
+            None => s.xi,
+        };
+        (s.r + e_h, xi, s.v_r + e_vr, s.v_t + e_vt)
     }
 }
 

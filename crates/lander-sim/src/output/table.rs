@@ -84,7 +84,8 @@ pub static RUN_COLUMNS: &[Column<RunRecord>] = &[
     col!("pad3_v_t_rel", Float, |r| r.touchdown.map(|t| t.pads[2].v_t_rel)),
     col!("pad4_v_r", Float, |r| r.touchdown.map(|t| t.pads[3].v_r)),
     col!("pad4_v_t_rel", Float, |r| r.touchdown.map(|t| t.pads[3].v_t_rel)),
-    col!("phase_a_duration_s", Float, |r| r.phase_change.map(|p| p.time)),
+    // From thrust onset: the ignition time is 0 without a site.
+    col!("phase_a_duration_s", Float, |r| r.phase_change.map(|p| p.time - r.coast_s.unwrap_or(0.0))),
     col!("phase_change_altitude", Float, |r| r.phase_change.map(|p| p.altitude)),
     col!("phase_change_v_r", Float, |r| r.phase_change.map(|p| p.v_r)),
     col!("phase_change_v_t_rel", Float, |r| r.phase_change.map(|p| p.v_t_rel)),
@@ -127,6 +128,13 @@ pub static RUN_COLUMNS: &[Column<RunRecord>] = &[
     // accelerometer with [delay_estimation]), s.
     col!("ignition_delay_estimate", Float, |r| Some(r.ignition_delay_estimate)),
     col!("shutdown_delay_estimate", Float, |r| Some(r.shutdown_delay_estimate)),
+    // The landing site (SPEC 13): empty for the free-range descent. m, s, km.
+    col!("site_downrange_km", Float, |r| r.site_downrange_km),
+    col!("coast_s", Float, |r| r.coast_s),
+    col!("miss_m", Float, |r| r.miss_m),
+    col!("hover_miss_m", Float, |r| r.hover_miss_m),
+    col!("fsw_miss_m", Float, |r| r.fsw_miss_m),
+    col!("err_downrange_bias", Float, |r| Some(r.errors.downrange_bias)),
 ];
 
 /// Columns of `history_<I>.csv`, in order (SI units, radians).
@@ -146,6 +154,7 @@ pub static HISTORY_COLUMNS: &[Column<HistoryRow>] = &[
     col!("xi", Float, |h| Some(h.xi)),
     col!("measured_altitude", Float, |h| Some(h.measured_altitude)),
     col!("measured_v_r", Float, |h| Some(h.measured_v_r)),
+    col!("site_downrange", Float, |h| h.site_downrange),
 ];
 
 fn push_cell(line: &mut String, cell: &Cell) {
