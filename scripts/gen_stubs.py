@@ -7,7 +7,7 @@ from ``pub struct Config`` in ``crates/lander-sim/src/config.rs``, every field `
 <Type>`` is a section; ``pub struct <Type>`` is looked up in ``crates/*/src/**/*.rs`` and becomes
 a class ``<Section>Section`` (the section's path in CamelCase: ``phase_a`` -> ``PhaseASection``,
 ``phase_a.flat`` -> ``PhaseAFlatSection``; the runtime, ``crates/pylander/src/config.rs``, names
-its classes by the same rule). Field types: ``f64``/``f32`` -> ``float``, ``bool`` -> ``bool``,
+its classes by the same rule). Field types: ``f64``/``f32`` -> ``float`` (``Option<f64>`` -> ``float | None``), ``bool`` -> ``bool``,
 integers -> ``int``, ``String`` -> ``str``, a struct -> a nested section (a read-only property),
 a unit-variant enum with ``#[serde(rename_all = "snake_case")]`` -> ``Literal["..."]``; anything
 else is an error naming the field. A class's docstring is its struct's doc comment, a field's
@@ -219,6 +219,9 @@ class Generator:
         """The stub type of a field and whether it is a nested section (whose class it adds)."""
         if rust_type in SCALARS:
             return SCALARS[rust_type], False
+        inner = re.fullmatch(r"Option<\s*(\w+)\s*>", rust_type)
+        if inner and inner.group(1) in SCALARS:
+            return f"{SCALARS[inner.group(1)]} | None", False
         target = self.find(rust_type, owner, member.line, ("struct", "enum"))
         dotted = ".".join(path)
         if target is None:
@@ -258,7 +261,7 @@ class Generator:
                 raise GenError(f"{item.where(m.line)}: `{'.'.join(path + [m.name])}`: serde({unsupported})")
             if serde_flag(m.attrs, "skip"):
                 continue
-            tm = re.match(r":\s*([\w:]+)\s*,\s*(//.*)?$", m.rest)
+            tm = re.match(r":\s*([\w:]+(?:<\s*\w+\s*>)?)\s*,\s*(//.*)?$", m.rest)
             if not tm:
                 raise GenError(f"{item.where(m.line)}: cannot read the type of `{m.name}{m.rest}`")
             out.append((serde_value(m.attrs, "rename") or m.name, tm.group(1), m))

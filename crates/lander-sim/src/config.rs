@@ -120,7 +120,6 @@ pub struct Target {
     /// Surface distance of the site downrange of the start's ground point at t = 0, km
     /// (SPEC 13.1: the site is fixed on the rotating Moon, xi_site(t) = s_site / R_M +
     /// omega_M t). Absent: the paper's free-range descent.
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub site_downrange_km: Option<f64>,
     /// The longest coast before ignition, s: a run whose flight computer has not ignited by then
     /// fails (`site_unreachable`).

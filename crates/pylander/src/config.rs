@@ -71,6 +71,15 @@ fn type_name(obj: &Bound<'_, PyAny>) -> String {
 /// checks of [`extract_field`]: floats take ints too (never bools) and must be finite (a JSON
 /// number is: every float parameter is bound to be finite), ints take ints only, bools bools only.
 fn json_value(current: &Value, value: &Bound<'_, PyAny>, name: &str) -> PyLResult<Value> {
+    // None: JSON null, which serde accepts for an optional field only (`target.site_downrange_km`).
+    if value.is_none() {
+        return match current {
+            Value::Object(_) => Err(Error::Type(format!(
+                "`{name}` is a section: set its fields, or give a dict to from_dict/update"
+            ))),
+            _ => Ok(Value::Null),
+        };
+    }
     Ok(match current {
         Value::Bool(_) => Value::Bool(extract_field::<bool>(value, name)?),
         Value::Number(n) if n.is_f64() => {

@@ -100,6 +100,11 @@ struct Args {
     /// phase_a_optimal_s and optimality_gap (runs.csv, summary.json).
     #[arg(long)]
     optimality: bool,
+    /// Print the landing sites (km downrange, SPEC 13.4) the nominal start reaches and those
+    /// that 99.9% of the --runs dispersed starts of --seed reach, from no coast to
+    /// [target] coast_limit_s, and exit.
+    #[arg(long)]
+    site_window: bool,
 }
 
 /// `--format`.
@@ -146,6 +151,28 @@ fn main() -> ExitCode {
     }
     if args.print_config {
         return print_report(cfg.to_toml_string());
+    }
+    if args.site_window {
+        let scales = Scales { dispersion: args.dispersion_scale, error: args.error_scale };
+        let Some(w) = lander_sim::campaign::site_window::site_window(&cfg, args.seed, args.runs, scales) else {
+            return usage_error("--site-window: the nominal start's reach could not be solved");
+        };
+        let mut text = format!(
+            "Landing sites reached, km of surface downrange of the start's ground point at t = 0 \
+             (no coast to target.coast_limit_s = {} s):\n  nominal start: {:.1} .. {:.1}\n",
+            cfg.target.coast_limit_s, w.nominal.0, w.nominal.1
+        );
+        match w.dispersed {
+            Some((a, b)) => text += &format!(
+                "  99.9% of {} dispersed starts (seed {}): {a:.1} .. {b:.1}\n",
+                w.starts, args.seed
+            ),
+            None => text += &format!("  99.9% of {} dispersed starts (seed {}): none\n", w.starts, args.seed),
+        }
+        if w.unsolved > 0 {
+            text += &format!("  ({} starts whose reach could not be solved)\n", w.unsolved);
+        }
+        return print_report(text);
     }
     if let Some(index) = args.run_index {
         let Some(dir) = &args.from else {

@@ -3,4 +3,5 @@
 
 pub mod batch;
 pub mod montecarlo;
+pub mod site_window;
 pub mod stats;

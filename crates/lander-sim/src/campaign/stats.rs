@@ -154,6 +154,53 @@ pub struct PhaseChangeStats {
     pub tilt_deg: Option<Stats>,
 }
 
+/// The percentiles of |miss_m| over the runs that touched down (nearest rank), m.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct MissPercentiles {
+    /// Median.
+    pub p50: f64,
+    /// 95th percentile.
+    pub p95: f64,
+    /// 99th percentile.
+    pub p99: f64,
+    /// 99.7th percentile (3 sigma of a Gaussian).
+    pub p99_7: f64,
+    /// Largest.
+    pub max: f64,
+}
+
+impl MissPercentiles {
+    /// The nearest-rank percentiles of `values` (sorted here), `None` when empty.
+    pub fn of(mut values: Vec<f64>) -> Option<Self> {
+        if values.is_empty() {
+            return None;
+        }
+        values.sort_unstable_by(f64::total_cmp);
+        let n = values.len();
+        let rank = |p: f64| values[((p * n as f64).ceil() as usize).clamp(1, n) - 1];
+        Some(MissPercentiles { p50: rank(0.5), p95: rank(0.95), p99: rank(0.99), p99_7: rank(0.997), max: values[n - 1] })
+    }
+}
+
+/// What a campaign to a landing site adds to its summary (SPEC 13): `None` without a site.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SiteStats {
+    /// The site, km.
+    pub site_downrange_km: f64,
+    /// The coast before ignition, s.
+    pub coast_s: Option<Stats>,
+    /// The signed miss at touchdown, m.
+    pub miss_m: Option<Stats>,
+    /// The miss of the hover point, m.
+    pub hover_miss_m: Option<Stats>,
+    /// The miss the flight software believes at touchdown, m.
+    pub fsw_miss_m: Option<Stats>,
+    /// Percentiles of |miss_m|.
+    pub abs_miss_m: Option<MissPercentiles>,
+    /// Percentiles of |fsw_miss_m|.
+    pub abs_fsw_miss_m: Option<MissPercentiles>,
+}
+
 fn unit_scale() -> f64 {
     1.0
 }
@@ -209,6 +256,9 @@ pub struct Summary {
     /// Optimality gap of phase (a) (`--optimality`; `None` without it).
     #[serde(default)]
     pub optimality_gap: Option<Stats>,
+    /// The landing site's statistics (SPEC 13; absent without a site).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub site: Option<SiteStats>,
 }
 
 fn yes() -> bool {
@@ -258,6 +308,21 @@ pub struct SummaryAccumulator {
     phase_change: [StatsAccumulator; 5],
     /// Optimality gap.
     optimality_gap: StatsAccumulator,
+    /// With a site: the site (km, bits), and coast, miss, hover miss, flight-software miss.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    site: Option<SiteAccumulator>,
+}
+
+/// The site statistics of [`SummaryAccumulator`]: every |miss| kept (as bits) for the
+/// percentiles, 16 bytes a run.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+struct SiteAccumulator {
+    #[serde(with = "f64_bits")]
+    site_downrange_km: f64,
+    /// coast_s, miss_m, hover_miss_m, fsw_miss_m.
+    stats: [StatsAccumulator; 4],
+    abs_miss_bits: Vec<u64>,
+    abs_fsw_miss_bits: Vec<u64>,
 }
 
 impl SummaryAccumulator {
@@ -291,11 +356,26 @@ impl SummaryAccumulator {
             }
         }
         if let Some(p) = &r.phase_change {
-            let values = [p.time, p.altitude, p.v_r, p.v_t_rel, p.tilt_deg];
+            // The duration from thrust onset (the ignition time is 0 without a site).
+            let values = [p.time - r.coast_s.unwrap_or(0.0), p.altitude, p.v_r, p.v_t_rel, p.tilt_deg];
             self.phase_change.iter_mut().zip(values).for_each(|(a, x)| a.push(x));
         }
         if let Some(g) = r.optimality_gap {
             self.optimality_gap.push(g);
+        }
+        if let Some(km) = r.site_downrange_km {
+            let site = self.site.get_or_insert_with(|| SiteAccumulator { site_downrange_km: km, ..Default::default() });
+            for (a, x) in site.stats.iter_mut().zip([r.coast_s, r.miss_m, r.hover_miss_m, r.fsw_miss_m]) {
+                if let Some(x) = x {
+                    a.push(x);
+                }
+            }
+            if let Some(x) = r.miss_m {
+                site.abs_miss_bits.push(x.abs().to_bits());
+            }
+            if let Some(x) = r.fsw_miss_m {
+                site.abs_fsw_miss_bits.push(x.abs().to_bits());
+            }
         }
     }
 
@@ -324,6 +404,13 @@ impl SummaryAccumulator {
             pa.iter_mut().zip(pb).for_each(|(a, b)| a.merge(b));
         }
         self.phase_change.iter_mut().zip(&other.phase_change).for_each(|(a, b)| a.merge(b));
+        self.optimality_gap.merge(&other.optimality_gap);
+        if let Some(b) = &other.site {
+            let a = self.site.get_or_insert_with(|| SiteAccumulator { site_downrange_km: b.site_downrange_km, ..Default::default() });
+            a.stats.iter_mut().zip(&b.stats).for_each(|(a, b)| a.merge(b));
+            a.abs_miss_bits.extend_from_slice(&b.abs_miss_bits);
+            a.abs_fsw_miss_bits.extend_from_slice(&b.abs_fsw_miss_bits);
+        }
     }
 
     /// Runs pushed so far.
@@ -378,6 +465,19 @@ impl SummaryAccumulator {
             complete: true,
             format: None,
             optimality_gap: self.optimality_gap.stats(),
+            site: self.site.map(|s| {
+                let [coast_s, miss_m, hover_miss_m, fsw_miss_m] = s.stats.map(|a| a.stats());
+                let values = |bits: Vec<u64>| bits.into_iter().map(f64::from_bits).collect();
+                SiteStats {
+                    site_downrange_km: s.site_downrange_km,
+                    coast_s,
+                    miss_m,
+                    hover_miss_m,
+                    fsw_miss_m,
+                    abs_miss_m: MissPercentiles::of(values(s.abs_miss_bits)),
+                    abs_fsw_miss_m: MissPercentiles::of(values(s.abs_fsw_miss_bits)),
+                }
+            }),
         }
     }
 }

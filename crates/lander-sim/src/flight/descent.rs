@@ -65,6 +65,8 @@ struct Sim<'a> {
     fsw: FlightComputer,
     /// The measurement of the current control cycle.
     measured: Measurement,
+    /// The time of that measurement, s.
+    measured_at: f64,
     t: f64,
     s: State,
     r_touchdown: f64,
@@ -240,6 +242,7 @@ impl Sim<'_> {
             let navigation = j.is_multiple_of(n_a);
             let m = self.sensors.measure(&self.s, navigation);
             self.measured = m;
+            self.measured_at = t_c;
             // The engine is off: the accelerometer's coast samples are no observation of its
             // thrust or delays (its estimators start at ignition).
             let _ = self.sensors.accelerometer_sample(t_c);
@@ -365,6 +368,7 @@ pub(crate) fn fly_validated(
         sensors,
         fsw,
         measured: Sensors::truth(&s),
+        measured_at: 0.0,
         t: 0.0,
         s,
         r_touchdown: cfg.moon.radius + cfg.vehicle.cm_height,
@@ -435,7 +439,8 @@ pub(crate) fn fly_validated(
         coast_s,
         miss_m: touchdown.and_then(|td| miss(sim.s.xi, td.time_of_flight_s)),
         hover_miss_m: phase_change.and_then(|pc| miss(pc.xi, pc.time)),
-        fsw_miss_m: touchdown.and_then(|td| miss(sim.measured.xi, td.time_of_flight_s)),
+        // What the flight software believes at its last fix before touchdown.
+        fsw_miss_m: touchdown.and_then(|_| miss(sim.measured.xi, sim.measured_at)),
     };
     Flight { record, history: sim.history }
 }
@@ -477,6 +482,7 @@ fn descend(
         // guidance samples of phase (a), every cycle of phase (b)).
         let m = sim.sensors.measure(&sim.s, phase_b || j.is_multiple_of(n_a));
         sim.measured = m;
+        sim.measured_at = t_c;
         // The accelerometer's mean over the cycle just ended (none before the first).
         if let Some(f) = sim.sensors.accelerometer_sample(t_c) {
             sim.fsw.accelerometer_sample(f, &m);

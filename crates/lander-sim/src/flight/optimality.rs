@@ -47,11 +47,23 @@ pub fn minimum_time(cfg: &Config, initial: &InitialState) -> Option<f64> {
 
 /// Fills `phase_a_optimal_s` and `optimality_gap` of a flown record (the gap only when phase
 /// (a) ended).
+///
+/// With a landing site phase (a) starts at ignition: the reference is the free-range minimum
+/// time from the start coasted to the run's ignition time (the truth model without errors,
+/// [`crate::model::site::coasted`], the configured mass), and the duration is counted from
+/// ignition; the gap then includes what the site costs (SPEC 13.3).
 pub fn annotate(cfg: &Config, record: &mut RunRecord) {
-    let optimal = minimum_time(cfg, &record.initial);
+    let coast = record.coast_s.unwrap_or(0.0);
+    let optimal = match record.coast_s {
+        None => minimum_time(cfg, &record.initial),
+        Some(t) => {
+            let s = crate::model::site::coasted(cfg, &record.initial, t);
+            minimum_time(cfg, &InitialState { r: s.r, xi: s.xi, v_r: s.v_r, v_t: s.v_t, ..record.initial })
+        }
+    };
     record.phase_a_optimal_s = optimal;
     record.optimality_gap = match (record.phase_change, optimal) {
-        (Some(pc), Some(t)) if t > 0.0 => Some(pc.time / t - 1.0),
+        (Some(pc), Some(t)) if t > 0.0 => Some((pc.time - coast) / t - 1.0),
         _ => None,
     };
 }
