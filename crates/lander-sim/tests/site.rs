@@ -1,0 +1,231 @@
+//! Landing at a chosen site (SPEC 13): the coast and the flight computer's ignition, the miss on
+//! the rotating Moon, sites across the window, the failures and the validation of `[target]`.
+
+mod pinned;
+
+use lander_sim::model::site::{self, Site};
+use lander_sim::montecarlo::{CampaignOptions, run_campaign};
+use lander_sim::{Config, FailureReason, InitialState, fly};
+
+fn with_site(km: f64) -> Config {
+    let mut cfg = Config::default();
+    cfg.target.site_downrange_km = Some(km);
+    cfg
+}
+
+fn optimal(mut cfg: Config) -> Config {
+    cfg.phase_a.guidance = gnc_core::GuidanceLaw::Optimal;
+    cfg
+}
+
+/// The ignition time against a start whose reach is known: the nominal start with the site at
+/// its reach after a coast of 30 s (the truth model's coast and minimum-time arc, which are the
+/// flight software's models in the ideal world). The flight computer schedules the ignition by
+/// interpolating the reach linearly between its 5 s samples: the reach's curvature over 5 s
+/// (its rate changes by well under 1% per sample) keeps that within 0.05 s, 84 m of reach,
+/// while a sample missed or a reach off by a sample would move it by seconds.
+#[test]
+fn the_flight_computer_ignites_when_the_site_comes_within_reach() {
+    let base = Config::default();
+    let nominal = InitialState::nominal(&base);
+    for coast in [30.0, 62.5] {
+        let reach = site::reach(&base, &nominal, coast).unwrap();
+        let cfg = with_site(reach / 1e3);
+        let flight = fly(&cfg, 0, nominal, true).unwrap();
+        let r = flight.record;
+        let t_ignition = r.coast_s.expect("a site run records its coast");
+        assert!((t_ignition - coast).abs() < 0.05, "coast {t_ignition} s for a site reached after {coast} s");
+        // The coast is a phase of its own in the history: engine off, phase code 2, up to the
+        // ignition; the engine burns from there (no ignition delay in the ideal world).
+        let h = flight.history.unwrap();
+        let coast_rows: Vec<_> = h.iter().filter(|row| row.phase == 2).collect();
+        assert!(coast_rows.iter().all(|row| !row.main_engine && row.t <= t_ignition));
+        assert_eq!(coast_rows.last().unwrap().t, t_ignition);
+        assert!(h.iter().filter(|row| row.phase == 0 && row.t > t_ignition).all(|row| row.main_engine));
+        // The attitude was brought to the ignition attitude during the coast: within a few
+        // degrees of the first command of phase (a) at ignition (the start is 90 deg off it).
+        let at_ignition = coast_rows.last().unwrap();
+        assert!((at_ignition.psi - at_ignition.psi_c).abs().to_degrees() < 2.0, "{at_ignition:?}");
+        // The history's position along track relative to the site is the miss at each row.
+        let s = Site::of(&cfg).unwrap();
+        let last = h.last().unwrap();
+        assert_eq!(last.site_downrange, Some(s.miss(last.xi, last.t)));
+        assert_eq!(r.miss_m, Some(s.miss(last.xi, last.t)));
+        assert!(r.success, "{:?}", r.failure);
+    }
+}
+
+/// The latest-ignition rule on a sinking start: 200 m/s down at 15 km, 80 m/s slow, and a site the reach rule
+/// alone would only ignite for after a coast longer than the fall to the ground. The flight
+/// computer must ignite while the predicted arc still clears the floor, and the descent reaches
+/// its hover point instead of coasting into the ground.
+#[test]
+fn a_sinking_start_ignites_no_later_than_the_floor_allows() {
+    let cfg = with_site(450.0);
+    let nominal = InitialState::nominal(&cfg);
+    let sinking = InitialState { v_r: -200.0, v_t: nominal.v_t - 80.0, ..nominal };
+    // The reach rule would wait for about 75 s; the coast hits the ground before that.
+    let coasted = site::coasted(&cfg, &sinking, 75.0);
+    assert!(coasted.r < cfg.moon.radius, "the start must fall to the ground within the reach rule's wait");
+    let r = fly(&cfg, 0, sinking, false).unwrap().record;
+    let t_ignition = r.coast_s.unwrap();
+    assert!(t_ignition < 75.0, "{t_ignition}");
+    assert!(r.phase_change.is_some(), "{:?}", r.failure);
+    let miss = r.miss_m.expect("it touched down");
+    assert!(miss < -1000.0, "ignited early, it lands short of the site: {miss}");
+}
+
+/// A start whose reach after the coast limit stays short of the site fails as
+/// `site_unreachable`, recorded, at the first sample past the limit.
+#[test]
+fn a_start_that_cannot_reach_the_site_is_site_unreachable() {
+    let mut cfg = Config::default();
+    cfg.target.coast_limit_s = 30.0;
+    let nominal = InitialState::nominal(&cfg);
+    let reach = site::reach(&cfg, &nominal, 30.0).unwrap();
+    cfg.target.site_downrange_km = Some(reach / 1e3 - 1.0);
+    // 50 m/s slower: about 17 km less reach (347 m per m/s).
+    let slow = InitialState { v_t: nominal.v_t - 50.0, ..nominal };
+    let r = fly(&cfg, 0, slow, false).unwrap().record;
+    assert!(!r.success);
+    match r.failure {
+        Some(FailureReason::SiteUnreachable(t)) => assert!(t > 30.0 && t <= 35.0 + 1e-9, "{t}"),
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(r.coast_s, None);
+    assert_eq!(r.miss_m, None);
+}
+
+/// Sites near both ends and in the middle of the nominal start's window, each law: every
+/// descent soft, and the miss bounded by what the ignition rule and the free-range laws flown
+/// from ignition deliver: the optimal law ends within 500 m of the site (its closed loop falls
+/// about 300 m short of the point-mass arc the prediction solves), the flat law within 5 km (it
+/// flies about 2 km shorter than the optimum, SPEC 13.4).
+#[test]
+fn sites_across_the_window_are_reached() {
+    let base = Config::default();
+    let nominal = InitialState::nominal(&base);
+    let (lo, hi) = site::window(&base, &nominal).unwrap();
+    let (lo, hi) = (lo / 1e3, hi / 1e3);
+    assert!((325.0..327.0).contains(&lo) && hi > 600.0, "{lo} {hi}");
+    for km in [lo + 2.0, 0.5 * (lo + hi), hi - 5.0] {
+        for (cfg, bound) in [(with_site(km), 5000.0), (optimal(with_site(km)), 500.0)] {
+            let r = fly(&cfg, 0, nominal, false).unwrap().record;
+            assert!(r.success, "site {km} km, {:?}: {:?}", cfg.phase_a.guidance, r.failure);
+            let miss = r.miss_m.unwrap();
+            assert!(miss.abs() < bound, "site {km} km, {:?}: miss {miss} m", cfg.phase_a.guidance);
+            assert!(r.coast_s.unwrap() <= cfg.target.coast_limit_s);
+        }
+    }
+}
+
+/// A small pinpoint campaign (configs/pinpoint.toml), pinned: every run soft, and its coasts
+/// and misses as this build flies them.
+#[test]
+fn a_small_pinpoint_campaign_is_pinned() {
+    let cfg = Config::from_toml_str(include_str!("../../../configs/pinpoint.toml")).unwrap();
+    assert_eq!(cfg.target.site_downrange_km, Some(395.0));
+    let c = run_campaign(&cfg, 1, 8, &CampaignOptions::default()).unwrap();
+    let mut pins = pinned::Pinned::open("pinpoint_campaign");
+    for r in &c.records {
+        assert!(r.success, "run {}: {:?}", r.index, r.failure);
+        pins.check(&format!("run{}.coast_s", r.index), r.coast_s.unwrap());
+        pins.check(&format!("run{}.miss_m", r.index), r.miss_m.unwrap());
+        pins.check(&format!("run{}.propellant_kg", r.index), r.propellant_kg);
+    }
+    pins.finish();
+    let s = c.summary.site.expect("a site campaign has site statistics");
+    let p = s.abs_miss_m.unwrap();
+    assert!(p.p50 <= p.p95 && p.p95 <= p.p99 && p.p99 <= p.p99_7 && p.p99_7 <= p.max);
+    let worst = c.records.iter().map(|r| r.miss_m.unwrap().abs()).fold(0.0, f64::max);
+    assert_eq!(p.max, worst);
+    assert_eq!(s.coast_s.unwrap().count, 8);
+}
+
+/// Without a site nothing of it is recorded or drawn: the along-track errors of the budget leave
+/// a free-range run as it is.
+#[test]
+fn without_a_site_the_along_track_errors_change_nothing() {
+    let budget = Config::from_toml_str(include_str!("../../../configs/error-budget.toml")).unwrap();
+    assert_eq!((budget.navigation.downrange_bias, budget.navigation.downrange_noise), (10.0, 5.0));
+    let mut without = budget.clone();
+    without.navigation.downrange_bias = 0.0;
+    without.navigation.downrange_noise = 0.0;
+    let a = lander_sim::fly_run(&budget, 1, 3, 1.0, false).unwrap().record;
+    let b = lander_sim::fly_run(&without, 1, 3, 1.0, false).unwrap().record;
+    assert_eq!(a.touchdown, b.touchdown);
+    assert_eq!(a.phase_change, b.phase_change);
+    assert!(a.errors.downrange_bias != 0.0 && b.errors.downrange_bias == 0.0);
+    assert_eq!((a.site_downrange_km, a.coast_s, a.miss_m, a.hover_miss_m, a.fsw_miss_m), (None, None, None, None, None));
+}
+
+/// With a site the flight software's miss differs from the true one by its knowledge error:
+/// the bias and one draw of the noise (its last fix).
+#[test]
+fn the_flight_software_miss_carries_the_along_track_error() {
+    let mut cfg = with_site(395.0);
+    cfg.navigation.downrange_bias = 10.0;
+    let r = lander_sim::fly_run(&cfg, 1, 2, 1.0, false).unwrap().record;
+    let b = r.errors.downrange_bias;
+    assert!(b.abs() > 0.1, "{b}");
+    // The last fix is at most one control cycle before touchdown: the site's own motion and the
+    // vehicle's over that cycle (under 0.5 m) separate the two otherwise.
+    let knowledge = r.fsw_miss_m.unwrap() - r.miss_m.unwrap();
+    assert!((knowledge - b).abs() < 0.6, "{knowledge} vs bias {b}");
+}
+
+#[test]
+fn bad_sites_and_ignition_settings_name_the_field_and_the_bound() {
+    let cases: Vec<(Box<dyn Fn(&mut Config)>, &str, &str)> = vec![
+        (Box::new(|c| c.target.site_downrange_km = Some(-1.0)), "target.site_downrange_km", ">= 0"),
+        (Box::new(|c| c.target.site_downrange_km = Some(f64::NAN)), "target.site_downrange_km", "finite"),
+        (Box::new(|c| c.target.site_downrange_km = Some(f64::INFINITY)), "target.site_downrange_km", "finite"),
+        (Box::new(|c| c.target.site_downrange_km = Some(5000.0)), "target.site_downrange_km", "nominal start reaches"),
+        (Box::new(|c| c.target.site_downrange_km = Some(100.0)), "target.site_downrange_km", "nominal start reaches"),
+        (Box::new(|c| c.target.coast_limit_s = 0.0), "target.coast_limit_s", "[1, 1000]"),
+        (Box::new(|c| c.target.coast_limit_s = 2000.0), "target.coast_limit_s", "[1, 1000]"),
+        (Box::new(|c| c.target.ignition_margin_km = 80.0), "target.ignition_margin_km", "[-50, 50]"),
+        (Box::new(|c| c.target.ignition_floor_m = -1.0), "target.ignition_floor_m", "[0, phase_a.hover_altitude"),
+        (Box::new(|c| c.target.ignition_floor_m = 60.0), "target.ignition_floor_m", "[0, phase_a.hover_altitude"),
+        (Box::new(|c| c.navigation.downrange_noise = -5.0), "navigation.downrange_noise", ">= 0"),
+    ];
+    for (edit, field, bound) in cases {
+        let mut cfg = Config::default();
+        edit(&mut cfg);
+        let msg = cfg.validate().unwrap_err().to_string();
+        assert!(msg.contains(field) && msg.contains(bound), "expected {field} / {bound} in: {msg}");
+    }
+}
+
+#[test]
+fn the_site_reads_back_from_the_printed_configuration() {
+    for cfg in [Config::default(), with_site(395.0)] {
+        let text = cfg.to_toml_string();
+        assert!(text.contains("[target]"), "{text}");
+        assert_eq!(Config::from_toml_str(&text).unwrap(), cfg);
+    }
+    assert!(Config::default().to_toml_string().contains("# site_downrange_km"));
+    assert!(with_site(395.0).to_toml_string().contains("site_downrange_km = 395.0"));
+}
+
+fn montecarlo(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_montecarlo")).args(args).output().unwrap()
+}
+
+#[test]
+fn the_cli_rejects_an_unreachable_site_and_prints_the_window() {
+    let dir = std::env::temp_dir().join(format!("lander-site-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let far = dir.join("far.toml");
+    std::fs::write(&far, "[target]\nsite_downrange_km = 5000.0\n").unwrap();
+    let out = montecarlo(&["--config", far.to_str().unwrap(), "--print-config"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("target.site_downrange_km = 5000") && err.contains("nominal start reaches"), "{err}");
+    let out = montecarlo(&["--site-window", "--runs", "50", "--seed", "1"]);
+    assert_eq!(out.status.code(), Some(0));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("nominal start: 325.8 .. 660.0"), "{text}");
+    assert!(text.contains("99.9% of 50 dispersed starts (seed 1):"), "{text}");
+    std::fs::remove_dir_all(&dir).ok();
+}
