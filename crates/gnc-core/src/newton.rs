@@ -5,7 +5,7 @@
 //! - Merit: m(u) = |D F(u)|^2 / 2 with D = diag(1/S_x, 1/S_v, 1/S_v) ([`target_scales`]), so that
 //!   the three target equations weigh alike whatever the altitude and speed.
 //! - Direction: the Newton step, solved by Gaussian elimination with partial pivoting
-//!   ([`solve3`]) after equilibrating rows (D) and columns (the columns of the laws differ by
+//!   ([`solve_linear`]) after equilibrating rows (D) and columns (the columns of the laws differ by
 //!   ~1e8).
 //! - Line search: backtracking (halving, at most [`MAX_BACKTRACKS`] times) with the Armijo test
 //!   m(u + alpha d) <= (1 - 2 [`ARMIJO`] alpha) m(u); alpha is first limited so that the duration
@@ -25,11 +25,12 @@ mod linalg;
 
 use crate::error::GuidanceError;
 
-pub(crate) use linalg::{M3, max_abs, solve3};
+pub(crate) use linalg::{M3, Mat, max_abs, solve_linear};
 
 use linalg::all_finite;
 
-/// Index of the duration among the unknowns.
+/// Index of the duration among the unknowns of a three-unknown law (the duration is always the
+/// last unknown: index `N - 1` of N).
 pub(crate) const DURATION: usize = 2;
 /// Halvings of the line search before the Levenberg-Marquardt fallback.
 pub(crate) const MAX_BACKTRACKS: u32 = 10;
@@ -53,35 +54,35 @@ pub(crate) const POSITION_SCALE_FLOOR: f64 = 100.0;
 pub(crate) const SPEED_SCALE_FLOOR: f64 = 1.0;
 
 /// The three equations a law solves, and what it knows of them.
-pub(crate) trait Equations {
+pub(crate) trait Equations<const N: usize> {
     /// Row scales D of the merit ([`target_scales`]).
-    fn row_scales(&self) -> [f64; 3];
+    fn row_scales(&self) -> [f64; N];
 
     /// Called before each start is evaluated: the equations may fix choices that must not
     /// change under the iterations of a start (the optimal law's grid).
-    fn begin_start(&mut self, _start: &[f64; 3]) {}
+    fn begin_start(&mut self, _start: &[f64; N]) {}
 
     /// Residuals F(u) and their exact Jacobian (columns: the unknowns); `None` where they
     /// cannot be evaluated. Called only at finite u with a duration > 0.
-    fn residuals_and_jacobian(&self, u: &[f64; 3]) -> Option<([f64; 3], M3)>;
+    fn residuals_and_jacobian(&self, u: &[f64; N]) -> Option<([f64; N], Mat<N>)>;
 
     /// Residuals without the Jacobian (the trial points of [`JacobianUpdate::Broyden`]).
-    fn residuals(&self, u: &[f64; 3]) -> Option<[f64; 3]> {
+    fn residuals(&self, u: &[f64; N]) -> Option<[f64; N]> {
         self.residuals_and_jacobian(u).map(|(f, _)| f)
     }
 
     /// The largest fraction in (0, 1] of the step `d` (in the unknowns) the equations admit,
     /// besides the duration's limit the solver applies itself (1: no limit of their own).
-    fn step_limit(&self, _d: &[f64; 3]) -> f64 {
+    fn step_limit(&self, _d: &[f64; N]) -> f64 {
         1.0
     }
 
     /// Whether `f`, the residuals at `u`, is converged.
-    fn converged(&self, u: &[f64; 3], f: &[f64; 3]) -> bool;
+    fn converged(&self, u: &[f64; N], f: &[f64; N]) -> bool;
 
     /// Whether `f` at `u`, where no step lowers the merit any more, is accepted as converged
     /// (a rounding floor; never by default).
-    fn converged_when_stalled(&self, _u: &[f64; 3], _f: &[f64; 3]) -> bool {
+    fn converged_when_stalled(&self, _u: &[f64; N], _f: &[f64; N]) -> bool {
         false
     }
 }
@@ -172,9 +173,9 @@ impl Method {
 
 /// A converged solve.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct Converged {
+pub(crate) struct Converged<const N: usize> {
     /// The unknowns.
-    pub u: [f64; 3],
+    pub u: [f64; N],
     /// Max-abs residual there.
     pub residual: f64,
     /// Newton/LM steps taken, failed starts included.
@@ -213,12 +214,12 @@ impl Failure {
 
 /// Solves `eq` from the starts `start(0)`, `start(1)`, ... (at most `method.max_starts`; `None`:
 /// skipped), each iterated at most `max_iterations` times, and returns the first that converges.
-pub(crate) fn solve<E: Equations>(
+pub(crate) fn solve<E: Equations<N>, const N: usize>(
     eq: &mut E,
     method: &Method,
     max_iterations: u32,
-    mut start: impl FnMut(u32) -> Option<[f64; 3]>,
-) -> Result<Converged, Failure> {
+    mut start: impl FnMut(u32) -> Option<[f64; N]>,
+) -> Result<Converged<N>, Failure> {
     let mut solver = Solver::new(eq, method, max_iterations);
     let mut total = 0u32;
     let mut best = f64::INFINITY;
@@ -251,11 +252,11 @@ pub(crate) fn solve<E: Equations>(
 
 /// A point of the iteration.
 #[derive(Debug, Clone, Copy)]
-struct Point {
-    u: [f64; 3],
-    f: [f64; 3],
+struct Point<const N: usize> {
+    u: [f64; N],
+    f: [f64; N],
     /// The exact Jacobian at `u`, or its Broyden update from the last exact one.
-    j: M3,
+    j: Mat<N>,
     /// Whether `j` is exact.
     exact: bool,
     /// Merit |D F|^2 / 2.
@@ -263,40 +264,40 @@ struct Point {
 }
 
 /// What a trial point of a step gave.
-enum Trial {
+enum Trial<const N: usize> {
     /// Not evaluable, or not enough decrease: try the next one.
     Rejected,
     /// Accepted: the step ends here (with `None` where the accepted point's exact Jacobian could
     /// not be evaluated).
-    Taken(Option<Point>),
+    Taken(Option<Point<N>>),
 }
 
 /// The iteration over the starts of one solve.
-pub(crate) struct Solver<'a, E> {
+pub(crate) struct Solver<'a, E, const N: usize> {
     eq: &'a mut E,
     method: &'a Method,
     /// Row scales D.
-    dr: [f64; 3],
+    dr: [f64; N],
     max_iterations: u32,
     /// Evaluations so far, every start included.
     pub evaluations: u32,
 }
 
-impl<'a, E: Equations> Solver<'a, E> {
+impl<'a, E: Equations<N>, const N: usize> Solver<'a, E, N> {
     /// A solver of `eq` with no evaluation yet.
     pub fn new(eq: &'a mut E, method: &'a Method, max_iterations: u32) -> Self {
         let dr = eq.row_scales();
         Solver { eq, method, dr, max_iterations, evaluations: 0 }
     }
 
-    fn merit(&self, f: &[f64; 3]) -> f64 {
+    fn merit(&self, f: &[f64; N]) -> f64 {
         0.5 * f.iter().zip(&self.dr).map(|(fi, di)| (fi * di) * (fi * di)).sum::<f64>()
     }
 
     /// Whether the equations may be evaluated at `u` (finite, duration > 0); an evaluation is
     /// counted from here.
-    fn admissible(&mut self, u: &[f64; 3]) -> bool {
-        let ok = u.iter().all(|v| v.is_finite()) && u[DURATION] > 0.0;
+    fn admissible(&mut self, u: &[f64; N]) -> bool {
+        let ok = u.iter().all(|v| v.is_finite()) && u[N - 1] > 0.0;
         if ok {
             self.evaluations = self.evaluations.saturating_add(1);
         }
@@ -304,7 +305,7 @@ impl<'a, E: Equations> Solver<'a, E> {
     }
 
     /// The residuals with their exact Jacobian at `u`.
-    fn eval(&mut self, u: [f64; 3]) -> Option<Point> {
+    fn eval(&mut self, u: [f64; N]) -> Option<Point<N>> {
         if !self.admissible(&u) {
             return None;
         }
@@ -314,7 +315,7 @@ impl<'a, E: Equations> Solver<'a, E> {
     }
 
     /// The residuals without the Jacobian at `u` (a trial point), and the merit.
-    fn eval_value(&mut self, u: &[f64; 3]) -> Option<([f64; 3], f64)> {
+    fn eval_value(&mut self, u: &[f64; N]) -> Option<([f64; N], f64)> {
         if !self.admissible(u) {
             return None;
         }
@@ -324,7 +325,7 @@ impl<'a, E: Equations> Solver<'a, E> {
     }
 
     /// The trial point `u` of a step from `pt`, accepted where its merit passes `decreases`.
-    fn trial(&mut self, pt: &Point, u: [f64; 3], cs: &[f64; 3], decreases: impl Fn(f64) -> bool) -> Trial {
+    fn trial(&mut self, pt: &Point<N>, u: [f64; N], cs: &[f64; N], decreases: impl Fn(f64) -> bool) -> Trial<N> {
         match self.method.jacobian {
             JacobianUpdate::Exact => match self.eval(u) {
                 Some(q) if decreases(q.m) => Trial::Taken(Some(q)),
@@ -343,29 +344,29 @@ impl<'a, E: Equations> Solver<'a, E> {
     #[allow(clippy::needless_range_loop)] // the indices are the formula's
     fn broyden(
         &mut self,
-        pt: &Point,
-        u: [f64; 3],
-        f: [f64; 3],
+        pt: &Point<N>,
+        u: [f64; N],
+        f: [f64; N],
         m: f64,
-        cs: &[f64; 3],
+        cs: &[f64; N],
         progress: f64,
-    ) -> Option<Point> {
+    ) -> Option<Point<N>> {
         if self.eq.converged(&u, &f) {
             return Some(Point { u, f, j: pt.j, exact: false, m });
         }
         if m > progress * pt.m {
             return self.eval(u);
         }
-        let du = [u[0] - pt.u[0], u[1] - pt.u[1], u[2] - pt.u[2]];
+        let du: [f64; N] = core::array::from_fn(|k| u[k] - pt.u[k]);
         // Scaled step dy = du / cs; J += (df - J du) (du / cs^2)^T / |dy|^2.
-        let dy2: f64 = (0..3).map(|k| (du[k] / cs[k]) * (du[k] / cs[k])).sum();
+        let dy2: f64 = (0..N).map(|k| (du[k] / cs[k]) * (du[k] / cs[k])).sum();
         if !(dy2.is_finite() && dy2 > 0.0) {
             return self.eval(u);
         }
         let mut j = pt.j;
-        for i in 0..3 {
-            let r = (f[i] - pt.f[i]) - (j[i][0] * du[0] + j[i][1] * du[1] + j[i][2] * du[2]);
-            for k in 0..3 {
+        for i in 0..N {
+            let r = (f[i] - pt.f[i]) - (1..N).fold(j[i][0] * du[0], |acc, k| acc + j[i][k] * du[k]);
+            for k in 0..N {
                 j[i][k] += r * du[k] / (cs[k] * cs[k] * dy2);
             }
         }
@@ -373,16 +374,16 @@ impl<'a, E: Equations> Solver<'a, E> {
     }
 
     /// Row- and column-equilibrated Jacobian and residual: J~ = D J C, F~ = D F, and diag(C).
-    fn scaled(&self, pt: &Point) -> Option<(M3, [f64; 3], [f64; 3])> {
-        let mut a = [[0.0; 3]; 3];
+    fn scaled(&self, pt: &Point<N>) -> Option<(Mat<N>, [f64; N], [f64; N])> {
+        let mut a = [[0.0; N]; N];
         for ((row, jrow), di) in a.iter_mut().zip(&pt.j).zip(&self.dr) {
             for (aik, jik) in row.iter_mut().zip(jrow) {
                 *aik = jik * di;
             }
         }
-        let mut cs = [0.0; 3];
-        for k in 0..3 {
-            let mx = a[0][k].abs().max(a[1][k].abs()).max(a[2][k].abs());
+        let mut cs = [0.0; N];
+        for k in 0..N {
+            let mx = (1..N).fold(a[0][k].abs(), |acc, i| acc.max(a[i][k].abs()));
             if mx.is_nan() || mx <= 0.0 || mx.is_infinite() {
                 return None;
             }
@@ -391,27 +392,27 @@ impl<'a, E: Equations> Solver<'a, E> {
                 row[k] *= cs[k];
             }
         }
-        let r = [pt.f[0] * self.dr[0], pt.f[1] * self.dr[1], pt.f[2] * self.dr[2]];
+        let r: [f64; N] = core::array::from_fn(|i| pt.f[i] * self.dr[i]);
         Some((a, r, cs))
     }
 
     /// `pt` moved by `alpha` times the scaled step `y` (unknowns `y C`).
-    fn step_to(pt: &Point, y: &[f64; 3], cs: &[f64; 3], alpha: f64) -> [f64; 3] {
-        [pt.u[0] + alpha * y[0] * cs[0], pt.u[1] + alpha * y[1] * cs[1], pt.u[2] + alpha * y[2] * cs[2]]
+    fn step_to(pt: &Point<N>, y: &[f64; N], cs: &[f64; N], alpha: f64) -> [f64; N] {
+        core::array::from_fn(|k| pt.u[k] + alpha * y[k] * cs[k])
     }
 
     /// Damped Newton step on `pt`'s Jacobian; `None` when the direction is unusable or the line
     /// search stalls.
-    fn newton_step(&mut self, pt: &Point) -> Option<Point> {
+    fn newton_step(&mut self, pt: &Point<N>) -> Option<Point<N>> {
         let (a, r, cs) = self.scaled(pt)?;
-        let y = solve3(a, [-r[0], -r[1], -r[2]])?;
-        let t = pt.u[DURATION];
-        let dt = y[DURATION] * cs[DURATION];
+        let y = solve_linear(a, r.map(|ri| -ri))?;
+        let t = pt.u[N - 1];
+        let dt = y[N - 1] * cs[N - 1];
         let mut alpha: f64 = 1.0;
         if dt < 0.0 && t + dt < MIN_DURATION_RATIO * t {
             alpha = alpha.min(DURATION_STEP_SHARE * t / -dt);
         }
-        alpha = alpha.min(self.eq.step_limit(&[y[0] * cs[0], y[1] * cs[1], y[2] * cs[2]]));
+        alpha = alpha.min(self.eq.step_limit(&core::array::from_fn(|k| y[k] * cs[k])));
         for _ in 0..=MAX_BACKTRACKS {
             let u = Self::step_to(pt, &y, &cs, alpha);
             if let Trial::Taken(q) = self.trial(pt, u, &cs, |m| m <= (1.0 - 2.0 * ARMIJO * alpha) * pt.m) {
@@ -423,16 +424,16 @@ impl<'a, E: Equations> Solver<'a, E> {
     }
 
     /// Levenberg-Marquardt step from `pt` with damping `lambda` (updated in place).
-    fn lm_step(&mut self, pt: &Point, lambda: &mut f64) -> Option<Point> {
+    fn lm_step(&mut self, pt: &Point<N>, lambda: &mut f64) -> Option<Point<N>> {
         let (a, r, cs) = self.scaled(pt)?;
         // Normal equations (J~^T J~ + lambda I) y = -J~^T F~.
-        let mut ata = [[0.0; 3]; 3];
-        let mut g = [0.0; 3];
-        for i in 0..3 {
-            for k in 0..3 {
-                ata[i][k] = a[0][i] * a[0][k] + a[1][i] * a[1][k] + a[2][i] * a[2][k];
+        let mut ata = [[0.0; N]; N];
+        let mut g = [0.0; N];
+        for i in 0..N {
+            for k in 0..N {
+                ata[i][k] = (1..N).fold(a[0][i] * a[0][k], |acc, r| acc + a[r][i] * a[r][k]);
             }
-            g[i] = -(a[0][i] * r[0] + a[1][i] * r[1] + a[2][i] * r[2]);
+            g[i] = -(1..N).fold(a[0][i] * r[0], |acc, k| acc + a[k][i] * r[k]);
         }
         let damping = self.method.damping;
         for _ in 0..damping.max_tries {
@@ -443,9 +444,9 @@ impl<'a, E: Equations> Solver<'a, E> {
             for (i, row) in m.iter_mut().enumerate() {
                 row[i] += *lambda;
             }
-            if let Some(y) = solve3(m, g) {
+            if let Some(y) = solve_linear(m, g) {
                 let u = Self::step_to(pt, &y, &cs, 1.0);
-                if u[DURATION] >= MIN_DURATION_RATIO * pt.u[DURATION]
+                if u[N - 1] >= MIN_DURATION_RATIO * pt.u[N - 1]
                     && let Trial::Taken(q) = self.trial(pt, u, &cs, |m| m < pt.m * (1.0 - LM_MIN_DECREASE))
                 {
                     *lambda = (*lambda * LM_DAMPING_SHRINK).max(damping.min);
@@ -458,7 +459,7 @@ impl<'a, E: Equations> Solver<'a, E> {
     }
 
     /// One start. Ok((point, iterations)) or Err((iterations, best max-abs residual)).
-    fn run(&mut self, start: [f64; 3]) -> Result<(Point, u32), (u32, f64)> {
+    fn run(&mut self, start: [f64; N]) -> Result<(Point<N>, u32), (u32, f64)> {
         self.eq.begin_start(&start);
         let Some(mut pt) = self.eval(start) else {
             return Err((0, f64::INFINITY));
@@ -495,7 +496,7 @@ impl<'a, E: Equations> Solver<'a, E> {
 
     /// One start run alone (the bound of one start's work is tested on it).
     #[cfg(test)]
-    pub fn run_start(&mut self, start: [f64; 3]) -> Result<u32, (u32, f64)> {
+    pub fn run_start(&mut self, start: [f64; N]) -> Result<u32, (u32, f64)> {
         self.run(start).map(|(_, it)| it)
     }
 }

@@ -80,7 +80,7 @@ impl TargetEquations<'_> {
     }
 }
 
-impl Equations for TargetEquations<'_> {
+impl Equations<3> for TargetEquations<'_> {
     fn row_scales(&self) -> [f64; 3] {
         let p = self.p;
         newton::target_scales(p.x0 - p.x_f, p.vx0, p.vy0 - p.vy_f)

@@ -45,7 +45,7 @@ impl Toy {
     }
 }
 
-impl Equations for Toy {
+impl Equations<3> for Toy {
     fn row_scales(&self) -> [f64; 3] {
         [1.0, 1.0, 1.0]
     }

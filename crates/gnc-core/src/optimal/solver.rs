@@ -62,7 +62,7 @@ struct ShootingEquations<'a> {
     tol: f64,
 }
 
-impl Equations for ShootingEquations<'_> {
+impl Equations<3> for ShootingEquations<'_> {
     fn row_scales(&self) -> [f64; 3] {
         let p = self.p;
         newton::target_scales(p.r0 - p.r_f, p.v_r0, p.v_t0 - p.v_t_f)
