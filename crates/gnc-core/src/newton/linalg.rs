@@ -98,7 +98,7 @@ mod tests {
             assert!((y[k] - x[k]).abs() < 1e-14, "{y:?}");
         }
         let mut singular = a;
-        singular[3] = [2.0, 4.0, 2.0, -2.0];
+        singular[3] = singular[1];
         assert_eq!(solve_linear(singular, b), None);
     }
 }
