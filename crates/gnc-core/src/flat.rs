@@ -13,7 +13,7 @@
 //! Levenberg-Marquardt steps when the line search stalls, and restarts from the paper's guess
 //! (Eq. 19) and a few further guesses when a start fails.
 
-mod closed_form;
+pub(crate) mod closed_form;
 mod solver;
 
 use core::f64::consts::{FRAC_PI_2, PI};

@@ -8,6 +8,8 @@
 //!
 //! - [`flat`]: phase (a), locally-flat minimum-time guidance with closed-form costates
 //!   (paper Eqs. 3-20), solved by a globalised Newton method.
+//! - [`flat_site`]: phase (a) to a fixed final downrange (a landing site) in the locally-flat
+//!   frame (SPEC 13.2): the bilinear tangent law in primer form, closed form in turned axes.
 //! - [`bang_off_bang`]: phase (b), predictive bang-off-bang guidance of the main engine and
 //!   allocation of the side jets (paper Sect. 3.2).
 //! - [`adaptive`]: adaptive attitude tracking that does not know the inertia (paper Eqs. 21-24).
@@ -35,6 +37,7 @@ pub mod constants;
 pub mod delay_estimation;
 pub mod error;
 pub mod flat;
+pub mod flat_site;
 pub mod math;
 pub mod measurement;
 mod newton;
@@ -54,6 +57,10 @@ pub use error::{GncError, GuidanceError};
 pub use flat::{
     FlatGuess, FlatGuidance, FlatProblem, FlatSolution, FlatSolverSettings, FlatState,
     mean_thrust_acceleration,
+};
+pub use flat_site::{
+    FlatSiteGuess, FlatSiteGuidance, FlatSiteProblem, FlatSiteSettings, FlatSiteSolution, FlatSiteState, RangeModel,
+    ThrustModel,
 };
 pub use math::AttitudeCommand;
 pub use measurement::DescentMeasurement;

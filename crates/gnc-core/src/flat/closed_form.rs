@@ -231,6 +231,33 @@ pub(crate) fn unit_thrust_sensitivity(k: &Kernel, t: f64) -> [[f64; 2]; 3] {
     [[dx_dl1, dx_dl3], [dvx_dl1, dvx_dl3], [dvy_dl1, dvy_dl3]]
 }
 
+/// The position change along the primer's constant axis caused by the thrust alone (a = 1),
+/// `dY`, and its partial derivatives with respect to (L1, L3): `(dY, dY/dL1, dY/dL3)`.
+///
+/// In the frame of [`unit_thrust_displacement`] the thrust is -(s, 1)/sqrt(1+s^2); the paper
+/// never writes the second position, y(t) = integral over [0, t] of (t - tau) cos(theta), which
+/// the fixed-downrange problem needs (SPEC 13.2). In the kernel's variables (no division by L1):
+///
+/// ```text
+/// dY        = -t^2 (rho_t / 2 + s(t) P(delta)) / cosh^2(mu)
+/// dY / dL1  = -t^3 tanh(mu) P'(delta) / cosh^2(mu)
+/// dY / dL3  = t (d vy / d L3) + d vy / d L1
+/// ```
+///
+/// The first is (rho_0 - rho_t - s(t) (asinh L3 - asinh s(t))) / L1^2 with cosh(phi_0) =
+/// cosh(phi_t + delta) expanded; the second differentiates it in eps = L1 t at fixed L3 (dY =
+/// t^2 F(eps, L3)), using tanh(mu) - tanh(phi_t) = sinh(z) / (cosh(mu) rho_t) and
+/// sinh(z) / 2 - P cosh(z) = sinh(z) P'; the third is the integral of (t - tau) d cos(theta) / ds
+/// split as t times that of d cos / ds minus that of tau d cos / ds.
+#[inline]
+pub(crate) fn unit_thrust_cross_position(k: &Kernel, t: f64, sens: &[[f64; 2]; 3]) -> (f64, f64, f64) {
+    let t2 = t * t;
+    let dy = -t2 * k.ich2 * (0.5 * k.rhot + k.s * k.p);
+    let dy_dl1 = -t2 * t * k.ich2 * k.dp * k.th;
+    let dy_dl3 = t * sens[2][1] + sens[2][0];
+    (dy, dy_dl1, dy_dl3)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

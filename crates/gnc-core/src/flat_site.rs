@@ -1,0 +1,648 @@
+//! Phase (a) to a fixed final downrange in the paper's locally-flat frame (SPEC 13.2): the
+//! minimum-time problem of [`crate::flat`] with y(t_go) = y_f added.
+//!
+//! Fixing the final downrange adds the constant costate lambda_y, so the primer
+//! (lambda_vx, lambda_vy) is linear in time. Scaled to unit length at t = 0 it is
+//!
+//! ```text
+//! p(t) = (sin phi - l1 t, cos phi - l2 t),   thrust along -p / |p|
+//! ```
+//!
+//! and the four unknowns (phi, l1, l2, t_go) meet the four targets x(t_go) = x_f,
+//! y(t_go) = y_f(t_go), v_x(t_go) = 0, v_y(t_go) = v_y,f. With l2 = 0 it is the paper's law
+//! (L1 = l1 / cos phi, L3 = tan phi); unlike the paper's scaling by lambda_vy(0), the primer form
+//! keeps the thrust direction for sites far beyond the free-range end, where lambda_vy(0) < 0.
+//!
+//! - Closed form: the primer moves along a straight line, so in axes turned to that line the law
+//!   is linear tangent again and the kernel of [`crate::flat`] applies on both turned axes
+//!   (module `closed_form`), with the position across the line that the paper never writes.
+//!   The Jacobian is analytic.
+//! - The site turns with the Moon: y_f(t_go) = y_f + y_f_rate t_go ([`FlatSiteProblem`]), so the
+//!   downrange residual's t_go column gains -y_f_rate.
+//! - Range model ([`ThrustModel`], [`FlatSiteProblem::curvature`]): the paper's constant a
+//!   (Eq. 20) and constant g, or the mass depletion of a constant-thrust engine,
+//!   a(t) = a_k c / (c - a_k t), flown on equal segments each at the exact mean of a(t) over it
+//!   (Richardson-extrapolated over n and 2n segments), with gravity relieved by the curvature of
+//!   the flight (g - v_y^2 / x0, v_y linear over the arc). Why: Eq. 20's a is the thrust
+//!   acceleration of the next 5 s and a burn that halves the mass ends at nearly twice it, and
+//!   at orbital speed the centrifugal relief is about g itself; from the nominal periselenium the
+//!   paper's model predicts t_go = 507 s where the minimum time is 360 s (SPEC 13.2), and a law
+//!   that re-solves from such a prediction first brakes for a site it believes short of its
+//!   reach, then stretches back (+22 s, 22 m beyond the site). Measured (test
+//!   `range_models_measured_open_loop`): t_go 507.1 s (Eq. 20), 436.8 s (mass depletion),
+//!   359.5 s (mass depletion and curvature), and the predicted arc flown open loop in central
+//!   gravity misses the site by 73.6 km, 19.3 km and 3.3 km.
+//! - Solver: the globalised Newton method of both phase (a) laws (model §10) on four equations;
+//!   starts: the warm start, then the free-range flat solution of the same state (l2 = 0),
+//!   then a continuation in the site from that solution ([`FlatSiteSettings::continuation_steps`]
+//!   equal steps), so a site far from the free-range end is reached through solved neighbours.
+//!   Every loop has a constant bound ([`FlatSiteSettings::max_evaluations`]); no allocation.
+//! - Fallback: [`FlatSiteGuidance::solve_or_free_range`] returns the free-range law's solution
+//!   (in primer form, flagged) when the fixed-range problem has none.
+
+mod closed_form;
+mod solver;
+
+use core::f64::consts::FRAC_PI_2;
+
+use crate::error::{GncError, GuidanceError};
+use crate::flat::{FlatGuidance, FlatProblem, FlatSolution, mean_thrust_acceleration};
+use crate::math::AttitudeCommand;
+
+use closed_form::{segment, thrust_direction};
+
+/// How the thrust acceleration evolves over the arc (the flat law's range model).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ThrustModel {
+    /// a constant over the arc (paper Eq. 20: the problem's `a` is the mean over the next
+    /// guidance interval).
+    Constant,
+    /// Mass depletion at constant thrust: a(t) = a c / (c - a t), the problem's `a` the thrust
+    /// acceleration T / m at t_k; the arc is flown as `segments` equal segments, each at the
+    /// exact mean of a(t) over it (`-(c / h) ln(1 - a_j h / c)` with a_j = a(t_j), Eq. 20's
+    /// formula on each segment), and again on twice as many, and the two are combined by
+    /// Richardson's extrapolation ((4 D_2n - D_n) / 3: the piecewise-constant model's leading
+    /// error goes as 1/n^2).
+    MassDepletion {
+        /// Effective exhaust velocity c, m/s (> 0).
+        exhaust_velocity: f64,
+        /// Equal segments of the arc (1 to [`MAX_SEGMENTS`]).
+        segments: u32,
+    },
+}
+
+/// Most segments of [`ThrustModel::MassDepletion`].
+pub const MAX_SEGMENTS: u32 = 64;
+
+/// The range model a configuration chooses (`[phase_a.flat_site] range_model`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
+pub enum RangeModel {
+    /// The paper's constant a of Eq. 20 ([`ThrustModel::Constant`]).
+    Eq20,
+    /// Mass depletion ([`ThrustModel::MassDepletion`]).
+    #[default]
+    MassDepletion,
+}
+
+/// One fixed-downrange problem in the locally-flat frame of sample k (SPEC 13.2).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlatSiteProblem {
+    /// x at t_k (= r_k), m.
+    pub x0: f64,
+    /// v_x at t_k (= v_r,k), m/s.
+    pub vx0: f64,
+    /// v_y at t_k (= v_t,k), m/s.
+    pub vy0: f64,
+    /// Constant gravity g = mu / r_k^2, m/s^2 (>= 0).
+    pub g: f64,
+    /// Thrust acceleration, m/s^2 (> 0): the constant one, or the one at t_k ([`ThrustModel`]).
+    pub a: f64,
+    /// Target x_f = R_M + H_int, m.
+    pub x_f: f64,
+    /// Target v_y,f = omega_M R_M, m/s (v_x,f = 0).
+    pub vy_f: f64,
+    /// Downrange of the site's hover point at t_k in the flat frame, m (y(0) = 0): with the site
+    /// at inertial angle xi_site(t) (SPEC 13.1), y_f = (R_M + H_int) (xi_site(t_k) - xi_k).
+    pub y_f: f64,
+    /// Rate at which the site's downrange grows with the arrival time, m/s: the Moon turns the
+    /// site, y_f(t_go) = y_f + y_f_rate t_go, y_f_rate = (R_M + H_int) omega_M (0: a site fixed in
+    /// the frame).
+    pub y_f_rate: f64,
+    /// The range model.
+    pub thrust: ThrustModel,
+    /// Whether gravity is relieved by the curvature of the flight ([`FlatSiteProblem`]'s
+    /// `gravity`: g - v_y^2 / x0 with v_y linear over the arc) rather than the paper's constant g.
+    pub curvature: bool,
+}
+
+/// Gravity's share of the state (see `FlatSiteProblem::gravity`).
+struct Gravity {
+    pos: f64,
+    vel: f64,
+    dpos: f64,
+    dvel: f64,
+}
+
+/// Unknowns of the four equations in primer form: p(t) = (sin phi - l1 t, cos phi - l2 t).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlatSiteGuess {
+    /// Direction angle of the primer at t_k, from y towards x, rad (p(0) = (sin phi, cos phi)).
+    pub phi: f64,
+    /// Rate of the primer's x component, 1/s.
+    pub l1: f64,
+    /// Rate of the primer's y component, 1/s.
+    pub l2: f64,
+    /// Time to go, s.
+    pub t_go: f64,
+}
+
+/// Solver settings of the fixed-downrange flat law (`[phase_a.flat_site]`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+pub struct FlatSiteSettings {
+    /// Convergence tolerance on the max-abs residual (m and m/s) (1e-9, as the free-range law).
+    pub tolerance: f64,
+    /// Maximum Newton iterations per start (50).
+    pub max_iterations: u32,
+    /// The range model (`"mass_depletion"`; `"eq20"`: the paper's constant a).
+    pub range_model: RangeModel,
+    /// Segments of the mass-depletion model (4: with Richardson's extrapolation over 4 and 8
+    /// segments, within 5 m of the exact depletion at the end of a 400 s arc).
+    pub segments: u32,
+    /// Whether the flat frame's gravity is relieved by the curvature of the flight
+    /// ([`FlatSiteProblem::curvature`]; true).
+    pub curvature: bool,
+    /// Steps of the continuation in the site from the free-range solution, the last start (8).
+    pub continuation_steps: u32,
+}
+
+impl Default for FlatSiteSettings {
+    /// Tolerance 1e-9 m and m/s, 50 iterations, the mass-depletion range model on 4 segments
+    /// with the curvature term, a continuation of 8 steps.
+    fn default() -> Self {
+        FlatSiteSettings {
+            tolerance: 1e-9,
+            max_iterations: 50,
+            range_model: RangeModel::MassDepletion,
+            segments: 4,
+            curvature: true,
+            continuation_steps: 8,
+        }
+    }
+}
+
+/// A converged solution (or, from [`FlatSiteGuidance::solve_or_free_range`], the free-range
+/// law's).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlatSiteSolution {
+    /// phi, rad.
+    pub phi: f64,
+    /// l1, 1/s.
+    pub l1: f64,
+    /// l2, 1/s (0 for the free-range law).
+    pub l2: f64,
+    /// Time to go from t_k, s.
+    pub t_go: f64,
+    /// Newton/LM steps taken, failed starts included.
+    pub iterations: u32,
+    /// Residual/Jacobian evaluations spent (at most [`FlatSiteSettings::max_evaluations`]).
+    pub evaluations: u32,
+    /// Final max-abs residual (m and m/s).
+    pub residual: f64,
+    /// Whether this is the free-range law's solution (the site is not met).
+    pub free_range: bool,
+}
+
+/// The fixed-downrange flat law: settings plus `solve`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FlatSiteGuidance {
+    /// Settings.
+    pub settings: FlatSiteSettings,
+}
+
+/// Flat state (x, y, v_x, v_y) some time after t_k.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlatSiteState {
+    /// x, m.
+    pub x: f64,
+    /// y, m (0 at t_k).
+    pub y: f64,
+    /// v_x, m/s.
+    pub vx: f64,
+    /// v_y, m/s.
+    pub vy: f64,
+}
+
+impl ThrustModel {
+    /// Checks the model; errors name `thrust.exhaust_velocity` (finite, > 0) and
+    /// `thrust.segments` (1 to [`MAX_SEGMENTS`]).
+    pub fn validate(&self) -> Result<(), GncError> {
+        if let ThrustModel::MassDepletion { exhaust_velocity, segments } = *self {
+            GncError::positive("thrust.exhaust_velocity", exhaust_velocity)?;
+            if !(1..=MAX_SEGMENTS).contains(&segments) {
+                return Err(GncError { name: "thrust.segments", value: f64::from(segments), bound: "in [1, 64]" });
+            }
+        }
+        Ok(())
+    }
+
+    /// Segments of the arc (1 for a constant a).
+    pub fn segments(&self) -> u32 {
+        match self {
+            ThrustModel::Constant => 1,
+            ThrustModel::MassDepletion { segments, .. } => *segments,
+        }
+    }
+}
+
+impl FlatSiteProblem {
+    /// The free-range problem of the same state ([`crate::flat`]), with the same `a`.
+    pub fn free_range(&self) -> FlatProblem {
+        FlatProblem { x0: self.x0, vx0: self.vx0, vy0: self.vy0, g: self.g, a: self.a, x_f: self.x_f, vy_f: self.vy_f }
+    }
+
+    /// Checks the fields, naming the first bad one: those of [`FlatProblem::validate`], `y_f`
+    /// and `y_f_rate` finite, and [`ThrustModel::validate`].
+    pub fn validate(&self) -> Result<(), GncError> {
+        self.free_range().validate()?;
+        GncError::finite("y_f", self.y_f)?;
+        GncError::finite("y_f_rate", self.y_f_rate)?;
+        self.thrust.validate()
+    }
+
+    /// The mean thrust acceleration of segment j of `n` over an arc of `t` seconds and its
+    /// derivative with respect to t; `None` where the engine would burn out first.
+    fn segment_acceleration(&self, j: u32, n: u32, t: f64) -> Option<(f64, f64)> {
+        match self.thrust {
+            ThrustModel::Constant => Some((self.a, 0.0)),
+            ThrustModel::MassDepletion { exhaust_velocity: c, .. } => {
+                let h = t / f64::from(n);
+                let q0 = c - self.a * h * f64::from(j);
+                let q1 = q0 - self.a * h;
+                if !(q1 > 0.0) {
+                    return None;
+                }
+                let aj = -(c / h) * libm::log1p(-self.a * h / q0);
+                // d a_j / d h = -a_j / h + c^2 a / (h q0 q1), h = t / n.
+                let daj = (-aj / h + c * c * self.a / (h * q0 * q1)) / f64::from(n);
+                Some((aj, daj))
+            }
+        }
+    }
+
+    /// The thrust's contribution to the state at `t` (position and velocity changes, no gravity
+    /// or initial velocity) under the primer of `u`, and its Jacobian (rows x, y, v_x, v_y;
+    /// columns phi, l1, l2, t). `None` where the closed form is not defined.
+    fn thrust_arc(&self, u: &FlatSiteGuess, t: f64) -> Option<([f64; 4], [[f64; 4]; 4])> {
+        let n = self.thrust.segments();
+        let (f1, j1) = self.thrust_arc_on(u, t, n)?;
+        if n == 1 && self.thrust == ThrustModel::Constant {
+            return Some((f1, j1));
+        }
+        // Richardson: the piecewise-constant model's error goes as 1/n^2.
+        let (f2, j2) = self.thrust_arc_on(u, t, 2 * n)?;
+        let r = |a: f64, b: f64| (4.0 * b - a) / 3.0;
+        Some((
+            core::array::from_fn(|i| r(f1[i], f2[i])),
+            core::array::from_fn(|i| core::array::from_fn(|k| r(j1[i][k], j2[i][k]))),
+        ))
+    }
+
+    /// [`FlatSiteProblem::thrust_arc`] on `n` equal segments.
+    fn thrust_arc_on(&self, u: &FlatSiteGuess, t: f64, n: u32) -> Option<([f64; 4], [[f64; 4]; 4])> {
+        let (sp, cp) = libm::sincos(u.phi);
+        let a0 = [sp, cp];
+        let a_phi = [cp, -sp];
+        let b = [u.l1, u.l2];
+        let nf = f64::from(n);
+        let h = t / nf;
+        let mut out = [0.0; 4];
+        let mut jac = [[0.0; 4]; 4];
+        let mv = |m: &[[f64; 2]; 2], v: [f64; 2]| [m[0][0] * v[0] + m[0][1] * v[1], m[1][0] * v[0] + m[1][1] * v[1]];
+        for j in 0..n {
+            let jf = f64::from(j);
+            let tj = h * jf;
+            let s = segment([a0[0] - b[0] * tj, a0[1] - b[1] * tj], b, h)?;
+            let (aj, daj) = self.segment_acceleration(j, n, t)?;
+            let lever = h * (nf - jf - 1.0);
+            let dlever = (nf - jf - 1.0) / nf;
+            // d/dt of the segment's start primer (-B j / n) and length (1 / n).
+            let db_t = [-b[0] * jf / nf, -b[1] * jf / nf];
+            let dv_t = {
+                let m = mv(&s.dv_da, db_t);
+                [m[0] + s.u_end[0] / nf, m[1] + s.u_end[1] / nf]
+            };
+            let dp_t = {
+                let m = mv(&s.dp_da, db_t);
+                [m[0] + s.dv[0] / nf, m[1] + s.dv[1] / nf]
+            };
+            let dv_phi = mv(&s.dv_da, a_phi);
+            let dp_phi = mv(&s.dp_da, a_phi);
+            for i in 0..2 {
+                out[i] += aj * (s.dp[i] + s.dv[i] * lever);
+                out[2 + i] += aj * s.dv[i];
+                // Velocity rows.
+                let jv = &mut jac[2 + i];
+                jv[0] += aj * dv_phi[i];
+                for m in 0..2 {
+                    jv[1 + m] += aj * (s.dv_db[i][m] - tj * s.dv_da[i][m]);
+                }
+                jv[3] += daj * s.dv[i] + aj * dv_t[i];
+                // Position rows.
+                let jp = &mut jac[i];
+                jp[0] += aj * (dp_phi[i] + dv_phi[i] * lever);
+                for m in 0..2 {
+                    let dp_b = s.dp_db[i][m] - tj * s.dp_da[i][m];
+                    let dv_b = s.dv_db[i][m] - tj * s.dv_da[i][m];
+                    jp[1 + m] += aj * (dp_b + dv_b * lever);
+                }
+                jp[3] += daj * (s.dp[i] + s.dv[i] * lever)
+                    + aj * (dp_t[i] + dv_t[i] * lever + s.dv[i] * dlever);
+            }
+        }
+        Some((out, jac))
+    }
+
+    /// Residuals `(x - x_f, y - y_f(t_go), v_x, v_y - v_y,f)` at t_go (m, m, m/s, m/s) and their
+    /// analytic Jacobian (columns phi, l1, l2, t_go). `None` where the closed form is not
+    /// defined (the primer's line through the origin, or the engine burnt out).
+    ///
+    /// Worst case: one kernel of [`crate::flat`] per segment of the range model.
+    pub fn residuals_and_jacobian(&self, u: &FlatSiteGuess) -> Option<([f64; 4], [[f64; 4]; 4])> {
+        let t = u.t_go;
+        let (d, mut j) = self.thrust_arc(u, t)?;
+        let gr = self.gravity(t, t);
+        let vx = self.vx0 + gr.vel + d[2];
+        let f = [
+            (self.x0 - self.x_f) + (self.vx0 * t + gr.pos + d[0]),
+            (self.vy0 * t - self.y_f_rate * t + d[1]) - self.y_f,
+            vx,
+            (self.vy0 - self.vy_f) + d[3],
+        ];
+        j[0][3] += self.vx0 + gr.dpos;
+        j[1][3] += self.vy0 - self.y_f_rate;
+        j[2][3] += gr.dvel;
+        Some((f, j))
+    }
+
+    /// Gravity's share of x and v_x at `t` on an arc of `t_go` seconds, and their derivatives
+    /// along t = t_go (the residuals' t_go column).
+    ///
+    /// Flat (`curvature` false): g constant, (-g t^2 / 2, -g t). With `curvature`, the effective
+    /// radial gravity of the curved flight, g - v_y(t)^2 / x0 (the centrifugal relief, about g
+    /// itself at orbital speed), with v_y taken linear from v_y0 to v_y,f over t_go:
+    /// g_eff(tau) = g - (v_y0 + k tau)^2 / x0, k = (v_y,f - v_y0) / t_go, integrated exactly.
+    fn gravity(&self, t: f64, t_go: f64) -> Gravity {
+        let g = self.g;
+        if !self.curvature {
+            return Gravity { pos: -0.5 * g * t * t, vel: -g * t, dpos: -g * t, dvel: -g };
+        }
+        let v0 = self.vy0;
+        let k = (self.vy_f - v0) / t_go;
+        let ir = 1.0 / self.x0;
+        let (t2, t3) = (t * t, t * t * t);
+        let vel = -g * t + (v0 * v0 * t + v0 * k * t2 + k * k * t3 / 3.0) * ir;
+        let pos = -0.5 * g * t2 + (0.5 * v0 * v0 * t2 + v0 * k * t3 / 3.0 + k * k * t2 * t2 / 12.0) * ir;
+        let g_eff = g - (v0 + k * t) * (v0 + k * t) * ir;
+        // d/dt_go at t = t_go: the partial in t, plus the partial in k times dk/dt_go = -k / t_go.
+        let dk = -k / t_go;
+        let dvel = -g_eff + (v0 * t2 + 2.0 * k * t3 / 3.0) * ir * dk;
+        let dpos = vel + (v0 * t3 / 3.0 + k * t2 * t2 / 6.0) * ir * dk;
+        Gravity { pos, vel, dpos, dvel }
+    }
+
+    /// Residuals of [`FlatSiteProblem::residuals_and_jacobian`].
+    pub fn residuals(&self, u: &FlatSiteGuess) -> Option<[f64; 4]> {
+        self.residuals_and_jacobian(u).map(|(f, _)| f)
+    }
+
+    /// State `t` seconds after t_k under the primer of `u` (the range model's segments spread
+    /// over [0, t]). `None` where the closed form is not defined.
+    pub fn state(&self, u: &FlatSiteGuess, t: f64) -> Option<FlatSiteState> {
+        let (d, _) = self.thrust_arc(u, t)?;
+        let gr = self.gravity(t, u.t_go);
+        Some(FlatSiteState {
+            x: self.x0 + (self.vx0 * t + gr.pos + d[0]),
+            y: self.vy0 * t + d[1],
+            vx: self.vx0 + gr.vel + d[2],
+            vy: self.vy0 + d[3],
+        })
+    }
+
+    /// Rounding floor of the residuals at `t_go`: `(x, y, velocity)` (see
+    /// [`FlatProblem::rounding_floor`]; the downrange one sums |y_f|, |v_y0| t_go and
+    /// (g + a_max) t_go^2 / 2).
+    pub fn rounding_floor(&self, t_go: f64) -> (f64, f64, f64) {
+        let (fx, fv) = self.free_range().rounding_floor(t_go);
+        let acc = self.g + self.a;
+        let fy = f64::EPSILON
+            * (self.y_f.abs() + (self.vy0.abs() + self.y_f_rate.abs()) * t_go + 0.5 * acc * t_go * t_go);
+        // The mass-depletion model's acceleration grows over the arc: bound it by twice a.
+        let k = if matches!(self.thrust, ThrustModel::MassDepletion { .. }) { 2.0 } else { 1.0 };
+        (k * fx, k * fy, k * fv)
+    }
+}
+
+impl FlatSiteGuess {
+    /// Checks the guess; errors name `guess.phi`, `guess.l1`, `guess.l2` (finite) and
+    /// `guess.t_go` (finite and > 0).
+    pub fn validate(&self) -> Result<(), GncError> {
+        GncError::finite("guess.phi", self.phi)?;
+        GncError::finite("guess.l1", self.l1)?;
+        GncError::finite("guess.l2", self.l2)?;
+        GncError::positive("guess.t_go", self.t_go)?;
+        Ok(())
+    }
+
+    /// The free-range solution in primer form: p(0) along (L3, 1), (l1, l2) = (L1, 0) / |(L3, 1)|.
+    pub fn from_free_range(s: &FlatSolution) -> Self {
+        let n = libm::hypot(s.lambda3, 1.0);
+        FlatSiteGuess { phi: libm::atan2(s.lambda3, 1.0), l1: s.lambda1 / n, l2: 0.0, t_go: s.t_go }
+    }
+
+    /// The paper's scaling (L1, L2, L3) = (l1, l2, sin phi) / cos phi: thrust along
+    /// -(L3 - L1 t, 1 - L2 t) / norm. `None` where lambda_vy(0) = cos phi <= 0, where that scaling
+    /// reverses the thrust.
+    pub fn paper_scaling(&self) -> Option<(f64, f64, f64)> {
+        let (s, c) = libm::sincos(self.phi);
+        (c > 0.0).then(|| (self.l1 / c, self.l2 / c, s / c))
+    }
+}
+
+impl FlatSiteSettings {
+    /// Reports every setting out of its bound, naming the field: `tolerance > 0`,
+    /// `max_iterations >= 1`, `segments` in [1, 64], `continuation_steps` in [1, 64].
+    pub fn check(&self, report: &mut dyn FnMut(GncError)) {
+        GncError::check_positive(report, "tolerance", self.tolerance);
+        GncError::check_that(report, self.max_iterations >= 1, "max_iterations", f64::from(self.max_iterations), ">= 1");
+        GncError::check_that(
+            report,
+            (1..=MAX_SEGMENTS).contains(&self.segments),
+            "segments",
+            f64::from(self.segments),
+            "in [1, 64]",
+        );
+        GncError::check_that(
+            report,
+            (1..=64).contains(&self.continuation_steps),
+            "continuation_steps",
+            f64::from(self.continuation_steps),
+            "in [1, 64]",
+        );
+    }
+
+    /// The first violation [`FlatSiteSettings::check`] reports.
+    pub fn validate(&self) -> Result<(), GncError> {
+        GncError::first(|report| self.check(report))
+    }
+
+    /// The range model of these settings for a vehicle of `thrust` (N), `mass` (kg) and
+    /// `exhaust_velocity` (m/s) guided every `dt` s: `(a, model)` to put in a
+    /// [`FlatSiteProblem`] (Eq. 20's mean over `dt` and [`ThrustModel::Constant`], or T / m and
+    /// [`ThrustModel::MassDepletion`]). Errors name the argument.
+    pub fn thrust_model(
+        &self,
+        thrust: f64,
+        mass: f64,
+        exhaust_velocity: f64,
+        dt: f64,
+    ) -> Result<(f64, ThrustModel), GncError> {
+        let eq20 = mean_thrust_acceleration(thrust, mass, exhaust_velocity, dt)?;
+        Ok(match self.range_model {
+            RangeModel::Eq20 => (eq20, ThrustModel::Constant),
+            RangeModel::MassDepletion => {
+                (thrust / mass, ThrustModel::MassDepletion { exhaust_velocity, segments: self.segments })
+            }
+        })
+    }
+
+    /// The most residual/Jacobian evaluations one [`FlatSiteGuidance::solve`] can spend:
+    /// `(2 + continuation_steps) (1 + 33 max_iterations)` (the warm start, the free-range start
+    /// and each continuation step, each one Newton solve of at most `max_iterations` iterations
+    /// of at most 33 evaluations), plus the two free-range solves of the starts (bounded by
+    /// [`crate::FlatSolverSettings::max_evaluations`], counted apart: they evaluate the
+    /// free-range closed form).
+    pub const fn max_evaluations(&self) -> u64 {
+        (2 + self.continuation_steps as u64) * solver::METHOD_ONE_START.max_evaluations(self.max_iterations)
+    }
+}
+
+impl FlatSiteGuidance {
+    /// Guidance with the given settings.
+    pub const fn new(settings: FlatSiteSettings) -> Self {
+        FlatSiteGuidance { settings }
+    }
+
+    /// Solves the fixed-downrange problem from `guess` (warm start) or, when `None` or when it
+    /// fails, from the free-range solution of the same state, then by continuation in the site
+    /// from that solution.
+    ///
+    /// Converged when each residual is within `max(tolerance, 4 ulps of its largest term)`, or,
+    /// where no step lowers the merit any more, within 64 ulps.
+    ///
+    /// Worst case: at most [`FlatSiteSettings::max_evaluations`] evaluations of
+    /// [`FlatSiteProblem::residuals_and_jacobian`], plus two free-range solves. No allocation,
+    /// no recursion.
+    ///
+    /// Errors: [`GuidanceError::InvalidInput`] naming the argument;
+    /// [`GuidanceError::NoConvergence`] when no start converges; [`GuidanceError::Diverged`]
+    /// when there is no usable start (no warm start and no free-range solution). Never panics,
+    /// never returns a non-finite solution.
+    pub fn solve(&self, p: &FlatSiteProblem, guess: Option<FlatSiteGuess>) -> Result<FlatSiteSolution, GuidanceError> {
+        p.validate()?;
+        self.settings.validate()?;
+        if let Some(g) = &guess {
+            g.validate()?;
+        }
+        solver::solve(self, p, guess)
+    }
+
+    /// [`FlatSiteGuidance::solve`], and where the fixed-downrange problem has no solution the
+    /// free-range law's ([`FlatGuidance`] with `flat`, warm from `free_guess`) in primer form with
+    /// `free_range = true`. Errors only for invalid input or when both laws fail (the free-range
+    /// law's error).
+    pub fn solve_or_free_range(
+        &self,
+        p: &FlatSiteProblem,
+        guess: Option<FlatSiteGuess>,
+        flat: &FlatGuidance,
+        free_guess: Option<crate::flat::FlatGuess>,
+    ) -> Result<FlatSiteSolution, GuidanceError> {
+        match self.solve(p, guess) {
+            Ok(s) => Ok(s),
+            Err(GuidanceError::InvalidInput(e)) => Err(GuidanceError::InvalidInput(e)),
+            Err(_) => {
+                let s = flat.solve(&p.free_range(), free_guess)?;
+                let g = FlatSiteGuess::from_free_range(&s);
+                Ok(FlatSiteSolution {
+                    phi: g.phi,
+                    l1: g.l1,
+                    l2: 0.0,
+                    t_go: s.t_go,
+                    iterations: s.iterations,
+                    evaluations: s.evaluations,
+                    residual: s.residual,
+                    free_range: true,
+                })
+            }
+        }
+    }
+}
+
+impl FlatSiteSolution {
+    /// The unknowns as a guess for the same problem.
+    pub fn guess(&self) -> FlatSiteGuess {
+        FlatSiteGuess { phi: self.phi, l1: self.l1, l2: self.l2, t_go: self.t_go }
+    }
+
+    /// The primer p(t) = (sin phi - l1 t, cos phi - l2 t).
+    pub fn primer(&self, t: f64) -> [f64; 2] {
+        let (s, c) = libm::sincos(self.phi);
+        [s - self.l1 * t, c - self.l2 * t]
+    }
+
+    /// Warm start for a sample `elapsed` seconds later (principle of optimality): the primer
+    /// re-based at `elapsed` and rescaled to unit length, `t_go - elapsed` (may be <= 0: not a
+    /// valid guess). With a primer that vanishes there, the same unknowns with t_go shifted.
+    pub fn shifted(&self, elapsed: f64) -> FlatSiteGuess {
+        let p = self.primer(elapsed);
+        let n = libm::hypot(p[0], p[1]);
+        if !(n > 0.0 && n.is_finite()) {
+            return FlatSiteGuess { t_go: self.t_go - elapsed, ..self.guess() };
+        }
+        FlatSiteGuess { phi: libm::atan2(p[0], p[1]), l1: self.l1 / n, l2: self.l2 / n, t_go: self.t_go - elapsed }
+    }
+
+    /// Thrust direction (sin theta, cos theta) = -p / |p| at `t` (in the flat frame: x, y).
+    /// Where the primer vanishes (a measure-zero instant), the direction just before it.
+    pub fn thrust_direction(&self, t: f64) -> (f64, f64) {
+        let p = self.primer(t);
+        let u = thrust_direction(p).or_else(|| thrust_direction(self.primer(t - 1e-9))).unwrap_or([0.0, -1.0]);
+        (u[0], u[1])
+    }
+
+    /// theta(t) in [0, 2 pi): the thrust direction's angle from y towards x (model §3.1's
+    /// theta: 180 deg against v_y).
+    pub fn theta(&self, t: f64) -> f64 {
+        let (s, c) = self.thrust_direction(t);
+        let th = libm::atan2(s, c);
+        if th < 0.0 { th + core::f64::consts::TAU } else { th }
+    }
+
+    /// theta'(t) = w / |p|^2 with w = p_x l2 - p_y l1 (constant along the arc).
+    pub fn theta_dot(&self, t: f64) -> f64 {
+        let p = self.primer(t);
+        let w = p[0] * self.l2 - p[1] * self.l1;
+        w / (p[0] * p[0] + p[1] * p[1])
+    }
+
+    /// theta''(t) = 2 w (p . l) / |p|^4.
+    pub fn theta_ddot(&self, t: f64) -> f64 {
+        let p = self.primer(t);
+        let w = p[0] * self.l2 - p[1] * self.l1;
+        let n2 = p[0] * p[0] + p[1] * p[1];
+        2.0 * w * (p[0] * self.l1 + p[1] * self.l2) / (n2 * n2)
+    }
+
+    /// Commanded attitude psi_c = xi_k + pi/2 - theta(t) and derivatives (model §3.1), with theta
+    /// unwrapped next to pi (psi_c - xi_k in (-3 pi / 2, pi / 2]), so that it is continuous along
+    /// the arcs of practice, including those that start thrusting below the horizon.
+    pub fn attitude_command(&self, xi_k: f64, t: f64) -> AttitudeCommand {
+        let (s, c) = self.thrust_direction(t);
+        // theta in (0, 2 pi], pi for thrust against v_y.
+        let th = core::f64::consts::PI + libm::atan2(-s, -c);
+        AttitudeCommand { psi: xi_k + FRAC_PI_2 - th, psi_dot: -self.theta_dot(t), psi_ddot: -self.theta_ddot(t) }
+    }
+
+    /// State of `problem` under this solution `t` seconds after t_k (`None` where the closed form
+    /// is not defined).
+    pub fn state(&self, problem: &FlatSiteProblem, t: f64) -> Option<FlatSiteState> {
+        problem.state(&self.guess(), t)
+    }
+}
+
+#[cfg(test)]
+mod tests;
