@@ -65,7 +65,8 @@ pub use flat_site::{
 pub use math::AttitudeCommand;
 pub use measurement::DescentMeasurement;
 pub use optimal::{
-    OptimalGuess, OptimalGuidance, OptimalProblem, OptimalSettings, OptimalSolution, OptimalState,
+    OptimalGuess, OptimalGuidance, OptimalProblem, OptimalSettings, OptimalSite, OptimalSiteGuess, OptimalSiteProblem,
+    OptimalSolution, OptimalState,
 };
 pub use phase_a::{GuidanceLaw, PhaseAGuidance, PhaseAParams, PhaseASolution, PhaseATarget};
 pub use pwm::{Pwm, PwmParams, PwmPulse};

@@ -33,6 +33,9 @@
 //!   gives the cone's window (the last seconds, where the thrust turns from the free direction
 //!   onto the cone's edge) its own steps ([`OptimalProblem::grid`]), chosen once per start.
 //!
+//! - Site ([`OptimalSiteProblem`], [`OptimalGuidance::solve_site`]; SPEC 13.3): the final
+//!   central angle fixed, lambda_xi a constant fourth unknown.
+//!
 //! No allocation, no recursion; every loop has a constant bound.
 
 mod dual;
@@ -41,12 +44,14 @@ mod fixtures;
 mod problem;
 mod settings;
 mod shooting;
+mod site;
 mod solution;
 mod solver;
 mod tilt;
 
 pub use problem::{OptimalGuess, OptimalProblem};
 pub use settings::OptimalSettings;
+pub use site::{HOMOTOPY_STEPS, OptimalSite, OptimalSiteGuess, OptimalSiteProblem};
 pub use solution::{OptimalSolution, OptimalState};
 pub use tilt::{TILT_BAND, TiltLimit};
 

@@ -50,92 +50,82 @@ impl Num for f64 {
     }
 }
 
-/// v + d . epsilon with three infinitesimal directions.
+/// v + d . epsilon with N infinitesimal directions (three for the free-range problem's
+/// unknowns, four with the site's lambda_xi).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct Dual3 {
+pub(crate) struct Dual<const N: usize> {
     pub v: f64,
-    pub d: [f64; 3],
+    pub d: [f64; N],
 }
 
-impl Dual3 {
-    /// The variable number `k` of the three, at value `v`.
+/// The free-range problem's dual numbers.
+pub(crate) type Dual3 = Dual<3>;
+
+impl<const N: usize> Dual<N> {
+    /// The variable number `k` of the N, at value `v`.
     pub fn var(v: f64, k: usize) -> Self {
-        let mut d = [0.0; 3];
+        let mut d = [0.0; N];
         d[k] = 1.0;
-        Dual3 { v, d }
+        Dual { v, d }
     }
 }
 
-impl Add for Dual3 {
+impl<const N: usize> Add for Dual<N> {
     type Output = Self;
     #[inline]
     fn add(self, o: Self) -> Self {
-        Dual3 { v: self.v + o.v, d: [self.d[0] + o.d[0], self.d[1] + o.d[1], self.d[2] + o.d[2]] }
+        Dual { v: self.v + o.v, d: core::array::from_fn(|i| self.d[i] + o.d[i]) }
     }
 }
 
-impl Sub for Dual3 {
+impl<const N: usize> Sub for Dual<N> {
     type Output = Self;
     #[inline]
     fn sub(self, o: Self) -> Self {
-        Dual3 { v: self.v - o.v, d: [self.d[0] - o.d[0], self.d[1] - o.d[1], self.d[2] - o.d[2]] }
+        Dual { v: self.v - o.v, d: core::array::from_fn(|i| self.d[i] - o.d[i]) }
     }
 }
 
-impl Mul for Dual3 {
+impl<const N: usize> Mul for Dual<N> {
     type Output = Self;
     #[inline]
     fn mul(self, o: Self) -> Self {
-        Dual3 {
-            v: self.v * o.v,
-            d: [
-                self.d[0] * o.v + self.v * o.d[0],
-                self.d[1] * o.v + self.v * o.d[1],
-                self.d[2] * o.v + self.v * o.d[2],
-            ],
-        }
+        Dual { v: self.v * o.v, d: core::array::from_fn(|i| self.d[i] * o.v + self.v * o.d[i]) }
     }
 }
 
-impl Div for Dual3 {
+impl<const N: usize> Div for Dual<N> {
     type Output = Self;
     #[inline]
     fn div(self, o: Self) -> Self {
         let inv = 1.0 / o.v;
         let q = self.v * inv;
-        Dual3 {
-            v: q,
-            d: [
-                (self.d[0] - q * o.d[0]) * inv,
-                (self.d[1] - q * o.d[1]) * inv,
-                (self.d[2] - q * o.d[2]) * inv,
-            ],
-        }
+        Dual { v: q, d: core::array::from_fn(|i| (self.d[i] - q * o.d[i]) * inv) }
     }
 }
 
-impl Neg for Dual3 {
+impl<const N: usize> Neg for Dual<N> {
     type Output = Self;
     #[inline]
     fn neg(self) -> Self {
-        Dual3 { v: -self.v, d: [-self.d[0], -self.d[1], -self.d[2]] }
+        Dual { v: -self.v, d: self.d.map(|x| -x) }
     }
 }
 
-impl Num for Dual3 {
+impl<const N: usize> Num for Dual<N> {
     #[inline]
     fn cst(v: f64) -> Self {
-        Dual3 { v, d: [0.0; 3] }
+        Dual { v, d: [0.0; N] }
     }
     #[inline]
     fn scale(self, k: f64) -> Self {
-        Dual3 { v: self.v * k, d: [self.d[0] * k, self.d[1] * k, self.d[2] * k] }
+        Dual { v: self.v * k, d: self.d.map(|x| x * k) }
     }
     #[inline]
     fn sqrt(self) -> Self {
         let s = libm::sqrt(self.v);
         let k = 0.5 / s;
-        Dual3 { v: s, d: [self.d[0] * k, self.d[1] * k, self.d[2] * k] }
+        Dual { v: s, d: self.d.map(|x| x * k) }
     }
     #[inline]
     fn value(self) -> f64 {
@@ -144,17 +134,13 @@ impl Num for Dual3 {
     #[inline]
     fn sin_cos(self) -> (Self, Self) {
         let (s, c) = libm::sincos(self.v);
-        (
-            Dual3 { v: s, d: [self.d[0] * c, self.d[1] * c, self.d[2] * c] },
-            Dual3 { v: c, d: [-self.d[0] * s, -self.d[1] * s, -self.d[2] * s] },
-        )
+        (Dual { v: s, d: self.d.map(|x| x * c) }, Dual { v: c, d: self.d.map(|x| -x * s) })
     }
     #[inline]
     fn atan2(self, x: Self) -> Self {
         // d atan2(y, x) = (x dy - y dx) / (x^2 + y^2).
         let k = 1.0 / (x.v * x.v + self.v * self.v);
-        let d = |i: usize| (x.v * self.d[i] - self.v * x.d[i]) * k;
-        Dual3 { v: libm::atan2(self.v, x.v), d: [d(0), d(1), d(2)] }
+        Dual { v: libm::atan2(self.v, x.v), d: core::array::from_fn(|i| (x.v * self.d[i] - self.v * x.d[i]) * k) }
     }
 }
 

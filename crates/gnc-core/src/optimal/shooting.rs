@@ -45,12 +45,27 @@ pub(super) fn derivative<T: Num>(p: &OptimalProblem, y: &[T; 8], t_go: T) -> [T;
     ]
 }
 
-/// One RK4 step of length h of y' = k f(y, t_go), the step starting `g0` before the hover point
-/// (a stage c h into the step is at t_go = g0 - k c h).
+/// [`derivative`] with the site's constant costate lambda_xi (SPEC 13.3), when given: H gains
+/// lambda_xi v_t / r, so lambda_r' gains + lambda_xi v_t / r^2 and lambda_vt' gains
+/// - lambda_xi / r.
 #[inline]
-pub(super) fn rk4<T: Num>(p: &OptimalProblem, y: &[T; 8], k: T, h: f64, g0: T) -> [T; 8] {
+pub(super) fn derivative_xi<T: Num>(p: &OptimalProblem, y: &[T; 8], t_go: T, lxi: Option<T>) -> [T; 8] {
+    let mut d = derivative(p, y, t_go);
+    if let Some(lxi) = lxi {
+        let inv_r = T::cst(1.0) / y[0];
+        d[4] = d[4] + lxi * y[2] * inv_r * inv_r;
+        d[6] = d[6] - lxi * inv_r;
+    }
+    d
+}
+
+/// One RK4 step of length h of y' = k f(y, t_go), the step starting `g0` before the hover point
+/// (a stage c h into the step is at t_go = g0 - k c h); `lxi` the site's lambda_xi
+/// ([`derivative_xi`]).
+#[inline]
+pub(super) fn rk4<T: Num>(p: &OptimalProblem, y: &[T; 8], k: T, h: f64, g0: T, lxi: Option<T>) -> [T; 8] {
     let f = |y: &[T; 8], t_go: T| {
-        let d = derivative(p, y, t_go);
+        let d = derivative_xi(p, y, t_go, lxi);
         d.map(|di| k * di)
     };
     let add = |y: &[T; 8], d: &[T; 8], c: f64| {
@@ -145,18 +160,18 @@ impl OptimalProblem {
             for i in 0..steps {
                 // t_go at the step's start: t_f (1 - tau_i).
                 let g0 = tf.scale(1.0 - f64::from(i) * h);
-                y = rk4(self, &y, tf, h, g0);
+                y = rk4(self, &y, tf, h, g0, None);
             }
         } else {
             // The free arc, t_f - t_w long (its length carries the t_f tangent), then the window.
             let d1 = tf - Dual3::cst(t_w);
             let h = 1.0 / f64::from(n1);
             for i in 0..n1 {
-                y = rk4(self, &y, d1, h, tf - d1.scale(f64::from(i) * h));
+                y = rk4(self, &y, d1, h, tf - d1.scale(f64::from(i) * h), None);
             }
             let h = 1.0 / f64::from(n2);
             for i in 0..n2 {
-                y = rk4(self, &y, Dual3::cst(t_w), h, Dual3::cst(t_w * (1.0 - f64::from(i) * h)));
+                y = rk4(self, &y, Dual3::cst(t_w), h, Dual3::cst(t_w * (1.0 - f64::from(i) * h)), None);
             }
         }
         let f = [y[0].v - self.r_f, y[1].v, y[2].v - self.v_t_f];
@@ -186,17 +201,17 @@ impl OptimalProblem {
         if n2 == 0 {
             let h = 1.0 / f64::from(steps);
             for i in 0..steps {
-                y = rk4(self, &y, g.t_f, h, g.t_f * (1.0 - f64::from(i) * h));
+                y = rk4(self, &y, g.t_f, h, g.t_f * (1.0 - f64::from(i) * h), None);
             }
         } else {
             let d1 = g.t_f - t_w;
             let h = 1.0 / f64::from(n1);
             for i in 0..n1 {
-                y = rk4(self, &y, d1, h, g.t_f - d1 * (f64::from(i) * h));
+                y = rk4(self, &y, d1, h, g.t_f - d1 * (f64::from(i) * h), None);
             }
             let h = 1.0 / f64::from(n2);
             for i in 0..n2 {
-                y = rk4(self, &y, t_w, h, t_w * (1.0 - f64::from(i) * h));
+                y = rk4(self, &y, t_w, h, t_w * (1.0 - f64::from(i) * h), None);
             }
         }
         let f = [y[0] - self.r_f, y[1], y[2] - self.v_t_f];

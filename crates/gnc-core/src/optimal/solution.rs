@@ -1,9 +1,9 @@
 //! A converged extremal of the optimal law (model §12) and what the flight computer reads from
 //! it: the state along it, the thrust direction and the commanded attitude.
 
-use super::dual::Dual3;
+use super::dual::{Dual3, Num};
 use super::problem::{OptimalGuess, OptimalProblem};
-use super::shooting::{derivative, rk4};
+use super::shooting::{derivative_xi, rk4};
 use super::tilt::smooth_min_derivatives;
 use crate::math::AttitudeCommand;
 
@@ -40,6 +40,9 @@ pub struct OptimalSolution {
     pub lambda_r0: f64,
     /// Minimum time to the hover target, s.
     pub t_f: f64,
+    /// The site's constant costate lambda_xi (SPEC 13.3; 0 for the free-range problem, where
+    /// the final downrange is free).
+    pub lambda_xi: f64,
     /// RK4 steps of the shooting over [0, t_f].
     pub steps: u32,
     /// Of those, the steps over the tilt limit's window ([`OptimalProblem::grid`]; 0: one
@@ -69,6 +72,7 @@ impl OptimalSolution {
         let mut y = [p.r0, p.v_r0, p.v_t0, p.m0, self.lambda_r0, c, s, 0.0];
         let t = self.clamp_time(t);
         let (n1, n2, t_w) = self.grid();
+        let lxi = self.lxi();
         // The shooting's grid ([`OptimalProblem::grid`]): the free arc, then the window.
         let d1 = self.t_f - t_w;
         let mut propagate = |t0: f64, span: f64, length: f64, steps: u32| {
@@ -77,7 +81,7 @@ impl OptimalSolution {
             if n >= 1.0 {
                 let h = span / n;
                 for i in 0..(n as u32) {
-                    y = rk4(p, &y, 1.0, h, self.t_f - t0 - f64::from(i) * h);
+                    y = rk4(p, &y, 1.0, h, self.t_f - t0 - f64::from(i) * h, lxi);
                 }
             }
         };
@@ -123,6 +127,11 @@ impl OptimalSolution {
         } else {
             (steps - self.window_steps, self.window_steps, t_w)
         }
+    }
+
+    /// lambda_xi for the costate equations: `None` for the free-range problem (lambda_xi = 0).
+    fn lxi(&self) -> Option<f64> {
+        (self.lambda_xi != 0.0).then_some(self.lambda_xi)
     }
 
     /// `t` clamped to [0, t_f] (NaN: 0).
@@ -171,10 +180,10 @@ impl OptimalSolution {
         let s = self.state(tau);
         let t_go = self.t_f - self.clamp_time(tau);
         let y = [s.r, s.v_r, s.v_t, s.m, s.lambda_r, s.lambda_vr, s.lambda_vt, s.dxi];
-        let d1 = derivative(&self.problem, &y, t_go);
+        let d1 = derivative_xi(&self.problem, &y, t_go, self.lxi());
         // y'' = (df/dy) y' + (df/dt_go) t_go': the derivative of f along the extremal.
         let yd: [Dual3; 8] = core::array::from_fn(|i| Dual3 { v: y[i], d: [d1[i], 0.0, 0.0] });
-        let d2 = derivative(&self.problem, &yd, Dual3 { v: t_go, d: [-1.0, 0.0, 0.0] });
+        let d2 = derivative_xi(&self.problem, &yd, Dual3 { v: t_go, d: [-1.0, 0.0, 0.0] }, self.lxi().map(Dual3::cst));
         let (a, b) = (s.lambda_vr, s.lambda_vt);
         let n = libm::hypot(a, b);
         let (a1, b1) = (d1[5], d1[6]);
@@ -273,7 +282,7 @@ mod tests {
         let s = sol.state(tau);
         let c = sol.attitude_command(0.0, tau);
         let y = [s.r, s.v_r, s.v_t, s.m, s.lambda_r, s.lambda_vr, s.lambda_vt, s.dxi];
-        let d = derivative(&sol.problem, &y, sol.t_f - tau);
+        let d = super::super::shooting::derivative(&sol.problem, &y, sol.t_f - tau);
         let xi2 = d[2] / s.r - s.v_t * s.v_r / (s.r * s.r);
         (c.psi - s.dxi, c.psi_dot - s.v_t / s.r, c.psi_ddot - xi2)
     }

@@ -116,6 +116,7 @@ pub(super) fn solve(
             angle: libm::remainder(c.u[0], core::f64::consts::TAU),
             lambda_r0: c.u[1],
             t_f: c.u[2],
+            lambda_xi: 0.0,
             steps,
             window_steps: eq.grid.1,
             iterations: c.iterations,
