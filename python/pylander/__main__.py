@@ -75,6 +75,8 @@ def _report(args: argparse.Namespace) -> int:
         reruns = list(pool.map(lambda i: campaign.rerun(i), range(n)))
 
     figures = {"touchdown_dispersion.png": plots.touchdown_dispersion(campaign)}
+    if cfg.target.site_downrange_km is not None and np.isfinite(campaign.runs["miss_m"]).any():
+        figures["landing_dispersion.png"] = plots.landing_dispersion(campaign)
     if reruns:
         figures["fig2_phase_a.png"] = plots.phase_a(reruns)
         figures["fig3_phase_b.png"] = plots.phase_b(reruns)

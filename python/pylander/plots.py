@@ -10,6 +10,8 @@ The figures are built without ``pyplot`` (no global state, any backend): save th
 - :func:`last_seconds` -- paper Fig. 5: the last seconds before touchdown.
 - :func:`touchdown_dispersion` -- touchdown v_r against v_t,R of a campaign with the soft
   envelope.
+- :func:`landing_dispersion` -- a campaign to a landing site (``[target]``): the histogram of
+  the miss at touchdown, and the miss against each initial-state offset.
 - :func:`tornado` -- the rank correlations of :func:`pylander.analysis.sensitivity`, one panel
   per output, inputs sorted by magnitude, with their 95% intervals.
 - :func:`robustness` -- P(soft) against the scale of each source
@@ -41,6 +43,7 @@ __all__ = [
     "torque",
     "last_seconds",
     "touchdown_dispersion",
+    "landing_dispersion",
     "tornado",
     "robustness",
     "capture_region",
@@ -248,6 +251,65 @@ def touchdown_dispersion(campaign: Campaign, *, figsize: tuple[float, float] = (
     ax.set_title(
         f"Touchdown dispersion: {s['soft_touchdowns']}/{s['runs']} soft{extra} "
         f"(seed {s['seed']}, dispersion x{s['dispersion_scale']:g})"
+    )
+    return fig
+
+
+def landing_dispersion(campaign: Campaign, *, figsize: tuple[float, float] = (11.0, 7.0)) -> Figure:
+    """The miss of a campaign to a landing site (SPEC 13.1: the signed surface distance of the
+    touchdown point from the site, positive beyond it): its histogram, with the miss the flight
+    software believed and the hover point's, and the miss against the initial altitude, radial
+    and transverse velocity offsets and the coast before ignition.
+
+    Raises ``ValueError`` for a campaign without a site (``target.site_downrange_km`` None) or
+    without a touchdown."""
+    site = campaign.config.target.site_downrange_km
+    if site is None:
+        raise ValueError("invalid argument `campaign`: its configuration has no landing site (target.site_downrange_km)")
+    runs = campaign.runs
+    miss = runs["miss_m"]
+    landed = np.isfinite(miss)
+    if not landed.any():
+        raise ValueError("invalid argument `campaign`: no run touched down")
+    soft = runs["success"] & landed
+    fig = Figure(figsize=figsize, layout="constrained")
+    axes = fig.subplots(2, 3)
+    ax = axes[0, 0]
+    bins = min(60, max(10, int(np.sqrt(landed.sum()))))
+    for key, label, color in [
+        ("miss_m", "touchdown (truth)", "tab:blue"),
+        ("fsw_miss_m", "flight software's belief", "tab:orange"),
+        ("hover_miss_m", "hover point", "tab:green"),
+    ]:
+        x = runs[key][np.isfinite(runs[key])]
+        ax.hist(x, bins=bins, histtype="step", lw=1.5, color=color, label=label)
+    ax.axvline(0.0, color="k", lw=0.5)
+    ax.set_xlabel("miss (m, + beyond the site)")
+    ax.set_ylabel("runs")
+    ax.legend(loc="upper left", fontsize="small")
+    ax.grid(True, alpha=0.3)
+    panels = [
+        (axes[0, 1], "r0", "initial radius $r_0$", "km", 1e-3),
+        (axes[0, 2], "v_r0", "initial radial velocity $v_{r,0}$", "m/s", 1.0),
+        (axes[1, 0], "v_t0", "initial transverse velocity $v_{t,0}$", "m/s", 1.0),
+        (axes[1, 1], "coast_s", "coast before ignition", "s", 1.0),
+        (axes[1, 2], "psi0", "initial attitude $\\psi_0$", "deg", 180.0 / np.pi),
+    ]
+    for ax, key, label, unit, k in panels:
+        x = runs[key] * k
+        ax.scatter(x[soft], miss[soft], s=8, color="tab:blue", alpha=0.7, label="soft")
+        bad = landed & ~soft
+        if bad.any():
+            ax.scatter(x[bad], miss[bad], s=30, marker="x", color="tab:red", label="not soft")
+        ax.axhline(0.0, color="k", lw=0.5)
+        ax.set_xlabel(f"{label} ({unit})")
+        ax.set_ylabel("miss (m)")
+        ax.grid(True, alpha=0.3)
+    p = campaign.summary.get("site", {}).get("abs_miss_m") or {}
+    worst = f", |miss| p99.7 {p['p99_7']:.3g} m, max {p['max']:.3g} m" if p else ""
+    s = campaign.summary
+    fig.suptitle(
+        f"Landing dispersion: site {site:g} km, {s['soft_touchdowns']}/{s['runs']} soft{worst} (seed {s['seed']})"
     )
     return fig
 

@@ -1,0 +1,86 @@
+"""Landing at a chosen site from Python: the ``[target]`` section (None by default), its
+validation, the site columns of a campaign and ``plots.landing_dispersion``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+import numpy as np
+import pytest
+
+import pylander
+from pylander import plots
+
+matplotlib.use("Agg")
+
+SITE_COLUMNS = ["site_downrange_km", "coast_s", "miss_m", "hover_miss_m", "fsw_miss_m", "err_downrange_bias"]
+
+
+def test_the_site_is_none_by_default_and_settable() -> None:
+    cfg = pylander.Config()
+    assert cfg.target.site_downrange_km is None
+    cfg.target.site_downrange_km = 395.0
+    assert cfg.target.site_downrange_km == 395.0
+    cfg.target.site_downrange_km = None
+    assert cfg.target.site_downrange_km is None
+    assert cfg == pylander.Config()
+    assert cfg.to_dict()["target"]["site_downrange_km"] is None
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "message"),
+    [
+        ("site_downrange_km", -1.0, ">= 0"),
+        ("site_downrange_km", 5000.0, "nominal start reaches"),
+        ("coast_limit_s", 0.0, "[1, 1000]"),
+        ("ignition_margin_km", 80.0, "[-50, 50]"),
+        ("ignition_floor_m", 60.0, "phase_a.hover_altitude"),
+    ],
+)
+def test_bad_target_values_raise_value_error_naming_the_field(field: str, value: float, message: str) -> None:
+    cfg = pylander.Config()
+    with pytest.raises(ValueError, match=f"target.{field}") as e:
+        setattr(cfg.target, field, value)
+    assert message in str(e.value)
+    assert cfg == pylander.Config(), "an invalid value leaves the configuration unchanged"
+
+
+def test_the_site_columns_are_appended_and_empty_without_a_site() -> None:
+    c = pylander.monte_carlo(pylander.Config(), runs=4, seed=1)
+    df = c.to_pandas()
+    assert list(df.columns[-len(SITE_COLUMNS):]) == SITE_COLUMNS
+    for key in SITE_COLUMNS[:-1]:
+        assert df[key].isna().all(), key
+    assert "site" not in c.summary
+    with pytest.raises(ValueError, match="no landing site"):
+        plots.landing_dispersion(c)
+
+
+@pytest.fixture(scope="module")
+def pinpoint() -> pylander.Campaign:
+    root = Path(__file__).resolve().parents[1]
+    cfg = pylander.Config.from_toml(root / "configs" / "pinpoint.toml")
+    return pylander.monte_carlo(cfg, runs=6, seed=1)
+
+
+def test_a_site_campaign_records_the_miss(pinpoint: pylander.Campaign) -> None:
+    df = pinpoint.to_pandas()
+    assert (df["site_downrange_km"] == 395.0).all()
+    assert df["success"].all()
+    assert (df["coast_s"] > 20.0).all() and (df["coast_s"] < 100.0).all()
+    # Phase (a) counts from ignition: the coast plus it is the time of the phase change.
+    assert np.all(df["phase_a_duration_s"] > 300.0)
+    # Ideal world: the flight software's miss is the truth's, within the last fix's lag.
+    assert np.all(np.abs(df["fsw_miss_m"] - df["miss_m"]) < 1.0)
+    site = pinpoint.summary["site"]
+    assert site["site_downrange_km"] == 395.0
+    assert site["abs_miss_m"]["max"] == pytest.approx(np.abs(df["miss_m"]).max())
+    assert site["coast_s"]["count"] == 6
+
+
+def test_landing_dispersion_renders(pinpoint: pylander.Campaign, tmp_path: Path) -> None:
+    fig = plots.landing_dispersion(pinpoint)
+    assert len(fig.axes) == 6
+    fig.savefig(tmp_path / "landing.png", dpi=50)
+    assert (tmp_path / "landing.png").stat().st_size > 5000
