@@ -10,6 +10,8 @@
 //!   (paper Eqs. 3-20), solved by a globalised Newton method.
 //! - [`flat_site`]: phase (a) to a fixed final downrange (a landing site) in the locally-flat
 //!   frame (SPEC 13.2): the bilinear tangent law in primer form, closed form in turned axes.
+//! - [`ignition`]: when to ignite for a landing site (SPEC 13.4): the reach predicted by the
+//!   minimum-time solver, the coast rate between samples, the latest ignition, the coast limit.
 //! - [`bang_off_bang`]: phase (b), predictive bang-off-bang guidance of the main engine and
 //!   allocation of the side jets (paper Sect. 3.2).
 //! - [`adaptive`]: adaptive attitude tracking that does not know the inertia (paper Eqs. 21-24).
@@ -38,6 +40,7 @@ pub mod delay_estimation;
 pub mod error;
 pub mod flat;
 pub mod flat_site;
+pub mod ignition;
 pub mod math;
 pub mod measurement;
 mod newton;
@@ -61,6 +64,9 @@ pub use flat::{
 pub use flat_site::{
     FlatSiteGuess, FlatSiteGuidance, FlatSiteProblem, FlatSiteSettings, FlatSiteSolution, FlatSiteState, RangeModel,
     ThrustModel,
+};
+pub use ignition::{
+    IgnitionDecision, IgnitionParams, IgnitionReason, IgnitionScheduler, ReachPrediction, coast, predict_reach,
 };
 pub use math::AttitudeCommand;
 pub use measurement::DescentMeasurement;

@@ -101,6 +101,33 @@ impl OptimalSolution {
         }
     }
 
+    /// The lowest radius along the extremal and when: `(r_min, t)`, over the shooting's grid
+    /// nodes (the hover point at t_f included), by one propagation.
+    ///
+    /// Worst case: `steps` RK4 steps.
+    pub fn lowest_radius(&self) -> (f64, f64) {
+        let p = &self.problem;
+        let (s, c) = libm::sincos(self.angle);
+        let mut y = [p.r0, p.v_r0, p.v_t0, p.m0, self.lambda_r0, c, s, 0.0];
+        let (n1, n2, t_w) = self.grid();
+        let lxi = self.lxi();
+        let mut best = (p.r0, 0.0);
+        let d1 = self.t_f - t_w;
+        for (span, steps, t0) in [(d1, n1, 0.0), (t_w, n2, d1)] {
+            if steps == 0 {
+                continue;
+            }
+            let h = span / f64::from(steps);
+            for i in 0..steps {
+                y = rk4(p, &y, 1.0, h, self.t_f - t0 - f64::from(i) * h, lxi);
+                if y[0] < best.0 {
+                    best = (y[0], t0 + f64::from(i + 1) * h);
+                }
+            }
+        }
+        best
+    }
+
     /// Whether the terminal tilt limit binds `t` seconds after the start (the thrust on the edge
     /// of the cone there). False without a limit, and without propagating where theta_max(t_go)
     /// >= pi.

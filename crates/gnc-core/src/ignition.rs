@@ -1,0 +1,457 @@
+//! Ignition timing for a landing site (SPEC 13.4): the vehicle coasts on its orbit and the flight
+//! computer decides when to ignite.
+//!
+//! - Reach ([`predict_reach`]): the end of the braking arc that would start now, predicted from
+//!   the measured state and mass with the free-range minimum-time solver of the optimal law
+//!   ([`crate::optimal`], model §12), with the arc's lowest altitude. The flat law's own
+//!   prediction is unusable for this (507 s and 423 km against 366 s and 325 km, SPEC 13.2).
+//! - Schedule ([`IgnitionScheduler`]): predicted at the guidance samples only (a prediction at
+//!   every control cycle costs about 1,000 solves per run); between samples the site's distance
+//!   beyond the reach falls at the coast rate (the reach advances about 1.672 km per second of
+//!   coast, SPEC 13.4; measured from the last two samples once there are two), so the ignition is
+//!   scheduled between samples at the instant it reaches the margin (0.1 s of timing is 167 m).
+//! - Rules, the earliest that fires: the site within reach plus `margin_m`
+//!   ([`IgnitionReason::SiteInReach`]); the predicted arc's lowest altitude at
+//!   `floor_altitude_m`, extrapolated between samples from the last two
+//!   ([`IgnitionReason::LatestIgnition`]: a start that sinks coasts lower, and neither law has an
+//!   altitude constraint); the coast limit `max_coast_s` ([`IgnitionReason::CoastLimit`]). A site
+//!   farther beyond the reach at ignition than `max_beyond_m`, or short of it by more than
+//!   `max_short_m`, cannot be reached: [`IgnitionDecision::Unreachable`].
+//!
+//! All that the rules assume is the flight software's own configuration ([`IgnitionParams`]);
+//! no allocation.
+
+use crate::error::{GncError, GuidanceError};
+use crate::optimal::{OptimalGuess, OptimalGuidance, OptimalProblem, OptimalSolution};
+
+/// The ignition rules' parameters (`[target]` in a configuration).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+pub struct IgnitionParams {
+    /// Ignite when the site lies no more than this beyond the predicted reach, m (>= 0; 0: the
+    /// site at the reach of the ideal world; SPEC 13.4: about 11 km keeps it beyond the arc at
+    /// 3 sigma of the reference thrust, mass and exhaust-velocity errors).
+    pub margin_m: f64,
+    /// Latest ignition: the predicted arc's lowest altitude falls to this, m (finite, < the
+    /// hover altitude; 25).
+    pub floor_altitude_m: f64,
+    /// Longest coast, s (> 0; 300).
+    pub max_coast_s: f64,
+    /// Reach gained per second of coast before two samples measure it, m/s (> 0; 1672, the
+    /// nominal start's, SPEC 13.4).
+    pub coast_rate_m_s: f64,
+    /// Farthest the site may lie beyond the reach at ignition, m (>= 0; 50,000: the targeting
+    /// stretches the arc, +50 km costs about 19 s, SPEC 13.3).
+    pub max_beyond_m: f64,
+    /// Farthest the site may lie short of the reach at the first sample, m (>= 0; 5,000: -5 km
+    /// costs about 24 s, SPEC 13.3).
+    pub max_short_m: f64,
+}
+
+impl Default for IgnitionParams {
+    /// Margin 0 (the ideal world's scenario), floor 25 m, coast at most 300 s, coast rate
+    /// 1672 m/s, the site up to 50 km beyond or 5 km short of the reach.
+    fn default() -> Self {
+        IgnitionParams {
+            margin_m: 0.0,
+            floor_altitude_m: 25.0,
+            max_coast_s: 300.0,
+            coast_rate_m_s: 1672.0,
+            max_beyond_m: 50_000.0,
+            max_short_m: 5_000.0,
+        }
+    }
+}
+
+impl IgnitionParams {
+    /// Reports every parameter out of its bound, naming the field: `margin_m`, `max_beyond_m`,
+    /// `max_short_m` finite and >= 0; `floor_altitude_m` finite and below `hover_altitude`;
+    /// `max_coast_s`, `coast_rate_m_s` finite and > 0.
+    pub fn check(&self, hover_altitude: f64, report: &mut dyn FnMut(GncError)) {
+        GncError::check_non_negative(report, "margin_m", self.margin_m);
+        GncError::check_non_negative(report, "max_beyond_m", self.max_beyond_m);
+        GncError::check_non_negative(report, "max_short_m", self.max_short_m);
+        GncError::check_finite(report, "floor_altitude_m", self.floor_altitude_m);
+        GncError::check_that(
+            report,
+            !self.floor_altitude_m.is_finite() || self.floor_altitude_m < hover_altitude,
+            "floor_altitude_m",
+            self.floor_altitude_m,
+            "< the hover altitude",
+        );
+        GncError::check_positive(report, "max_coast_s", self.max_coast_s);
+        GncError::check_positive(report, "coast_rate_m_s", self.coast_rate_m_s);
+    }
+
+    /// The first violation [`IgnitionParams::check`] reports.
+    pub fn validate(&self, hover_altitude: f64) -> Result<(), GncError> {
+        GncError::first(|report| self.check(hover_altitude, report))
+    }
+}
+
+/// The braking arc that would start now.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReachPrediction {
+    /// The minimum-time extremal from the measured state (its warm start for the next sample:
+    /// [`OptimalSolution::shifted`] is not valid across a coast, use [`ReachPrediction::guess`]).
+    pub solution: OptimalSolution,
+    /// Central angle of the arc's end (the hover point) from the present xi, rad.
+    pub dxi: f64,
+    /// Duration of the arc, s.
+    pub t_f: f64,
+    /// Lowest altitude along the arc, m (radius less `radius`).
+    pub lowest_altitude: f64,
+}
+
+impl ReachPrediction {
+    /// The unknowns of this prediction, a warm start for the prediction of the next sample (the
+    /// coast changes the state little in 5 s).
+    pub fn guess(&self) -> OptimalGuess {
+        self.solution.guess()
+    }
+
+    /// The site's distance beyond the arc's end, m along the surface (R_M `radius`): the site at
+    /// inertial central angle `site_xi_now` now, turning at `site_rate` (rad/s), against the arc
+    /// that starts at `xi_now` and arrives t_f later (SPEC 13.1: xi_site(t) = s_site / R_M +
+    /// omega_M t). Positive: the site lies beyond the reach.
+    pub fn site_excess(&self, xi_now: f64, site_xi_now: f64, site_rate: f64, radius: f64) -> f64 {
+        radius * (site_xi_now + site_rate * self.t_f - (xi_now + self.dxi))
+    }
+}
+
+/// Predicts the reach of a braking arc that would start now from `problem` (the measured state
+/// and mass): the free-range minimum-time solve ([`OptimalGuidance::solve`]), the end's central
+/// angle and the lowest altitude ([`OptimalSolution::lowest_radius`]) above `radius`.
+///
+/// Worst case: one [`OptimalGuidance::solve`] and one propagation of the extremal.
+pub fn predict_reach(
+    guidance: &OptimalGuidance,
+    problem: &OptimalProblem,
+    guess: Option<OptimalGuess>,
+    radius: f64,
+) -> Result<ReachPrediction, GuidanceError> {
+    GncError::positive("radius", radius)?;
+    let solution = guidance.solve(problem, guess)?;
+    let dxi = solution.state(solution.t_f).dxi;
+    let (r_min, _) = solution.lowest_radius();
+    Ok(ReachPrediction { solution, dxi, t_f: solution.t_f, lowest_altitude: r_min - radius })
+}
+
+/// The measured state `dt` seconds of coast ahead (the engine off): model §12's point mass with
+/// J2, RK4 in steps of at most [`COAST_STEP`]; the problem with that state (mass unchanged) and
+/// the central angle travelled, rad. The look-ahead of the latest-ignition rule
+/// ([`IgnitionScheduler::update`]).
+///
+/// Worst case: ceil(dt / COAST_STEP) RK4 steps (dt is clamped to [0, 600] s).
+pub fn coast(problem: &OptimalProblem, dt: f64) -> (OptimalProblem, f64) {
+    let p = problem;
+    let dt = if dt.is_nan() { 0.0 } else { dt.clamp(0.0, 600.0) };
+    let f = |y: [f64; 4]| {
+        let [r, vr, vt, _] = y;
+        let ir = 1.0 / r;
+        let j2 = 1.5 * p.mu * p.radius * p.radius * p.j2 * ir * ir * ir * ir;
+        [vr, vt * vt * ir - p.mu * ir * ir - j2, -vr * vt * ir, vt * ir]
+    };
+    let n = libm::ceil(dt / COAST_STEP).max(1.0) as u32;
+    let h = dt / f64::from(n);
+    let mut y = [p.r0, p.v_r0, p.v_t0, 0.0];
+    for _ in 0..n {
+        let k1 = f(y);
+        let k2 = f(core::array::from_fn(|i| y[i] + 0.5 * h * k1[i]));
+        let k3 = f(core::array::from_fn(|i| y[i] + 0.5 * h * k2[i]));
+        let k4 = f(core::array::from_fn(|i| y[i] + h * k3[i]));
+        y = core::array::from_fn(|i| y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
+    }
+    (OptimalProblem { r0: y[0], v_r0: y[1], v_t0: y[2], ..*p }, y[3])
+}
+
+/// Longest RK4 step of [`coast`], s (the coast's orbital period is ~7,000 s: 0.5 s steps are
+/// exact to far below a millimetre over a guidance interval).
+pub const COAST_STEP: f64 = 0.5;
+
+/// Why the engine ignites.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum IgnitionReason {
+    /// The site came within reach plus the margin.
+    SiteInReach,
+    /// The predicted arc's lowest altitude reached the floor.
+    LatestIgnition,
+    /// The coast limit.
+    CoastLimit,
+}
+
+/// What the scheduler decides at a sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum IgnitionDecision {
+    /// Keep coasting to the next sample.
+    Coast,
+    /// Ignite at this time (s, on the clock of the samples; not before the sample itself and
+    /// before the next one).
+    IgniteAt {
+        /// Ignition time, s.
+        time: f64,
+        /// The rule that fired.
+        reason: IgnitionReason,
+        /// The site's predicted distance beyond the reach at ignition, m.
+        excess_m: f64,
+    },
+    /// The site cannot be reached: farther beyond the reach than `max_beyond_m` at the latest
+    /// ignition, or short of it by more than `max_short_m` at the first sample.
+    Unreachable {
+        /// The site's distance beyond the reach, m (negative: short of it).
+        excess_m: f64,
+    },
+}
+
+/// The ignition rules between guidance samples ([`IgnitionParams`]): fed the prediction of each
+/// sample, it decides to coast on or when to ignite.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IgnitionScheduler {
+    /// The rules' parameters.
+    pub params: IgnitionParams,
+    /// Guidance interval, s.
+    dt: f64,
+    /// Time of the coast's start, s.
+    t0: f64,
+    /// The last sample: (time, site excess, lowest altitude).
+    last: Option<(f64, f64, f64)>,
+}
+
+impl IgnitionScheduler {
+    /// A scheduler for a coast that starts at `t0` with samples every `dt` s. Errors name the
+    /// field ([`IgnitionParams::check`], `dt` > 0, `t0` finite).
+    pub fn new(params: IgnitionParams, hover_altitude: f64, t0: f64, dt: f64) -> Result<Self, GncError> {
+        params.validate(hover_altitude)?;
+        GncError::positive("dt", dt)?;
+        GncError::finite("t0", t0)?;
+        Ok(IgnitionScheduler { params, dt, t0, last: None })
+    }
+
+    /// The coast rate in use: the site's excess lost per second between the last two samples
+    /// when they measure a positive one, else `coast_rate_m_s`.
+    fn rate(&self, t: f64, excess: f64) -> f64 {
+        match self.last {
+            Some((tl, el, _)) if t > tl => {
+                let r = (el - excess) / (t - tl);
+                if r.is_finite() && r > 0.0 { r } else { self.params.coast_rate_m_s }
+            }
+            _ => self.params.coast_rate_m_s,
+        }
+    }
+
+    /// The decision at the sample at time `t` (s), from the reach predicted there, the site's
+    /// distance beyond it, `excess_m` ([`ReachPrediction::site_excess`]), the arc's
+    /// `lowest_altitude`, and, when the caller predicted it, the lowest altitude of the arc that
+    /// would start at the next sample (`lowest_next`: the state [`coast`]ed `dt` ahead): the
+    /// latest ignition is then interpolated between the two (the lowest altitude stays at the
+    /// hover point's until the arc starts to dip, then falls by metres per second of coast, so
+    /// an extrapolation from past samples comes late); without it, extrapolated from the last
+    /// two samples. Errors name `t`, `excess_m`, `lowest_altitude` and `lowest_next` (finite).
+    pub fn update(
+        &mut self,
+        t: f64,
+        excess_m: f64,
+        lowest_altitude: f64,
+        lowest_next: Option<f64>,
+    ) -> Result<IgnitionDecision, GncError> {
+        GncError::finite("t", t)?;
+        GncError::finite("excess_m", excess_m)?;
+        GncError::finite("lowest_altitude", lowest_altitude)?;
+        if let Some(l) = lowest_next {
+            GncError::finite("lowest_next", l)?;
+        }
+        let p = self.params;
+        let first = self.last.is_none();
+        let rate = self.rate(t, excess_m);
+        let floor_slope = match (lowest_next, self.last) {
+            (Some(l1), _) => (l1 - lowest_altitude) / self.dt,
+            (None, Some((tl, _, ll))) if t > tl => (lowest_altitude - ll) / (t - tl),
+            _ => 0.0,
+        };
+        self.last = Some((t, excess_m, lowest_altitude));
+        if first && excess_m < -p.max_short_m {
+            return Ok(IgnitionDecision::Unreachable { excess_m });
+        }
+        let t_limit = self.t0 + p.max_coast_s;
+        // Each rule's instant (infinite: not before the next sample).
+        let in_reach = if excess_m <= p.margin_m { 0.0 } else { (excess_m - p.margin_m) / rate };
+        let latest = if lowest_altitude <= p.floor_altitude_m {
+            0.0
+        } else if floor_slope < 0.0 {
+            (lowest_altitude - p.floor_altitude_m) / -floor_slope
+        } else {
+            f64::INFINITY
+        };
+        let limit = (t_limit - t).max(0.0);
+        let (tau, reason) = [
+            (in_reach, IgnitionReason::SiteInReach),
+            (latest, IgnitionReason::LatestIgnition),
+            (limit, IgnitionReason::CoastLimit),
+        ]
+        .into_iter()
+        .fold((f64::INFINITY, IgnitionReason::CoastLimit), |a, b| if b.0 < a.0 { b } else { a });
+        if tau >= self.dt {
+            return Ok(IgnitionDecision::Coast);
+        }
+        let excess = excess_m - rate * tau;
+        if excess > p.max_beyond_m {
+            return Ok(IgnitionDecision::Unreachable { excess_m: excess });
+        }
+        Ok(IgnitionDecision::IgniteAt { time: t + tau, reason, excess_m: excess })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::optimal::{OptimalProblem, TiltLimit};
+
+    const MU: f64 = 4.902800066e12;
+    const R_M: f64 = 1_737_400.0;
+    const OMEGA: f64 = 2.6617e-6;
+
+    fn problem(r: f64, v_r: f64, v_t: f64) -> OptimalProblem {
+        OptimalProblem {
+            r0: r,
+            v_r0: v_r,
+            v_t0: v_t,
+            m0: 1283.0,
+            mu: MU,
+            radius: R_M,
+            j2: 2.033e-4,
+            thrust: 4730.0,
+            exhaust_velocity: 3000.0,
+            r_f: R_M + 50.0,
+            v_t_f: OMEGA * R_M,
+            tilt_limit: TiltLimit::NONE,
+        }
+    }
+
+    /// Coast in the point-mass model with J2 (model §12's dynamics with the engine off), RK4 in
+    /// 0.1 s steps: (r, v_r, v_t, dxi) after `t` s.
+    fn coast(r: f64, v_r: f64, v_t: f64, t: f64) -> (f64, f64, f64, f64) {
+        let f = |y: [f64; 4]| {
+            let [r, vr, vt, _] = y;
+            let j2 = 1.5 * MU * R_M * R_M * 2.033e-4 / (r * r * r * r);
+            [vr, vt * vt / r - MU / (r * r) - j2, -vr * vt / r, vt / r]
+        };
+        let n = libm::ceil(t / 0.1) as u32;
+        let h = t / f64::from(n.max(1));
+        let mut y = [r, v_r, v_t, 0.0];
+        for _ in 0..n {
+            let k1 = f(y);
+            let k2 = f(core::array::from_fn(|i| y[i] + h / 2.0 * k1[i]));
+            let k3 = f(core::array::from_fn(|i| y[i] + h / 2.0 * k2[i]));
+            let k4 = f(core::array::from_fn(|i| y[i] + h * k3[i]));
+            y = core::array::from_fn(|i| y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
+        }
+        (y[0], y[1], y[2], y[3])
+    }
+
+    /// Flies the rules from a start (the coast by integration, a prediction every 5 s):
+    /// the decision and the sample times used.
+    fn fly(r: f64, v_r: f64, v_t: f64, site_m: f64, params: IgnitionParams) -> IgnitionDecision {
+        let gd = OptimalGuidance::default();
+        let mut sch = IgnitionScheduler::new(params, 50.0, 0.0, 5.0).unwrap();
+        let mut guess = None;
+        for k in 0..200 {
+            let t = 5.0 * f64::from(k);
+            let (rk, vrk, vtk, xik) = coast(r, v_r, v_t, t);
+            let pred = predict_reach(&gd, &problem(rk, vrk, vtk), guess, R_M).unwrap();
+            guess = Some(pred.guess());
+            let site_now = site_m / R_M + OMEGA * t;
+            let excess = pred.site_excess(xik, site_now, OMEGA, R_M);
+            let (ahead, _) = super::coast(&problem(rk, vrk, vtk), 5.0);
+            let next = predict_reach(&gd, &ahead, guess, R_M).map(|p| p.lowest_altitude).ok();
+            let d = sch.update(t, excess, pred.lowest_altitude, next).unwrap();
+            if d != IgnitionDecision::Coast {
+                return d;
+            }
+        }
+        panic!("never decided");
+    }
+
+    /// A start whose reach is known: from the nominal periselenium the no-coast arc ends at
+    /// R_M xi = 327.442 km (inertial, SPEC 13.3). A site 30 s of coast beyond that end (at the nominal 1.672 km/s, plus the site's
+    /// own motion) ignites at about 30 s; the arc flown from the ignition state then ends at the
+    /// site within 200 m (0.1 s of timing is 167 m).
+    #[test]
+    fn ignition_timing_against_a_known_reach() {
+        let (r, vt) = (R_M + 15_000.0, 1692.338352097378);
+        let gd = OptimalGuidance::default();
+        let p0 = predict_reach(&gd, &problem(r, 0.0, vt), None, R_M).unwrap();
+        assert!((p0.dxi * R_M - 327_442.0).abs() < 5.0, "{}", p0.dxi * R_M);
+        let site = p0.dxi * R_M + 30.0 * 1672.0;
+        let d = fly(r, 0.0, vt, site, IgnitionParams::default());
+        let IgnitionDecision::IgniteAt { time, reason, excess_m } = d else { panic!("{d:?}") };
+        assert_eq!(reason, IgnitionReason::SiteInReach);
+        assert!((time - 30.0).abs() < 1.0, "ignition at {time}");
+        assert!(excess_m.abs() < 1e-6, "{excess_m}");
+        // The arc from the scheduled ignition state reaches the site.
+        let (ri, vri, vti, xii) = coast(r, 0.0, vt, time);
+        let arc = predict_reach(&gd, &problem(ri, vri, vti), None, R_M).unwrap();
+        let miss = arc.site_excess(xii, site / R_M + OMEGA * time, OMEGA, R_M);
+        assert!(miss.abs() < 200.0, "ignition at {time}: the site {miss} m beyond the arc");
+        // With a margin the ignition comes earlier by margin / rate.
+        let m = IgnitionParams { margin_m: 5_000.0, ..IgnitionParams::default() };
+        let IgnitionDecision::IgniteAt { time: t2, .. } = fly(r, 0.0, vt, site, m) else { panic!() };
+        assert!((time - t2 - 5_000.0 / 1672.0).abs() < 0.5, "{time} {t2}");
+    }
+
+    /// The latest-ignition rule on a sinking start (at 6 km, sinking at 60 m/s: the predicted
+    /// arc ends at the hover point for the first 50 s of coast, then dips below the surface, by
+    /// about 46 m per second of coast): the rule ignites before the arc reaches the floor
+    /// although the site is still far beyond the reach, and the arc from that ignition stays
+    /// within a few metres of the floor. Without the rule (floor far below) the same start
+    /// coasts on towards the site and its arc passes below the surface.
+    #[test]
+    fn latest_ignition_on_a_sinking_start() {
+        let (r, vr, vt) = (R_M + 6_000.0, -60.0, 1692.0);
+        let gd = OptimalGuidance::default();
+        // The site about 66 s of coast beyond the no-coast reach.
+        let site = predict_reach(&gd, &problem(r, vr, vt), None, R_M).unwrap().dxi * R_M + 110_000.0;
+        let params = IgnitionParams { floor_altitude_m: 25.0, ..IgnitionParams::default() };
+        let d = fly(r, vr, vt, site, params);
+        let IgnitionDecision::IgniteAt { time, reason, excess_m } = d else { panic!("{d:?}") };
+        assert_eq!(reason, IgnitionReason::LatestIgnition, "{d:?}");
+        assert!(excess_m > 10_000.0, "{excess_m}");
+        let (ri, vri, vti, _) = coast(r, vr, vt, time);
+        let arc = predict_reach(&gd, &problem(ri, vri, vti), None, R_M).unwrap();
+        std::println!("latest ignition at {time:.2} s: the arc's lowest altitude {:.2} m", arc.lowest_altitude);
+        assert!(arc.lowest_altitude > 15.0, "ignition at {time}: lowest {}", arc.lowest_altitude);
+        let late = IgnitionParams { floor_altitude_m: -1e5, ..params };
+        let IgnitionDecision::IgniteAt { time: t2, .. } = fly(r, vr, vt, site, late) else { panic!() };
+        assert!(t2 > time + 5.0, "{t2} vs {time}");
+        let (ri, vri, vti, _) = coast(r, vr, vt, t2);
+        let arc = predict_reach(&gd, &problem(ri, vri, vti), None, R_M).unwrap();
+        assert!(arc.lowest_altitude < 0.0, "{}", arc.lowest_altitude);
+    }
+
+    #[test]
+    fn coast_limit_unreachable_and_errors_name_the_field() {
+        let (r, vt) = (R_M + 15_000.0, 1692.338352097378);
+        // 600 km: beyond reach even after the 300 s limit plus 50 km of stretch.
+        let d = fly(r, 0.0, vt, 1.0e6, IgnitionParams::default());
+        assert!(matches!(d, IgnitionDecision::Unreachable { excess_m } if excess_m > 50_000.0), "{d:?}");
+        // A site 20 km short of the no-coast reach.
+        let d = fly(r, 0.0, vt, 307_000.0, IgnitionParams::default());
+        assert!(matches!(d, IgnitionDecision::Unreachable { excess_m } if excess_m < -5_000.0), "{d:?}");
+        // A coast limit of 10 s with the site 30 s away: ignition at the limit, 20 s short.
+        let p = IgnitionParams { max_coast_s: 10.0, ..IgnitionParams::default() };
+        let d = fly(r, 0.0, vt, 327_000.0 + 30.0 * 1672.0, p);
+        assert!(matches!(d, IgnitionDecision::IgniteAt { time, reason: IgnitionReason::CoastLimit, .. } if (time - 10.0).abs() < 1e-9), "{d:?}");
+        for (p, name) in [
+            (IgnitionParams { margin_m: -1.0, ..IgnitionParams::default() }, "margin_m"),
+            (IgnitionParams { floor_altitude_m: 60.0, ..IgnitionParams::default() }, "floor_altitude_m"),
+            (IgnitionParams { max_coast_s: 0.0, ..IgnitionParams::default() }, "max_coast_s"),
+            (IgnitionParams { coast_rate_m_s: f64::NAN, ..IgnitionParams::default() }, "coast_rate_m_s"),
+            (IgnitionParams { max_beyond_m: f64::INFINITY, ..IgnitionParams::default() }, "max_beyond_m"),
+        ] {
+            assert_eq!(p.validate(50.0).unwrap_err().name, name);
+        }
+        let mut s = IgnitionScheduler::new(IgnitionParams::default(), 50.0, 0.0, 5.0).unwrap();
+        assert_eq!(s.update(0.0, f64::NAN, 50.0, None).unwrap_err().name, "excess_m");
+        assert_eq!(s.update(0.0, 1.0, 50.0, Some(f64::NAN)).unwrap_err().name, "lowest_next");
+    }
+}
