@@ -14,6 +14,8 @@
 //!   minimum-time solver, the coast rate between samples, the latest ignition, the coast limit.
 //! - [`bang_off_bang`]: phase (b), predictive bang-off-bang guidance of the main engine and
 //!   allocation of the side jets (paper Sect. 3.2).
+//! - [`site_hold`]: phase (b) holding a landing site (SPEC 13.5): the bounded reference
+//!   horizontal velocity and the along-track position estimate.
 //! - [`adaptive`]: adaptive attitude tracking that does not know the inertia (paper Eqs. 21-24).
 //! - [`pwm`]: pulse-width modulation of the side jets (paper Eq. 25).
 //! - [`optimal`]: the true minimum-time phase (a) of a point mass (model §12), by indirect
@@ -47,6 +49,7 @@ mod newton;
 pub mod optimal;
 pub mod phase_a;
 pub mod pwm;
+pub mod site_hold;
 pub mod thrust_estimation;
 
 pub use adaptive::{AdaptiveAttitude, AdaptiveGains, ControlParams};
@@ -76,4 +79,5 @@ pub use optimal::{
 };
 pub use phase_a::{GuidanceLaw, PhaseAGuidance, PhaseAParams, PhaseASolution, PhaseATarget};
 pub use pwm::{Pwm, PwmParams, PwmPulse};
+pub use site_hold::{AlongTrackEstimator, AlongTrackParams, SiteHoldParams, reference_velocity};
 pub use thrust_estimation::{ThrustEstimationParams, ThrustEstimator};
