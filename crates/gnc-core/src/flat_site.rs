@@ -223,7 +223,11 @@ impl ThrustModel {
         if let ThrustModel::MassDepletion { exhaust_velocity, segments } = *self {
             GncError::positive("thrust.exhaust_velocity", exhaust_velocity)?;
             if !(1..=MAX_SEGMENTS).contains(&segments) {
-                return Err(GncError { name: "thrust.segments", value: f64::from(segments), bound: "in [1, 64]" });
+                return Err(GncError {
+                    name: "thrust.segments",
+                    value: f64::from(segments),
+                    bound: "in [1, 64]",
+                });
             }
         }
         Ok(())
@@ -241,7 +245,15 @@ impl ThrustModel {
 impl FlatSiteProblem {
     /// The free-range problem of the same state ([`crate::flat`]), with the same `a`.
     pub fn free_range(&self) -> FlatProblem {
-        FlatProblem { x0: self.x0, vx0: self.vx0, vy0: self.vy0, g: self.g, a: self.a, x_f: self.x_f, vy_f: self.vy_f }
+        FlatProblem {
+            x0: self.x0,
+            vx0: self.vx0,
+            vy0: self.vy0,
+            g: self.g,
+            a: self.a,
+            x_f: self.x_f,
+            vy_f: self.vy_f,
+        }
     }
 
     /// Checks the fields, naming the first bad one: those of [`FlatProblem::validate`], `y_f`
@@ -262,7 +274,7 @@ impl FlatSiteProblem {
                 let h = t / f64::from(n);
                 let q0 = c - self.a * h * f64::from(j);
                 let q1 = q0 - self.a * h;
-                if !(q1 > 0.0) {
+                if q1.is_nan() || q1 <= 0.0 {
                     return None;
                 }
                 let aj = -(c / h) * libm::log1p(-self.a * h / q0);
@@ -301,7 +313,9 @@ impl FlatSiteProblem {
         let h = t / nf;
         let mut out = [0.0; 4];
         let mut jac = [[0.0; 4]; 4];
-        let mv = |m: &[[f64; 2]; 2], v: [f64; 2]| [m[0][0] * v[0] + m[0][1] * v[1], m[1][0] * v[0] + m[1][1] * v[1]];
+        let mv = |m: &[[f64; 2]; 2], v: [f64; 2]| {
+            [m[0][0] * v[0] + m[0][1] * v[1], m[1][0] * v[0] + m[1][1] * v[1]]
+        };
         for j in 0..n {
             let jf = f64::from(j);
             let tj = h * jf;
@@ -339,8 +353,8 @@ impl FlatSiteProblem {
                     let dv_b = s.dv_db[i][m] - tj * s.dv_da[i][m];
                     jp[1 + m] += aj * (dp_b + dv_b * lever);
                 }
-                jp[3] += daj * (s.dp[i] + s.dv[i] * lever)
-                    + aj * (dp_t[i] + dv_t[i] * lever + s.dv[i] * dlever);
+                jp[3] +=
+                    daj * (s.dp[i] + s.dv[i] * lever) + aj * (dp_t[i] + dv_t[i] * lever + s.dv[i] * dlever);
             }
         }
         Some((out, jac))
@@ -457,7 +471,13 @@ impl FlatSiteSettings {
     /// `max_iterations >= 1`, `segments` in [1, 64], `continuation_steps` in [1, 64].
     pub fn check(&self, report: &mut dyn FnMut(GncError)) {
         GncError::check_positive(report, "tolerance", self.tolerance);
-        GncError::check_that(report, self.max_iterations >= 1, "max_iterations", f64::from(self.max_iterations), ">= 1");
+        GncError::check_that(
+            report,
+            self.max_iterations >= 1,
+            "max_iterations",
+            f64::from(self.max_iterations),
+            ">= 1",
+        );
         GncError::check_that(
             report,
             (1..=MAX_SEGMENTS).contains(&self.segments),
@@ -531,7 +551,11 @@ impl FlatSiteGuidance {
     /// [`GuidanceError::NoConvergence`] when no start converges; [`GuidanceError::Diverged`]
     /// when there is no usable start (no warm start and no free-range solution). Never panics,
     /// never returns a non-finite solution.
-    pub fn solve(&self, p: &FlatSiteProblem, guess: Option<FlatSiteGuess>) -> Result<FlatSiteSolution, GuidanceError> {
+    pub fn solve(
+        &self,
+        p: &FlatSiteProblem,
+        guess: Option<FlatSiteGuess>,
+    ) -> Result<FlatSiteSolution, GuidanceError> {
         p.validate()?;
         self.settings.validate()?;
         if let Some(g) = &guess {
@@ -593,14 +617,20 @@ impl FlatSiteSolution {
         if !(n > 0.0 && n.is_finite()) {
             return FlatSiteGuess { t_go: self.t_go - elapsed, ..self.guess() };
         }
-        FlatSiteGuess { phi: libm::atan2(p[0], p[1]), l1: self.l1 / n, l2: self.l2 / n, t_go: self.t_go - elapsed }
+        FlatSiteGuess {
+            phi: libm::atan2(p[0], p[1]),
+            l1: self.l1 / n,
+            l2: self.l2 / n,
+            t_go: self.t_go - elapsed,
+        }
     }
 
     /// Thrust direction (sin theta, cos theta) = -p / |p| at `t` (in the flat frame: x, y).
     /// Where the primer vanishes (a measure-zero instant), the direction just before it.
     pub fn thrust_direction(&self, t: f64) -> (f64, f64) {
         let p = self.primer(t);
-        let u = thrust_direction(p).or_else(|| thrust_direction(self.primer(t - 1e-9))).unwrap_or([0.0, -1.0]);
+        let u =
+            thrust_direction(p).or_else(|| thrust_direction(self.primer(t - 1e-9))).unwrap_or([0.0, -1.0]);
         (u[0], u[1])
     }
 
@@ -634,7 +664,11 @@ impl FlatSiteSolution {
         let (s, c) = self.thrust_direction(t);
         // theta in (0, 2 pi], pi for thrust against v_y.
         let th = core::f64::consts::PI + libm::atan2(-s, -c);
-        AttitudeCommand { psi: xi_k + FRAC_PI_2 - th, psi_dot: -self.theta_dot(t), psi_ddot: -self.theta_ddot(t) }
+        AttitudeCommand {
+            psi: xi_k + FRAC_PI_2 - th,
+            psi_dot: -self.theta_dot(t),
+            psi_ddot: -self.theta_ddot(t),
+        }
     }
 
     /// State of `problem` under this solution `t` seconds after t_k (`None` where the closed form

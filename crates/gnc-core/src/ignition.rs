@@ -418,7 +418,10 @@ mod tests {
         assert!(excess_m > 10_000.0, "{excess_m}");
         let (ri, vri, vti, _) = coast(r, vr, vt, time);
         let arc = predict_reach(&gd, &problem(ri, vri, vti), None, R_M).unwrap();
-        std::println!("latest ignition at {time:.2} s: the arc's lowest altitude {:.2} m", arc.lowest_altitude);
+        std::println!(
+            "latest ignition at {time:.2} s: the arc's lowest altitude {:.2} m",
+            arc.lowest_altitude
+        );
         assert!(arc.lowest_altitude > 15.0, "ignition at {time}: lowest {}", arc.lowest_altitude);
         let late = IgnitionParams { floor_altitude_m: -1e5, ..params };
         let IgnitionDecision::IgniteAt { time: t2, .. } = fly(r, vr, vt, site, late) else { panic!() };
@@ -440,7 +443,10 @@ mod tests {
         // A coast limit of 10 s with the site 30 s away: ignition at the limit, 20 s short.
         let p = IgnitionParams { max_coast_s: 10.0, ..IgnitionParams::default() };
         let d = fly(r, 0.0, vt, 327_000.0 + 30.0 * 1672.0, p);
-        assert!(matches!(d, IgnitionDecision::IgniteAt { time, reason: IgnitionReason::CoastLimit, .. } if (time - 10.0).abs() < 1e-9), "{d:?}");
+        assert!(
+            matches!(d, IgnitionDecision::IgniteAt { time, reason: IgnitionReason::CoastLimit, .. } if (time - 10.0).abs() < 1e-9),
+            "{d:?}"
+        );
         for (p, name) in [
             (IgnitionParams { margin_m: -1.0, ..IgnitionParams::default() }, "margin_m"),
             (IgnitionParams { floor_altitude_m: 60.0, ..IgnitionParams::default() }, "floor_altitude_m"),

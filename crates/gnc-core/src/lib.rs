@@ -65,17 +65,18 @@ pub use flat::{
     mean_thrust_acceleration,
 };
 pub use flat_site::{
-    FlatSiteGuess, FlatSiteGuidance, FlatSiteProblem, FlatSiteSettings, FlatSiteSolution, FlatSiteState, RangeModel,
-    ThrustModel,
+    FlatSiteGuess, FlatSiteGuidance, FlatSiteProblem, FlatSiteSettings, FlatSiteSolution, FlatSiteState,
+    RangeModel, ThrustModel,
 };
 pub use ignition::{
-    IgnitionDecision, IgnitionParams, IgnitionReason, IgnitionScheduler, ReachPrediction, coast, predict_reach,
+    IgnitionDecision, IgnitionParams, IgnitionReason, IgnitionScheduler, ReachPrediction, coast,
+    predict_reach,
 };
 pub use math::AttitudeCommand;
 pub use measurement::DescentMeasurement;
 pub use optimal::{
-    OptimalGuess, OptimalGuidance, OptimalProblem, OptimalSettings, OptimalSite, OptimalSiteGuess, OptimalSiteProblem,
-    OptimalSolution, OptimalState,
+    OptimalGuess, OptimalGuidance, OptimalProblem, OptimalSettings, OptimalSite, OptimalSiteGuess,
+    OptimalSiteProblem, OptimalSolution, OptimalState,
 };
 pub use phase_a::{GuidanceLaw, PhaseAGuidance, PhaseAParams, PhaseASolution, PhaseATarget};
 pub use pwm::{Pwm, PwmParams, PwmPulse};

@@ -325,7 +325,13 @@ impl<'a, E: Equations<N>, const N: usize> Solver<'a, E, N> {
     }
 
     /// The trial point `u` of a step from `pt`, accepted where its merit passes `decreases`.
-    fn trial(&mut self, pt: &Point<N>, u: [f64; N], cs: &[f64; N], decreases: impl Fn(f64) -> bool) -> Trial<N> {
+    fn trial(
+        &mut self,
+        pt: &Point<N>,
+        u: [f64; N],
+        cs: &[f64; N],
+        decreases: impl Fn(f64) -> bool,
+    ) -> Trial<N> {
         match self.method.jacobian {
             JacobianUpdate::Exact => match self.eval(u) {
                 Some(q) if decreases(q.m) => Trial::Taken(Some(q)),

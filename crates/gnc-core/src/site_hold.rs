@@ -80,7 +80,8 @@ pub fn reference_velocity(error_m: f64, altitude_m: f64, params: &SiteHoldParams
     GncError::finite("error_m", error_m)?;
     GncError::finite("altitude_m", altitude_m)?;
     let v = (-error_m / params.time_constant_s).clamp(-params.max_speed_m_s, params.max_speed_m_s);
-    let w = ((altitude_m - params.touchdown_altitude_m) / (params.taper_altitude_m - params.touchdown_altitude_m))
+    let w = ((altitude_m - params.touchdown_altitude_m)
+        / (params.taper_altitude_m - params.touchdown_altitude_m))
         .clamp(0.0, 1.0);
     Ok(v * w)
 }
@@ -135,7 +136,11 @@ impl AlongTrackEstimator {
     pub fn new(position_m: f64, params: AlongTrackParams) -> Result<Self, GncError> {
         params.validate()?;
         GncError::finite("position_m", position_m)?;
-        Ok(AlongTrackEstimator { params, position: position_m, variance: params.initial_sigma_m * params.initial_sigma_m })
+        Ok(AlongTrackEstimator {
+            params,
+            position: position_m,
+            variance: params.initial_sigma_m * params.initial_sigma_m,
+        })
     }
 
     /// Dead reckoning over `dt` s on the measured along-track velocity: x += v dt,

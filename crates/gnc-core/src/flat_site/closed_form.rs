@@ -93,7 +93,7 @@ pub(super) fn segment(a: V2, b: V2, dt: f64) -> Option<Segment> {
         e2 = [-e2[0], -e2[1]];
         c = -c;
     }
-    if !(c > 0.0) {
+    if c.is_nan() || c <= 0.0 {
         return None;
     }
     let l3 = dot(a, e1) / c;
@@ -123,10 +123,7 @@ pub(super) fn segment(a: V2, b: V2, dt: f64) -> Option<Segment> {
         let e2w = [e2[0] / lam, e2[1] / lam];
         // The turn of the axes: w (D_1 e2 - D_2 e1).
         let frame = |d1: f64, d2: f64| outer([d1 * e2[0] - d2 * e1[0], d1 * e2[1] - d2 * e1[1]], e2w);
-        (
-            add(along(p1, p2, gb_l1, gb_l3), frame(dx1, dx2)),
-            add(along(v1, v2, gb_l1, gb_l3), frame(dv1, dv2)),
-        )
+        (add(along(p1, p2, gb_l1, gb_l3), frame(dx1, dx2)), add(along(v1, v2, gb_l1, gb_l3), frame(dv1, dv2)))
     } else {
         let n = [a[0] / na, a[1] / na];
         let proj = [[1.0 - n[0] * n[0], -n[0] * n[1]], [-n[1] * n[0], 1.0 - n[1] * n[1]]];
@@ -158,7 +155,13 @@ mod tests {
         let (mut p, mut v) = ([0.0; 2], [0.0; 2]);
         for i in 0..=n {
             let tau = f64::from(i) * h;
-            let w = if i == 0 || i == n { 1.0 } else if i % 2 == 1 { 4.0 } else { 2.0 };
+            let w = if i == 0 || i == n {
+                1.0
+            } else if i % 2 == 1 {
+                4.0
+            } else {
+                2.0
+            };
             let u = thrust_direction([a[0] - b[0] * tau, a[1] - b[1] * tau]).unwrap();
             for k in 0..2 {
                 v[k] += w * u[k];

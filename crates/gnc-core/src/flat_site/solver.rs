@@ -116,7 +116,12 @@ struct Totals {
 }
 
 impl Totals {
-    fn run(&mut self, eq: &mut SiteEquations<'_>, max_iterations: u32, start: FlatSiteGuess) -> Option<[f64; 4]> {
+    fn run(
+        &mut self,
+        eq: &mut SiteEquations<'_>,
+        max_iterations: u32,
+        start: FlatSiteGuess,
+    ) -> Option<[f64; 4]> {
         let u0 = [start.phi, start.l1, start.l2, start.t_go];
         match newton::solve(eq, &METHOD_ONE_START, max_iterations, |i| (i == 0).then_some(u0)) {
             Ok(c) => {
@@ -164,9 +169,15 @@ pub(super) fn solve(
     }
     let Some(start) = free_range_start(p) else {
         return Err(if warm.is_some() {
-            GuidanceError::NoConvergence { iterations: tot.iterations, evaluations: tot.evaluations, residual: tot.best }
+            GuidanceError::NoConvergence {
+                iterations: tot.iterations,
+                evaluations: tot.evaluations,
+                residual: tot.best,
+            }
         } else {
-            GuidanceError::Diverged { reason: "no usable first guess: the free-range problem of the same state has no solution" }
+            GuidanceError::Diverged {
+                reason: "no usable first guess: the free-range problem of the same state has no solution",
+            }
         });
     };
     if let Some(u) = tot.run(&mut eq, s.max_iterations, start) {
@@ -192,5 +203,9 @@ pub(super) fn solve(
             return Ok(done([u.phi, u.l1, u.l2, u.t_go], &tot, p));
         }
     }
-    Err(GuidanceError::NoConvergence { iterations: tot.iterations, evaluations: tot.evaluations, residual: tot.best })
+    Err(GuidanceError::NoConvergence {
+        iterations: tot.iterations,
+        evaluations: tot.evaluations,
+        residual: tot.best,
+    })
 }

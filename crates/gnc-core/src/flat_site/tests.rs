@@ -56,7 +56,10 @@ fn shared_vectors_primer_and_paper_scaling() {
                 assert!(positive, "{name}");
                 for (got, key) in [(l1, "L1"), (l2, "L2"), (l3, "L3")] {
                     let want = fr[key].as_f64().unwrap();
-                    assert!((got - want).abs() < 1e-7 * want.abs().max(1.0 / t_go), "{name}: {key} {got} vs {want}");
+                    assert!(
+                        (got - want).abs() < 1e-7 * want.abs().max(1.0 / t_go),
+                        "{name}: {key} {got} vs {want}"
+                    );
                 }
             }
             None => assert!(!positive, "{name}"),
@@ -77,13 +80,17 @@ fn free_range_limit() {
         let free = FlatGuidance::default().solve(&p.free_range(), None).unwrap();
         let g = FlatSiteGuess::from_free_range(&free);
         p.y_f = p.state(&g, free.t_go).unwrap().y;
-        let s = FlatSiteGuidance::new(FlatSiteSettings { range_model: RangeModel::Eq20, ..Default::default() })
-            .solve(&p, None)
-            .unwrap();
+        let s =
+            FlatSiteGuidance::new(FlatSiteSettings { range_model: RangeModel::Eq20, ..Default::default() })
+                .solve(&p, None)
+                .unwrap();
         assert!((s.t_go - free.t_go).abs() < 1e-9, "{} vs {}", s.t_go, free.t_go);
         assert!(s.l2.abs() * s.t_go < 1e-9, "l2 {}", s.l2);
         let (l1, l2, l3) = s.guess().paper_scaling().unwrap();
-        assert!((l1 - free.lambda1).abs() * s.t_go < 1e-9 && (l3 - free.lambda3).abs() < 1e-9, "{l1} {l2} {l3}");
+        assert!(
+            (l1 - free.lambda1).abs() * s.t_go < 1e-9 && (l3 - free.lambda3).abs() < 1e-9,
+            "{l1} {l2} {l3}"
+        );
         // The closed form's x, v_x, v_y at l2 = 0 are the free-range law's.
         let fs = free.state(&p.free_range(), 0.6 * free.t_go);
         let ss = s.state(&p, 0.6 * free.t_go).unwrap();
@@ -127,18 +134,25 @@ fn integrate(p: &FlatSiteProblem, s: &FlatSiteSolution, t: f64, n: u32, exact_de
 fn closed_form_matches_integration_with_step_halving() {
     for c in vectors()["cases"].as_array().unwrap() {
         let p = problem_of(c);
-        let s = FlatSiteGuidance::new(FlatSiteSettings { range_model: RangeModel::Eq20, ..Default::default() })
-            .solve(&p, None)
-            .unwrap();
+        let s =
+            FlatSiteGuidance::new(FlatSiteSettings { range_model: RangeModel::Eq20, ..Default::default() })
+                .solve(&p, None)
+                .unwrap();
         let cf = s.state(&p, s.t_go).unwrap();
         let cf = [cf.x, cf.y, cf.vx, cf.vy];
-        let runs: Vec<[f64; 4]> = [50u32, 100, 200].iter().map(|&n| integrate(&p, &s, s.t_go, n, false)).collect();
+        let runs: Vec<[f64; 4]> =
+            [50u32, 100, 200].iter().map(|&n| integrate(&p, &s, s.t_go, n, false)).collect();
         let e1: f64 = (0..4).map(|j| (runs[1][j] - runs[0][j]).abs()).fold(0.0, f64::max);
         let e2: f64 = (0..4).map(|j| (runs[2][j] - runs[1][j]).abs()).fold(0.0, f64::max);
         assert!(e2 < e1 / 10.0, "RK4 not converging at 4th order: {e1} {e2}");
         for j in 0..4 {
             let d = (cf[j] - runs[2][j]).abs();
-            assert!(d < (e2 / 15.0) * 4.0 + 1e-8, "{}: component {j}: {d} (RK4 error {})", c["name"], e2 / 15.0);
+            assert!(
+                d < (e2 / 15.0) * 4.0 + 1e-8,
+                "{}: component {j}: {d} (RK4 error {})",
+                c["name"],
+                e2 / 15.0
+            );
         }
         // The end state meets the targets.
         let tol = e2 / 15.0 * 4.0 + 1e-6;
@@ -174,7 +188,11 @@ fn jacobian_matches_central_differences() {
                 let fm = p.residuals(&g(um)).unwrap();
                 for i in 0..4 {
                     let fd = (fp[i] - fm[i]) / (2.0 * hs[k]);
-                    assert!((fd - j[i][k]).abs() <= 1e-5 * j[i][k].abs().max(1.0), "{i} {k}: {fd} vs {}", j[i][k]);
+                    assert!(
+                        (fd - j[i][k]).abs() <= 1e-5 * j[i][k].abs().max(1.0),
+                        "{i} {k}: {fd} vs {}",
+                        j[i][k]
+                    );
                 }
             }
         }
@@ -203,7 +221,16 @@ fn the_turning_site_is_met_at_arrival() {
 /// term).
 #[test]
 fn mass_depletion_segments_match_the_exact_depletion() {
-    let s = FlatSiteSolution { phi: -0.17, l1: 0.0087, l2: -0.0143, t_go: 400.0, iterations: 0, evaluations: 0, residual: 0.0, free_range: false };
+    let s = FlatSiteSolution {
+        phi: -0.17,
+        l1: 0.0087,
+        l2: -0.0143,
+        t_go: 400.0,
+        iterations: 0,
+        evaluations: 0,
+        residual: 0.0,
+        free_range: false,
+    };
     let mut errs = [0.0f64; 3];
     for (k, n) in [2u32, 4, 8].iter().enumerate() {
         let p = FlatSiteProblem {
@@ -234,7 +261,9 @@ fn open_loop(settings: FlatSiteSettings, curvature: bool) -> (f64, [f64; 4]) {
     let (a, model) = settings.thrust_model(thrust, m0, c, 5.0).unwrap();
     let base = nominal();
     let p = FlatSiteProblem { a, thrust: model, curvature, y_f: 327_442.0 + 2000.0, y_f_rate: 0.0, ..base };
-    let s = FlatSiteGuidance::new(settings).solve_or_free_range(&p, None, &FlatGuidance::default(), None).unwrap();
+    let s = FlatSiteGuidance::new(settings)
+        .solve_or_free_range(&p, None, &FlatGuidance::default(), None)
+        .unwrap();
     let f = |t: f64, y: [f64; 4]| {
         let (ux, uy) = s.thrust_direction(t);
         let at = thrust / (m0 - thrust / c * t);
@@ -272,12 +301,19 @@ fn open_loop(settings: FlatSiteSettings, curvature: bool) -> (f64, [f64; 4]) {
 fn range_models_measured_open_loop() {
     let eq20 = FlatSiteSettings { range_model: RangeModel::Eq20, ..Default::default() };
     let depl = FlatSiteSettings::default();
-    let cases = [("eq20", eq20, false), ("mass depletion", depl, false), ("mass depletion + curvature", depl, true)];
+    let cases =
+        [("eq20", eq20, false), ("mass depletion", depl, false), ("mass depletion + curvature", depl, true)];
     let mut out = [(0.0, [0.0; 4]); 3];
     for (k, (name, s, curv)) in cases.iter().enumerate() {
         out[k] = open_loop(*s, *curv);
         let (t, m) = out[k];
-        std::println!("{name}: t_go {t:.2} s, true flight misses r by {:.0} m, the site by {:.0} m, v_r {:.1} m/s, v_t {:.1} m/s", m[0], m[1], m[2], m[3]);
+        std::println!(
+            "{name}: t_go {t:.2} s, true flight misses r by {:.0} m, the site by {:.0} m, v_r {:.1} m/s, v_t {:.1} m/s",
+            m[0],
+            m[1],
+            m[2],
+            m[3]
+        );
     }
     assert!(out[0].0 > 500.0);
     assert!(out[2].1[1].abs() * 10.0 < out[0].1[1].abs(), "{:?} vs {:?}", out[2], out[0]);
@@ -332,7 +368,14 @@ fn attitude_derivatives_match_finite_differences() {
         assert!((libm::sin(s.theta(t)) - sn).abs() < 1e-15 && (libm::cos(s.theta(t)) - cs).abs() < 1e-15);
     }
     // The free-range law's command for l2 = 0.
-    let free = crate::flat::FlatSolution { lambda1: 5e-4, lambda3: -0.35, t_go: 507.0, iterations: 0, evaluations: 0, residual: 0.0 };
+    let free = crate::flat::FlatSolution {
+        lambda1: 5e-4,
+        lambda3: -0.35,
+        t_go: 507.0,
+        iterations: 0,
+        evaluations: 0,
+        residual: 0.0,
+    };
     let g = FlatSiteGuess::from_free_range(&free);
     let s = FlatSiteSolution { phi: g.phi, l1: g.l1, l2: 0.0, t_go: 507.0, ..s };
     for t in [0.0, 200.0, 500.0] {
@@ -348,14 +391,21 @@ fn errors_name_the_field_and_fallback_flies_the_free_range_law() {
     let p = nominal();
     let bad = FlatSiteProblem { y_f: f64::NAN, ..p };
     assert!(matches!(gd.solve(&bad, None), Err(GuidanceError::InvalidInput(GncError { name: "y_f", .. }))));
-    let bad = FlatSiteProblem { thrust: ThrustModel::MassDepletion { exhaust_velocity: 3000.0, segments: 0 }, ..p };
-    assert!(matches!(gd.solve(&bad, None), Err(GuidanceError::InvalidInput(GncError { name: "thrust.segments", .. }))));
+    let bad =
+        FlatSiteProblem { thrust: ThrustModel::MassDepletion { exhaust_velocity: 3000.0, segments: 0 }, ..p };
+    assert!(matches!(
+        gd.solve(&bad, None),
+        Err(GuidanceError::InvalidInput(GncError { name: "thrust.segments", .. }))
+    ));
     let s = FlatSiteSettings { segments: 100, ..Default::default() };
     assert_eq!(s.validate().unwrap_err().name, "segments");
     let s = FlatSiteSettings { continuation_steps: 0, ..Default::default() };
     assert_eq!(s.validate().unwrap_err().name, "continuation_steps");
     let g = FlatSiteGuess { phi: 0.0, l1: 0.0, l2: f64::INFINITY, t_go: 1.0 };
-    assert!(matches!(gd.solve(&p, Some(g)), Err(GuidanceError::InvalidInput(GncError { name: "guess.l2", .. }))));
+    assert!(matches!(
+        gd.solve(&p, Some(g)),
+        Err(GuidanceError::InvalidInput(GncError { name: "guess.l2", .. }))
+    ));
     // A site no arc of this state reaches (1,000 km short: the vehicle cannot stop in time):
     // bounded work, then the free-range law flagged.
     let far = FlatSiteProblem { y_f: 1.0e4, ..p };
@@ -366,4 +416,3 @@ fn errors_name_the_field_and_fallback_flies_the_free_range_law() {
     let fb = gd.solve_or_free_range(&far, None, &FlatGuidance::default(), None).unwrap();
     assert!(fb.free_range && fb.l2 == 0.0);
 }
-

@@ -86,6 +86,8 @@ impl<const N: usize> Sub for Dual<N> {
     }
 }
 
+// The product rule: the tangents of a product add.
+#[allow(clippy::suspicious_arithmetic_impl)]
 impl<const N: usize> Mul for Dual<N> {
     type Output = Self;
     #[inline]
@@ -140,7 +142,10 @@ impl<const N: usize> Num for Dual<N> {
     fn atan2(self, x: Self) -> Self {
         // d atan2(y, x) = (x dy - y dx) / (x^2 + y^2).
         let k = 1.0 / (x.v * x.v + self.v * self.v);
-        Dual { v: libm::atan2(self.v, x.v), d: core::array::from_fn(|i| (x.v * self.d[i] - self.v * x.d[i]) * k) }
+        Dual {
+            v: libm::atan2(self.v, x.v),
+            d: core::array::from_fn(|i| (x.v * self.d[i] - self.v * x.d[i]) * k),
+        }
     }
 }
 

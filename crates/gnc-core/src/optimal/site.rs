@@ -251,7 +251,8 @@ impl OptimalGuidance {
             g.validate()?;
         }
         let steps = if guess_in.is_some() { self.settings.warm_steps } else { self.settings.steps };
-        let mut eq = SiteShooting { p, steps, grid: (steps, 0, 0.0), tol: self.settings.tolerance, offset: [0.0; 4] };
+        let mut eq =
+            SiteShooting { p, steps, grid: (steps, 0, 0.0), tol: self.settings.tolerance, offset: [0.0; 4] };
         let (mut iterations, mut evaluations, mut best) = (0u32, 0u32, f64::INFINITY);
         let mut run = |eq: &mut SiteShooting<'_>, g: OptimalSiteGuess| {
             let u0 = [g.angle, g.lambda_r0, g.lambda_xi, g.t_f];
@@ -274,9 +275,16 @@ impl OptimalGuidance {
         if found.is_none() {
             let free = self.solve(&p.problem, None).map_err(|e| match e {
                 GuidanceError::InvalidInput(e) => GuidanceError::InvalidInput(e),
-                _ => GuidanceError::Diverged { reason: "no usable first guess: the free-range optimum of the same start" },
+                _ => GuidanceError::Diverged {
+                    reason: "no usable first guess: the free-range optimum of the same start",
+                },
             })?;
-            let start = OptimalSiteGuess { angle: free.angle, lambda_r0: free.lambda_r0, lambda_xi: 0.0, t_f: free.t_f };
+            let start = OptimalSiteGuess {
+                angle: free.angle,
+                lambda_r0: free.lambda_r0,
+                lambda_xi: 0.0,
+                t_f: free.t_f,
+            };
             found = run(&mut eq, start);
             if found.is_none()
                 && let Some(f0) = p.residuals(&start, steps)
@@ -324,7 +332,12 @@ impl OptimalGuidance {
 impl OptimalSolution {
     /// The unknowns of this solution as a guess for the site problem.
     pub fn site_guess(&self) -> OptimalSiteGuess {
-        OptimalSiteGuess { angle: self.angle, lambda_r0: self.lambda_r0, lambda_xi: self.lambda_xi, t_f: self.t_f }
+        OptimalSiteGuess {
+            angle: self.angle,
+            lambda_r0: self.lambda_r0,
+            lambda_xi: self.lambda_xi,
+            t_f: self.t_f,
+        }
     }
 
     /// The warm start of the site problem `elapsed` seconds later (principle of optimality): the
@@ -356,7 +369,13 @@ mod tests {
         let i = &c["initial"];
         let f = |k: &str| i[k].as_f64().unwrap();
         OptimalSiteProblem {
-            problem: OptimalProblem { r0: f("r"), v_r0: f("v_r"), v_t0: f("v_t"), m0: f("mass"), ..nominal() },
+            problem: OptimalProblem {
+                r0: f("r"),
+                v_r0: f("v_r"),
+                v_t0: f("v_t"),
+                m0: f("mass"),
+                ..nominal()
+            },
             site: OptimalSite { xi_f: c["site_xi_f"].as_f64().unwrap(), xi_rate: 0.0 },
         }
     }
@@ -369,7 +388,11 @@ mod tests {
     /// placed relative to it (2 km and 5 km beyond), and the site's t_f is unaffected.
     #[test]
     fn shared_vectors() {
-        let gd = OptimalGuidance::new(OptimalSettings { steps: 64, tolerance: 1e-7, ..OptimalSettings::default() });
+        let gd = OptimalGuidance::new(OptimalSettings {
+            steps: 64,
+            tolerance: 1e-7,
+            ..OptimalSettings::default()
+        });
         for c in vectors()["cases"].as_array().unwrap() {
             let p = case(c);
             assert_eq!(p.problem.tilt_limit, TiltLimit::NONE);
@@ -397,7 +420,10 @@ mod tests {
     fn turning_site_and_warm_start() {
         let gd = OptimalGuidance::default();
         let base = nominal();
-        let p = OptimalSiteProblem { problem: base, site: OptimalSite { xi_f: 0.18846652 + 2000.0 / 1_737_450.0, xi_rate: 2.6617e-6 } };
+        let p = OptimalSiteProblem {
+            problem: base,
+            site: OptimalSite { xi_f: 0.18846652 + 2000.0 / 1_737_450.0, xi_rate: 2.6617e-6 },
+        };
         let s = gd.solve_site(&p, None).unwrap();
         let end = s.state(s.t_f);
         assert!((end.dxi - (p.site.xi_f + p.site.xi_rate * s.t_f)).abs() * base.r_f < 1e-5);
@@ -414,7 +440,8 @@ mod tests {
 
     #[test]
     fn jacobian_matches_central_differences() {
-        let p = OptimalSiteProblem { problem: nominal(), site: OptimalSite { xi_f: 0.19, xi_rate: 2.6617e-6 } };
+        let p =
+            OptimalSiteProblem { problem: nominal(), site: OptimalSite { xi_f: 0.19, xi_rate: 2.6617e-6 } };
         let g = OptimalSiteGuess { angle: 1.5, lambda_r0: 0.0021, lambda_xi: 0.3, t_f: 358.0 };
         let (_, j) = p.residuals_and_jacobian(&g, 32).unwrap();
         let hs = [1e-6, 1e-8, 1e-3, 1e-4];
@@ -427,7 +454,11 @@ mod tests {
             let fm = p.residuals(&guess(&um), 32).unwrap();
             for i in 0..4 {
                 let fd = (fp[i] - fm[i]) / (2.0 * hs[k]);
-                assert!((fd - j[i][k]).abs() <= 1e-5 * j[i][k].abs().max(1.0), "{i} {k}: {fd} vs {}", j[i][k]);
+                assert!(
+                    (fd - j[i][k]).abs() <= 1e-5 * j[i][k].abs().max(1.0),
+                    "{i} {k}: {fd} vs {}",
+                    j[i][k]
+                );
             }
         }
     }
@@ -436,9 +467,15 @@ mod tests {
     fn errors_name_the_field() {
         let gd = OptimalGuidance::default();
         let p = OptimalSiteProblem { problem: nominal(), site: OptimalSite { xi_f: f64::NAN, xi_rate: 0.0 } };
-        assert!(matches!(gd.solve_site(&p, None), Err(GuidanceError::InvalidInput(GncError { name: "site.xi_f", .. }))));
+        assert!(matches!(
+            gd.solve_site(&p, None),
+            Err(GuidanceError::InvalidInput(GncError { name: "site.xi_f", .. }))
+        ));
         let p = OptimalSiteProblem { site: OptimalSite { xi_f: 0.19, xi_rate: 0.0 }, ..p };
         let g = OptimalSiteGuess { angle: 1.0, lambda_r0: 0.0, lambda_xi: f64::INFINITY, t_f: 300.0 };
-        assert!(matches!(gd.solve_site(&p, Some(g)), Err(GuidanceError::InvalidInput(GncError { name: "guess.lambda_xi", .. }))));
+        assert!(matches!(
+            gd.solve_site(&p, Some(g)),
+            Err(GuidanceError::InvalidInput(GncError { name: "guess.lambda_xi", .. }))
+        ));
     }
 }

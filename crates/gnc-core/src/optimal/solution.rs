@@ -210,7 +210,12 @@ impl OptimalSolution {
         let d1 = derivative_xi(&self.problem, &y, t_go, self.lxi());
         // y'' = (df/dy) y' + (df/dt_go) t_go': the derivative of f along the extremal.
         let yd: [Dual3; 8] = core::array::from_fn(|i| Dual3 { v: y[i], d: [d1[i], 0.0, 0.0] });
-        let d2 = derivative_xi(&self.problem, &yd, Dual3 { v: t_go, d: [-1.0, 0.0, 0.0] }, self.lxi().map(Dual3::cst));
+        let d2 = derivative_xi(
+            &self.problem,
+            &yd,
+            Dual3 { v: t_go, d: [-1.0, 0.0, 0.0] },
+            self.lxi().map(Dual3::cst),
+        );
         let (a, b) = (s.lambda_vr, s.lambda_vt);
         let n = libm::hypot(a, b);
         let (a1, b1) = (d1[5], d1[6]);
