@@ -35,7 +35,8 @@
 //! - Solver: the globalised Newton method of both phase (a) laws (model §10) on four equations;
 //!   starts: the warm start, then the free-range flat solution of the same state (l2 = 0),
 //!   then a continuation in the site from that solution ([`FlatSiteSettings::continuation_steps`]
-//!   equal steps), so a site far from the free-range end is reached through solved neighbours.
+//!   steps, halved where one fails), so a site far from the free-range end is reached through
+//!   solved neighbours.
 //!   Every loop has a constant bound ([`FlatSiteSettings::max_evaluations`]); no allocation.
 //! - Fallback: [`FlatSiteGuidance::solve_or_free_range`] returns the free-range law's solution
 //!   (in primer form, flagged) when the fixed-range problem has none.
@@ -520,13 +521,14 @@ impl FlatSiteSettings {
     }
 
     /// The most residual/Jacobian evaluations one [`FlatSiteGuidance::solve`] can spend:
-    /// `(2 + continuation_steps) (1 + 33 max_iterations)` (the warm start, the free-range start
-    /// and each continuation step, each one Newton solve of at most `max_iterations` iterations
-    /// of at most 33 evaluations), plus the two free-range solves of the starts (bounded by
+    /// `(2 + 3 continuation_steps) (1 + 33 max_iterations)` (the warm start, the free-range start
+    /// and at most 3 K solves of the homotopy, each one Newton solve of at most `max_iterations`
+    /// iterations of at most 33 evaluations), plus the two free-range solves of the starts (bounded by
     /// [`crate::FlatSolverSettings::max_evaluations`], counted apart: they evaluate the
     /// free-range closed form).
     pub const fn max_evaluations(&self) -> u64 {
-        (2 + self.continuation_steps as u64) * solver::METHOD_ONE_START.max_evaluations(self.max_iterations)
+        (2 + solver::HOMOTOPY_SOLVES_PER_STEP as u64 * self.continuation_steps as u64)
+            * solver::METHOD_ONE_START.max_evaluations(self.max_iterations)
     }
 }
 

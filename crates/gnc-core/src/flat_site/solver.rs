@@ -9,14 +9,17 @@
 //! - Starts, each one Newton solve: the warm start; the free-range solution of the same state in
 //!   primer form (for the mass-depletion model, re-solved with a over the first 70% of its burn,
 //!   as [`crate::optimal::OptimalProblem::flat_guess`]); then the Newton homotopy
-//!   F(u) - (1 - k / K) F(u_0) from that start u_0, k = 1 .. K (K =
-//!   [`super::FlatSiteSettings::continuation_steps`]), each step warm from the last.
+//!   F(u) - (1 - lambda) F(u_0) from that start u_0, lambda from 0 to 1 in steps of 1 / K (K =
+//!   [`super::FlatSiteSettings::continuation_steps`]), each warm from the last, a failed step
+//!   halved (down to 1 / (16 K)) and the step doubled back after a success, at most 3 K solves.
 
 use super::{FlatSiteGuess, FlatSiteGuidance, FlatSiteProblem, FlatSiteSolution, ThrustModel};
 use crate::error::GuidanceError;
 use crate::flat::FlatGuidance;
 use crate::newton::{self, Damping, Equations, JacobianUpdate, Mat, Method};
 
+/// Newton solves the homotopy may spend per [`super::FlatSiteSettings::continuation_steps`].
+pub(super) const HOMOTOPY_SOLVES_PER_STEP: u32 = 3;
 /// Largest change of phi in one step, rad.
 const MAX_PHI_STEP: f64 = 0.5;
 /// Residuals within this many rounding floors are converged.
@@ -183,24 +186,32 @@ pub(super) fn solve(
     if let Some(u) = tot.run(&mut eq, s.max_iterations, start) {
         return Ok(done(u, &tot, p));
     }
-    // Newton homotopy from the free-range start.
+    // Newton homotopy from the free-range start: lambda from 0 to 1 in steps of 1 / K, halved
+    // where a step fails (down to 1 / (16 K)) and doubled back after a success, at most
+    // HOMOTOPY_SOLVES_PER_STEP K solves.
     if let Some(f0) = p.residuals(&start) {
-        let k_max = s.continuation_steps;
-        let mut u = start;
-        let mut reached = true;
-        for k in 1..=k_max {
-            let share = 1.0 - f64::from(k) / f64::from(k_max);
-            eq.offset = f0.map(|fi| fi * share);
+        let k = f64::from(s.continuation_steps);
+        let (step_max, step_min) = (1.0 / k, 1.0 / (16.0 * k));
+        let (mut lam, mut step, mut u) = (0.0f64, step_max, start);
+        for _ in 0..HOMOTOPY_SOLVES_PER_STEP * s.continuation_steps {
+            let next_lam = (lam + step).min(1.0);
+            eq.offset = f0.map(|fi| fi * (1.0 - next_lam));
             match tot.run(&mut eq, s.max_iterations, u) {
-                Some(next) => u = guess(&next),
+                Some(next) => {
+                    u = guess(&next);
+                    lam = next_lam;
+                    if lam >= 1.0 {
+                        return Ok(done(next, &tot, p));
+                    }
+                    step = (2.0 * step).min(step_max);
+                }
                 None => {
-                    reached = false;
-                    break;
+                    step *= 0.5;
+                    if step < step_min {
+                        break;
+                    }
                 }
             }
-        }
-        if reached {
-            return Ok(done([u.phi, u.l1, u.l2, u.t_go], &tot, p));
         }
     }
     Err(GuidanceError::NoConvergence {

@@ -416,3 +416,76 @@ fn errors_name_the_field_and_fallback_flies_the_free_range_law() {
     let fb = gd.solve_or_free_range(&far, None, &FlatGuidance::default(), None).unwrap();
     assert!(fb.free_range && fb.l2 == 0.0);
 }
+
+/// Robustness over a sweep of states (altitude 2-15 km, v_x -60 to +20 m/s, v_y 200-1700 m/s)
+/// and sites (5 km short of the free-range end to 30 km beyond), with both range models, cold
+/// (1,024 solves): the work never exceeds the bound, every converged solution meets the targets,
+/// and the solves that fail (printed; the free-range fallback then flies) are at most 4
+/// (measured: 3, all at 5 km of altitude at near-orbital speed, which no descent flies).
+#[test]
+fn robust_over_a_sweep_of_states_and_sites() {
+    let mut fails = [0u32; 2];
+    let mut total = 0u32;
+    for (m, settings) in [
+        FlatSiteSettings { range_model: RangeModel::Eq20, curvature: false, ..Default::default() },
+        FlatSiteSettings::default(),
+    ]
+    .iter()
+    .enumerate()
+    {
+        let gd = FlatSiteGuidance::new(*settings);
+        for h in [15_000.0, 10_000.0, 5_000.0, 2_000.0] {
+            for vx in [-60.0, -20.0, 0.0, 20.0] {
+                for vy in [1700.0, 1200.0, 600.0, 200.0] {
+                    let x0 = 1_737_400.0 + h;
+                    let (a, thrust) = settings.thrust_model(4730.0, 1200.0, 3000.0, 5.0).unwrap();
+                    let base = FlatSiteProblem {
+                        x0,
+                        vx0: vx,
+                        vy0: vy,
+                        g: 4.902800066e12 / (x0 * x0),
+                        a,
+                        x_f: 1_737_450.0,
+                        vy_f: 4.6244375799999995,
+                        y_f: 0.0,
+                        y_f_rate: 4.62,
+                        thrust,
+                        curvature: settings.curvature,
+                    };
+                    let Ok(free) = FlatGuidance::default().solve(&base.free_range(), None) else { continue };
+                    let g = FlatSiteGuess::from_free_range(&free);
+                    let Some(end) = base.state(&g, free.t_go) else { continue };
+                    for frac in [-5000.0, -1000.0, -300.0, 0.0, 300.0, 2000.0, 10_000.0, 30_000.0] {
+                        let p = FlatSiteProblem { y_f: end.y + frac - base.y_f_rate * free.t_go, ..base };
+                        total += 1;
+                        match gd.solve(&p, None) {
+                            Ok(s) => {
+                                let e = s.state(&p, s.t_go).unwrap();
+                                assert!(
+                                    (e.x - p.x_f).abs() < 1e-6 && e.vx.abs() < 1e-6,
+                                    "{h} {vx} {vy} {frac}"
+                                );
+                                assert!(
+                                    (e.y - p.y_f - p.y_f_rate * s.t_go).abs() < 1e-6,
+                                    "{h} {vx} {vy} {frac}"
+                                );
+                                assert!(u64::from(s.evaluations) <= gd.settings.max_evaluations());
+                            }
+                            Err(GuidanceError::NoConvergence { evaluations, .. }) => {
+                                assert!(u64::from(evaluations) <= gd.settings.max_evaluations());
+                                std::println!(
+                                    "model {m}: no convergence at h {h} vx {vx} vy {vy} site {frac}"
+                                );
+                                fails[m] += 1;
+                            }
+                            Err(e) => panic!("{e}"),
+                        }
+                    }
+                }
+            }
+        }
+    }
+    std::println!("{total} solves, failures {fails:?}");
+    assert_eq!(total, 1024);
+    assert!(fails[0] + fails[1] <= 4, "{fails:?}");
+}
