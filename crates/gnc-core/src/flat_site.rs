@@ -31,7 +31,11 @@
 //!   reach, then stretches back (+22 s, 22 m beyond the site). Measured (test
 //!   `range_models_measured_open_loop`): t_go 507.1 s (Eq. 20), 436.8 s (mass depletion),
 //!   359.5 s (mass depletion and curvature), and the predicted arc flown open loop in central
-//!   gravity misses the site by 73.6 km, 19.3 km and 3.3 km.
+//!   gravity misses the site by 73.6 km, 19.3 km and 3.3 km. In closed loop (test
+//!   `site_closed_loop`: a point mass with J2, the law re-solved every 5 s, a site 2 km beyond
+//!   the free-range end) the flat law takes 364.7 s and 575.1 kg with this model against
+//!   389.0 s and 613.3 kg with Eq. 20's (the optimal law: 361.3 s, 569.6 kg), both at the site
+//!   within 1 m.
 //! - Solver: the globalised Newton method of both phase (a) laws (model §10) on four equations;
 //!   starts: the warm start, then the free-range flat solution of the same state (l2 = 0),
 //!   then a continuation in the site from that solution ([`FlatSiteSettings::continuation_steps`]

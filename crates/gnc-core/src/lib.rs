@@ -78,7 +78,7 @@ pub use optimal::{
     OptimalGuess, OptimalGuidance, OptimalProblem, OptimalSettings, OptimalSite, OptimalSiteGuess,
     OptimalSiteProblem, OptimalSolution, OptimalState,
 };
-pub use phase_a::{GuidanceLaw, PhaseAGuidance, PhaseAParams, PhaseASolution, PhaseATarget};
+pub use phase_a::{GuidanceLaw, PhaseAGuidance, PhaseAParams, PhaseASite, PhaseASolution, PhaseATarget};
 pub use pwm::{Pwm, PwmParams, PwmPulse};
 pub use site_hold::{AlongTrackEstimator, AlongTrackParams, SiteHoldParams, reference_velocity};
 pub use thrust_estimation::{ThrustEstimationParams, ThrustEstimator};

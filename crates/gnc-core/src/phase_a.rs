@@ -7,9 +7,13 @@
 use crate::constants::scenario;
 use crate::error::{GncError, GuidanceError};
 use crate::flat::{FlatGuidance, FlatProblem, FlatSolution, FlatSolverSettings, mean_thrust_acceleration};
+use crate::flat_site::{FlatSiteGuess, FlatSiteGuidance, FlatSiteProblem, FlatSiteSolution};
 use crate::math::AttitudeCommand;
 use crate::measurement::DescentMeasurement;
-use crate::optimal::{OptimalGuess, OptimalGuidance, OptimalProblem, OptimalSettings, OptimalSolution};
+use crate::optimal::{
+    OptimalGuess, OptimalGuidance, OptimalProblem, OptimalSettings, OptimalSite, OptimalSiteProblem,
+    OptimalSolution,
+};
 
 /// Which law guides phase (a).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -140,6 +144,30 @@ pub enum PhaseASolution {
     Flat(FlatSolution),
     /// A solution of the optimal law.
     Optimal(OptimalSolution),
+    /// A solution of the fixed-downrange flat law (SPEC 13.2), or, flagged `free_range`, the
+    /// free-range flat law's in primer form (its fallback).
+    FlatSite(FlatSiteSolution),
+}
+
+/// The landing site as phase (a) targets it (SPEC 13.1) and the fixed-downrange flat law
+/// (`[phase_a.flat_site]`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PhaseASite {
+    /// Inertial central angle of the site at t = 0 of the flight computer's clock, rad:
+    /// xi_site(t) = `xi_0` + `rate` t (s_site / R_M for a site s_site downrange of the start's
+    /// ground point at t = 0).
+    pub xi_0: f64,
+    /// Rate at which the site turns, rad/s (omega_M).
+    pub rate: f64,
+    /// The fixed-downrange flat law (the flat law's site problem, and the optimal law's fallback).
+    pub flat_site: FlatSiteGuidance,
+}
+
+impl PhaseASite {
+    /// Inertial central angle of the site at time `t`, rad.
+    pub fn xi_at(&self, t: f64) -> f64 {
+        self.xi_0 + self.rate * t
+    }
 }
 
 impl PhaseAGuidance {
@@ -203,9 +231,16 @@ impl PhaseAGuidance {
                     v_t_f: target.vy_f,
                     tilt_limit: optimal.settings.tilt_limit(),
                 };
-                let guess = warm.map(|w| match w {
-                    PhaseASolution::Optimal(s) => s.guess(),
-                    PhaseASolution::Flat(s) => OptimalGuess::from_flat(&s.guess()),
+                let guess = warm.and_then(|w| match w {
+                    PhaseASolution::Optimal(s) => Some(s.guess()),
+                    PhaseASolution::Flat(s) => Some(OptimalGuess::from_flat(&s.guess())),
+                    PhaseASolution::FlatSite(s) => s.guess().paper_scaling().map(|(l1, _, l3)| {
+                        OptimalGuess::from_flat(&crate::flat::FlatGuess {
+                            lambda1: l1,
+                            lambda3: l3,
+                            t_go: s.t_go,
+                        })
+                    }),
                 });
                 match optimal.solve(&problem, guess) {
                     Ok(s) => Ok(PhaseASolution::Optimal(s)),
@@ -231,12 +266,108 @@ impl PhaseAGuidance {
     }
 }
 
+impl PhaseAGuidance {
+    /// The law's problem to the site (SPEC 13.2, 13.3) from the measured state `m` at time `t`
+    /// of the flight computer's clock, warm-started from `warm` when given.
+    ///
+    /// - Flat law: the fixed-downrange flat problem ([`crate::flat_site`]) in the frame of this
+    ///   sample, y_f = x_f (xi_site(t) - xi_k), y_f_rate = x_f omega; its range model from
+    ///   `site.flat_site`'s settings; the free-range flat law when it has no solution (the
+    ///   solution then flagged `free_range`).
+    /// - Optimal law: [`OptimalGuidance::solve_site`] with xi_f = xi_site(t) - xi_k and the
+    ///   flight problem's terminal tilt limit; the flat law's site problem when it fails.
+    ///
+    /// Errors as [`PhaseAGuidance::solve`], naming `site.*` too.
+    pub fn solve_site(
+        &self,
+        target: &PhaseATarget,
+        site: &PhaseASite,
+        t: f64,
+        m: &DescentMeasurement,
+        warm: Option<PhaseASolution>,
+    ) -> Result<PhaseASolution, GuidanceError> {
+        GncError::finite("site.xi_0", site.xi_0)?;
+        GncError::finite("site.rate", site.rate)?;
+        GncError::finite("t", t)?;
+        let dxi = site.xi_at(t) - m.xi;
+        match self {
+            PhaseAGuidance::Flat(flat) => Self::solve_flat_site(flat, target, site, dxi, m, warm),
+            PhaseAGuidance::Optimal { optimal, flat } => {
+                let problem = OptimalSiteProblem {
+                    problem: OptimalProblem {
+                        r0: m.r,
+                        v_r0: m.v_r,
+                        v_t0: m.v_t,
+                        m0: m.mass,
+                        mu: target.mu,
+                        radius: target.radius,
+                        j2: target.j2,
+                        thrust: target.thrust,
+                        exhaust_velocity: target.main_exhaust_velocity,
+                        r_f: target.x_f,
+                        v_t_f: target.vy_f,
+                        tilt_limit: optimal.settings.tilt_limit(),
+                    },
+                    site: OptimalSite { xi_f: dxi, xi_rate: site.rate },
+                };
+                let guess = match warm {
+                    Some(PhaseASolution::Optimal(s)) => Some(s.site_guess()),
+                    _ => None,
+                };
+                match optimal.solve_site(&problem, guess) {
+                    Ok(s) => Ok(PhaseASolution::Optimal(s)),
+                    Err(GuidanceError::InvalidInput(e)) => Err(GuidanceError::InvalidInput(e)),
+                    Err(_) => Self::solve_flat_site(flat, target, site, dxi, m, warm),
+                }
+            }
+        }
+    }
+
+    /// The fixed-downrange flat law's solve, the free-range flat law its fallback.
+    fn solve_flat_site(
+        flat: &FlatGuidance,
+        target: &PhaseATarget,
+        site: &PhaseASite,
+        dxi: f64,
+        m: &DescentMeasurement,
+        warm: Option<PhaseASolution>,
+    ) -> Result<PhaseASolution, GuidanceError> {
+        let law = &site.flat_site;
+        let (a, thrust) =
+            law.settings.thrust_model(target.thrust, m.mass, target.main_exhaust_velocity, target.dt)?;
+        let problem = FlatSiteProblem {
+            x0: m.r,
+            vx0: m.v_r,
+            vy0: m.v_t,
+            g: target.mu / (m.r * m.r),
+            a,
+            x_f: target.x_f,
+            vy_f: target.vy_f,
+            y_f: target.x_f * dxi,
+            y_f_rate: target.x_f * site.rate,
+            thrust,
+            curvature: law.settings.curvature,
+        };
+        let guess = match warm {
+            Some(PhaseASolution::FlatSite(s)) if !s.free_range => Some(s.guess()),
+            Some(PhaseASolution::Flat(s)) => Some(FlatSiteGuess::from_free_range(&s)),
+            _ => None,
+        };
+        let free_guess = match warm {
+            Some(PhaseASolution::Flat(s)) => Some(s.guess()),
+            _ => None,
+        };
+        law.solve_or_free_range(&problem, guess, flat, free_guess).map(PhaseASolution::FlatSite)
+    }
+}
+
 impl PhaseASolution {
     /// Time to go from the sample it was solved at, s.
     pub fn t_go(&self) -> f64 {
         match self {
             PhaseASolution::Flat(s) => s.t_go,
             PhaseASolution::Optimal(s) => s.t_f,
+            PhaseASolution::FlatSite(s) => s.t_go,
         }
     }
 
@@ -245,6 +376,7 @@ impl PhaseASolution {
         match self {
             PhaseASolution::Flat(s) => s.iterations,
             PhaseASolution::Optimal(s) => s.iterations,
+            PhaseASolution::FlatSite(s) => s.iterations,
         }
     }
 
@@ -254,6 +386,7 @@ impl PhaseASolution {
         match self {
             PhaseASolution::Flat(s) => s.evaluations,
             PhaseASolution::Optimal(s) => s.evaluations,
+            PhaseASolution::FlatSite(s) => s.evaluations,
         }
     }
 
@@ -284,6 +417,17 @@ impl PhaseASolution {
                     angle: g.angle,
                     lambda_r0: g.lambda_r0,
                     t_f: g.t_f,
+                    lambda_xi: s.lambda_xi / libm::hypot(state.lambda_vr, state.lambda_vt),
+                    ..*s
+                })
+            }
+            PhaseASolution::FlatSite(s) => {
+                let g = s.shifted(elapsed);
+                PhaseASolution::FlatSite(FlatSiteSolution {
+                    phi: g.phi,
+                    l1: g.l1,
+                    l2: g.l2,
+                    t_go: g.t_go,
                     ..*s
                 })
             }
@@ -294,7 +438,7 @@ impl PhaseASolution {
     /// law's terminal tilt limit ([`OptimalSolution::tilt_limit_binds`]); never for the flat law.
     pub fn terminal_limit_binds(&self, tau: f64) -> bool {
         match self {
-            PhaseASolution::Flat(_) => false,
+            PhaseASolution::Flat(_) | PhaseASolution::FlatSite(_) => false,
             PhaseASolution::Optimal(s) => s.tilt_limit_binds(tau),
         }
     }
@@ -305,6 +449,7 @@ impl PhaseASolution {
         match self {
             PhaseASolution::Flat(s) => s.attitude_command(xi_k, tau),
             PhaseASolution::Optimal(s) => s.attitude_command(xi_k, tau),
+            PhaseASolution::FlatSite(s) => s.attitude_command(xi_k, tau),
         }
     }
 
@@ -312,7 +457,15 @@ impl PhaseASolution {
     pub fn as_flat(&self) -> Option<&FlatSolution> {
         match self {
             PhaseASolution::Flat(s) => Some(s),
-            PhaseASolution::Optimal(_) => None,
+            PhaseASolution::Optimal(_) | PhaseASolution::FlatSite(_) => None,
+        }
+    }
+
+    /// The fixed-downrange flat law's solution, if this is one.
+    pub fn as_flat_site(&self) -> Option<&FlatSiteSolution> {
+        match self {
+            PhaseASolution::FlatSite(s) => Some(s),
+            PhaseASolution::Flat(_) | PhaseASolution::Optimal(_) => None,
         }
     }
 
@@ -320,7 +473,7 @@ impl PhaseASolution {
     pub fn as_optimal(&self) -> Option<&OptimalSolution> {
         match self {
             PhaseASolution::Optimal(s) => Some(s),
-            PhaseASolution::Flat(_) => None,
+            PhaseASolution::Flat(_) | PhaseASolution::FlatSite(_) => None,
         }
     }
 }
