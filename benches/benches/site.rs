@@ -1,12 +1,13 @@
 //! Phase (a) to a landing site (SPEC 13.2, 13.3): solve times of the two site laws as the flight
 //! computer makes them.
 //!
-//! - `flat_site/cold`: the fixed-downrange flat problem (default settings: mass depletion on 4+8
+//! - `flat_site/cold`: the fixed-downrange flat problem (default settings: mass depletion on 1+2
 //!   segments, the curvature term) at the nominal periselenium, the site 2 km beyond the
 //!   free-range end, turning with the Moon, no previous solution (the free-range start).
 //! - `flat_site/warm`: the sample 5 s later, from the state the arc reaches there with a small
 //!   measured deviation (+0.5 m in x, -0.05 m/s in v_x, +0.05 m/s in v_y), warm-started from
-//!   the previous solution shifted by 5 s.
+//!   the previous solution shifted by 5 s. `flat_site_eq20/*`: the same with the paper's range
+//!   model (Eq. 20's constant a and constant g: one closed form per evaluation).
 //! - `optimal_site/cold`, `optimal_site/warm`: the minimum-time problem to the same site with the
 //!   flight law's terminal tilt limit, the same way (`warm`: the state of the extremal 5 s on
 //!   with the same deviation, from [`gnc_core::OptimalSolution::shifted_site`]).
@@ -14,7 +15,7 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use gnc_core::flat_site::{FlatSiteGuidance, FlatSiteProblem};
+use gnc_core::flat_site::{FlatSiteGuidance, FlatSiteProblem, FlatSiteSettings, RangeModel};
 use gnc_core::optimal::{OptimalGuidance, OptimalProblem, OptimalSettings, OptimalSite, OptimalSiteProblem};
 
 const MU: f64 = 4.902800066e12;
@@ -28,7 +29,13 @@ const DT: f64 = 5.0;
 const SITE_XI: f64 = (327_442.0 + 2000.0) / R_M;
 
 fn flat_site(c: &mut Criterion) {
-    let gd = FlatSiteGuidance::default();
+    flat_site_with(c, "flat_site", FlatSiteGuidance::default());
+    let eq20 =
+        FlatSiteSettings { range_model: RangeModel::Eq20, curvature: false, ..FlatSiteSettings::default() };
+    flat_site_with(c, "flat_site_eq20", FlatSiteGuidance::new(eq20));
+}
+
+fn flat_site_with(c: &mut Criterion, id: &str, gd: FlatSiteGuidance) {
     let x_f = R_M + 50.0;
     let problem = |x: f64, vx: f64, vy: f64, mass: f64, t: f64, y_travelled: f64| {
         let (a, thrust) = gd.settings.thrust_model(THRUST, mass, C_M, DT).unwrap();
@@ -53,10 +60,10 @@ fn flat_site(c: &mut Criterion) {
     let warm = first.shifted(DT);
     let second = gd.solve(&p1, Some(warm)).unwrap();
     eprintln!(
-        "flat_site: t_go {:.3} s, cold {} iterations / {} evaluations, warm {} / {}",
+        "{id}: t_go {:.3} s, cold {} iterations / {} evaluations, warm {} / {}",
         first.t_go, first.iterations, first.evaluations, second.iterations, second.evaluations
     );
-    let mut group = c.benchmark_group("flat_site");
+    let mut group = c.benchmark_group(id);
     group.bench_function("cold", |b| b.iter(|| gd.solve(black_box(&p0), None).unwrap()));
     group.bench_function("warm", |b| b.iter(|| gd.solve(black_box(&p1), black_box(Some(warm))).unwrap()));
     let g = second.guess();

@@ -28,14 +28,14 @@
 //!   at orbital speed the centrifugal relief is about g itself; from the nominal periselenium the
 //!   paper's model predicts t_go = 507 s where the minimum time is 360 s (SPEC 13.2), and a law
 //!   that re-solves from such a prediction first brakes for a site it believes short of its
-//!   reach, then stretches back (+22 s, 22 m beyond the site). Measured (test
-//!   `range_models_measured_open_loop`): t_go 507.1 s (Eq. 20), 436.8 s (mass depletion),
-//!   359.5 s (mass depletion and curvature), and the predicted arc flown open loop in central
-//!   gravity misses the site by 73.6 km, 19.3 km and 3.3 km. In closed loop (test
-//!   `site_closed_loop`: a point mass with J2, the law re-solved every 5 s, a site 2 km beyond
-//!   the free-range end) the flat law takes 364.7 s and 575.1 kg with this model against
-//!   389.0 s and 613.3 kg with Eq. 20's (the optimal law: 361.3 s, 569.6 kg), both at the site
-//!   within 1 m.
+//!   reach, then stretches back. Measured for a site 2 km beyond the free-range end (test
+//!   `range_models_measured_open_loop`): the fixed-range problem predicts t_go = 829.7 s
+//!   (Eq. 20: the site 94 km short of the model's reach), 438.1 s (mass depletion), 359.5 s
+//!   (mass depletion and curvature), and the predicted arc flown open loop in central gravity
+//!   misses the site by 210 km, 17.2 km and 3.1 km. In closed loop (test `site_closed_loop`: a
+//!   point mass with J2, the law re-solved every 5 s) the flat law takes 365.0 s and 575.4 kg
+//!   with this model against 389.0 s and 613.3 kg with Eq. 20's (the optimal law: 361.3 s,
+//!   569.6 kg), both at the site within 1 m.
 //! - Solver: the globalised Newton method of both phase (a) laws (model §10) on four equations;
 //!   starts: the warm start, then the free-range flat solution of the same state (l2 = 0),
 //!   then a continuation in the site from that solution ([`FlatSiteSettings::continuation_steps`]
@@ -154,8 +154,10 @@ pub struct FlatSiteSettings {
     pub max_iterations: u32,
     /// The range model (`"mass_depletion"`; `"eq20"`: the paper's constant a).
     pub range_model: RangeModel,
-    /// Segments of the mass-depletion model (4: with Richardson's extrapolation over 4 and 8
-    /// segments, within 5 m of the exact depletion at the end of a 400 s arc).
+    /// Segments of the mass-depletion model, n (1: Richardson's extrapolation over 1 and 2
+    /// segments, three closed forms per evaluation). Measured in closed loop (test
+    /// `site_closed_loop`, a site 2 km beyond the free-range end): n = 1 flies phase (a) in
+    /// 364.97 s and 575.4 kg, n = 2 and 4 in 364.75 s and 575.1 kg, all within 3 cm of the site.
     pub segments: u32,
     /// Whether the flat frame's gravity is relieved by the curvature of the flight
     /// ([`FlatSiteProblem::curvature`]; true).
@@ -165,14 +167,14 @@ pub struct FlatSiteSettings {
 }
 
 impl Default for FlatSiteSettings {
-    /// Tolerance 1e-9 m and m/s, 50 iterations, the mass-depletion range model on 4 segments
-    /// with the curvature term, a continuation of 8 steps.
+    /// Tolerance 1e-9 m and m/s, 50 iterations, the mass-depletion range model on 1 segment
+    /// (extrapolated with 2) with the curvature term, a continuation of 8 steps.
     fn default() -> Self {
         FlatSiteSettings {
             tolerance: 1e-9,
             max_iterations: 50,
             range_model: RangeModel::MassDepletion,
-            segments: 4,
+            segments: 1,
             curvature: true,
             continuation_steps: 8,
         }
@@ -296,7 +298,7 @@ impl FlatSiteProblem {
     fn thrust_arc(&self, u: &FlatSiteGuess, t: f64) -> Option<([f64; 4], [[f64; 4]; 4])> {
         let n = self.thrust.segments();
         let (f1, j1) = self.thrust_arc_on(u, t, n)?;
-        if n == 1 && self.thrust == ThrustModel::Constant {
+        if self.thrust == ThrustModel::Constant {
             return Some((f1, j1));
         }
         // Richardson: the piecewise-constant model's error goes as 1/n^2.

@@ -96,9 +96,9 @@ fn fly(
 /// Measured (printed): the optimal law (with the flight problem's terminal tilt limit) 361.29 s,
 /// miss 0.00 m, 569.6 kg (SPEC 13.3 without the tilt limit: 360.41 s, 0.06 m; one sample fell
 /// back to the flat law); the flat law with the default range model (mass depletion and the
-/// curvature term) 364.73 s, 0.00 m, 575.1 kg; with Eq. 20's constant a and constant g
-/// 388.97 s, 0.54 m, 613.3 kg (SPEC 13.2: 388.4 s). The range model saves the flat law 24 s and
-/// 38 kg and brings it within 3.5 s and 6 kg of the optimal law.
+/// curvature term, 1 segment) 364.97 s, 0.03 m, 575.4 kg; with Eq. 20's constant a and constant
+/// g 388.97 s, 0.54 m, 613.3 kg (SPEC 13.2: 388.4 s). The range model saves the flat law 24 s
+/// and 38 kg and brings it within 3.7 s and 6 kg of the optimal law.
 #[test]
 fn both_laws_reach_a_site_two_km_beyond_the_free_range_end() {
     let default = FlatSiteSettings::default();

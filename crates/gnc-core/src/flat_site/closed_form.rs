@@ -51,6 +51,12 @@ pub(super) struct Segment {
     pub u_end: V2,
 }
 
+/// |v| for the primer's vectors (of order 1: no overflow, so no `hypot`).
+#[inline]
+fn norm(v: V2) -> f64 {
+    libm::sqrt(v[0] * v[0] + v[1] * v[1])
+}
+
 #[inline]
 fn dot(a: V2, b: V2) -> f64 {
     a[0] * b[0] + a[1] * b[1]
@@ -70,7 +76,7 @@ fn add(a: M2, b: M2) -> M2 {
 /// The thrust direction -p / |p|; `None` where the primer vanishes.
 #[inline]
 pub(super) fn thrust_direction(p: V2) -> Option<V2> {
-    let n = libm::hypot(p[0], p[1]);
+    let n = norm(p);
     (n > 0.0 && n.is_finite()).then(|| [-p[0] / n, -p[1] / n])
 }
 
@@ -80,8 +86,8 @@ pub(super) fn thrust_direction(p: V2) -> Option<V2> {
 /// Worst case: one kernel of [`crate::flat`] (four `sqrt`, one `log1p`, two 17-term
 /// polynomials) and a few dozen multiplications.
 pub(super) fn segment(a: V2, b: V2, dt: f64) -> Option<Segment> {
-    let na = libm::hypot(a[0], a[1]);
-    let lam = libm::hypot(b[0], b[1]);
+    let na = norm(a);
+    let lam = norm(b);
     if !(na > 0.0 && na.is_finite() && lam.is_finite()) {
         return None;
     }

@@ -290,13 +290,15 @@ fn open_loop(settings: FlatSiteSettings, curvature: bool) -> (f64, [f64; 4]) {
 }
 
 /// The range models measured (SPEC 13.2 and 13.3: from the nominal periselenium the minimum time
-/// is 360.11 s). Measured here (printed): Eq. 20's constant a predicts t_go = 507.1 s and its arc,
-/// flown open loop, misses the site by 73.6 km; mass depletion alone 436.8 s and 19.3 km (the
-/// flat frame's constant g ignores the centrifugal relief v_t^2 / r, about g itself at orbital
-/// speed); mass depletion with the curvature term 359.5 s and 3.3 km. The remaining open-loop
-/// errors (the radius by about 23 km, v_r by 200 m/s) are the frozen flat frame's geometry (the
-/// local vertical turns by 11 deg over the arc), which the re-solve at every sample removes as
-/// t_go shrinks; the range model's bias is what the early samples act on.
+/// is 360.11 s), for a site 2 km beyond the free-range optimum's end. Measured here (printed):
+/// with Eq. 20's constant a and constant g the site is 94 km short of the model's reach, and the
+/// problem's solution is an 829.7 s arc that, flown open loop, misses the site by 210 km; mass
+/// depletion alone predicts 438.1 s and misses by 17.2 km (the flat frame's constant g ignores
+/// the centrifugal relief v_t^2 / r, about g itself at orbital speed); mass depletion with the
+/// curvature term predicts 359.5 s and misses by 3.1 km. The remaining open-loop errors (the
+/// radius by about 23 km, v_r by 200 m/s) are the frozen flat frame's geometry (the local
+/// vertical turns by 11 deg over the arc), which the re-solve at every sample removes as t_go
+/// shrinks; the range model's bias is what the early samples act on.
 #[test]
 fn range_models_measured_open_loop() {
     let eq20 = FlatSiteSettings { range_model: RangeModel::Eq20, ..Default::default() };
