@@ -115,7 +115,10 @@ pub(super) fn free_range_start(p: &FlatSiteProblem) -> Option<FlatSiteGuess> {
 struct Totals {
     iterations: u32,
     evaluations: u32,
+    /// Best max-abs residual of the failed solves.
     best: f64,
+    /// Max-abs residual of the last converged solve.
+    last: f64,
 }
 
 impl Totals {
@@ -130,7 +133,7 @@ impl Totals {
             Ok(c) => {
                 self.iterations = self.iterations.saturating_add(c.iterations);
                 self.evaluations = self.evaluations.saturating_add(c.evaluations);
-                self.best = c.residual;
+                self.last = c.residual;
                 Some(c.u)
             }
             Err(newton::Failure::NoConvergence { iterations, evaluations, residual }) => {
@@ -152,8 +155,9 @@ pub(super) fn solve(
     let s = &g.settings;
     let mut eq = SiteEquations { p, tol: s.tolerance, offset: [0.0; 4] };
     let mut tot = Totals { best: f64::INFINITY, ..Totals::default() };
-    let done = |u: [f64; 4], tot: &Totals, p: &FlatSiteProblem| {
-        let f = p.residuals(&guess(&u)).unwrap_or([f64::INFINITY; 4]);
+    // The solve that converges last is always on the problem itself (no offset: the warm or
+    // free-range start, or the homotopy's last step, lambda = 1), so its residual is the one.
+    let done = |u: [f64; 4], tot: &Totals, _p: &FlatSiteProblem| {
         FlatSiteSolution {
             phi: libm::remainder(u[0], core::f64::consts::TAU),
             l1: u[1],
@@ -161,7 +165,7 @@ pub(super) fn solve(
             t_go: u[3],
             iterations: tot.iterations,
             evaluations: tot.evaluations,
-            residual: newton::max_abs(&f),
+            residual: tot.last,
             free_range: false,
         }
     };
