@@ -28,14 +28,19 @@
 //!   at orbital speed the centrifugal relief is about g itself; from the nominal periselenium the
 //!   paper's model predicts t_go = 507 s where the minimum time is 360 s (SPEC 13.2), and a law
 //!   that re-solves from such a prediction first brakes for a site it believes short of its
-//!   reach, then stretches back (+22 s, 22 m beyond the site). Measured (test
-//!   `range_models_measured_open_loop`): t_go 507.1 s (Eq. 20), 436.8 s (mass depletion),
-//!   359.5 s (mass depletion and curvature), and the predicted arc flown open loop in central
-//!   gravity misses the site by 73.6 km, 19.3 km and 3.3 km.
+//!   reach, then stretches back. Measured for a site 2 km beyond the free-range end (test
+//!   `range_models_measured_open_loop`): the fixed-range problem predicts t_go = 829.7 s
+//!   (Eq. 20: the site 94 km short of the model's reach), 438.1 s (mass depletion), 359.5 s
+//!   (mass depletion and curvature), and the predicted arc flown open loop in central gravity
+//!   misses the site by 210 km, 17.2 km and 3.1 km. In closed loop (test `site_closed_loop`: a
+//!   point mass with J2, the law re-solved every 5 s) the flat law takes 365.0 s and 575.4 kg
+//!   with this model against 389.0 s and 613.3 kg with Eq. 20's (the optimal law: 361.3 s,
+//!   569.6 kg), both at the site within 1 m.
 //! - Solver: the globalised Newton method of both phase (a) laws (model §10) on four equations;
 //!   starts: the warm start, then the free-range flat solution of the same state (l2 = 0),
 //!   then a continuation in the site from that solution ([`FlatSiteSettings::continuation_steps`]
-//!   equal steps), so a site far from the free-range end is reached through solved neighbours.
+//!   steps, halved where one fails), so a site far from the free-range end is reached through
+//!   solved neighbours.
 //!   Every loop has a constant bound ([`FlatSiteSettings::max_evaluations`]); no allocation.
 //! - Fallback: [`FlatSiteGuidance::solve_or_free_range`] returns the free-range law's solution
 //!   (in primer form, flagged) when the fixed-range problem has none.
@@ -49,7 +54,7 @@ use crate::error::{GncError, GuidanceError};
 use crate::flat::{FlatGuidance, FlatProblem, FlatSolution, mean_thrust_acceleration};
 use crate::math::AttitudeCommand;
 
-use closed_form::{segment, thrust_direction};
+use closed_form::{segment, segment_value, thrust_direction};
 
 /// How the thrust acceleration evolves over the arc (the flat law's range model).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -149,8 +154,10 @@ pub struct FlatSiteSettings {
     pub max_iterations: u32,
     /// The range model (`"mass_depletion"`; `"eq20"`: the paper's constant a).
     pub range_model: RangeModel,
-    /// Segments of the mass-depletion model (4: with Richardson's extrapolation over 4 and 8
-    /// segments, within 5 m of the exact depletion at the end of a 400 s arc).
+    /// Segments of the mass-depletion model, n (1: Richardson's extrapolation over 1 and 2
+    /// segments, three closed forms per evaluation). Measured in closed loop (test
+    /// `site_closed_loop`, a site 2 km beyond the free-range end): n = 1 flies phase (a) in
+    /// 364.97 s and 575.4 kg, n = 2 and 4 in 364.75 s and 575.1 kg, all within 3 cm of the site.
     pub segments: u32,
     /// Whether the flat frame's gravity is relieved by the curvature of the flight
     /// ([`FlatSiteProblem::curvature`]; true).
@@ -160,14 +167,14 @@ pub struct FlatSiteSettings {
 }
 
 impl Default for FlatSiteSettings {
-    /// Tolerance 1e-9 m and m/s, 50 iterations, the mass-depletion range model on 4 segments
-    /// with the curvature term, a continuation of 8 steps.
+    /// Tolerance 1e-9 m and m/s, 50 iterations, the mass-depletion range model on 1 segment
+    /// (extrapolated with 2) with the curvature term, a continuation of 8 steps.
     fn default() -> Self {
         FlatSiteSettings {
             tolerance: 1e-9,
             max_iterations: 50,
             range_model: RangeModel::MassDepletion,
-            segments: 4,
+            segments: 1,
             curvature: true,
             continuation_steps: 8,
         }
@@ -223,7 +230,11 @@ impl ThrustModel {
         if let ThrustModel::MassDepletion { exhaust_velocity, segments } = *self {
             GncError::positive("thrust.exhaust_velocity", exhaust_velocity)?;
             if !(1..=MAX_SEGMENTS).contains(&segments) {
-                return Err(GncError { name: "thrust.segments", value: f64::from(segments), bound: "in [1, 64]" });
+                return Err(GncError {
+                    name: "thrust.segments",
+                    value: f64::from(segments),
+                    bound: "in [1, 64]",
+                });
             }
         }
         Ok(())
@@ -241,7 +252,15 @@ impl ThrustModel {
 impl FlatSiteProblem {
     /// The free-range problem of the same state ([`crate::flat`]), with the same `a`.
     pub fn free_range(&self) -> FlatProblem {
-        FlatProblem { x0: self.x0, vx0: self.vx0, vy0: self.vy0, g: self.g, a: self.a, x_f: self.x_f, vy_f: self.vy_f }
+        FlatProblem {
+            x0: self.x0,
+            vx0: self.vx0,
+            vy0: self.vy0,
+            g: self.g,
+            a: self.a,
+            x_f: self.x_f,
+            vy_f: self.vy_f,
+        }
     }
 
     /// Checks the fields, naming the first bad one: those of [`FlatProblem::validate`], `y_f`
@@ -262,7 +281,7 @@ impl FlatSiteProblem {
                 let h = t / f64::from(n);
                 let q0 = c - self.a * h * f64::from(j);
                 let q1 = q0 - self.a * h;
-                if !(q1 > 0.0) {
+                if q1.is_nan() || q1 <= 0.0 {
                     return None;
                 }
                 let aj = -(c / h) * libm::log1p(-self.a * h / q0);
@@ -279,7 +298,7 @@ impl FlatSiteProblem {
     fn thrust_arc(&self, u: &FlatSiteGuess, t: f64) -> Option<([f64; 4], [[f64; 4]; 4])> {
         let n = self.thrust.segments();
         let (f1, j1) = self.thrust_arc_on(u, t, n)?;
-        if n == 1 && self.thrust == ThrustModel::Constant {
+        if self.thrust == ThrustModel::Constant {
             return Some((f1, j1));
         }
         // Richardson: the piecewise-constant model's error goes as 1/n^2.
@@ -301,7 +320,9 @@ impl FlatSiteProblem {
         let h = t / nf;
         let mut out = [0.0; 4];
         let mut jac = [[0.0; 4]; 4];
-        let mv = |m: &[[f64; 2]; 2], v: [f64; 2]| [m[0][0] * v[0] + m[0][1] * v[1], m[1][0] * v[0] + m[1][1] * v[1]];
+        let mv = |m: &[[f64; 2]; 2], v: [f64; 2]| {
+            [m[0][0] * v[0] + m[0][1] * v[1], m[1][0] * v[0] + m[1][1] * v[1]]
+        };
         for j in 0..n {
             let jf = f64::from(j);
             let tj = h * jf;
@@ -339,11 +360,43 @@ impl FlatSiteProblem {
                     let dv_b = s.dv_db[i][m] - tj * s.dv_da[i][m];
                     jp[1 + m] += aj * (dp_b + dv_b * lever);
                 }
-                jp[3] += daj * (s.dp[i] + s.dv[i] * lever)
-                    + aj * (dp_t[i] + dv_t[i] * lever + s.dv[i] * dlever);
+                jp[3] +=
+                    daj * (s.dp[i] + s.dv[i] * lever) + aj * (dp_t[i] + dv_t[i] * lever + s.dv[i] * dlever);
             }
         }
         Some((out, jac))
+    }
+
+    /// [`FlatSiteProblem::thrust_arc`] without the Jacobian (the same arithmetic for the values).
+    fn thrust_arc_value(&self, u: &FlatSiteGuess, t: f64) -> Option<[f64; 4]> {
+        let n = self.thrust.segments();
+        let f1 = self.thrust_arc_value_on(u, t, n)?;
+        if self.thrust == ThrustModel::Constant {
+            return Some(f1);
+        }
+        let f2 = self.thrust_arc_value_on(u, t, 2 * n)?;
+        Some(core::array::from_fn(|i| (4.0 * f2[i] - f1[i]) / 3.0))
+    }
+
+    /// [`FlatSiteProblem::thrust_arc_value`] on `n` equal segments.
+    fn thrust_arc_value_on(&self, u: &FlatSiteGuess, t: f64, n: u32) -> Option<[f64; 4]> {
+        let (sp, cp) = libm::sincos(u.phi);
+        let b = [u.l1, u.l2];
+        let nf = f64::from(n);
+        let h = t / nf;
+        let mut out = [0.0; 4];
+        for j in 0..n {
+            let jf = f64::from(j);
+            let tj = h * jf;
+            let (dp, dv) = segment_value([sp - b[0] * tj, cp - b[1] * tj], b, h)?;
+            let (aj, _) = self.segment_acceleration(j, n, t)?;
+            let lever = h * (nf - jf - 1.0);
+            for i in 0..2 {
+                out[i] += aj * (dp[i] + dv[i] * lever);
+                out[2 + i] += aj * dv[i];
+            }
+        }
+        Some(out)
     }
 
     /// Residuals `(x - x_f, y - y_f(t_go), v_x, v_y - v_y,f)` at t_go (m, m, m/s, m/s) and their
@@ -394,9 +447,18 @@ impl FlatSiteProblem {
         Gravity { pos, vel, dpos, dvel }
     }
 
-    /// Residuals of [`FlatSiteProblem::residuals_and_jacobian`].
+    /// Residuals of [`FlatSiteProblem::residuals_and_jacobian`] without the Jacobian (the same
+    /// values, about a third of the work).
     pub fn residuals(&self, u: &FlatSiteGuess) -> Option<[f64; 4]> {
-        self.residuals_and_jacobian(u).map(|(f, _)| f)
+        let t = u.t_go;
+        let d = self.thrust_arc_value(u, t)?;
+        let gr = self.gravity(t, t);
+        Some([
+            (self.x0 - self.x_f) + (self.vx0 * t + gr.pos + d[0]),
+            (self.vy0 * t - self.y_f_rate * t + d[1]) - self.y_f,
+            self.vx0 + gr.vel + d[2],
+            (self.vy0 - self.vy_f) + d[3],
+        ])
     }
 
     /// State `t` seconds after t_k under the primer of `u` (the range model's segments spread
@@ -457,7 +519,13 @@ impl FlatSiteSettings {
     /// `max_iterations >= 1`, `segments` in [1, 64], `continuation_steps` in [1, 64].
     pub fn check(&self, report: &mut dyn FnMut(GncError)) {
         GncError::check_positive(report, "tolerance", self.tolerance);
-        GncError::check_that(report, self.max_iterations >= 1, "max_iterations", f64::from(self.max_iterations), ">= 1");
+        GncError::check_that(
+            report,
+            self.max_iterations >= 1,
+            "max_iterations",
+            f64::from(self.max_iterations),
+            ">= 1",
+        );
         GncError::check_that(
             report,
             (1..=MAX_SEGMENTS).contains(&self.segments),
@@ -500,13 +568,16 @@ impl FlatSiteSettings {
     }
 
     /// The most residual/Jacobian evaluations one [`FlatSiteGuidance::solve`] can spend:
-    /// `(2 + continuation_steps) (1 + 33 max_iterations)` (the warm start, the free-range start
-    /// and each continuation step, each one Newton solve of at most `max_iterations` iterations
-    /// of at most 33 evaluations), plus the two free-range solves of the starts (bounded by
+    /// `(1 + 46 max_iterations) + (1 + 3 continuation_steps) (1 + 33 max_iterations)` (the warm
+    /// start's solve with Broyden's updates, at most 46 evaluations per iteration; then the
+    /// free-range start and at most 3 K solves of the homotopy with exact Jacobians, at most 33),
+    /// plus the two free-range solves of the starts (bounded by
     /// [`crate::FlatSolverSettings::max_evaluations`], counted apart: they evaluate the
     /// free-range closed form).
     pub const fn max_evaluations(&self) -> u64 {
-        (2 + self.continuation_steps as u64) * solver::METHOD_ONE_START.max_evaluations(self.max_iterations)
+        solver::METHOD_WARM.max_evaluations(self.max_iterations)
+            + (1 + solver::HOMOTOPY_SOLVES_PER_STEP as u64 * self.continuation_steps as u64)
+                * solver::METHOD_ONE_START.max_evaluations(self.max_iterations)
     }
 }
 
@@ -531,7 +602,11 @@ impl FlatSiteGuidance {
     /// [`GuidanceError::NoConvergence`] when no start converges; [`GuidanceError::Diverged`]
     /// when there is no usable start (no warm start and no free-range solution). Never panics,
     /// never returns a non-finite solution.
-    pub fn solve(&self, p: &FlatSiteProblem, guess: Option<FlatSiteGuess>) -> Result<FlatSiteSolution, GuidanceError> {
+    pub fn solve(
+        &self,
+        p: &FlatSiteProblem,
+        guess: Option<FlatSiteGuess>,
+    ) -> Result<FlatSiteSolution, GuidanceError> {
         p.validate()?;
         self.settings.validate()?;
         if let Some(g) = &guess {
@@ -593,14 +668,20 @@ impl FlatSiteSolution {
         if !(n > 0.0 && n.is_finite()) {
             return FlatSiteGuess { t_go: self.t_go - elapsed, ..self.guess() };
         }
-        FlatSiteGuess { phi: libm::atan2(p[0], p[1]), l1: self.l1 / n, l2: self.l2 / n, t_go: self.t_go - elapsed }
+        FlatSiteGuess {
+            phi: libm::atan2(p[0], p[1]),
+            l1: self.l1 / n,
+            l2: self.l2 / n,
+            t_go: self.t_go - elapsed,
+        }
     }
 
     /// Thrust direction (sin theta, cos theta) = -p / |p| at `t` (in the flat frame: x, y).
     /// Where the primer vanishes (a measure-zero instant), the direction just before it.
     pub fn thrust_direction(&self, t: f64) -> (f64, f64) {
         let p = self.primer(t);
-        let u = thrust_direction(p).or_else(|| thrust_direction(self.primer(t - 1e-9))).unwrap_or([0.0, -1.0]);
+        let u =
+            thrust_direction(p).or_else(|| thrust_direction(self.primer(t - 1e-9))).unwrap_or([0.0, -1.0]);
         (u[0], u[1])
     }
 
@@ -634,7 +715,11 @@ impl FlatSiteSolution {
         let (s, c) = self.thrust_direction(t);
         // theta in (0, 2 pi], pi for thrust against v_y.
         let th = core::f64::consts::PI + libm::atan2(-s, -c);
-        AttitudeCommand { psi: xi_k + FRAC_PI_2 - th, psi_dot: -self.theta_dot(t), psi_ddot: -self.theta_ddot(t) }
+        AttitudeCommand {
+            psi: xi_k + FRAC_PI_2 - th,
+            psi_dot: -self.theta_dot(t),
+            psi_ddot: -self.theta_ddot(t),
+        }
     }
 
     /// State of `problem` under this solution `t` seconds after t_k (`None` where the closed form

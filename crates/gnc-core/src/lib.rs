@@ -10,8 +10,12 @@
 //!   (paper Eqs. 3-20), solved by a globalised Newton method.
 //! - [`flat_site`]: phase (a) to a fixed final downrange (a landing site) in the locally-flat
 //!   frame (SPEC 13.2): the bilinear tangent law in primer form, closed form in turned axes.
+//! - [`ignition`]: when to ignite for a landing site (SPEC 13.4): the reach predicted by the
+//!   minimum-time solver, the coast rate between samples, the latest ignition, the coast limit.
 //! - [`bang_off_bang`]: phase (b), predictive bang-off-bang guidance of the main engine and
 //!   allocation of the side jets (paper Sect. 3.2).
+//! - [`site_hold`]: phase (b) holding a landing site (SPEC 13.5): the bounded reference
+//!   horizontal velocity and the along-track position estimate.
 //! - [`adaptive`]: adaptive attitude tracking that does not know the inertia (paper Eqs. 21-24).
 //! - [`pwm`]: pulse-width modulation of the side jets (paper Eq. 25).
 //! - [`optimal`]: the true minimum-time phase (a) of a point mass (model §12), by indirect
@@ -38,12 +42,14 @@ pub mod delay_estimation;
 pub mod error;
 pub mod flat;
 pub mod flat_site;
+pub mod ignition;
 pub mod math;
 pub mod measurement;
 mod newton;
 pub mod optimal;
 pub mod phase_a;
 pub mod pwm;
+pub mod site_hold;
 pub mod thrust_estimation;
 
 pub use adaptive::{AdaptiveAttitude, AdaptiveGains, ControlParams};
@@ -59,15 +65,20 @@ pub use flat::{
     mean_thrust_acceleration,
 };
 pub use flat_site::{
-    FlatSiteGuess, FlatSiteGuidance, FlatSiteProblem, FlatSiteSettings, FlatSiteSolution, FlatSiteState, RangeModel,
-    ThrustModel,
+    FlatSiteGuess, FlatSiteGuidance, FlatSiteProblem, FlatSiteSettings, FlatSiteSolution, FlatSiteState,
+    RangeModel, ThrustModel,
+};
+pub use ignition::{
+    IgnitionDecision, IgnitionParams, IgnitionReason, IgnitionScheduler, ReachPrediction, coast,
+    predict_reach,
 };
 pub use math::AttitudeCommand;
 pub use measurement::DescentMeasurement;
 pub use optimal::{
-    OptimalGuess, OptimalGuidance, OptimalProblem, OptimalSettings, OptimalSite, OptimalSiteGuess, OptimalSiteProblem,
-    OptimalSolution, OptimalState,
+    OptimalGuess, OptimalGuidance, OptimalProblem, OptimalSettings, OptimalSite, OptimalSiteGuess,
+    OptimalSiteProblem, OptimalSolution, OptimalState,
 };
-pub use phase_a::{GuidanceLaw, PhaseAGuidance, PhaseAParams, PhaseASolution, PhaseATarget};
+pub use phase_a::{GuidanceLaw, PhaseAGuidance, PhaseAParams, PhaseASite, PhaseASolution, PhaseATarget};
 pub use pwm::{Pwm, PwmParams, PwmPulse};
+pub use site_hold::{AlongTrackEstimator, AlongTrackParams, SiteHoldParams, reference_velocity};
 pub use thrust_estimation::{ThrustEstimationParams, ThrustEstimator};

@@ -51,6 +51,12 @@ pub(super) struct Segment {
     pub u_end: V2,
 }
 
+/// |v| for the primer's vectors (of order 1: no overflow, so no `hypot`).
+#[inline]
+fn norm(v: V2) -> f64 {
+    libm::sqrt(v[0] * v[0] + v[1] * v[1])
+}
+
 #[inline]
 fn dot(a: V2, b: V2) -> f64 {
     a[0] * b[0] + a[1] * b[1]
@@ -70,7 +76,7 @@ fn add(a: M2, b: M2) -> M2 {
 /// The thrust direction -p / |p|; `None` where the primer vanishes.
 #[inline]
 pub(super) fn thrust_direction(p: V2) -> Option<V2> {
-    let n = libm::hypot(p[0], p[1]);
+    let n = norm(p);
     (n > 0.0 && n.is_finite()).then(|| [-p[0] / n, -p[1] / n])
 }
 
@@ -80,8 +86,8 @@ pub(super) fn thrust_direction(p: V2) -> Option<V2> {
 /// Worst case: one kernel of [`crate::flat`] (four `sqrt`, one `log1p`, two 17-term
 /// polynomials) and a few dozen multiplications.
 pub(super) fn segment(a: V2, b: V2, dt: f64) -> Option<Segment> {
-    let na = libm::hypot(a[0], a[1]);
-    let lam = libm::hypot(b[0], b[1]);
+    let na = norm(a);
+    let lam = norm(b);
     if !(na > 0.0 && na.is_finite() && lam.is_finite()) {
         return None;
     }
@@ -93,7 +99,7 @@ pub(super) fn segment(a: V2, b: V2, dt: f64) -> Option<Segment> {
         e2 = [-e2[0], -e2[1]];
         c = -c;
     }
-    if !(c > 0.0) {
+    if c.is_nan() || c <= 0.0 {
         return None;
     }
     let l3 = dot(a, e1) / c;
@@ -123,10 +129,7 @@ pub(super) fn segment(a: V2, b: V2, dt: f64) -> Option<Segment> {
         let e2w = [e2[0] / lam, e2[1] / lam];
         // The turn of the axes: w (D_1 e2 - D_2 e1).
         let frame = |d1: f64, d2: f64| outer([d1 * e2[0] - d2 * e1[0], d1 * e2[1] - d2 * e1[1]], e2w);
-        (
-            add(along(p1, p2, gb_l1, gb_l3), frame(dx1, dx2)),
-            add(along(v1, v2, gb_l1, gb_l3), frame(dv1, dv2)),
-        )
+        (add(along(p1, p2, gb_l1, gb_l3), frame(dx1, dx2)), add(along(v1, v2, gb_l1, gb_l3), frame(dv1, dv2)))
     } else {
         let n = [a[0] / na, a[1] / na];
         let proj = [[1.0 - n[0] * n[0], -n[0] * n[1]], [-n[1] * n[0], 1.0 - n[1] * n[1]]];
@@ -146,6 +149,32 @@ pub(super) fn segment(a: V2, b: V2, dt: f64) -> Option<Segment> {
     })
 }
 
+/// The unit-thrust position and velocity changes of [`segment`] without their derivatives
+/// (the line search's trial points): `(dp, dv)`, `None` where [`segment`] is.
+pub(super) fn segment_value(a: V2, b: V2, dt: f64) -> Option<(V2, V2)> {
+    let na = norm(a);
+    let lam = norm(b);
+    if !(na > 0.0 && na.is_finite() && lam.is_finite()) {
+        return None;
+    }
+    let e1 = if lam > 0.0 { [b[0] / lam, b[1] / lam] } else { [a[1] / na, -a[0] / na] };
+    let mut e2 = [-e1[1], e1[0]];
+    let mut c = dot(a, e2);
+    if c < 0.0 {
+        e2 = [-e2[0], -e2[1]];
+        c = -c;
+    }
+    if c.is_nan() || c <= 0.0 {
+        return None;
+    }
+    let k = Kernel::new(lam / c, dot(a, e1) / c, dt);
+    let (dx1, dv1, dv2) = unit_thrust_displacement(&k, dt);
+    let dx2 = -dt * dt * k.ich2 * (0.5 * k.rhot + k.s * k.p);
+    let turn = |p: f64, q: f64| [p * e1[0] + q * e2[0], p * e1[1] + q * e2[1]];
+    let (dp, dv) = (turn(dx1, dx2), turn(dv1, dv2));
+    (dp.iter().chain(&dv).all(|v| v.is_finite())).then_some((dp, dv))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -158,7 +187,13 @@ mod tests {
         let (mut p, mut v) = ([0.0; 2], [0.0; 2]);
         for i in 0..=n {
             let tau = f64::from(i) * h;
-            let w = if i == 0 || i == n { 1.0 } else if i % 2 == 1 { 4.0 } else { 2.0 };
+            let w = if i == 0 || i == n {
+                1.0
+            } else if i % 2 == 1 {
+                4.0
+            } else {
+                2.0
+            };
             let u = thrust_direction([a[0] - b[0] * tau, a[1] - b[1] * tau]).unwrap();
             for k in 0..2 {
                 v[k] += w * u[k];
@@ -222,6 +257,14 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+
+    #[test]
+    fn the_value_path_is_the_full_one() {
+        for (a, b, dt) in CASES {
+            let s = segment(a, b, dt).unwrap();
+            assert_eq!(segment_value(a, b, dt).unwrap(), (s.dp, s.dv));
         }
     }
 

@@ -101,6 +101,33 @@ impl OptimalSolution {
         }
     }
 
+    /// The lowest radius along the extremal and when: `(r_min, t)`, over the shooting's grid
+    /// nodes (the hover point at t_f included), by one propagation.
+    ///
+    /// Worst case: `steps` RK4 steps.
+    pub fn lowest_radius(&self) -> (f64, f64) {
+        let p = &self.problem;
+        let (s, c) = libm::sincos(self.angle);
+        let mut y = [p.r0, p.v_r0, p.v_t0, p.m0, self.lambda_r0, c, s, 0.0];
+        let (n1, n2, t_w) = self.grid();
+        let lxi = self.lxi();
+        let mut best = (p.r0, 0.0);
+        let d1 = self.t_f - t_w;
+        for (span, steps, t0) in [(d1, n1, 0.0), (t_w, n2, d1)] {
+            if steps == 0 {
+                continue;
+            }
+            let h = span / f64::from(steps);
+            for i in 0..steps {
+                y = rk4(p, &y, 1.0, h, self.t_f - t0 - f64::from(i) * h, lxi);
+                if y[0] < best.0 {
+                    best = (y[0], t0 + f64::from(i + 1) * h);
+                }
+            }
+        }
+        best
+    }
+
     /// Whether the terminal tilt limit binds `t` seconds after the start (the thrust on the edge
     /// of the cone there). False without a limit, and without propagating where theta_max(t_go)
     /// >= pi.
@@ -183,7 +210,12 @@ impl OptimalSolution {
         let d1 = derivative_xi(&self.problem, &y, t_go, self.lxi());
         // y'' = (df/dy) y' + (df/dt_go) t_go': the derivative of f along the extremal.
         let yd: [Dual3; 8] = core::array::from_fn(|i| Dual3 { v: y[i], d: [d1[i], 0.0, 0.0] });
-        let d2 = derivative_xi(&self.problem, &yd, Dual3 { v: t_go, d: [-1.0, 0.0, 0.0] }, self.lxi().map(Dual3::cst));
+        let d2 = derivative_xi(
+            &self.problem,
+            &yd,
+            Dual3 { v: t_go, d: [-1.0, 0.0, 0.0] },
+            self.lxi().map(Dual3::cst),
+        );
         let (a, b) = (s.lambda_vr, s.lambda_vt);
         let n = libm::hypot(a, b);
         let (a1, b1) = (d1[5], d1[6]);
