@@ -18,7 +18,7 @@ import pylander
 SECTIONS = [
     "moon", "vehicle", "orbit", "phase_a", "phase_b", "control", "pwm", "thrust_estimation",
     "delay_estimation", "dispersions", "envelope", "integrator", "navigation", "actuators",
-    "mass_properties",
+    "mass_properties", "target",
 ]
 
 

@@ -577,6 +577,9 @@ class TargetSection(Section):
     ignition_floor_m: float
     """Latest-ignition floor, m: the flight computer ignites no later than when the predicted
     arc's lowest altitude falls to it (SPEC 13.4), whatever the reach."""
+    site_horizon_s: float
+    """Phase (a) targets the site while its solution has more than this to go, s; the last
+    samples fly the free-range problem to the hover point (0: the site to the end)."""
 
 
 __all__ += [

@@ -14,7 +14,7 @@ use crate::delay_estimation::{DelayEstimationParams, DelayEstimator, EngineCycle
 use crate::error::{GncError, GuidanceError};
 use crate::math::AttitudeCommand;
 use crate::measurement::DescentMeasurement;
-use crate::phase_a::{PhaseAGuidance, PhaseAParams, PhaseASolution, PhaseATarget};
+use crate::phase_a::{PhaseAGuidance, PhaseAParams, PhaseASite, PhaseASolution, PhaseATarget};
 use crate::pwm::{Pwm, PwmParams, PwmPulse};
 use crate::thrust_estimation::{ThrustEstimationParams, ThrustEstimator};
 
@@ -164,6 +164,9 @@ pub struct FlightComputer {
     control: ControlParams,
     inertia_zz: f64,
     initial_mass: f64,
+    /// The landing site phase (a) targets (SPEC 13), if any, and the time to go below which
+    /// phase (a) flies the free-range problem to the hover point, s.
+    site: Option<(PhaseASite, f64)>,
 }
 
 impl FlightComputer {
@@ -234,7 +237,18 @@ impl FlightComputer {
             control: *k,
             inertia_zz: v.inertia_zz,
             initial_mass: v.mass,
+            site: None,
         })
+    }
+
+    /// This flight computer with phase (a) targeting `site` (SPEC 13.2, 13.3:
+    /// [`PhaseAGuidance::solve_site`] at every sample instead of the free-range solve) while the
+    /// solution in force has more than `horizon` seconds to go; the last samples solve the
+    /// free-range problem, whose end is then within metres of the site, for a hover state the
+    /// fixed-downrange problem's terminal steering does not disturb.
+    pub fn with_site(mut self, site: PhaseASite, horizon: f64) -> Self {
+        self.site = Some((site, horizon));
+        self
     }
 
     /// Whether the flight computer wants accelerometer samples
@@ -317,7 +331,11 @@ impl FlightComputer {
             return Ok(PhaseASample::Kept(active));
         }
         let warm = self.active.map(|s| s.solution.shifted(t - s.t_k));
-        let solution = self.phase_a.solve(&self.target, m, warm)?;
+        let to_go = self.active.map_or(f64::INFINITY, |a| a.end_time() - t);
+        let solution = match &self.site {
+            Some((site, horizon)) if to_go > *horizon => self.phase_a.solve_site(&self.target, site, t, m, warm)?,
+            _ => self.phase_a.solve(&self.target, m, warm)?,
+        };
         let active = ActiveSolution { solution, t_k: t, xi_k: m.xi };
         self.active = Some(active);
         Ok(PhaseASample::Solved(active))

@@ -131,11 +131,20 @@ pub struct Target {
     /// Latest-ignition floor, m: the flight computer ignites no later than when the predicted
     /// arc's lowest altitude falls to it (SPEC 13.4), whatever the reach.
     pub ignition_floor_m: f64,
+    /// Phase (a) targets the site while its solution has more than this to go, s; the last
+    /// samples fly the free-range problem to the hover point (0: the site to the end).
+    pub site_horizon_s: f64,
 }
 
 impl Default for Target {
     fn default() -> Self {
-        Target { site_downrange_km: None, coast_limit_s: 200.0, ignition_margin_km: 0.0, ignition_floor_m: 10.0 }
+        Target {
+            site_downrange_km: None,
+            coast_limit_s: 200.0,
+            ignition_margin_km: 0.0,
+            ignition_floor_m: 10.0,
+            site_horizon_s: 40.0,
+        }
     }
 }
 
@@ -542,6 +551,7 @@ impl Config {
         );
         c.range("target.ignition_margin_km", t.ignition_margin_km, -50.0, 50.0);
         c.finite("target.ignition_floor_m", t.ignition_floor_m);
+        c.range("target.site_horizon_s", t.site_horizon_s, 0.0, 300.0);
         c.require(
             (0.0..a.hover_altitude).contains(&t.ignition_floor_m)
                 || t.ignition_floor_m.is_nan()

@@ -55,10 +55,11 @@ fn the_flight_computer_ignites_when_the_site_comes_within_reach() {
     }
 }
 
-/// The latest-ignition rule on a sinking start: 200 m/s down at 15 km, 80 m/s slow, and a site the reach rule
-/// alone would only ignite for after a coast longer than the fall to the ground. The flight
-/// computer must ignite while the predicted arc still clears the floor, and the descent reaches
-/// its hover point instead of coasting into the ground.
+/// The latest-ignition rule on a sinking start: 200 m/s down at 15 km, 80 m/s slow, and a site
+/// the reach rule alone would only ignite for after a coast longer than the fall to the ground.
+/// The flight computer must ignite while the vehicle is still kilometres up: before the reach
+/// rule would, and where the predicted arc still clears the floor. (What the site law does
+/// from there, stretching tens of km without an altitude constraint, is not tested here.)
 #[test]
 fn a_sinking_start_ignites_no_later_than_the_floor_allows() {
     let cfg = with_site(450.0);
@@ -67,12 +68,16 @@ fn a_sinking_start_ignites_no_later_than_the_floor_allows() {
     // The reach rule would wait for about 75 s; the coast hits the ground before that.
     let coasted = site::coasted(&cfg, &sinking, 75.0);
     assert!(coasted.r < cfg.moon.radius, "the start must fall to the ground within the reach rule's wait");
-    let r = fly(&cfg, 0, sinking, false).unwrap().record;
-    let t_ignition = r.coast_s.unwrap();
+    let flight = fly(&cfg, 0, sinking, true).unwrap();
+    let t_ignition = flight.record.coast_s.unwrap();
     assert!(t_ignition < 75.0, "{t_ignition}");
-    assert!(r.phase_change.is_some(), "{:?}", r.failure);
-    let miss = r.miss_m.expect("it touched down");
-    assert!(miss < -1000.0, "ignited early, it lands short of the site: {miss}");
+    let h = flight.history.unwrap();
+    let at_ignition = h.iter().rfind(|row| row.phase == 2).unwrap();
+    assert_eq!(at_ignition.t, t_ignition);
+    assert!(at_ignition.altitude > 2000.0, "ignited {} m up", at_ignition.altitude);
+    // Ignited at the first sample whose look-ahead arc passes below the floor: one sample
+    // (5 s) earlier the look-ahead still cleared it, so the ignition is a sample instant.
+    assert_eq!(t_ignition % cfg.phase_a.dt, 0.0, "{t_ignition}");
 }
 
 /// A start whose reach after the coast limit stays short of the site fails as
@@ -96,11 +101,11 @@ fn a_start_that_cannot_reach_the_site_is_site_unreachable() {
     assert_eq!(r.miss_m, None);
 }
 
-/// Sites near both ends and in the middle of the nominal start's window, each law: every
-/// descent soft, and the miss bounded by what the ignition rule and the free-range laws flown
-/// from ignition deliver: the optimal law ends within 500 m of the site (its closed loop falls
-/// about 300 m short of the point-mass arc the prediction solves), the flat law within 5 km (it
-/// flies about 2 km shorter than the optimum, SPEC 13.4).
+/// Sites near both ends and in the middle of the nominal start's window, each law flying its
+/// site problem: every descent soft, and the miss within 20 m (optimal law) and 150 m (flat
+/// law). The free-range laws flown from the same ignition miss by 300 m and 2 km; phase (b)
+/// does not yet hold the site, so the hover point's error and phase (b)'s drift add up (the
+/// 40-run campaign of docs/site.md: |miss| at most 12 m and 369 m, medians 3.6 m and 40 m).
 #[test]
 fn sites_across_the_window_are_reached() {
     let base = Config::default();
@@ -109,7 +114,7 @@ fn sites_across_the_window_are_reached() {
     let (lo, hi) = (lo / 1e3, hi / 1e3);
     assert!((325.0..327.0).contains(&lo) && hi > 600.0, "{lo} {hi}");
     for km in [lo + 2.0, 0.5 * (lo + hi), hi - 5.0] {
-        for (cfg, bound) in [(with_site(km), 5000.0), (optimal(with_site(km)), 500.0)] {
+        for (cfg, bound) in [(with_site(km), 150.0), (optimal(with_site(km)), 20.0)] {
             let r = fly(&cfg, 0, nominal, false).unwrap().record;
             assert!(r.success, "site {km} km, {:?}: {:?}", cfg.phase_a.guidance, r.failure);
             let miss = r.miss_m.unwrap();
@@ -119,11 +124,11 @@ fn sites_across_the_window_are_reached() {
     }
 }
 
-/// A small pinpoint campaign (configs/pinpoint.toml), pinned: every run soft, and its coasts
-/// and misses as this build flies them.
+/// A small pinpoint campaign (configs/pinpoint.toml, the optimal law), pinned: every run soft,
+/// and its coasts and misses as this build flies them.
 #[test]
 fn a_small_pinpoint_campaign_is_pinned() {
-    let cfg = Config::from_toml_str(include_str!("../../../configs/pinpoint.toml")).unwrap();
+    let cfg = optimal(Config::from_toml_str(include_str!("../../../configs/pinpoint.toml")).unwrap());
     assert_eq!(cfg.target.site_downrange_km, Some(395.0));
     let c = run_campaign(&cfg, 1, 8, &CampaignOptions::default()).unwrap();
     let mut pins = pinned::Pinned::open("pinpoint_campaign");

@@ -2,6 +2,8 @@
 //! software's own sections of a [`Config`] (`phase_a`, `phase_b`, `control`, `pwm`, embedded as
 //! gnc-core defines them) and its models of the vehicle and the Moon, field for field.
 
+use gnc_core::flat_site::{FlatSiteGuidance, FlatSiteSettings};
+use gnc_core::phase_a::PhaseASite;
 use gnc_core::{FlightComputer, FlightComputerParams, GncError, MoonModel, VehicleModel};
 
 use crate::config::Config;
@@ -34,7 +36,17 @@ pub fn flight_computer_params(cfg: &Config) -> FlightComputerParams {
     }
 }
 
-/// The flight computer of `cfg`, in its initial state.
+/// The flight computer of `cfg`, in its initial state; with a landing site (`[target]`), its
+/// phase (a) targets the site (xi_site(t) = s_site / R_M + omega_M t, SPEC 13.1) with the
+/// configured law's site problem.
 pub fn flight_computer(cfg: &Config) -> Result<FlightComputer, GncError> {
-    FlightComputer::new(&flight_computer_params(cfg))
+    let fsw = FlightComputer::new(&flight_computer_params(cfg))?;
+    Ok(match cfg.target.site_downrange_km {
+        None => fsw,
+        Some(km) => fsw.with_site(PhaseASite {
+            xi_0: km * 1e3 / cfg.moon.radius,
+            rate: cfg.moon.rotation_rate,
+            flat_site: FlatSiteGuidance::new(FlatSiteSettings::default()),
+        }, cfg.target.site_horizon_s),
+    })
 }
