@@ -251,6 +251,13 @@ impl FlightComputer {
         self
     }
 
+    /// Gives the site up: phase (a) flies the free-range problem from now on (a start ignited
+    /// by the latest-ignition rule, SPEC 13.4, lands short of the site rather than stretch an
+    /// arc without an altitude constraint).
+    pub fn abandon_site(&mut self) {
+        self.site = None;
+    }
+
     /// Whether the flight computer wants accelerometer samples
     /// ([`FlightComputer::accelerometer_sample`]): its thrust estimator or its delay
     /// identification is on.

@@ -58,8 +58,8 @@ fn the_flight_computer_ignites_when_the_site_comes_within_reach() {
 /// The latest-ignition rule on a sinking start: 200 m/s down at 15 km, 80 m/s slow, and a site
 /// the reach rule alone would only ignite for after a coast longer than the fall to the ground.
 /// The flight computer must ignite while the vehicle is still kilometres up: before the reach
-/// rule would, and where the predicted arc still clears the floor. (What the site law does
-/// from there, stretching tens of km without an altitude constraint, is not tested here.)
+/// rule would, and where the predicted arc still clears the floor; it then gives the site up
+/// (an arc stretched tens of km to it has no altitude constraint) and lands short of it, softly.
 #[test]
 fn a_sinking_start_ignites_no_later_than_the_floor_allows() {
     let cfg = with_site(450.0);
@@ -78,6 +78,10 @@ fn a_sinking_start_ignites_no_later_than_the_floor_allows() {
     // Ignited at the first sample whose look-ahead arc passes below the floor: one sample
     // (5 s) earlier the look-ahead still cleared it, so the ignition is a sample instant.
     assert_eq!(t_ignition % cfg.phase_a.dt, 0.0, "{t_ignition}");
+    let r = flight.record;
+    assert!(r.success, "{:?}", r.failure);
+    let miss = r.miss_m.unwrap();
+    assert!(miss < -10e3, "the free-range descent from an early ignition lands short: {miss}");
 }
 
 /// A start whose reach after the coast limit stays short of the site fails as

@@ -250,11 +250,14 @@ impl Sim<'_> {
                 if t_c > limit {
                     return Err(Stop::Failed(FailureReason::SiteUnreachable(t_c)));
                 }
-                if let IgnitionDecision::Ignite(t) = ignition.sample(t_c, &m, dt_a) {
-                    if t <= t_c {
+                match ignition.sample(t_c, &m, dt_a) {
+                    IgnitionDecision::Coast => {}
+                    IgnitionDecision::Latest(_) => {
+                        self.fsw.abandon_site();
                         return Ok(t_c);
                     }
-                    t_ignition = Some(t);
+                    IgnitionDecision::Ignite(t) if t <= t_c => return Ok(t_c),
+                    IgnitionDecision::Ignite(t) => t_ignition = Some(t),
                 }
             }
             let command = ignition.coast_attitude(t_c, &m);

@@ -9,7 +9,8 @@
 //!
 //! Latest ignition: the flight software ignites at once when the arc from the next sample
 //! would pass below the floor `target.ignition_floor_m` (a sinking start coasts lower, and the
-//! minimum-time arc has no altitude constraint).
+//! minimum-time arc has no altitude constraint), and then gives the site up: phase (a) flies
+//! the free-range problem and the vehicle lands short of the site.
 
 use gnc_core::optimal::{OptimalGuess, OptimalGuidance, OptimalProblem, OptimalSettings, OptimalSolution, TiltLimit};
 use gnc_core::{AttitudeCommand, FlightComputerParams};
@@ -30,8 +31,13 @@ const COAST_STEPS: u32 = 50;
 pub enum IgnitionDecision {
     /// Keep coasting to the next sample.
     Coast,
-    /// Ignite at this time, s (at or after the sample, before the next one).
+    /// Ignite at this time, s (at or after the sample, before the next one): the site within
+    /// reach.
     Ignite(f64),
+    /// Ignite now, s, by the latest-ignition rule: the site is not within reach, and the
+    /// flight computer gives it up for the free-range descent (an arc stretched to the site from
+    /// a sinking start has no altitude constraint and dives into the ground).
+    Latest(f64),
 }
 
 /// A coast sample's prediction: the reach now and one sample later, m of surface downrange.
@@ -159,8 +165,11 @@ impl Ignition {
             return IgnitionDecision::Coast;
         };
         let goal = self.site - self.margin;
-        if p.now >= goal || p.next_lowest_altitude < self.floor {
+        if p.now >= goal {
             return IgnitionDecision::Ignite(t);
+        }
+        if p.next_lowest_altitude < self.floor {
+            return IgnitionDecision::Latest(t);
         }
         if p.next >= goal {
             let fraction = ((goal - p.now) / (p.next - p.now)).clamp(0.0, 1.0);
