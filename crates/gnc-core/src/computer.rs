@@ -340,7 +340,9 @@ impl FlightComputer {
         let warm = self.active.map(|s| s.solution.shifted(t - s.t_k));
         let to_go = self.active.map_or(f64::INFINITY, |a| a.end_time() - t);
         let solution = match &self.site {
-            Some((site, horizon)) if to_go > *horizon => self.phase_a.solve_site(&self.target, site, t, m, warm)?,
+            Some((site, horizon)) if to_go > *horizon => {
+                self.phase_a.solve_site(&self.target, site, t, m, warm)?
+            }
             _ => self.phase_a.solve(&self.target, m, warm)?,
         };
         let active = ActiveSolution { solution, t_k: t, xi_k: m.xi };
@@ -393,7 +395,12 @@ impl FlightComputer {
     /// One control cycle at time t towards a given attitude command (the hold of a coast before
     /// ignition, SPEC 13.4): [`FlightComputer::control_cycle`] with `command` in place of the
     /// phase's own. Constant work, as there.
-    pub fn control_cycle_to(&mut self, t: f64, m: &DescentMeasurement, command: AttitudeCommand) -> ControlOutput {
+    pub fn control_cycle_to(
+        &mut self,
+        t: f64,
+        m: &DescentMeasurement,
+        command: AttitudeCommand,
+    ) -> ControlOutput {
         let jet_thrust = self.jet_thrust0 * libm::exp(-t / self.jet_tau);
         if self.control.projects_inertia() {
             let (lo, hi) = self.control.inertia_bounds(self.inertia_zz * m.mass / self.initial_mass);

@@ -165,7 +165,10 @@ fn without_a_site_the_along_track_errors_change_nothing() {
     assert_eq!(a.touchdown, b.touchdown);
     assert_eq!(a.phase_change, b.phase_change);
     assert!(a.errors.downrange_bias != 0.0 && b.errors.downrange_bias == 0.0);
-    assert_eq!((a.site_downrange_km, a.coast_s, a.miss_m, a.hover_miss_m, a.fsw_miss_m), (None, None, None, None, None));
+    assert_eq!(
+        (a.site_downrange_km, a.coast_s, a.miss_m, a.hover_miss_m, a.fsw_miss_m),
+        (None, None, None, None, None)
+    );
 }
 
 /// With a site the flight software's miss differs from the true one by its knowledge error:
@@ -188,14 +191,34 @@ fn bad_sites_and_ignition_settings_name_the_field_and_the_bound() {
     let cases: Vec<(Box<dyn Fn(&mut Config)>, &str, &str)> = vec![
         (Box::new(|c| c.target.site_downrange_km = Some(-1.0)), "target.site_downrange_km", ">= 0"),
         (Box::new(|c| c.target.site_downrange_km = Some(f64::NAN)), "target.site_downrange_km", "finite"),
-        (Box::new(|c| c.target.site_downrange_km = Some(f64::INFINITY)), "target.site_downrange_km", "finite"),
-        (Box::new(|c| c.target.site_downrange_km = Some(5000.0)), "target.site_downrange_km", "nominal start reaches"),
-        (Box::new(|c| c.target.site_downrange_km = Some(100.0)), "target.site_downrange_km", "nominal start reaches"),
+        (
+            Box::new(|c| c.target.site_downrange_km = Some(f64::INFINITY)),
+            "target.site_downrange_km",
+            "finite",
+        ),
+        (
+            Box::new(|c| c.target.site_downrange_km = Some(5000.0)),
+            "target.site_downrange_km",
+            "nominal start reaches",
+        ),
+        (
+            Box::new(|c| c.target.site_downrange_km = Some(100.0)),
+            "target.site_downrange_km",
+            "nominal start reaches",
+        ),
         (Box::new(|c| c.target.coast_limit_s = 0.0), "target.coast_limit_s", "[1, 1000]"),
         (Box::new(|c| c.target.coast_limit_s = 2000.0), "target.coast_limit_s", "[1, 1000]"),
         (Box::new(|c| c.target.ignition_margin_km = 80.0), "target.ignition_margin_km", "[-50, 50]"),
-        (Box::new(|c| c.target.ignition_floor_m = -1.0), "target.ignition_floor_m", "[0, phase_a.hover_altitude"),
-        (Box::new(|c| c.target.ignition_floor_m = 60.0), "target.ignition_floor_m", "[0, phase_a.hover_altitude"),
+        (
+            Box::new(|c| c.target.ignition_floor_m = -1.0),
+            "target.ignition_floor_m",
+            "[0, phase_a.hover_altitude",
+        ),
+        (
+            Box::new(|c| c.target.ignition_floor_m = 60.0),
+            "target.ignition_floor_m",
+            "[0, phase_a.hover_altitude",
+        ),
         (Box::new(|c| c.navigation.downrange_noise = -5.0), "navigation.downrange_noise", ">= 0"),
     ];
     for (edit, field, bound) in cases {
@@ -230,7 +253,10 @@ fn the_cli_rejects_an_unreachable_site_and_prints_the_window() {
     let out = montecarlo(&["--config", far.to_str().unwrap(), "--print-config"]);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("target.site_downrange_km = 5000") && err.contains("nominal start reaches"), "{err}");
+    assert!(
+        err.contains("target.site_downrange_km = 5000") && err.contains("nominal start reaches"),
+        "{err}"
+    );
     let out = montecarlo(&["--site-window", "--runs", "50", "--seed", "1"]);
     assert_eq!(out.status.code(), Some(0));
     let text = String::from_utf8_lossy(&out.stdout);

@@ -154,7 +154,8 @@ fn main() -> ExitCode {
     }
     if args.site_window {
         let scales = Scales { dispersion: args.dispersion_scale, error: args.error_scale };
-        let Some(w) = lander_sim::campaign::site_window::site_window(&cfg, args.seed, args.runs, scales) else {
+        let Some(w) = lander_sim::campaign::site_window::site_window(&cfg, args.seed, args.runs, scales)
+        else {
             return usage_error("--site-window: the nominal start's reach could not be solved");
         };
         let mut text = format!(
@@ -163,10 +164,12 @@ fn main() -> ExitCode {
             cfg.target.coast_limit_s, w.nominal.0, w.nominal.1
         );
         match w.dispersed {
-            Some((a, b)) => text += &format!(
-                "  99.9% of {} dispersed starts (seed {}): {a:.1} .. {b:.1}\n",
-                w.starts, args.seed
-            ),
+            Some((a, b)) => {
+                text += &format!(
+                    "  99.9% of {} dispersed starts (seed {}): {a:.1} .. {b:.1}\n",
+                    w.starts, args.seed
+                )
+            }
             None => text += &format!("  99.9% of {} dispersed starts (seed {}): none\n", w.starts, args.seed),
         }
         if w.unsolved > 0 {

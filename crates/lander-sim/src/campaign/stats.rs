@@ -178,7 +178,13 @@ impl MissPercentiles {
         values.sort_unstable_by(f64::total_cmp);
         let n = values.len();
         let rank = |p: f64| values[((p * n as f64).ceil() as usize).clamp(1, n) - 1];
-        Some(MissPercentiles { p50: rank(0.5), p95: rank(0.95), p99: rank(0.99), p99_7: rank(0.997), max: values[n - 1] })
+        Some(MissPercentiles {
+            p50: rank(0.5),
+            p95: rank(0.95),
+            p99: rank(0.99),
+            p99_7: rank(0.997),
+            max: values[n - 1],
+        })
     }
 }
 
@@ -364,7 +370,9 @@ impl SummaryAccumulator {
             self.optimality_gap.push(g);
         }
         if let Some(km) = r.site_downrange_km {
-            let site = self.site.get_or_insert_with(|| SiteAccumulator { site_downrange_km: km, ..Default::default() });
+            let site = self
+                .site
+                .get_or_insert_with(|| SiteAccumulator { site_downrange_km: km, ..Default::default() });
             for (a, x) in site.stats.iter_mut().zip([r.coast_s, r.miss_m, r.hover_miss_m, r.fsw_miss_m]) {
                 if let Some(x) = x {
                     a.push(x);
@@ -406,7 +414,10 @@ impl SummaryAccumulator {
         self.phase_change.iter_mut().zip(&other.phase_change).for_each(|(a, b)| a.merge(b));
         self.optimality_gap.merge(&other.optimality_gap);
         if let Some(b) = &other.site {
-            let a = self.site.get_or_insert_with(|| SiteAccumulator { site_downrange_km: b.site_downrange_km, ..Default::default() });
+            let a = self.site.get_or_insert_with(|| SiteAccumulator {
+                site_downrange_km: b.site_downrange_km,
+                ..Default::default()
+            });
             a.stats.iter_mut().zip(&b.stats).for_each(|(a, b)| a.merge(b));
             a.abs_miss_bits.extend_from_slice(&b.abs_miss_bits);
             a.abs_fsw_miss_bits.extend_from_slice(&b.abs_fsw_miss_bits);

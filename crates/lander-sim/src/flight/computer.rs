@@ -43,10 +43,13 @@ pub fn flight_computer(cfg: &Config) -> Result<FlightComputer, GncError> {
     let fsw = FlightComputer::new(&flight_computer_params(cfg))?;
     Ok(match cfg.target.site_downrange_km {
         None => fsw,
-        Some(km) => fsw.with_site(PhaseASite {
-            xi_0: km * 1e3 / cfg.moon.radius,
-            rate: cfg.moon.rotation_rate,
-            flat_site: FlatSiteGuidance::new(FlatSiteSettings::default()),
-        }, cfg.target.site_horizon_s),
+        Some(km) => fsw.with_site(
+            PhaseASite {
+                xi_0: km * 1e3 / cfg.moon.radius,
+                rate: cfg.moon.rotation_rate,
+                flat_site: FlatSiteGuidance::new(FlatSiteSettings::default()),
+            },
+            cfg.target.site_horizon_s,
+        ),
     })
 }

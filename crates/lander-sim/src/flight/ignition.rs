@@ -12,7 +12,9 @@
 //! minimum-time arc has no altitude constraint), and then gives the site up: phase (a) flies
 //! the free-range problem and the vehicle lands short of the site.
 
-use gnc_core::optimal::{OptimalGuess, OptimalGuidance, OptimalProblem, OptimalSettings, OptimalSolution, TiltLimit};
+use gnc_core::optimal::{
+    OptimalGuess, OptimalGuidance, OptimalProblem, OptimalSettings, OptimalSolution, TiltLimit,
+};
 use gnc_core::{AttitudeCommand, FlightComputerParams};
 
 use crate::config::Config;
@@ -74,7 +76,10 @@ impl Ignition {
     pub fn of(cfg: &Config) -> Option<Self> {
         let km = cfg.target.site_downrange_km?;
         Some(Ignition {
-            solver: OptimalGuidance::new(OptimalSettings { steps: PREDICTION_STEPS, ..OptimalSettings::default() }),
+            solver: OptimalGuidance::new(OptimalSettings {
+                steps: PREDICTION_STEPS,
+                ..OptimalSettings::default()
+            }),
             params: flight_computer_params(cfg),
             site: km * 1e3,
             margin: cfg.target.ignition_margin_km * 1e3,
@@ -124,7 +129,9 @@ impl Ignition {
             let g = moon.mu * inv_r2 + 1.5 * moon.mu * moon.radius * moon.radius * moon.j2 * inv_r2 * inv_r2;
             [v_r, v_t / r, v_t * v_t / r - g, -v_r * v_t / r]
         };
-        let add = |y: [f64; 4], k: [f64; 4], c: f64| [y[0] + c * k[0], y[1] + c * k[1], y[2] + c * k[2], y[3] + c * k[3]];
+        let add = |y: [f64; 4], k: [f64; 4], c: f64| {
+            [y[0] + c * k[0], y[1] + c * k[1], y[2] + c * k[2], y[3] + c * k[3]]
+        };
         let dt = h / f64::from(COAST_STEPS);
         let mut y = s;
         for _ in 0..COAST_STEPS {
@@ -183,7 +190,9 @@ impl Ignition {
     /// first prediction.
     pub fn coast_attitude(&self, t: f64, m: &Measurement) -> AttitudeCommand {
         match self.ignition_attitude {
-            Some((psi, t_k, rate)) => AttitudeCommand { psi: psi + rate * (t - t_k), psi_dot: rate, psi_ddot: 0.0 },
+            Some((psi, t_k, rate)) => {
+                AttitudeCommand { psi: psi + rate * (t - t_k), psi_dot: rate, psi_ddot: 0.0 }
+            }
             None => AttitudeCommand { psi: m.xi, psi_dot: m.v_t / m.r, psi_ddot: 0.0 },
         }
     }

@@ -89,7 +89,11 @@ struct Downrange {
 impl Downrange {
     /// The error of this navigation instant, m.
     fn error(&mut self) -> f64 {
-        if self.sigma == 0.0 { self.bias } else { self.bias + self.sigma * self.ziggurat.sample(&mut self.rng) }
+        if self.sigma == 0.0 {
+            self.bias
+        } else {
+            self.bias + self.sigma * self.ziggurat.sample(&mut self.rng)
+        }
     }
 }
 
