@@ -520,7 +520,7 @@ class CaptureRegion:
     ``x`` and ``y`` are the initial-state columns of the axes, ``x_offsets`` and ``y_offsets``
     the grid's offsets from the nominal start (SI units, radians), ``outcome`` the (len(y),
     len(x)) array of outcome classes (``"soft"`` or the failure code: crash, invalid_initial,
-    time_limit, ...), ``runs`` the flown records (:func:`pylander.fly_batch`, with the columns
+    site_unreachable, time_limit, ...), ``runs`` the flown records (:func:`pylander.fly_batch`, with the columns
     ``dx``, ``dy`` and ``outcome`` added), ``sigma`` the 1-sigma dispersion along each axis
     (:func:`axis_sigma`), and ``braking_boundary`` the initial v_r offset at which a vertical
     brake at full thrust from the start's altitude just stops at the ground,
