@@ -538,8 +538,10 @@ impl Config {
             c.non_negative("target.site_downrange_km", site);
         }
         c.range("target.coast_limit_s", t.coast_limit_s, 1.0, 1000.0);
+        // Only with a site: a free-range descent never coasts.
         c.require(
-            t.coast_limit_s < self.integrator.time_limit
+            t.site_downrange_km.is_none()
+                || t.coast_limit_s < self.integrator.time_limit
                 || t.coast_limit_s.is_nan()
                 || self.integrator.time_limit.is_nan(),
             || {
