@@ -76,8 +76,9 @@ def test_history_columns_and_frame(reruns: list[pylander.Run]) -> None:
     assert list(h) == pylander.HISTORY_COLUMNS
     assert pylander.HISTORY_COLUMNS == [
         "t", "phase", "altitude", "v_r", "v_t_rel", "psi", "psi_c", "rate", "torque", "main_engine",
-        "jet_mode", "mass", "xi", "measured_altitude", "measured_v_r",
+        "jet_mode", "mass", "xi", "measured_altitude", "measured_v_r", "site_downrange",
     ]
+    assert np.isnan(h["site_downrange"]).all(), "no site: the column is NaN"
     n = len(h["t"])
     assert n > 1000 and all(v.shape == (n,) for v in h.values())
     assert h["t"].dtype == np.float64 and h["phase"].dtype == np.int64
