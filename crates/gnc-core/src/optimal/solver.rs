@@ -62,7 +62,7 @@ struct ShootingEquations<'a> {
     tol: f64,
 }
 
-impl Equations for ShootingEquations<'_> {
+impl Equations<3> for ShootingEquations<'_> {
     fn row_scales(&self) -> [f64; 3] {
         let p = self.p;
         newton::target_scales(p.r0 - p.r_f, p.v_r0, p.v_t0 - p.v_t_f)
@@ -116,6 +116,7 @@ pub(super) fn solve(
             angle: libm::remainder(c.u[0], core::f64::consts::TAU),
             lambda_r0: c.u[1],
             t_f: c.u[2],
+            lambda_xi: 0.0,
             steps,
             window_steps: eq.grid.1,
             iterations: c.iterations,

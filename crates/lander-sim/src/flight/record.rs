@@ -53,6 +53,9 @@ pub struct PhaseChange {
     pub v_t_rel: f64,
     /// Tilt from vertical, deg.
     pub tilt_deg: f64,
+    /// Right ascension, rad (the hover point's miss, with a site).
+    #[serde(default)]
+    pub xi: f64,
 }
 
 /// Everything a run reports (one row of `runs.csv`).
@@ -116,6 +119,24 @@ pub struct RunRecord {
     /// `missed_bounds` column of `runs.csv`.
     #[serde(default)]
     pub envelope_misses: EnvelopeMisses,
+    /// The landing site, km downrange of the start's ground point (SPEC 13.1): `None` for the
+    /// free-range descent (and then so are the four fields below).
+    #[serde(default)]
+    pub site_downrange_km: Option<f64>,
+    /// The coast before ignition: the ignition time, s (SPEC 13.4).
+    #[serde(default)]
+    pub coast_s: Option<f64>,
+    /// The miss at touchdown, m: R_M (xi_td - xi_site(t_td)), signed, positive beyond the site
+    /// (SPEC 13.1).
+    #[serde(default)]
+    pub miss_m: Option<f64>,
+    /// The miss of the hover point (the end of phase (a)), m.
+    #[serde(default)]
+    pub hover_miss_m: Option<f64>,
+    /// The miss the flight software believes at touchdown (its measured right ascension against
+    /// the site), m.
+    #[serde(default)]
+    pub fsw_miss_m: Option<f64>,
 }
 
 /// The work of a run's phase (a) guidance solves: the largest and the total number of
@@ -179,6 +200,11 @@ impl RunRecord {
             ignition_delay_estimate: fsw.engine_delays().0,
             shutdown_delay_estimate: fsw.engine_delays().1,
             envelope_misses: EnvelopeMisses::NONE,
+            site_downrange_km: cfg.target.site_downrange_km,
+            coast_s: None,
+            miss_m: None,
+            hover_miss_m: None,
+            fsw_miss_m: None,
         }
     }
 }
@@ -188,7 +214,7 @@ impl RunRecord {
 pub struct HistoryRow {
     /// Time, s.
     pub t: f64,
-    /// Phase: 0 = (a), 1 = (b).
+    /// Phase: 0 = (a), 1 = (b), 2 = the coast before ignition (with a site).
     pub phase: u8,
     /// Altitude of the centre of mass, m.
     pub altitude: f64,
@@ -218,6 +244,10 @@ pub struct HistoryRow {
     /// Radial velocity the flight software measured at the start of the current control
     /// cycle (the velocimeter's last reading), m/s.
     pub measured_v_r: f64,
+    /// Position along track relative to the site, m (the miss of the current position,
+    /// SPEC 13.1; `None` without a site).
+    #[serde(default)]
+    pub site_downrange: Option<f64>,
 }
 
 /// A flown run: its record, and its history when asked for.
