@@ -54,7 +54,7 @@ use crate::error::{GncError, GuidanceError};
 use crate::flat::{FlatGuidance, FlatProblem, FlatSolution, mean_thrust_acceleration};
 use crate::math::AttitudeCommand;
 
-use closed_form::{segment, segment_value, thrust_direction};
+use closed_form::{segment, thrust_direction};
 
 /// How the thrust acceleration evolves over the arc (the flat law's range model).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -367,38 +367,6 @@ impl FlatSiteProblem {
         Some((out, jac))
     }
 
-    /// [`FlatSiteProblem::thrust_arc`] without the Jacobian (the same arithmetic for the values).
-    fn thrust_arc_value(&self, u: &FlatSiteGuess, t: f64) -> Option<[f64; 4]> {
-        let n = self.thrust.segments();
-        let f1 = self.thrust_arc_value_on(u, t, n)?;
-        if self.thrust == ThrustModel::Constant {
-            return Some(f1);
-        }
-        let f2 = self.thrust_arc_value_on(u, t, 2 * n)?;
-        Some(core::array::from_fn(|i| (4.0 * f2[i] - f1[i]) / 3.0))
-    }
-
-    /// [`FlatSiteProblem::thrust_arc_value`] on `n` equal segments.
-    fn thrust_arc_value_on(&self, u: &FlatSiteGuess, t: f64, n: u32) -> Option<[f64; 4]> {
-        let (sp, cp) = libm::sincos(u.phi);
-        let b = [u.l1, u.l2];
-        let nf = f64::from(n);
-        let h = t / nf;
-        let mut out = [0.0; 4];
-        for j in 0..n {
-            let jf = f64::from(j);
-            let tj = h * jf;
-            let (dp, dv) = segment_value([sp - b[0] * tj, cp - b[1] * tj], b, h)?;
-            let (aj, _) = self.segment_acceleration(j, n, t)?;
-            let lever = h * (nf - jf - 1.0);
-            for i in 0..2 {
-                out[i] += aj * (dp[i] + dv[i] * lever);
-                out[2 + i] += aj * dv[i];
-            }
-        }
-        Some(out)
-    }
-
     /// Residuals `(x - x_f, y - y_f(t_go), v_x, v_y - v_y,f)` at t_go (m, m, m/s, m/s) and their
     /// analytic Jacobian (columns phi, l1, l2, t_go). `None` where the closed form is not
     /// defined (the primer's line through the origin, or the engine burnt out).
@@ -447,18 +415,9 @@ impl FlatSiteProblem {
         Gravity { pos, vel, dpos, dvel }
     }
 
-    /// Residuals of [`FlatSiteProblem::residuals_and_jacobian`] without the Jacobian (the same
-    /// values, about a third of the work).
+    /// Residuals of [`FlatSiteProblem::residuals_and_jacobian`].
     pub fn residuals(&self, u: &FlatSiteGuess) -> Option<[f64; 4]> {
-        let t = u.t_go;
-        let d = self.thrust_arc_value(u, t)?;
-        let gr = self.gravity(t, t);
-        Some([
-            (self.x0 - self.x_f) + (self.vx0 * t + gr.pos + d[0]),
-            (self.vy0 * t - self.y_f_rate * t + d[1]) - self.y_f,
-            self.vx0 + gr.vel + d[2],
-            (self.vy0 - self.vy_f) + d[3],
-        ])
+        self.residuals_and_jacobian(u).map(|(f, _)| f)
     }
 
     /// State `t` seconds after t_k under the primer of `u` (the range model's segments spread
@@ -568,16 +527,14 @@ impl FlatSiteSettings {
     }
 
     /// The most residual/Jacobian evaluations one [`FlatSiteGuidance::solve`] can spend:
-    /// `(1 + 46 max_iterations) + (1 + 3 continuation_steps) (1 + 33 max_iterations)` (the warm
-    /// start's solve with Broyden's updates, at most 46 evaluations per iteration; then the
-    /// free-range start and at most 3 K solves of the homotopy with exact Jacobians, at most 33),
-    /// plus the two free-range solves of the starts (bounded by
+    /// `(2 + 3 continuation_steps) (1 + 33 max_iterations)` (the warm start, the free-range start
+    /// and at most 3 K solves of the homotopy, each one Newton solve of at most `max_iterations`
+    /// iterations of at most 33 evaluations), plus the two free-range solves of the starts (bounded by
     /// [`crate::FlatSolverSettings::max_evaluations`], counted apart: they evaluate the
     /// free-range closed form).
     pub const fn max_evaluations(&self) -> u64 {
-        solver::METHOD_WARM.max_evaluations(self.max_iterations)
-            + (1 + solver::HOMOTOPY_SOLVES_PER_STEP as u64 * self.continuation_steps as u64)
-                * solver::METHOD_ONE_START.max_evaluations(self.max_iterations)
+        (2 + solver::HOMOTOPY_SOLVES_PER_STEP as u64 * self.continuation_steps as u64)
+            * solver::METHOD_ONE_START.max_evaluations(self.max_iterations)
     }
 }
 

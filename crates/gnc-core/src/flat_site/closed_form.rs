@@ -149,32 +149,6 @@ pub(super) fn segment(a: V2, b: V2, dt: f64) -> Option<Segment> {
     })
 }
 
-/// The unit-thrust position and velocity changes of [`segment`] without their derivatives
-/// (the line search's trial points): `(dp, dv)`, `None` where [`segment`] is.
-pub(super) fn segment_value(a: V2, b: V2, dt: f64) -> Option<(V2, V2)> {
-    let na = norm(a);
-    let lam = norm(b);
-    if !(na > 0.0 && na.is_finite() && lam.is_finite()) {
-        return None;
-    }
-    let e1 = if lam > 0.0 { [b[0] / lam, b[1] / lam] } else { [a[1] / na, -a[0] / na] };
-    let mut e2 = [-e1[1], e1[0]];
-    let mut c = dot(a, e2);
-    if c < 0.0 {
-        e2 = [-e2[0], -e2[1]];
-        c = -c;
-    }
-    if c.is_nan() || c <= 0.0 {
-        return None;
-    }
-    let k = Kernel::new(lam / c, dot(a, e1) / c, dt);
-    let (dx1, dv1, dv2) = unit_thrust_displacement(&k, dt);
-    let dx2 = -dt * dt * k.ich2 * (0.5 * k.rhot + k.s * k.p);
-    let turn = |p: f64, q: f64| [p * e1[0] + q * e2[0], p * e1[1] + q * e2[1]];
-    let (dp, dv) = (turn(dx1, dx2), turn(dv1, dv2));
-    (dp.iter().chain(&dv).all(|v| v.is_finite())).then_some((dp, dv))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -257,14 +231,6 @@ mod tests {
                     }
                 }
             }
-        }
-    }
-
-    #[test]
-    fn the_value_path_is_the_full_one() {
-        for (a, b, dt) in CASES {
-            let s = segment(a, b, dt).unwrap();
-            assert_eq!(segment_value(a, b, dt).unwrap(), (s.dp, s.dv));
         }
     }
 

@@ -3,13 +3,8 @@
 //!
 //! - Merit scales: S_x = |x0 - x_f| + 100 m for both positions (a metre weighs the same across
 //!   and along), S_v = |v_x0| + |v_y0 - v_y,f| ([`newton::target_scales`]).
-//! - Jacobian: analytic. The warm start's solve (the flight's re-solve at every sample) takes
-//!   it at the start and wherever a step on the updated one fails, Broyden's update between
-//!   while the merit falls 100-fold or more per step (as the optimal law's), the line search's
-//!   trial points without it ([`FlatSiteProblem::residuals`], about a third of the work); the
-//!   cold starts and the homotopy take it at every point (over the robustness sweep of the tests
-//!   the updates fail 5 solves of 1,024 where the exact Jacobian fails 3). Damping as the
-//!   free-range law's.
+//! - Jacobian: analytic at every point ([`JacobianUpdate::Exact`]); damping as the free-range
+//!   law's.
 //! - Step limit: phi moves at most [`MAX_PHI_STEP`] per step.
 //! - Starts, each one Newton solve: the warm start; the free-range solution of the same state in
 //!   primer form (for the mass-depletion model, re-solved with a over the first 70% of its burn,
@@ -46,13 +41,6 @@ pub(super) const METHOD_ONE_START: Method = Method {
     },
     jacobian: JacobianUpdate::Exact,
 };
-/// The warm start's solve: Broyden's updates between exact Jacobians, the line search's trial
-/// points without the Jacobian.
-pub(super) const METHOD_WARM: Method =
-    Method { jacobian: JacobianUpdate::Broyden { progress: BROYDEN_PROGRESS }, ..METHOD_ONE_START };
-/// An accepted step that leaves more than this fraction of the merit gets the exact Jacobian at
-/// its point (Broyden's update is kept only while it converges fast), as the optimal law's.
-const BROYDEN_PROGRESS: f64 = 1e-2;
 
 /// The four target equations less `offset` (the homotopy's share of the start's residual).
 struct SiteEquations<'a> {
@@ -88,14 +76,6 @@ impl Equations<4> for SiteEquations<'_> {
             *fi -= oi;
         }
         Some((f, j))
-    }
-
-    fn residuals(&self, u: &[f64; 4]) -> Option<[f64; 4]> {
-        let mut f = self.p.residuals(&guess(u))?;
-        for (fi, oi) in f.iter_mut().zip(&self.offset) {
-            *fi -= oi;
-        }
-        Some(f)
     }
 
     fn step_limit(&self, d: &[f64; 4]) -> f64 {
@@ -145,12 +125,11 @@ impl Totals {
     fn run(
         &mut self,
         eq: &mut SiteEquations<'_>,
-        method: &Method,
         max_iterations: u32,
         start: FlatSiteGuess,
     ) -> Option<[f64; 4]> {
         let u0 = [start.phi, start.l1, start.l2, start.t_go];
-        match newton::solve(eq, method, max_iterations, |i| (i == 0).then_some(u0)) {
+        match newton::solve(eq, &METHOD_ONE_START, max_iterations, |i| (i == 0).then_some(u0)) {
             Ok(c) => {
                 self.iterations = self.iterations.saturating_add(c.iterations);
                 self.evaluations = self.evaluations.saturating_add(c.evaluations);
@@ -178,18 +157,20 @@ pub(super) fn solve(
     let mut tot = Totals { best: f64::INFINITY, ..Totals::default() };
     // The solve that converges last is always on the problem itself (no offset: the warm or
     // free-range start, or the homotopy's last step, lambda = 1), so its residual is the one.
-    let done = |u: [f64; 4], tot: &Totals, _p: &FlatSiteProblem| FlatSiteSolution {
-        phi: libm::remainder(u[0], core::f64::consts::TAU),
-        l1: u[1],
-        l2: u[2],
-        t_go: u[3],
-        iterations: tot.iterations,
-        evaluations: tot.evaluations,
-        residual: tot.last,
-        free_range: false,
+    let done = |u: [f64; 4], tot: &Totals, _p: &FlatSiteProblem| {
+        FlatSiteSolution {
+            phi: libm::remainder(u[0], core::f64::consts::TAU),
+            l1: u[1],
+            l2: u[2],
+            t_go: u[3],
+            iterations: tot.iterations,
+            evaluations: tot.evaluations,
+            residual: tot.last,
+            free_range: false,
+        }
     };
     if let Some(w) = warm
-        && let Some(u) = tot.run(&mut eq, &METHOD_WARM, s.max_iterations, w)
+        && let Some(u) = tot.run(&mut eq, s.max_iterations, w)
     {
         return Ok(done(u, &tot, p));
     }
@@ -206,7 +187,7 @@ pub(super) fn solve(
             }
         });
     };
-    if let Some(u) = tot.run(&mut eq, &METHOD_ONE_START, s.max_iterations, start) {
+    if let Some(u) = tot.run(&mut eq, s.max_iterations, start) {
         return Ok(done(u, &tot, p));
     }
     // Newton homotopy from the free-range start: lambda from 0 to 1 in steps of 1 / K, halved
@@ -219,7 +200,7 @@ pub(super) fn solve(
         for _ in 0..HOMOTOPY_SOLVES_PER_STEP * s.continuation_steps {
             let next_lam = (lam + step).min(1.0);
             eq.offset = f0.map(|fi| fi * (1.0 - next_lam));
-            match tot.run(&mut eq, &METHOD_ONE_START, s.max_iterations, u) {
+            match tot.run(&mut eq, s.max_iterations, u) {
                 Some(next) => {
                     u = guess(&next);
                     lam = next_lam;
