@@ -157,17 +157,15 @@ pub(super) fn solve(
     let mut tot = Totals { best: f64::INFINITY, ..Totals::default() };
     // The solve that converges last is always on the problem itself (no offset: the warm or
     // free-range start, or the homotopy's last step, lambda = 1), so its residual is the one.
-    let done = |u: [f64; 4], tot: &Totals, _p: &FlatSiteProblem| {
-        FlatSiteSolution {
-            phi: libm::remainder(u[0], core::f64::consts::TAU),
-            l1: u[1],
-            l2: u[2],
-            t_go: u[3],
-            iterations: tot.iterations,
-            evaluations: tot.evaluations,
-            residual: tot.last,
-            free_range: false,
-        }
+    let done = |u: [f64; 4], tot: &Totals, _p: &FlatSiteProblem| FlatSiteSolution {
+        phi: libm::remainder(u[0], core::f64::consts::TAU),
+        l1: u[1],
+        l2: u[2],
+        t_go: u[3],
+        iterations: tot.iterations,
+        evaluations: tot.evaluations,
+        residual: tot.last,
+        free_range: false,
     };
     if let Some(w) = warm
         && let Some(u) = tot.run(&mut eq, s.max_iterations, w)
