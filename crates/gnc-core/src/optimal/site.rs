@@ -86,7 +86,11 @@ impl OptimalSiteProblem {
     /// the shooting from `g` with `steps` RK4 steps, and their exact Jacobian (columns: angle,
     /// lambda_r0, lambda_xi, t_f). `None` where the integration is not finite or the mass runs
     /// out.
-    pub fn residuals_and_jacobian(&self, g: &OptimalSiteGuess, steps: u32) -> Option<([f64; 4], Mat<4>)> {
+    pub fn residuals_and_jacobian(
+        &self,
+        g: &OptimalSiteGuess,
+        steps: u32,
+    ) -> Option<([f64; 4], [[f64; 4]; 4])> {
         self.shoot_dual(g, self.problem.grid(g.t_f, steps))
     }
 
