@@ -181,6 +181,7 @@ class Key:
     rust_type: str
     doc: str
     enum: Item | None = None
+    optional: bool = False
 
     @property
     def dotted(self) -> str:
@@ -207,6 +208,11 @@ def config_sections(src: Sources) -> list[SectionDoc]:
         out.append(sec)
         nested = []
         for name, rust_type, m in src.gen.fields(item, path.split(".")):
+            optional = re.fullmatch(r"Option<\s*(\w+)\s*>", rust_type)
+            if optional and (optional.group(1) in FLOATS or optional.group(1) in INTS):
+                # An optional scalar: absent from --print-config's TOML unless set.
+                sec.keys.append(Key(path, name, optional.group(1), md_text(m.doc), optional=True))
+                continue
             if rust_type in FLOATS or rust_type in INTS or rust_type in ("bool", "String"):
                 sec.keys.append(Key(path, name, rust_type, md_text(m.doc)))
                 continue
@@ -335,8 +341,14 @@ def toml_value(v: Any) -> str:
     return str(v)
 
 
-def lookup(table: dict[str, Any], dotted: str) -> Any:
+ABSENT = object()
+
+
+def lookup(table: dict[str, Any], dotted: str, optional: bool = False) -> Any:
+    """The value at ``dotted``; an optional key the TOML omits is ``ABSENT``."""
     for part in dotted.split("."):
+        if optional and part not in table:
+            return ABSENT
         table = table[part]
     return table
 
@@ -382,9 +394,9 @@ def configuration_md(src: Sources, mc: Montecarlo) -> str:
             continue
         lines += ["| key | meaning | unit | default | bound |", "|---|---|---|---|---|"]
         for k in s.keys:
-            default = toml_value(lookup(defaults, k.dotted))
-            alt = toml_value(lookup(paper, k.dotted))
-            shown = f"`{default}`" + (f" (`{alt}`)" if alt != default else "")
+            values = [lookup(t, k.dotted, k.optional) for t in (defaults, paper)]
+            default, alt = ("absent" if v is ABSENT else f"`{toml_value(v)}`" for v in values)
+            shown = default + (f" ({alt})" if alt != default else "")
             meaning = k.doc
             if k.enum is not None:
                 meaning += " " + " ".join(f'`"{v}"`: {d}' for v, d in enum_values(k.enum))
