@@ -12,7 +12,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-// `GncPhaseAParams::guidance` of the paper's locally-flat law (the only law today).
+// `GncPhaseAParams::guidance` of the paper's locally-flat law (the only law of the C interface).
 #define GNC_GUIDANCE_LAW_FLAT 0
 
 // What a call did.
