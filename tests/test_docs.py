@@ -25,7 +25,7 @@ def test_generated_references_are_up_to_date(montecarlo_exe: Path) -> None:
     """docs/configuration.md and docs/outputs.md are what scripts/gen_docs.py makes of the Rust
     sources and of the binary's defaults and validation (a new key, bound or column fails this
     until `python3 scripts/gen_docs.py` is re-run)."""
-    pytest.importorskip("tomllib", reason="scripts/gen_docs.py needs Python 3.11+")
+    require("tomllib")  # scripts/gen_docs.py reads TOML with the standard library of Python 3.11+
     proc = subprocess.run(
         [sys.executable, str(ROOT / "scripts" / "gen_docs.py"), "--check", "--montecarlo", str(montecarlo_exe)],
         capture_output=True, text=True, timeout=300,
@@ -36,7 +36,7 @@ def test_generated_references_are_up_to_date(montecarlo_exe: Path) -> None:
 def test_the_configuration_reference_names_every_key_of_print_config(montecarlo_exe: Path) -> None:
     """Every key `montecarlo --print-config` writes has a row in docs/configuration.md, under its
     section (an independent check of the generator's walk over the structs)."""
-    tomllib = pytest.importorskip("tomllib", reason="needs Python 3.11+")
+    tomllib = require("tomllib")  # Python 3.11+
     text = subprocess.run([str(montecarlo_exe), "--print-config"], capture_output=True, text=True, check=True).stdout
     doc = (ROOT / "docs" / "configuration.md").read_text(encoding="utf-8")
     sections = {m.group(1): m.start() for m in re.finditer(r"^## \[([\w.]+)\]$", doc, re.M)}
