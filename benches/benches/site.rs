@@ -1,4 +1,4 @@
-//! Phase (a) to a landing site (SPEC 13.2, 13.3): solve times of the two site laws as the flight
+//! Phase (a) to a landing site (model §13, 13.3): solve times of the two site laws as the flight
 //! computer makes them.
 //!
 //! - `flat_site/cold`: the fixed-downrange flat problem (default settings: mass depletion on 1+2
@@ -25,7 +25,7 @@ const THRUST: f64 = 4730.0;
 const M0: f64 = 1283.0;
 const C_M: f64 = 3000.0;
 const DT: f64 = 5.0;
-/// The site: 2 km beyond the free-range optimum's end (R_M xi = 327.442 km, SPEC 13.3).
+/// The site: 2 km beyond the free-range optimum's end (R_M xi = 327.442 km, model §13).
 const SITE_XI: f64 = (327_442.0 + 2000.0) / R_M;
 
 fn flat_site(c: &mut Criterion) {

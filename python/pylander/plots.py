@@ -261,7 +261,7 @@ def touchdown_dispersion(campaign: Campaign, *, figsize: tuple[float, float] = (
 
 
 def landing_dispersion(campaign: Campaign, *, figsize: tuple[float, float] = (11.0, 7.0)) -> Figure:
-    """The miss of a campaign to a landing site (SPEC 13.1: the signed surface distance of the
+    """The miss of a campaign to a landing site (model §13: the signed surface distance of the
     touchdown point from the site, positive beyond it): its histogram, with the miss the flight
     software believed and the hover point's, and the miss against the initial altitude, radial
     and transverse velocity offsets and the coast before ignition.

@@ -164,7 +164,7 @@ pub struct FlightComputer {
     control: ControlParams,
     inertia_zz: f64,
     initial_mass: f64,
-    /// The landing site phase (a) targets (SPEC 13), if any, and the time to go below which
+    /// The landing site phase (a) targets (model §13), if any, and the time to go below which
     /// phase (a) flies the free-range problem to the hover point, s.
     site: Option<(PhaseASite, f64)>,
 }
@@ -241,7 +241,7 @@ impl FlightComputer {
         })
     }
 
-    /// This flight computer with phase (a) targeting `site` (SPEC 13.2, 13.3:
+    /// This flight computer with phase (a) targeting `site` (model §13, 13.3:
     /// [`PhaseAGuidance::solve_site`] at every sample instead of the free-range solve) while the
     /// solution in force has more than `horizon` seconds to go; the last samples solve the
     /// free-range problem, whose end is then within metres of the site, for a hover state the
@@ -252,7 +252,7 @@ impl FlightComputer {
     }
 
     /// Gives the site up: phase (a) flies the free-range problem from now on (a start ignited
-    /// by the latest-ignition rule, SPEC 13.4, lands short of the site rather than stretch an
+    /// by the latest-ignition rule, model §13, lands short of the site rather than stretch an
     /// arc without an altitude constraint).
     pub fn abandon_site(&mut self) {
         self.site = None;
@@ -393,7 +393,7 @@ impl FlightComputer {
     }
 
     /// One control cycle at time t towards a given attitude command (the hold of a coast before
-    /// ignition, SPEC 13.4): [`FlightComputer::control_cycle`] with `command` in place of the
+    /// ignition, model §13): [`FlightComputer::control_cycle`] with `command` in place of the
     /// phase's own. Constant work, as there.
     pub fn control_cycle_to(
         &mut self,

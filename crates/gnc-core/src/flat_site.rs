@@ -1,4 +1,4 @@
-//! Phase (a) to a fixed final downrange in the paper's locally-flat frame (SPEC 13.2): the
+//! Phase (a) to a fixed final downrange in the paper's locally-flat frame (model §13): the
 //! minimum-time problem of [`crate::flat`] with y(t_go) = y_f added.
 //!
 //! Fixing the final downrange adds the constant costate lambda_y, so the primer
@@ -26,7 +26,7 @@
 //!   the flight (g - v_y^2 / x0, v_y linear over the arc). Why: Eq. 20's a is the thrust
 //!   acceleration of the next 5 s and a burn that halves the mass ends at nearly twice it, and
 //!   at orbital speed the centrifugal relief is about g itself; from the nominal periselenium the
-//!   paper's model predicts t_go = 507 s where the minimum time is 360 s (SPEC 13.2), and a law
+//!   paper's model predicts t_go = 507 s where the minimum time is 360 s (model §13), and a law
 //!   that re-solves from such a prediction first brakes for a site it believes short of its
 //!   reach, then stretches back. Measured for a site 2 km beyond the free-range end (test
 //!   `range_models_measured_open_loop`): the fixed-range problem predicts t_go = 829.7 s
@@ -91,7 +91,7 @@ pub enum RangeModel {
     MassDepletion,
 }
 
-/// One fixed-downrange problem in the locally-flat frame of sample k (SPEC 13.2).
+/// One fixed-downrange problem in the locally-flat frame of sample k (model §13).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FlatSiteProblem {
     /// x at t_k (= r_k), m.
@@ -109,7 +109,7 @@ pub struct FlatSiteProblem {
     /// Target v_y,f = omega_M R_M, m/s (v_x,f = 0).
     pub vy_f: f64,
     /// Downrange of the site's hover point at t_k in the flat frame, m (y(0) = 0): with the site
-    /// at inertial angle xi_site(t) (SPEC 13.1), y_f = (R_M + H_int) (xi_site(t_k) - xi_k).
+    /// at inertial angle xi_site(t) (model §13), y_f = (R_M + H_int) (xi_site(t_k) - xi_k).
     pub y_f: f64,
     /// Rate at which the site's downrange grows with the arrival time, m/s: the Moon turns the
     /// site, y_f(t_go) = y_f + y_f_rate t_go, y_f_rate = (R_M + H_int) omega_M (0: a site fixed in

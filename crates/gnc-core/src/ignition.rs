@@ -1,14 +1,14 @@
-//! Ignition timing for a landing site (SPEC 13.4): the vehicle coasts on its orbit and the flight
+//! Ignition timing for a landing site (model §13): the vehicle coasts on its orbit and the flight
 //! computer decides when to ignite.
 //!
 //! - Reach ([`predict_reach`]): the end of the braking arc that would start now, predicted from
 //!   the measured state and mass with the free-range minimum-time solver of the optimal law
 //!   ([`crate::optimal`], model §12), with the arc's lowest altitude. The flat law's own
-//!   prediction is unusable for this (507 s and 423 km against 366 s and 325 km, SPEC 13.2).
+//!   prediction is unusable for this (507 s and 423 km against 366 s and 325 km, model §13).
 //! - Schedule ([`IgnitionScheduler`]): predicted at the guidance samples only (a prediction at
 //!   every control cycle costs about 1,000 solves per run); between samples the site's distance
 //!   beyond the reach falls at the coast rate (the reach advances about 1.672 km per second of
-//!   coast, SPEC 13.4; measured from the last two samples once there are two), so the ignition is
+//!   coast, model §13; measured from the last two samples once there are two), so the ignition is
 //!   scheduled between samples at the instant it reaches the margin (0.1 s of timing is 167 m).
 //! - Rules, the earliest that fires: the site within reach plus `margin_m`
 //!   ([`IgnitionReason::SiteInReach`]); the predicted arc's lowest altitude at
@@ -30,7 +30,7 @@ use crate::optimal::{OptimalGuess, OptimalGuidance, OptimalProblem, OptimalSolut
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct IgnitionParams {
     /// Ignite when the site lies no more than this beyond the predicted reach, m (>= 0; 0: the
-    /// site at the reach of the ideal world; SPEC 13.4: about 11 km keeps it beyond the arc at
+    /// site at the reach of the ideal world; model §13: about 11 km keeps it beyond the arc at
     /// 3 sigma of the reference thrust, mass and exhaust-velocity errors).
     pub margin_m: f64,
     /// Latest ignition: the predicted arc's lowest altitude falls to this, m (finite, < the
@@ -39,13 +39,13 @@ pub struct IgnitionParams {
     /// Longest coast, s (> 0; 300).
     pub max_coast_s: f64,
     /// Reach gained per second of coast before two samples measure it, m/s (> 0; 1672, the
-    /// nominal start's, SPEC 13.4).
+    /// nominal start's, model §13).
     pub coast_rate_m_s: f64,
     /// Farthest the site may lie beyond the reach at ignition, m (>= 0; 50,000: the targeting
-    /// stretches the arc, +50 km costs about 19 s, SPEC 13.3).
+    /// stretches the arc, +50 km costs about 19 s, model §13).
     pub max_beyond_m: f64,
     /// Farthest the site may lie short of the reach at the first sample, m (>= 0; 5,000: -5 km
-    /// costs about 24 s, SPEC 13.3).
+    /// costs about 24 s, model §13).
     pub max_short_m: f64,
 }
 
@@ -113,7 +113,7 @@ impl ReachPrediction {
 
     /// The site's distance beyond the arc's end, m along the surface (R_M `radius`): the site at
     /// inertial central angle `site_xi_now` now, turning at `site_rate` (rad/s), against the arc
-    /// that starts at `xi_now` and arrives t_f later (SPEC 13.1: xi_site(t) = s_site / R_M +
+    /// that starts at `xi_now` and arrives t_f later (model §13: xi_site(t) = s_site / R_M +
     /// omega_M t). Positive: the site lies beyond the reach.
     pub fn site_excess(&self, xi_now: f64, site_xi_now: f64, site_rate: f64, radius: f64) -> f64 {
         radius * (site_xi_now + site_rate * self.t_f - (xi_now + self.dxi))
@@ -373,7 +373,7 @@ mod tests {
     }
 
     /// A start whose reach is known: from the nominal periselenium the no-coast arc ends at
-    /// R_M xi = 327.442 km (inertial, SPEC 13.3). A site 30 s of coast beyond that end (at the nominal 1.672 km/s, plus the site's
+    /// R_M xi = 327.442 km (inertial, model §13). A site 30 s of coast beyond that end (at the nominal 1.672 km/s, plus the site's
     /// own motion) ignites at about 30 s; the arc flown from the ignition state then ends at the
     /// site within 200 m (0.1 s of timing is 167 m).
     #[test]

@@ -9,12 +9,12 @@
 //! - [`flat`]: phase (a), locally-flat minimum-time guidance with closed-form costates
 //!   (paper Eqs. 3-20), solved by a globalised Newton method.
 //! - [`flat_site`]: phase (a) to a fixed final downrange (a landing site) in the locally-flat
-//!   frame (SPEC 13.2): the bilinear tangent law in primer form, closed form in turned axes.
-//! - [`ignition`]: when to ignite for a landing site (SPEC 13.4): the reach predicted by the
+//!   frame (model §13): the bilinear tangent law in primer form, closed form in turned axes.
+//! - [`ignition`]: when to ignite for a landing site (model §13): the reach predicted by the
 //!   minimum-time solver, the coast rate between samples, the latest ignition, the coast limit.
 //! - [`bang_off_bang`]: phase (b), predictive bang-off-bang guidance of the main engine and
 //!   allocation of the side jets (paper Sect. 3.2).
-//! - [`site_hold`]: phase (b) holding a landing site (SPEC 13.5): the bounded reference
+//! - [`site_hold`]: phase (b) holding a landing site (model §13): the bounded reference
 //!   horizontal velocity and the along-track position estimate.
 //! - [`adaptive`]: adaptive attitude tracking that does not know the inertia (paper Eqs. 21-24).
 //! - [`pwm`]: pulse-width modulation of the side jets (paper Eq. 25).

@@ -33,7 +33,7 @@
 //!   gives the cone's window (the last seconds, where the thrust turns from the free direction
 //!   onto the cone's edge) its own steps ([`OptimalProblem::grid`]), chosen once per start.
 //!
-//! - Site ([`OptimalSiteProblem`], [`OptimalGuidance::solve_site`]; SPEC 13.3): the final
+//! - Site ([`OptimalSiteProblem`], [`OptimalGuidance::solve_site`]; model §13): the final
 //!   central angle fixed, lambda_xi a constant fourth unknown.
 //!
 //! No allocation, no recursion; every loop has a constant bound.

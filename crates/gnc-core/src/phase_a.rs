@@ -144,12 +144,12 @@ pub enum PhaseASolution {
     Flat(FlatSolution),
     /// A solution of the optimal law.
     Optimal(OptimalSolution),
-    /// A solution of the fixed-downrange flat law (SPEC 13.2), or, flagged `free_range`, the
+    /// A solution of the fixed-downrange flat law (model §13), or, flagged `free_range`, the
     /// free-range flat law's in primer form (its fallback).
     FlatSite(FlatSiteSolution),
 }
 
-/// The landing site as phase (a) targets it (SPEC 13.1) and the fixed-downrange flat law
+/// The landing site as phase (a) targets it (model §13) and the fixed-downrange flat law
 /// (`[phase_a.flat_site]`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PhaseASite {
@@ -267,7 +267,7 @@ impl PhaseAGuidance {
 }
 
 impl PhaseAGuidance {
-    /// The law's problem to the site (SPEC 13.2, 13.3) from the measured state `m` at time `t`
+    /// The law's problem to the site (model §13, 13.3) from the measured state `m` at time `t`
     /// of the flight computer's clock, warm-started from `warm` when given.
     ///
     /// - Flat law: the fixed-downrange flat problem ([`crate::flat_site`]) in the frame of this

@@ -1,11 +1,11 @@
-//! Phase (b) holding a landing site (SPEC 13.5): the reference horizontal velocity that drives
+//! Phase (b) holding a landing site (model §13): the reference horizontal velocity that drives
 //! the downrange error to zero, and the along-track position estimate it is computed from.
 //!
 //! - [`reference_velocity`]: v_ref = -sat(e / tau, v_max) w(h), e the downrange position less the
 //!   site's (positive beyond it), tau the time constant of the approach, v_max its bound, and w a
 //!   taper from 1 at `taper_altitude_m` down to 0 at the touchdown altitude, so v_ref is bounded
 //!   and 0 by touchdown (phase (b)'s step 5 tests |v_t,R - v_ref|). Phase (b)'s translation mode
-//!   has about 0.54 m/s^2 within 2.56 deg of vertical: metres of authority, not tens (SPEC 13.5),
+//!   has about 0.54 m/s^2 within 2.56 deg of vertical: metres of authority, not tens (model §13),
 //!   so v_max is of the order of the touchdown bound (0.3 m/s).
 //! - [`AlongTrackEstimator`]: a one-state Kalman filter on the along-track position, propagated
 //!   by dead reckoning on the measured velocity (process noise the velocimeter's, sigma_v dt per
@@ -91,7 +91,7 @@ pub fn reference_velocity(error_m: f64, altitude_m: f64, params: &SiteHoldParams
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct AlongTrackParams {
-    /// 1-sigma noise of one position fix, m (> 0; 5, a TRN-class system, SPEC 13.5).
+    /// 1-sigma noise of one position fix, m (> 0; 5, a TRN-class system, model §13).
     pub fix_sigma_m: f64,
     /// 1-sigma noise of the measured velocity, m/s (> 0; 0.01, the velocimeter).
     pub velocity_sigma_m_s: f64,

@@ -1,4 +1,4 @@
-//! Phase (a) to a site in closed loop (SPEC 13.2, 13.3): a point mass with J2, constant thrust
+//! Phase (a) to a site in closed loop (model §13, 13.3): a point mass with J2, constant thrust
 //! along the commanded attitude (perfect attitude), the law re-solved every 5 s from the true
 //! state with the site turning with the Moon, the last solution flown to its end (model §3.1).
 //! From the nominal periselenium, a site 2 km beyond the free-range optimum's end.
@@ -34,7 +34,7 @@ fn fly(
         radius: R_M,
         j2: J2,
     };
-    // The free-range optimum ends at R_M xi = 327.442 km (SPEC 13.3).
+    // The free-range optimum ends at R_M xi = 327.442 km (model §13).
     let site = PhaseASite {
         xi_0: (327_442.0 + site_beyond_m) / R_M,
         rate: OMEGA,
@@ -94,10 +94,10 @@ fn fly(
 }
 
 /// Measured (printed): the optimal law (with the flight problem's terminal tilt limit) 361.29 s,
-/// miss 0.00 m, 569.6 kg (SPEC 13.3 without the tilt limit: 360.41 s, 0.06 m; one sample fell
+/// miss 0.00 m, 569.6 kg (model §13 without the tilt limit: 360.41 s, 0.06 m; one sample fell
 /// back to the flat law); the flat law with the default range model (mass depletion and the
 /// curvature term, 1 segment) 364.97 s, 0.03 m, 575.4 kg; with Eq. 20's constant a and constant
-/// g 388.97 s, 0.54 m, 613.3 kg (SPEC 13.2: 388.4 s). The range model saves the flat law 24 s
+/// g 388.97 s, 0.54 m, 613.3 kg (model §13: 388.4 s). The range model saves the flat law 24 s
 /// and 38 kg and brings it within 3.7 s and 6 kg of the optimal law.
 #[test]
 fn both_laws_reach_a_site_two_km_beyond_the_free_range_end() {

@@ -107,29 +107,29 @@ pub struct Envelope {
     pub rate_max_deg_s: f64,
 }
 
-/// The landing site and the ignition rule of a descent to it (SPEC 13). Without a site
+/// The landing site and the ignition rule of a descent to it (model §13). Without a site
 /// (`site_downrange_km` absent, the default) the descent is the paper's: ignition at t = 0 and a
 /// free final downrange, and nothing else of this section is read.
 ///
-/// The other fields are the flight software's ignition settings (SPEC 13.4); their defaults serve
+/// The other fields are the flight software's ignition settings (model §13); their defaults serve
 /// the shipped scenario (`configs/pinpoint.toml`, the ideal world): setting the site alone is
 /// enough.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Target {
     /// Surface distance of the site downrange of the start's ground point at t = 0, km
-    /// (SPEC 13.1: the site is fixed on the rotating Moon, xi_site(t) = s_site / R_M +
+    /// (model §13: the site is fixed on the rotating Moon, xi_site(t) = s_site / R_M +
     /// omega_M t). Absent: the paper's free-range descent.
     pub site_downrange_km: Option<f64>,
     /// The longest coast before ignition, s: a run whose flight computer has not ignited by then
     /// fails (`site_unreachable`).
     pub coast_limit_s: f64,
     /// Ignition margin, km: the flight computer ignites when the site is within the predicted
-    /// reach of the braking arc plus this margin (SPEC 13.4; 0 serves the ideal world, where
+    /// reach of the braking arc plus this margin (model §13; 0 serves the ideal world, where
     /// thrust and mass are known).
     pub ignition_margin_km: f64,
     /// Latest-ignition floor, m: the flight computer ignites no later than when the predicted
-    /// arc's lowest altitude falls to it (SPEC 13.4), whatever the reach.
+    /// arc's lowest altitude falls to it (model §13), whatever the reach.
     pub ignition_floor_m: f64,
     /// Phase (a) targets the site while its solution has more than this to go, s; the last
     /// samples fly the free-range problem to the hover point (0: the site to the end).
@@ -202,7 +202,7 @@ pub struct Config {
     pub actuators: ActuatorErrors,
     /// Mass-property errors (model §11; 0: the nominal inertia).
     pub mass_properties: MassProperties,
-    /// The landing site and its ignition rule (SPEC 13; no site: the paper's free range).
+    /// The landing site and its ignition rule (model §13; no site: the paper's free range).
     pub target: Target,
 }
 

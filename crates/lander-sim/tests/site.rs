@@ -1,4 +1,4 @@
-//! Landing at a chosen site (SPEC 13): the coast and the flight computer's ignition, the miss on
+//! Landing at a chosen site (model §13): the coast and the flight computer's ignition, the miss on
 //! the rotating Moon, sites across the window, the failures and the validation of `[target]`.
 
 mod pinned;

@@ -236,7 +236,7 @@ pub(crate) fn unit_thrust_sensitivity(k: &Kernel, t: f64) -> [[f64; 2]; 3] {
 ///
 /// In the frame of [`unit_thrust_displacement`] the thrust is -(s, 1)/sqrt(1+s^2); the paper
 /// never writes the second position, y(t) = integral over [0, t] of (t - tau) cos(theta), which
-/// the fixed-downrange problem needs (SPEC 13.2). In the kernel's variables (no division by L1):
+/// the fixed-downrange problem needs (model §13). In the kernel's variables (no division by L1):
 ///
 /// ```text
 /// dY        = -t^2 (rho_t / 2 + s(t) P(delta)) / cosh^2(mu)

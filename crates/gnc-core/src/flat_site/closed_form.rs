@@ -1,4 +1,4 @@
-//! The closed form of the fixed-downrange flat problem (SPEC 13.2) and its exact Jacobian.
+//! The closed form of the fixed-downrange flat problem (model §13) and its exact Jacobian.
 //!
 //! The primer p(tau) = A - B tau moves along a straight line, so in the axes turned to that line
 //! (e1 along B, e2 across it, oriented so that c = A . e2 > 0) it is c (s(tau) e1 + e2) with

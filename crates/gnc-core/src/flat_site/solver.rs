@@ -1,4 +1,4 @@
-//! The four target equations of the fixed-downrange flat law (SPEC 13.2) for the globalised
+//! The four target equations of the fixed-downrange flat law (model §13) for the globalised
 //! Newton method of [`crate::newton`], its starts and its continuation.
 //!
 //! - Merit scales: S_x = |x0 - x_f| + 100 m for both positions (a metre weighs the same across

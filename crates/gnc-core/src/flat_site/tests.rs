@@ -27,7 +27,7 @@ fn nominal() -> FlatSiteProblem {
     problem_of(&vectors()["cases"][2])
 }
 
-/// Every case of the shared vectors (SPEC 13.2), cold: the primer unknowns, t_go and the paper's
+/// Every case of the shared vectors (model §13), cold: the primer unknowns, t_go and the paper's
 /// scaling where it is valid. The vectors were solved by integration (DOP853, rtol 1e-13) and
 /// least squares to a scaled residual of 1e-12, so their unknowns carry relative errors of about
 /// 1e-10 (the conditioning of the +15 km case is the worst); t_go agrees to 1e-7 s and the
@@ -251,7 +251,7 @@ fn mass_depletion_segments_match_the_exact_depletion() {
     assert!(errs[1] < errs[0] / 6.0 && errs[2] < errs[1] / 6.0, "{errs:?}");
 }
 
-/// What the range model is for (SPEC 13.2): the arc the problem predicts, flown open loop in the
+/// What the range model is for (model §13): the arc the problem predicts, flown open loop in the
 /// truth's central gravity (RK4 in the inertial plane, the thrust direction of the frozen flat
 /// frame, a(t) of a constant-thrust engine), from the nominal periselenium to a site 2 km beyond
 /// the free-range end. Returns (predicted t_go, the true flight's miss of the hover radius, of
@@ -289,7 +289,7 @@ fn open_loop(settings: FlatSiteSettings, curvature: bool) -> (f64, [f64; 4]) {
     (s.t_go, [r - p.x_f, p.x_f * xi - p.y_f, vr, vt - p.vy_f])
 }
 
-/// The range models measured (SPEC 13.2 and 13.3: from the nominal periselenium the minimum time
+/// The range models measured (model §13 and 13.3: from the nominal periselenium the minimum time
 /// is 360.11 s), for a site 2 km beyond the free-range optimum's end. Measured here (printed):
 /// with Eq. 20's constant a and constant g the site is 94 km short of the model's reach, and the
 /// problem's solution is an 829.7 s arc that, flown open loop, misses the site by 210 km; mass

@@ -45,7 +45,7 @@ pub(super) fn derivative<T: Num>(p: &OptimalProblem, y: &[T; 8], t_go: T) -> [T;
     ]
 }
 
-/// [`derivative`] with the site's constant costate lambda_xi (SPEC 13.3), when given: H gains
+/// [`derivative`] with the site's constant costate lambda_xi (model §13), when given: H gains
 /// lambda_xi v_t / r, so lambda_r' gains + lambda_xi v_t / r^2 and lambda_vt' gains
 /// - lambda_xi / r.
 #[inline]

@@ -1,4 +1,4 @@
-//! The true minimum time to a site (SPEC 13.3): the problem of model §12 with the hover point's
+//! The true minimum time to a site (model §13): the problem of model §12 with the hover point's
 //! central angle fixed, xi(t_f) = xi_f + xi_rate t_f (the site turning with the Moon).
 //!
 //! xi is cyclic, so its costate lambda_xi is a constant unknown; H gains lambda_xi v_t / r, so
@@ -235,7 +235,7 @@ impl Equations<4> for SiteShooting<'_> {
 }
 
 impl OptimalGuidance {
-    /// Solves the minimum-time problem to a site (SPEC 13.3) from `guess` (warm start, with
+    /// Solves the minimum-time problem to a site (model §13) from `guess` (warm start, with
     /// `warm_steps`) or, when `None` or when it fails, from the free-range optimum of the same
     /// start, then by homotopy from it. The solution carries its `lambda_xi`.
     ///
@@ -384,7 +384,7 @@ mod tests {
         }
     }
 
-    /// The shared vectors (SPEC 13.3; indirect shooting with DOP853 at rtol 1e-11): t_f of the
+    /// The shared vectors (model §13; indirect shooting with DOP853 at rtol 1e-11): t_f of the
     /// site problem within 1 us with 64 RK4 steps (measured 4.6e-8 s and 1.0e-7 s; RK4's error on
     /// t_f at 64 steps is below 1e-7 s, model §12), and the free-range t_f and xi_f of the same
     /// starts. The free-range xi_f differs from the vectors' by the same 6.35 cm (3.65e-8 rad) in

@@ -40,7 +40,7 @@ pub struct OptimalSolution {
     pub lambda_r0: f64,
     /// Minimum time to the hover target, s.
     pub t_f: f64,
-    /// The site's constant costate lambda_xi (SPEC 13.3; 0 for the free-range problem, where
+    /// The site's constant costate lambda_xi (model §13; 0 for the free-range problem, where
     /// the final downrange is free).
     pub lambda_xi: f64,
     /// RK4 steps of the shooting over [0, t_f].

@@ -100,7 +100,7 @@ struct Args {
     /// phase_a_optimal_s and optimality_gap (runs.csv, summary.json).
     #[arg(long)]
     optimality: bool,
-    /// Print the landing sites (km downrange, SPEC 13.4) the nominal start reaches and those
+    /// Print the landing sites (km downrange, model §13) the nominal start reaches and those
     /// that 99.9% of the --runs dispersed starts of --seed reach, from no coast to
     /// [target] coast_limit_s, and exit.
     #[arg(long)]

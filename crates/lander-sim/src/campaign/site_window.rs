@@ -1,4 +1,4 @@
-//! The window of landing sites (SPEC 13.4, `montecarlo --site-window`): the sites the nominal
+//! The window of landing sites (model §13, `montecarlo --site-window`): the sites the nominal
 //! start reaches, and those that 99.9% of a campaign's dispersed starts reach, each start from
 //! its no-coast reach to its reach after the coast limit ([`crate::model::site::window`]).
 

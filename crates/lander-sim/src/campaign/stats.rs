@@ -188,7 +188,7 @@ impl MissPercentiles {
     }
 }
 
-/// What a campaign to a landing site adds to its summary (SPEC 13): `None` without a site.
+/// What a campaign to a landing site adds to its summary (model §13): `None` without a site.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SiteStats {
     /// The site, km.
@@ -265,7 +265,7 @@ pub struct Summary {
     /// Optimality gap of phase (a) (`--optimality`; `None` without it).
     #[serde(default)]
     pub optimality_gap: Option<Stats>,
-    /// The landing site's statistics (SPEC 13; absent without a site).
+    /// The landing site's statistics (model §13; absent without a site).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub site: Option<SiteStats>,
 }

@@ -37,7 +37,7 @@ pub fn flight_computer_params(cfg: &Config) -> FlightComputerParams {
 }
 
 /// The flight computer of `cfg`, in its initial state; with a landing site (`[target]`), its
-/// phase (a) targets the site (xi_site(t) = s_site / R_M + omega_M t, SPEC 13.1) with the
+/// phase (a) targets the site (xi_site(t) = s_site / R_M + omega_M t, model §13) with the
 /// configured law's site problem.
 pub fn flight_computer(cfg: &Config) -> Result<FlightComputer, GncError> {
     let fsw = FlightComputer::new(&flight_computer_params(cfg))?;

@@ -5,7 +5,7 @@
 //! instant and the end of an attitude window of step 5(c) (exact, never rounded to a step), the
 //! phase change, and touchdown (found by root finding inside the last step).
 //!
-//! With a landing site (`[target]`, SPEC 13.4) the vehicle first coasts, engine off, its
+//! With a landing site (`[target]`, model §13) the vehicle first coasts, engine off, its
 //! attitude held at the ignition attitude, until the flight computer's ignition rule
 //! ([`crate::flight::ignition`]) decides; the engine, the phase (a) sample grid, its
 //! navigation instants and the accelerometer's estimators start at ignition. Without a site
@@ -222,7 +222,7 @@ impl Sim<'_> {
         b
     }
 
-    /// The coast before ignition (SPEC 13.4): control cycles of length DC from t = 0, engine off,
+    /// The coast before ignition (model §13): control cycles of length DC from t = 0, engine off,
     /// the attitude loop holding the ignition attitude; at every dt_a a navigation instant and a
     /// sample of the ignition rule. Returns the ignition time (the last cycle cut there), or the
     /// run's end: `site_unreachable` when no ignition is decided by `target.coast_limit_s`.

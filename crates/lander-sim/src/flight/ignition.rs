@@ -1,4 +1,4 @@
-//! When a descent to a site ignites (SPEC 13.4), as the flight computer decides it from what it
+//! When a descent to a site ignites (model §13), as the flight computer decides it from what it
 //! measures: the vehicle coasts from t = 0, and at every guidance sample of the coast (every
 //! dt_a) the flight software predicts the reach of the braking arc with the minimum-time solver
 //! of model §12 ([`gnc_core::optimal`]: the arc from the measured state to the hover point, its
@@ -53,7 +53,7 @@ pub struct ReachPrediction {
     pub next_lowest_altitude: f64,
 }
 
-/// The flight computer's ignition rule for a site (SPEC 13.4).
+/// The flight computer's ignition rule for a site (model §13).
 #[derive(Debug, Clone)]
 pub struct Ignition {
     solver: OptimalGuidance,

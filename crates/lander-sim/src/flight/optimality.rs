@@ -51,7 +51,7 @@ pub fn minimum_time(cfg: &Config, initial: &InitialState) -> Option<f64> {
 /// With a landing site phase (a) starts at ignition: the reference is the free-range minimum
 /// time from the start coasted to the run's ignition time (the truth model without errors,
 /// [`crate::model::site::coasted`], the configured mass), and the duration is counted from
-/// ignition; the gap then includes what the site costs (SPEC 13.3).
+/// ignition; the gap then includes what the site costs (model §13).
 pub fn annotate(cfg: &Config, record: &mut RunRecord) {
     let coast = record.coast_s.unwrap_or(0.0);
     let optimal = match record.coast_s {

@@ -119,15 +119,15 @@ pub struct RunRecord {
     /// `missed_bounds` column of `runs.csv`.
     #[serde(default)]
     pub envelope_misses: EnvelopeMisses,
-    /// The landing site, km downrange of the start's ground point (SPEC 13.1): `None` for the
+    /// The landing site, km downrange of the start's ground point (model §13): `None` for the
     /// free-range descent (and then so are the four fields below).
     #[serde(default)]
     pub site_downrange_km: Option<f64>,
-    /// The coast before ignition: the ignition time, s (SPEC 13.4).
+    /// The coast before ignition: the ignition time, s (model §13).
     #[serde(default)]
     pub coast_s: Option<f64>,
     /// The miss at touchdown, m: R_M (xi_td - xi_site(t_td)), signed, positive beyond the site
-    /// (SPEC 13.1).
+    /// (model §13).
     #[serde(default)]
     pub miss_m: Option<f64>,
     /// The miss of the hover point (the end of phase (a)), m.
@@ -245,7 +245,7 @@ pub struct HistoryRow {
     /// cycle (the velocimeter's last reading), m/s.
     pub measured_v_r: f64,
     /// Position along track relative to the site, m (the miss of the current position,
-    /// SPEC 13.1; `None` without a site).
+    /// model §13; `None` without a site).
     #[serde(default)]
     pub site_downrange: Option<f64>,
 }

@@ -300,7 +300,7 @@ impl MainEngine {
         engine
     }
 
-    /// The engine off, not commanded (a coast before ignition, SPEC 13.4).
+    /// The engine off, not commanded (a coast before ignition, model §13).
     pub fn off(delays: EngineDelays) -> Self {
         MainEngine { on: false, pending: None, delays }
     }

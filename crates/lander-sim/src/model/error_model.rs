@@ -59,7 +59,7 @@ pub struct Navigation {
     pub accelerometer_bias_rel: f64,
     /// Accelerometer white noise per sample (per control cycle), m/s^2.
     pub accelerometer_noise: f64,
-    /// Along-track position bias, m (SPEC 13.5: the knowledge of a terrain-relative navigation
+    /// Along-track position bias, m (model §13: the knowledge of a terrain-relative navigation
     /// fix against its map): the measured right ascension is xi + b / R_M. Applied only with a
     /// landing site (`[target] site_downrange_km`): a free-range descent does not use its
     /// position along track.

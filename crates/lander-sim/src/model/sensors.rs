@@ -75,7 +75,7 @@ pub struct Sensors {
     downrange: Option<Downrange>,
 }
 
-/// The along-track position error of a run with a landing site (SPEC 13.5): the run's bias and
+/// The along-track position error of a run with a landing site (model §13): the run's bias and
 /// a white noise per navigation instant from the run's own stream (`DOWNRANGE_NOISE_STREAM |
 /// index`), both in metres of surface along track.
 #[derive(Debug, Clone)]

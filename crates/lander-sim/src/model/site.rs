@@ -1,5 +1,5 @@
-//! The landing site on the rotating Moon, the miss (SPEC 13.1), and the sites a start can reach
-//! (SPEC 13.4), on the truth side.
+//! The landing site on the rotating Moon, the miss (model §13), and the sites a start can reach
+//! (model §13), on the truth side.
 //!
 //! The site is a point of the surface: `s_site` downrange of the start's ground point at t = 0,
 //! so its inertial central angle is xi_site(t) = s_site / R_M + omega_M t. The miss of a point
@@ -18,7 +18,7 @@ use crate::model::actuators::{Actuators, Jets};
 use crate::model::dynamics::{Model, State};
 use crate::model::initial::InitialState;
 
-/// The site of a configuration, fixed on the rotating Moon (SPEC 13.1).
+/// The site of a configuration, fixed on the rotating Moon (model §13).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Site {
     /// Surface distance downrange of the start's ground point at t = 0, m.
@@ -113,7 +113,7 @@ pub fn window(cfg: &Config, initial: &InitialState) -> Option<(f64, f64)> {
 }
 
 /// How far short of the no-coast reach a site may lie, m: 5 km, where the minimum time grows by
-/// about 24 s (SPEC 13.3); nearer sites are not reached at a bounded cost.
+/// about 24 s (model §13); nearer sites are not reached at a bounded cost.
 pub const SHORT_OF_REACH: f64 = 5e3;
 
 /// The error for a site the nominal start cannot reach (`None` without a site or when it can):

@@ -131,7 +131,7 @@ pub static RUN_COLUMNS: &[Column<RunRecord>] = &[
     // The envelope bounds a crash missed (model §5), `;`-separated, each named by the column of
     // the value it bounds (`v_r`, `pad2_v_r`, `rate_deg_s`, ...); empty for any other run.
     col!("missed_bounds", Text, |r| r.envelope_misses.joined()),
-    // The landing site (SPEC 13): empty for the free-range descent. m, s, km.
+    // The landing site (model §13): empty for the free-range descent. m, s, km.
     col!("site_downrange_km", Float, |r| r.site_downrange_km),
     col!("coast_s", Float, |r| r.coast_s),
     col!("miss_m", Float, |r| r.miss_m),
