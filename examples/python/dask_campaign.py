@@ -1,7 +1,7 @@
 """A campaign on a Dask cluster: the same numbers, run for run, as the local campaign.
 
     python examples/python/dask_campaign.py --runs 2000
-    python examples/python/dask_campaign.py --scheduler tcp://HEAD:8786 --runs 100000 --out /shared/campaign
+    python examples/python/dask_campaign.py --scheduler tcp://HEAD:8786 --runs 100000 --out /mnt/nfs/campaign
 
 Without --scheduler it starts a local cluster of two single-threaded workers. With --out DIR the
 workers write one Parquet file per chunk into DIR (a directory every worker sees) and the

@@ -527,7 +527,7 @@ def timeline(run: Run, *, start: float | None = None, figsize: tuple[float, floa
        PWM pulse of each control cycle (on-time, signed);
     3. altitude, true and measured;
     4. v_r, true and measured;
-    5. step 6 of phase (b) (SPEC §5): the predicted touchdown velocity v_Ef of each sample
+    5. step 6 of phase (b) (model §3.2): the predicted touchdown velocity v_Ef of each sample
        (+inf drawn at the top edge) and v_E1, against the window [phase_b.v_r_threshold, 0] of
        rules 6(a)/6(b) (without the margins of ``phase_b.knowledge``), each sample's rule named;
 

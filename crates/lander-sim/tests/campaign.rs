@@ -57,7 +57,7 @@ fn the_default_campaign_keeps_this_builds_pinned_statistics() {
     assert!(s.success_ci95[0] > 0.95 && s.success_ci95[1] == 1.0);
 }
 
-/// The paper's Tables 1 and 2 (SPEC §8), 100 runs, beside this campaign's 100 runs of another
+/// The paper's Tables 1 and 2 (model §8), 100 runs, beside this campaign's 100 runs of another
 /// random stream: both are samples, so a mean differs from the paper's by sampling error of
 /// standard deviation sqrt(s_paper^2 + s_ours^2) / sqrt(100), and a standard deviation (of a
 /// near-Gaussian quantity) by sqrt((s_paper^2 + s_ours^2) / (2 * 100)). Each comparison allows
