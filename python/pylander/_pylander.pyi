@@ -585,9 +585,50 @@ class TargetSection(Section):
     ignition_floor_m: float
     """Latest-ignition floor, m: the flight computer ignites no later than when the predicted
     arc's lowest altitude falls to it (model §13), whatever the reach."""
-    site_horizon_s: float
+    site_horizon_s: float | None
     """Phase (a) targets the site while its solution has more than this to go, s; the last
-    samples fly the free-range problem to the hover point (0: the site to the end)."""
+    samples fly the free-range problem to the hover point (0: the site to the end). Absent:
+    the law's own, ``Target::horizon`` (40 s for the flat law, 60 s for the optimal law)."""
+    @property
+    def hold(self) -> TargetHoldSection:
+        """Phase (b)'s hold of the site (``[target.hold]``, gnc-core's section, model §13.5): the
+        bounded reference horizontal velocity step 5 tracks."""
+    @property
+    def along_track(self) -> TargetAlongTrackSection:
+        """Phase (b)'s along-track estimate (``[target.along_track]``, gnc-core's section, model
+        §13.5): what the flight software assumes of its position fixes and velocimeter."""
+
+
+@final
+class TargetHoldSection(Section):
+    """Parameters of the site hold (``reference_velocity``)."""
+
+    time_constant_s: float
+    """Time constant of the approach to the site, s (> 0; 4)."""
+    max_speed_m_s: float
+    """Largest |v_ref|, m/s (> 0; 1)."""
+    taper_altitude_m: float
+    """Altitude above which v_ref is not tapered, m (> ``touchdown_altitude_m``; 10)."""
+    touchdown_altitude_m: float
+    """Altitude of the centre of mass at touchdown, where v_ref is 0, m (finite; 0.95)."""
+    capture_radius_m: float
+    """Largest |error| phase (b) pursues, m (> 0; 10): beyond it v_ref is 0 and the vehicle
+    lands where phase (a) left it. Phase (b)'s authority is metres (13.5 m rest to rest in
+    10 s, model §13.5); pursuing a site beyond it translates through the whole of phase (b),
+    which starves the attitude loop (translation intervals apply no torque) and lands at the
+    rate bound."""
+
+
+@final
+class TargetAlongTrackSection(Section):
+    """Parameters of the along-track estimate: what the flight software assumes of its sensors."""
+
+    fix_sigma_m: float
+    """1-sigma noise of one position fix, m (> 0; 5, a TRN-class system, model §13)."""
+    velocity_sigma_m_s: float
+    """1-sigma noise of the measured velocity, m/s (> 0; 0.01, the velocimeter)."""
+    initial_sigma_m: float
+    """1-sigma uncertainty of the first estimate, m (> 0; 100)."""
 
 
 __all__ += [
@@ -610,6 +651,8 @@ __all__ += [
     "ActuatorsSection",
     "MassPropertiesSection",
     "TargetSection",
+    "TargetHoldSection",
+    "TargetAlongTrackSection",
 ]
 # END GENERATED SECTIONS
 

@@ -535,7 +535,22 @@ impl BangOffBang {
         m: &DescentMeasurement,
         engine_was_on: bool,
     ) -> Result<BangOffBangCommand, GncError> {
+        self.command_with_reference(m, engine_was_on, 0.0)
+    }
+
+    /// [`BangOffBang::command`] with step 5 tracking a reference relative horizontal velocity
+    /// `v_ref`, m/s (the site hold of model §13.5, [`crate::site_hold::reference_velocity`]):
+    /// the side jets translate against v_t,R - v_ref instead of v_t,R, so step 5 tests
+    /// |v_t,R - v_ref| against the tolerance. `v_ref = 0` is [`BangOffBang::command`], bit for
+    /// bit. Errors: those of [`BangOffBang::command`], and `v_ref` not finite.
+    pub fn command_with_reference(
+        &self,
+        m: &DescentMeasurement,
+        engine_was_on: bool,
+        v_ref: f64,
+    ) -> Result<BangOffBangCommand, GncError> {
         m.validate()?;
+        GncError::finite("v_ref", v_ref)?;
         let p = &self.params;
 
         let g = self.mu / (m.r * m.r);
@@ -608,7 +623,7 @@ impl BangOffBang {
             return Err(GncError { name: "v_r", value: m.v_r, bound: "small enough for finite predictions" });
         }
 
-        let (jets, jet_rule) = self.allocate_jets(r11, v_t_rel, m.psi_dot);
+        let (jets, jet_rule) = self.allocate_jets(r11, v_t_rel - v_ref, m.psi_dot);
         let threshold = p.v_r_threshold + p.v_r_guard + p.pad_lever * libm::fabs(m.psi_dot);
         let a_brake = self.thrust / m.mass - g;
         let margins = p.knowledge.margins(a_brake, g, h1, v_e1);
@@ -644,11 +659,11 @@ impl BangOffBang {
         Ok(BangOffBangCommand { main_engine_on, main_rule, jets, jet_rule, v_e1, v_ef, r11, eta_m })
     }
 
-    /// Step 5, checked in order.
+    /// Step 5, checked in order, on `v_t_rel`: v_t,R, or v_t,R - v_ref with a site hold.
     ///
     /// Translation direction: the pair fires a force `direction * 2 F_SJ * y_b`. In 5(b) and 5(c)
     /// R11 = y_b . t_hat = cos(psi - xi) >= r11_attitude > 0 (0.9: y_b within 26 deg of t_hat),
-    /// so the force opposes v_t,R when `direction = -signum(v_t,R)`.
+    /// so the force opposes `v_t_rel` when `direction = -signum(v_t_rel)`.
     fn allocate_jets(&self, r11: f64, v_t_rel: f64, psi_dot: f64) -> (JetAllocation, JetRule) {
         let p = &self.params;
         let vt_abs = libm::fabs(v_t_rel);

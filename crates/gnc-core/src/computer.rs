@@ -16,6 +16,7 @@ use crate::math::AttitudeCommand;
 use crate::measurement::DescentMeasurement;
 use crate::phase_a::{PhaseAGuidance, PhaseAParams, PhaseASite, PhaseASolution, PhaseATarget};
 use crate::pwm::{Pwm, PwmParams, PwmPulse};
+use crate::site_hold::{AlongTrackEstimator, AlongTrackParams, SiteHoldParams, reference_velocity};
 use crate::thrust_estimation::{ThrustEstimationParams, ThrustEstimator};
 
 /// What the flight software knows of its vehicle (the nominal values of its design).
@@ -164,9 +165,32 @@ pub struct FlightComputer {
     control: ControlParams,
     inertia_zz: f64,
     initial_mass: f64,
-    /// The landing site phase (a) targets (model §13), if any, and the time to go below which
-    /// phase (a) flies the free-range problem to the hover point, s.
-    site: Option<(PhaseASite, f64)>,
+    /// The landing site (model §13), if any.
+    site: Option<SiteTarget>,
+    /// Phase (b)'s along-track estimate, from its first sample with a site.
+    site_estimate: Option<SiteEstimate>,
+}
+
+/// A landing site as the flight computer targets it (model §13): phase (a) to it, phase (b)
+/// holding it on its own along-track estimate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SiteTarget {
+    /// The site and the site laws of phase (a).
+    pub site: PhaseASite,
+    /// Phase (a) targets the site while the solution in force has more than this to go, s; the
+    /// last samples fly the free-range problem to the hover point.
+    pub horizon: f64,
+    /// Phase (b)'s reference velocity (model §13.5).
+    pub hold: SiteHoldParams,
+    /// Phase (b)'s along-track estimate (model §13.5).
+    pub along_track: AlongTrackParams,
+}
+
+/// Phase (b)'s along-track estimate of the downrange error and the time it was last updated.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct SiteEstimate {
+    estimator: AlongTrackEstimator,
+    t: f64,
 }
 
 impl FlightComputer {
@@ -238,17 +262,24 @@ impl FlightComputer {
             inertia_zz: v.inertia_zz,
             initial_mass: v.mass,
             site: None,
+            site_estimate: None,
         })
     }
 
-    /// This flight computer with phase (a) targeting `site` (model §13, 13.3:
-    /// [`PhaseAGuidance::solve_site`] at every sample instead of the free-range solve) while the
-    /// solution in force has more than `horizon` seconds to go; the last samples solve the
-    /// free-range problem, whose end is then within metres of the site, for a hover state the
-    /// fixed-downrange problem's terminal steering does not disturb.
-    pub fn with_site(mut self, site: PhaseASite, horizon: f64) -> Self {
-        self.site = Some((site, horizon));
-        self
+    /// This flight computer with a landing site (model §13). Phase (a) targets it
+    /// ([`PhaseAGuidance::solve_site`] at every sample instead of the free-range solve) while
+    /// the solution in force has more than `target.horizon` seconds to go; the last samples
+    /// solve the free-range problem, whose end is then within metres of the site, for a hover
+    /// state the fixed-downrange problem's terminal steering does not disturb. Phase (b) holds
+    /// the site ([`FlightComputer::phase_b_sample_at`]). Errors name the field out of its bound
+    /// (`horizon` finite and >= 0, and those of [`SiteHoldParams::check`] and
+    /// [`AlongTrackParams::check`]).
+    pub fn with_site(mut self, target: SiteTarget) -> Result<Self, GncError> {
+        GncError::non_negative("horizon", target.horizon)?;
+        target.hold.validate()?;
+        target.along_track.validate()?;
+        self.site = Some(target);
+        Ok(self)
     }
 
     /// Gives the site up: phase (a) flies the free-range problem from now on (a start ignited
@@ -340,8 +371,8 @@ impl FlightComputer {
         let warm = self.active.map(|s| s.solution.shifted(t - s.t_k));
         let to_go = self.active.map_or(f64::INFINITY, |a| a.end_time() - t);
         let solution = match &self.site {
-            Some((site, horizon)) if to_go > *horizon => {
-                self.phase_a.solve_site(&self.target, site, t, m, warm)?
+            Some(target) if to_go > target.horizon => {
+                self.phase_a.solve_site(&self.target, &target.site, t, m, warm)?
             }
             _ => self.phase_a.solve(&self.target, m, warm)?,
         };
@@ -358,6 +389,70 @@ impl FlightComputer {
     ///
     /// Worst case: constant work, that of [`BangOffBang::command`] (no loop).
     pub fn phase_b_sample(&mut self, m: &DescentMeasurement) -> Result<BangOffBangCommand, GncError> {
+        self.phase_b_command(m, 0.0)
+    }
+
+    /// Phase (b) guidance sample at time t: [`FlightComputer::phase_b_sample`], and with a
+    /// landing site the hold of model §13.5: the along-track estimate of the downrange error
+    /// e (position less the site's, surface metres, positive beyond it) is propagated from the
+    /// previous sample on the measured velocity, de/dt = R_M (v_t / r - omega_M), and updated by
+    /// this sample's fix R_M (xi - xi_site(t)) ([`AlongTrackEstimator`]); step 5 then tracks
+    /// v_ref = [`reference_velocity`] of the estimate at the measured altitude. Without a site
+    /// it is [`FlightComputer::phase_b_sample`], bit for bit.
+    ///
+    /// Errors: those of [`FlightComputer::phase_b_sample`], and `t` not finite or before the
+    /// previous sample's (named).
+    ///
+    /// Worst case: constant work, [`FlightComputer::phase_b_sample`]'s and a scalar filter step.
+    pub fn phase_b_sample_at(
+        &mut self,
+        t: f64,
+        m: &DescentMeasurement,
+    ) -> Result<BangOffBangCommand, GncError> {
+        let v_ref = match self.site {
+            None => 0.0,
+            Some(target) => {
+                m.validate()?;
+                GncError::finite("t", t)?;
+                let radius = self.target.radius;
+                let fix = radius * (m.xi - target.site.xi_at(t));
+                let rate = radius * (m.v_t / m.r - target.site.rate);
+                let mut estimate = match self.site_estimate {
+                    None => SiteEstimate { estimator: AlongTrackEstimator::new(fix, target.along_track)?, t },
+                    Some(mut e) => {
+                        if t < e.t {
+                            return Err(GncError {
+                                name: "t",
+                                value: t,
+                                bound: ">= the previous phase (b) sample's time",
+                            });
+                        }
+                        e.estimator.propagate(rate, t - e.t)?;
+                        e.t = t;
+                        e
+                    }
+                };
+                estimate.estimator.fix(fix)?;
+                self.site_estimate = Some(estimate);
+                reference_velocity(estimate.estimator.position(), m.r - radius, &target.hold)?
+            }
+        };
+        self.phase_b_command(m, v_ref)
+    }
+
+    /// The downrange error the flight software believes, m (its position less the site's,
+    /// surface metres, positive beyond it): phase (b)'s along-track estimate once it runs, `None`
+    /// before and without a site.
+    pub fn site_error_estimate(&self) -> Option<f64> {
+        self.site_estimate.map(|e| e.estimator.position())
+    }
+
+    /// Phase (b)'s command with step 5 tracking `v_ref` ([`BangOffBang::command_with_reference`]).
+    fn phase_b_command(
+        &mut self,
+        m: &DescentMeasurement,
+        v_ref: f64,
+    ) -> Result<BangOffBangCommand, GncError> {
         if self.thrust.enabled() {
             self.bang_off_bang.set_thrust(self.thrust.thrust())?;
         }
@@ -365,7 +460,7 @@ impl FlightComputer {
             let (ignition, shutdown) = self.engine_delays();
             self.bang_off_bang.set_engine_delays(ignition, shutdown)?;
         }
-        let cmd = self.bang_off_bang.command(m, self.engine_on)?;
+        let cmd = self.bang_off_bang.command_with_reference(m, self.engine_on, v_ref)?;
         self.engine_on = cmd.main_engine_on;
         Ok(cmd)
     }

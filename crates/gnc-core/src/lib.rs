@@ -57,7 +57,7 @@ pub use bang_off_bang::{
     BangOffBang, BangOffBangCommand, BangOffBangParams, JetAllocation, JetRule, KnowledgeMargin,
     MainEngineRule,
 };
-pub use computer::{FlightComputer, FlightComputerParams, MoonModel, VehicleModel};
+pub use computer::{FlightComputer, FlightComputerParams, MoonModel, SiteTarget, VehicleModel};
 pub use delay_estimation::{DelayEstimationParams, DelayEstimator};
 pub use error::{GncError, GuidanceError};
 pub use flat::{

@@ -4,9 +4,11 @@
 //! - [`reference_velocity`]: v_ref = -sat(e / tau, v_max) w(h), e the downrange position less the
 //!   site's (positive beyond it), tau the time constant of the approach, v_max its bound, and w a
 //!   taper from 1 at `taper_altitude_m` down to 0 at the touchdown altitude, so v_ref is bounded
-//!   and 0 by touchdown (phase (b)'s step 5 tests |v_t,R - v_ref|). Phase (b)'s translation mode
+//!   and 0 by touchdown (phase (b)'s step 5 tests |v_t,R - v_ref|), and 0 beyond a capture
+//!   radius (an error phase (b) cannot correct). Phase (b)'s translation mode
 //!   has about 0.54 m/s^2 within 2.56 deg of vertical: metres of authority, not tens (model §13),
-//!   so v_max is of the order of the touchdown bound (0.3 m/s).
+//!   so v_max is of the order of a few times the touchdown bound (0.3 m/s), and the taper
+//!   brings it to that bound over the last metres.
 //! - [`AlongTrackEstimator`]: a one-state Kalman filter on the along-track position, propagated
 //!   by dead reckoning on the measured velocity (process noise the velocimeter's, sigma_v dt per
 //!   step) and updated by each position fix (noise sigma_z): a raw fix with 5 m of white noise
@@ -25,23 +27,32 @@ use crate::error::GncError;
 pub struct SiteHoldParams {
     /// Time constant of the approach to the site, s (> 0; 4).
     pub time_constant_s: f64,
-    /// Largest |v_ref|, m/s (> 0; 0.5).
+    /// Largest |v_ref|, m/s (> 0; 1).
     pub max_speed_m_s: f64,
-    /// Altitude above which v_ref is not tapered, m (> `touchdown_altitude_m`; 20).
+    /// Altitude above which v_ref is not tapered, m (> `touchdown_altitude_m`; 10).
     pub taper_altitude_m: f64,
     /// Altitude of the centre of mass at touchdown, where v_ref is 0, m (finite; 0.95).
     pub touchdown_altitude_m: f64,
+    /// Largest |error| phase (b) pursues, m (> 0; 15): beyond it v_ref is 0 and the vehicle
+    /// lands where phase (a) left it. Phase (b)'s authority is metres (13.5 m rest to rest in
+    /// 10 s, model §13.5); pursuing a site beyond it translates through the whole of phase (b),
+    /// which starves the attitude loop (translation intervals apply no torque) and lands at the
+    /// rate bound.
+    pub capture_radius_m: f64,
 }
 
 impl Default for SiteHoldParams {
-    /// tau = 4 s, |v_ref| <= 0.5 m/s, tapered from 20 m to the 0.95 m of the centre of mass at
-    /// touchdown.
+    /// tau = 4 s, |v_ref| <= 1 m/s, tapered from 10 m to the 0.95 m of the centre of mass at
+    /// touchdown, and no pursuit beyond 15 m (measured on the pinpoint scenario with the
+    /// optimal law and a 40 s site horizon, 1,000 runs of seed 1: |miss| p99 5.3 m, against
+    /// 8.2 m with 0.5 m/s tapered from 20 m; 1.5 m/s with tau = 3 s crashes 16 of 300).
     fn default() -> Self {
         SiteHoldParams {
             time_constant_s: 4.0,
-            max_speed_m_s: 0.5,
-            taper_altitude_m: 20.0,
+            max_speed_m_s: 1.0,
+            taper_altitude_m: 10.0,
             touchdown_altitude_m: crate::constants::vehicle::CM_HEIGHT,
+            capture_radius_m: 15.0,
         }
     }
 }
@@ -53,6 +64,7 @@ impl SiteHoldParams {
     pub fn check(&self, report: &mut dyn FnMut(GncError)) {
         GncError::check_positive(report, "time_constant_s", self.time_constant_s);
         GncError::check_positive(report, "max_speed_m_s", self.max_speed_m_s);
+        GncError::check_positive(report, "capture_radius_m", self.capture_radius_m);
         GncError::check_finite(report, "touchdown_altitude_m", self.touchdown_altitude_m);
         GncError::check_finite(report, "taper_altitude_m", self.taper_altitude_m);
         GncError::check_that(
@@ -72,13 +84,17 @@ impl SiteHoldParams {
 
 /// The reference relative horizontal velocity (m/s, positive downrange) for a downrange error
 /// `error_m` (the position less the site's, positive beyond it) at `altitude_m`:
-/// `-sat(error / tau, v_max) w(h)`, w = clamp((h - h_td) / (h_taper - h_td), 0, 1). Bounded by
-/// `max_speed_m_s`, 0 at and below the touchdown altitude. Errors name `error_m` and
+/// `-sat(error / tau, v_max) w(h)`, w = clamp((h - h_td) / (h_taper - h_td), 0, 1), and 0 for
+/// |error| beyond `capture_radius_m`. Bounded by `max_speed_m_s`, 0 at and below the touchdown
+/// altitude. Errors name `error_m` and
 /// `altitude_m` (finite) and the parameters ([`SiteHoldParams::check`]).
 pub fn reference_velocity(error_m: f64, altitude_m: f64, params: &SiteHoldParams) -> Result<f64, GncError> {
     params.validate()?;
     GncError::finite("error_m", error_m)?;
     GncError::finite("altitude_m", altitude_m)?;
+    if libm::fabs(error_m) > params.capture_radius_m {
+        return Ok(0.0);
+    }
     let v = (-error_m / params.time_constant_s).clamp(-params.max_speed_m_s, params.max_speed_m_s);
     let w = ((altitude_m - params.touchdown_altitude_m)
         / (params.taper_altitude_m - params.touchdown_altitude_m))
@@ -212,14 +228,19 @@ mod tests {
         }
         // Linear near the site above the taper, continuous through the taper.
         assert!((reference_velocity(1.0, 50.0, &p).unwrap() + 0.25).abs() < 1e-15);
-        let a = reference_velocity(1.0, 20.0 - 1e-9, &p).unwrap();
-        let b = reference_velocity(1.0, 20.0 + 1e-9, &p).unwrap();
+        let a = reference_velocity(1.0, 10.0 - 1e-9, &p).unwrap();
+        let b = reference_velocity(1.0, 10.0 + 1e-9, &p).unwrap();
         assert!((a - b).abs() < 1e-9);
         assert_eq!(reference_velocity(f64::NAN, 10.0, &p).unwrap_err().name, "error_m");
         let bad = SiteHoldParams { taper_altitude_m: 0.5, ..p };
         assert_eq!(reference_velocity(1.0, 10.0, &bad).unwrap_err().name, "taper_altitude_m");
         let bad = SiteHoldParams { max_speed_m_s: 0.0, ..p };
         assert_eq!(bad.validate().unwrap_err().name, "max_speed_m_s");
+        // Beyond the capture radius phase (b) does not pursue the site.
+        assert_eq!(reference_velocity(15.0 + 1e-9, 50.0, &p).unwrap(), 0.0);
+        assert_eq!(reference_velocity(-15.0, 50.0, &p).unwrap(), 1.0);
+        let bad = SiteHoldParams { capture_radius_m: f64::NAN, ..p };
+        assert_eq!(bad.validate().unwrap_err().name, "capture_radius_m");
     }
 
     /// A vehicle that tracks v_ref with a first-order lag of 0.5 s while it descends from 50 m at

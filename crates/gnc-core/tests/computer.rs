@@ -234,3 +234,66 @@ fn bad_parameters_are_named() {
     assert!(!paper.control.freeze_adaptation_when_saturated && p.control.freeze_adaptation_when_saturated);
     assert_eq!(FlightComputerParams { phase_b: p.phase_b, control: p.control, ..paper }, p);
 }
+
+/// A flight computer with a site 5 m short of a vehicle hovering vertical at 30 m (model §13.5).
+fn site_hold_case() -> (FlightComputer, DescentMeasurement) {
+    use gnc_core::flat_site::{FlatSiteGuidance, FlatSiteSettings};
+    use gnc_core::phase_a::PhaseASite;
+    use gnc_core::{AlongTrackParams, SiteHoldParams, SiteTarget};
+    let omega = gnc_core::constants::moon::ROTATION_RATE;
+    let r = R_M + 30.0;
+    let m = DescentMeasurement { r, xi: 0.0, v_r: -1.0, v_t: omega * r, psi: 0.0, psi_dot: 0.0, mass: 700.0 };
+    let site = PhaseASite {
+        xi_0: -5.0 / R_M,
+        rate: omega,
+        flat_site: FlatSiteGuidance::new(FlatSiteSettings::default()),
+    };
+    let target = SiteTarget {
+        site,
+        horizon: 40.0,
+        hold: SiteHoldParams::default(),
+        along_track: AlongTrackParams::default(),
+    };
+    let fc = FlightComputer::new(&FlightComputerParams::default()).unwrap().with_site(target).unwrap();
+    (fc, m)
+}
+
+/// Phase (b) with a site tracks v_ref = -sat(e / tau, v_max): a vertical vehicle at rest 5 m
+/// beyond the site translates back towards it (step 5(b), the force along -t_hat), where the
+/// free-range rule (v_t,R = 0 within the tolerance, 5(a)) gives the jets to attitude; the flight software's
+/// along-track estimate is the fix, and time running backwards is an error naming `t`.
+#[test]
+fn phase_b_with_a_site_translates_towards_it() {
+    use gnc_core::JetAllocation;
+    let (mut fc, m) = site_hold_case();
+    let free = FlightComputer::new(&FlightComputerParams::default()).unwrap().phase_b_sample(&m).unwrap();
+    assert_eq!(free.jets, JetAllocation::Attitude);
+    let held = fc.phase_b_sample_at(0.0, &m).unwrap();
+    assert_eq!(held.jets, JetAllocation::Translation { direction: -1.0 });
+    let e = fc.site_error_estimate().unwrap();
+    assert!((e - 5.0).abs() < 1e-6, "{e}");
+    // A vehicle already moving back at the reference speed, -1.25 m/s (5 m / 4 s): nothing to do.
+    let omega = gnc_core::constants::moon::ROTATION_RATE;
+    let moving = DescentMeasurement { v_t: (omega - 1.25 / R_M) * m.r, ..m };
+    let c = fc.phase_b_sample_at(0.2, &moving).unwrap();
+    assert_ne!(c.jets, JetAllocation::Translation { direction: -1.0 }, "{c:?}");
+    assert_eq!(fc.phase_b_sample_at(0.1, &m).unwrap_err().name, "t");
+    assert_eq!(fc.phase_b_sample_at(f64::NAN, &m).unwrap_err().name, "t");
+}
+
+/// Without a site, `phase_b_sample_at` is `phase_b_sample`, whatever the time; and a reference
+/// of 0 is the paper's step 5 bit for bit.
+#[test]
+fn phase_b_without_a_site_ignores_the_time() {
+    let (_, m) = site_hold_case();
+    let mut a = FlightComputer::new(&FlightComputerParams::default()).unwrap();
+    let mut b = a.clone();
+    for (i, v_t) in [0.0, 0.2, -0.3, 1.0].into_iter().enumerate() {
+        let m = DescentMeasurement { v_t: m.v_t + v_t, psi: 0.01 * i as f64, ..m };
+        assert_eq!(a.phase_b_sample(&m).unwrap(), b.phase_b_sample_at(1e6 - i as f64, &m).unwrap());
+    }
+    assert_eq!(b.site_error_estimate(), None);
+    let bob = gnc_core::BangOffBang::default();
+    assert_eq!(bob.command(&m, true).unwrap(), bob.command_with_reference(&m, true, 0.0).unwrap());
+    assert_eq!(bob.command_with_reference(&m, true, f64::NAN).unwrap_err().name, "v_ref");
+}

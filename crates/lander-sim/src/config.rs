@@ -10,8 +10,8 @@ use std::path::Path;
 
 use gnc_core::constants::{moon, vehicle};
 use gnc_core::{
-    BangOffBangParams, ControlParams, DelayEstimationParams, GncError, PhaseAParams, PwmParams,
-    ThrustEstimationParams,
+    AlongTrackParams, BangOffBangParams, ControlParams, DelayEstimationParams, GncError, PhaseAParams,
+    PwmParams, SiteHoldParams, ThrustEstimationParams,
 };
 
 use crate::error::ConfigError;
@@ -132,8 +132,29 @@ pub struct Target {
     /// arc's lowest altitude falls to it (model §13), whatever the reach.
     pub ignition_floor_m: f64,
     /// Phase (a) targets the site while its solution has more than this to go, s; the last
-    /// samples fly the free-range problem to the hover point (0: the site to the end).
-    pub site_horizon_s: f64,
+    /// samples fly the free-range problem to the hover point (0: the site to the end). Absent:
+    /// the law's own, [`Target::horizon`] (40 s for the flat law, 60 s for the optimal law).
+    pub site_horizon_s: Option<f64>,
+    /// Phase (b)'s hold of the site (`[target.hold]`, gnc-core's section, model §13.5): the
+    /// bounded reference horizontal velocity step 5 tracks.
+    pub hold: SiteHoldParams,
+    /// Phase (b)'s along-track estimate (`[target.along_track]`, gnc-core's section, model
+    /// §13.5): what the flight software assumes of its position fixes and velocimeter.
+    pub along_track: AlongTrackParams,
+}
+
+impl Target {
+    /// The time to go below which phase (a) flies the free-range problem, s:
+    /// `site_horizon_s`, or the law's own. The flat law's fixed-downrange problem steers hard in
+    /// its last samples, and 40 s keeps its hover state soft; the optimal law's free-range finish
+    /// from 40 s leaves up to about 16 m at the hover point for starts that sink, and 60 s
+    /// holds it to a few metres (model §13.5).
+    pub fn horizon(&self, law: gnc_core::GuidanceLaw) -> f64 {
+        self.site_horizon_s.unwrap_or(match law {
+            gnc_core::GuidanceLaw::Flat => 40.0,
+            gnc_core::GuidanceLaw::Optimal => 60.0,
+        })
+    }
 }
 
 impl Default for Target {
@@ -143,7 +164,9 @@ impl Default for Target {
             coast_limit_s: 200.0,
             ignition_margin_km: 0.0,
             ignition_floor_m: 10.0,
-            site_horizon_s: 40.0,
+            site_horizon_s: None,
+            hold: SiteHoldParams::default(),
+            along_track: AlongTrackParams::default(),
         }
     }
 }
@@ -396,15 +419,22 @@ impl Config {
     /// a comment of the `[target]` section, so that the text reads back to the same
     /// configuration.
     pub fn to_toml_string(&self) -> String {
-        let text = toml::to_string_pretty(self).expect("a Config always serialises to TOML");
-        if self.target.site_downrange_km.is_some() {
-            return text;
+        let mut text = toml::to_string_pretty(self).expect("a Config always serialises to TOML");
+        if self.target.site_horizon_s.is_none() {
+            text = text.replacen(
+                "[target]\n",
+                "[target]\n# site_horizon_s: absent, the law's own (40 s flat, 60 s optimal)\n",
+                1,
+            );
         }
-        text.replacen(
-            "[target]\n",
-            "[target]\n# site_downrange_km: absent, the paper's free-range descent (no site, no coast)\n",
-            1,
-        )
+        if self.target.site_downrange_km.is_none() {
+            text = text.replacen(
+                "[target]\n",
+                "[target]\n# site_downrange_km: absent, the paper's free-range descent (no site, no coast)\n",
+                1,
+            );
+        }
+        text
     }
 
     /// Checks every value for physical sense; the error lists each offending field with its bound.
@@ -469,6 +499,8 @@ impl Config {
         c.section("pwm", |r| p.check(r));
         c.section("thrust_estimation", |r| self.thrust_estimation.check(r));
         c.section("delay_estimation", |r| self.delay_estimation.check(r));
+        c.section("target.hold", |r| self.target.hold.check(r));
+        c.section("target.along_track", |r| self.target.along_track.check(r));
         c.require(
             a.hover_altitude > v.cm_height || a.hover_altitude.is_nan() || v.cm_height.is_nan(),
             || {
@@ -554,7 +586,9 @@ impl Config {
         );
         c.range("target.ignition_margin_km", t.ignition_margin_km, -50.0, 50.0);
         c.finite("target.ignition_floor_m", t.ignition_floor_m);
-        c.range("target.site_horizon_s", t.site_horizon_s, 0.0, 300.0);
+        if let Some(horizon) = t.site_horizon_s {
+            c.range("target.site_horizon_s", horizon, 0.0, 300.0);
+        }
         c.require(
             (0.0..a.hover_altitude).contains(&t.ignition_floor_m)
                 || t.ignition_floor_m.is_nan()

@@ -106,10 +106,10 @@ fn a_start_that_cannot_reach_the_site_is_site_unreachable() {
 }
 
 /// Sites near both ends and in the middle of the nominal start's window, each law flying its
-/// site problem: every descent soft, and the miss within 20 m (optimal law) and 150 m (flat
-/// law). The free-range laws flown from the same ignition miss by 300 m and 2 km; phase (b)
-/// does not yet hold the site, so the hover point's error and phase (b)'s drift add up (the
-/// 40-run campaign of docs/site.md: |miss| at most 12 m and 369 m, medians 3.6 m and 40 m).
+/// site problem: every descent soft, and the miss within 5 m (optimal law, phase (b) holding
+/// the site: the acceptance bound) and 150 m (flat law, whose free-range finish leaves tens of
+/// metres at the hover point, beyond phase (b)'s capture radius). The free-range laws flown
+/// from the same ignition miss by 300 m and 2 km.
 #[test]
 fn sites_across_the_window_are_reached() {
     let base = Config::default();
@@ -118,7 +118,7 @@ fn sites_across_the_window_are_reached() {
     let (lo, hi) = (lo / 1e3, hi / 1e3);
     assert!((325.0..327.0).contains(&lo) && hi > 600.0, "{lo} {hi}");
     for km in [lo + 2.0, 0.5 * (lo + hi), hi - 5.0] {
-        for (cfg, bound) in [(with_site(km), 150.0), (optimal(with_site(km)), 20.0)] {
+        for (cfg, bound) in [(with_site(km), 150.0), (optimal(with_site(km)), 5.0)] {
             let r = fly(&cfg, 0, nominal, false).unwrap().record;
             assert!(r.success, "site {km} km, {:?}: {:?}", cfg.phase_a.guidance, r.failure);
             let miss = r.miss_m.unwrap();
@@ -221,6 +221,10 @@ fn bad_sites_and_ignition_settings_name_the_field_and_the_bound() {
             "[0, phase_a.hover_altitude",
         ),
         (Box::new(|c| c.navigation.downrange_noise = -5.0), "navigation.downrange_noise", ">= 0"),
+        (Box::new(|c| c.target.site_horizon_s = Some(-1.0)), "target.site_horizon_s", "[0, 300]"),
+        (Box::new(|c| c.target.hold.max_speed_m_s = 0.0), "target.hold.max_speed_m_s", "> 0"),
+        (Box::new(|c| c.target.hold.capture_radius_m = f64::NAN), "target.hold.capture_radius_m", "finite"),
+        (Box::new(|c| c.target.along_track.fix_sigma_m = -1.0), "target.along_track.fix_sigma_m", "> 0"),
     ];
     for (edit, field, bound) in cases {
         let mut cfg = Config::default();
@@ -232,7 +236,9 @@ fn bad_sites_and_ignition_settings_name_the_field_and_the_bound() {
 
 #[test]
 fn the_site_reads_back_from_the_printed_configuration() {
-    for cfg in [Config::default(), with_site(395.0)] {
+    let mut horizon = with_site(395.0);
+    horizon.target.site_horizon_s = Some(25.0);
+    for cfg in [Config::default(), with_site(395.0), horizon] {
         let text = cfg.to_toml_string();
         assert!(text.contains("[target]"), "{text}");
         assert_eq!(Config::from_toml_str(&text).unwrap(), cfg);

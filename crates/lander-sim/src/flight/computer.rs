@@ -4,7 +4,7 @@
 
 use gnc_core::flat_site::{FlatSiteGuidance, FlatSiteSettings};
 use gnc_core::phase_a::PhaseASite;
-use gnc_core::{FlightComputer, FlightComputerParams, GncError, MoonModel, VehicleModel};
+use gnc_core::{FlightComputer, FlightComputerParams, GncError, MoonModel, SiteTarget, VehicleModel};
 
 use crate::config::Config;
 
@@ -38,18 +38,20 @@ pub fn flight_computer_params(cfg: &Config) -> FlightComputerParams {
 
 /// The flight computer of `cfg`, in its initial state; with a landing site (`[target]`), its
 /// phase (a) targets the site (xi_site(t) = s_site / R_M + omega_M t, model §13) with the
-/// configured law's site problem.
+/// configured law's site problem, and its phase (b) holds the site.
 pub fn flight_computer(cfg: &Config) -> Result<FlightComputer, GncError> {
     let fsw = FlightComputer::new(&flight_computer_params(cfg))?;
-    Ok(match cfg.target.site_downrange_km {
-        None => fsw,
-        Some(km) => fsw.with_site(
-            PhaseASite {
+    match cfg.target.site_downrange_km {
+        None => Ok(fsw),
+        Some(km) => fsw.with_site(SiteTarget {
+            site: PhaseASite {
                 xi_0: km * 1e3 / cfg.moon.radius,
                 rate: cfg.moon.rotation_rate,
                 flat_site: FlatSiteGuidance::new(FlatSiteSettings::default()),
             },
-            cfg.target.site_horizon_s,
-        ),
-    })
+            horizon: cfg.target.horizon(cfg.phase_a.guidance),
+            hold: cfg.target.hold,
+            along_track: cfg.target.along_track,
+        }),
+    }
 }

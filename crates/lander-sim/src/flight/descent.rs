@@ -443,8 +443,10 @@ pub(crate) fn fly_validated(
         coast_s,
         miss_m: touchdown.and_then(|td| miss(sim.s.xi, td.time_of_flight_s)),
         hover_miss_m: phase_change.and_then(|pc| miss(pc.xi, pc.time)),
-        // What the flight software believes at its last fix before touchdown.
-        fsw_miss_m: touchdown.and_then(|_| miss(sim.measured.xi, sim.measured_at)),
+        // What the flight software believes at touchdown: phase (b)'s along-track estimate at
+        // its last sample, or its last fix when phase (b) has none.
+        fsw_miss_m: touchdown
+            .and_then(|_| sim.fsw.site_error_estimate().or_else(|| miss(sim.measured.xi, sim.measured_at))),
     };
     Flight { record, history: sim.history }
 }
@@ -515,7 +517,7 @@ fn descend(
             }
         }
         if phase_b && j.is_multiple_of(n_b) {
-            let result = sim.fsw.phase_b_sample(&m);
+            let result = sim.fsw.phase_b_sample_at(t_c, &m);
             sim.log(|| FswCall::PhaseB { t: t_c, m, result });
             match result {
                 Ok(cmd) => {

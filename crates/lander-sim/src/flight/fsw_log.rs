@@ -151,9 +151,9 @@ pub enum FswCall {
         /// What it returned.
         result: Result<PhaseASample, GuidanceError>,
     },
-    /// [`FlightComputer::phase_b_sample`] at time `t`.
+    /// [`FlightComputer::phase_b_sample_at`] at time `t`.
     PhaseB {
-        /// Time, s (not an input of the call; recorded for the reader).
+        /// Time, s (an input of the call with a landing site, model §13.5).
         t: f64,
         /// The measurement.
         m: Measurement,
@@ -208,7 +208,7 @@ enum Cell {
 pub enum FswKind {
     /// [`FlightComputer::phase_a_sample`].
     PhaseA,
-    /// [`FlightComputer::phase_b_sample`].
+    /// [`FlightComputer::phase_b_sample_at`].
     PhaseB,
     /// [`FlightComputer::control_cycle`].
     Control,
@@ -237,7 +237,7 @@ impl FswInput {
         let FswInput { kind, t, m, phase_b, specific_force } = *self;
         match kind {
             FswKind::PhaseA => FswCall::PhaseA { t, m, result: fc.phase_a_sample(t, &m) },
-            FswKind::PhaseB => FswCall::PhaseB { t, m, result: fc.phase_b_sample(&m) },
+            FswKind::PhaseB => FswCall::PhaseB { t, m, result: fc.phase_b_sample_at(t, &m) },
             FswKind::Control => FswCall::Control { t, m, phase_b, output: fc.control_cycle(t, &m, phase_b) },
             FswKind::Accelerometer => {
                 fc.accelerometer_sample(specific_force, &m);
