@@ -87,6 +87,59 @@ pub(super) fn rk4<T: Num>(p: &OptimalProblem, y: &[T; 8], k: T, h: f64, g0: T, l
     o
 }
 
+/// The shooting's initial state and costates (model §12): the measured state, lambda_r(0) and
+/// lambda_v(0) = (cos, sin) of its direction angle (`lambda_v`: the pair, with its tangents), and
+/// xi = 0.
+#[inline]
+pub(super) fn initial_state<T: Num>(p: &OptimalProblem, lambda_r0: T, lambda_v: (T, T)) -> [T; 8] {
+    let (lvr, lvt) = lambda_v;
+    [T::cst(p.r0), T::cst(p.v_r0), T::cst(p.v_t0), T::cst(p.m0), lambda_r0, lvr, lvt, T::cst(0.0)]
+}
+
+/// The shooting's propagation from `y` at t = 0 to the hover point t = `t_f` on `grid`
+/// ((n1, n2, t_w) of [`OptimalProblem::grid`]): n1 RK4 steps in the scaled time over the free
+/// arc, t_f - t_w long (its length carries the t_f tangent), then n2 over the tilt limit's
+/// window of t_w seconds (n2 = 0: one uniform grid over [0, t_f]). `lambda_xi` is the site's
+/// constant costate (model §13; `None` for the free-range problem, [`derivative_xi`]).
+///
+/// Worst case: `4 (n1 + n2)` evaluations of [`derivative_xi`].
+#[inline]
+pub(super) fn propagate<T: Num>(
+    p: &OptimalProblem,
+    mut y: [T; 8],
+    t_f: T,
+    grid: (u32, u32, f64),
+    lambda_xi: Option<T>,
+) -> [T; 8] {
+    let (n1, n2, t_w) = grid;
+    if n2 == 0 {
+        let h = 1.0 / f64::from(n1);
+        for i in 0..n1 {
+            // t_go at the step's start: t_f (1 - tau_i).
+            y = rk4(p, &y, t_f, h, t_f.scale(1.0 - f64::from(i) * h), lambda_xi);
+        }
+    } else {
+        let d1 = t_f - T::cst(t_w);
+        let h = 1.0 / f64::from(n1);
+        for i in 0..n1 {
+            y = rk4(p, &y, d1, h, t_f - d1.scale(f64::from(i) * h), lambda_xi);
+        }
+        let h = 1.0 / f64::from(n2);
+        for i in 0..n2 {
+            y = rk4(p, &y, T::cst(t_w), h, T::cst(t_w * (1.0 - f64::from(i) * h)), lambda_xi);
+        }
+    }
+    y
+}
+
+/// Whether a shooting's end can be used: the residuals `f` (and the Jacobian `j`, when shot
+/// with it) finite and mass left (`mass > 0`).
+pub(super) fn usable_end<const N: usize>(f: &[f64; N], j: Option<&[[f64; N]; N]>, mass: f64) -> bool {
+    f.iter().all(|v| v.is_finite())
+        && j.is_none_or(|j| j.iter().all(|row| row.iter().all(|v| v.is_finite())))
+        && mass > 0.0
+}
+
 impl OptimalProblem {
     /// The shooting's RK4 grid for `t_f` and `steps`: `(n1, n2, t_w)`, n1 equal steps over
     /// [0, t_f - t_w] and n2 over the last t_w seconds. Without a tilt limit, or when t_f is
@@ -120,15 +173,16 @@ impl OptimalProblem {
         self.shoot_dual(g, self.grid(g.t_f, steps))
     }
 
-    /// Whether `g` can be shot on `grid` ((n1, n2, t_w) of [`OptimalProblem::grid`]).
-    fn shootable(&self, g: &OptimalGuess, grid: (u32, u32, f64)) -> bool {
-        g.angle.is_finite()
-            && g.lambda_r0.is_finite()
-            && g.t_f.is_finite()
-            && g.t_f > 0.0
-            && g.t_f < self.burnout_time()
+    /// Whether a guess of `unknowns` (t_f among them, the last) can be shot on `grid` ((n1, n2,
+    /// t_w) of [`OptimalProblem::grid`]): all finite, 0 < t_f < burnout, a grid of steps that
+    /// fits in t_f.
+    pub(super) fn shootable(&self, unknowns: &[f64], grid: (u32, u32, f64)) -> bool {
+        let t_f = unknowns.last().copied().unwrap_or(f64::NAN);
+        unknowns.iter().all(|v| v.is_finite())
+            && t_f > 0.0
+            && t_f < self.burnout_time()
             && grid.0 + grid.1 > 0
-            && (grid.1 == 0 || g.t_f > grid.2)
+            && (grid.1 == 0 || t_f > grid.2)
     }
 
     /// [`OptimalProblem::residuals_and_jacobian`] on a given grid (the solver keeps one grid for
@@ -138,48 +192,16 @@ impl OptimalProblem {
         g: &OptimalGuess,
         grid: (u32, u32, f64),
     ) -> Option<([f64; 3], [[f64; 3]; 3])> {
-        if !self.shootable(g, grid) {
+        if !self.shootable(&[g.angle, g.lambda_r0, g.t_f], grid) {
             return None;
         }
-        let steps = grid.0;
         let (s, c) = libm::sincos(g.angle);
-        let mut y = [
-            Dual3::cst(self.r0),
-            Dual3::cst(self.v_r0),
-            Dual3::cst(self.v_t0),
-            Dual3::cst(self.m0),
-            Dual3::var(g.lambda_r0, 1),
-            Dual3 { v: c, d: [-s, 0.0, 0.0] },
-            Dual3 { v: s, d: [c, 0.0, 0.0] },
-            Dual3::cst(0.0),
-        ];
-        let tf = Dual3::var(g.t_f, 2);
-        let (n1, n2, t_w) = grid;
-        if n2 == 0 {
-            let h = 1.0 / f64::from(steps);
-            for i in 0..steps {
-                // t_go at the step's start: t_f (1 - tau_i).
-                let g0 = tf.scale(1.0 - f64::from(i) * h);
-                y = rk4(self, &y, tf, h, g0, None);
-            }
-        } else {
-            // The free arc, t_f - t_w long (its length carries the t_f tangent), then the window.
-            let d1 = tf - Dual3::cst(t_w);
-            let h = 1.0 / f64::from(n1);
-            for i in 0..n1 {
-                y = rk4(self, &y, d1, h, tf - d1.scale(f64::from(i) * h), None);
-            }
-            let h = 1.0 / f64::from(n2);
-            for i in 0..n2 {
-                y = rk4(self, &y, Dual3::cst(t_w), h, Dual3::cst(t_w * (1.0 - f64::from(i) * h)), None);
-            }
-        }
+        let lambda_v = (Dual3 { v: c, d: [-s, 0.0, 0.0] }, Dual3 { v: s, d: [c, 0.0, 0.0] });
+        let y0 = initial_state(self, Dual3::var(g.lambda_r0, 1), lambda_v);
+        let y = propagate(self, y0, Dual3::var(g.t_f, 2), grid, None);
         let f = [y[0].v - self.r_f, y[1].v, y[2].v - self.v_t_f];
         let j = [y[0].d, y[1].d, y[2].d];
-        let ok = f.iter().all(|v| v.is_finite())
-            && j.iter().all(|row| row.iter().all(|v| v.is_finite()))
-            && y[3].v > 0.0;
-        ok.then_some((f, j))
+        usable_end(&f, Some(&j), y[3].v).then_some((f, j))
     }
 
     /// Residuals of the shooting from `g` as [`OptimalProblem::residuals_and_jacobian`] gives
@@ -191,31 +213,14 @@ impl OptimalProblem {
 
     /// [`OptimalProblem::residuals`] on a given grid.
     pub(super) fn shoot_value(&self, g: &OptimalGuess, grid: (u32, u32, f64)) -> Option<[f64; 3]> {
-        if !self.shootable(g, grid) {
+        if !self.shootable(&[g.angle, g.lambda_r0, g.t_f], grid) {
             return None;
         }
-        let steps = grid.0;
         let (s, c) = libm::sincos(g.angle);
-        let mut y = [self.r0, self.v_r0, self.v_t0, self.m0, g.lambda_r0, c, s, 0.0];
-        let (n1, n2, t_w) = grid;
-        if n2 == 0 {
-            let h = 1.0 / f64::from(steps);
-            for i in 0..steps {
-                y = rk4(self, &y, g.t_f, h, g.t_f * (1.0 - f64::from(i) * h), None);
-            }
-        } else {
-            let d1 = g.t_f - t_w;
-            let h = 1.0 / f64::from(n1);
-            for i in 0..n1 {
-                y = rk4(self, &y, d1, h, g.t_f - d1 * (f64::from(i) * h), None);
-            }
-            let h = 1.0 / f64::from(n2);
-            for i in 0..n2 {
-                y = rk4(self, &y, t_w, h, t_w * (1.0 - f64::from(i) * h), None);
-            }
-        }
+        let y0 = initial_state(self, g.lambda_r0, (c, s));
+        let y = propagate(self, y0, g.t_f, grid, None);
         let f = [y[0] - self.r_f, y[1], y[2] - self.v_t_f];
-        (f.iter().all(|v| v.is_finite()) && y[3] > 0.0).then_some(f)
+        usable_end(&f, None, y[3]).then_some(f)
     }
 }
 

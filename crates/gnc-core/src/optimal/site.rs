@@ -3,7 +3,8 @@
 //!
 //! xi is cyclic, so its costate lambda_xi is a constant unknown; H gains lambda_xi v_t / r, so
 //! lambda_r' gains + lambda_xi v_t / r^2 and lambda_vt' gains - lambda_xi / r
-//! (`shooting::derivative_xi`). Four unknowns (the angle of lambda_v(0), lambda_r(0), lambda_xi,
+//! (`shooting::derivative_xi`; the propagation is the free-range one, `shooting::propagate`, with
+//! lambda_xi given). Four unknowns (the angle of lambda_v(0), lambda_r(0), lambda_xi,
 //! t_f), four targets (r, v_r, v_t at the hover point, and xi, its residual measured along the
 //! hover radius in m), solved by the globalised Newton method of both laws with the free-range
 //! law's Jacobian updates (dual arithmetic with four tangents, Broyden between exact ones).
@@ -15,7 +16,7 @@
 //! as it flies the free-range one.
 
 use super::dual::{Dual, Num};
-use super::shooting::rk4;
+use super::shooting::{initial_state, propagate, usable_end};
 use super::solver::METHOD;
 use super::{OptimalGuidance, OptimalProblem, OptimalSolution};
 use crate::error::{GncError, GuidanceError};
@@ -99,88 +100,35 @@ impl OptimalSiteProblem {
         self.shoot_value(g, self.problem.grid(g.t_f, steps))
     }
 
-    fn shootable(&self, g: &OptimalSiteGuess, grid: (u32, u32, f64)) -> bool {
-        [g.angle, g.lambda_r0, g.lambda_xi, g.t_f].iter().all(|v| v.is_finite())
-            && g.t_f > 0.0
-            && g.t_f < self.problem.burnout_time()
-            && grid.0 + grid.1 > 0
-            && (grid.1 == 0 || g.t_f > grid.2)
-    }
-
     fn shoot_dual(&self, g: &OptimalSiteGuess, grid: (u32, u32, f64)) -> Option<([f64; 4], Mat<4>)> {
-        if !self.shootable(g, grid) {
+        let p = &self.problem;
+        if !p.shootable(&[g.angle, g.lambda_r0, g.lambda_xi, g.t_f], grid) {
             return None;
         }
-        let p = &self.problem;
         type D = Dual<4>;
         let (s, c) = libm::sincos(g.angle);
-        let mut y = [
-            D::cst(p.r0),
-            D::cst(p.v_r0),
-            D::cst(p.v_t0),
-            D::cst(p.m0),
-            D::var(g.lambda_r0, 1),
-            Dual { v: c, d: [-s, 0.0, 0.0, 0.0] },
-            Dual { v: s, d: [c, 0.0, 0.0, 0.0] },
-            D::cst(0.0),
-        ];
-        let lxi = Some(D::var(g.lambda_xi, 2));
+        let lambda_v = (Dual { v: c, d: [-s, 0.0, 0.0, 0.0] }, Dual { v: s, d: [c, 0.0, 0.0, 0.0] });
+        let y0 = initial_state(p, D::var(g.lambda_r0, 1), lambda_v);
         let tf = D::var(g.t_f, 3);
-        let (n1, n2, t_w) = grid;
-        if n2 == 0 {
-            let h = 1.0 / f64::from(n1);
-            for i in 0..n1 {
-                y = rk4(p, &y, tf, h, tf.scale(1.0 - f64::from(i) * h), lxi);
-            }
-        } else {
-            let d1 = tf - D::cst(t_w);
-            let h = 1.0 / f64::from(n1);
-            for i in 0..n1 {
-                y = rk4(p, &y, d1, h, tf - d1.scale(f64::from(i) * h), lxi);
-            }
-            let h = 1.0 / f64::from(n2);
-            for i in 0..n2 {
-                y = rk4(p, &y, D::cst(t_w), h, D::cst(t_w * (1.0 - f64::from(i) * h)), lxi);
-            }
-        }
+        let y = propagate(p, y0, tf, grid, Some(D::var(g.lambda_xi, 2)));
         let target = tf.scale(self.site.xi_rate) + D::cst(self.site.xi_f);
         let dxi = (y[7] - target).scale(p.r_f);
         let f = [y[0].v - p.r_f, y[1].v, y[2].v - p.v_t_f, dxi.v];
         let j = [y[0].d, y[1].d, y[2].d, dxi.d];
-        let ok = f.iter().all(|v| v.is_finite())
-            && j.iter().all(|row| row.iter().all(|v| v.is_finite()))
-            && y[3].v > 0.0;
-        ok.then_some((f, j))
+        usable_end(&f, Some(&j), y[3].v).then_some((f, j))
     }
 
     fn shoot_value(&self, g: &OptimalSiteGuess, grid: (u32, u32, f64)) -> Option<[f64; 4]> {
-        if !self.shootable(g, grid) {
+        let p = &self.problem;
+        if !p.shootable(&[g.angle, g.lambda_r0, g.lambda_xi, g.t_f], grid) {
             return None;
         }
-        let p = &self.problem;
         let (s, c) = libm::sincos(g.angle);
-        let mut y = [p.r0, p.v_r0, p.v_t0, p.m0, g.lambda_r0, c, s, 0.0];
-        let lxi = Some(g.lambda_xi);
-        let (n1, n2, t_w) = grid;
-        if n2 == 0 {
-            let h = 1.0 / f64::from(n1);
-            for i in 0..n1 {
-                y = rk4(p, &y, g.t_f, h, g.t_f * (1.0 - f64::from(i) * h), lxi);
-            }
-        } else {
-            let d1 = g.t_f - t_w;
-            let h = 1.0 / f64::from(n1);
-            for i in 0..n1 {
-                y = rk4(p, &y, d1, h, g.t_f - d1 * (f64::from(i) * h), lxi);
-            }
-            let h = 1.0 / f64::from(n2);
-            for i in 0..n2 {
-                y = rk4(p, &y, t_w, h, t_w * (1.0 - f64::from(i) * h), lxi);
-            }
-        }
+        let y0 = initial_state(p, g.lambda_r0, (c, s));
+        let y = propagate(p, y0, g.t_f, grid, Some(g.lambda_xi));
         let dxi = (y[7] - (self.site.xi_f + self.site.xi_rate * g.t_f)) * p.r_f;
         let f = [y[0] - p.r_f, y[1], y[2] - p.v_t_f, dxi];
-        (f.iter().all(|v| v.is_finite()) && y[3] > 0.0).then_some(f)
+        usable_end(&f, None, y[3]).then_some(f)
     }
 }
 
