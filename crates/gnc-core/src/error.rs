@@ -58,6 +58,34 @@ impl GncError {
         }
     }
 
+    /// Checks that the count `value` is within `range`; `bound` says it in words
+    /// (`"in [1, 64]"`).
+    pub fn count(
+        name: &'static str,
+        value: u32,
+        range: core::ops::RangeInclusive<u32>,
+        bound: &'static str,
+    ) -> Result<u32, GncError> {
+        if range.contains(&value) {
+            Ok(value)
+        } else {
+            Err(GncError { name, value: f64::from(value), bound })
+        }
+    }
+
+    /// Reports the count `value` unless it is within `range` ([`GncError::count`]).
+    pub fn check_count(
+        report: &mut dyn FnMut(GncError),
+        name: &'static str,
+        value: u32,
+        range: core::ops::RangeInclusive<u32>,
+        bound: &'static str,
+    ) {
+        if let Err(e) = Self::count(name, value, range, bound) {
+            report(e);
+        }
+    }
+
     /// Reports `value` with `bound` unless `ok`.
     pub fn check_that(
         report: &mut dyn FnMut(GncError),

@@ -20,6 +20,7 @@ use core::f64::consts::{FRAC_PI_2, PI};
 
 use crate::error::{GncError, GuidanceError};
 use crate::math::AttitudeCommand;
+use crate::newton;
 
 use closed_form::{Kernel, unit_thrust_displacement, unit_thrust_sensitivity};
 
@@ -253,14 +254,7 @@ impl FlatSolverSettings {
             self.thetaf_guess_deg,
             "different from theta0_guess_deg",
         );
-        GncError::check_positive(report, "tolerance", self.tolerance);
-        GncError::check_that(
-            report,
-            self.max_iterations >= 1,
-            "max_iterations",
-            f64::from(self.max_iterations),
-            ">= 1",
-        );
+        newton::check_settings(report, self.tolerance, self.max_iterations);
     }
 
     /// The first violation [`FlatSolverSettings::check`] reports.

@@ -53,6 +53,7 @@ use core::f64::consts::FRAC_PI_2;
 use crate::error::{GncError, GuidanceError};
 use crate::flat::{FlatGuidance, FlatProblem, FlatSolution, mean_thrust_acceleration};
 use crate::math::AttitudeCommand;
+use crate::newton;
 
 use closed_form::{segment, thrust_direction};
 
@@ -78,6 +79,9 @@ pub enum ThrustModel {
 
 /// Most segments of [`ThrustModel::MassDepletion`].
 pub const MAX_SEGMENTS: u32 = 64;
+
+/// Most steps of the continuation ([`FlatSiteSettings::continuation_steps`]).
+pub const MAX_CONTINUATION_STEPS: u32 = 64;
 
 /// The range model a configuration chooses (`[phase_a.flat_site] range_model`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -229,13 +233,7 @@ impl ThrustModel {
     pub fn validate(&self) -> Result<(), GncError> {
         if let ThrustModel::MassDepletion { exhaust_velocity, segments } = *self {
             GncError::positive("thrust.exhaust_velocity", exhaust_velocity)?;
-            if !(1..=MAX_SEGMENTS).contains(&segments) {
-                return Err(GncError {
-                    name: "thrust.segments",
-                    value: f64::from(segments),
-                    bound: "in [1, 64]",
-                });
-            }
+            GncError::count("thrust.segments", segments, 1..=MAX_SEGMENTS, "in [1, 64]")?;
         }
         Ok(())
     }
@@ -477,26 +475,13 @@ impl FlatSiteSettings {
     /// Reports every setting out of its bound, naming the field: `tolerance > 0`,
     /// `max_iterations >= 1`, `segments` in [1, 64], `continuation_steps` in [1, 64].
     pub fn check(&self, report: &mut dyn FnMut(GncError)) {
-        GncError::check_positive(report, "tolerance", self.tolerance);
-        GncError::check_that(
+        newton::check_settings(report, self.tolerance, self.max_iterations);
+        GncError::check_count(report, "segments", self.segments, 1..=MAX_SEGMENTS, "in [1, 64]");
+        GncError::check_count(
             report,
-            self.max_iterations >= 1,
-            "max_iterations",
-            f64::from(self.max_iterations),
-            ">= 1",
-        );
-        GncError::check_that(
-            report,
-            (1..=MAX_SEGMENTS).contains(&self.segments),
-            "segments",
-            f64::from(self.segments),
-            "in [1, 64]",
-        );
-        GncError::check_that(
-            report,
-            (1..=64).contains(&self.continuation_steps),
             "continuation_steps",
-            f64::from(self.continuation_steps),
+            self.continuation_steps,
+            1..=MAX_CONTINUATION_STEPS,
             "in [1, 64]",
         );
     }

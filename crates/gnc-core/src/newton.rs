@@ -23,7 +23,7 @@
 
 mod linalg;
 
-use crate::error::GuidanceError;
+use crate::error::{GncError, GuidanceError};
 
 pub(crate) use linalg::{M3, Mat, max_abs, solve_linear};
 
@@ -85,6 +85,14 @@ pub(crate) trait Equations<const N: usize> {
     fn converged_when_stalled(&self, _u: &[f64; N], _f: &[f64; N]) -> bool {
         false
     }
+}
+
+/// Reports the settings of a law's Newton solves out of their bound, naming the field:
+/// `tolerance` (the convergence tolerance on the max-abs residual) finite and > 0,
+/// `max_iterations` (per start) >= 1.
+pub(crate) fn check_settings(report: &mut dyn FnMut(GncError), tolerance: f64, max_iterations: u32) {
+    GncError::check_positive(report, "tolerance", tolerance);
+    GncError::check_count(report, "max_iterations", max_iterations, 1..=u32::MAX, ">= 1");
 }
 
 /// Row scales (1/S_x, 1/S_v, 1/S_v) of the merit for a problem that starts `position_offset`

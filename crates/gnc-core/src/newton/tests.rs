@@ -156,3 +156,39 @@ fn the_damping_tries_count_the_loop_and_the_bound_adds_them_up() {
     assert_eq!(target_scales(-900.0, -3.0, 0.5), [1.0 / 1000.0, 1.0 / 3.5, 1.0 / 3.5]);
     assert_eq!(target_scales(0.0, 0.0, 0.0), [1.0 / 100.0, 1.0, 1.0]);
 }
+
+/// The settings of the laws' Newton solves are checked once ([`check_settings`]): every
+/// violation reported, named, with its bound, and the same error from each law's settings.
+#[test]
+fn settings_are_checked_alike_for_every_law() {
+    let mut seen = std::vec::Vec::new();
+    check_settings(&mut |e| seen.push(e), f64::NAN, 0);
+    assert_eq!(seen.len(), 2);
+    assert_eq!((seen[0].name, seen[0].bound), ("tolerance", "finite and > 0"));
+    assert_eq!(seen[1], GncError { name: "max_iterations", value: 0.0, bound: ">= 1" });
+    let mut none = 0;
+    check_settings(&mut |_| none += 1, 1e-9, 1);
+    assert_eq!(none, 0);
+    let tolerance = GncError { name: "tolerance", value: -1.0, bound: "finite and > 0" };
+    let iterations = GncError { name: "max_iterations", value: 0.0, bound: ">= 1" };
+    let flat = crate::FlatSolverSettings::default();
+    let site = crate::FlatSiteSettings::default();
+    let optimal = crate::OptimalSettings::default();
+    for (t, i) in [
+        (
+            crate::FlatSolverSettings { tolerance: -1.0, ..flat }.validate(),
+            crate::FlatSolverSettings { max_iterations: 0, ..flat }.validate(),
+        ),
+        (
+            crate::FlatSiteSettings { tolerance: -1.0, ..site }.validate(),
+            crate::FlatSiteSettings { max_iterations: 0, ..site }.validate(),
+        ),
+        (
+            crate::OptimalSettings { tolerance: -1.0, ..optimal }.validate(),
+            crate::OptimalSettings { max_iterations: 0, ..optimal }.validate(),
+        ),
+    ] {
+        assert_eq!(t, Err(tolerance));
+        assert_eq!(i, Err(iterations));
+    }
+}

@@ -3,6 +3,7 @@
 use super::solver::METHOD;
 use super::tilt::TiltLimit;
 use crate::error::GncError;
+use crate::newton;
 
 /// Solver settings of the optimal law: the `[phase_a.optimal]` section of a configuration.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -47,31 +48,14 @@ impl Default for OptimalSettings {
 }
 
 impl OptimalSettings {
-    /// Reports every setting out of its bound, naming the field: `steps` in [4, 4096],
-    /// `tolerance > 0`, `max_iterations >= 1`.
+    /// Reports every setting out of its bound, naming the field: `steps` and `warm_steps` in
+    /// [4, 4096], then the Newton solve's `tolerance > 0` and `max_iterations >= 1` (as every
+    /// phase (a) law), `terminal_tilt_deg > 0`, `terminal_tilt_rate_deg_s` and
+    /// `terminal_tilt_accel_deg_s2` finite and > 0.
     pub fn check(&self, report: &mut dyn FnMut(GncError)) {
-        GncError::check_that(
-            report,
-            (4..=4096).contains(&self.steps),
-            "steps",
-            f64::from(self.steps),
-            "in [4, 4096]",
-        );
-        GncError::check_that(
-            report,
-            (4..=4096).contains(&self.warm_steps),
-            "warm_steps",
-            f64::from(self.warm_steps),
-            "in [4, 4096]",
-        );
-        GncError::check_positive(report, "tolerance", self.tolerance);
-        GncError::check_that(
-            report,
-            self.max_iterations >= 1,
-            "max_iterations",
-            f64::from(self.max_iterations),
-            ">= 1",
-        );
+        GncError::check_count(report, "steps", self.steps, 4..=4096, "in [4, 4096]");
+        GncError::check_count(report, "warm_steps", self.warm_steps, 4..=4096, "in [4, 4096]");
+        newton::check_settings(report, self.tolerance, self.max_iterations);
         GncError::check_that(
             report,
             self.terminal_tilt_deg > 0.0,
