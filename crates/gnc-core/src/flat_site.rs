@@ -55,7 +55,7 @@ use crate::flat::{FlatGuidance, FlatProblem, FlatSolution, mean_thrust_accelerat
 use crate::math::AttitudeCommand;
 use crate::newton;
 
-use closed_form::{segment, thrust_direction};
+use closed_form::{segment, segment_values, thrust_direction};
 
 /// How the thrust acceleration evolves over the arc (the flat law's range model).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -291,26 +291,35 @@ impl FlatSiteProblem {
     }
 
     /// The thrust's contribution to the state at `t` (position and velocity changes, no gravity
-    /// or initial velocity) under the primer of `u`, and its Jacobian (rows x, y, v_x, v_y;
-    /// columns phi, l1, l2, t). `None` where the closed form is not defined.
-    fn thrust_arc(&self, u: &FlatSiteGuess, t: f64) -> Option<([f64; 4], [[f64; 4]; 4])> {
+    /// or initial velocity) under the primer of `u`, and with `JAC` its Jacobian (rows x, y,
+    /// v_x, v_y; columns phi, l1, l2, t; zero without `JAC`): the same changes to the bit either
+    /// way. `None` where the closed form is not defined.
+    fn thrust_arc<const JAC: bool>(&self, u: &FlatSiteGuess, t: f64) -> Option<([f64; 4], [[f64; 4]; 4])> {
         let n = self.thrust.segments();
-        let (f1, j1) = self.thrust_arc_on(u, t, n)?;
+        let primer = libm::sincos(u.phi);
+        let (f1, j1) = self.thrust_arc_on::<JAC>(u, primer, t, n)?;
         if self.thrust == ThrustModel::Constant {
             return Some((f1, j1));
         }
         // Richardson: the piecewise-constant model's error goes as 1/n^2.
-        let (f2, j2) = self.thrust_arc_on(u, t, 2 * n)?;
+        let (f2, j2) = self.thrust_arc_on::<JAC>(u, primer, t, 2 * n)?;
         let r = |a: f64, b: f64| (4.0 * b - a) / 3.0;
-        Some((
-            core::array::from_fn(|i| r(f1[i], f2[i])),
-            core::array::from_fn(|i| core::array::from_fn(|k| r(j1[i][k], j2[i][k]))),
-        ))
+        let f = core::array::from_fn(|i| r(f1[i], f2[i]));
+        if !JAC {
+            return Some((f, j1));
+        }
+        Some((f, core::array::from_fn(|i| core::array::from_fn(|k| r(j1[i][k], j2[i][k])))))
     }
 
-    /// [`FlatSiteProblem::thrust_arc`] on `n` equal segments.
-    fn thrust_arc_on(&self, u: &FlatSiteGuess, t: f64, n: u32) -> Option<([f64; 4], [[f64; 4]; 4])> {
-        let (sp, cp) = libm::sincos(u.phi);
+    /// [`FlatSiteProblem::thrust_arc`] on `n` equal segments, `(sin phi, cos phi)` = `primer`.
+    fn thrust_arc_on<const JAC: bool>(
+        &self,
+        u: &FlatSiteGuess,
+        primer: (f64, f64),
+        t: f64,
+        n: u32,
+    ) -> Option<([f64; 4], [[f64; 4]; 4])> {
+        let (sp, cp) = primer;
         let a0 = [sp, cp];
         let a_phi = [cp, -sp];
         let b = [u.l1, u.l2];
@@ -324,9 +333,19 @@ impl FlatSiteProblem {
         for j in 0..n {
             let jf = f64::from(j);
             let tj = h * jf;
-            let s = segment([a0[0] - b[0] * tj, a0[1] - b[1] * tj], b, h)?;
-            let (aj, daj) = self.segment_acceleration(j, n, t)?;
+            let start = [a0[0] - b[0] * tj, a0[1] - b[1] * tj];
             let lever = h * (nf - jf - 1.0);
+            if !JAC {
+                let (dp, dv) = segment_values(start, b, h)?;
+                let (aj, _) = self.segment_acceleration(j, n, t)?;
+                for i in 0..2 {
+                    out[i] += aj * (dp[i] + dv[i] * lever);
+                    out[2 + i] += aj * dv[i];
+                }
+                continue;
+            }
+            let s = segment(start, b, h)?;
+            let (aj, daj) = self.segment_acceleration(j, n, t)?;
             let dlever = (nf - jf - 1.0) / nf;
             // d/dt of the segment's start primer (-B j / n) and length (1 / n).
             let db_t = [-b[0] * jf / nf, -b[1] * jf / nf];
@@ -372,19 +391,22 @@ impl FlatSiteProblem {
     /// Worst case: one kernel of [`crate::flat`] per segment of the range model.
     pub fn residuals_and_jacobian(&self, u: &FlatSiteGuess) -> Option<([f64; 4], [[f64; 4]; 4])> {
         let t = u.t_go;
-        let (d, mut j) = self.thrust_arc(u, t)?;
+        let (d, mut j) = self.thrust_arc::<true>(u, t)?;
         let gr = self.gravity(t, t);
-        let vx = self.vx0 + gr.vel + d[2];
-        let f = [
-            (self.x0 - self.x_f) + (self.vx0 * t + gr.pos + d[0]),
-            (self.vy0 * t - self.y_f_rate * t + d[1]) - self.y_f,
-            vx,
-            (self.vy0 - self.vy_f) + d[3],
-        ];
         j[0][3] += self.vx0 + gr.dpos;
         j[1][3] += self.vy0 - self.y_f_rate;
         j[2][3] += gr.dvel;
-        Some((f, j))
+        Some((self.targets(t, &d, &gr), j))
+    }
+
+    /// The residuals at t_go = `t` from the thrust's share `d` and gravity's `gr`.
+    fn targets(&self, t: f64, d: &[f64; 4], gr: &Gravity) -> [f64; 4] {
+        [
+            (self.x0 - self.x_f) + (self.vx0 * t + gr.pos + d[0]),
+            (self.vy0 * t - self.y_f_rate * t + d[1]) - self.y_f,
+            self.vx0 + gr.vel + d[2],
+            (self.vy0 - self.vy_f) + d[3],
+        ]
     }
 
     /// Gravity's share of x and v_x at `t` on an arc of `t_go` seconds, and their derivatives
@@ -413,15 +435,18 @@ impl FlatSiteProblem {
         Gravity { pos, vel, dpos, dvel }
     }
 
-    /// Residuals of [`FlatSiteProblem::residuals_and_jacobian`].
+    /// Residuals of [`FlatSiteProblem::residuals_and_jacobian`], to the same bits, without the
+    /// Jacobian (about half the work).
     pub fn residuals(&self, u: &FlatSiteGuess) -> Option<[f64; 4]> {
-        self.residuals_and_jacobian(u).map(|(f, _)| f)
+        let t = u.t_go;
+        let (d, _) = self.thrust_arc::<false>(u, t)?;
+        Some(self.targets(t, &d, &self.gravity(t, t)))
     }
 
     /// State `t` seconds after t_k under the primer of `u` (the range model's segments spread
     /// over [0, t]). `None` where the closed form is not defined.
     pub fn state(&self, u: &FlatSiteGuess, t: f64) -> Option<FlatSiteState> {
-        let (d, _) = self.thrust_arc(u, t)?;
+        let (d, _) = self.thrust_arc::<false>(u, t)?;
         let gr = self.gravity(t, u.t_go);
         Some(FlatSiteState {
             x: self.x0 + (self.vx0 * t + gr.pos + d[0]),

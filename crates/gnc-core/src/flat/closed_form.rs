@@ -232,7 +232,7 @@ pub(crate) fn unit_thrust_sensitivity(k: &Kernel, t: f64) -> [[f64; 2]; 3] {
 }
 
 /// The position change along the primer's constant axis caused by the thrust alone (a = 1),
-/// `dY`, and its partial derivatives with respect to (L1, L3): `(dY, dY/dL1, dY/dL3)`.
+/// `dY` (its partial derivatives with respect to (L1, L3): [`unit_thrust_cross_sensitivity`]).
 ///
 /// In the frame of [`unit_thrust_displacement`] the thrust is -(s, 1)/sqrt(1+s^2); the paper
 /// never writes the second position, y(t) = integral over [0, t] of (t - tau) cos(theta), which
@@ -250,12 +250,19 @@ pub(crate) fn unit_thrust_sensitivity(k: &Kernel, t: f64) -> [[f64; 2]; 3] {
 /// sinh(z) / 2 - P cosh(z) = sinh(z) P'; the third is the integral of (t - tau) d cos(theta) / ds
 /// split as t times that of d cos / ds minus that of tau d cos / ds.
 #[inline]
-pub(crate) fn unit_thrust_cross_position(k: &Kernel, t: f64, sens: &[[f64; 2]; 3]) -> (f64, f64, f64) {
+pub(crate) fn unit_thrust_cross_displacement(k: &Kernel, t: f64) -> f64 {
     let t2 = t * t;
-    let dy = -t2 * k.ich2 * (0.5 * k.rhot + k.s * k.p);
+    -t2 * k.ich2 * (0.5 * k.rhot + k.s * k.p)
+}
+
+/// `(dY/dL1, dY/dL3)` of [`unit_thrust_cross_displacement`] (its documentation gives them);
+/// `sens` is [`unit_thrust_sensitivity`] of the same kernel.
+#[inline]
+pub(crate) fn unit_thrust_cross_sensitivity(k: &Kernel, t: f64, sens: &[[f64; 2]; 3]) -> (f64, f64) {
+    let t2 = t * t;
     let dy_dl1 = -t2 * t * k.ich2 * k.dp * k.th;
     let dy_dl3 = t * sens[2][1] + sens[2][0];
-    (dy, dy_dl1, dy_dl3)
+    (dy_dl1, dy_dl3)
 }
 
 #[cfg(test)]

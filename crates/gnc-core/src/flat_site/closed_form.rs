@@ -5,7 +5,7 @@
 //! s = L3 - L1 tau, L3 = (A . e1) / c, L1 = |B| / c: the paper's linear tangent law on the turned
 //! axes, whose closed form (the kernel of [`crate::flat`], free of 1/L1) gives the displacement
 //! along e1 (x, v_x) and the velocity along e2; the position along e2 is
-//! [`unit_thrust_cross_position`]. Gravity stays in the untouched frame (it is added by the
+//! [`unit_thrust_cross_displacement`]. Gravity stays in the untouched frame (it is added by the
 //! caller), so nothing else has to be projected.
 //!
 //! # Jacobian
@@ -20,7 +20,8 @@
 //! which only slows Newton's last step).
 
 use crate::flat::closed_form::{
-    Kernel, unit_thrust_cross_position, unit_thrust_displacement, unit_thrust_sensitivity,
+    Kernel, unit_thrust_cross_displacement, unit_thrust_cross_sensitivity, unit_thrust_displacement,
+    unit_thrust_sensitivity,
 };
 
 /// A vector of the flat frame (x up, y downrange).
@@ -80,12 +81,34 @@ pub(super) fn thrust_direction(p: V2) -> Option<V2> {
     (n > 0.0 && n.is_finite()).then(|| [-p[0] / n, -p[1] / n])
 }
 
-/// One arc of `dt` seconds under the primer `a - b tau` ([`Segment`]). `None` where the primer's
-/// line passes through the origin (c = 0: the thrust reverses) or the primer vanishes.
-///
-/// Worst case: one kernel of [`crate::flat`] (four `sqrt`, one `log1p`, two 17-term
-/// polynomials) and a few dozen multiplications.
-pub(super) fn segment(a: V2, b: V2, dt: f64) -> Option<Segment> {
+/// The primer's line in the turned axes of one arc and the arc's unit-thrust displacement: the
+/// values of a [`Segment`], and what its derivatives are formed from.
+#[derive(Debug, Clone, Copy)]
+struct Arc {
+    /// |A|, |B|.
+    na: f64,
+    lam: f64,
+    /// The turned axes and c = A . e2 > 0.
+    e1: V2,
+    e2: V2,
+    c: f64,
+    /// The linear tangent law on the turned axes: L1, L3.
+    l1: f64,
+    l3: f64,
+    k: Kernel,
+    /// Position along e1 and e2, velocity along e1 and e2.
+    dx1: f64,
+    dx2: f64,
+    dv1: f64,
+    dv2: f64,
+    dp: V2,
+    dv: V2,
+}
+
+/// [`Arc`] of `dt` seconds under the primer `a - b tau`; `None` where the primer's line passes
+/// through the origin or the primer vanishes.
+#[inline(always)]
+fn arc(a: V2, b: V2, dt: f64) -> Option<Arc> {
     let na = norm(a);
     let lam = norm(b);
     if !(na > 0.0 && na.is_finite() && lam.is_finite()) {
@@ -106,11 +129,34 @@ pub(super) fn segment(a: V2, b: V2, dt: f64) -> Option<Segment> {
     let l1 = lam / c;
     let k = Kernel::new(l1, l3, dt);
     let (dx1, dv1, dv2) = unit_thrust_displacement(&k, dt);
-    let sens = unit_thrust_sensitivity(&k, dt);
-    let (dx2, dx2_dl1, dx2_dl3) = unit_thrust_cross_position(&k, dt, &sens);
+    let dx2 = unit_thrust_cross_displacement(&k, dt);
     let turn = |p: f64, q: f64| [p * e1[0] + q * e2[0], p * e1[1] + q * e2[1]];
     let dp = turn(dx1, dx2);
     let dv = turn(dv1, dv2);
+    Some(Arc { na, lam, e1, e2, c, l1, l3, k, dx1, dx2, dv1, dv2, dp, dv })
+}
+
+/// The position and velocity changes (dp, dv) of [`segment`] without its derivatives, to the
+/// same bits; `None` where the primer's line passes through the origin, the primer vanishes or a
+/// value is not finite.
+///
+/// Worst case: one kernel of [`crate::flat`] and a few multiplications.
+pub(super) fn segment_values(a: V2, b: V2, dt: f64) -> Option<(V2, V2)> {
+    let s = arc(a, b, dt)?;
+    thrust_direction([a[0] - b[0] * dt, a[1] - b[1] * dt])?;
+    let finite = s.dp.iter().chain(&s.dv).all(|v| v.is_finite());
+    finite.then_some((s.dp, s.dv))
+}
+
+/// One arc of `dt` seconds under the primer `a - b tau` ([`Segment`]). `None` where the primer's
+/// line passes through the origin (c = 0: the thrust reverses) or the primer vanishes.
+///
+/// Worst case: one kernel of [`crate::flat`] (four `sqrt`, one `log1p`, two 17-term
+/// polynomials) and a few dozen multiplications.
+pub(super) fn segment(a: V2, b: V2, dt: f64) -> Option<Segment> {
+    let Arc { na, lam, e1, e2, c, l1, l3, k, dx1, dx2, dv1, dv2, dp, dv } = arc(a, b, dt)?;
+    let sens = unit_thrust_sensitivity(&k, dt);
+    let (dx2_dl1, dx2_dl3) = unit_thrust_cross_sensitivity(&k, dt, &sens);
     // (d/dL1, d/dL3) of the turned components: position along e1, e2; velocity along e1, e2.
     let (p1, p2) = ((sens[0][0], sens[0][1]), (dx2_dl1, dx2_dl3));
     let (v1, v2) = ((sens[1][0], sens[1][1]), (sens[2][0], sens[2][1]));

@@ -199,6 +199,43 @@ fn jacobian_matches_central_differences() {
     }
 }
 
+/// The residuals without the Jacobian are those with it to the bit, and the state at t_go is
+/// their targets, over both range models (1, 3 and 8 segments), with and without the curvature
+/// term, across primers that turn little (l ~ 1e-13) and much, and both signs of lambda_vy(0).
+#[test]
+fn residuals_alone_are_those_with_the_jacobian() {
+    let base = FlatSiteProblem { y_f_rate: 4.62, ..nominal() };
+    let mut n = 0;
+    for thrust in [
+        ThrustModel::Constant,
+        ThrustModel::MassDepletion { exhaust_velocity: 3000.0, segments: 1 },
+        ThrustModel::MassDepletion { exhaust_velocity: 3000.0, segments: 3 },
+        ThrustModel::MassDepletion { exhaust_velocity: 3000.0, segments: 8 },
+    ] {
+        for curvature in [false, true] {
+            let p = FlatSiteProblem { thrust, curvature, ..base };
+            for phi in [-2.5, -0.35, 0.0, 0.29, 1.4, 3.0] {
+                for (l1, l2) in [(0.0087, -0.0143), (5e-4, 0.0), (1e-13, -3e-13), (0.104, -0.194)] {
+                    for t_go in [50.0, 360.0, 509.0] {
+                        let u = FlatSiteGuess { phi, l1, l2, t_go };
+                        let (Some((f, _)), Some(v)) = (p.residuals_and_jacobian(&u), p.residuals(&u)) else {
+                            continue;
+                        };
+                        assert_eq!(f.map(f64::to_bits), v.map(f64::to_bits), "{u:?} {thrust:?} {curvature}");
+                        let e = p.state(&u, t_go).unwrap();
+                        let targets = [e.x - p.x_f, e.y - p.y_f - p.y_f_rate * t_go, e.vx, e.vy - p.vy_f];
+                        for i in 0..4 {
+                            assert!((targets[i] - f[i]).abs() <= 1e-6 * (1.0 + f[i].abs()), "{i}: {u:?}");
+                        }
+                        n += 1;
+                    }
+                }
+            }
+        }
+    }
+    assert!(n >= 400, "{n}");
+}
+
 /// The site turns with the Moon: with y_f_rate the solution meets y(t_go) = y_f + y_f_rate t_go,
 /// and taking the rate out moves the arrival by about y_f_rate t_go (2.3 km at periselenium).
 #[test]
