@@ -15,6 +15,7 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use gnc_core::flat::FlatProblem;
 use gnc_core::flat_site::{FlatSiteGuidance, FlatSiteProblem, FlatSiteSettings, RangeModel};
 use gnc_core::optimal::{OptimalGuidance, OptimalProblem, OptimalSettings, OptimalSite, OptimalSiteProblem};
 
@@ -40,13 +41,7 @@ fn flat_site_with(c: &mut Criterion, id: &str, gd: FlatSiteGuidance) {
     let problem = |x: f64, vx: f64, vy: f64, mass: f64, t: f64, y_travelled: f64| {
         let (a, thrust) = gd.settings.thrust_model(THRUST, mass, C_M, DT).unwrap();
         FlatSiteProblem {
-            x0: x,
-            vx0: vx,
-            vy0: vy,
-            g: MU / (x * x),
-            a,
-            x_f,
-            vy_f: OMEGA_M * R_M,
+            problem: FlatProblem { x0: x, vx0: vx, vy0: vy, g: MU / (x * x), a, x_f, vy_f: OMEGA_M * R_M },
             y_f: x_f * (SITE_XI + OMEGA_M * t) - y_travelled,
             y_f_rate: x_f * OMEGA_M,
             thrust,

@@ -95,23 +95,15 @@ pub enum RangeModel {
     MassDepletion,
 }
 
-/// One fixed-downrange problem in the locally-flat frame of sample k (model §13).
+/// One fixed-downrange problem in the locally-flat frame of sample k (model §13): the
+/// free-range problem of [`crate::flat`] (the state at t_k, g, the thrust acceleration and the
+/// hover target) and the site.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FlatSiteProblem {
-    /// x at t_k (= r_k), m.
-    pub x0: f64,
-    /// v_x at t_k (= v_r,k), m/s.
-    pub vx0: f64,
-    /// v_y at t_k (= v_t,k), m/s.
-    pub vy0: f64,
-    /// Constant gravity g = mu / r_k^2, m/s^2 (>= 0).
-    pub g: f64,
-    /// Thrust acceleration, m/s^2 (> 0): the constant one, or the one at t_k ([`ThrustModel`]).
-    pub a: f64,
-    /// Target x_f = R_M + H_int, m.
-    pub x_f: f64,
-    /// Target v_y,f = omega_M R_M, m/s (v_x,f = 0).
-    pub vy_f: f64,
+    /// The free-range problem of the same state (paper Eqs. 3-5): x0, v_x0, v_y0, g, the hover
+    /// target x_f, v_y,f, and the thrust acceleration `a` (> 0): the constant one, or the one at
+    /// t_k ([`ThrustModel`]).
+    pub problem: FlatProblem,
     /// Downrange of the site's hover point at t_k in the flat frame, m (y(0) = 0): with the site
     /// at inertial angle xi_site(t) (model §13), y_f = (R_M + H_int) (xi_site(t_k) - xi_k).
     pub y_f: f64,
@@ -248,23 +240,16 @@ impl ThrustModel {
 }
 
 impl FlatSiteProblem {
-    /// The free-range problem of the same state ([`crate::flat`]), with the same `a`.
+    /// The free-range problem of the same state ([`crate::flat`]), with the same `a`
+    /// ([`FlatSiteProblem::problem`]).
     pub fn free_range(&self) -> FlatProblem {
-        FlatProblem {
-            x0: self.x0,
-            vx0: self.vx0,
-            vy0: self.vy0,
-            g: self.g,
-            a: self.a,
-            x_f: self.x_f,
-            vy_f: self.vy_f,
-        }
+        self.problem
     }
 
     /// Checks the fields, naming the first bad one: those of [`FlatProblem::validate`], `y_f`
     /// and `y_f_rate` finite, and [`ThrustModel::validate`].
     pub fn validate(&self) -> Result<(), GncError> {
-        self.free_range().validate()?;
+        self.problem.validate()?;
         GncError::finite("y_f", self.y_f)?;
         GncError::finite("y_f_rate", self.y_f_rate)?;
         self.thrust.validate()
@@ -274,17 +259,17 @@ impl FlatSiteProblem {
     /// derivative with respect to t; `None` where the engine would burn out first.
     fn segment_acceleration(&self, j: u32, n: u32, t: f64) -> Option<(f64, f64)> {
         match self.thrust {
-            ThrustModel::Constant => Some((self.a, 0.0)),
+            ThrustModel::Constant => Some((self.problem.a, 0.0)),
             ThrustModel::MassDepletion { exhaust_velocity: c, .. } => {
                 let h = t / f64::from(n);
-                let q0 = c - self.a * h * f64::from(j);
-                let q1 = q0 - self.a * h;
+                let q0 = c - self.problem.a * h * f64::from(j);
+                let q1 = q0 - self.problem.a * h;
                 if q1.is_nan() || q1 <= 0.0 {
                     return None;
                 }
-                let aj = -(c / h) * libm::log1p(-self.a * h / q0);
+                let aj = -(c / h) * libm::log1p(-self.problem.a * h / q0);
                 // d a_j / d h = -a_j / h + c^2 a / (h q0 q1), h = t / n.
-                let daj = (-aj / h + c * c * self.a / (h * q0 * q1)) / f64::from(n);
+                let daj = (-aj / h + c * c * self.problem.a / (h * q0 * q1)) / f64::from(n);
                 Some((aj, daj))
             }
         }
@@ -393,8 +378,8 @@ impl FlatSiteProblem {
         let t = u.t_go;
         let (d, mut j) = self.thrust_arc::<true>(u, t)?;
         let gr = self.gravity(t, t);
-        j[0][3] += self.vx0 + gr.dpos;
-        j[1][3] += self.vy0 - self.y_f_rate;
+        j[0][3] += self.problem.vx0 + gr.dpos;
+        j[1][3] += self.problem.vy0 - self.y_f_rate;
         j[2][3] += gr.dvel;
         Some((self.targets(t, &d, &gr), j))
     }
@@ -402,10 +387,10 @@ impl FlatSiteProblem {
     /// The residuals at t_go = `t` from the thrust's share `d` and gravity's `gr`.
     fn targets(&self, t: f64, d: &[f64; 4], gr: &Gravity) -> [f64; 4] {
         [
-            (self.x0 - self.x_f) + (self.vx0 * t + gr.pos + d[0]),
-            (self.vy0 * t - self.y_f_rate * t + d[1]) - self.y_f,
-            self.vx0 + gr.vel + d[2],
-            (self.vy0 - self.vy_f) + d[3],
+            (self.problem.x0 - self.problem.x_f) + (self.problem.vx0 * t + gr.pos + d[0]),
+            (self.problem.vy0 * t - self.y_f_rate * t + d[1]) - self.y_f,
+            self.problem.vx0 + gr.vel + d[2],
+            (self.problem.vy0 - self.problem.vy_f) + d[3],
         ]
     }
 
@@ -417,13 +402,13 @@ impl FlatSiteProblem {
     /// itself at orbital speed), with v_y taken linear from v_y0 to v_y,f over t_go:
     /// g_eff(tau) = g - (v_y0 + k tau)^2 / x0, k = (v_y,f - v_y0) / t_go, integrated exactly.
     fn gravity(&self, t: f64, t_go: f64) -> Gravity {
-        let g = self.g;
+        let g = self.problem.g;
         if !self.curvature {
             return Gravity { pos: -0.5 * g * t * t, vel: -g * t, dpos: -g * t, dvel: -g };
         }
-        let v0 = self.vy0;
-        let k = (self.vy_f - v0) / t_go;
-        let ir = 1.0 / self.x0;
+        let v0 = self.problem.vy0;
+        let k = (self.problem.vy_f - v0) / t_go;
+        let ir = 1.0 / self.problem.x0;
         let (t2, t3) = (t * t, t * t * t);
         let vel = -g * t + (v0 * v0 * t + v0 * k * t2 + k * k * t3 / 3.0) * ir;
         let pos = -0.5 * g * t2 + (0.5 * v0 * v0 * t2 + v0 * k * t3 / 3.0 + k * k * t2 * t2 / 12.0) * ir;
@@ -449,10 +434,10 @@ impl FlatSiteProblem {
         let (d, _) = self.thrust_arc::<false>(u, t)?;
         let gr = self.gravity(t, u.t_go);
         Some(FlatSiteState {
-            x: self.x0 + (self.vx0 * t + gr.pos + d[0]),
-            y: self.vy0 * t + d[1],
-            vx: self.vx0 + gr.vel + d[2],
-            vy: self.vy0 + d[3],
+            x: self.problem.x0 + (self.problem.vx0 * t + gr.pos + d[0]),
+            y: self.problem.vy0 * t + d[1],
+            vx: self.problem.vx0 + gr.vel + d[2],
+            vy: self.problem.vy0 + d[3],
         })
     }
 
@@ -460,10 +445,12 @@ impl FlatSiteProblem {
     /// [`FlatProblem::rounding_floor`]; the downrange one sums |y_f|, |v_y0| t_go and
     /// (g + a_max) t_go^2 / 2).
     pub fn rounding_floor(&self, t_go: f64) -> (f64, f64, f64) {
-        let (fx, fv) = self.free_range().rounding_floor(t_go);
-        let acc = self.g + self.a;
+        let (fx, fv) = self.problem.rounding_floor(t_go);
+        let acc = self.problem.g + self.problem.a;
         let fy = f64::EPSILON
-            * (self.y_f.abs() + (self.vy0.abs() + self.y_f_rate.abs()) * t_go + 0.5 * acc * t_go * t_go);
+            * (self.y_f.abs()
+                + (self.problem.vy0.abs() + self.y_f_rate.abs()) * t_go
+                + 0.5 * acc * t_go * t_go);
         // The mass-depletion model's acceleration grows over the arc: bound it by twice a.
         let k = if matches!(self.thrust, ThrustModel::MassDepletion { .. }) { 2.0 } else { 1.0 };
         (k * fx, k * fy, k * fv)

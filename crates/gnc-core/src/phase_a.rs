@@ -336,13 +336,15 @@ impl PhaseAGuidance {
         let (a, thrust) =
             law.settings.thrust_model(target.thrust, m.mass, target.main_exhaust_velocity, target.dt)?;
         let problem = FlatSiteProblem {
-            x0: m.r,
-            vx0: m.v_r,
-            vy0: m.v_t,
-            g: target.mu / (m.r * m.r),
-            a,
-            x_f: target.x_f,
-            vy_f: target.vy_f,
+            problem: FlatProblem {
+                x0: m.r,
+                vx0: m.v_r,
+                vy0: m.v_t,
+                g: target.mu / (m.r * m.r),
+                a,
+                x_f: target.x_f,
+                vy_f: target.vy_f,
+            },
             y_f: target.x_f * dxi,
             y_f_rate: target.x_f * site.rate,
             thrust,

@@ -65,7 +65,7 @@ impl SiteEquations<'_> {
 
 impl Equations<4> for SiteEquations<'_> {
     fn row_scales(&self) -> [f64; 4] {
-        let p = self.p;
+        let p = &self.p.problem;
         let [sx, sv, _] = newton::target_scales(p.x0 - p.x_f, p.vx0, p.vy0 - p.vy_f);
         [sx, sx, sv, sv]
     }
@@ -95,13 +95,13 @@ impl Equations<4> for SiteEquations<'_> {
 /// The free-range solution of the same state in primer form (module documentation).
 pub(super) fn free_range_start(p: &FlatSiteProblem) -> Option<FlatSiteGuess> {
     let flat = FlatGuidance::default();
-    let fp = p.free_range();
+    let fp = p.problem;
     let first = flat.solve(&fp, None).ok()?;
     let sol = match p.thrust {
         ThrustModel::Constant => first,
         ThrustModel::MassDepletion { exhaust_velocity: c, .. } => {
-            let burn = (0.7 * first.t_go).min(0.9 * c / p.a);
-            let a = -(c / burn) * libm::log1p(-p.a * burn / c);
+            let burn = (0.7 * first.t_go).min(0.9 * c / p.problem.a);
+            let a = -(c / burn) * libm::log1p(-p.problem.a * burn / c);
             let fp2 = crate::flat::FlatProblem { a, ..fp };
             flat.solve(&fp2, Some(first.guess())).unwrap_or(first)
         }

@@ -1,5 +1,5 @@
 use super::*;
-use crate::flat::FlatGuidance;
+use crate::flat::{FlatGuidance, FlatProblem};
 
 fn vectors() -> serde_json::Value {
     serde_json::from_str(include_str!("../../../../tests/data/pinpoint_flat.json")).unwrap()
@@ -9,13 +9,15 @@ fn problem_of(c: &serde_json::Value) -> FlatSiteProblem {
     let i = &c["inputs"];
     let f = |k: &str| i[k].as_f64().unwrap();
     FlatSiteProblem {
-        x0: f("x0"),
-        vx0: f("vx0"),
-        vy0: f("vy0"),
-        g: f("g"),
-        a: f("a"),
-        x_f: f("x_f"),
-        vy_f: f("vy_f"),
+        problem: FlatProblem {
+            x0: f("x0"),
+            vx0: f("vx0"),
+            vy0: f("vy0"),
+            g: f("g"),
+            a: f("a"),
+            x_f: f("x_f"),
+            vy_f: f("vy_f"),
+        },
         y_f: f("y_f"),
         y_f_rate: 0.0,
         thrust: ThrustModel::Constant,
@@ -103,19 +105,19 @@ fn free_range_limit() {
 /// [`ThrustModel::MassDepletion`]).
 fn integrate(p: &FlatSiteProblem, s: &FlatSiteSolution, t: f64, n: u32, exact_depletion: bool) -> [f64; 4] {
     let acc = |tau: f64| match p.thrust {
-        ThrustModel::Constant => p.a,
+        ThrustModel::Constant => p.problem.a,
         ThrustModel::MassDepletion { exhaust_velocity: c, .. } => {
             assert!(exact_depletion);
-            p.a * c / (c - p.a * tau)
+            p.problem.a * c / (c - p.problem.a * tau)
         }
     };
     let f = |tau: f64, y: [f64; 4]| {
         let (ux, uy) = s.thrust_direction(tau);
         let a = acc(tau);
-        [y[2], y[3], a * ux - p.g, a * uy]
+        [y[2], y[3], a * ux - p.problem.g, a * uy]
     };
     let h = t / f64::from(n);
-    let mut y = [p.x0, 0.0, p.vx0, p.vy0];
+    let mut y = [p.problem.x0, 0.0, p.problem.vx0, p.problem.vy0];
     for i in 0..n {
         let t0 = f64::from(i) * h;
         let k1 = f(t0, y);
@@ -156,8 +158,8 @@ fn closed_form_matches_integration_with_step_halving() {
         }
         // The end state meets the targets.
         let tol = e2 / 15.0 * 4.0 + 1e-6;
-        assert!((runs[2][0] - p.x_f).abs() < tol && (runs[2][1] - p.y_f).abs() < tol);
-        assert!(runs[2][2].abs() < tol && (runs[2][3] - p.vy_f).abs() < tol);
+        assert!((runs[2][0] - p.problem.x_f).abs() < tol && (runs[2][1] - p.y_f).abs() < tol);
+        assert!(runs[2][2].abs() < tol && (runs[2][3] - p.problem.vy_f).abs() < tol);
     }
 }
 
@@ -166,7 +168,7 @@ fn closed_form_matches_integration_with_step_halving() {
 fn jacobian_matches_central_differences() {
     let base = FlatSiteProblem { y_f_rate: 4.62, ..nominal() };
     let depl = FlatSiteProblem {
-        a: 4730.0 / 1283.0,
+        problem: FlatProblem { a: 4730.0 / 1283.0, ..base.problem },
         thrust: ThrustModel::MassDepletion { exhaust_velocity: 3000.0, segments: 8 },
         ..base
     };
@@ -223,7 +225,12 @@ fn residuals_alone_are_those_with_the_jacobian() {
                         };
                         assert_eq!(f.map(f64::to_bits), v.map(f64::to_bits), "{u:?} {thrust:?} {curvature}");
                         let e = p.state(&u, t_go).unwrap();
-                        let targets = [e.x - p.x_f, e.y - p.y_f - p.y_f_rate * t_go, e.vx, e.vy - p.vy_f];
+                        let targets = [
+                            e.x - p.problem.x_f,
+                            e.y - p.y_f - p.y_f_rate * t_go,
+                            e.vx,
+                            e.vy - p.problem.vy_f,
+                        ];
                         for i in 0..4 {
                             assert!((targets[i] - f[i]).abs() <= 1e-6 * (1.0 + f[i].abs()), "{i}: {u:?}");
                         }
@@ -271,7 +278,7 @@ fn mass_depletion_segments_match_the_exact_depletion() {
     let mut errs = [0.0f64; 3];
     for (k, n) in [2u32, 4, 8].iter().enumerate() {
         let p = FlatSiteProblem {
-            a: 4730.0 / 1283.0,
+            problem: FlatProblem { a: 4730.0 / 1283.0, ..nominal().problem },
             thrust: ThrustModel::MassDepletion { exhaust_velocity: 3000.0, segments: *n },
             ..nominal()
         };
@@ -297,7 +304,13 @@ fn open_loop(settings: FlatSiteSettings, curvature: bool) -> (f64, [f64; 4]) {
     let (mu, c, thrust, m0) = (4.902800066e12, 3000.0, 4730.0, 1283.0);
     let (a, model) = settings.thrust_model(thrust, m0, c, 5.0).unwrap();
     let base = nominal();
-    let p = FlatSiteProblem { a, thrust: model, curvature, y_f: 327_442.0 + 2000.0, y_f_rate: 0.0, ..base };
+    let p = FlatSiteProblem {
+        problem: FlatProblem { a, ..base.problem },
+        thrust: model,
+        curvature,
+        y_f: 327_442.0 + 2000.0,
+        y_f_rate: 0.0,
+    };
     let s = FlatSiteGuidance::new(settings)
         .solve_or_free_range(&p, None, &FlatGuidance::default(), None)
         .unwrap();
@@ -310,7 +323,7 @@ fn open_loop(settings: FlatSiteSettings, curvature: bool) -> (f64, [f64; 4]) {
     };
     let n = 20_000;
     let h = s.t_go / f64::from(n);
-    let mut y = [p.x0, 0.0, p.vx0, p.vy0];
+    let mut y = [p.problem.x0, 0.0, p.problem.vx0, p.problem.vy0];
     for i in 0..n {
         let t0 = f64::from(i) * h;
         let k1 = f(t0, y);
@@ -323,7 +336,7 @@ fn open_loop(settings: FlatSiteSettings, curvature: bool) -> (f64, [f64; 4]) {
     let xi = libm::atan2(y[1], y[0]);
     let vr = (y[0] * y[2] + y[1] * y[3]) / r;
     let vt = (y[0] * y[3] - y[1] * y[2]) / r;
-    (s.t_go, [r - p.x_f, p.x_f * xi - p.y_f, vr, vt - p.vy_f])
+    (s.t_go, [r - p.problem.x_f, p.problem.x_f * xi - p.y_f, vr, vt - p.problem.vy_f])
 }
 
 /// The range models measured (model §13 and 13.3: from the nominal periselenium the minimum time
@@ -364,7 +377,12 @@ fn range_models_measured_open_loop() {
 fn warm_starts_follow_the_arc() {
     let gd = FlatSiteGuidance::default();
     let (a, thrust) = gd.settings.thrust_model(4730.0, 1283.0, 3000.0, 5.0).unwrap();
-    let p = FlatSiteProblem { a, thrust, y_f: 330_000.0, ..nominal() };
+    let p = FlatSiteProblem {
+        problem: FlatProblem { a, ..nominal().problem },
+        thrust,
+        y_f: 330_000.0,
+        ..nominal()
+    };
     let s = gd.solve(&p, None).unwrap();
     // The same problem from its own solution: converged at once.
     let w = gd.solve(&p, Some(s.guess())).unwrap();
@@ -372,11 +390,14 @@ fn warm_starts_follow_the_arc() {
     // 5 s later along the arc, the rest of the same arc.
     let st = s.state(&p, 5.0).unwrap();
     let n = FlatSiteProblem {
-        x0: st.x,
-        vx0: st.vx,
-        vy0: st.vy,
+        problem: FlatProblem {
+            x0: st.x,
+            vx0: st.vx,
+            vy0: st.vy,
+            a: 4730.0 / (1283.0 - 4730.0 / 3000.0 * 5.0),
+            ..p.problem
+        },
         y_f: p.y_f - st.y,
-        a: 4730.0 / (1283.0 - 4730.0 / 3000.0 * 5.0),
         ..p
     };
     let w = gd.solve(&n, Some(s.shifted(5.0))).unwrap();
@@ -479,13 +500,15 @@ fn robust_over_a_sweep_of_states_and_sites() {
                     let x0 = 1_737_400.0 + h;
                     let (a, thrust) = settings.thrust_model(4730.0, 1200.0, 3000.0, 5.0).unwrap();
                     let base = FlatSiteProblem {
-                        x0,
-                        vx0: vx,
-                        vy0: vy,
-                        g: 4.902800066e12 / (x0 * x0),
-                        a,
-                        x_f: 1_737_450.0,
-                        vy_f: 4.6244375799999995,
+                        problem: FlatProblem {
+                            x0,
+                            vx0: vx,
+                            vy0: vy,
+                            g: 4.902800066e12 / (x0 * x0),
+                            a,
+                            x_f: 1_737_450.0,
+                            vy_f: 4.6244375799999995,
+                        },
                         y_f: 0.0,
                         y_f_rate: 4.62,
                         thrust,
@@ -501,7 +524,7 @@ fn robust_over_a_sweep_of_states_and_sites() {
                             Ok(s) => {
                                 let e = s.state(&p, s.t_go).unwrap();
                                 assert!(
-                                    (e.x - p.x_f).abs() < 1e-6 && e.vx.abs() < 1e-6,
+                                    (e.x - p.problem.x_f).abs() < 1e-6 && e.vx.abs() < 1e-6,
                                     "{h} {vx} {vy} {frac}"
                                 );
                                 assert!(
