@@ -55,7 +55,7 @@ use crate::flat::{FlatGuidance, FlatProblem, FlatSolution, mean_thrust_accelerat
 use crate::math::AttitudeCommand;
 use crate::newton;
 
-use closed_form::{segment, segment_values, thrust_direction};
+use closed_form::{Arc, Segment, segment, segment_of, segment_values, thrust_direction};
 
 /// How the thrust acceleration evolves over the arc (the flat law's range model).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -219,6 +219,47 @@ pub struct FlatSiteState {
     pub vy: f64,
 }
 
+/// Segments a [`Stage`] keeps: the default range model's (1 segment, extrapolated with 2).
+const STAGED_SEGMENTS: usize = 3;
+
+/// One segment of an evaluation without the Jacobian, kept for it: the closed form's values,
+/// the primer at the segment's start, the mean thrust acceleration and its t-derivative.
+#[derive(Debug, Clone, Copy)]
+struct StagedSegment {
+    arc: Arc,
+    start: [f64; 2],
+    aj: f64,
+    daj: f64,
+}
+
+/// What [`FlatSiteProblem::residuals_kept`] keeps of an evaluation for its Jacobian
+/// ([`FlatSiteProblem::jacobian_kept`]).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Stage {
+    /// The point, and (sin phi, cos phi) of its primer.
+    u: FlatSiteGuess,
+    primer: (f64, f64),
+    /// Whether every segment fitted (otherwise the Jacobian is evaluated afresh).
+    complete: bool,
+    /// Segment j of the n-segment grid at j, of the 2n-segment one at n + j.
+    segments: [Option<StagedSegment>; STAGED_SEGMENTS],
+}
+
+impl Stage {
+    /// A stage that holds no evaluation yet.
+    pub(crate) const EMPTY: Stage = Stage {
+        u: FlatSiteGuess { phi: f64::NAN, l1: f64::NAN, l2: f64::NAN, t_go: f64::NAN },
+        primer: (f64::NAN, f64::NAN),
+        complete: false,
+        segments: [None; STAGED_SEGMENTS],
+    };
+
+    /// The segments of `stage` from `first` on, where it keeps them.
+    fn kept(stage: Option<&mut Stage>, first: usize) -> Option<&mut [Option<StagedSegment>]> {
+        stage.filter(|st| st.complete).map(|st| &mut st.segments[first..])
+    }
+}
+
 impl ThrustModel {
     /// Checks the model; errors name `thrust.exhaust_velocity` (finite, > 0) and
     /// `thrust.segments` (1 to [`MAX_SEGMENTS`]).
@@ -278,92 +319,73 @@ impl FlatSiteProblem {
     /// The thrust's contribution to the state at `t` (position and velocity changes, no gravity
     /// or initial velocity) under the primer of `u`, and with `JAC` its Jacobian (rows x, y,
     /// v_x, v_y; columns phi, l1, l2, t; zero without `JAC`): the same changes to the bit either
-    /// way. `None` where the closed form is not defined.
-    fn thrust_arc<const JAC: bool>(&self, u: &FlatSiteGuess, t: f64) -> Option<([f64; 4], [[f64; 4]; 4])> {
+    /// way. Without `JAC`, the segments are kept in `stage` where given and where they fit
+    /// ([`STAGED_SEGMENTS`]; `stage.complete` says whether they did). `None` where the closed
+    /// form is not defined.
+    fn thrust_arc<const JAC: bool>(
+        &self,
+        u: &FlatSiteGuess,
+        t: f64,
+        mut stage: Option<&mut Stage>,
+    ) -> Option<([f64; 4], [[f64; 4]; 4])> {
         let n = self.thrust.segments();
         let primer = libm::sincos(u.phi);
-        let (f1, j1) = self.thrust_arc_on::<JAC>(u, primer, t, n)?;
+        let runs = if self.thrust == ThrustModel::Constant { n } else { 3 * n };
+        if let Some(st) = stage.as_deref_mut() {
+            st.primer = primer;
+            st.complete = runs as usize <= STAGED_SEGMENTS;
+        }
+        let (f1, j1) = self.thrust_arc_on::<JAC>(u, primer, t, n, Stage::kept(stage.as_deref_mut(), 0))?;
         if self.thrust == ThrustModel::Constant {
             return Some((f1, j1));
         }
         // Richardson: the piecewise-constant model's error goes as 1/n^2.
-        let (f2, j2) = self.thrust_arc_on::<JAC>(u, primer, t, 2 * n)?;
-        let r = |a: f64, b: f64| (4.0 * b - a) / 3.0;
-        let f = core::array::from_fn(|i| r(f1[i], f2[i]));
+        let (f2, j2) = self.thrust_arc_on::<JAC>(u, primer, t, 2 * n, Stage::kept(stage, n as usize))?;
+        let f = core::array::from_fn(|i| richardson(f1[i], f2[i]));
         if !JAC {
             return Some((f, j1));
         }
-        Some((f, core::array::from_fn(|i| core::array::from_fn(|k| r(j1[i][k], j2[i][k])))))
+        Some((f, core::array::from_fn(|i| core::array::from_fn(|k| richardson(j1[i][k], j2[i][k])))))
     }
 
-    /// [`FlatSiteProblem::thrust_arc`] on `n` equal segments, `(sin phi, cos phi)` = `primer`.
+    /// [`FlatSiteProblem::thrust_arc`] on `n` equal segments, `(sin phi, cos phi)` = `primer`;
+    /// without `JAC`, segment j kept in `kept[j]` where given.
     fn thrust_arc_on<const JAC: bool>(
         &self,
         u: &FlatSiteGuess,
         primer: (f64, f64),
         t: f64,
         n: u32,
+        mut kept: Option<&mut [Option<StagedSegment>]>,
     ) -> Option<([f64; 4], [[f64; 4]; 4])> {
         let (sp, cp) = primer;
         let a0 = [sp, cp];
-        let a_phi = [cp, -sp];
         let b = [u.l1, u.l2];
         let nf = f64::from(n);
         let h = t / nf;
         let mut out = [0.0; 4];
         let mut jac = [[0.0; 4]; 4];
-        let mv = |m: &[[f64; 2]; 2], v: [f64; 2]| {
-            [m[0][0] * v[0] + m[0][1] * v[1], m[1][0] * v[0] + m[1][1] * v[1]]
-        };
         for j in 0..n {
             let jf = f64::from(j);
             let tj = h * jf;
             let start = [a0[0] - b[0] * tj, a0[1] - b[1] * tj];
             let lever = h * (nf - jf - 1.0);
-            if !JAC {
-                let (dp, dv) = segment_values(start, b, h)?;
-                let (aj, _) = self.segment_acceleration(j, n, t)?;
-                for i in 0..2 {
-                    out[i] += aj * (dp[i] + dv[i] * lever);
-                    out[2 + i] += aj * dv[i];
+            let (dp, dv, aj) = if JAC {
+                let s = segment(start, b, h)?;
+                let (aj, daj) = self.segment_acceleration(j, n, t)?;
+                add_segment_jacobian(&mut jac, &s, primer, b, (aj, daj), j, n, h);
+                (s.dp, s.dv, aj)
+            } else {
+                let arc = segment_values(start, b, h)?;
+                let (aj, daj) = self.segment_acceleration(j, n, t)?;
+                if let Some(kept) = kept.as_deref_mut() {
+                    kept[j as usize] = Some(StagedSegment { arc, start, aj, daj });
                 }
-                continue;
-            }
-            let s = segment(start, b, h)?;
-            let (aj, daj) = self.segment_acceleration(j, n, t)?;
-            let dlever = (nf - jf - 1.0) / nf;
-            // d/dt of the segment's start primer (-B j / n) and length (1 / n).
-            let db_t = [-b[0] * jf / nf, -b[1] * jf / nf];
-            let dv_t = {
-                let m = mv(&s.dv_da, db_t);
-                [m[0] + s.u_end[0] / nf, m[1] + s.u_end[1] / nf]
+                (arc.dp, arc.dv, aj)
             };
-            let dp_t = {
-                let m = mv(&s.dp_da, db_t);
-                [m[0] + s.dv[0] / nf, m[1] + s.dv[1] / nf]
-            };
-            let dv_phi = mv(&s.dv_da, a_phi);
-            let dp_phi = mv(&s.dp_da, a_phi);
             for i in 0..2 {
-                out[i] += aj * (s.dp[i] + s.dv[i] * lever);
-                out[2 + i] += aj * s.dv[i];
-                // Velocity rows.
-                let jv = &mut jac[2 + i];
-                jv[0] += aj * dv_phi[i];
-                for m in 0..2 {
-                    jv[1 + m] += aj * (s.dv_db[i][m] - tj * s.dv_da[i][m]);
-                }
-                jv[3] += daj * s.dv[i] + aj * dv_t[i];
-                // Position rows.
-                let jp = &mut jac[i];
-                jp[0] += aj * (dp_phi[i] + dv_phi[i] * lever);
-                for m in 0..2 {
-                    let dp_b = s.dp_db[i][m] - tj * s.dp_da[i][m];
-                    let dv_b = s.dv_db[i][m] - tj * s.dv_da[i][m];
-                    jp[1 + m] += aj * (dp_b + dv_b * lever);
-                }
-                jp[3] +=
-                    daj * (s.dp[i] + s.dv[i] * lever) + aj * (dp_t[i] + dv_t[i] * lever + s.dv[i] * dlever);
+                out[i] += aj * (dp[i] + dv[i] * lever);
+                out[2 + i] += aj * dv[i];
             }
         }
         Some((out, jac))
@@ -376,7 +398,7 @@ impl FlatSiteProblem {
     /// Worst case: one kernel of [`crate::flat`] per segment of the range model.
     pub fn residuals_and_jacobian(&self, u: &FlatSiteGuess) -> Option<([f64; 4], [[f64; 4]; 4])> {
         let t = u.t_go;
-        let (d, mut j) = self.thrust_arc::<true>(u, t)?;
+        let (d, mut j) = self.thrust_arc::<true>(u, t, None)?;
         let gr = self.gravity(t, t);
         j[0][3] += self.problem.vx0 + gr.dpos;
         j[1][3] += self.problem.vy0 - self.y_f_rate;
@@ -424,14 +446,60 @@ impl FlatSiteProblem {
     /// Jacobian (about half the work).
     pub fn residuals(&self, u: &FlatSiteGuess) -> Option<[f64; 4]> {
         let t = u.t_go;
-        let (d, _) = self.thrust_arc::<false>(u, t)?;
+        let (d, _) = self.thrust_arc::<false>(u, t, None)?;
         Some(self.targets(t, &d, &self.gravity(t, t)))
+    }
+
+    /// [`FlatSiteProblem::residuals`], keeping in `stage` what their Jacobian needs.
+    pub(crate) fn residuals_kept(&self, u: &FlatSiteGuess, stage: &mut Stage) -> Option<[f64; 4]> {
+        let t = u.t_go;
+        stage.u = *u;
+        let (d, _) = self.thrust_arc::<false>(u, t, Some(stage))?;
+        Some(self.targets(t, &d, &self.gravity(t, t)))
+    }
+
+    /// The Jacobian of [`FlatSiteProblem::residuals_and_jacobian`] at `u`, to the same bits, from
+    /// `stage` where it holds `u`'s evaluation ([`FlatSiteProblem::residuals_kept`]; the closed
+    /// form's derivatives only), else evaluated afresh.
+    pub(crate) fn jacobian_kept(&self, u: &FlatSiteGuess, stage: &Stage) -> Option<[[f64; 4]; 4]> {
+        let same = |a: &FlatSiteGuess, b: &FlatSiteGuess| {
+            [a.phi, a.l1, a.l2, a.t_go].map(f64::to_bits) == [b.phi, b.l1, b.l2, b.t_go].map(f64::to_bits)
+        };
+        if !(stage.complete && same(u, &stage.u)) {
+            return self.residuals_and_jacobian(u).map(|(_, j)| j);
+        }
+        let t = u.t_go;
+        let primer = stage.primer;
+        let b = [u.l1, u.l2];
+        let n = self.thrust.segments();
+        let on = |first: usize, n: u32| -> Option<[[f64; 4]; 4]> {
+            let h = t / f64::from(n);
+            let mut jac = [[0.0; 4]; 4];
+            for j in 0..n {
+                let k = stage.segments[first + j as usize]?;
+                let s = segment_of(&k.arc, k.start, b, h)?;
+                add_segment_jacobian(&mut jac, &s, primer, b, (k.aj, k.daj), j, n, h);
+            }
+            Some(jac)
+        };
+        let j1 = on(0, n)?;
+        let mut j = if self.thrust == ThrustModel::Constant {
+            j1
+        } else {
+            let j2 = on(n as usize, 2 * n)?;
+            core::array::from_fn(|i| core::array::from_fn(|k| richardson(j1[i][k], j2[i][k])))
+        };
+        let gr = self.gravity(t, t);
+        j[0][3] += self.problem.vx0 + gr.dpos;
+        j[1][3] += self.problem.vy0 - self.y_f_rate;
+        j[2][3] += gr.dvel;
+        Some(j)
     }
 
     /// State `t` seconds after t_k under the primer of `u` (the range model's segments spread
     /// over [0, t]). `None` where the closed form is not defined.
     pub fn state(&self, u: &FlatSiteGuess, t: f64) -> Option<FlatSiteState> {
-        let (d, _) = self.thrust_arc::<false>(u, t)?;
+        let (d, _) = self.thrust_arc::<false>(u, t, None)?;
         let gr = self.gravity(t, u.t_go);
         Some(FlatSiteState {
             x: self.problem.x0 + (self.problem.vx0 * t + gr.pos + d[0]),
@@ -454,6 +522,70 @@ impl FlatSiteProblem {
         // The mass-depletion model's acceleration grows over the arc: bound it by twice a.
         let k = if matches!(self.thrust, ThrustModel::MassDepletion { .. }) { 2.0 } else { 1.0 };
         (k * fx, k * fy, k * fv)
+    }
+}
+
+/// Richardson's extrapolation of a range model's value on n and 2n segments: the
+/// piecewise-constant model's error goes as 1/n^2.
+#[inline]
+fn richardson(on_n: f64, on_2n: f64) -> f64 {
+    (4.0 * on_2n - on_n) / 3.0
+}
+
+/// Adds segment `j` of `n` (of `h` seconds, the thrust acceleration's mean and its t-derivative
+/// `acc`) to the Jacobian of the thrust's contribution ([`FlatSiteProblem::thrust_arc`]), for the
+/// primer p(tau) = (sin phi, cos phi) - b tau, `primer` = (sin phi, cos phi).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn add_segment_jacobian(
+    jac: &mut [[f64; 4]; 4],
+    s: &Segment,
+    primer: (f64, f64),
+    b: [f64; 2],
+    acc: (f64, f64),
+    j: u32,
+    n: u32,
+    h: f64,
+) {
+    let (sp, cp) = primer;
+    let (aj, daj) = acc;
+    let a_phi = [cp, -sp];
+    let nf = f64::from(n);
+    let jf = f64::from(j);
+    let tj = h * jf;
+    let lever = h * (nf - jf - 1.0);
+    let mv =
+        |m: &[[f64; 2]; 2], v: [f64; 2]| [m[0][0] * v[0] + m[0][1] * v[1], m[1][0] * v[0] + m[1][1] * v[1]];
+    let dlever = (nf - jf - 1.0) / nf;
+    // d/dt of the segment's start primer (-B j / n) and length (1 / n).
+    let db_t = [-b[0] * jf / nf, -b[1] * jf / nf];
+    let dv_t = {
+        let m = mv(&s.dv_da, db_t);
+        [m[0] + s.u_end[0] / nf, m[1] + s.u_end[1] / nf]
+    };
+    let dp_t = {
+        let m = mv(&s.dp_da, db_t);
+        [m[0] + s.dv[0] / nf, m[1] + s.dv[1] / nf]
+    };
+    let dv_phi = mv(&s.dv_da, a_phi);
+    let dp_phi = mv(&s.dp_da, a_phi);
+    for i in 0..2 {
+        // Velocity rows.
+        let jv = &mut jac[2 + i];
+        jv[0] += aj * dv_phi[i];
+        for m in 0..2 {
+            jv[1 + m] += aj * (s.dv_db[i][m] - tj * s.dv_da[i][m]);
+        }
+        jv[3] += daj * s.dv[i] + aj * dv_t[i];
+        // Position rows.
+        let jp = &mut jac[i];
+        jp[0] += aj * (dp_phi[i] + dv_phi[i] * lever);
+        for m in 0..2 {
+            let dp_b = s.dp_db[i][m] - tj * s.dp_da[i][m];
+            let dv_b = s.dv_db[i][m] - tj * s.dv_da[i][m];
+            jp[1 + m] += aj * (dp_b + dv_b * lever);
+        }
+        jp[3] += daj * (s.dp[i] + s.dv[i] * lever) + aj * (dp_t[i] + dv_t[i] * lever + s.dv[i] * dlever);
     }
 }
 

@@ -14,9 +14,11 @@
 //! - Fallback: when the line search stalls, a Levenberg-Marquardt step
 //!   (J~^T J~ + lambda I) y = -J~^T F~ in the equilibrated variables, lambda raised
 //!   [`LM_DAMPING_GROWTH`]-fold until the merit decreases by [`LM_MIN_DECREASE`] ([`Damping`]).
-//! - Jacobian ([`JacobianUpdate`]): exact at every point, or exact at the start and updated by
-//!   Broyden's rank-one formula between exact ones, the line search's trial points then being
-//!   evaluated without their Jacobian ([`Equations::residuals`]).
+//! - Jacobian ([`JacobianUpdate`]): exact at every point; or exact at every point the iteration
+//!   steps from (the same iterates), the trial points evaluated without it and the converged one
+//!   never given it; or exact at the start and updated by Broyden's rank-one formula between exact
+//!   ones, the line search's trial points then being evaluated without their Jacobian
+//!   ([`Equations::residuals`]).
 //! - Restarts: the law's starts in its order ([`solve`]), each run until it converges or fails.
 //!
 //! Every loop has a constant bound ([`Method::max_evaluations`]); no allocation, no recursion.
@@ -66,9 +68,17 @@ pub(crate) trait Equations<const N: usize> {
     /// cannot be evaluated. Called only at finite u with a duration > 0.
     fn residuals_and_jacobian(&self, u: &[f64; N]) -> Option<([f64; N], Mat<N>)>;
 
-    /// Residuals without the Jacobian (the trial points of [`JacobianUpdate::Broyden`]).
+    /// Residuals without the Jacobian (the trial points of [`JacobianUpdate::Broyden`] and
+    /// [`JacobianUpdate::ExactWhereNeeded`]), the same as those of
+    /// [`Equations::residuals_and_jacobian`].
     fn residuals(&self, u: &[f64; N]) -> Option<[f64; N]> {
         self.residuals_and_jacobian(u).map(|(f, _)| f)
+    }
+
+    /// The exact Jacobian at `u`, the point of the last [`Equations::residuals`] (whose work it
+    /// may reuse); `None` where it cannot be evaluated.
+    fn jacobian(&self, u: &[f64; N]) -> Option<Mat<N>> {
+        self.residuals_and_jacobian(u).map(|(_, j)| j)
     }
 
     /// The largest fraction in (0, 1] of the step `d` (in the unknowns) the equations admit,
@@ -137,6 +147,12 @@ pub(crate) const fn damping_tries(lambda: f64, max: f64) -> u32 {
 pub(crate) enum JacobianUpdate {
     /// Exact at every point (every trial point evaluated with its Jacobian).
     Exact,
+    /// Exact at every point the iteration steps from, the same iterates as [`JacobianUpdate::Exact`]:
+    /// a trial point is evaluated without its Jacobian ([`Equations::residuals`]), and an accepted
+    /// one gets it ([`Equations::jacobian`], counted with the point's evaluation) unless it is
+    /// converged, where the iteration ends; a trial point whose Jacobian cannot be evaluated is
+    /// rejected, as there.
+    ExactWhereNeeded,
     /// Broyden's rank-one update of the last one between exact Jacobians: trial points are
     /// evaluated without their Jacobian, an accepted point keeps the update while the merit
     /// falls to at most `progress` of the last one, and gets its exact Jacobian otherwise; where a
@@ -166,7 +182,9 @@ impl Method {
     /// the exact Jacobian at the accepted point.
     pub const fn evaluations_per_iteration(&self) -> u32 {
         match self.jacobian {
-            JacobianUpdate::Exact => MAX_BACKTRACKS + 1 + self.damping.max_tries,
+            JacobianUpdate::Exact | JacobianUpdate::ExactWhereNeeded => {
+                MAX_BACKTRACKS + 1 + self.damping.max_tries
+            }
             JacobianUpdate::Broyden { .. } => 2 * (MAX_BACKTRACKS + 1) + 1 + self.damping.max_tries + 1,
         }
     }
@@ -343,6 +361,19 @@ impl<'a, E: Equations<N>, const N: usize> Solver<'a, E, N> {
         match self.method.jacobian {
             JacobianUpdate::Exact => match self.eval(u) {
                 Some(q) if decreases(q.m) => Trial::Taken(Some(q)),
+                _ => Trial::Rejected,
+            },
+            JacobianUpdate::ExactWhereNeeded => match self.eval_value(&u) {
+                Some((f, m)) if decreases(m) => {
+                    if self.eq.converged(&u, &f) {
+                        // The iteration ends here: no Jacobian is needed.
+                        return Trial::Taken(Some(Point { u, f, j: pt.j, exact: false, m }));
+                    }
+                    match self.eq.jacobian(&u) {
+                        Some(j) if all_finite(&j) => Trial::Taken(Some(Point { u, f, j, exact: true, m })),
+                        _ => Trial::Rejected,
+                    }
+                }
                 _ => Trial::Rejected,
             },
             JacobianUpdate::Broyden { progress } => match self.eval_value(&u) {

@@ -63,6 +63,13 @@ fn dot(a: V2, b: V2) -> f64 {
     a[0] * b[0] + a[1] * b[1]
 }
 
+/// Whether every component of `vs` is finite, without a branch per component: x * 0 is +-0
+/// for a finite x and NaN otherwise, so the sum is 0 exactly when all are finite.
+#[inline]
+fn all_finite(vs: &[V2]) -> bool {
+    vs.iter().fold(0.0, |acc, v| acc + v[0] * 0.0 + v[1] * 0.0) == 0.0
+}
+
 /// Outer product `u v^T`.
 #[inline]
 fn outer(u: V2, v: V2) -> M2 {
@@ -84,7 +91,7 @@ pub(super) fn thrust_direction(p: V2) -> Option<V2> {
 /// The primer's line in the turned axes of one arc and the arc's unit-thrust displacement: the
 /// values of a [`Segment`], and what its derivatives are formed from.
 #[derive(Debug, Clone, Copy)]
-struct Arc {
+pub(super) struct Arc {
     /// |A|, |B|.
     na: f64,
     lam: f64,
@@ -101,8 +108,9 @@ struct Arc {
     dx2: f64,
     dv1: f64,
     dv2: f64,
-    dp: V2,
-    dv: V2,
+    /// Position and velocity changes (x, y).
+    pub dp: V2,
+    pub dv: V2,
 }
 
 /// [`Arc`] of `dt` seconds under the primer `a - b tau`; `None` where the primer's line passes
@@ -136,16 +144,15 @@ fn arc(a: V2, b: V2, dt: f64) -> Option<Arc> {
     Some(Arc { na, lam, e1, e2, c, l1, l3, k, dx1, dx2, dv1, dv2, dp, dv })
 }
 
-/// The position and velocity changes (dp, dv) of [`segment`] without its derivatives, to the
-/// same bits; `None` where the primer's line passes through the origin, the primer vanishes or a
-/// value is not finite.
+/// The values of [`segment`] (its `dp`, `dv`, to the same bits) without its derivatives, which
+/// [`segment_of`] completes; `None` where the primer's line passes through the origin, the
+/// primer vanishes or a value is not finite.
 ///
 /// Worst case: one kernel of [`crate::flat`] and a few multiplications.
-pub(super) fn segment_values(a: V2, b: V2, dt: f64) -> Option<(V2, V2)> {
+pub(super) fn segment_values(a: V2, b: V2, dt: f64) -> Option<Arc> {
     let s = arc(a, b, dt)?;
     thrust_direction([a[0] - b[0] * dt, a[1] - b[1] * dt])?;
-    let finite = s.dp.iter().chain(&s.dv).all(|v| v.is_finite());
-    finite.then_some((s.dp, s.dv))
+    all_finite(&[s.dp, s.dv]).then_some(s)
 }
 
 /// One arc of `dt` seconds under the primer `a - b tau` ([`Segment`]). `None` where the primer's
@@ -154,7 +161,13 @@ pub(super) fn segment_values(a: V2, b: V2, dt: f64) -> Option<(V2, V2)> {
 /// Worst case: one kernel of [`crate::flat`] (four `sqrt`, one `log1p`, two 17-term
 /// polynomials) and a few dozen multiplications.
 pub(super) fn segment(a: V2, b: V2, dt: f64) -> Option<Segment> {
-    let Arc { na, lam, e1, e2, c, l1, l3, k, dx1, dx2, dv1, dv2, dp, dv } = arc(a, b, dt)?;
+    segment_of(&arc(a, b, dt)?, a, b, dt)
+}
+
+/// [`segment`] from the [`Arc`] of the same `a`, `b`, `dt` ([`segment_values`]).
+#[inline(always)]
+pub(super) fn segment_of(s: &Arc, a: V2, b: V2, dt: f64) -> Option<Segment> {
+    let Arc { na, lam, e1, e2, c, l1, l3, k, dx1, dx2, dv1, dv2, dp, dv } = *s;
     let sens = unit_thrust_sensitivity(&k, dt);
     let (dx2_dl1, dx2_dl3) = unit_thrust_cross_sensitivity(&k, dt, &sens);
     // (d/dL1, d/dL3) of the turned components: position along e1, e2; velocity along e1, e2.
@@ -184,15 +197,7 @@ pub(super) fn segment(a: V2, b: V2, dt: f64) -> Option<Segment> {
     };
     let u_end = thrust_direction([a[0] - b[0] * dt, a[1] - b[1] * dt])?;
     let all = [dp, dv, u_end, dp_da[0], dp_da[1], dp_db[0], dp_db[1], dv_da[0], dv_da[1], dv_db[0], dv_db[1]];
-    all.iter().all(|v| v[0].is_finite() && v[1].is_finite()).then_some(Segment {
-        dp,
-        dv,
-        dp_da,
-        dp_db,
-        dv_da,
-        dv_db,
-        u_end,
-    })
+    all_finite(&all).then_some(Segment { dp, dv, dp_da, dp_db, dv_da, dv_db, u_end })
 }
 
 #[cfg(test)]
@@ -277,6 +282,15 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+
+    #[test]
+    fn all_finite_is_the_componentwise_test() {
+        assert!(all_finite(&[[0.0, -0.0], [1e308, -5e-324], [-1e308, 3.0]]));
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            assert!(!all_finite(&[[1.0, 2.0], [bad, 0.0]]));
+            assert!(!all_finite(&[[0.0, bad], [1e308, 1e308]]));
         }
     }
 

@@ -3,8 +3,12 @@
 //!
 //! - Merit scales: S_x = |x0 - x_f| + 100 m for both positions (a metre weighs the same across
 //!   and along), S_v = |v_x0| + |v_y0 - v_y,f| ([`newton::target_scales`]).
-//! - Jacobian: analytic at every point ([`JacobianUpdate::Exact`]); damping as the free-range
-//!   law's.
+//! - Jacobian: analytic, at every point the iteration steps from
+//!   ([`JacobianUpdate::ExactWhereNeeded`]: the iterates of an exact Jacobian at every point);
+//!   a trial point is evaluated without it ([`FlatSiteProblem::residuals`]) and an accepted one
+//!   that is not converged completes it from the kept closed-form values
+//!   ([`FlatSiteProblem::jacobian_kept`]), so the converged point costs no Jacobian. Damping as
+//!   the free-range law's.
 //! - Step limit: phi moves at most [`MAX_PHI_STEP`] per step.
 //! - Starts, each one Newton solve: the warm start; the free-range solution of the same state in
 //!   primer form (for the mass-depletion model, re-solved with a over the first 70% of its burn,
@@ -13,7 +17,9 @@
 //!   [`super::FlatSiteSettings::continuation_steps`]), each warm from the last, a failed step
 //!   halved (down to 1 / (16 K)) and the step doubled back after a success, at most 3 K solves.
 
-use super::{FlatSiteGuess, FlatSiteGuidance, FlatSiteProblem, FlatSiteSolution, ThrustModel};
+use core::cell::RefCell;
+
+use super::{FlatSiteGuess, FlatSiteGuidance, FlatSiteProblem, FlatSiteSolution, Stage, ThrustModel};
 use crate::error::GuidanceError;
 use crate::flat::FlatGuidance;
 use crate::newton::{self, Damping, Equations, JacobianUpdate, Mat, Method};
@@ -39,7 +45,7 @@ pub(super) const METHOD_ONE_START: Method = Method {
         max: LM_LAMBDA_MAX,
         max_tries: newton::damping_tries(LM_LAMBDA_MIN, LM_LAMBDA_MAX),
     },
-    jacobian: JacobianUpdate::Exact,
+    jacobian: JacobianUpdate::ExactWhereNeeded,
 };
 
 /// The four target equations less `offset` (the homotopy's share of the start's residual).
@@ -47,6 +53,8 @@ struct SiteEquations<'a> {
     p: &'a FlatSiteProblem,
     tol: f64,
     offset: [f64; 4],
+    /// The last evaluation without the Jacobian, kept for it ([`Equations::jacobian`]).
+    stage: RefCell<Stage>,
 }
 
 fn guess(u: &[f64; 4]) -> FlatSiteGuess {
@@ -76,6 +84,18 @@ impl Equations<4> for SiteEquations<'_> {
             *fi -= oi;
         }
         Some((f, j))
+    }
+
+    fn residuals(&self, u: &[f64; 4]) -> Option<[f64; 4]> {
+        let mut f = self.p.residuals_kept(&guess(u), &mut self.stage.borrow_mut())?;
+        for (fi, oi) in f.iter_mut().zip(&self.offset) {
+            *fi -= oi;
+        }
+        Some(f)
+    }
+
+    fn jacobian(&self, u: &[f64; 4]) -> Option<Mat<4>> {
+        self.p.jacobian_kept(&guess(u), &self.stage.borrow())
     }
 
     fn step_limit(&self, d: &[f64; 4]) -> f64 {
@@ -153,7 +173,7 @@ pub(super) fn solve(
     warm: Option<FlatSiteGuess>,
 ) -> Result<FlatSiteSolution, GuidanceError> {
     let s = &g.settings;
-    let mut eq = SiteEquations { p, tol: s.tolerance, offset: [0.0; 4] };
+    let mut eq = SiteEquations { p, tol: s.tolerance, offset: [0.0; 4], stage: RefCell::new(Stage::EMPTY) };
     let mut tot = Totals { best: f64::INFINITY, ..Totals::default() };
     // The solve that converges last is always on the problem itself (no offset: the warm or
     // free-range start, or the homotopy's last step, lambda = 1), so its residual is the one.

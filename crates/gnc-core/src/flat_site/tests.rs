@@ -201,9 +201,11 @@ fn jacobian_matches_central_differences() {
     }
 }
 
-/// The residuals without the Jacobian are those with it to the bit, and the state at t_go is
-/// their targets, over both range models (1, 3 and 8 segments), with and without the curvature
-/// term, across primers that turn little (l ~ 1e-13) and much, and both signs of lambda_vy(0).
+/// The residuals without the Jacobian are those with it to the bit, and so is the Jacobian
+/// completed from what they kept (or evaluated afresh where the range model has more segments
+/// than are kept); the state at t_go is their targets. Over both range models (1, 3 and 8
+/// segments), with and without the curvature term, across primers that turn little
+/// (l ~ 1e-13) and much, and both signs of lambda_vy(0).
 #[test]
 fn residuals_alone_are_those_with_the_jacobian() {
     let base = FlatSiteProblem { y_f_rate: 4.62, ..nominal() };
@@ -220,10 +222,15 @@ fn residuals_alone_are_those_with_the_jacobian() {
                 for (l1, l2) in [(0.0087, -0.0143), (5e-4, 0.0), (1e-13, -3e-13), (0.104, -0.194)] {
                     for t_go in [50.0, 360.0, 509.0] {
                         let u = FlatSiteGuess { phi, l1, l2, t_go };
-                        let (Some((f, _)), Some(v)) = (p.residuals_and_jacobian(&u), p.residuals(&u)) else {
+                        let (Some((f, j)), Some(v)) = (p.residuals_and_jacobian(&u), p.residuals(&u)) else {
                             continue;
                         };
                         assert_eq!(f.map(f64::to_bits), v.map(f64::to_bits), "{u:?} {thrust:?} {curvature}");
+                        let mut stage = Stage::EMPTY;
+                        let kept = p.residuals_kept(&u, &mut stage).unwrap();
+                        assert_eq!(kept.map(f64::to_bits), v.map(f64::to_bits));
+                        let jk = p.jacobian_kept(&u, &stage).unwrap();
+                        assert_eq!(jk.map(|r| r.map(f64::to_bits)), j.map(|r| r.map(f64::to_bits)), "{u:?}");
                         let e = p.state(&u, t_go).unwrap();
                         let targets = [
                             e.x - p.problem.x_f,

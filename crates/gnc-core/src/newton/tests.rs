@@ -100,7 +100,32 @@ fn both_jacobians_converge_to_the_root_within_the_bound() {
             JacobianUpdate::Exact => assert_eq!(eq.values.get(), 0),
             // The trial points without it.
             JacobianUpdate::Broyden { .. } => assert!(eq.values.get() > 0 && eq.exact.get() < c.evaluations),
+            JacobianUpdate::ExactWhereNeeded => unreachable!(),
         }
+    }
+}
+
+/// The Jacobian only where the iteration steps from a point: the same iterates, residual,
+/// iterations and evaluations as with the Jacobian at every point, the trial points evaluated
+/// without it, and no Jacobian at the converged point (one per step: the start's and those of the
+/// points stepped from).
+#[test]
+fn jacobians_where_needed_give_the_same_iterates() {
+    let where_needed = Method { jacobian: JacobianUpdate::ExactWhereNeeded, ..EXACT };
+    for (target, start) in [(3.0, [1.0, 0.0, 1.0]), (0.001, [2.0, 2.0, 1.0]), (1.0, [8.0, 8.0, 1.0])] {
+        let mut a = Toy::new(target);
+        let ca = solve(&mut a, &EXACT, 30, |i| (i == 0).then_some(start)).unwrap();
+        let mut b = Toy::new(target);
+        let cb = solve(&mut b, &where_needed, 30, |i| (i == 0).then_some(start)).unwrap();
+        assert_eq!(ca.u.map(f64::to_bits), cb.u.map(f64::to_bits));
+        assert_eq!(
+            (ca.residual, ca.iterations, ca.evaluations),
+            (cb.residual, cb.iterations, cb.evaluations)
+        );
+        assert_eq!(a.exact.get(), ca.evaluations);
+        assert_eq!(b.values.get(), cb.evaluations - 1, "{target}");
+        assert_eq!(b.exact.get(), cb.iterations, "{target}");
+        assert!(u64::from(cb.evaluations) <= where_needed.max_evaluations(30));
     }
 }
 
