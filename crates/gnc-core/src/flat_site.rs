@@ -370,14 +370,15 @@ impl FlatSiteProblem {
             let tj = h * jf;
             let start = [a0[0] - b[0] * tj, a0[1] - b[1] * tj];
             let lever = h * (nf - jf - 1.0);
+            // The mean acceleration first: its log1p does not wait on the closed form's chain.
             let (dp, dv, aj) = if JAC {
-                let s = segment(start, b, h)?;
                 let (aj, daj) = self.segment_acceleration(j, n, t)?;
+                let s = segment(start, b, h)?;
                 add_segment_jacobian(&mut jac, &s, primer, b, (aj, daj), j, n, h);
                 (s.dp, s.dv, aj)
             } else {
-                let arc = segment_values(start, b, h)?;
                 let (aj, daj) = self.segment_acceleration(j, n, t)?;
+                let arc = segment_values(start, b, h)?;
                 if let Some(kept) = kept.as_deref_mut() {
                     kept[j as usize] = Some(StagedSegment { arc, start, aj, daj });
                 }
