@@ -53,8 +53,9 @@ use core::f64::consts::FRAC_PI_2;
 use crate::error::{GncError, GuidanceError};
 use crate::flat::{FlatGuidance, FlatProblem, FlatSolution, mean_thrust_acceleration};
 use crate::math::AttitudeCommand;
+use crate::newton;
 
-use closed_form::{segment, thrust_direction};
+use closed_form::{Arc, Segment, segment, segment_of, segment_values, thrust_direction};
 
 /// How the thrust acceleration evolves over the arc (the flat law's range model).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -79,6 +80,9 @@ pub enum ThrustModel {
 /// Most segments of [`ThrustModel::MassDepletion`].
 pub const MAX_SEGMENTS: u32 = 64;
 
+/// Most steps of the continuation ([`FlatSiteSettings::continuation_steps`]).
+pub const MAX_CONTINUATION_STEPS: u32 = 64;
+
 /// The range model a configuration chooses (`[phase_a.flat_site] range_model`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -91,23 +95,15 @@ pub enum RangeModel {
     MassDepletion,
 }
 
-/// One fixed-downrange problem in the locally-flat frame of sample k (model §13).
+/// One fixed-downrange problem in the locally-flat frame of sample k (model §13): the
+/// free-range problem of [`crate::flat`] (the state at t_k, g, the thrust acceleration and the
+/// hover target) and the site.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FlatSiteProblem {
-    /// x at t_k (= r_k), m.
-    pub x0: f64,
-    /// v_x at t_k (= v_r,k), m/s.
-    pub vx0: f64,
-    /// v_y at t_k (= v_t,k), m/s.
-    pub vy0: f64,
-    /// Constant gravity g = mu / r_k^2, m/s^2 (>= 0).
-    pub g: f64,
-    /// Thrust acceleration, m/s^2 (> 0): the constant one, or the one at t_k ([`ThrustModel`]).
-    pub a: f64,
-    /// Target x_f = R_M + H_int, m.
-    pub x_f: f64,
-    /// Target v_y,f = omega_M R_M, m/s (v_x,f = 0).
-    pub vy_f: f64,
+    /// The free-range problem of the same state (paper Eqs. 3-5): x0, v_x0, v_y0, g, the hover
+    /// target x_f, v_y,f, and the thrust acceleration `a` (> 0): the constant one, or the one at
+    /// t_k ([`ThrustModel`]).
+    pub problem: FlatProblem,
     /// Downrange of the site's hover point at t_k in the flat frame, m (y(0) = 0): with the site
     /// at inertial angle xi_site(t) (model §13), y_f = (R_M + H_int) (xi_site(t_k) - xi_k).
     pub y_f: f64,
@@ -223,19 +219,54 @@ pub struct FlatSiteState {
     pub vy: f64,
 }
 
+/// Segments a [`Stage`] keeps: the default range model's (1 segment, extrapolated with 2).
+const STAGED_SEGMENTS: usize = 3;
+
+/// One segment of an evaluation without the Jacobian, kept for it: the closed form's values,
+/// the primer at the segment's start, the mean thrust acceleration and its t-derivative.
+#[derive(Debug, Clone, Copy)]
+struct StagedSegment {
+    arc: Arc,
+    start: [f64; 2],
+    aj: f64,
+    daj: f64,
+}
+
+/// What [`FlatSiteProblem::residuals_kept`] keeps of an evaluation for its Jacobian
+/// ([`FlatSiteProblem::jacobian_kept`]).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Stage {
+    /// The point, and (sin phi, cos phi) of its primer.
+    u: FlatSiteGuess,
+    primer: (f64, f64),
+    /// Whether every segment fitted (otherwise the Jacobian is evaluated afresh).
+    complete: bool,
+    /// Segment j of the n-segment grid at j, of the 2n-segment one at n + j.
+    segments: [Option<StagedSegment>; STAGED_SEGMENTS],
+}
+
+impl Stage {
+    /// A stage that holds no evaluation yet.
+    pub(crate) const EMPTY: Stage = Stage {
+        u: FlatSiteGuess { phi: f64::NAN, l1: f64::NAN, l2: f64::NAN, t_go: f64::NAN },
+        primer: (f64::NAN, f64::NAN),
+        complete: false,
+        segments: [None; STAGED_SEGMENTS],
+    };
+
+    /// The segments of `stage` from `first` on, where it keeps them.
+    fn kept(stage: Option<&mut Stage>, first: usize) -> Option<&mut [Option<StagedSegment>]> {
+        stage.filter(|st| st.complete).map(|st| &mut st.segments[first..])
+    }
+}
+
 impl ThrustModel {
     /// Checks the model; errors name `thrust.exhaust_velocity` (finite, > 0) and
     /// `thrust.segments` (1 to [`MAX_SEGMENTS`]).
     pub fn validate(&self) -> Result<(), GncError> {
         if let ThrustModel::MassDepletion { exhaust_velocity, segments } = *self {
             GncError::positive("thrust.exhaust_velocity", exhaust_velocity)?;
-            if !(1..=MAX_SEGMENTS).contains(&segments) {
-                return Err(GncError {
-                    name: "thrust.segments",
-                    value: f64::from(segments),
-                    bound: "in [1, 64]",
-                });
-            }
+            GncError::count("thrust.segments", segments, 1..=MAX_SEGMENTS, "in [1, 64]")?;
         }
         Ok(())
     }
@@ -250,23 +281,16 @@ impl ThrustModel {
 }
 
 impl FlatSiteProblem {
-    /// The free-range problem of the same state ([`crate::flat`]), with the same `a`.
+    /// The free-range problem of the same state ([`crate::flat`]), with the same `a`
+    /// ([`FlatSiteProblem::problem`]).
     pub fn free_range(&self) -> FlatProblem {
-        FlatProblem {
-            x0: self.x0,
-            vx0: self.vx0,
-            vy0: self.vy0,
-            g: self.g,
-            a: self.a,
-            x_f: self.x_f,
-            vy_f: self.vy_f,
-        }
+        self.problem
     }
 
     /// Checks the fields, naming the first bad one: those of [`FlatProblem::validate`], `y_f`
     /// and `y_f_rate` finite, and [`ThrustModel::validate`].
     pub fn validate(&self) -> Result<(), GncError> {
-        self.free_range().validate()?;
+        self.problem.validate()?;
         GncError::finite("y_f", self.y_f)?;
         GncError::finite("y_f_rate", self.y_f_rate)?;
         self.thrust.validate()
@@ -276,92 +300,93 @@ impl FlatSiteProblem {
     /// derivative with respect to t; `None` where the engine would burn out first.
     fn segment_acceleration(&self, j: u32, n: u32, t: f64) -> Option<(f64, f64)> {
         match self.thrust {
-            ThrustModel::Constant => Some((self.a, 0.0)),
+            ThrustModel::Constant => Some((self.problem.a, 0.0)),
             ThrustModel::MassDepletion { exhaust_velocity: c, .. } => {
                 let h = t / f64::from(n);
-                let q0 = c - self.a * h * f64::from(j);
-                let q1 = q0 - self.a * h;
+                let q0 = c - self.problem.a * h * f64::from(j);
+                let q1 = q0 - self.problem.a * h;
                 if q1.is_nan() || q1 <= 0.0 {
                     return None;
                 }
-                let aj = -(c / h) * libm::log1p(-self.a * h / q0);
+                let aj = -(c / h) * libm::log1p(-self.problem.a * h / q0);
                 // d a_j / d h = -a_j / h + c^2 a / (h q0 q1), h = t / n.
-                let daj = (-aj / h + c * c * self.a / (h * q0 * q1)) / f64::from(n);
+                let daj = (-aj / h + c * c * self.problem.a / (h * q0 * q1)) / f64::from(n);
                 Some((aj, daj))
             }
         }
     }
 
     /// The thrust's contribution to the state at `t` (position and velocity changes, no gravity
-    /// or initial velocity) under the primer of `u`, and its Jacobian (rows x, y, v_x, v_y;
-    /// columns phi, l1, l2, t). `None` where the closed form is not defined.
-    fn thrust_arc(&self, u: &FlatSiteGuess, t: f64) -> Option<([f64; 4], [[f64; 4]; 4])> {
+    /// or initial velocity) under the primer of `u`, and with `JAC` its Jacobian (rows x, y,
+    /// v_x, v_y; columns phi, l1, l2, t; zero without `JAC`): the same changes to the bit either
+    /// way. Without `JAC`, the segments are kept in `stage` where given and where they fit
+    /// ([`STAGED_SEGMENTS`]; `stage.complete` says whether they did). `None` where the closed
+    /// form is not defined.
+    fn thrust_arc<const JAC: bool>(
+        &self,
+        u: &FlatSiteGuess,
+        t: f64,
+        mut stage: Option<&mut Stage>,
+    ) -> Option<([f64; 4], [[f64; 4]; 4])> {
         let n = self.thrust.segments();
-        let (f1, j1) = self.thrust_arc_on(u, t, n)?;
+        let primer = libm::sincos(u.phi);
+        let runs = if self.thrust == ThrustModel::Constant { n } else { 3 * n };
+        if let Some(st) = stage.as_deref_mut() {
+            st.primer = primer;
+            st.complete = runs as usize <= STAGED_SEGMENTS;
+        }
+        let (f1, j1) = self.thrust_arc_on::<JAC>(u, primer, t, n, Stage::kept(stage.as_deref_mut(), 0))?;
         if self.thrust == ThrustModel::Constant {
             return Some((f1, j1));
         }
         // Richardson: the piecewise-constant model's error goes as 1/n^2.
-        let (f2, j2) = self.thrust_arc_on(u, t, 2 * n)?;
-        let r = |a: f64, b: f64| (4.0 * b - a) / 3.0;
-        Some((
-            core::array::from_fn(|i| r(f1[i], f2[i])),
-            core::array::from_fn(|i| core::array::from_fn(|k| r(j1[i][k], j2[i][k]))),
-        ))
+        let (f2, j2) = self.thrust_arc_on::<JAC>(u, primer, t, 2 * n, Stage::kept(stage, n as usize))?;
+        let f = core::array::from_fn(|i| richardson(f1[i], f2[i]));
+        if !JAC {
+            return Some((f, j1));
+        }
+        Some((f, core::array::from_fn(|i| core::array::from_fn(|k| richardson(j1[i][k], j2[i][k])))))
     }
 
-    /// [`FlatSiteProblem::thrust_arc`] on `n` equal segments.
-    fn thrust_arc_on(&self, u: &FlatSiteGuess, t: f64, n: u32) -> Option<([f64; 4], [[f64; 4]; 4])> {
-        let (sp, cp) = libm::sincos(u.phi);
+    /// [`FlatSiteProblem::thrust_arc`] on `n` equal segments, `(sin phi, cos phi)` = `primer`;
+    /// without `JAC`, segment j kept in `kept[j]` where given.
+    fn thrust_arc_on<const JAC: bool>(
+        &self,
+        u: &FlatSiteGuess,
+        primer: (f64, f64),
+        t: f64,
+        n: u32,
+        mut kept: Option<&mut [Option<StagedSegment>]>,
+    ) -> Option<([f64; 4], [[f64; 4]; 4])> {
+        let (sp, cp) = primer;
         let a0 = [sp, cp];
-        let a_phi = [cp, -sp];
         let b = [u.l1, u.l2];
         let nf = f64::from(n);
         let h = t / nf;
         let mut out = [0.0; 4];
         let mut jac = [[0.0; 4]; 4];
-        let mv = |m: &[[f64; 2]; 2], v: [f64; 2]| {
-            [m[0][0] * v[0] + m[0][1] * v[1], m[1][0] * v[0] + m[1][1] * v[1]]
-        };
         for j in 0..n {
             let jf = f64::from(j);
             let tj = h * jf;
-            let s = segment([a0[0] - b[0] * tj, a0[1] - b[1] * tj], b, h)?;
-            let (aj, daj) = self.segment_acceleration(j, n, t)?;
+            let start = [a0[0] - b[0] * tj, a0[1] - b[1] * tj];
             let lever = h * (nf - jf - 1.0);
-            let dlever = (nf - jf - 1.0) / nf;
-            // d/dt of the segment's start primer (-B j / n) and length (1 / n).
-            let db_t = [-b[0] * jf / nf, -b[1] * jf / nf];
-            let dv_t = {
-                let m = mv(&s.dv_da, db_t);
-                [m[0] + s.u_end[0] / nf, m[1] + s.u_end[1] / nf]
+            // The mean acceleration first: its log1p does not wait on the closed form's chain.
+            let (dp, dv, aj) = if JAC {
+                let (aj, daj) = self.segment_acceleration(j, n, t)?;
+                let s = segment(start, b, h)?;
+                add_segment_jacobian(&mut jac, &s, primer, b, (aj, daj), j, n, h);
+                (s.dp, s.dv, aj)
+            } else {
+                let (aj, daj) = self.segment_acceleration(j, n, t)?;
+                let arc = segment_values(start, b, h)?;
+                if let Some(kept) = kept.as_deref_mut() {
+                    kept[j as usize] = Some(StagedSegment { arc, start, aj, daj });
+                }
+                (arc.dp, arc.dv, aj)
             };
-            let dp_t = {
-                let m = mv(&s.dp_da, db_t);
-                [m[0] + s.dv[0] / nf, m[1] + s.dv[1] / nf]
-            };
-            let dv_phi = mv(&s.dv_da, a_phi);
-            let dp_phi = mv(&s.dp_da, a_phi);
             for i in 0..2 {
-                out[i] += aj * (s.dp[i] + s.dv[i] * lever);
-                out[2 + i] += aj * s.dv[i];
-                // Velocity rows.
-                let jv = &mut jac[2 + i];
-                jv[0] += aj * dv_phi[i];
-                for m in 0..2 {
-                    jv[1 + m] += aj * (s.dv_db[i][m] - tj * s.dv_da[i][m]);
-                }
-                jv[3] += daj * s.dv[i] + aj * dv_t[i];
-                // Position rows.
-                let jp = &mut jac[i];
-                jp[0] += aj * (dp_phi[i] + dv_phi[i] * lever);
-                for m in 0..2 {
-                    let dp_b = s.dp_db[i][m] - tj * s.dp_da[i][m];
-                    let dv_b = s.dv_db[i][m] - tj * s.dv_da[i][m];
-                    jp[1 + m] += aj * (dp_b + dv_b * lever);
-                }
-                jp[3] +=
-                    daj * (s.dp[i] + s.dv[i] * lever) + aj * (dp_t[i] + dv_t[i] * lever + s.dv[i] * dlever);
+                out[i] += aj * (dp[i] + dv[i] * lever);
+                out[2 + i] += aj * dv[i];
             }
         }
         Some((out, jac))
@@ -374,19 +399,22 @@ impl FlatSiteProblem {
     /// Worst case: one kernel of [`crate::flat`] per segment of the range model.
     pub fn residuals_and_jacobian(&self, u: &FlatSiteGuess) -> Option<([f64; 4], [[f64; 4]; 4])> {
         let t = u.t_go;
-        let (d, mut j) = self.thrust_arc(u, t)?;
+        let (d, mut j) = self.thrust_arc::<true>(u, t, None)?;
         let gr = self.gravity(t, t);
-        let vx = self.vx0 + gr.vel + d[2];
-        let f = [
-            (self.x0 - self.x_f) + (self.vx0 * t + gr.pos + d[0]),
-            (self.vy0 * t - self.y_f_rate * t + d[1]) - self.y_f,
-            vx,
-            (self.vy0 - self.vy_f) + d[3],
-        ];
-        j[0][3] += self.vx0 + gr.dpos;
-        j[1][3] += self.vy0 - self.y_f_rate;
+        j[0][3] += self.problem.vx0 + gr.dpos;
+        j[1][3] += self.problem.vy0 - self.y_f_rate;
         j[2][3] += gr.dvel;
-        Some((f, j))
+        Some((self.targets(t, &d, &gr), j))
+    }
+
+    /// The residuals at t_go = `t` from the thrust's share `d` and gravity's `gr`.
+    fn targets(&self, t: f64, d: &[f64; 4], gr: &Gravity) -> [f64; 4] {
+        [
+            (self.problem.x0 - self.problem.x_f) + (self.problem.vx0 * t + gr.pos + d[0]),
+            (self.problem.vy0 * t - self.y_f_rate * t + d[1]) - self.y_f,
+            self.problem.vx0 + gr.vel + d[2],
+            (self.problem.vy0 - self.problem.vy_f) + d[3],
+        ]
     }
 
     /// Gravity's share of x and v_x at `t` on an arc of `t_go` seconds, and their derivatives
@@ -397,13 +425,13 @@ impl FlatSiteProblem {
     /// itself at orbital speed), with v_y taken linear from v_y0 to v_y,f over t_go:
     /// g_eff(tau) = g - (v_y0 + k tau)^2 / x0, k = (v_y,f - v_y0) / t_go, integrated exactly.
     fn gravity(&self, t: f64, t_go: f64) -> Gravity {
-        let g = self.g;
+        let g = self.problem.g;
         if !self.curvature {
             return Gravity { pos: -0.5 * g * t * t, vel: -g * t, dpos: -g * t, dvel: -g };
         }
-        let v0 = self.vy0;
-        let k = (self.vy_f - v0) / t_go;
-        let ir = 1.0 / self.x0;
+        let v0 = self.problem.vy0;
+        let k = (self.problem.vy_f - v0) / t_go;
+        let ir = 1.0 / self.problem.x0;
         let (t2, t3) = (t * t, t * t * t);
         let vel = -g * t + (v0 * v0 * t + v0 * k * t2 + k * k * t3 / 3.0) * ir;
         let pos = -0.5 * g * t2 + (0.5 * v0 * v0 * t2 + v0 * k * t3 / 3.0 + k * k * t2 * t2 / 12.0) * ir;
@@ -415,21 +443,70 @@ impl FlatSiteProblem {
         Gravity { pos, vel, dpos, dvel }
     }
 
-    /// Residuals of [`FlatSiteProblem::residuals_and_jacobian`].
+    /// Residuals of [`FlatSiteProblem::residuals_and_jacobian`], to the same bits, without the
+    /// Jacobian (about half the work).
     pub fn residuals(&self, u: &FlatSiteGuess) -> Option<[f64; 4]> {
-        self.residuals_and_jacobian(u).map(|(f, _)| f)
+        let t = u.t_go;
+        let (d, _) = self.thrust_arc::<false>(u, t, None)?;
+        Some(self.targets(t, &d, &self.gravity(t, t)))
+    }
+
+    /// [`FlatSiteProblem::residuals`], keeping in `stage` what their Jacobian needs.
+    pub(crate) fn residuals_kept(&self, u: &FlatSiteGuess, stage: &mut Stage) -> Option<[f64; 4]> {
+        let t = u.t_go;
+        stage.u = *u;
+        let (d, _) = self.thrust_arc::<false>(u, t, Some(stage))?;
+        Some(self.targets(t, &d, &self.gravity(t, t)))
+    }
+
+    /// The Jacobian of [`FlatSiteProblem::residuals_and_jacobian`] at `u`, to the same bits, from
+    /// `stage` where it holds `u`'s evaluation ([`FlatSiteProblem::residuals_kept`]; the closed
+    /// form's derivatives only), else evaluated afresh.
+    pub(crate) fn jacobian_kept(&self, u: &FlatSiteGuess, stage: &Stage) -> Option<[[f64; 4]; 4]> {
+        let same = |a: &FlatSiteGuess, b: &FlatSiteGuess| {
+            [a.phi, a.l1, a.l2, a.t_go].map(f64::to_bits) == [b.phi, b.l1, b.l2, b.t_go].map(f64::to_bits)
+        };
+        if !(stage.complete && same(u, &stage.u)) {
+            return self.residuals_and_jacobian(u).map(|(_, j)| j);
+        }
+        let t = u.t_go;
+        let primer = stage.primer;
+        let b = [u.l1, u.l2];
+        let n = self.thrust.segments();
+        let on = |first: usize, n: u32| -> Option<[[f64; 4]; 4]> {
+            let h = t / f64::from(n);
+            let mut jac = [[0.0; 4]; 4];
+            for j in 0..n {
+                let k = stage.segments[first + j as usize]?;
+                let s = segment_of(&k.arc, k.start, b, h)?;
+                add_segment_jacobian(&mut jac, &s, primer, b, (k.aj, k.daj), j, n, h);
+            }
+            Some(jac)
+        };
+        let j1 = on(0, n)?;
+        let mut j = if self.thrust == ThrustModel::Constant {
+            j1
+        } else {
+            let j2 = on(n as usize, 2 * n)?;
+            core::array::from_fn(|i| core::array::from_fn(|k| richardson(j1[i][k], j2[i][k])))
+        };
+        let gr = self.gravity(t, t);
+        j[0][3] += self.problem.vx0 + gr.dpos;
+        j[1][3] += self.problem.vy0 - self.y_f_rate;
+        j[2][3] += gr.dvel;
+        Some(j)
     }
 
     /// State `t` seconds after t_k under the primer of `u` (the range model's segments spread
     /// over [0, t]). `None` where the closed form is not defined.
     pub fn state(&self, u: &FlatSiteGuess, t: f64) -> Option<FlatSiteState> {
-        let (d, _) = self.thrust_arc(u, t)?;
+        let (d, _) = self.thrust_arc::<false>(u, t, None)?;
         let gr = self.gravity(t, u.t_go);
         Some(FlatSiteState {
-            x: self.x0 + (self.vx0 * t + gr.pos + d[0]),
-            y: self.vy0 * t + d[1],
-            vx: self.vx0 + gr.vel + d[2],
-            vy: self.vy0 + d[3],
+            x: self.problem.x0 + (self.problem.vx0 * t + gr.pos + d[0]),
+            y: self.problem.vy0 * t + d[1],
+            vx: self.problem.vx0 + gr.vel + d[2],
+            vy: self.problem.vy0 + d[3],
         })
     }
 
@@ -437,13 +514,79 @@ impl FlatSiteProblem {
     /// [`FlatProblem::rounding_floor`]; the downrange one sums |y_f|, |v_y0| t_go and
     /// (g + a_max) t_go^2 / 2).
     pub fn rounding_floor(&self, t_go: f64) -> (f64, f64, f64) {
-        let (fx, fv) = self.free_range().rounding_floor(t_go);
-        let acc = self.g + self.a;
+        let (fx, fv) = self.problem.rounding_floor(t_go);
+        let acc = self.problem.g + self.problem.a;
         let fy = f64::EPSILON
-            * (self.y_f.abs() + (self.vy0.abs() + self.y_f_rate.abs()) * t_go + 0.5 * acc * t_go * t_go);
+            * (self.y_f.abs()
+                + (self.problem.vy0.abs() + self.y_f_rate.abs()) * t_go
+                + 0.5 * acc * t_go * t_go);
         // The mass-depletion model's acceleration grows over the arc: bound it by twice a.
         let k = if matches!(self.thrust, ThrustModel::MassDepletion { .. }) { 2.0 } else { 1.0 };
         (k * fx, k * fy, k * fv)
+    }
+}
+
+/// Richardson's extrapolation of a range model's value on n and 2n segments: the
+/// piecewise-constant model's error goes as 1/n^2.
+#[inline]
+fn richardson(on_n: f64, on_2n: f64) -> f64 {
+    (4.0 * on_2n - on_n) / 3.0
+}
+
+/// Adds segment `j` of `n` (of `h` seconds, the thrust acceleration's mean and its t-derivative
+/// `acc`) to the Jacobian of the thrust's contribution ([`FlatSiteProblem::thrust_arc`]), for the
+/// primer p(tau) = (sin phi, cos phi) - b tau, `primer` = (sin phi, cos phi).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn add_segment_jacobian(
+    jac: &mut [[f64; 4]; 4],
+    s: &Segment,
+    primer: (f64, f64),
+    b: [f64; 2],
+    acc: (f64, f64),
+    j: u32,
+    n: u32,
+    h: f64,
+) {
+    let (sp, cp) = primer;
+    let (aj, daj) = acc;
+    let a_phi = [cp, -sp];
+    let nf = f64::from(n);
+    let jf = f64::from(j);
+    let tj = h * jf;
+    let lever = h * (nf - jf - 1.0);
+    let mv =
+        |m: &[[f64; 2]; 2], v: [f64; 2]| [m[0][0] * v[0] + m[0][1] * v[1], m[1][0] * v[0] + m[1][1] * v[1]];
+    let dlever = (nf - jf - 1.0) / nf;
+    // d/dt of the segment's start primer (-B j / n) and length (1 / n).
+    let db_t = [-b[0] * jf / nf, -b[1] * jf / nf];
+    let dv_t = {
+        let m = mv(&s.dv_da, db_t);
+        [m[0] + s.u_end[0] / nf, m[1] + s.u_end[1] / nf]
+    };
+    let dp_t = {
+        let m = mv(&s.dp_da, db_t);
+        [m[0] + s.dv[0] / nf, m[1] + s.dv[1] / nf]
+    };
+    let dv_phi = mv(&s.dv_da, a_phi);
+    let dp_phi = mv(&s.dp_da, a_phi);
+    for i in 0..2 {
+        // Velocity rows.
+        let jv = &mut jac[2 + i];
+        jv[0] += aj * dv_phi[i];
+        for m in 0..2 {
+            jv[1 + m] += aj * (s.dv_db[i][m] - tj * s.dv_da[i][m]);
+        }
+        jv[3] += daj * s.dv[i] + aj * dv_t[i];
+        // Position rows.
+        let jp = &mut jac[i];
+        jp[0] += aj * (dp_phi[i] + dv_phi[i] * lever);
+        for m in 0..2 {
+            let dp_b = s.dp_db[i][m] - tj * s.dp_da[i][m];
+            let dv_b = s.dv_db[i][m] - tj * s.dv_da[i][m];
+            jp[1 + m] += aj * (dp_b + dv_b * lever);
+        }
+        jp[3] += daj * (s.dp[i] + s.dv[i] * lever) + aj * (dp_t[i] + dv_t[i] * lever + s.dv[i] * dlever);
     }
 }
 
@@ -477,26 +620,13 @@ impl FlatSiteSettings {
     /// Reports every setting out of its bound, naming the field: `tolerance > 0`,
     /// `max_iterations >= 1`, `segments` in [1, 64], `continuation_steps` in [1, 64].
     pub fn check(&self, report: &mut dyn FnMut(GncError)) {
-        GncError::check_positive(report, "tolerance", self.tolerance);
-        GncError::check_that(
+        newton::check_settings(report, self.tolerance, self.max_iterations);
+        GncError::check_count(report, "segments", self.segments, 1..=MAX_SEGMENTS, "in [1, 64]");
+        GncError::check_count(
             report,
-            self.max_iterations >= 1,
-            "max_iterations",
-            f64::from(self.max_iterations),
-            ">= 1",
-        );
-        GncError::check_that(
-            report,
-            (1..=MAX_SEGMENTS).contains(&self.segments),
-            "segments",
-            f64::from(self.segments),
-            "in [1, 64]",
-        );
-        GncError::check_that(
-            report,
-            (1..=64).contains(&self.continuation_steps),
             "continuation_steps",
-            f64::from(self.continuation_steps),
+            self.continuation_steps,
+            1..=MAX_CONTINUATION_STEPS,
             "in [1, 64]",
         );
     }

@@ -5,7 +5,7 @@
 //! s = L3 - L1 tau, L3 = (A . e1) / c, L1 = |B| / c: the paper's linear tangent law on the turned
 //! axes, whose closed form (the kernel of [`crate::flat`], free of 1/L1) gives the displacement
 //! along e1 (x, v_x) and the velocity along e2; the position along e2 is
-//! [`unit_thrust_cross_position`]. Gravity stays in the untouched frame (it is added by the
+//! [`unit_thrust_cross_displacement`]. Gravity stays in the untouched frame (it is added by the
 //! caller), so nothing else has to be projected.
 //!
 //! # Jacobian
@@ -20,7 +20,8 @@
 //! which only slows Newton's last step).
 
 use crate::flat::closed_form::{
-    Kernel, unit_thrust_cross_position, unit_thrust_displacement, unit_thrust_sensitivity,
+    Kernel, unit_thrust_cross_displacement, unit_thrust_cross_sensitivity, unit_thrust_displacement,
+    unit_thrust_sensitivity,
 };
 
 /// A vector of the flat frame (x up, y downrange).
@@ -62,6 +63,13 @@ fn dot(a: V2, b: V2) -> f64 {
     a[0] * b[0] + a[1] * b[1]
 }
 
+/// Whether every component of `vs` is finite, without a branch per component: x * 0 is +-0
+/// for a finite x and NaN otherwise, so the sum is 0 exactly when all are finite.
+#[inline]
+fn all_finite(vs: &[V2]) -> bool {
+    vs.iter().fold(0.0, |acc, v| acc + v[0] * 0.0 + v[1] * 0.0) == 0.0
+}
+
 /// Outer product `u v^T`.
 #[inline]
 fn outer(u: V2, v: V2) -> M2 {
@@ -80,12 +88,35 @@ pub(super) fn thrust_direction(p: V2) -> Option<V2> {
     (n > 0.0 && n.is_finite()).then(|| [-p[0] / n, -p[1] / n])
 }
 
-/// One arc of `dt` seconds under the primer `a - b tau` ([`Segment`]). `None` where the primer's
-/// line passes through the origin (c = 0: the thrust reverses) or the primer vanishes.
-///
-/// Worst case: one kernel of [`crate::flat`] (four `sqrt`, one `log1p`, two 17-term
-/// polynomials) and a few dozen multiplications.
-pub(super) fn segment(a: V2, b: V2, dt: f64) -> Option<Segment> {
+/// The primer's line in the turned axes of one arc and the arc's unit-thrust displacement: the
+/// values of a [`Segment`], and what its derivatives are formed from.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Arc {
+    /// |A|, |B|.
+    na: f64,
+    lam: f64,
+    /// The turned axes and c = A . e2 > 0.
+    e1: V2,
+    e2: V2,
+    c: f64,
+    /// The linear tangent law on the turned axes: L1, L3.
+    l1: f64,
+    l3: f64,
+    k: Kernel,
+    /// Position along e1 and e2, velocity along e1 and e2.
+    dx1: f64,
+    dx2: f64,
+    dv1: f64,
+    dv2: f64,
+    /// Position and velocity changes (x, y).
+    pub dp: V2,
+    pub dv: V2,
+}
+
+/// [`Arc`] of `dt` seconds under the primer `a - b tau`; `None` where the primer's line passes
+/// through the origin or the primer vanishes.
+#[inline(always)]
+fn arc(a: V2, b: V2, dt: f64) -> Option<Arc> {
     let na = norm(a);
     let lam = norm(b);
     if !(na > 0.0 && na.is_finite() && lam.is_finite()) {
@@ -106,11 +137,39 @@ pub(super) fn segment(a: V2, b: V2, dt: f64) -> Option<Segment> {
     let l1 = lam / c;
     let k = Kernel::new(l1, l3, dt);
     let (dx1, dv1, dv2) = unit_thrust_displacement(&k, dt);
-    let sens = unit_thrust_sensitivity(&k, dt);
-    let (dx2, dx2_dl1, dx2_dl3) = unit_thrust_cross_position(&k, dt, &sens);
+    let dx2 = unit_thrust_cross_displacement(&k, dt);
     let turn = |p: f64, q: f64| [p * e1[0] + q * e2[0], p * e1[1] + q * e2[1]];
     let dp = turn(dx1, dx2);
     let dv = turn(dv1, dv2);
+    Some(Arc { na, lam, e1, e2, c, l1, l3, k, dx1, dx2, dv1, dv2, dp, dv })
+}
+
+/// The values of [`segment`] (its `dp`, `dv`, to the same bits) without its derivatives, which
+/// [`segment_of`] completes; `None` where the primer's line passes through the origin, the
+/// primer vanishes or a value is not finite.
+///
+/// Worst case: one kernel of [`crate::flat`] and a few multiplications.
+pub(super) fn segment_values(a: V2, b: V2, dt: f64) -> Option<Arc> {
+    let s = arc(a, b, dt)?;
+    thrust_direction([a[0] - b[0] * dt, a[1] - b[1] * dt])?;
+    all_finite(&[s.dp, s.dv]).then_some(s)
+}
+
+/// One arc of `dt` seconds under the primer `a - b tau` ([`Segment`]). `None` where the primer's
+/// line passes through the origin (c = 0: the thrust reverses) or the primer vanishes.
+///
+/// Worst case: one kernel of [`crate::flat`] (four `sqrt`, one `log1p`, two 17-term
+/// polynomials) and a few dozen multiplications.
+pub(super) fn segment(a: V2, b: V2, dt: f64) -> Option<Segment> {
+    segment_of(&arc(a, b, dt)?, a, b, dt)
+}
+
+/// [`segment`] from the [`Arc`] of the same `a`, `b`, `dt` ([`segment_values`]).
+#[inline(always)]
+pub(super) fn segment_of(s: &Arc, a: V2, b: V2, dt: f64) -> Option<Segment> {
+    let Arc { na, lam, e1, e2, c, l1, l3, k, dx1, dx2, dv1, dv2, dp, dv } = *s;
+    let sens = unit_thrust_sensitivity(&k, dt);
+    let (dx2_dl1, dx2_dl3) = unit_thrust_cross_sensitivity(&k, dt, &sens);
     // (d/dL1, d/dL3) of the turned components: position along e1, e2; velocity along e1, e2.
     let (p1, p2) = ((sens[0][0], sens[0][1]), (dx2_dl1, dx2_dl3));
     let (v1, v2) = ((sens[1][0], sens[1][1]), (sens[2][0], sens[2][1]));
@@ -138,15 +197,7 @@ pub(super) fn segment(a: V2, b: V2, dt: f64) -> Option<Segment> {
     };
     let u_end = thrust_direction([a[0] - b[0] * dt, a[1] - b[1] * dt])?;
     let all = [dp, dv, u_end, dp_da[0], dp_da[1], dp_db[0], dp_db[1], dv_da[0], dv_da[1], dv_db[0], dv_db[1]];
-    all.iter().all(|v| v[0].is_finite() && v[1].is_finite()).then_some(Segment {
-        dp,
-        dv,
-        dp_da,
-        dp_db,
-        dv_da,
-        dv_db,
-        u_end,
-    })
+    all_finite(&all).then_some(Segment { dp, dv, dp_da, dp_db, dv_da, dv_db, u_end })
 }
 
 #[cfg(test)]
@@ -231,6 +282,15 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+
+    #[test]
+    fn all_finite_is_the_componentwise_test() {
+        assert!(all_finite(&[[0.0, -0.0], [1e308, -5e-324], [-1e308, 3.0]]));
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            assert!(!all_finite(&[[1.0, 2.0], [bad, 0.0]]));
+            assert!(!all_finite(&[[0.0, bad], [1e308, 1e308]]));
         }
     }
 

@@ -100,7 +100,32 @@ fn both_jacobians_converge_to_the_root_within_the_bound() {
             JacobianUpdate::Exact => assert_eq!(eq.values.get(), 0),
             // The trial points without it.
             JacobianUpdate::Broyden { .. } => assert!(eq.values.get() > 0 && eq.exact.get() < c.evaluations),
+            JacobianUpdate::ExactWhereNeeded => unreachable!(),
         }
+    }
+}
+
+/// The Jacobian only where the iteration steps from a point: the same iterates, residual,
+/// iterations and evaluations as with the Jacobian at every point, the trial points evaluated
+/// without it, and no Jacobian at the converged point (one per step: the start's and those of the
+/// points stepped from).
+#[test]
+fn jacobians_where_needed_give_the_same_iterates() {
+    let where_needed = Method { jacobian: JacobianUpdate::ExactWhereNeeded, ..EXACT };
+    for (target, start) in [(3.0, [1.0, 0.0, 1.0]), (0.001, [2.0, 2.0, 1.0]), (1.0, [8.0, 8.0, 1.0])] {
+        let mut a = Toy::new(target);
+        let ca = solve(&mut a, &EXACT, 30, |i| (i == 0).then_some(start)).unwrap();
+        let mut b = Toy::new(target);
+        let cb = solve(&mut b, &where_needed, 30, |i| (i == 0).then_some(start)).unwrap();
+        assert_eq!(ca.u.map(f64::to_bits), cb.u.map(f64::to_bits));
+        assert_eq!(
+            (ca.residual, ca.iterations, ca.evaluations),
+            (cb.residual, cb.iterations, cb.evaluations)
+        );
+        assert_eq!(a.exact.get(), ca.evaluations);
+        assert_eq!(b.values.get(), cb.evaluations - 1, "{target}");
+        assert_eq!(b.exact.get(), cb.iterations, "{target}");
+        assert!(u64::from(cb.evaluations) <= where_needed.max_evaluations(30));
     }
 }
 
@@ -155,4 +180,40 @@ fn the_damping_tries_count_the_loop_and_the_bound_adds_them_up() {
     assert_eq!(EXACT.max_evaluations(5), 2 * (1 + 5 * 33));
     assert_eq!(target_scales(-900.0, -3.0, 0.5), [1.0 / 1000.0, 1.0 / 3.5, 1.0 / 3.5]);
     assert_eq!(target_scales(0.0, 0.0, 0.0), [1.0 / 100.0, 1.0, 1.0]);
+}
+
+/// The settings of the laws' Newton solves are checked once ([`check_settings`]): every
+/// violation reported, named, with its bound, and the same error from each law's settings.
+#[test]
+fn settings_are_checked_alike_for_every_law() {
+    let mut seen = std::vec::Vec::new();
+    check_settings(&mut |e| seen.push(e), f64::NAN, 0);
+    assert_eq!(seen.len(), 2);
+    assert_eq!((seen[0].name, seen[0].bound), ("tolerance", "finite and > 0"));
+    assert_eq!(seen[1], GncError { name: "max_iterations", value: 0.0, bound: ">= 1" });
+    let mut none = 0;
+    check_settings(&mut |_| none += 1, 1e-9, 1);
+    assert_eq!(none, 0);
+    let tolerance = GncError { name: "tolerance", value: -1.0, bound: "finite and > 0" };
+    let iterations = GncError { name: "max_iterations", value: 0.0, bound: ">= 1" };
+    let flat = crate::FlatSolverSettings::default();
+    let site = crate::FlatSiteSettings::default();
+    let optimal = crate::OptimalSettings::default();
+    for (t, i) in [
+        (
+            crate::FlatSolverSettings { tolerance: -1.0, ..flat }.validate(),
+            crate::FlatSolverSettings { max_iterations: 0, ..flat }.validate(),
+        ),
+        (
+            crate::FlatSiteSettings { tolerance: -1.0, ..site }.validate(),
+            crate::FlatSiteSettings { max_iterations: 0, ..site }.validate(),
+        ),
+        (
+            crate::OptimalSettings { tolerance: -1.0, ..optimal }.validate(),
+            crate::OptimalSettings { max_iterations: 0, ..optimal }.validate(),
+        ),
+    ] {
+        assert_eq!(t, Err(tolerance));
+        assert_eq!(i, Err(iterations));
+    }
 }
