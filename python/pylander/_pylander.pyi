@@ -576,12 +576,15 @@ class TargetSection(Section):
     (model §13: the site is fixed on the rotating Moon, xi_site(t) = s_site / R_M +
     omega_M t). Absent: the paper's free-range descent."""
     coast_limit_s: float
-    """The longest coast before ignition, s: a run whose flight computer has not ignited by then
-    fails (``site_unreachable``)."""
+    """The longest coast before ignition, s: the flight computer ignites by then, and phase (a)
+    stretches its arc to a site still beyond the reach; a site more than 50 km beyond the
+    reach there (or more than 5 km short of it at the first sample) is that run's failure
+    ``site_unreachable``."""
     ignition_margin_km: float
     """Ignition margin, km: the flight computer ignites when the site is within the predicted
     reach of the braking arc plus this margin (model §13; 0 serves the ideal world, where
-    thrust and mass are known)."""
+    thrust and mass are known; negative: the site short of the reach, which the targeting
+    shortens)."""
     ignition_floor_m: float
     """Latest-ignition floor, m: the flight computer ignites no later than when the predicted
     arc's lowest altitude falls to it (model §13), whatever the reach."""
@@ -612,7 +615,7 @@ class TargetHoldSection(Section):
     touchdown_altitude_m: float
     """Altitude of the centre of mass at touchdown, where v_ref is 0, m (finite; 0.95)."""
     capture_radius_m: float
-    """Largest |error| phase (b) pursues, m (> 0; 10): beyond it v_ref is 0 and the vehicle
+    """Largest |error| phase (b) pursues, m (> 0; 15): beyond it v_ref is 0 and the vehicle
     lands where phase (a) left it. Phase (b)'s authority is metres (13.5 m rest to rest in
     10 s, model §13.5); pursuing a site beyond it translates through the whole of phase (b),
     which starves the attitude loop (translation intervals apply no torque) and lands at the

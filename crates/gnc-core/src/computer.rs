@@ -12,8 +12,10 @@ use crate::bang_off_bang::{BangOffBang, BangOffBangCommand, BangOffBangParams};
 use crate::constants::{moon, vehicle};
 use crate::delay_estimation::{DelayEstimationParams, DelayEstimator, EngineCycle};
 use crate::error::{GncError, GuidanceError};
+use crate::ignition::{CoastGuidance, IgnitionDecision, IgnitionParams, IgnitionReason};
 use crate::math::AttitudeCommand;
 use crate::measurement::DescentMeasurement;
+use crate::optimal::{OptimalProblem, TiltLimit};
 use crate::phase_a::{PhaseAGuidance, PhaseAParams, PhaseASite, PhaseASolution, PhaseATarget};
 use crate::pwm::{Pwm, PwmParams, PwmPulse};
 use crate::site_hold::{AlongTrackEstimator, AlongTrackParams, SiteHoldParams, reference_velocity};
@@ -169,6 +171,8 @@ pub struct FlightComputer {
     site: Option<SiteTarget>,
     /// Phase (b)'s along-track estimate, from its first sample with a site.
     site_estimate: Option<SiteEstimate>,
+    /// The coast before ignition, with a site.
+    coast: Option<CoastGuidance>,
 }
 
 /// A landing site as the flight computer targets it (model §13): phase (a) to it, phase (b)
@@ -184,6 +188,8 @@ pub struct SiteTarget {
     pub hold: SiteHoldParams,
     /// Phase (b)'s along-track estimate (model §13.5).
     pub along_track: AlongTrackParams,
+    /// The ignition rules of the coast (model §13.4).
+    pub ignition: IgnitionParams,
 }
 
 /// Phase (b)'s along-track estimate of the downrange error and the time it was last updated.
@@ -263,6 +269,7 @@ impl FlightComputer {
             initial_mass: v.mass,
             site: None,
             site_estimate: None,
+            coast: None,
         })
     }
 
@@ -271,15 +278,67 @@ impl FlightComputer {
     /// the solution in force has more than `target.horizon` seconds to go; the last samples
     /// solve the free-range problem, whose end is then within metres of the site, for a hover
     /// state the fixed-downrange problem's terminal steering does not disturb. Phase (b) holds
-    /// the site ([`FlightComputer::phase_b_sample_at`]). Errors name the field out of its bound
-    /// (`horizon` finite and >= 0, and those of [`SiteHoldParams::check`] and
-    /// [`AlongTrackParams::check`]).
+    /// the site ([`FlightComputer::phase_b_sample_at`]). Before them the vehicle coasts and the
+    /// flight computer decides when to ignite ([`FlightComputer::coast_sample`]). Errors name
+    /// the field out of its bound (`horizon` finite and >= 0, and those of
+    /// [`SiteHoldParams::check`], [`AlongTrackParams::check`] and [`IgnitionParams::check`]).
     pub fn with_site(mut self, target: SiteTarget) -> Result<Self, GncError> {
         GncError::non_negative("horizon", target.horizon)?;
         target.hold.validate()?;
         target.along_track.validate()?;
+        let hover = self.target.x_f - self.target.radius;
+        self.coast = Some(CoastGuidance::new(target.ignition, hover, self.target.dt)?);
         self.site = Some(target);
         Ok(self)
+    }
+
+    /// A coast sample at time t, every dt_a from t = 0 until ignition (model §13.4): the reach
+    /// of the braking arc predicted from this measurement with the flight software's models
+    /// ([`CoastGuidance::sample`]), and the ignition rules' decision
+    /// ([`crate::ignition::IgnitionScheduler`]). A latest ignition gives the site up: phase (a)
+    /// then flies the free-range problem and phase (b) does not hold (an arc stretched to the
+    /// site from a start that sinks has no altitude constraint and dives into the ground).
+    ///
+    /// Errors: no site (`site`), a measurement field out of its bound, named.
+    ///
+    /// Worst case: that of [`CoastGuidance::sample`].
+    pub fn coast_sample(&mut self, t: f64, m: &DescentMeasurement) -> Result<IgnitionDecision, GncError> {
+        let (Some(site), Some(coast)) = (self.site, self.coast.as_mut()) else {
+            return Err(GncError { name: "site", value: f64::NAN, bound: "set (FlightComputer::with_site)" });
+        };
+        m.validate()?;
+        GncError::finite("t", t)?;
+        let p = &self.target;
+        let problem = OptimalProblem {
+            r0: m.r,
+            v_r0: m.v_r,
+            v_t0: m.v_t,
+            m0: m.mass,
+            mu: p.mu,
+            radius: p.radius,
+            j2: p.j2,
+            thrust: p.thrust,
+            exhaust_velocity: p.main_exhaust_velocity,
+            r_f: p.x_f,
+            v_t_f: p.vy_f,
+            tilt_limit: TiltLimit::NONE,
+        };
+        let decision = coast.sample(t, &problem, m.xi, site.site.xi_at(t), site.site.rate)?;
+        if let IgnitionDecision::IgniteAt { reason: IgnitionReason::LatestIgnition, .. } = decision {
+            self.abandon_site();
+        }
+        Ok(decision)
+    }
+
+    /// One control cycle of the coast at time t: [`FlightComputer::control_cycle`] towards the
+    /// ignition attitude of the last coast sample ([`CoastGuidance::attitude`]; vertical before
+    /// the first). Constant work, as there.
+    pub fn coast_control_cycle(&mut self, t: f64, m: &DescentMeasurement) -> ControlOutput {
+        let command = match &self.coast {
+            Some(c) => c.attitude(t, m.xi, m.v_t / m.r),
+            None => AttitudeCommand { psi: m.xi, psi_dot: m.v_t / m.r, psi_ddot: 0.0 },
+        };
+        self.control_cycle_to(t, m, command)
     }
 
     /// Gives the site up: phase (a) flies the free-range problem from now on (a start ignited

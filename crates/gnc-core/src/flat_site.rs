@@ -798,14 +798,22 @@ impl FlatSiteSolution {
     /// Commanded attitude psi_c = xi_k + pi/2 - theta(t) and derivatives (model §3.1), with theta
     /// unwrapped next to pi (psi_c - xi_k in (-3 pi / 2, pi / 2]), so that it is continuous along
     /// the arcs of practice, including those that start thrusting below the horizon.
+    ///
+    /// Worst case: constant work, one `sincos`, one `sqrt` and one `atan2` (the primer formed
+    /// once for the angle and its derivatives; twice where it vanishes at `t`).
     pub fn attitude_command(&self, xi_k: f64, t: f64) -> AttitudeCommand {
-        let (s, c) = self.thrust_direction(t);
+        let p = self.primer(t);
+        let u =
+            thrust_direction(p).or_else(|| thrust_direction(self.primer(t - 1e-9))).unwrap_or([0.0, -1.0]);
         // theta in (0, 2 pi], pi for thrust against v_y.
-        let th = core::f64::consts::PI + libm::atan2(-s, -c);
+        let th = core::f64::consts::PI + libm::atan2(-u[0], -u[1]);
+        // theta' = w / |p|^2 and theta'' = 2 w (p . l) / |p|^4, w = p_x l2 - p_y l1.
+        let w = p[0] * self.l2 - p[1] * self.l1;
+        let n2 = p[0] * p[0] + p[1] * p[1];
         AttitudeCommand {
             psi: xi_k + FRAC_PI_2 - th,
-            psi_dot: -self.theta_dot(t),
-            psi_ddot: -self.theta_ddot(t),
+            psi_dot: -(w / n2),
+            psi_ddot: -(2.0 * w * (p[0] * self.l1 + p[1] * self.l2) / (n2 * n2)),
         }
     }
 

@@ -15,13 +15,14 @@
 //!   `floor_altitude_m`, extrapolated between samples from the last two
 //!   ([`IgnitionReason::LatestIgnition`]: a start that sinks coasts lower, and neither law has an
 //!   altitude constraint); the coast limit `max_coast_s` ([`IgnitionReason::CoastLimit`]). A site
-//!   farther beyond the reach at ignition than `max_beyond_m`, or short of it by more than
+//!   farther beyond the reach at the coast limit than `max_beyond_m`, or short of it by more than
 //!   `max_short_m`, cannot be reached: [`IgnitionDecision::Unreachable`].
 //!
 //! All that the rules assume is the flight software's own configuration ([`IgnitionParams`]);
 //! no allocation.
 
 use crate::error::{GncError, GuidanceError};
+use crate::math::AttitudeCommand;
 use crate::optimal::{OptimalGuess, OptimalGuidance, OptimalProblem, OptimalSolution};
 
 /// The ignition rules' parameters (`[target]` in a configuration).
@@ -29,8 +30,9 @@ use crate::optimal::{OptimalGuess, OptimalGuidance, OptimalProblem, OptimalSolut
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct IgnitionParams {
-    /// Ignite when the site lies no more than this beyond the predicted reach, m (>= 0; 0: the
-    /// site at the reach of the ideal world; model §13: about 11 km keeps it beyond the arc at
+    /// Ignite when the site lies no more than this beyond the predicted reach, m (finite; 0: the
+    /// site at the reach of the ideal world; negative: the site short of the reach, which the
+    /// targeting then shortens; model §13: about 11 km keeps it beyond the arc at
     /// 3 sigma of the reference thrust, mass and exhaust-velocity errors).
     pub margin_m: f64,
     /// Latest ignition: the predicted arc's lowest altitude falls to this, m (finite, < the
@@ -65,11 +67,11 @@ impl Default for IgnitionParams {
 }
 
 impl IgnitionParams {
-    /// Reports every parameter out of its bound, naming the field: `margin_m`, `max_beyond_m`,
-    /// `max_short_m` finite and >= 0; `floor_altitude_m` finite and below `hover_altitude`;
+    /// Reports every parameter out of its bound, naming the field: `margin_m` finite;
+    /// `max_beyond_m`, `max_short_m` finite and >= 0; `floor_altitude_m` finite and below `hover_altitude`;
     /// `max_coast_s`, `coast_rate_m_s` finite and > 0.
     pub fn check(&self, hover_altitude: f64, report: &mut dyn FnMut(GncError)) {
-        GncError::check_non_negative(report, "margin_m", self.margin_m);
+        GncError::check_finite(report, "margin_m", self.margin_m);
         GncError::check_non_negative(report, "max_beyond_m", self.max_beyond_m);
         GncError::check_non_negative(report, "max_short_m", self.max_short_m);
         GncError::check_finite(report, "floor_altitude_m", self.floor_altitude_m);
@@ -196,8 +198,8 @@ pub enum IgnitionDecision {
         /// The site's predicted distance beyond the reach at ignition, m.
         excess_m: f64,
     },
-    /// The site cannot be reached: farther beyond the reach than `max_beyond_m` at the latest
-    /// ignition, or short of it by more than `max_short_m` at the first sample.
+    /// The site cannot be reached: farther beyond the reach than `max_beyond_m` at the coast
+    /// limit, or short of it by more than `max_short_m` at the first sample.
     Unreachable {
         /// The site's distance beyond the reach, m (negative: short of it).
         excess_m: f64,
@@ -295,10 +297,140 @@ impl IgnitionScheduler {
             return Ok(IgnitionDecision::Coast);
         }
         let excess = excess_m - rate * tau;
-        if excess > p.max_beyond_m {
+        // A latest ignition gives the site up: how far it lies beyond does not matter then.
+        if reason != IgnitionReason::LatestIgnition && excess > p.max_beyond_m {
             return Ok(IgnitionDecision::Unreachable { excess_m: excess });
         }
         Ok(IgnitionDecision::IgniteAt { time: t + tau, reason, excess_m: excess })
+    }
+}
+
+/// The flight computer's coast before ignition (model §13), at the guidance samples: the reach
+/// predicted from the measured state ([`predict_reach`], warm-started from the last sample's
+/// arc), the look-ahead of the latest-ignition rule, the decision of the [`IgnitionScheduler`],
+/// and the ignition attitude held between samples.
+///
+/// The look-ahead (the arc from the state [`coast`]ed one sample ahead, a second solve) is
+/// predicted only while the vehicle sinks (measured v_r < 0) or the arc already dips below the
+/// hover altitude (by more than 1 cm): from a state that does not sink the arc descends to the
+/// hover point without a lower point, so the floor cannot come within one sample, and the
+/// scheduler extrapolates from the last two samples.
+///
+/// For the same reason, while the vehicle does not sink and the arc does not dip, a sample whose
+/// site excess, extrapolated from the last two predictions at their coast rate, leaves the
+/// ignition more than two samples away (and the coast limit too) is not predicted: it coasts
+/// on (the reach advances at a nearly constant rate over a coast, about 1.672 km per second,
+/// model §13.4). The prediction resumes two samples before the ignition, and the scheduler
+/// measures the rate across the gap.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CoastGuidance {
+    guidance: OptimalGuidance,
+    scheduler: IgnitionScheduler,
+    hover_altitude: f64,
+    dt: f64,
+    /// The warm start of the next prediction.
+    warm: Option<OptimalGuess>,
+    /// The last arc's first thrust direction: psi at its sample, the sample's time and the
+    /// local frame's rate v_t / r.
+    attitude: Option<(f64, f64, f64)>,
+    /// The last two predictions: (time, excess), the latest first.
+    predicted: [Option<(f64, f64)>; 2],
+    /// Whether the last prediction's arc dips below the hover altitude.
+    dipped: bool,
+}
+
+/// RK4 steps of a cold reach prediction (a cold solve from the flat guess is good to about a
+/// metre of reach with 64, model §12); the warm ones use the solver's `warm_steps`.
+pub const PREDICTION_STEPS: u32 = 64;
+
+impl CoastGuidance {
+    /// The coast of a flight computer whose samples come every `dt` s from t = 0, with phase
+    /// (a)'s hover altitude `hover_altitude`. Errors name the field ([`IgnitionScheduler::new`]).
+    pub fn new(params: IgnitionParams, hover_altitude: f64, dt: f64) -> Result<Self, GncError> {
+        let scheduler = IgnitionScheduler::new(params, hover_altitude, 0.0, dt)?;
+        let settings = crate::optimal::OptimalSettings { steps: PREDICTION_STEPS, ..Default::default() };
+        Ok(CoastGuidance {
+            guidance: OptimalGuidance::new(settings),
+            scheduler,
+            hover_altitude,
+            dt,
+            warm: None,
+            attitude: None,
+            predicted: [None, None],
+            dipped: false,
+        })
+    }
+
+    /// The site excess at `t` extrapolated from the last two predictions at their rate, when it
+    /// leaves the ignition (at the excess `margin`) more than two samples away.
+    fn extrapolated(&self, t: f64) -> Option<f64> {
+        let [Some((t1, e1)), Some((t0, e0))] = self.predicted else { return None };
+        let rate = (e0 - e1) / (t1 - t0);
+        if !(rate.is_finite() && rate > 0.0) {
+            return None;
+        }
+        let excess = e1 - rate * (t - t1);
+        (excess - self.scheduler.params.margin_m > 2.0 * self.dt * rate).then_some(excess)
+    }
+
+    /// The sample at time `t` of the coast from `problem` (the measured state and mass, the
+    /// flight software's models of the vehicle and the Moon, the hover target), the vehicle at
+    /// central angle `xi` and the site at `site_xi` now, turning at `site_rate`. A prediction
+    /// that does not converge coasts on (the next sample tries again; the coast limit bounds
+    /// the wait). Errors: a problem or a value out of its bound, named.
+    ///
+    /// Worst case: three [`predict_reach`] (a warm start that fails is retried cold) and one
+    /// [`coast`] of `dt`.
+    pub fn sample(
+        &mut self,
+        t: f64,
+        problem: &OptimalProblem,
+        xi: f64,
+        site_xi: f64,
+        site_rate: f64,
+    ) -> Result<IgnitionDecision, GncError> {
+        let radius = problem.radius;
+        if problem.v_r0 >= 0.0
+            && !self.dipped
+            && t + 2.0 * self.dt < self.scheduler.params.max_coast_s
+            && self.extrapolated(t).is_some()
+        {
+            return Ok(IgnitionDecision::Coast);
+        }
+        // A warm start from a prediction several samples old may not converge: then cold.
+        let pred = match predict_reach(&self.guidance, problem, self.warm, radius)
+            .or_else(|_| predict_reach(&self.guidance, problem, None, radius))
+        {
+            Ok(p) => p,
+            Err(GuidanceError::InvalidInput(e)) => return Err(e),
+            Err(_) => return Ok(IgnitionDecision::Coast),
+        };
+        self.warm = Some(pred.guess());
+        self.attitude = Some((pred.solution.attitude_command(xi, 0.0).psi, t, problem.v_t0 / problem.r0));
+        let excess = pred.site_excess(xi, site_xi, site_rate, radius);
+        // Below the hover point by more than the solver's terminal tolerance.
+        let dips = pred.lowest_altitude < self.hover_altitude - 0.01;
+        self.dipped = dips;
+        self.predicted = [Some((t, excess)), self.predicted[0]];
+        let lowest_next = if problem.v_r0 < 0.0 || dips {
+            let (ahead, _) = coast(problem, self.dt);
+            predict_reach(&self.guidance, &ahead, self.warm, radius).ok().map(|p| p.lowest_altitude)
+        } else {
+            None
+        };
+        self.scheduler.update(t, excess, pred.lowest_altitude, lowest_next)
+    }
+
+    /// The attitude command at time `t` of the coast: the first thrust direction of the last
+    /// predicted arc (the ignition attitude), turning with the local frame; before the first
+    /// prediction, vertical (psi = `xi`, turning at `v_t / r`).
+    pub fn attitude(&self, t: f64, xi: f64, frame_rate: f64) -> AttitudeCommand {
+        match self.attitude {
+            Some((psi, t_k, rate)) => {
+                AttitudeCommand { psi: psi + rate * (t - t_k), psi_dot: rate, psi_ddot: 0.0 }
+            }
+            None => AttitudeCommand { psi: xi, psi_dot: frame_rate, psi_ddot: 0.0 },
+        }
     }
 }
 
@@ -448,7 +580,7 @@ mod tests {
             "{d:?}"
         );
         for (p, name) in [
-            (IgnitionParams { margin_m: -1.0, ..IgnitionParams::default() }, "margin_m"),
+            (IgnitionParams { margin_m: f64::NAN, ..IgnitionParams::default() }, "margin_m"),
             (IgnitionParams { floor_altitude_m: 60.0, ..IgnitionParams::default() }, "floor_altitude_m"),
             (IgnitionParams { max_coast_s: 0.0, ..IgnitionParams::default() }, "max_coast_s"),
             (IgnitionParams { coast_rate_m_s: f64::NAN, ..IgnitionParams::default() }, "coast_rate_m_s"),

@@ -69,8 +69,8 @@ pub use flat_site::{
     RangeModel, ThrustModel,
 };
 pub use ignition::{
-    IgnitionDecision, IgnitionParams, IgnitionReason, IgnitionScheduler, ReachPrediction, coast,
-    predict_reach,
+    CoastGuidance, IgnitionDecision, IgnitionParams, IgnitionReason, IgnitionScheduler, ReachPrediction,
+    coast, predict_reach,
 };
 pub use math::AttitudeCommand;
 pub use measurement::DescentMeasurement;

@@ -253,6 +253,7 @@ fn site_hold_case() -> (FlightComputer, DescentMeasurement) {
         horizon: 40.0,
         hold: SiteHoldParams::default(),
         along_track: AlongTrackParams::default(),
+        ignition: gnc_core::IgnitionParams::default(),
     };
     let fc = FlightComputer::new(&FlightComputerParams::default()).unwrap().with_site(target).unwrap();
     (fc, m)

@@ -121,12 +121,15 @@ pub struct Target {
     /// (model §13: the site is fixed on the rotating Moon, xi_site(t) = s_site / R_M +
     /// omega_M t). Absent: the paper's free-range descent.
     pub site_downrange_km: Option<f64>,
-    /// The longest coast before ignition, s: a run whose flight computer has not ignited by then
-    /// fails (`site_unreachable`).
+    /// The longest coast before ignition, s: the flight computer ignites by then, and phase (a)
+    /// stretches its arc to a site still beyond the reach; a site more than 50 km beyond the
+    /// reach there (or more than 5 km short of it at the first sample) is that run's failure
+    /// `site_unreachable`.
     pub coast_limit_s: f64,
     /// Ignition margin, km: the flight computer ignites when the site is within the predicted
     /// reach of the braking arc plus this margin (model §13; 0 serves the ideal world, where
-    /// thrust and mass are known).
+    /// thrust and mass are known; negative: the site short of the reach, which the targeting
+    /// shortens).
     pub ignition_margin_km: f64,
     /// Latest-ignition floor, m: the flight computer ignites no later than when the predicted
     /// arc's lowest altitude falls to it (model §13), whatever the reach.

@@ -57,9 +57,11 @@ pub enum FailureReason {
     MassDepleted(f64),
     /// The dispersed start is not a valid initial state (e.g. below the hover altitude).
     InvalidInitial(String),
-    /// With a landing site: no ignition by `target.coast_limit_s` (the site is beyond the
-    /// start's reach); the time of the sample that gave up, s.
-    SiteUnreachable(f64),
+    /// With a landing site: the flight computer finds the site out of the braking arc's reach
+    /// (short of it by more than the targeting shortens at the first sample, or beyond what it
+    /// stretches at `target.coast_limit_s`); the time of the sample that gave up, s, and the
+    /// site's distance beyond the reach, m (negative: short of it).
+    SiteUnreachable(f64, f64),
     /// The run panicked (a defect of this software, caught at the run boundary so that the rest
     /// of the campaign is unaffected); the panic's message.
     Panic(String),
@@ -76,7 +78,7 @@ impl FailureReason {
             FailureReason::NonFinite(_) => "non_finite",
             FailureReason::MassDepleted(_) => "mass_depleted",
             FailureReason::InvalidInitial(_) => "invalid_initial",
-            FailureReason::SiteUnreachable(_) => "site_unreachable",
+            FailureReason::SiteUnreachable(..) => "site_unreachable",
             FailureReason::Panic(_) => "panic",
         }
     }
@@ -91,9 +93,12 @@ impl fmt::Display for FailureReason {
             FailureReason::NonFinite(t) => write!(f, "non_finite: state became non-finite at t = {t:.3} s"),
             FailureReason::MassDepleted(t) => write!(f, "mass_depleted: at t = {t:.3} s"),
             FailureReason::InvalidInitial(why) => write!(f, "invalid_initial: {why}"),
-            FailureReason::SiteUnreachable(t) => {
-                write!(f, "site_unreachable: no ignition by the coast limit (t = {t:.3} s)")
-            }
+            FailureReason::SiteUnreachable(t, excess) => write!(
+                f,
+                "site_unreachable: at t = {t:.3} s the site lies {:.1} km {} the braking arc's reach",
+                excess.abs() / 1e3,
+                if *excess < 0.0 { "short of" } else { "beyond" }
+            ),
             FailureReason::Panic(message) => write!(f, "panic: {message}"),
         }
     }

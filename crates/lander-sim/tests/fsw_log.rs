@@ -143,3 +143,34 @@ fn a_run_with_the_error_budget_logs_format_2_and_replays() {
     let e = perturbed(samples[1]);
     assert!(e.contains("column `a_"), "{e}");
 }
+
+/// A descent to a landing site (configs/pinpoint.toml, with the reference error budget and with
+/// the optimal law) logs format 3: its `#site` lines, the coast samples and control cycles
+/// before ignition, and the site hold of phase (b); it replays bit for bit. A changed site
+/// parameter is found.
+#[test]
+fn a_site_run_logs_format_3_and_replays() {
+    let pinpoint = Config::from_toml_str(include_str!("../../../configs/pinpoint.toml")).unwrap();
+    let budget = include_str!("../../../configs/error-budget.toml");
+    let with_budget =
+        Config::from_toml_str(&format!("{budget}\n{}", include_str!("../../../configs/pinpoint.toml")))
+            .unwrap();
+    let mut optimal = pinpoint.clone();
+    optimal.phase_a.guidance = gnc_core::GuidanceLaw::Optimal;
+    for cfg in [pinpoint, with_budget, optimal] {
+        let (flight, log) = fly_run_logged(&cfg, 1, 3, 1.0).unwrap();
+        assert_eq!(flight.record, fly_run(&cfg, 1, 3, 1.0, false).unwrap().record, "logging changes nothing");
+        let text = text(&log);
+        assert!(text.starts_with(fsw_log::TITLE_3), "{}", &text[..80]);
+        let summary = replay(&text).unwrap_or_else(|e| panic!("replay: {e}"));
+        assert_eq!(summary.calls.iter().sum::<usize>(), log.calls.len());
+        // Coast samples every 5 s until ignition, and a control cycle every 0.1 s of it.
+        let coast = flight.record.coast_s.unwrap();
+        assert_eq!(summary.calls[4], (coast / cfg.phase_a.dt).floor() as usize + 1, "{summary:?} {coast}");
+        assert!(summary.calls[5] as f64 >= coast / cfg.pwm.duty_cycle - 1.0, "{summary:?}");
+        assert!(text.contains("\ncoast,") && text.contains(",ignite,site_in_reach,"), "no ignition line");
+        let xi_0 = text.lines().find(|l| l.starts_with("#site,site.xi_0,")).unwrap();
+        let e = replay(&text.replace(xi_0, "#site,site.xi_0,0.25")).unwrap_err();
+        assert!(e.contains("column"), "{e}");
+    }
+}

@@ -84,8 +84,9 @@ fn a_sinking_start_ignites_no_later_than_the_floor_allows() {
     assert!(miss < -10e3, "the free-range descent from an early ignition lands short: {miss}");
 }
 
-/// A start whose reach after the coast limit stays short of the site fails as
-/// `site_unreachable`, recorded, at the first sample past the limit.
+/// A start whose reach at the coast limit stays short of the site by more than the targeting
+/// stretches (50 km) fails as `site_unreachable`, recorded, at the sample of the limit;
+/// one within the stretch ignites at the limit and flies to the site.
 #[test]
 fn a_start_that_cannot_reach_the_site_is_site_unreachable() {
     let mut cfg = Config::default();
@@ -93,16 +94,24 @@ fn a_start_that_cannot_reach_the_site_is_site_unreachable() {
     let nominal = InitialState::nominal(&cfg);
     let reach = site::reach(&cfg, &nominal, 30.0).unwrap();
     cfg.target.site_downrange_km = Some(reach / 1e3 - 1.0);
-    // 50 m/s slower: about 17 km less reach (347 m per m/s).
-    let slow = InitialState { v_t: nominal.v_t - 50.0, ..nominal };
+    // 200 m/s slower: about 70 km less reach (347 m per m/s).
+    let slow = InitialState { v_t: nominal.v_t - 200.0, ..nominal };
     let r = fly(&cfg, 0, slow, false).unwrap().record;
     assert!(!r.success);
     match r.failure {
-        Some(FailureReason::SiteUnreachable(t)) => assert!(t > 30.0 && t <= 35.0 + 1e-9, "{t}"),
+        Some(FailureReason::SiteUnreachable(t, excess)) => {
+            assert!(t > 25.0 && t <= 30.0 && excess > 50e3, "{t} {excess}")
+        }
         other => panic!("{other:?}"),
     }
     assert_eq!(r.coast_s, None);
     assert_eq!(r.miss_m, None);
+    // 20 m/s slower: about 7 km short at the limit, stretched.
+    let slower = InitialState { v_t: nominal.v_t - 20.0, ..nominal };
+    let r = fly(&cfg, 0, slower, false).unwrap().record;
+    assert!(r.success, "{:?}", r.failure);
+    assert!((r.coast_s.unwrap() - 30.0).abs() < 1e-9, "{:?}", r.coast_s);
+    assert!(r.miss_m.unwrap().abs() < 150.0, "{:?}", r.miss_m);
 }
 
 /// Sites near both ends and in the middle of the nominal start's window, each law flying its

@@ -16,7 +16,7 @@ use rayon::prelude::*;
 use crate::campaign::stats::{Summary, SummaryAccumulator};
 use crate::config::Config;
 use crate::error::{ConfigError, FailureReason};
-use crate::flight::computer::{flight_computer, flight_computer_params};
+use crate::flight::computer::{flight_computer, flight_computer_params, site_target};
 use crate::flight::descent::fly_validated;
 use crate::flight::fsw_log::FswLog;
 use crate::flight::record::{Flight, RunRecord};
@@ -196,7 +196,7 @@ pub fn fly_run_logged(
         "run {index} of campaign seed {seed}, dispersion scale {}{errors}, {which}",
         scale.dispersion
     );
-    let mut log = FswLog::new(source, flight_computer_params(cfg));
+    let mut log = FswLog::new(source, flight_computer_params(cfg), site_target(cfg));
     let draws = RunDraws::draw(cfg, seed, index, scale);
     let flight = fly_validated(cfg, index, &draws, true, fsw, Some(&mut log));
     Ok((flight, log))

@@ -4,7 +4,9 @@
 
 use gnc_core::flat_site::{FlatSiteGuidance, FlatSiteSettings};
 use gnc_core::phase_a::PhaseASite;
-use gnc_core::{FlightComputer, FlightComputerParams, GncError, MoonModel, SiteTarget, VehicleModel};
+use gnc_core::{
+    FlightComputer, FlightComputerParams, GncError, IgnitionParams, MoonModel, SiteTarget, VehicleModel,
+};
 
 use crate::config::Config;
 
@@ -38,20 +40,52 @@ pub fn flight_computer_params(cfg: &Config) -> FlightComputerParams {
 
 /// The flight computer of `cfg`, in its initial state; with a landing site (`[target]`), its
 /// phase (a) targets the site (xi_site(t) = s_site / R_M + omega_M t, model §13) with the
-/// configured law's site problem, and its phase (b) holds the site.
+/// configured law's site problem, it decides the ignition, and its phase (b) holds the site.
 pub fn flight_computer(cfg: &Config) -> Result<FlightComputer, GncError> {
     let fsw = FlightComputer::new(&flight_computer_params(cfg))?;
-    match cfg.target.site_downrange_km {
+    match site_target(cfg) {
         None => Ok(fsw),
-        Some(km) => fsw.with_site(SiteTarget {
-            site: PhaseASite {
-                xi_0: km * 1e3 / cfg.moon.radius,
-                rate: cfg.moon.rotation_rate,
-                flat_site: FlatSiteGuidance::new(FlatSiteSettings::default()),
-            },
-            horizon: cfg.target.horizon(cfg.phase_a.guidance),
-            hold: cfg.target.hold,
-            along_track: cfg.target.along_track,
-        }),
+        Some(target) => fsw.with_site(target),
+    }
+}
+
+/// The landing site of `cfg` as its flight computer targets it, `None` without a site: the
+/// site's angle s_site / R_M and rate omega_M, the site horizon of the configured law, the
+/// hold, the along-track estimate and the ignition rules of `[target]` (the ignition's coast
+/// rate and stretch limits are gnc-core's defaults).
+pub fn site_target(cfg: &Config) -> Option<SiteTarget> {
+    let km = cfg.target.site_downrange_km?;
+    let t = &cfg.target;
+    Some(SiteTarget {
+        site: PhaseASite {
+            xi_0: km * 1e3 / cfg.moon.radius,
+            rate: cfg.moon.rotation_rate,
+            ..site_template().site
+        },
+        horizon: t.horizon(cfg.phase_a.guidance),
+        hold: t.hold,
+        along_track: t.along_track,
+        ignition: IgnitionParams {
+            margin_m: t.ignition_margin_km * 1e3,
+            floor_altitude_m: t.ignition_floor_m,
+            max_coast_s: t.coast_limit_s,
+            ..IgnitionParams::default()
+        },
+    })
+}
+
+/// A site target with every setting at its default and the site at xi = 0, fixed (what a
+/// flight-software log's `#site` lines are read into).
+pub fn site_template() -> SiteTarget {
+    SiteTarget {
+        site: PhaseASite {
+            xi_0: 0.0,
+            rate: 0.0,
+            flat_site: FlatSiteGuidance::new(FlatSiteSettings::default()),
+        },
+        horizon: 0.0,
+        hold: Default::default(),
+        along_track: Default::default(),
+        ignition: IgnitionParams::default(),
     }
 }

@@ -6,15 +6,14 @@
 //! phase change, and touchdown (found by root finding inside the last step).
 //!
 //! With a landing site (`[target]`, model §13) the vehicle first coasts, engine off, its
-//! attitude held at the ignition attitude, until the flight computer's ignition rule
-//! ([`crate::flight::ignition`]) decides; the engine, the phase (a) sample grid, its
-//! navigation instants and the accelerometer's estimators start at ignition. Without a site
+//! attitude held at the ignition attitude, until the flight computer's ignition rules
+//! ([`gnc_core::FlightComputer::coast_sample`]) decide; the engine, the phase (a) sample grid,
+//! its navigation instants and the accelerometer's estimators start at ignition. Without a site
 //! none of this runs: ignition is at t = 0.
 
 use gnc_core::math::wrap_pi;
-use gnc_core::{FlightComputer, GuidanceError, JetAllocation};
+use gnc_core::{FlightComputer, GuidanceError, IgnitionDecision, JetAllocation};
 
-use crate::flight::ignition::{Ignition, IgnitionDecision};
 use crate::model::site::Site;
 
 use crate::config::Config;
@@ -223,15 +222,16 @@ impl Sim<'_> {
     }
 
     /// The coast before ignition (model §13): control cycles of length DC from t = 0, engine off,
-    /// the attitude loop holding the ignition attitude; at every dt_a a navigation instant and a
-    /// sample of the ignition rule. Returns the ignition time (the last cycle cut there), or the
-    /// run's end: `site_unreachable` when no ignition is decided by `target.coast_limit_s`.
-    fn coast_to_ignition(&mut self, mut ignition: Ignition) -> Result<f64, Stop> {
+    /// the attitude loop holding the flight computer's ignition attitude; at every dt_a a
+    /// navigation instant and a coast sample of the flight computer. Returns the ignition time
+    /// (the last cycle cut there), or the run's end: `site_unreachable` when the flight computer
+    /// finds the site out of reach (short of the reach at the first sample, or beyond what the
+    /// targeting stretches at the coast limit).
+    fn coast_to_ignition(&mut self) -> Result<f64, Stop> {
         let cfg = self.cfg;
         let dc = cfg.pwm.duty_cycle;
         let dt_a = cfg.phase_a.dt;
         let n_a = (dt_a / dc).round() as u64;
-        let limit = cfg.target.coast_limit_s;
         let off = |jets| Actuators { main_engine: false, jets };
         let mut t_ignition: Option<f64> = None;
         self.record(off(Jets::Off));
@@ -247,21 +247,23 @@ impl Sim<'_> {
             // thrust or delays (its estimators start at ignition).
             let _ = self.sensors.accelerometer_sample(t_c);
             if navigation && t_ignition.is_none() {
-                if t_c > limit {
-                    return Err(Stop::Failed(FailureReason::SiteUnreachable(t_c)));
-                }
-                match ignition.sample(t_c, &m, dt_a) {
-                    IgnitionDecision::Coast => {}
-                    IgnitionDecision::Latest(_) => {
-                        self.fsw.abandon_site();
-                        return Ok(t_c);
+                let decision = self.fsw.coast_sample(t_c, &m);
+                self.log(|| FswCall::Coast { t: t_c, m, result: decision });
+                match decision {
+                    Ok(IgnitionDecision::Coast) => {}
+                    Ok(IgnitionDecision::IgniteAt { time, .. }) if time <= t_c => return Ok(t_c),
+                    Ok(IgnitionDecision::IgniteAt { time, .. }) => t_ignition = Some(time),
+                    Ok(IgnitionDecision::Unreachable { excess_m }) => {
+                        return Err(Stop::Failed(FailureReason::SiteUnreachable(t_c, excess_m)));
                     }
-                    IgnitionDecision::Ignite(t) if t <= t_c => return Ok(t_c),
-                    IgnitionDecision::Ignite(t) => t_ignition = Some(t),
+                    Err(e) => {
+                        let message = e.to_string();
+                        return Err(Stop::Failed(FailureReason::Guidance { t: t_c, message }));
+                    }
                 }
             }
-            let command = ignition.coast_attitude(t_c, &m);
-            let ctl = self.fsw.control_cycle_to(t_c, &m, command);
+            let ctl = self.fsw.coast_control_cycle(t_c, &m);
+            self.log(|| FswCall::CoastControl { t: t_c, m, output: ctl });
             if !(ctl.torque.is_finite() && ctl.command.psi.is_finite()) {
                 return Err(Stop::Failed(FailureReason::NonFinite(t_c)));
             }
@@ -387,11 +389,11 @@ pub(crate) fn fly_validated(
     let mut counters = Counters::default();
     let mut phase_change = None;
     let mut coast_s = None;
-    let outcome = match Ignition::of(cfg) {
+    let outcome = match cfg.target.site_downrange_km {
         None => descend(&mut sim, MainEngine::new(draws.delays), 0.0, &mut counters, &mut phase_change),
-        Some(ignition) => {
+        Some(_) => {
             sim.phase = Phase::Coast;
-            match coast(&mut sim, ignition) {
+            match sim.coast_to_ignition() {
                 Ok(t_ignition) => {
                     coast_s = Some(t_ignition);
                     sim.phase = Phase::A;
@@ -449,11 +451,6 @@ pub(crate) fn fly_validated(
             .and_then(|_| sim.fsw.site_error_estimate().or_else(|| miss(sim.measured.xi, sim.measured_at))),
     };
     Flight { record, history: sim.history }
-}
-
-/// The coast of a descent to a site, then its ignition time ([`Sim::coast_to_ignition`]).
-fn coast(sim: &mut Sim<'_>, ignition: Ignition) -> Result<f64, Stop> {
-    sim.coast_to_ignition(ignition)
 }
 
 /// The event loop from ignition at `t_ignition` (0 without a site): control cycles of length DC

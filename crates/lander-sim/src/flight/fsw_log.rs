@@ -25,6 +25,7 @@ use std::io::{self, Write};
 use gnc_core::computer::{ControlOutput, PhaseASample};
 use gnc_core::{
     BangOffBangCommand, FlightComputer, FlightComputerParams, GncError, GuidanceError, GuidanceLaw,
+    IgnitionDecision, IgnitionReason, SiteTarget,
 };
 
 use crate::flight::computer::Measurement;
@@ -39,8 +40,20 @@ pub const TITLE: &str = "# gnc-core flight-software log, format 1";
 /// in the last column, `specific_force`.
 pub const TITLE_2: &str = "# gnc-core flight-software log, format 2";
 
-/// Columns of format 1: every column but the last.
+/// First line of a log of format 3: format 2 with a landing site (model §13): `#site` lines
+/// after the `#param` lines, and the `coast` and `coast_control` calls of the coast before
+/// ignition ([`FlightComputer::coast_sample`], [`FlightComputer::coast_control_cycle`]), their
+/// outputs in the last four columns.
+pub const TITLE_3: &str = "# gnc-core flight-software log, format 3";
+
+/// Columns of format 1: the first 36.
 pub const FORMAT_1_COLUMNS: usize = 36;
+
+/// Columns of format 2: the first 37.
+pub const FORMAT_2_COLUMNS: usize = 37;
+
+/// Prefix of a landing-site parameter line (format 3).
+const SITE_PREFIX: &str = "#site,";
 
 /// The leading columns that are the inputs of a call (`kind` ... `phase_b`).
 const INPUT_COLUMNS: usize = 10;
@@ -49,7 +62,7 @@ const INPUT_COLUMNS: usize = 10;
 const PARAM_PREFIX: &str = "#param,";
 
 /// The columns of a log line, in order.
-pub const COLUMNS: [&str; 37] = [
+pub const COLUMNS: [&str; 41] = [
     "kind",
     "t",
     "r",
@@ -87,6 +100,10 @@ pub const COLUMNS: [&str; 37] = [
     "c_on_time",
     "c_sign",
     "specific_force",
+    "i_decision",
+    "i_reason",
+    "i_time",
+    "i_excess",
 ];
 
 /// The type of a log column's values (an empty cell is a value of none).
@@ -101,11 +118,11 @@ pub enum ColumnType {
 }
 
 /// The type of each column of [`COLUMNS`], in order.
-pub const COLUMN_TYPES: [ColumnType; 37] = {
+pub const COLUMN_TYPES: [ColumnType; 41] = {
     use ColumnType::{Float as F, Int as I, Text as T};
     [
         T, F, F, F, F, F, F, F, F, I, T, T, F, F, F, F, F, I, I, F, I, T, T, F, F, T, F, F, F, F, F, F, F, F,
-        F, I, F,
+        F, I, F, T, T, F, F,
     ]
 };
 
@@ -123,7 +140,7 @@ pub enum LogCell {
 }
 
 /// The log as a table: one row of [`COLUMNS`] per call, in order (the lines of
-/// [`write_fsw_log`], every column of format 2, as values).
+/// [`write_fsw_log`], every column of format 3, as values).
 pub fn log_rows(log: &FswLog) -> impl Iterator<Item = [LogCell; COLUMNS.len()]> + '_ {
     log.calls.iter().map(|c| c.cells().map(LogCell::from))
 }
@@ -181,6 +198,24 @@ pub enum FswCall {
         /// The specific force along x_b, m/s^2.
         specific_force: f64,
     },
+    /// [`FlightComputer::coast_sample`] at time `t` (with a landing site).
+    Coast {
+        /// Time, s.
+        t: f64,
+        /// The measurement.
+        m: Measurement,
+        /// What it returned.
+        result: Result<IgnitionDecision, GncError>,
+    },
+    /// [`FlightComputer::coast_control_cycle`] at time `t` (with a landing site).
+    CoastControl {
+        /// Time, s.
+        t: f64,
+        /// The measurement.
+        m: Measurement,
+        /// What it returned.
+        output: ControlOutput,
+    },
 }
 
 /// The calls of one run and the parameters of the flight computer that made them.
@@ -190,6 +225,8 @@ pub struct FswLog {
     pub source: String,
     /// The flight computer's parameters.
     pub params: FlightComputerParams,
+    /// Its landing site, if any ([`FlightComputer::with_site`]).
+    pub site: Option<SiteTarget>,
     /// Every call, in order.
     pub calls: Vec<FswCall>,
 }
@@ -214,7 +251,21 @@ pub enum FswKind {
     Control,
     /// [`FlightComputer::accelerometer_sample`].
     Accelerometer,
+    /// [`FlightComputer::coast_sample`].
+    Coast,
+    /// [`FlightComputer::coast_control_cycle`].
+    CoastControl,
 }
+
+/// Every entry point, in the order of [`ReplaySummary::calls`].
+const KINDS: [FswKind; 6] = [
+    FswKind::PhaseA,
+    FswKind::PhaseB,
+    FswKind::Control,
+    FswKind::Accelerometer,
+    FswKind::Coast,
+    FswKind::CoastControl,
+];
 
 /// What one call was given: its kind, time, measurement and phase flag.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -243,6 +294,8 @@ impl FswInput {
                 fc.accelerometer_sample(specific_force, &m);
                 FswCall::Accelerometer { t, m, specific_force }
             }
+            FswKind::Coast => FswCall::Coast { t, m, result: fc.coast_sample(t, &m) },
+            FswKind::CoastControl => FswCall::CoastControl { t, m, output: fc.coast_control_cycle(t, &m) },
         }
     }
 }
@@ -263,6 +316,12 @@ impl FswCall {
             FswCall::Accelerometer { t, m, specific_force } => {
                 FswInput { kind: FswKind::Accelerometer, t, m, phase_b: false, specific_force }
             }
+            FswCall::Coast { t, m, .. } => {
+                FswInput { kind: FswKind::Coast, t, m, phase_b: false, specific_force: 0.0 }
+            }
+            FswCall::CoastControl { t, m, .. } => {
+                FswInput { kind: FswKind::CoastControl, t, m, phase_b: false, specific_force: 0.0 }
+            }
         }
     }
 
@@ -282,6 +341,9 @@ impl FswCall {
             FswCall::PhaseB { result: Err(_), .. } => c[10] = Cell::Text("invalid_argument"),
             FswCall::Control { output, .. } => control_cells(&mut c, output),
             FswCall::Accelerometer { specific_force, .. } => c[36] = Cell::F64(*specific_force),
+            FswCall::Coast { result: Ok(d), .. } => coast_cells(&mut c, d),
+            FswCall::Coast { result: Err(_), .. } => c[10] = Cell::Text("invalid_argument"),
+            FswCall::CoastControl { output, .. } => control_cells(&mut c, output),
         }
         c
     }
@@ -321,6 +383,31 @@ fn kind_name(kind: FswKind) -> &'static str {
         FswKind::PhaseB => "phase_b",
         FswKind::Control => "control",
         FswKind::Accelerometer => "accelerometer",
+        FswKind::Coast => "coast",
+        FswKind::CoastControl => "coast_control",
+    }
+}
+
+/// A coast sample's decision: `coast`, `ignite` (with its rule: `site_in_reach`,
+/// `latest_ignition`, `coast_limit`), `unreachable`; the ignition time and the site's distance
+/// beyond the reach.
+fn coast_cells(c: &mut [Cell; COLUMNS.len()], d: &IgnitionDecision) {
+    match *d {
+        IgnitionDecision::Coast => c[37] = Cell::Text("coast"),
+        IgnitionDecision::IgniteAt { time, reason, excess_m } => {
+            c[37] = Cell::Text("ignite");
+            c[38] = Cell::Text(match reason {
+                IgnitionReason::SiteInReach => "site_in_reach",
+                IgnitionReason::LatestIgnition => "latest_ignition",
+                IgnitionReason::CoastLimit => "coast_limit",
+            });
+            c[39] = Cell::F64(time);
+            c[40] = Cell::F64(excess_m);
+        }
+        IgnitionDecision::Unreachable { excess_m } => {
+            c[37] = Cell::Text("unreachable");
+            c[40] = Cell::F64(excess_m);
+        }
     }
 }
 
@@ -459,10 +546,55 @@ pub static PARAMS: &[Param] = &[
     param!(optional "vehicle.mass", vehicle.mass),
 ];
 
+/// A landing-site parameter of the flight computer as the log writes and reads it (format 3;
+/// the site laws' own settings are their defaults, as the configuration builds them).
+pub struct SiteParam {
+    /// Its name: the field of [`SiteTarget`] (`site.xi_0`, `hold.max_speed_m_s`, ...).
+    pub name: &'static str,
+    /// Its value as text.
+    pub get: fn(&SiteTarget) -> String,
+    /// Sets it from text; the error says why the text is not a value.
+    pub set: fn(&mut SiteTarget, &str) -> Result<(), String>,
+}
+
+macro_rules! site_param {
+    ($name:literal, $($field:ident).+) => {
+        SiteParam {
+            name: $name,
+            get: |p| p.$($field).+.to_string(),
+            set: |p, v| {
+                p.$($field).+ = v.parse().map_err(|e| format!("`{v}`: {e}"))?;
+                Ok(())
+            },
+        }
+    };
+}
+
+/// Every parameter of a [`SiteTarget`], in the order of the log.
+pub static SITE_PARAMS: &[SiteParam] = &[
+    site_param!("site.xi_0", site.xi_0),
+    site_param!("site.rate", site.rate),
+    site_param!("horizon", horizon),
+    site_param!("hold.time_constant_s", hold.time_constant_s),
+    site_param!("hold.max_speed_m_s", hold.max_speed_m_s),
+    site_param!("hold.taper_altitude_m", hold.taper_altitude_m),
+    site_param!("hold.touchdown_altitude_m", hold.touchdown_altitude_m),
+    site_param!("hold.capture_radius_m", hold.capture_radius_m),
+    site_param!("along_track.fix_sigma_m", along_track.fix_sigma_m),
+    site_param!("along_track.velocity_sigma_m_s", along_track.velocity_sigma_m_s),
+    site_param!("along_track.initial_sigma_m", along_track.initial_sigma_m),
+    site_param!("ignition.margin_m", ignition.margin_m),
+    site_param!("ignition.floor_altitude_m", ignition.floor_altitude_m),
+    site_param!("ignition.max_coast_s", ignition.max_coast_s),
+    site_param!("ignition.coast_rate_m_s", ignition.coast_rate_m_s),
+    site_param!("ignition.max_beyond_m", ignition.max_beyond_m),
+    site_param!("ignition.max_short_m", ignition.max_short_m),
+];
+
 impl FswLog {
-    /// An empty log of the flight computer built with `params`.
-    pub fn new(source: String, params: FlightComputerParams) -> Self {
-        FswLog { source, params, calls: Vec::with_capacity(4096) }
+    /// An empty log of the flight computer built with `params`, and its landing site.
+    pub fn new(source: String, params: FlightComputerParams, site: Option<SiteTarget>) -> Self {
+        FswLog { source, params, site, calls: Vec::with_capacity(4096) }
     }
 
     /// Appends a call.
@@ -474,8 +606,12 @@ impl FswLog {
 /// Writes `log` in the format of this module (module documentation).
 pub fn write_fsw_log<W: Write>(out: &mut W, log: &FswLog) -> io::Result<()> {
     let format_2 = log.calls.iter().any(|c| matches!(c, FswCall::Accelerometer { .. }));
-    let columns = if format_2 { COLUMNS.len() } else { FORMAT_1_COLUMNS };
-    writeln!(out, "{}", if format_2 { TITLE_2 } else { TITLE })?;
+    let (title, columns) = match (log.site.is_some(), format_2) {
+        (true, _) => (TITLE_3, COLUMNS.len()),
+        (false, true) => (TITLE_2, FORMAT_2_COLUMNS),
+        (false, false) => (TITLE, FORMAT_1_COLUMNS),
+    };
+    writeln!(out, "{title}")?;
     writeln!(out, "# {}", log.source)?;
     writeln!(out, "# f64 values: shortest round-trip decimal (strtod reads them back exactly)")?;
     let defaults = FlightComputerParams::default();
@@ -483,6 +619,11 @@ pub fn write_fsw_log<W: Write>(out: &mut W, log: &FswLog) -> io::Result<()> {
         let value = (p.get)(&log.params);
         if !p.optional || value != (p.get)(&defaults) {
             writeln!(out, "{PARAM_PREFIX}{},{value}", p.name)?;
+        }
+    }
+    if let Some(site) = &log.site {
+        for p in SITE_PARAMS {
+            writeln!(out, "{SITE_PREFIX}{},{}", p.name, (p.get)(site))?;
         }
     }
     writeln!(out, "{}", COLUMNS[..columns].join(","))?;
@@ -507,8 +648,8 @@ pub struct ReplaySummary {
     /// Parameters read.
     pub params: usize,
     /// Calls replayed: phase (a) samples, phase (b) samples, control cycles, accelerometer
-    /// samples.
-    pub calls: [usize; 4],
+    /// samples, coast samples, coast control cycles.
+    pub calls: [usize; 6],
     /// Output values compared (every non-empty output cell of every call, bit for bit).
     pub values: usize,
 }
@@ -518,10 +659,10 @@ fn parse_inputs(cells: &[&str]) -> Result<FswInput, String> {
     let f = |i: usize| {
         cells[i].parse::<f64>().map_err(|e| format!("column `{}`: `{}`: {e}", COLUMNS[i], cells[i]))
     };
-    let kind = [FswKind::PhaseA, FswKind::PhaseB, FswKind::Control, FswKind::Accelerometer]
-        .into_iter()
-        .find(|k| kind_name(*k) == cells[0])
-        .ok_or(format!("column `kind`: `{}` is not phase_a, phase_b, control or accelerometer", cells[0]))?;
+    let kind = KINDS.into_iter().find(|k| kind_name(*k) == cells[0]).ok_or(format!(
+        "column `kind`: `{}` is not phase_a, phase_b, control, accelerometer, coast or coast_control",
+        cells[0]
+    ))?;
     let m =
         Measurement { r: f(2)?, xi: f(3)?, v_r: f(4)?, v_t: f(5)?, psi: f(6)?, psi_dot: f(7)?, mass: f(8)? };
     let phase_b = match cells[9] {
@@ -558,6 +699,8 @@ pub fn replay(text: &str) -> Result<ReplaySummary, String> {
     let mut lines = text.lines().enumerate();
     let mut params = FlightComputerParams::default();
     let mut seen = vec![false; PARAMS.len()];
+    let mut site_seen = vec![false; SITE_PARAMS.len()];
+    let mut site: Option<SiteTarget> = None;
     let mut summary = ReplaySummary::default();
     let header = loop {
         let Some((n, line)) = lines.next() else { return Err("no header line".into()) };
@@ -568,6 +711,14 @@ pub fn replay(text: &str) -> Result<ReplaySummary, String> {
             (PARAMS[i].set)(&mut params, value).map_err(|e| format!("line {}: `{name}` = {e}", n + 1))?;
             seen[i] = true;
             summary.params += 1;
+        } else if let Some(rest) = line.strip_prefix(SITE_PREFIX) {
+            let (name, value) = rest.split_once(',').ok_or(format!("line {}: no value", n + 1))?;
+            let i = SITE_PARAMS.iter().position(|p| p.name == name);
+            let i = i.ok_or(format!("line {}: unknown site parameter `{name}`", n + 1))?;
+            let target = site.get_or_insert_with(crate::flight::computer::site_template);
+            (SITE_PARAMS[i].set)(target, value).map_err(|e| format!("line {}: `{name}` = {e}", n + 1))?;
+            site_seen[i] = true;
+            summary.params += 1;
         } else if !line.starts_with('#') {
             break line;
         }
@@ -575,14 +726,19 @@ pub fn replay(text: &str) -> Result<ReplaySummary, String> {
     if let Some(i) = seen.iter().zip(PARAMS).position(|(s, p)| !s && !p.optional) {
         return Err(format!("parameter `{}` is missing", PARAMS[i].name));
     }
-    let columns = if header == COLUMNS[..FORMAT_1_COLUMNS].join(",") {
-        FORMAT_1_COLUMNS
-    } else if header == COLUMNS.join(",") {
-        COLUMNS.len()
-    } else {
-        return Err(format!("the header is not the columns of format 1 or 2: `{header}`"));
-    };
+    if site.is_some()
+        && let Some(i) = site_seen.iter().position(|s| !s)
+    {
+        return Err(format!("site parameter `{}` is missing", SITE_PARAMS[i].name));
+    }
+    let columns = [FORMAT_1_COLUMNS, FORMAT_2_COLUMNS, COLUMNS.len()]
+        .into_iter()
+        .find(|&n| header == COLUMNS[..n].join(","))
+        .ok_or(format!("the header is not the columns of format 1, 2 or 3: `{header}`"))?;
     let mut fc = FlightComputer::new(&params).map_err(|e| format!("the parameters: {e}"))?;
+    if let Some(target) = site {
+        fc = fc.with_site(target).map_err(|e| format!("the site parameters: {e}"))?;
+    }
     for (n, line) in lines {
         let cells: Vec<&str> = line.split(',').collect();
         if cells.len() != columns {
@@ -602,8 +758,11 @@ pub fn replay(text: &str) -> Result<ReplaySummary, String> {
                 ));
             }
         }
-        summary.values +=
-            fresh.cells()[INPUT_COLUMNS..FORMAT_1_COLUMNS].iter().filter(|c| **c != Cell::Empty).count();
+        summary.values += fresh.cells()[INPUT_COLUMNS..columns]
+            .iter()
+            .enumerate()
+            .filter(|(j, c)| **c != Cell::Empty && INPUT_COLUMNS + j != FORMAT_2_COLUMNS - 1)
+            .count();
         summary.calls[input.kind as usize] += 1;
     }
     Ok(summary)
@@ -619,8 +778,11 @@ mod tests {
         let mut cfg: Config = Config::default();
         cfg.thrust_estimation.time_constant = 0.5; // accelerometer calls too (format 2)
         let (_, log) = crate::campaign::montecarlo::fly_run_logged(&cfg, 1, 0, 1.0).unwrap();
+        // A descent to a site: the coast samples (format 3).
+        cfg.target.site_downrange_km = Some(395.0);
+        let (_, site_log) = crate::campaign::montecarlo::fly_run_logged(&cfg, 1, 0, 1.0).unwrap();
         let mut seen = [false; COLUMNS.len()];
-        for row in log_rows(&log) {
+        for row in log_rows(&log).chain(log_rows(&site_log)) {
             for (j, cell) in row.iter().enumerate() {
                 let ok = match (cell, COLUMN_TYPES[j]) {
                     (LogCell::F64(_), ColumnType::Float)
@@ -634,6 +796,7 @@ mod tests {
             }
         }
         assert_eq!(log_rows(&log).count(), log.calls.len());
+        assert_eq!(log_rows(&site_log).count(), site_log.calls.len());
         let unseen: Vec<_> = COLUMNS.iter().zip(seen).filter(|(_, s)| !s).map(|(c, _)| *c).collect();
         assert!(unseen.is_empty(), "never written: {unseen:?}");
     }

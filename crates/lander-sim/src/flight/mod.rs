@@ -7,7 +7,6 @@ pub mod computer;
 pub mod descent;
 pub mod envelope;
 pub mod fsw_log;
-pub mod ignition;
 pub mod optimality;
 pub mod record;
 pub mod reference;
