@@ -6,7 +6,10 @@
  *       within the documented evaluation bound;
  *   (b) replays tests/data/fsw_log_7.csv, every flight-computer call of run 7 of the paper's
  *       campaign, and tests/data/fsw_log_budget_3.csv, run 3 of seed 1 with the error budget
- *       (format 2: the accelerometer samples, the flight software's error-budget parameters):
+ *       (format 2: the accelerometer samples, the flight software's error-budget parameters),
+ *       and tests/data/fsw_log_site_3.csv, run 3 of seed 1 with configs/pinpoint.toml (format 3:
+ *       the landing site, the coast samples and control cycles before ignition, phase (b)
+ *       holding the site):
  *       a fresh flight computer built from the parameters the log records is fed the recorded
  *       inputs in order, and every output must equal the recorded one bit for bit (the log's
  *       decimals are shortest round-trip, so strtod gives back the exact doubles).
@@ -26,6 +29,7 @@
 #define FLAT_CSV "tests/data/flat_guidance.csv"
 #define FSW_LOG "tests/data/fsw_log_7.csv"
 #define FSW_LOG_BUDGET "tests/data/fsw_log_budget_3.csv"
+#define FSW_LOG_SITE "tests/data/fsw_log_site_3.csv"
 #define MAX_LINE 4096
 #define MAX_CELLS 64
 
@@ -227,6 +231,47 @@ static struct param {
 };
 #define N_PARAMS (sizeof params / sizeof params[0])
 
+/* Every landing-site parameter of a log of format 3 (lander_sim::fsw_log::SITE_PARAMS), at its
+   place in GncSiteTarget. */
+#define SITE(name, field) {name, offsetof(GncSiteTarget, field), 0}
+static struct site_param {
+    const char *name;
+    size_t offset;
+    int seen;
+} site_params[] = {
+    SITE("site.xi_0", site_xi_0),
+    SITE("site.rate", site_rate),
+    SITE("horizon", horizon),
+    SITE("hold.time_constant_s", hold_time_constant_s),
+    SITE("hold.max_speed_m_s", hold_max_speed_m_s),
+    SITE("hold.taper_altitude_m", hold_taper_altitude_m),
+    SITE("hold.touchdown_altitude_m", hold_touchdown_altitude_m),
+    SITE("hold.capture_radius_m", hold_capture_radius_m),
+    SITE("along_track.fix_sigma_m", along_track_fix_sigma_m),
+    SITE("along_track.velocity_sigma_m_s", along_track_velocity_sigma_m_s),
+    SITE("along_track.initial_sigma_m", along_track_initial_sigma_m),
+    SITE("ignition.margin_m", ignition_margin_m),
+    SITE("ignition.floor_altitude_m", ignition_floor_altitude_m),
+    SITE("ignition.max_coast_s", ignition_max_coast_s),
+    SITE("ignition.coast_rate_m_s", ignition_coast_rate_m_s),
+    SITE("ignition.max_beyond_m", ignition_max_beyond_m),
+    SITE("ignition.max_short_m", ignition_max_short_m),
+};
+#define N_SITE_PARAMS (sizeof site_params / sizeof site_params[0])
+
+static int set_site_param(GncSiteTarget *s, const char *name, const char *value) {
+    for (size_t i = 0; i < N_SITE_PARAMS; i++) {
+        double x;
+        if (strcmp(site_params[i].name, name) != 0 || !parse_f64(value, &x)) {
+            continue;
+        }
+        memcpy((char *)s + site_params[i].offset, &x, sizeof x);
+        site_params[i].seen = 1;
+        return 1;
+    }
+    return 0;
+}
+
 static int set_param(GncParams *p, const char *name, const char *value) {
     for (size_t i = 0; i < N_PARAMS; i++) {
         if (strcmp(params[i].name, name) != 0) {
@@ -274,7 +319,8 @@ static struct {
     int b_engine_on, b_main_rule, b_jets, b_attitude_fraction, b_direction, b_jet_rule, b_v_e1,
         b_v_ef, b_r11, b_eta_m;
     int c_psi_c, c_psi_c_dot, c_psi_c_ddot, c_torque, c_on_time, c_sign;
-    int specific_force; /* format 2 only, else -1 */
+    int specific_force; /* formats 2 and 3, else -1 */
+    int i_decision, i_reason, i_time, i_excess; /* format 3 only, else -1 */
 } col;
 
 /* The log being replayed. */
@@ -306,10 +352,22 @@ static int find_columns(char **cells, size_t n) {
             return 0;
         }
     }
-    col.specific_force = -1;
-    for (size_t i = 0; i < n; i++) {
-        if (strcmp(cells[i], "specific_force") == 0) {
-            col.specific_force = (int)i;
+    struct {
+        const char *name;
+        int *index;
+    } optional[] = {
+        {"specific_force", &col.specific_force},
+        {"i_decision", &col.i_decision},
+        {"i_reason", &col.i_reason},
+        {"i_time", &col.i_time},
+        {"i_excess", &col.i_excess},
+    };
+    for (size_t w = 0; w < sizeof optional / sizeof optional[0]; w++) {
+        *optional[w].index = -1;
+        for (size_t i = 0; i < n; i++) {
+            if (strcmp(cells[i], optional[w].name) == 0) {
+                *optional[w].index = (int)i;
+            }
         }
     }
     return 1;
@@ -358,9 +416,16 @@ static void replay_phase_a(GncFlightComputer *fc, double t, const GncMeasurement
         same_f64(col.a_t_k, "a_t_k", out.t_k);
         same_f64(col.a_xi_k, "a_xi_k", out.xi_k);
         same_f64(col.a_t_go, "a_t_go", out.t_go);
-        same_f64(col.a_lambda1, "a_lambda1", out.lambda1);
-        same_f64(col.a_lambda3, "a_lambda3", out.lambda3);
-        same_f64(col.a_residual, "a_residual", out.residual);
+        if (out.flat) {
+            same_f64(col.a_lambda1, "a_lambda1", out.lambda1);
+            same_f64(col.a_lambda3, "a_lambda3", out.lambda3);
+            same_f64(col.a_residual, "a_residual", out.residual);
+        } else {
+            /* A site law's solution: the log leaves the flat law's unknowns empty. */
+            same_text(col.a_lambda1, "a_lambda1", "");
+            same_text(col.a_lambda3, "a_lambda3", "");
+            same_text(col.a_residual, "a_residual", "");
+        }
     }
     if (st == GNC_STATUS_OK || st == GNC_STATUS_NO_CONVERGENCE) {
         same_int(col.a_iterations, "a_iterations", out.iterations);
@@ -368,9 +433,9 @@ static void replay_phase_a(GncFlightComputer *fc, double t, const GncMeasurement
     }
 }
 
-static void replay_phase_b(GncFlightComputer *fc, const GncMeasurement *m) {
+static void replay_phase_b(GncFlightComputer *fc, double t, const GncMeasurement *m) {
     GncPhaseBOutput out;
-    GncStatus st = gnc_fc_phase_b_sample(fc, m, &out);
+    GncStatus st = gnc_fc_phase_b_sample_at(fc, t, m, &out);
     same_text(col.status, "status", gnc_status_name(st));
     if (st != GNC_STATUS_OK) {
         return;
@@ -387,19 +452,46 @@ static void replay_phase_b(GncFlightComputer *fc, const GncMeasurement *m) {
     same_f64(col.b_eta_m, "b_eta_m", out.eta_m);
 }
 
-static void replay_control(GncFlightComputer *fc, double t, const GncMeasurement *m, uint8_t phase_b) {
-    GncControlOutput out;
-    GncStatus st = gnc_fc_control_cycle(fc, t, m, phase_b, &out);
+static void replay_coast(GncFlightComputer *fc, double t, const GncMeasurement *m) {
+    GncCoastOutput out;
+    GncStatus st = gnc_fc_coast_sample(fc, t, m, &out);
     same_text(col.status, "status", gnc_status_name(st));
     if (st != GNC_STATUS_OK) {
         return;
     }
-    same_f64(col.c_psi_c, "c_psi_c", out.psi_c);
-    same_f64(col.c_psi_c_dot, "c_psi_c_dot", out.psi_c_dot);
-    same_f64(col.c_psi_c_ddot, "c_psi_c_ddot", out.psi_c_ddot);
-    same_f64(col.c_torque, "c_torque", out.torque);
-    same_f64(col.c_on_time, "c_on_time", out.pulse_on_time);
-    same_int(col.c_sign, "c_sign", out.pulse_sign);
+    same_text(col.i_decision, "i_decision", gnc_ignition_decision_name(out.decision));
+    if (out.decision == GNC_IGNITION_DECISION_IGNITE) {
+        same_text(col.i_reason, "i_reason", gnc_ignition_reason_name(out.reason));
+        same_f64(col.i_time, "i_time", out.time);
+    }
+    if (out.decision != GNC_IGNITION_DECISION_COAST) {
+        same_f64(col.i_excess, "i_excess", out.excess_m);
+    }
+}
+
+static void same_control(GncStatus st, const GncControlOutput *out);
+
+static void replay_control(GncFlightComputer *fc, double t, const GncMeasurement *m, uint8_t phase_b) {
+    GncControlOutput out;
+    same_control(gnc_fc_control_cycle(fc, t, m, phase_b, &out), &out);
+}
+
+static void replay_coast_control(GncFlightComputer *fc, double t, const GncMeasurement *m) {
+    GncControlOutput out;
+    same_control(gnc_fc_coast_control_cycle(fc, t, m, &out), &out);
+}
+
+static void same_control(GncStatus st, const GncControlOutput *out) {
+    same_text(col.status, "status", gnc_status_name(st));
+    if (st != GNC_STATUS_OK) {
+        return;
+    }
+    same_f64(col.c_psi_c, "c_psi_c", out->psi_c);
+    same_f64(col.c_psi_c_dot, "c_psi_c_dot", out->psi_c_dot);
+    same_f64(col.c_psi_c_ddot, "c_psi_c_ddot", out->psi_c_ddot);
+    same_f64(col.c_torque, "c_torque", out->torque);
+    same_f64(col.c_on_time, "c_on_time", out->pulse_on_time);
+    same_int(col.c_sign, "c_sign", out->pulse_sign);
 }
 
 static int replay_log(const char *path) {
@@ -408,6 +500,9 @@ static int replay_log(const char *path) {
     for (size_t i = 0; i < N_PARAMS; i++) {
         params[i].seen = 0;
     }
+    for (size_t i = 0; i < N_SITE_PARAMS; i++) {
+        site_params[i].seen = 0;
+    }
     FILE *f = fopen(path, "r");
     if (f == NULL) {
         fail("cannot open the log", 0, path);
@@ -415,12 +510,15 @@ static int replay_log(const char *path) {
     }
     GncParams p;
     gnc_params_default(&p);
+    GncSiteTarget site;
+    gnc_site_target_default(&site);
+    int has_site = 0;
     char line[MAX_LINE];
     char *cells[MAX_CELLS];
     long lineno = 0;
     size_t n_params = 0;
     GncFlightComputer *fc = NULL;
-    long calls[4] = {0, 0, 0, 0};
+    long calls[6] = {0, 0, 0, 0, 0, 0};
     int failures_before = failures;
     while (fgets(line, sizeof line, f) != NULL) {
         lineno++;
@@ -429,6 +527,15 @@ static int replay_log(const char *path) {
             if (n != 2 || !set_param(&p, cells[0], cells[1])) {
                 fail("unknown or unreadable parameter", lineno, cells[0]);
             }
+            n_params++;
+            continue;
+        }
+        if (strncmp(line, "#site,", 6) == 0) {
+            size_t n = split(line + 6, cells, MAX_CELLS);
+            if (n != 2 || !set_site_param(&site, cells[0], cells[1])) {
+                fail("unknown or unreadable site parameter", lineno, cells[0]);
+            }
+            has_site = 1;
             n_params++;
             continue;
         }
@@ -450,6 +557,15 @@ static int replay_log(const char *path) {
                 fail("gnc_fc_create", lineno, gnc_last_error_message());
                 break;
             }
+            for (size_t i = 0; has_site && i < N_SITE_PARAMS; i++) {
+                if (!site_params[i].seen) {
+                    fail("site parameter missing from the log", 0, site_params[i].name);
+                }
+            }
+            if (has_site && gnc_fc_set_site(fc, &site) != GNC_STATUS_OK) {
+                fail("gnc_fc_set_site", lineno, gnc_last_error_message());
+                break;
+            }
             continue;
         }
         row = cells;
@@ -462,7 +578,7 @@ static int replay_log(const char *path) {
                  parse_f64(cells[col.v_t], &m.v_t) && parse_f64(cells[col.psi], &m.psi) &&
                  parse_f64(cells[col.psi_dot], &m.psi_dot) && parse_f64(cells[col.mass], &m.mass) &&
                  parse_i64(cells[col.phase_b], &phase_b) && (phase_b == 0 || phase_b == 1);
-        size_t columns = col.specific_force < 0 ? 36 : 37;
+        size_t columns = col.i_decision >= 0 ? 41 : col.specific_force < 0 ? 36 : 37;
         if (n != columns || !ok) {
             fail(path, lineno, "unreadable inputs");
             continue;
@@ -471,7 +587,7 @@ static int replay_log(const char *path) {
             replay_phase_a(fc, t, &m);
             calls[0]++;
         } else if (strcmp(cells[col.kind], "phase_b") == 0) {
-            replay_phase_b(fc, &m);
+            replay_phase_b(fc, t, &m);
             calls[1]++;
         } else if (strcmp(cells[col.kind], "control") == 0) {
             replay_control(fc, t, &m, (uint8_t)phase_b);
@@ -486,18 +602,25 @@ static int replay_log(const char *path) {
             GncStatus st = gnc_fc_accelerometer_sample(fc, specific_force, &m);
             same_text(col.status, "status", gnc_status_name(st));
             calls[3]++;
+        } else if (strcmp(cells[col.kind], "coast") == 0 && col.i_decision >= 0) {
+            replay_coast(fc, t, &m);
+            calls[4]++;
+        } else if (strcmp(cells[col.kind], "coast_control") == 0 && col.i_decision >= 0) {
+            replay_coast_control(fc, t, &m);
+            calls[5]++;
         } else {
             fail(path, lineno, "unknown kind");
         }
     }
     fclose(f);
     gnc_fc_destroy(fc);
-    long total = calls[0] + calls[1] + calls[2] + calls[3];
+    long total = calls[0] + calls[1] + calls[2] + calls[3] + calls[4] + calls[5];
     int good = failures == failures_before && total > 0;
     printf("replay %s: %zu parameters, %ld calls (%ld phase_a, %ld phase_b, %ld control, %ld "
-           "accelerometer), %ld outputs compared bit for bit, %d differ\n",
-           path, n_params, total, calls[0], calls[1], calls[2], calls[3], compared,
-           failures - failures_before);
+           "accelerometer, %ld coast, %ld coast_control), %ld outputs compared bit for bit, %d "
+           "differ\n",
+           path, n_params, total, calls[0], calls[1], calls[2], calls[3], calls[4], calls[5],
+           compared, failures - failures_before);
     return good;
 }
 
@@ -505,7 +628,8 @@ int main(void) {
     int flat = flat_vectors();
     int log = replay_log(FSW_LOG);
     int budget = replay_log(FSW_LOG_BUDGET);
-    if (flat && log && budget && failures == 0) {
+    int site = replay_log(FSW_LOG_SITE);
+    if (flat && log && budget && site && failures == 0) {
         printf("OK\n");
         return 0;
     }

@@ -119,6 +119,50 @@ typedef uint32_t GncMainRule;
 #endif // __STDC_VERSION__ >= 202311L
 #endif // __cplusplus
 
+// What a coast sample decided (`gnc_core::IgnitionDecision`).
+enum GncIgnitionDecision
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+  // Keep coasting to the next sample.
+  GNC_IGNITION_DECISION_COAST = 0,
+  // Ignite at `time`.
+  GNC_IGNITION_DECISION_IGNITE = 1,
+  // The site cannot be reached.
+  GNC_IGNITION_DECISION_UNREACHABLE = 2,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum GncIgnitionDecision GncIgnitionDecision;
+#else
+typedef uint32_t GncIgnitionDecision;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
+// The rule of an ignition (`gnc_core::IgnitionReason`).
+enum GncIgnitionReason
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+  // No ignition.
+  GNC_IGNITION_REASON_NONE = 0,
+  // The site came within reach plus the margin.
+  GNC_IGNITION_REASON_SITE_IN_REACH = 1,
+  // The predicted arc's lowest altitude reached the floor: the site is given up.
+  GNC_IGNITION_REASON_LATEST_IGNITION = 2,
+  // The coast limit.
+  GNC_IGNITION_REASON_COAST_LIMIT = 3,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum GncIgnitionReason GncIgnitionReason;
+#else
+typedef uint32_t GncIgnitionReason;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
 // The flight computer and its state (opaque: created by `gnc_fc_create`, freed by
 // `gnc_fc_destroy`). One handle must not be used by two threads at once.
 typedef struct GncFlightComputer GncFlightComputer;
@@ -328,6 +372,9 @@ typedef struct {
   uint32_t evaluations;
   // 1: solved at this sample; 0: less than dt_a to go, the solution in force is kept.
   uint8_t solved;
+  // 1: the flat law's solution (`lambda1`, `lambda3` and `residual` are its); 0: another
+  // law's (the fixed-downrange law to a site), whose unknowns these fields do not carry (0).
+  uint8_t flat;
 } GncPhaseAOutput;
 
 // A phase (b) sample's command for the interval [t_k, t_k+1].
@@ -415,6 +462,59 @@ typedef struct {
   // `gnc_flat_max_evaluations`).
   uint32_t evaluations;
 } GncFlatSolution;
+
+// A flight computer's landing site (`gnc_core::SiteTarget`), field for field; the site laws'
+// own settings are their defaults. `gnc_site_target_default` fills every field but the site.
+typedef struct {
+  // Inertial central angle of the site at t = 0 of the flight computer's clock, rad
+  // (s_site / R_M for a site s_site downrange of the start's ground point).
+  double site_xi_0;
+  // Rate at which the site turns, rad/s (omega_M).
+  double site_rate;
+  // Phase (a) targets the site while its solution has more than this to go, s.
+  double horizon;
+  // `hold.time_constant_s`, s.
+  double hold_time_constant_s;
+  // `hold.max_speed_m_s`, m/s.
+  double hold_max_speed_m_s;
+  // `hold.taper_altitude_m`, m.
+  double hold_taper_altitude_m;
+  // `hold.touchdown_altitude_m`, m.
+  double hold_touchdown_altitude_m;
+  // `hold.capture_radius_m`, m.
+  double hold_capture_radius_m;
+  // `along_track.fix_sigma_m`, m.
+  double along_track_fix_sigma_m;
+  // `along_track.velocity_sigma_m_s`, m/s.
+  double along_track_velocity_sigma_m_s;
+  // `along_track.initial_sigma_m`, m.
+  double along_track_initial_sigma_m;
+  // `ignition.margin_m`, m.
+  double ignition_margin_m;
+  // `ignition.floor_altitude_m`, m.
+  double ignition_floor_altitude_m;
+  // `ignition.max_coast_s`, s.
+  double ignition_max_coast_s;
+  // `ignition.coast_rate_m_s`, m/s.
+  double ignition_coast_rate_m_s;
+  // `ignition.max_beyond_m`, m.
+  double ignition_max_beyond_m;
+  // `ignition.max_short_m`, m.
+  double ignition_max_short_m;
+} GncSiteTarget;
+
+// A coast sample's result.
+typedef struct {
+  // Ignition time, s (`Ignite`; 0 otherwise).
+  double time;
+  // The site's predicted distance beyond the reach, m (`Ignite`, `Unreachable`; 0 for
+  // `Coast`).
+  double excess_m;
+  // The decision.
+  GncIgnitionDecision decision;
+  // The ignition's rule (`None` unless `Ignite`).
+  GncIgnitionReason reason;
+} GncCoastOutput;
 
 #ifdef __cplusplus
 extern "C" {
@@ -574,6 +674,79 @@ GncStatus gnc_params_default(GncParams *out);
 // # Safety
 // As `gnc_params_default`.
 GncStatus gnc_params_paper_rules(GncParams *out);
+
+// Writes gnc-core's defaults of every site setting to `*out`, the site itself at 0 (set
+// `site_xi_0`, `site_rate` and `horizon`).
+//
+// Status: `OK`; `NULL_POINTER`.
+//
+// # Safety
+// `out` must point to writable memory for a `GncSiteTarget`.
+GncStatus gnc_site_target_default(GncSiteTarget *out);
+
+// Gives `fc` the landing site `*site` (`FlightComputer::with_site`): from then on it coasts
+// until its coast samples decide to ignite, phase (a) targets the site and phase (b) holds it.
+// Call it before the first sample.
+//
+// Status: `OK`; `INVALID_ARGUMENT` naming the field (`site.horizon`, `site.max_speed_m_s`, ...;
+// the flight computer is unchanged); `NULL_POINTER`.
+//
+// # Safety
+// `fc` must be a live handle and `site` must point to a readable `GncSiteTarget`.
+GncStatus gnc_fc_set_site(GncFlightComputer *fc,
+                          const GncSiteTarget *site);
+
+// A coast sample at time `t`, every dt_a from t = 0 until ignition
+// (`FlightComputer::coast_sample`, model §13.4): the reach of the braking arc predicted from
+// `*m` and the ignition rules' decision. A latest ignition gives the site up.
+//
+// Status: `OK`; `INVALID_ARGUMENT` naming the field (`fc.site` without a site, `m.mass`, ...);
+// `NULL_POINTER`.
+//
+// # Safety
+// `fc` must be a live handle, `m` must point to a readable `GncMeasurement` and `out` to
+// writable memory for a `GncCoastOutput`.
+GncStatus gnc_fc_coast_sample(GncFlightComputer *fc,
+                              double t,
+                              const GncMeasurement *m,
+                              GncCoastOutput *out);
+
+// One control cycle of the coast at time `t` (`FlightComputer::coast_control_cycle`): towards
+// the ignition attitude of the last coast sample. Constant work.
+//
+// Status: `OK`; `NULL_POINTER`.
+//
+// # Safety
+// `fc` must be a live handle, `m` must point to a readable `GncMeasurement` and `out` to
+// writable memory for a `GncControlOutput`.
+GncStatus gnc_fc_coast_control_cycle(GncFlightComputer *fc,
+                                     double t,
+                                     const GncMeasurement *m,
+                                     GncControlOutput *out);
+
+// Phase (b) guidance sample at time `t` (`FlightComputer::phase_b_sample_at`): with a site,
+// step 5 tracks the site hold's reference velocity on the along-track estimate; without one it
+// is `gnc_fc_phase_b_sample`, bit for bit. Constant work.
+//
+// Status: `OK`; `INVALID_ARGUMENT` naming the field (`m.mass`, `m.t`: time before the previous
+// sample's); `NULL_POINTER`.
+//
+// # Safety
+// `fc` must be a live handle, `m` must point to a readable `GncMeasurement` and `out` to
+// writable memory for a `GncPhaseBOutput`.
+GncStatus gnc_fc_phase_b_sample_at(GncFlightComputer *fc,
+                                   double t,
+                                   const GncMeasurement *m,
+                                   GncPhaseBOutput *out);
+
+// The name of a `GncIgnitionDecision` value (`"coast"`, `"ignite"`, `"unreachable"`, the
+// log's), `"unknown"` for any other value. A static string.
+const char *gnc_ignition_decision_name(uint32_t decision);
+
+// The name of a `GncIgnitionReason` value (`"site_in_reach"`, `"latest_ignition"`,
+// `"coast_limit"`, the log's; `""` for `None`), `"unknown"` for any other value. A static
+// string.
+const char *gnc_ignition_reason_name(uint32_t reason);
 
 // The message of the last call on this thread that did not return `GNC_STATUS_OK` (empty when
 // none has failed). The pointer stays valid until the next failing call on this thread.

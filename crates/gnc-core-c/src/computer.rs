@@ -2,8 +2,11 @@
 
 use std::ffi::c_char;
 
-use gnc_core::computer::PhaseASample;
-use gnc_core::{DescentMeasurement, FlightComputer, GuidanceError, JetAllocation, JetRule, MainEngineRule};
+use gnc_core::computer::{ControlOutput, PhaseASample};
+use gnc_core::{
+    BangOffBangCommand, DescentMeasurement, FlightComputer, GuidanceError, JetAllocation, JetRule,
+    MainEngineRule,
+};
 
 use crate::params::{GncParams, flight_computer};
 use crate::status::{Failure, GncStatus, check_pointer, guarded, read, write};
@@ -58,6 +61,9 @@ pub struct GncPhaseAOutput {
     pub evaluations: u32,
     /// 1: solved at this sample; 0: less than dt_a to go, the solution in force is kept.
     pub solved: u8,
+    /// 1: the flat law's solution (`lambda1`, `lambda3` and `residual` are its); 0: another
+    /// law's (the fixed-downrange law to a site), whose unknowns these fields do not carry (0).
+    pub flat: u8,
 }
 
 /// Which rule of step 6 decided the main engine.
@@ -153,9 +159,39 @@ pub struct GncControlOutput {
 }
 
 impl GncMeasurement {
-    fn to_rust(self) -> DescentMeasurement {
+    pub(crate) fn to_rust(self) -> DescentMeasurement {
         let GncMeasurement { r, xi, v_r, v_t, psi, psi_dot, mass } = self;
         DescentMeasurement { r, xi, v_r, v_t, psi, psi_dot, mass }
+    }
+}
+
+impl From<BangOffBangCommand> for GncPhaseBOutput {
+    fn from(cmd: BangOffBangCommand) -> Self {
+        GncPhaseBOutput {
+            v_e1: cmd.v_e1,
+            v_ef: cmd.v_ef,
+            r11: cmd.r11,
+            eta_m: cmd.eta_m,
+            attitude_fraction: cmd.jets.attitude_fraction(),
+            direction: cmd.jets.direction(),
+            jets: cmd.jets.into(),
+            jet_rule: cmd.jet_rule.into(),
+            main_rule: cmd.main_rule.into(),
+            main_engine_on: u8::from(cmd.main_engine_on),
+        }
+    }
+}
+
+impl From<ControlOutput> for GncControlOutput {
+    fn from(c: ControlOutput) -> Self {
+        GncControlOutput {
+            psi_c: c.command.psi,
+            psi_c_dot: c.command.psi_dot,
+            psi_c_ddot: c.command.psi_ddot,
+            torque: c.torque,
+            pulse_on_time: c.pulse.on_time,
+            pulse_sign: c.pulse.sign,
+        }
     }
 }
 
@@ -199,7 +235,7 @@ impl From<JetAllocation> for GncJets {
 ///
 /// # Safety
 /// A non-NULL `fc` must come from `gnc_fc_create` and not be destroyed or used elsewhere now.
-unsafe fn handle<'a>(fc: *mut GncFlightComputer) -> Result<&'a mut FlightComputer, Failure> {
+pub(crate) unsafe fn handle<'a>(fc: *mut GncFlightComputer) -> Result<&'a mut FlightComputer, Failure> {
     check_pointer(fc.cast_const(), "fc")?;
     // SAFETY: the caller's contract: a live handle used by this call alone.
     Ok(unsafe { &mut (*fc).fc })
@@ -338,6 +374,7 @@ pub unsafe extern "C" fn gnc_fc_phase_a_sample(
             iterations: 0,
             evaluations: 0,
             solved: 0,
+            flat: 0,
         };
         let (output, result) = match fc.phase_a_sample(t, &m) {
             Ok(sample) => {
@@ -357,6 +394,7 @@ pub unsafe extern "C" fn gnc_fc_phase_a_sample(
                     iterations: s.iterations(),
                     evaluations: s.evaluations(),
                     solved,
+                    flat: u8::from(flat.is_some()),
                 };
                 (output, Ok(()))
             }
@@ -413,20 +451,8 @@ pub unsafe extern "C" fn gnc_fc_phase_b_sample(
         let m = unsafe { read(m, "m") }?.to_rust();
         let fc = unsafe { handle(fc) }?;
         let cmd = fc.phase_b_sample(&m).map_err(|e| Failure::gnc("m.", &e))?;
-        let output = GncPhaseBOutput {
-            v_e1: cmd.v_e1,
-            v_ef: cmd.v_ef,
-            r11: cmd.r11,
-            eta_m: cmd.eta_m,
-            attitude_fraction: cmd.jets.attitude_fraction(),
-            direction: cmd.jets.direction(),
-            jets: cmd.jets.into(),
-            jet_rule: cmd.jet_rule.into(),
-            main_rule: cmd.main_rule.into(),
-            main_engine_on: u8::from(cmd.main_engine_on),
-        };
         // SAFETY: checked; the caller's contract.
-        unsafe { write(out, output) };
+        unsafe { write(out, GncPhaseBOutput::from(cmd)) };
         Ok(())
     })
 }
@@ -464,15 +490,7 @@ pub unsafe extern "C" fn gnc_fc_control_cycle(
                 ));
             }
         };
-        let c = fc.control_cycle(t, &m, phase_b);
-        let output = GncControlOutput {
-            psi_c: c.command.psi,
-            psi_c_dot: c.command.psi_dot,
-            psi_c_ddot: c.command.psi_ddot,
-            torque: c.torque,
-            pulse_on_time: c.pulse.on_time,
-            pulse_sign: c.pulse.sign,
-        };
+        let output = GncControlOutput::from(fc.control_cycle(t, &m, phase_b));
         // SAFETY: checked; the caller's contract.
         unsafe { write(out, output) };
         Ok(())

@@ -7,6 +7,9 @@
 //! - The flight computer behind an opaque handle: [`gnc_fc_create`], [`gnc_fc_destroy`],
 //!   [`gnc_fc_phase_a_sample`], [`gnc_fc_phase_b_sample`], [`gnc_fc_control_cycle`], with
 //!   `#[repr(C)]` measurement and output structs.
+//! - Landing at a site (model §13): [`GncSiteTarget`] ([`gnc_site_target_default`]) given to a
+//!   flight computer by [`gnc_fc_set_site`], the coast before ignition ([`gnc_fc_coast_sample`],
+//!   [`gnc_fc_coast_control_cycle`]) and phase (b) at its time ([`gnc_fc_phase_b_sample_at`]).
 //! - The flat solver alone: [`gnc_flat_solve`], [`gnc_flat_residuals`], its settings and their
 //!   evaluation bound.
 //!
@@ -25,6 +28,7 @@
 mod computer;
 mod flat;
 mod params;
+mod site;
 mod status;
 
 pub use computer::{
@@ -41,5 +45,10 @@ pub use params::{
     GNC_GUIDANCE_LAW_FLAT, GncControlParams, GncDelayEstimationParams, GncFlatSettings, GncKnowledgeMargin,
     GncMoonModel, GncParams, GncPhaseAParams, GncPhaseBParams, GncPwmParams, GncThrustEstimationParams,
     GncVehicleModel, gnc_params_default, gnc_params_paper_rules,
+};
+pub use site::{
+    GncCoastOutput, GncIgnitionDecision, GncIgnitionReason, GncSiteTarget, gnc_fc_coast_control_cycle,
+    gnc_fc_coast_sample, gnc_fc_phase_b_sample_at, gnc_fc_set_site, gnc_ignition_decision_name,
+    gnc_ignition_reason_name, gnc_site_target_default,
 };
 pub use status::{GncStatus, gnc_last_error_field, gnc_last_error_message, gnc_status_name};

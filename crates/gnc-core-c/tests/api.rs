@@ -328,3 +328,82 @@ fn the_flat_solver_reports_every_outcome() {
     assert_eq!(bound, 4 * 34);
     assert!(s.iterations == 3 && u64::from(s.evaluations) <= bound, "{s:?}");
 }
+
+/// A site through the C interface: the defaults are gnc-core's, a bad field is named and leaves
+/// the flight computer as it was, and the coast samples, the coast's control cycles and phase
+/// (b) at its time give gnc-core's bits.
+#[test]
+fn the_site_gives_gnc_cores_bits() {
+    use gnc_core::flat_site::{FlatSiteGuidance, FlatSiteSettings};
+    use gnc_core::phase_a::PhaseASite;
+    use gnc_core::{AlongTrackParams, IgnitionDecision, IgnitionParams, SiteHoldParams, SiteTarget};
+    let mut site = std::mem::MaybeUninit::<GncSiteTarget>::uninit();
+    // SAFETY: a writable GncSiteTarget.
+    assert_eq!(unsafe { gnc_site_target_default(site.as_mut_ptr()) }, GncStatus::Ok);
+    // SAFETY: written by gnc_site_target_default.
+    let mut site = unsafe { site.assume_init() };
+    assert_eq!(site.hold_max_speed_m_s, SiteHoldParams::default().max_speed_m_s);
+    assert_eq!(site.ignition_max_short_m, IgnitionParams::default().max_short_m);
+    let omega = gnc_core::constants::moon::ROTATION_RATE;
+    (site.site_xi_0, site.site_rate, site.horizon) = (395e3 / R_M, omega, 40.0);
+    let fc = create(&defaults()).unwrap();
+    let m = periselenium();
+    let mut coast = std::mem::MaybeUninit::<GncCoastOutput>::uninit();
+    // SAFETY: valid pointers; no site yet.
+    assert_eq!(unsafe { gnc_fc_coast_sample(fc, 0.0, &m, coast.as_mut_ptr()) }, GncStatus::InvalidArgument);
+    assert_eq!(last_field(), "fc.site");
+    let bad = GncSiteTarget { hold_max_speed_m_s: -1.0, ..site };
+    // SAFETY: valid pointers.
+    assert_eq!(unsafe { gnc_fc_set_site(fc, &bad) }, GncStatus::InvalidArgument);
+    assert_eq!(last_field(), "site.max_speed_m_s");
+    // SAFETY: valid pointers.
+    assert_eq!(unsafe { gnc_fc_set_site(fc, &site) }, GncStatus::Ok);
+    let target = SiteTarget {
+        site: PhaseASite {
+            xi_0: site.site_xi_0,
+            rate: omega,
+            flat_site: FlatSiteGuidance::new(FlatSiteSettings::default()),
+        },
+        horizon: 40.0,
+        hold: SiteHoldParams::default(),
+        along_track: AlongTrackParams::default(),
+        ignition: IgnitionParams::default(),
+    };
+    let mut reference =
+        FlightComputer::new(&FlightComputerParams::default()).unwrap().with_site(target).unwrap();
+    for k in 0..3 {
+        let t = 5.0 * f64::from(k);
+        let mk = GncMeasurement { xi: m.v_t / m.r * t, ..m };
+        // SAFETY: valid pointers.
+        assert_eq!(unsafe { gnc_fc_coast_sample(fc, t, &mk, coast.as_mut_ptr()) }, GncStatus::Ok);
+        // SAFETY: written on Ok.
+        let c = unsafe { coast.assume_init() };
+        let want = reference.coast_sample(t, &rust(&mk)).unwrap();
+        assert_eq!(want, IgnitionDecision::Coast, "the site is 70 km beyond the reach");
+        assert_eq!((c.decision, c.reason), (GncIgnitionDecision::Coast, GncIgnitionReason::None));
+        let mut out = std::mem::MaybeUninit::<GncControlOutput>::uninit();
+        // SAFETY: valid pointers.
+        assert_eq!(unsafe { gnc_fc_coast_control_cycle(fc, t, &mk, out.as_mut_ptr()) }, GncStatus::Ok);
+        // SAFETY: written on Ok.
+        let out = unsafe { out.assume_init() };
+        let w = reference.coast_control_cycle(t, &rust(&mk));
+        assert_eq!(
+            (out.psi_c.to_bits(), out.torque.to_bits()),
+            (w.command.psi.to_bits(), w.torque.to_bits())
+        );
+    }
+    let low = GncMeasurement { r: R_M + 30.0, v_r: -1.0, v_t: omega * (R_M + 30.0) + 0.5, psi: 0.0, ..m };
+    let mut b = std::mem::MaybeUninit::<GncPhaseBOutput>::uninit();
+    // SAFETY: valid pointers.
+    assert_eq!(unsafe { gnc_fc_phase_b_sample_at(fc, 20.0, &low, b.as_mut_ptr()) }, GncStatus::Ok);
+    // SAFETY: written on Ok.
+    let b = unsafe { b.assume_init() };
+    let w = reference.phase_b_sample_at(20.0, &rust(&low)).unwrap();
+    assert_eq!((b.direction, b.v_ef.to_bits()), (w.jets.direction(), w.v_ef.to_bits()));
+    // SAFETY: a live handle.
+    unsafe { gnc_fc_destroy(fc) };
+    // SAFETY: static strings.
+    let name = |p| unsafe { CStr::from_ptr(p) }.to_str().unwrap();
+    assert_eq!(name(gnc_ignition_decision_name(1)), "ignite");
+    assert_eq!(name(gnc_ignition_reason_name(2)), "latest_ignition");
+}

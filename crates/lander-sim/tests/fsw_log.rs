@@ -174,3 +174,28 @@ fn a_site_run_logs_format_3_and_replays() {
         assert!(e.contains("column"), "{e}");
     }
 }
+
+/// `tests/data/fsw_log_site_3.csv`, the format-3 log the C program replays (the site target,
+/// the coast before ignition, phase (b) at its time), is a fresh recording of run 3 of seed 1
+/// with `configs/pinpoint.toml`, byte for byte.
+#[test]
+fn the_committed_site_log_is_a_fresh_recording() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data/fsw_log_site_3.csv");
+    let committed = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("reading {path}: {e}"));
+    let cfg = Config::from_toml_str(include_str!("../../../configs/pinpoint.toml")).unwrap();
+    let (_, log) = fly_run_logged(&cfg, 1, 3, 1.0).unwrap();
+    let fresh = text(&log);
+    if committed != fresh {
+        let line = committed.lines().zip(fresh.lines()).position(|(a, b)| a != b);
+        panic!(
+            "tests/data/fsw_log_site_3.csv no longer matches a fresh recording (first difference at \
+             line {}). If the change is intended, regenerate the log and commit it:\n  cargo run \
+             --release --bin montecarlo -- --config configs/pinpoint.toml --run-index 3 --seed 1 \
+             --fsw-log --quiet --out target/fsw && cp target/fsw/fsw_log_3.csv \
+             tests/data/fsw_log_site_3.csv",
+            line.map_or_else(|| "the end".to_string(), |l| (l + 1).to_string())
+        );
+    }
+    assert!(committed.starts_with(fsw_log::TITLE_3));
+    replay(&committed).unwrap();
+}

@@ -361,12 +361,13 @@ fn number() -> impl Strategy<Value = String> {
     ]
 }
 
-/// Anything else: words, other options, stray separators.
+/// Anything else: words, other options, stray separators (any characters but NUL, which no
+/// command line can hold).
 fn word() -> impl Strategy<Value = String> {
     prop_oneof![
         proptest::sample::select(vec!["--", "-", "=", "-x", "--unknown", "--run", "-h", "-V", "csv"])
             .prop_map(str::to_string),
-        ".{0,10}",
+        "[^\\x00]{0,10}",
     ]
 }
 

@@ -1,0 +1,334 @@
+//! Landing at a site through the C interface (model §13): the site target of a flight computer
+//! (`gnc_core::SiteTarget`), the coast before ignition and phase (b)'s sample at its time.
+
+use std::ffi::c_char;
+
+use gnc_core::flat_site::{FlatSiteGuidance, FlatSiteSettings};
+use gnc_core::phase_a::PhaseASite;
+use gnc_core::{
+    AlongTrackParams, IgnitionDecision, IgnitionParams, IgnitionReason, SiteHoldParams, SiteTarget,
+};
+
+use crate::computer::{GncControlOutput, GncFlightComputer, GncMeasurement, GncPhaseBOutput, handle};
+use crate::status::{Failure, GncStatus, check_pointer, guarded, read, write};
+
+/// A flight computer's landing site (`gnc_core::SiteTarget`), field for field; the site laws'
+/// own settings are their defaults. `gnc_site_target_default` fills every field but the site.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GncSiteTarget {
+    /// Inertial central angle of the site at t = 0 of the flight computer's clock, rad
+    /// (s_site / R_M for a site s_site downrange of the start's ground point).
+    pub site_xi_0: f64,
+    /// Rate at which the site turns, rad/s (omega_M).
+    pub site_rate: f64,
+    /// Phase (a) targets the site while its solution has more than this to go, s.
+    pub horizon: f64,
+    /// `hold.time_constant_s`, s.
+    pub hold_time_constant_s: f64,
+    /// `hold.max_speed_m_s`, m/s.
+    pub hold_max_speed_m_s: f64,
+    /// `hold.taper_altitude_m`, m.
+    pub hold_taper_altitude_m: f64,
+    /// `hold.touchdown_altitude_m`, m.
+    pub hold_touchdown_altitude_m: f64,
+    /// `hold.capture_radius_m`, m.
+    pub hold_capture_radius_m: f64,
+    /// `along_track.fix_sigma_m`, m.
+    pub along_track_fix_sigma_m: f64,
+    /// `along_track.velocity_sigma_m_s`, m/s.
+    pub along_track_velocity_sigma_m_s: f64,
+    /// `along_track.initial_sigma_m`, m.
+    pub along_track_initial_sigma_m: f64,
+    /// `ignition.margin_m`, m.
+    pub ignition_margin_m: f64,
+    /// `ignition.floor_altitude_m`, m.
+    pub ignition_floor_altitude_m: f64,
+    /// `ignition.max_coast_s`, s.
+    pub ignition_max_coast_s: f64,
+    /// `ignition.coast_rate_m_s`, m/s.
+    pub ignition_coast_rate_m_s: f64,
+    /// `ignition.max_beyond_m`, m.
+    pub ignition_max_beyond_m: f64,
+    /// `ignition.max_short_m`, m.
+    pub ignition_max_short_m: f64,
+}
+
+impl GncSiteTarget {
+    fn to_rust(self) -> SiteTarget {
+        SiteTarget {
+            site: PhaseASite {
+                xi_0: self.site_xi_0,
+                rate: self.site_rate,
+                flat_site: FlatSiteGuidance::new(FlatSiteSettings::default()),
+            },
+            horizon: self.horizon,
+            hold: SiteHoldParams {
+                time_constant_s: self.hold_time_constant_s,
+                max_speed_m_s: self.hold_max_speed_m_s,
+                taper_altitude_m: self.hold_taper_altitude_m,
+                touchdown_altitude_m: self.hold_touchdown_altitude_m,
+                capture_radius_m: self.hold_capture_radius_m,
+            },
+            along_track: AlongTrackParams {
+                fix_sigma_m: self.along_track_fix_sigma_m,
+                velocity_sigma_m_s: self.along_track_velocity_sigma_m_s,
+                initial_sigma_m: self.along_track_initial_sigma_m,
+            },
+            ignition: IgnitionParams {
+                margin_m: self.ignition_margin_m,
+                floor_altitude_m: self.ignition_floor_altitude_m,
+                max_coast_s: self.ignition_max_coast_s,
+                coast_rate_m_s: self.ignition_coast_rate_m_s,
+                max_beyond_m: self.ignition_max_beyond_m,
+                max_short_m: self.ignition_max_short_m,
+            },
+        }
+    }
+}
+
+/// What a coast sample decided (`gnc_core::IgnitionDecision`).
+#[repr(u32)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GncIgnitionDecision {
+    /// Keep coasting to the next sample.
+    Coast = 0,
+    /// Ignite at `time`.
+    Ignite = 1,
+    /// The site cannot be reached.
+    Unreachable = 2,
+}
+
+/// The rule of an ignition (`gnc_core::IgnitionReason`).
+#[repr(u32)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GncIgnitionReason {
+    /// No ignition.
+    None = 0,
+    /// The site came within reach plus the margin.
+    SiteInReach = 1,
+    /// The predicted arc's lowest altitude reached the floor: the site is given up.
+    LatestIgnition = 2,
+    /// The coast limit.
+    CoastLimit = 3,
+}
+
+/// A coast sample's result.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GncCoastOutput {
+    /// Ignition time, s (`Ignite`; 0 otherwise).
+    pub time: f64,
+    /// The site's predicted distance beyond the reach, m (`Ignite`, `Unreachable`; 0 for
+    /// `Coast`).
+    pub excess_m: f64,
+    /// The decision.
+    pub decision: GncIgnitionDecision,
+    /// The ignition's rule (`None` unless `Ignite`).
+    pub reason: GncIgnitionReason,
+}
+
+impl From<IgnitionDecision> for GncCoastOutput {
+    fn from(d: IgnitionDecision) -> Self {
+        match d {
+            IgnitionDecision::Coast => GncCoastOutput {
+                time: 0.0,
+                excess_m: 0.0,
+                decision: GncIgnitionDecision::Coast,
+                reason: GncIgnitionReason::None,
+            },
+            IgnitionDecision::IgniteAt { time, reason, excess_m } => GncCoastOutput {
+                time,
+                excess_m,
+                decision: GncIgnitionDecision::Ignite,
+                reason: match reason {
+                    IgnitionReason::SiteInReach => GncIgnitionReason::SiteInReach,
+                    IgnitionReason::LatestIgnition => GncIgnitionReason::LatestIgnition,
+                    IgnitionReason::CoastLimit => GncIgnitionReason::CoastLimit,
+                },
+            },
+            IgnitionDecision::Unreachable { excess_m } => GncCoastOutput {
+                time: 0.0,
+                excess_m,
+                decision: GncIgnitionDecision::Unreachable,
+                reason: GncIgnitionReason::None,
+            },
+        }
+    }
+}
+
+/// Writes gnc-core's defaults of every site setting to `*out`, the site itself at 0 (set
+/// `site_xi_0`, `site_rate` and `horizon`).
+///
+/// Status: `OK`; `NULL_POINTER`.
+///
+/// # Safety
+/// `out` must point to writable memory for a `GncSiteTarget`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn gnc_site_target_default(out: *mut GncSiteTarget) -> GncStatus {
+    guarded(|| {
+        check_pointer(out.cast_const(), "out")?;
+        let (h, a, i) = (SiteHoldParams::default(), AlongTrackParams::default(), IgnitionParams::default());
+        let target = GncSiteTarget {
+            site_xi_0: 0.0,
+            site_rate: 0.0,
+            horizon: 0.0,
+            hold_time_constant_s: h.time_constant_s,
+            hold_max_speed_m_s: h.max_speed_m_s,
+            hold_taper_altitude_m: h.taper_altitude_m,
+            hold_touchdown_altitude_m: h.touchdown_altitude_m,
+            hold_capture_radius_m: h.capture_radius_m,
+            along_track_fix_sigma_m: a.fix_sigma_m,
+            along_track_velocity_sigma_m_s: a.velocity_sigma_m_s,
+            along_track_initial_sigma_m: a.initial_sigma_m,
+            ignition_margin_m: i.margin_m,
+            ignition_floor_altitude_m: i.floor_altitude_m,
+            ignition_max_coast_s: i.max_coast_s,
+            ignition_coast_rate_m_s: i.coast_rate_m_s,
+            ignition_max_beyond_m: i.max_beyond_m,
+            ignition_max_short_m: i.max_short_m,
+        };
+        // SAFETY: checked; the caller's contract.
+        unsafe { write(out, target) };
+        Ok(())
+    })
+}
+
+/// Gives `fc` the landing site `*site` (`FlightComputer::with_site`): from then on it coasts
+/// until its coast samples decide to ignite, phase (a) targets the site and phase (b) holds it.
+/// Call it before the first sample.
+///
+/// Status: `OK`; `INVALID_ARGUMENT` naming the field (`site.horizon`, `site.max_speed_m_s`, ...;
+/// the flight computer is unchanged); `NULL_POINTER`.
+///
+/// # Safety
+/// `fc` must be a live handle and `site` must point to a readable `GncSiteTarget`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn gnc_fc_set_site(
+    fc: *mut GncFlightComputer,
+    site: *const GncSiteTarget,
+) -> GncStatus {
+    guarded(|| {
+        // SAFETY (handle, read): the caller's contract; NULL and alignment are checked.
+        let site = unsafe { read(site, "site") }?.to_rust();
+        let fc = unsafe { handle(fc) }?;
+        *fc = fc.clone().with_site(site).map_err(|e| Failure::gnc("site.", &e))?;
+        Ok(())
+    })
+}
+
+/// A coast sample at time `t`, every dt_a from t = 0 until ignition
+/// (`FlightComputer::coast_sample`, model §13.4): the reach of the braking arc predicted from
+/// `*m` and the ignition rules' decision. A latest ignition gives the site up.
+///
+/// Status: `OK`; `INVALID_ARGUMENT` naming the field (`fc.site` without a site, `m.mass`, ...);
+/// `NULL_POINTER`.
+///
+/// # Safety
+/// `fc` must be a live handle, `m` must point to a readable `GncMeasurement` and `out` to
+/// writable memory for a `GncCoastOutput`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn gnc_fc_coast_sample(
+    fc: *mut GncFlightComputer,
+    t: f64,
+    m: *const GncMeasurement,
+    out: *mut GncCoastOutput,
+) -> GncStatus {
+    guarded(|| {
+        check_pointer(out.cast_const(), "out")?;
+        // SAFETY (handle, read): the caller's contract; NULL and alignment are checked.
+        let m = unsafe { read(m, "m") }?.to_rust();
+        let fc = unsafe { handle(fc) }?;
+        let d = fc.coast_sample(t, &m).map_err(|e| {
+            let prefix = if e.name == "site" || e.name == "t" { "fc." } else { "m." };
+            Failure::gnc(prefix, &e)
+        })?;
+        // SAFETY: checked; the caller's contract.
+        unsafe { write(out, GncCoastOutput::from(d)) };
+        Ok(())
+    })
+}
+
+/// One control cycle of the coast at time `t` (`FlightComputer::coast_control_cycle`): towards
+/// the ignition attitude of the last coast sample. Constant work.
+///
+/// Status: `OK`; `NULL_POINTER`.
+///
+/// # Safety
+/// `fc` must be a live handle, `m` must point to a readable `GncMeasurement` and `out` to
+/// writable memory for a `GncControlOutput`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn gnc_fc_coast_control_cycle(
+    fc: *mut GncFlightComputer,
+    t: f64,
+    m: *const GncMeasurement,
+    out: *mut GncControlOutput,
+) -> GncStatus {
+    guarded(|| {
+        check_pointer(out.cast_const(), "out")?;
+        // SAFETY (handle, read): the caller's contract; NULL and alignment are checked.
+        let m = unsafe { read(m, "m") }?.to_rust();
+        let fc = unsafe { handle(fc) }?;
+        let output = GncControlOutput::from(fc.coast_control_cycle(t, &m));
+        // SAFETY: checked; the caller's contract.
+        unsafe { write(out, output) };
+        Ok(())
+    })
+}
+
+/// Phase (b) guidance sample at time `t` (`FlightComputer::phase_b_sample_at`): with a site,
+/// step 5 tracks the site hold's reference velocity on the along-track estimate; without one it
+/// is `gnc_fc_phase_b_sample`, bit for bit. Constant work.
+///
+/// Status: `OK`; `INVALID_ARGUMENT` naming the field (`m.mass`, `m.t`: time before the previous
+/// sample's); `NULL_POINTER`.
+///
+/// # Safety
+/// `fc` must be a live handle, `m` must point to a readable `GncMeasurement` and `out` to
+/// writable memory for a `GncPhaseBOutput`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn gnc_fc_phase_b_sample_at(
+    fc: *mut GncFlightComputer,
+    t: f64,
+    m: *const GncMeasurement,
+    out: *mut GncPhaseBOutput,
+) -> GncStatus {
+    guarded(|| {
+        check_pointer(out.cast_const(), "out")?;
+        // SAFETY (handle, read): the caller's contract; NULL and alignment are checked.
+        let m = unsafe { read(m, "m") }?.to_rust();
+        let fc = unsafe { handle(fc) }?;
+        let cmd = fc.phase_b_sample_at(t, &m).map_err(|e| Failure::gnc("m.", &e))?;
+        // SAFETY: checked; the caller's contract.
+        unsafe { write(out, GncPhaseBOutput::from(cmd)) };
+        Ok(())
+    })
+}
+
+/// The name of a `GncIgnitionDecision` value (`"coast"`, `"ignite"`, `"unreachable"`, the
+/// log's), `"unknown"` for any other value. A static string.
+#[unsafe(no_mangle)]
+pub extern "C" fn gnc_ignition_decision_name(decision: u32) -> *const c_char {
+    let name = match decision {
+        0 => c"coast",
+        1 => c"ignite",
+        2 => c"unreachable",
+        _ => c"unknown",
+    };
+    name.as_ptr()
+}
+
+/// The name of a `GncIgnitionReason` value (`"site_in_reach"`, `"latest_ignition"`,
+/// `"coast_limit"`, the log's; `""` for `None`), `"unknown"` for any other value. A static
+/// string.
+#[unsafe(no_mangle)]
+pub extern "C" fn gnc_ignition_reason_name(reason: u32) -> *const c_char {
+    let name = match reason {
+        0 => c"",
+        1 => c"site_in_reach",
+        2 => c"latest_ignition",
+        3 => c"coast_limit",
+        _ => c"unknown",
+    };
+    name.as_ptr()
+}
