@@ -626,11 +626,11 @@ class TargetHoldSection(Section):
 class TargetAlongTrackSection(Section):
     """Parameters of the along-track estimate: what the flight software assumes of its sensors."""
 
-    fix_sigma_m: float
+    fix_noise_m: float
     """1-sigma noise of one position fix, m (> 0; 5, a TRN-class system, model §13)."""
-    velocity_sigma_m_s: float
+    velocity_noise_m_s: float
     """1-sigma noise of the measured velocity, m/s (> 0; 0.01, the velocimeter)."""
-    initial_sigma_m: float
+    initial_error_m: float
     """1-sigma uncertainty of the first estimate, m (> 0; 100)."""
 
 

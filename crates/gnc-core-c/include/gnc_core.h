@@ -483,12 +483,12 @@ typedef struct {
   double hold_touchdown_altitude_m;
   // `hold.capture_radius_m`, m.
   double hold_capture_radius_m;
-  // `along_track.fix_sigma_m`, m.
-  double along_track_fix_sigma_m;
-  // `along_track.velocity_sigma_m_s`, m/s.
-  double along_track_velocity_sigma_m_s;
-  // `along_track.initial_sigma_m`, m.
-  double along_track_initial_sigma_m;
+  // `along_track.fix_noise_m`, m.
+  double along_track_fix_noise_m;
+  // `along_track.velocity_noise_m_s`, m/s.
+  double along_track_velocity_noise_m_s;
+  // `along_track.initial_error_m`, m.
+  double along_track_initial_error_m;
   // `ignition.margin_m`, m.
   double ignition_margin_m;
   // `ignition.floor_altitude_m`, m.

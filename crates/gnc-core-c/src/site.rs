@@ -34,12 +34,12 @@ pub struct GncSiteTarget {
     pub hold_touchdown_altitude_m: f64,
     /// `hold.capture_radius_m`, m.
     pub hold_capture_radius_m: f64,
-    /// `along_track.fix_sigma_m`, m.
-    pub along_track_fix_sigma_m: f64,
-    /// `along_track.velocity_sigma_m_s`, m/s.
-    pub along_track_velocity_sigma_m_s: f64,
-    /// `along_track.initial_sigma_m`, m.
-    pub along_track_initial_sigma_m: f64,
+    /// `along_track.fix_noise_m`, m.
+    pub along_track_fix_noise_m: f64,
+    /// `along_track.velocity_noise_m_s`, m/s.
+    pub along_track_velocity_noise_m_s: f64,
+    /// `along_track.initial_error_m`, m.
+    pub along_track_initial_error_m: f64,
     /// `ignition.margin_m`, m.
     pub ignition_margin_m: f64,
     /// `ignition.floor_altitude_m`, m.
@@ -71,9 +71,9 @@ impl GncSiteTarget {
                 capture_radius_m: self.hold_capture_radius_m,
             },
             along_track: AlongTrackParams {
-                fix_sigma_m: self.along_track_fix_sigma_m,
-                velocity_sigma_m_s: self.along_track_velocity_sigma_m_s,
-                initial_sigma_m: self.along_track_initial_sigma_m,
+                fix_noise_m: self.along_track_fix_noise_m,
+                velocity_noise_m_s: self.along_track_velocity_noise_m_s,
+                initial_error_m: self.along_track_initial_error_m,
             },
             ignition: IgnitionParams {
                 margin_m: self.ignition_margin_m,
@@ -178,9 +178,9 @@ pub unsafe extern "C" fn gnc_site_target_default(out: *mut GncSiteTarget) -> Gnc
             hold_taper_altitude_m: h.taper_altitude_m,
             hold_touchdown_altitude_m: h.touchdown_altitude_m,
             hold_capture_radius_m: h.capture_radius_m,
-            along_track_fix_sigma_m: a.fix_sigma_m,
-            along_track_velocity_sigma_m_s: a.velocity_sigma_m_s,
-            along_track_initial_sigma_m: a.initial_sigma_m,
+            along_track_fix_noise_m: a.fix_noise_m,
+            along_track_velocity_noise_m_s: a.velocity_noise_m_s,
+            along_track_initial_error_m: a.initial_error_m,
             ignition_margin_m: i.margin_m,
             ignition_floor_altitude_m: i.floor_altitude_m,
             ignition_max_coast_s: i.max_coast_s,

@@ -108,26 +108,26 @@ pub fn reference_velocity(error_m: f64, altitude_m: f64, params: &SiteHoldParams
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct AlongTrackParams {
     /// 1-sigma noise of one position fix, m (> 0; 5, a TRN-class system, model §13).
-    pub fix_sigma_m: f64,
+    pub fix_noise_m: f64,
     /// 1-sigma noise of the measured velocity, m/s (> 0; 0.01, the velocimeter).
-    pub velocity_sigma_m_s: f64,
+    pub velocity_noise_m_s: f64,
     /// 1-sigma uncertainty of the first estimate, m (> 0; 100).
-    pub initial_sigma_m: f64,
+    pub initial_error_m: f64,
 }
 
 impl Default for AlongTrackParams {
     /// Fixes of 5 m, velocity of 0.01 m/s, a first estimate of 100 m.
     fn default() -> Self {
-        AlongTrackParams { fix_sigma_m: 5.0, velocity_sigma_m_s: 0.01, initial_sigma_m: 100.0 }
+        AlongTrackParams { fix_noise_m: 5.0, velocity_noise_m_s: 0.01, initial_error_m: 100.0 }
     }
 }
 
 impl AlongTrackParams {
     /// Reports every parameter out of its bound, naming the field (all finite and > 0).
     pub fn check(&self, report: &mut dyn FnMut(GncError)) {
-        GncError::check_positive(report, "fix_sigma_m", self.fix_sigma_m);
-        GncError::check_positive(report, "velocity_sigma_m_s", self.velocity_sigma_m_s);
-        GncError::check_positive(report, "initial_sigma_m", self.initial_sigma_m);
+        GncError::check_positive(report, "fix_noise_m", self.fix_noise_m);
+        GncError::check_positive(report, "velocity_noise_m_s", self.velocity_noise_m_s);
+        GncError::check_positive(report, "initial_error_m", self.initial_error_m);
     }
 
     /// The first violation [`AlongTrackParams::check`] reports.
@@ -155,7 +155,7 @@ impl AlongTrackEstimator {
         Ok(AlongTrackEstimator {
             params,
             position: position_m,
-            variance: params.initial_sigma_m * params.initial_sigma_m,
+            variance: params.initial_error_m * params.initial_error_m,
         })
     }
 
@@ -165,7 +165,7 @@ impl AlongTrackEstimator {
     pub fn propagate(&mut self, velocity_m_s: f64, dt: f64) -> Result<(), GncError> {
         GncError::finite("velocity_m_s", velocity_m_s)?;
         GncError::non_negative("dt", dt)?;
-        let q = self.params.velocity_sigma_m_s * dt;
+        let q = self.params.velocity_noise_m_s * dt;
         self.position += velocity_m_s * dt;
         self.variance += q * q;
         Ok(())
@@ -175,7 +175,7 @@ impl AlongTrackEstimator {
     /// `fix_m` (finite); the estimate is unchanged on error.
     pub fn fix(&mut self, fix_m: f64) -> Result<(), GncError> {
         GncError::finite("fix_m", fix_m)?;
-        let r = self.params.fix_sigma_m * self.params.fix_sigma_m;
+        let r = self.params.fix_noise_m * self.params.fix_noise_m;
         let k = self.variance / (self.variance + r);
         self.position += k * (fix_m - self.position);
         self.variance *= 1.0 - k;
@@ -305,7 +305,7 @@ mod tests {
         assert!((est.sigma() - libm::sqrt(p)).abs() < 1e-6, "{} vs {}", est.sigma(), libm::sqrt(p));
         assert_eq!(est.fix(f64::INFINITY).unwrap_err().name, "fix_m");
         assert_eq!(est.propagate(1.0, -1.0).unwrap_err().name, "dt");
-        let bad = AlongTrackParams { fix_sigma_m: 0.0, ..params };
-        assert_eq!(AlongTrackEstimator::new(0.0, bad).unwrap_err().name, "fix_sigma_m");
+        let bad = AlongTrackParams { fix_noise_m: 0.0, ..params };
+        assert_eq!(AlongTrackEstimator::new(0.0, bad).unwrap_err().name, "fix_noise_m");
     }
 }

@@ -233,7 +233,7 @@ fn bad_sites_and_ignition_settings_name_the_field_and_the_bound() {
         (Box::new(|c| c.target.site_horizon_s = Some(-1.0)), "target.site_horizon_s", "[0, 300]"),
         (Box::new(|c| c.target.hold.max_speed_m_s = 0.0), "target.hold.max_speed_m_s", "> 0"),
         (Box::new(|c| c.target.hold.capture_radius_m = f64::NAN), "target.hold.capture_radius_m", "finite"),
-        (Box::new(|c| c.target.along_track.fix_sigma_m = -1.0), "target.along_track.fix_sigma_m", "> 0"),
+        (Box::new(|c| c.target.along_track.fix_noise_m = -1.0), "target.along_track.fix_noise_m", "> 0"),
     ];
     for (edit, field, bound) in cases {
         let mut cfg = Config::default();
