@@ -181,7 +181,7 @@ fn without_a_site_the_along_track_errors_change_nothing() {
 }
 
 /// With a site the flight software's miss differs from the true one by its knowledge error:
-/// the bias and one draw of the noise (its last fix).
+/// here the fixes' bias alone, which phase (b)'s along-track estimate passes through.
 #[test]
 fn the_flight_software_miss_carries_the_along_track_error() {
     let mut cfg = with_site(395.0);
@@ -189,8 +189,8 @@ fn the_flight_software_miss_carries_the_along_track_error() {
     let r = lander_sim::fly_run(&cfg, 1, 2, 1.0, false).unwrap().record;
     let b = r.errors.downrange_bias;
     assert!(b.abs() > 0.1, "{b}");
-    // The last fix is at most one control cycle before touchdown: the site's own motion and the
-    // vehicle's over that cycle (under 0.5 m) separate the two otherwise.
+    // The estimate's last update is at most one phase (b) sample before touchdown: the site's
+    // own motion and the vehicle's since (under 0.5 m) separate the two otherwise.
     let knowledge = r.fsw_miss_m.unwrap() - r.miss_m.unwrap();
     assert!((knowledge - b).abs() < 0.6, "{knowledge} vs bias {b}");
 }

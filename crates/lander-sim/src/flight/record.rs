@@ -133,8 +133,9 @@ pub struct RunRecord {
     /// The miss of the hover point (the end of phase (a)), m.
     #[serde(default)]
     pub hover_miss_m: Option<f64>,
-    /// The miss the flight software believes at touchdown (its measured right ascension against
-    /// the site), m.
+    /// The miss the flight software believes at touchdown, m: phase (b)'s along-track estimate
+    /// at its last sample (its last measured right ascension against the site, when phase (b)
+    /// has no estimate).
     #[serde(default)]
     pub fsw_miss_m: Option<f64>,
 }
