@@ -15,7 +15,7 @@ use crate::error::{GncError, GuidanceError};
 use crate::ignition::{CoastGuidance, IgnitionDecision, IgnitionParams, IgnitionReason};
 use crate::math::AttitudeCommand;
 use crate::measurement::DescentMeasurement;
-use crate::optimal::{OptimalProblem, TiltLimit};
+use crate::optimal::TiltLimit;
 use crate::phase_a::{PhaseAGuidance, PhaseAParams, PhaseASite, PhaseASolution, PhaseATarget};
 use crate::pwm::{Pwm, PwmParams, PwmPulse};
 use crate::site_hold::{AlongTrackEstimator, AlongTrackParams, SiteHoldParams, reference_velocity};
@@ -308,21 +308,7 @@ impl FlightComputer {
         };
         m.validate()?;
         GncError::finite("t", t)?;
-        let p = &self.target;
-        let problem = OptimalProblem {
-            r0: m.r,
-            v_r0: m.v_r,
-            v_t0: m.v_t,
-            m0: m.mass,
-            mu: p.mu,
-            radius: p.radius,
-            j2: p.j2,
-            thrust: p.thrust,
-            exhaust_velocity: p.main_exhaust_velocity,
-            r_f: p.x_f,
-            v_t_f: p.vy_f,
-            tilt_limit: TiltLimit::NONE,
-        };
+        let problem = self.target.optimal_problem(m, TiltLimit::NONE);
         let decision = coast.sample(t, &problem, m.xi, site.site.xi_at(t), site.site.rate)?;
         if let IgnitionDecision::IgniteAt { reason: IgnitionReason::LatestIgnition, .. } = decision {
             self.abandon_site();

@@ -12,7 +12,7 @@ use crate::math::AttitudeCommand;
 use crate::measurement::DescentMeasurement;
 use crate::optimal::{
     OptimalGuess, OptimalGuidance, OptimalProblem, OptimalSettings, OptimalSite, OptimalSiteProblem,
-    OptimalSolution,
+    OptimalSolution, TiltLimit,
 };
 
 /// Which law guides phase (a).
@@ -123,6 +123,27 @@ pub struct PhaseATarget {
     pub j2: f64,
 }
 
+impl PhaseATarget {
+    /// The minimum-time problem (model §12) from the measured state and mass `m` to this
+    /// target's hover point, with the flight software's models and the terminal `tilt_limit`.
+    pub fn optimal_problem(&self, m: &DescentMeasurement, tilt_limit: TiltLimit) -> OptimalProblem {
+        OptimalProblem {
+            r0: m.r,
+            v_r0: m.v_r,
+            v_t0: m.v_t,
+            m0: m.mass,
+            mu: self.mu,
+            radius: self.radius,
+            j2: self.j2,
+            thrust: self.thrust,
+            exhaust_velocity: self.main_exhaust_velocity,
+            r_f: self.x_f,
+            v_t_f: self.vy_f,
+            tilt_limit,
+        }
+    }
+}
+
 /// The phase (a) law in flight.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum PhaseAGuidance {
@@ -217,20 +238,7 @@ impl PhaseAGuidance {
         match self {
             PhaseAGuidance::Flat(flat) => Self::solve_flat(flat, target, m, warm),
             PhaseAGuidance::Optimal { optimal, flat } => {
-                let problem = OptimalProblem {
-                    r0: m.r,
-                    v_r0: m.v_r,
-                    v_t0: m.v_t,
-                    m0: m.mass,
-                    mu: target.mu,
-                    radius: target.radius,
-                    j2: target.j2,
-                    thrust: target.thrust,
-                    exhaust_velocity: target.main_exhaust_velocity,
-                    r_f: target.x_f,
-                    v_t_f: target.vy_f,
-                    tilt_limit: optimal.settings.tilt_limit(),
-                };
+                let problem = target.optimal_problem(m, optimal.settings.tilt_limit());
                 let guess = warm.and_then(|w| match w {
                     PhaseASolution::Optimal(s) => Some(s.guess()),
                     PhaseASolution::Flat(s) => Some(OptimalGuess::from_flat(&s.guess())),
@@ -294,20 +302,7 @@ impl PhaseAGuidance {
             PhaseAGuidance::Flat(flat) => Self::solve_flat_site(flat, target, site, dxi, m, warm),
             PhaseAGuidance::Optimal { optimal, flat } => {
                 let problem = OptimalSiteProblem {
-                    problem: OptimalProblem {
-                        r0: m.r,
-                        v_r0: m.v_r,
-                        v_t0: m.v_t,
-                        m0: m.mass,
-                        mu: target.mu,
-                        radius: target.radius,
-                        j2: target.j2,
-                        thrust: target.thrust,
-                        exhaust_velocity: target.main_exhaust_velocity,
-                        r_f: target.x_f,
-                        v_t_f: target.vy_f,
-                        tilt_limit: optimal.settings.tilt_limit(),
-                    },
+                    problem: target.optimal_problem(m, optimal.settings.tilt_limit()),
                     site: OptimalSite { xi_f: dxi, xi_rate: site.rate },
                 };
                 let guess = match warm {
