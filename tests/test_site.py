@@ -14,7 +14,10 @@ from pylander import plots
 
 matplotlib.use("Agg")
 
-SITE_COLUMNS = ["site_downrange_km", "coast_s", "miss_m", "hover_miss_m", "fsw_miss_m", "err_downrange_bias"]
+SITE_COLUMNS = [
+    "site_downrange_km", "coast_s", "miss_m", "hover_miss_m", "fsw_miss_m", "err_downrange_bias", "recoast_s",
+    "site_given_up",
+]
 
 
 def test_the_site_is_none_by_default_and_settable() -> None:
@@ -50,8 +53,11 @@ def test_the_site_columns_are_appended_and_empty_without_a_site() -> None:
     c = pylander.monte_carlo(pylander.Config(), runs=4, seed=1)
     df = c.to_pandas()
     assert list(df.columns[-len(SITE_COLUMNS):]) == SITE_COLUMNS
-    for key in SITE_COLUMNS[:-1]:
-        assert df[key].isna().all(), key
+    for key in SITE_COLUMNS:
+        if key == "err_downrange_bias":
+            assert (df[key] == 0.0).all(), key
+        else:
+            assert df[key].isna().all(), key
     assert "site" not in c.summary
     with pytest.raises(ValueError, match="no landing site"):
         plots.landing_dispersion(c)

@@ -9,7 +9,9 @@
  *       (format 2: the accelerometer samples, the flight software's error-budget parameters),
  *       and tests/data/fsw_log_site_3.csv, run 3 of seed 1 with configs/pinpoint.toml (format 3:
  *       the landing site, the coast samples and control cycles before ignition, phase (b)
- *       holding the site):
+ *       holding the site), and tests/data/fsw_log_recoast_3.csv, run 3 of seed 1 with the error
+ *       budget and configs/pinpoint-errors.toml (a mid-course coast: the phase (a) sample that
+ *       cuts the engine, the coast again and the second ignition):
  *       a fresh flight computer built from the parameters the log records is fed the recorded
  *       inputs in order, and every output must equal the recorded one bit for bit (the log's
  *       decimals are shortest round-trip, so strtod gives back the exact doubles).
@@ -30,6 +32,7 @@
 #define FSW_LOG "tests/data/fsw_log_7.csv"
 #define FSW_LOG_BUDGET "tests/data/fsw_log_budget_3.csv"
 #define FSW_LOG_SITE "tests/data/fsw_log_site_3.csv"
+#define FSW_LOG_RECOAST "tests/data/fsw_log_recoast_3.csv"
 #define MAX_LINE 4096
 #define MAX_CELLS 64
 
@@ -256,6 +259,10 @@ static struct site_param {
     SITE("ignition.coast_rate_m_s", ignition_coast_rate_m_s),
     SITE("ignition.max_beyond_m", ignition_max_beyond_m),
     SITE("ignition.max_short_m", ignition_max_short_m),
+    SITE("ignition.recoast.check_s", recoast_check_s),
+    SITE("ignition.recoast.threshold_m", recoast_threshold_m),
+    SITE("ignition.recoast.margin_m", recoast_margin_m),
+    SITE("ignition.recoast.max_short_m", recoast_max_short_m),
 };
 #define N_SITE_PARAMS (sizeof site_params / sizeof site_params[0])
 
@@ -411,6 +418,11 @@ static void replay_phase_a(GncFlightComputer *fc, double t, const GncMeasurement
     GncPhaseAOutput out;
     GncStatus st = gnc_fc_phase_a_sample(fc, t, m, &out);
     same_text(col.status, "status", gnc_status_name(st));
+    if (st == GNC_STATUS_OK && out.solved == 2) {
+        /* A mid-course coast: the log has no solution. */
+        same_text(col.a_sample, "a_sample", "coast");
+        return;
+    }
     if (st == GNC_STATUS_OK) {
         same_text(col.a_sample, "a_sample", out.solved ? "solved" : "kept");
         same_f64(col.a_t_k, "a_t_k", out.t_k);
@@ -629,7 +641,8 @@ int main(void) {
     int log = replay_log(FSW_LOG);
     int budget = replay_log(FSW_LOG_BUDGET);
     int site = replay_log(FSW_LOG_SITE);
-    if (flat && log && budget && site && failures == 0) {
+    int recoast = replay_log(FSW_LOG_RECOAST);
+    if (flat && log && budget && site && recoast && failures == 0) {
         printf("OK\n");
         return 0;
     }

@@ -600,6 +600,10 @@ class TargetSection(Section):
     def along_track(self) -> TargetAlongTrackSection:
         """Phase (b)'s along-track estimate (``[target.along_track]``, gnc-core's section, model
         §13.5): what the flight software assumes of its position fixes and velocimeter."""
+    @property
+    def recoast(self) -> TargetRecoastSection:
+        """The mid-course coast (``[target.recoast]``, gnc-core's section, model §13.4): off unless
+        ``check_s`` > 0."""
 
 
 @final
@@ -634,6 +638,32 @@ class TargetAlongTrackSection(Section):
     """1-sigma uncertainty of the first estimate, m (> 0; 100)."""
 
 
+@final
+class TargetRecoastSection(Section):
+    """The mid-course coast (``[target.recoast]`` in a configuration, model §13.4): what the flight
+    computer does once it has measured its thrust. At ignition it predicts the reach with the
+    thrust it assumes; thrust, mass and exhaust-velocity errors move the arc's end by kilometres
+    (3.7 km, 1 sigma, with the reference budget), which no steering of a constant-thrust arc
+    corrects safely (a stretched minimum-time arc dives, a shortened one costs tens of seconds).
+    With an ignition margin that keeps the site beyond the reach, ``check_s`` after ignition it
+    predicts the reach again and, the site still beyond it by more than ``threshold_m``, cuts the
+    engine and coasts until the site is ``margin_m`` beyond the reach."""
+
+    check_s: float
+    """When the reach is predicted again, s after ignition (finite, >= 0; 0: never, the
+    default). Phase (a) flies the free-range problem until then."""
+    threshold_m: float
+    """The site's distance beyond the reach at the check that starts a mid-course coast, m
+    (finite, >= 0; 300)."""
+    margin_m: float
+    """The mid-course coast ends (the engine ignites again) when the site lies no more than this
+    beyond the reach, m (finite; 0)."""
+    max_short_m: float
+    """At the check, a site short of the reach by more than this is given up and phase (a)
+    flies the free-range problem, m (finite, >= 0; 2,000: 2 km short costs about 1 s, 5 km
+    24 s, model §13.3, and the site problem's solve grows unreliable)."""
+
+
 __all__ += [
     "MoonSection",
     "VehicleSection",
@@ -656,6 +686,7 @@ __all__ += [
     "TargetSection",
     "TargetHoldSection",
     "TargetAlongTrackSection",
+    "TargetRecoastSection",
 ]
 # END GENERATED SECTIONS
 

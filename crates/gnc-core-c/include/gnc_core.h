@@ -370,7 +370,10 @@ typedef struct {
   uint32_t iterations;
   // Residual/Jacobian evaluations of the solve.
   uint32_t evaluations;
-  // 1: solved at this sample; 0: less than dt_a to go, the solution in force is kept.
+  // 1: solved at this sample; 0: less than dt_a to go, the solution in force is kept; 2: a
+  // mid-course coast (model §13.4): the engine is cut, no solution (the other fields 0); coast
+  // (`gnc_fc_coast_sample`, `gnc_fc_coast_control_cycle`) until the flight computer ignites
+  // again, and phase (a) starts again there.
   uint8_t solved;
   // 1: the flat law's solution (`lambda1`, `lambda3` and `residual` are its); 0: another
   // law's (the fixed-downrange law to a site), whose unknowns these fields do not carry (0).
@@ -501,6 +504,14 @@ typedef struct {
   double ignition_max_beyond_m;
   // `ignition.max_short_m`, m.
   double ignition_max_short_m;
+  // `ignition.recoast.check_s`, s (0: no mid-course coast).
+  double recoast_check_s;
+  // `ignition.recoast.threshold_m`, m.
+  double recoast_threshold_m;
+  // `ignition.recoast.margin_m`, m.
+  double recoast_margin_m;
+  // `ignition.recoast.max_short_m`, m.
+  double recoast_max_short_m;
 } GncSiteTarget;
 
 // A coast sample's result.

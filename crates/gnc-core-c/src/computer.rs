@@ -59,7 +59,10 @@ pub struct GncPhaseAOutput {
     pub iterations: u32,
     /// Residual/Jacobian evaluations of the solve.
     pub evaluations: u32,
-    /// 1: solved at this sample; 0: less than dt_a to go, the solution in force is kept.
+    /// 1: solved at this sample; 0: less than dt_a to go, the solution in force is kept; 2: a
+    /// mid-course coast (model §13.4): the engine is cut, no solution (the other fields 0); coast
+    /// (`gnc_fc_coast_sample`, `gnc_fc_coast_control_cycle`) until the flight computer ignites
+    /// again, and phase (a) starts again there.
     pub solved: u8,
     /// 1: the flat law's solution (`lambda1`, `lambda3` and `residual` are its); 0: another
     /// law's (the fixed-downrange law to a site), whose unknowns these fields do not carry (0).
@@ -377,11 +380,9 @@ pub unsafe extern "C" fn gnc_fc_phase_a_sample(
             flat: 0,
         };
         let (output, result) = match fc.phase_a_sample(t, &m) {
-            Ok(sample) => {
-                let (solved, a) = match sample {
-                    PhaseASample::Solved(a) => (1, a),
-                    PhaseASample::Kept(a) => (0, a),
-                };
+            Ok(PhaseASample::Coast) => (GncPhaseAOutput { solved: 2, ..zero }, Ok(())),
+            Ok(sample @ (PhaseASample::Solved(a) | PhaseASample::Kept(a))) => {
+                let solved = u8::from(matches!(sample, PhaseASample::Solved(_)));
                 let s = &a.solution;
                 let flat = s.as_flat();
                 let output = GncPhaseAOutput {

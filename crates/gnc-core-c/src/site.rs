@@ -6,7 +6,8 @@ use std::ffi::c_char;
 use gnc_core::flat_site::{FlatSiteGuidance, FlatSiteSettings};
 use gnc_core::phase_a::PhaseASite;
 use gnc_core::{
-    AlongTrackParams, IgnitionDecision, IgnitionParams, IgnitionReason, SiteHoldParams, SiteTarget,
+    AlongTrackParams, IgnitionDecision, IgnitionParams, IgnitionReason, RecoastParams, SiteHoldParams,
+    SiteTarget,
 };
 
 use crate::computer::{GncControlOutput, GncFlightComputer, GncMeasurement, GncPhaseBOutput, handle};
@@ -52,6 +53,14 @@ pub struct GncSiteTarget {
     pub ignition_max_beyond_m: f64,
     /// `ignition.max_short_m`, m.
     pub ignition_max_short_m: f64,
+    /// `ignition.recoast.check_s`, s (0: no mid-course coast).
+    pub recoast_check_s: f64,
+    /// `ignition.recoast.threshold_m`, m.
+    pub recoast_threshold_m: f64,
+    /// `ignition.recoast.margin_m`, m.
+    pub recoast_margin_m: f64,
+    /// `ignition.recoast.max_short_m`, m.
+    pub recoast_max_short_m: f64,
 }
 
 impl GncSiteTarget {
@@ -82,6 +91,12 @@ impl GncSiteTarget {
                 coast_rate_m_s: self.ignition_coast_rate_m_s,
                 max_beyond_m: self.ignition_max_beyond_m,
                 max_short_m: self.ignition_max_short_m,
+                recoast: RecoastParams {
+                    check_s: self.recoast_check_s,
+                    threshold_m: self.recoast_threshold_m,
+                    margin_m: self.recoast_margin_m,
+                    max_short_m: self.recoast_max_short_m,
+                },
             },
         }
     }
@@ -187,6 +202,10 @@ pub unsafe extern "C" fn gnc_site_target_default(out: *mut GncSiteTarget) -> Gnc
             ignition_coast_rate_m_s: i.coast_rate_m_s,
             ignition_max_beyond_m: i.max_beyond_m,
             ignition_max_short_m: i.max_short_m,
+            recoast_check_s: i.recoast.check_s,
+            recoast_threshold_m: i.recoast.threshold_m,
+            recoast_margin_m: i.recoast.margin_m,
+            recoast_max_short_m: i.recoast.max_short_m,
         };
         // SAFETY: checked; the caller's contract.
         unsafe { write(out, target) };

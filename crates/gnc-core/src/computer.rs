@@ -12,10 +12,12 @@ use crate::bang_off_bang::{BangOffBang, BangOffBangCommand, BangOffBangParams};
 use crate::constants::{moon, vehicle};
 use crate::delay_estimation::{DelayEstimationParams, DelayEstimator, EngineCycle};
 use crate::error::{GncError, GuidanceError};
-use crate::ignition::{CoastGuidance, IgnitionDecision, IgnitionParams, IgnitionReason};
+use crate::ignition::{
+    CoastGuidance, IgnitionDecision, IgnitionParams, IgnitionReason, PREDICTION_STEPS, predict_reach,
+};
 use crate::math::AttitudeCommand;
 use crate::measurement::DescentMeasurement;
-use crate::optimal::TiltLimit;
+use crate::optimal::{OptimalGuidance, OptimalSettings, OptimalSolution, TiltLimit};
 use crate::phase_a::{PhaseAGuidance, PhaseAParams, PhaseASite, PhaseASolution, PhaseATarget};
 use crate::pwm::{Pwm, PwmParams, PwmPulse};
 use crate::site_hold::{AlongTrackEstimator, AlongTrackParams, SiteHoldParams, reference_velocity};
@@ -137,6 +139,11 @@ pub enum PhaseASample {
     Solved(ActiveSolution),
     /// Less than dt_a to go: the current solution is flown to its end (model §3.1).
     Kept(ActiveSolution),
+    /// A mid-course coast (model §13.4, [`crate::ignition::RecoastParams`]): the engine is cut
+    /// now; the caller coasts ([`FlightComputer::coast_sample`] at the guidance samples from
+    /// this one, [`FlightComputer::coast_control_cycle`]) until it ignites again, and phase (a)
+    /// starts again from that ignition.
+    Coast,
 }
 
 /// One control cycle's output.
@@ -173,6 +180,17 @@ pub struct FlightComputer {
     site_estimate: Option<SiteEstimate>,
     /// The coast before ignition, with a site.
     coast: Option<CoastGuidance>,
+    /// Where phase (a) aims, m of surface downrange of the site (model §13.3): the free-range
+    /// finish's predicted miss, fed back.
+    aim_m: f64,
+    /// Phase (a) flies the free-range finish from now on (the site problem failed late).
+    site_finish: bool,
+    /// The last ignition time, s (from the coast's decision).
+    ignited_at: Option<f64>,
+    /// The mid-course coast's check is still to come.
+    recoast_pending: bool,
+    /// Why the site was given up, if it was.
+    abandoned: Option<SiteAbandon>,
 }
 
 /// A landing site as the flight computer targets it (model §13): phase (a) to it, phase (b)
@@ -190,6 +208,40 @@ pub struct SiteTarget {
     pub along_track: AlongTrackParams,
     /// The ignition rules of the coast (model §13.4).
     pub ignition: IgnitionParams,
+}
+
+/// How far below the hover point a site arc may pass before its end, m: lower, it dives
+/// (model §13.3).
+const DIP_TOLERANCE: f64 = 5.0;
+
+/// The largest turn of the thrust direction between a site solution and the previous one
+/// shifted to its sample, rad (20 deg; re-solves 5 s apart differ by a fraction of a degree,
+/// under the reference error budget by a few): more, and the solve has jumped to another
+/// extremal, which the attitude loop cannot follow.
+const MAX_TURN: f64 = 20.0 * core::f64::consts::PI / 180.0;
+
+/// Why the flight computer gave its landing site up (model §13.4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SiteAbandon {
+    /// The latest-ignition rule fired during a coast: the start sinks.
+    LatestIgnition,
+    /// The optimal law's arc to the site passed below the ignition floor (a stretched
+    /// minimum-time arc has no altitude constraint).
+    ArcDives,
+    /// At the mid-course coast's check, the site lay short of the reach by more than
+    /// `recoast.max_short_m`.
+    ShortOfReach,
+}
+
+impl SiteAbandon {
+    /// Its name in the records: `latest_ignition`, `arc_dives`, `short_of_reach`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            SiteAbandon::LatestIgnition => "latest_ignition",
+            SiteAbandon::ArcDives => "arc_dives",
+            SiteAbandon::ShortOfReach => "short_of_reach",
+        }
+    }
 }
 
 /// Phase (b)'s along-track estimate of the downrange error and the time it was last updated.
@@ -270,6 +322,11 @@ impl FlightComputer {
             site: None,
             site_estimate: None,
             coast: None,
+            aim_m: 0.0,
+            site_finish: false,
+            ignited_at: None,
+            recoast_pending: false,
+            abandoned: None,
         })
     }
 
@@ -286,8 +343,10 @@ impl FlightComputer {
         GncError::non_negative("horizon", target.horizon)?;
         target.hold.validate()?;
         target.along_track.validate()?;
+        target.ignition.recoast.validate()?;
         let hover = self.target.x_f - self.target.radius;
         self.coast = Some(CoastGuidance::new(target.ignition, hover, self.target.dt)?);
+        self.recoast_pending = target.ignition.recoast.enabled();
         self.site = Some(target);
         Ok(self)
     }
@@ -310,8 +369,11 @@ impl FlightComputer {
         GncError::finite("t", t)?;
         let problem = self.target.optimal_problem(m, TiltLimit::NONE);
         let decision = coast.sample(t, &problem, m.xi, site.site.xi_at(t), site.site.rate)?;
-        if let IgnitionDecision::IgniteAt { reason: IgnitionReason::LatestIgnition, .. } = decision {
-            self.abandon_site();
+        if let IgnitionDecision::IgniteAt { time, reason, .. } = decision {
+            self.ignited_at = Some(time);
+            if reason == IgnitionReason::LatestIgnition {
+                self.abandon_site(SiteAbandon::LatestIgnition);
+            }
         }
         Ok(decision)
     }
@@ -327,11 +389,18 @@ impl FlightComputer {
         self.control_cycle_to(t, m, command)
     }
 
-    /// Gives the site up: phase (a) flies the free-range problem from now on (a start ignited
-    /// by the latest-ignition rule, model §13, lands short of the site rather than stretch an
-    /// arc without an altitude constraint).
-    pub fn abandon_site(&mut self) {
-        self.site = None;
+    /// Gives the site up: phase (a) flies the free-range problem from now on and phase (b) does
+    /// not hold (model §13: a start ignited by the latest-ignition rule, or whose site arc
+    /// dives, lands short of the site rather than fly an arc without an altitude constraint).
+    pub fn abandon_site(&mut self, why: SiteAbandon) {
+        if self.site.take().is_some() {
+            self.abandoned = Some(why);
+        }
+    }
+
+    /// Why the flight computer gave its landing site up, if it did.
+    pub fn site_abandoned(&self) -> Option<SiteAbandon> {
+        self.abandoned
     }
 
     /// Whether the flight computer wants accelerometer samples
@@ -415,15 +484,138 @@ impl FlightComputer {
         }
         let warm = self.active.map(|s| s.solution.shifted(t - s.t_k));
         let to_go = self.active.map_or(f64::INFINITY, |a| a.end_time() - t);
-        let solution = match &self.site {
-            Some(target) if to_go > target.horizon => {
-                self.phase_a.solve_site(&self.target, &target.site, t, m, warm)?
+        if let Some(target) = self.site
+            && self.recoast_pending
+            && self.ignited_at.is_none_or(|t0| t - t0 >= target.ignition.recoast.check_s - 1e-9)
+        {
+            self.recoast_pending = false;
+            if let Some(coast) = self.recoast_probe(&target, t, m)? {
+                self.coast = Some(coast);
+                self.active = None;
+                return Ok(PhaseASample::Coast);
+            }
+        }
+        let solution = match self.site {
+            Some(_) if self.recoast_pending => self.phase_a.solve(&self.target, m, warm)?,
+            Some(target) if to_go > target.horizon && !self.site_finish => {
+                self.solve_site(&target, t, m, warm)?
             }
             _ => self.phase_a.solve(&self.target, m, warm)?,
         };
         let active = ActiveSolution { solution, t_k: t, xi_k: m.xi };
         self.active = Some(active);
         Ok(PhaseASample::Solved(active))
+    }
+
+    /// The mid-course coast's check (model §13.4, [`crate::ignition::RecoastParams`]): the
+    /// reach predicted from this measurement with the thrust measured since ignition
+    /// ([`predict_reach`]). The site beyond it by more than `threshold_m`: the coast
+    /// that follows (its ignition when the site is `margin_m` beyond the reach);
+    /// short of it by more than `max_short_m`: the site is given up
+    /// ([`FlightComputer::abandon_site`]); else `None` and phase (a) targets the site.
+    fn recoast_probe(
+        &mut self,
+        target: &SiteTarget,
+        t: f64,
+        m: &DescentMeasurement,
+    ) -> Result<Option<CoastGuidance>, GuidanceError> {
+        let p = &target.ignition.recoast;
+        let settings = OptimalSettings { steps: PREDICTION_STEPS, ..OptimalSettings::default() };
+        let problem = self.target.optimal_problem(m, TiltLimit::NONE);
+        let Ok(pred) = predict_reach(&OptimalGuidance::new(settings), &problem, None, self.target.radius)
+        else {
+            return Ok(None);
+        };
+        let excess = pred.site_excess(m.xi, target.site.xi_at(t), target.site.rate, self.target.radius);
+        if excess > p.threshold_m {
+            let params = IgnitionParams { margin_m: p.margin_m, ..target.ignition };
+            let hover = self.target.x_f - self.target.radius;
+            return Ok(Some(CoastGuidance::new(params, hover, self.target.dt)?));
+        }
+        if excess < -p.max_short_m {
+            self.abandon_site(SiteAbandon::ShortOfReach);
+        }
+        Ok(None)
+    }
+
+    /// A phase (a) sample to the site (model §13.3): the law's site problem to the aim point,
+    /// the site shifted by the free-range finish's predicted miss ([`FlightComputer::finish_miss`],
+    /// fed back at every sample). With the optimal law:
+    /// - a solution whose thrust turns by more than [`MAX_TURN`] from the previous one has jumped
+    ///   to another extremal: the free-range finish starts;
+    /// - an arc that passes more than [`DIP_TOLERANCE`] below the hover point before its end (a
+    ///   stretched minimum-time arc has no altitude constraint and may dive into the ground)
+    ///   gives the site up ([`FlightComputer::abandon_site`]) and this sample flies the
+    ///   free-range problem;
+    /// - a site solve that fails after one has converged (the fixed-downrange problem grows
+    ///   ill-conditioned as the time to go shrinks: a primer that barely turns leaves the site
+    ///   constraint nearly singular) starts the free-range finish early, its end then within
+    ///   metres of the site (the aim point has put it there).
+    fn solve_site(
+        &mut self,
+        target: &SiteTarget,
+        t: f64,
+        m: &DescentMeasurement,
+        warm: Option<PhaseASolution>,
+    ) -> Result<PhaseASolution, GuidanceError> {
+        let aim = PhaseASite { xi_0: target.site.xi_0 + self.aim_m / self.target.radius, ..target.site };
+        let solution = self.phase_a.solve_site(&self.target, &aim, t, m, warm)?;
+        let PhaseAGuidance::Optimal { .. } = self.phase_a else {
+            return Ok(solution);
+        };
+        match solution {
+            PhaseASolution::Optimal(s) => {
+                // A solve that lands on another extremal turns the thrust at once: where the
+                // problem grows singular its Newton iteration can end on one.
+                if let Some(PhaseASolution::Optimal(w)) = warm {
+                    let (a, b) = (s.thrust_direction(0.0), w.thrust_direction(0.0));
+                    if libm::atan2(a.0 * b.1 - a.1 * b.0, a.0 * b.0 + a.1 * b.1).abs() > MAX_TURN {
+                        self.site_finish = true;
+                        return self.phase_a.solve(&self.target, m, warm);
+                    }
+                }
+                if s.lowest_radius().0 < self.target.x_f - DIP_TOLERANCE {
+                    self.abandon_site(SiteAbandon::ArcDives);
+                    return self.phase_a.solve(&self.target, m, warm);
+                }
+                if let Some(d) = self.finish_miss(&s, t, m, target) {
+                    self.aim_m -= d;
+                }
+                Ok(solution)
+            }
+            _ if matches!(warm, Some(PhaseASolution::Optimal(_))) => {
+                self.site_finish = true;
+                self.phase_a.solve(&self.target, m, warm)
+            }
+            _ => Ok(solution),
+        }
+    }
+
+    /// The miss at the hover point, surface m, of the free-range finish that follows `solution`
+    /// (solved at time t from `m`): its state `target.horizon` before its end, and the
+    /// free-range problem solved from there. `None` when it cannot be predicted.
+    fn finish_miss(
+        &self,
+        s: &OptimalSolution,
+        t: f64,
+        m: &DescentMeasurement,
+        target: &SiteTarget,
+    ) -> Option<f64> {
+        let PhaseAGuidance::Optimal { optimal, .. } = &self.phase_a else {
+            return None;
+        };
+        let tau = s.t_f - target.horizon;
+        if tau <= 0.0 {
+            return None;
+        }
+        let st = s.state(tau);
+        let mh =
+            DescentMeasurement { r: st.r, v_r: st.v_r, v_t: st.v_t, mass: st.m, xi: m.xi + st.dxi, ..*m };
+        let problem = self.target.optimal_problem(&mh, optimal.settings.tilt_limit());
+        let free = optimal.solve(&problem, Some(s.shifted(tau))).ok()?;
+        let end = free.state(free.t_f);
+        let d = self.target.radius * (mh.xi + end.dxi - target.site.xi_at(t + tau + free.t_f));
+        d.is_finite().then_some(d)
     }
 
     /// Phase (b) guidance sample (paper Sect. 3.2): engine and side-jet allocation for the next

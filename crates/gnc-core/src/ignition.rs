@@ -49,11 +49,69 @@ pub struct IgnitionParams {
     /// Farthest the site may lie short of the reach at the first sample, m (>= 0; 5,000: -5 km
     /// costs about 24 s, model §13).
     pub max_short_m: f64,
+    /// The mid-course coast (`[target.recoast]`, model §13.4).
+    pub recoast: RecoastParams,
+}
+
+/// The mid-course coast (`[target.recoast]` in a configuration, model §13.4): what the flight
+/// computer does once it has measured its thrust. At ignition it predicts the reach with the
+/// thrust it assumes; thrust, mass and exhaust-velocity errors move the arc's end by kilometres
+/// (3.7 km, 1 sigma, with the reference budget), which no steering of a constant-thrust arc
+/// corrects safely (a stretched minimum-time arc dives, a shortened one costs tens of seconds).
+/// With an ignition margin that keeps the site beyond the reach, `check_s` after ignition it
+/// predicts the reach again and, the site still beyond it by more than `threshold_m`, cuts the
+/// engine and coasts until the site is `margin_m` beyond the reach.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+pub struct RecoastParams {
+    /// When the reach is predicted again, s after ignition (finite, >= 0; 0: never, the
+    /// default). Phase (a) flies the free-range problem until then.
+    pub check_s: f64,
+    /// The site's distance beyond the reach at the check that starts a mid-course coast, m
+    /// (finite, >= 0; 300).
+    pub threshold_m: f64,
+    /// The mid-course coast ends (the engine ignites again) when the site lies no more than this
+    /// beyond the reach, m (finite; 0).
+    pub margin_m: f64,
+    /// At the check, a site short of the reach by more than this is given up and phase (a)
+    /// flies the free-range problem, m (finite, >= 0; 2,000: 2 km short costs about 1 s, 5 km
+    /// 24 s, model §13.3, and the site problem's solve grows unreliable).
+    pub max_short_m: f64,
+}
+
+impl Default for RecoastParams {
+    /// No mid-course coast (threshold 300 m, margin 0, the site given up 2 km short, once
+    /// enabled).
+    fn default() -> Self {
+        RecoastParams { check_s: 0.0, threshold_m: 300.0, margin_m: 0.0, max_short_m: 2_000.0 }
+    }
+}
+
+impl RecoastParams {
+    /// Reports every parameter out of its bound, naming the field (`check_s`, `threshold_m`,
+    /// `max_short_m` finite and >= 0; `margin_m` finite).
+    pub fn check(&self, report: &mut dyn FnMut(GncError)) {
+        GncError::check_non_negative(report, "check_s", self.check_s);
+        GncError::check_non_negative(report, "threshold_m", self.threshold_m);
+        GncError::check_finite(report, "margin_m", self.margin_m);
+        GncError::check_non_negative(report, "max_short_m", self.max_short_m);
+    }
+
+    /// The first violation [`RecoastParams::check`] reports.
+    pub fn validate(&self) -> Result<(), GncError> {
+        GncError::first(|report| self.check(report))
+    }
+
+    /// Whether a mid-course coast can happen (`check_s > 0`).
+    pub fn enabled(&self) -> bool {
+        self.check_s > 0.0
+    }
 }
 
 impl Default for IgnitionParams {
     /// Margin 0 (the ideal world's scenario), floor 25 m, coast at most 300 s, coast rate
-    /// 1672 m/s, the site up to 50 km beyond or 5 km short of the reach.
+    /// 1672 m/s, the site up to 50 km beyond or 5 km short of the reach; no mid-course coast.
     fn default() -> Self {
         IgnitionParams {
             margin_m: 0.0,
@@ -62,6 +120,7 @@ impl Default for IgnitionParams {
             coast_rate_m_s: 1672.0,
             max_beyond_m: 50_000.0,
             max_short_m: 5_000.0,
+            recoast: RecoastParams::default(),
         }
     }
 }
@@ -69,7 +128,8 @@ impl Default for IgnitionParams {
 impl IgnitionParams {
     /// Reports every parameter out of its bound, naming the field: `margin_m` finite;
     /// `max_beyond_m`, `max_short_m` finite and >= 0; `floor_altitude_m` finite and below `hover_altitude`;
-    /// `max_coast_s`, `coast_rate_m_s` finite and > 0.
+    /// `max_coast_s`, `coast_rate_m_s` finite and > 0 (`recoast` has its own,
+    /// [`RecoastParams::check`]).
     pub fn check(&self, hover_altitude: f64, report: &mut dyn FnMut(GncError)) {
         GncError::check_finite(report, "margin_m", self.margin_m);
         GncError::check_non_negative(report, "max_beyond_m", self.max_beyond_m);

@@ -57,7 +57,7 @@ pub use bang_off_bang::{
     BangOffBang, BangOffBangCommand, BangOffBangParams, JetAllocation, JetRule, KnowledgeMargin,
     MainEngineRule,
 };
-pub use computer::{FlightComputer, FlightComputerParams, MoonModel, SiteTarget, VehicleModel};
+pub use computer::{FlightComputer, FlightComputerParams, MoonModel, SiteAbandon, SiteTarget, VehicleModel};
 pub use delay_estimation::{DelayEstimationParams, DelayEstimator};
 pub use error::{GncError, GuidanceError};
 pub use flat::{
@@ -70,7 +70,7 @@ pub use flat_site::{
 };
 pub use ignition::{
     CoastGuidance, IgnitionDecision, IgnitionParams, IgnitionReason, IgnitionScheduler, ReachPrediction,
-    coast, predict_reach,
+    RecoastParams, coast, predict_reach,
 };
 pub use math::AttitudeCommand;
 pub use measurement::DescentMeasurement;

@@ -302,7 +302,7 @@ impl PhaseAGuidance {
             PhaseAGuidance::Flat(flat) => Self::solve_flat_site(flat, target, site, dxi, m, warm),
             PhaseAGuidance::Optimal { optimal, flat } => {
                 let problem = OptimalSiteProblem {
-                    problem: target.optimal_problem(m, optimal.settings.tilt_limit()),
+                    problem: target.optimal_problem(m, TiltLimit::NONE),
                     site: OptimalSite { xi_f: dxi, xi_rate: site.rate },
                 };
                 let guess = match warm {

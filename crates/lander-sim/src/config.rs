@@ -11,7 +11,7 @@ use std::path::Path;
 use gnc_core::constants::{moon, vehicle};
 use gnc_core::{
     AlongTrackParams, BangOffBangParams, ControlParams, DelayEstimationParams, GncError, PhaseAParams,
-    PwmParams, SiteHoldParams, ThrustEstimationParams,
+    PwmParams, RecoastParams, SiteHoldParams, ThrustEstimationParams,
 };
 
 use crate::error::ConfigError;
@@ -144,6 +144,9 @@ pub struct Target {
     /// Phase (b)'s along-track estimate (`[target.along_track]`, gnc-core's section, model
     /// §13.5): what the flight software assumes of its position fixes and velocimeter.
     pub along_track: AlongTrackParams,
+    /// The mid-course coast (`[target.recoast]`, gnc-core's section, model §13.4): off unless
+    /// `check_s` > 0.
+    pub recoast: RecoastParams,
 }
 
 impl Target {
@@ -170,6 +173,7 @@ impl Default for Target {
             site_horizon_s: None,
             hold: SiteHoldParams::default(),
             along_track: AlongTrackParams::default(),
+            recoast: RecoastParams::default(),
         }
     }
 }
@@ -504,6 +508,7 @@ impl Config {
         c.section("delay_estimation", |r| self.delay_estimation.check(r));
         c.section("target.hold", |r| self.target.hold.check(r));
         c.section("target.along_track", |r| self.target.along_track.check(r));
+        c.section("target.recoast", |r| self.target.recoast.check(r));
         c.require(
             a.hover_altitude > v.cm_height || a.hover_altitude.is_nan() || v.cm_height.is_nan(),
             || {

@@ -175,6 +175,42 @@ fn a_site_run_logs_format_3_and_replays() {
     }
 }
 
+/// `tests/data/fsw_log_recoast_3.csv`, the C program's log of a mid-course coast (model §13.4):
+/// run 3 of seed 1 with the error budget and the site settings of `configs/pinpoint-errors.toml`
+/// (the flat law, the C interface's), a fresh recording byte for byte. It holds a phase (a) sample that cuts the
+/// engine, the coast samples that follow and the second ignition.
+#[test]
+fn the_committed_recoast_log_is_a_fresh_recording() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data/fsw_log_recoast_3.csv");
+    let committed = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("reading {path}: {e}"));
+    let toml = [
+        include_str!("../../../configs/error-budget.toml"),
+        include_str!("../../../configs/pinpoint-errors.toml"),
+    ]
+    .concat();
+    let cfg = Config::from_toml_str(&toml).unwrap();
+    let (flight, log) = fly_run_logged(&cfg, 1, 3, 1.0).unwrap();
+    assert!(flight.record.recoast_s.is_some() && flight.record.success, "{:?}", flight.record);
+    let fresh = text(&log);
+    if committed != fresh {
+        let line = committed.lines().zip(fresh.lines()).position(|(a, b)| a != b);
+        panic!(
+            "tests/data/fsw_log_recoast_3.csv no longer matches a fresh recording (first difference \
+             at line {}). If the change is intended, regenerate the log and commit it:\n  cat \
+             configs/error-budget.toml configs/pinpoint-errors.toml > target/recoast.toml && cargo \
+             run --release --bin montecarlo -- --config target/recoast.toml --run-index 3 --seed 1 \
+             --fsw-log --quiet --out target/fsw && cp target/fsw/fsw_log_3.csv \
+             tests/data/fsw_log_recoast_3.csv",
+            line.map_or_else(|| "the end".to_string(), |l| (l + 1).to_string())
+        );
+    }
+    let phase_a_coast =
+        committed.lines().filter(|l| l.starts_with("phase_a,") && l.contains(",ok,coast,")).count();
+    assert_eq!(phase_a_coast, 1, "one phase (a) sample cuts the engine");
+    assert_eq!(committed.matches(",ignite,").count(), 2, "two ignitions");
+    replay(&committed).unwrap();
+}
+
 /// `tests/data/fsw_log_site_3.csv`, the format-3 log the C program replays (the site target,
 /// the coast before ignition, phase (b) at its time), is a fresh recording of run 3 of seed 1
 /// with `configs/pinpoint.toml`, byte for byte.

@@ -280,3 +280,88 @@ fn the_cli_rejects_an_unreachable_site_and_prints_the_window() {
     assert!(text.contains("99.9% of 50 dispersed starts (seed 1):"), "{text}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The site settings of configs/pinpoint-errors.toml on the nominal start, the optimal law, and
+/// of the error budget only a thrust error (1%, 1 sigma) with the budget's thrust estimator.
+fn thrust_error_only() -> Config {
+    let mut cfg =
+        optimal(Config::from_toml_str(include_str!("../../../configs/pinpoint-errors.toml")).unwrap());
+    cfg.actuators.thrust_bias_rel = 0.01;
+    cfg.thrust_estimation.time_constant = 2.0;
+    cfg
+}
+
+/// The first run index (of seed 0, [`fly`]) whose drawn thrust error satisfies `pick`.
+fn run_with_thrust_error(cfg: &Config, pick: impl Fn(f64) -> bool) -> (u64, f64) {
+    let nominal = InitialState::nominal(cfg);
+    (0..200)
+        .map(|i| (i, fly(cfg, i, nominal, false).unwrap().record.errors.thrust_bias))
+        .find(|&(_, e)| pick(e))
+        .expect("a run with such a thrust error among the first 200")
+}
+
+/// The mid-course coast (model §13.4) against a thrust the flight software does not know: it
+/// ignites with the site 11 km beyond the reach it predicts with its nominal thrust, measures
+/// the thrust in its first 10 s of burn, and coasts again until the site is back in reach. A
+/// vehicle 1.5% stronger than it believes (the site then about 16 km beyond what it can fly) and
+/// one 1.5% weaker (about 6 km) both land within metres of the site. Without the mid-course
+/// coast the stronger one must stretch its arc by the whole excess, 16 km or more: it lands
+/// tens of metres to kilometres off the site (the stretched solve turns away and the free-range
+/// finish takes over), and burns more propellant.
+#[test]
+fn the_mid_course_coast_brings_the_site_back_in_reach() {
+    let cfg = thrust_error_only();
+    assert_eq!(cfg.target.recoast.check_s, 10.0);
+    let nominal = InitialState::nominal(&cfg);
+    for pick in [|e: f64| e > 0.015, |e: f64| e < -0.015] {
+        let (index, error) = run_with_thrust_error(&cfg, pick);
+        let flight = fly(&cfg, index, nominal, true).unwrap();
+        let r = &flight.record;
+        assert!(r.success, "thrust error {error}: {:?}", r.failure);
+        let recoast = r.recoast_s.expect("a mid-course coast");
+        // About 1.7 km of reach per second of coast.
+        let beyond = 11.0 + 330.0 * error;
+        assert!((recoast - beyond / 1.67).abs() < 1.5, "thrust error {error}: coasted {recoast} s");
+        assert!(r.miss_m.unwrap().abs() < 5.0, "thrust error {error}: miss {:?}", r.miss_m);
+        // The history: coast, burn, coast again with the engine off, burn to the hover point.
+        let h = flight.history.unwrap();
+        let phases: Vec<u8> = h.iter().map(|row| row.phase).fold(Vec::new(), |mut v, p| {
+            if v.last() != Some(&p) {
+                v.push(p);
+            }
+            v
+        });
+        assert_eq!(phases, [2, 0, 2, 0, 1], "thrust error {error}");
+        let t_cut = r.coast_s.unwrap() + cfg.target.recoast.check_s;
+        assert!(h.iter().filter(|row| row.phase == 2 && row.t > t_cut + 0.1).all(|row| !row.main_engine));
+    }
+    let (index, error) = run_with_thrust_error(&cfg, |e| e > 0.015);
+    let mut off = cfg.clone();
+    off.target.recoast.check_s = 0.0;
+    let r = fly(&off, index, nominal, false).unwrap().record;
+    let with = fly(&cfg, index, nominal, false).unwrap().record;
+    assert_eq!(r.recoast_s, None);
+    assert!(r.success, "{:?}", r.failure);
+    assert!(r.miss_m.unwrap().abs() > 20.0, "thrust error {error}, no mid-course coast: {:?}", r.miss_m);
+    assert!(r.propellant_kg > with.propellant_kg, "{} kg against {} kg", r.propellant_kg, with.propellant_kg);
+}
+
+/// Without `[target.recoast]` there is no mid-course coast (the pinpoint scenario's defaults),
+/// and its settings are checked, naming the field.
+#[test]
+fn the_mid_course_coast_is_off_by_default_and_checked() {
+    let cfg = optimal(Config::from_toml_str(include_str!("../../../configs/pinpoint.toml")).unwrap());
+    assert_eq!(cfg.target.recoast.check_s, 0.0);
+    let c = run_campaign(&cfg, 1, 4, &CampaignOptions::default()).unwrap();
+    assert!(c.records.iter().all(|r| r.recoast_s.is_none()));
+    for (field, value, bound) in [
+        ("check_s", -1.0, "target.recoast.check_s = -1: must be finite and >= 0"),
+        ("threshold_m", f64::NAN, "target.recoast.threshold_m = NaN: must be"),
+        ("max_short_m", -5.0, "target.recoast.max_short_m = -5: must be finite and >= 0"),
+    ] {
+        let toml = format!("[target]\nsite_downrange_km = 395.0\n[target.recoast]\n{field} = {value}\n")
+            .replace("NaN", "nan");
+        let e = Config::from_toml_str(&toml).and_then(|c| c.validate().map(|_| c)).unwrap_err().to_string();
+        assert!(e.contains(bound), "{field}: {e}");
+    }
+}

@@ -11,7 +11,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 
 use lander_sim::montecarlo::MAX_THREADS;
-use lander_sim::table::{RUN_COLUMNS, write_csv};
+use lander_sim::table::{Kind, RUN_COLUMNS, write_csv};
 use lander_sim::{CampaignError, CampaignOptions, MAX_IN_MEMORY_RUNS, MAX_RUNS, RunRecord, Summary};
 
 use crate::args::{IN_MEMORY_RUNS, in_memory_run_range, opt_threads};
@@ -73,6 +73,12 @@ impl Campaign {
     /// Writes the per-run table as Parquet (needs pyarrow: ``pip install pylander[parquet]``).
     fn to_parquet(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
         let df = self.to_pandas(py)?;
+        // Text columns as pandas' string dtype, so that one whose every cell is null is still
+        // utf8 in the file (as the CLI writes it), not pyarrow's null type.
+        for c in RUN_COLUMNS.iter().filter(|c| c.kind == Kind::Text) {
+            let column = df.get_item(c.name)?.call_method1("astype", ("string",))?;
+            df.set_item(c.name, column)?;
+        }
         let kwargs = PyDict::new(py);
         kwargs.set_item("index", false)?;
         df.call_method("to_parquet", (path,), Some(&kwargs))?;

@@ -21,6 +21,7 @@ use super::solver::METHOD;
 use super::{OptimalGuidance, OptimalProblem, OptimalSolution};
 use crate::error::{GncError, GuidanceError};
 use crate::newton::{self, Equations, Mat, Method};
+use core::cell::Cell;
 
 /// Steps of the homotopy from the free-range optimum, the last start.
 pub const HOMOTOPY_STEPS: u32 = 4;
@@ -139,6 +140,28 @@ struct SiteShooting<'a> {
     grid: (u32, u32, f64),
     tol: f64,
     offset: [f64; 4],
+    /// The evaluated point of least max-abs residual without an offset (a solve that stalls
+    /// there is still usable, [`USABLE_RESIDUAL`]).
+    best: Cell<Option<([f64; 4], f64)>>,
+}
+
+/// Largest max-abs residual (m and m/s at the hover point) of a site solve that stalls short of
+/// the tolerance and is still flown. The fixed-downrange problem grows ill-conditioned as the
+/// time to go shrinks (a primer that barely turns leaves the site constraint nearly singular):
+/// Newton's method then stalls at centimetres to decimetres. Such an arc is re-solved 5 s later
+/// and its last `horizon` seconds are never flown (the free-range finish replaces them).
+pub const USABLE_RESIDUAL: f64 = 1.0;
+
+impl SiteShooting<'_> {
+    fn note(&self, u: &[f64; 4], f: &[f64; 4]) {
+        if self.offset != [0.0; 4] {
+            return;
+        }
+        let r = newton::max_abs(f);
+        if r.is_finite() && self.best.get().is_none_or(|(_, b)| r < b) {
+            self.best.set(Some((*u, r)));
+        }
+    }
 }
 
 fn guess(u: &[f64; 4]) -> OptimalSiteGuess {
@@ -158,6 +181,7 @@ impl Equations<4> for SiteShooting<'_> {
 
     fn residuals_and_jacobian(&self, u: &[f64; 4]) -> Option<([f64; 4], Mat<4>)> {
         let (mut f, j) = self.p.shoot_dual(&guess(u), self.grid)?;
+        self.note(u, &f);
         for (fi, oi) in f.iter_mut().zip(&self.offset) {
             *fi -= oi;
         }
@@ -166,6 +190,7 @@ impl Equations<4> for SiteShooting<'_> {
 
     fn residuals(&self, u: &[f64; 4]) -> Option<[f64; 4]> {
         let mut f = self.p.shoot_value(&guess(u), self.grid)?;
+        self.note(u, &f);
         for (fi, oi) in f.iter_mut().zip(&self.offset) {
             *fi -= oi;
         }
@@ -203,8 +228,14 @@ impl OptimalGuidance {
             g.validate()?;
         }
         let steps = if guess_in.is_some() { self.settings.warm_steps } else { self.settings.steps };
-        let mut eq =
-            SiteShooting { p, steps, grid: (steps, 0, 0.0), tol: self.settings.tolerance, offset: [0.0; 4] };
+        let mut eq = SiteShooting {
+            p,
+            steps,
+            grid: (steps, 0, 0.0),
+            tol: self.settings.tolerance,
+            offset: [0.0; 4],
+            best: Cell::new(None),
+        };
         let (mut iterations, mut evaluations, mut best) = (0u32, 0u32, f64::INFINITY);
         let mut run = |eq: &mut SiteShooting<'_>, g: OptimalSiteGuess| {
             let u0 = [g.angle, g.lambda_r0, g.lambda_xi, g.t_f];
@@ -224,6 +255,15 @@ impl OptimalGuidance {
             }
         };
         let mut found = guess_in.and_then(|g| run(&mut eq, g));
+        // A warm solve that stalls within the usable residual is flown (a cold start from the
+        // free-range optimum would meet the same ill-conditioning, at ten times the work).
+        if found.is_none()
+            && guess_in.is_some()
+            && let Some((u, r)) = eq.best.get()
+            && r <= USABLE_RESIDUAL
+        {
+            found = Some((u, r));
+        }
         if found.is_none() {
             let free = self.solve(&p.problem, None).map_err(|e| match e {
                 GuidanceError::InvalidInput(e) => GuidanceError::InvalidInput(e),

@@ -69,6 +69,7 @@ pub fn site_target(cfg: &Config) -> Option<SiteTarget> {
             margin_m: t.ignition_margin_km * 1e3,
             floor_altitude_m: t.ignition_floor_m,
             max_coast_s: t.coast_limit_s,
+            recoast: t.recoast,
             ..IgnitionParams::default()
         },
     })

@@ -55,6 +55,8 @@ impl Phase {
 enum Stop {
     Touchdown,
     Failed(FailureReason),
+    /// The flight computer cut the engine for a mid-course coast at this time.
+    Recoast(f64),
 }
 
 struct Sim<'a> {
@@ -227,17 +229,16 @@ impl Sim<'_> {
     /// (the last cycle cut there), or the run's end: `site_unreachable` when the flight computer
     /// finds the site out of reach (short of the reach at the first sample, or beyond what the
     /// targeting stretches at the coast limit).
-    fn coast_to_ignition(&mut self) -> Result<f64, Stop> {
+    fn coast_to_ignition(&mut self, t0: f64, engine: &mut MainEngine) -> Result<f64, Stop> {
         let cfg = self.cfg;
         let dc = cfg.pwm.duty_cycle;
         let dt_a = cfg.phase_a.dt;
         let n_a = (dt_a / dc).round() as u64;
-        let off = |jets| Actuators { main_engine: false, jets };
         let mut t_ignition: Option<f64> = None;
-        self.record(off(Jets::Off));
+        self.record(Actuators { main_engine: engine.on(), jets: Jets::Off });
         let mut j: u64 = 0;
         loop {
-            let t_c = j as f64 * dc;
+            let t_c = t0 + j as f64 * dc;
             self.t = t_c;
             let navigation = j.is_multiple_of(n_a);
             let m = self.sensors.measure(&self.s, navigation);
@@ -273,7 +274,15 @@ impl Sim<'_> {
             let segments =
                 CycleSegments::new(t_c, cycle_end, ctl.pulse, JetAllocation::Attitude, 0.0, cfg.phase_b.dt);
             for (end, jets) in segments.iter() {
-                self.advance(end, off(jets))?;
+                // A mid-course coast starts with the engine's shutdown delay.
+                loop {
+                    engine.settle(self.t);
+                    let switch = engine.next_switch(self.t, end);
+                    self.advance(switch.unwrap_or(end), Actuators { main_engine: engine.on(), jets })?;
+                    if switch.is_none() {
+                        break;
+                    }
+                }
             }
             if t_ignition == Some(cycle_end) {
                 let _ = self.sensors.accelerometer_sample(cycle_end);
@@ -389,19 +398,33 @@ pub(crate) fn fly_validated(
     let mut counters = Counters::default();
     let mut phase_change = None;
     let mut coast_s = None;
+    let mut recoast_s: Option<f64> = None;
     let outcome = match cfg.target.site_downrange_km {
-        None => descend(&mut sim, MainEngine::new(draws.delays), 0.0, &mut counters, &mut phase_change),
+        None => descend(&mut sim, &mut MainEngine::new(draws.delays), 0.0, &mut counters, &mut phase_change),
         Some(_) => {
-            sim.phase = Phase::Coast;
-            match sim.coast_to_ignition() {
-                Ok(t_ignition) => {
-                    coast_s = Some(t_ignition);
-                    sim.phase = Phase::A;
-                    let mut engine = MainEngine::off(draws.delays);
-                    engine.command(t_ignition, true);
-                    descend(&mut sim, engine, t_ignition, &mut counters, &mut phase_change)
+            let mut engine = MainEngine::off(draws.delays);
+            let mut t_coast = 0.0;
+            loop {
+                sim.phase = Phase::Coast;
+                match sim.coast_to_ignition(t_coast, &mut engine) {
+                    Ok(t_ignition) => {
+                        if coast_s.is_none() {
+                            coast_s = Some(t_ignition);
+                        } else {
+                            *recoast_s.get_or_insert(0.0) += t_ignition - t_coast;
+                        }
+                        sim.phase = Phase::A;
+                        engine.command(t_ignition, true);
+                        match descend(&mut sim, &mut engine, t_ignition, &mut counters, &mut phase_change) {
+                            Stop::Recoast(t) => {
+                                engine.command(t, false);
+                                t_coast = t;
+                            }
+                            stop => break stop,
+                        }
+                    }
+                    Err(stop) => break stop,
                 }
-                Err(stop) => stop,
             }
         }
     };
@@ -414,6 +437,11 @@ pub(crate) fn fly_validated(
             }
         }
         Stop::Failed(reason) => (false, Some(reason), None, EnvelopeMisses::NONE),
+        // Only a flight computer with a site cuts the engine mid-course (the loop above).
+        Stop::Recoast(t) => {
+            let message = "a mid-course coast without a landing site".to_string();
+            (false, Some(FailureReason::Guidance { t, message }), None, EnvelopeMisses::NONE)
+        }
     };
     let site = sim.site;
     let miss = |xi: f64, t: f64| site.map(|site| site.miss(xi, t));
@@ -443,6 +471,8 @@ pub(crate) fn fly_validated(
         envelope_misses,
         site_downrange_km: cfg.target.site_downrange_km,
         coast_s,
+        recoast_s,
+        site_given_up: sim.fsw.site_abandoned().map(|w| w.name().to_string()),
         miss_m: touchdown.and_then(|td| miss(sim.s.xi, td.time_of_flight_s)),
         hover_miss_m: phase_change.and_then(|pc| miss(pc.xi, pc.time)),
         // What the flight software believes at touchdown: phase (b)'s along-track estimate at
@@ -460,7 +490,7 @@ pub(crate) fn fly_validated(
 /// The main engine follows its commands through `engine` (its delays are exact events).
 fn descend(
     sim: &mut Sim<'_>,
-    mut engine: MainEngine,
+    engine: &mut MainEngine,
     t_ignition: f64,
     counters: &mut Counters,
     phase_change: &mut Option<PhaseChange>,
@@ -505,6 +535,7 @@ fn descend(
                     phase_end = a.end_time();
                 }
                 Ok(PhaseASample::Kept(a)) => phase_end = a.end_time(),
+                Ok(PhaseASample::Coast) => return Stop::Recoast(t_c),
                 Err(e) => {
                     if let GuidanceError::NoConvergence { iterations, evaluations, .. } = e {
                         counters.guidance_work.push(iterations, evaluations);

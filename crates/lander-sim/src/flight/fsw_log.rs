@@ -353,6 +353,11 @@ fn phase_a_cells(c: &mut [Cell; COLUMNS.len()], result: &Result<PhaseASample, Gu
     let (sample, active) = match result {
         Ok(PhaseASample::Solved(a)) => ("solved", a),
         Ok(PhaseASample::Kept(a)) => ("kept", a),
+        // A mid-course coast: no solution.
+        Ok(PhaseASample::Coast) => {
+            c[11] = Cell::Text("coast");
+            return;
+        }
         Err(e) => {
             c[10] = Cell::Text(e.code());
             if let GuidanceError::NoConvergence { iterations, evaluations, residual } = *e {
@@ -589,6 +594,10 @@ pub static SITE_PARAMS: &[SiteParam] = &[
     site_param!("ignition.coast_rate_m_s", ignition.coast_rate_m_s),
     site_param!("ignition.max_beyond_m", ignition.max_beyond_m),
     site_param!("ignition.max_short_m", ignition.max_short_m),
+    site_param!("ignition.recoast.check_s", ignition.recoast.check_s),
+    site_param!("ignition.recoast.threshold_m", ignition.recoast.threshold_m),
+    site_param!("ignition.recoast.margin_m", ignition.recoast.margin_m),
+    site_param!("ignition.recoast.max_short_m", ignition.recoast.max_short_m),
 ];
 
 impl FswLog {

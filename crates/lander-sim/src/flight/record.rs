@@ -126,6 +126,14 @@ pub struct RunRecord {
     /// The coast before ignition: the ignition time, s (model §13).
     #[serde(default)]
     pub coast_s: Option<f64>,
+    /// The mid-course coast (model §13.4): the engine-off time between its cut and its
+    /// ignition again, s; `None` when there is none.
+    #[serde(default)]
+    pub recoast_s: Option<f64>,
+    /// Why the flight computer gave the site up (model §13.4): `latest_ignition`, `arc_dives`
+    /// or `short_of_reach`; `None` when it did not (and without a site).
+    #[serde(default)]
+    pub site_given_up: Option<String>,
     /// The miss at touchdown, m: R_M (xi_td - xi_site(t_td)), signed, positive beyond the site
     /// (model §13).
     #[serde(default)]
@@ -203,6 +211,8 @@ impl RunRecord {
             envelope_misses: EnvelopeMisses::NONE,
             site_downrange_km: cfg.target.site_downrange_km,
             coast_s: None,
+            recoast_s: None,
+            site_given_up: None,
             miss_m: None,
             hover_miss_m: None,
             fsw_miss_m: None,

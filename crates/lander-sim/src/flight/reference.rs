@@ -69,6 +69,11 @@ pub fn point_mass_phase_a(
                 a
             }
             crate::flight::computer::PhaseASample::Kept(a) => a,
+            // The point mass flies no coast (its flight computer has no landing site).
+            crate::flight::computer::PhaseASample::Coast => {
+                let message = "a mid-course coast: the point-mass reference flies phase (a) only".to_string();
+                return Ok(Err(FailureReason::Guidance { t: t_k, message }));
+            }
         };
         let t_end = (t_k + cfg.phase_a.dt).min(active.end_time());
         let span = t_end - t_k;

@@ -138,6 +138,10 @@ pub static RUN_COLUMNS: &[Column<RunRecord>] = &[
     col!("hover_miss_m", Float, |r| r.hover_miss_m),
     col!("fsw_miss_m", Float, |r| r.fsw_miss_m),
     col!("err_downrange_bias", Float, |r| Some(r.errors.downrange_bias)),
+    // The mid-course coast's engine-off time, s (model §13.4): empty without one.
+    col!("recoast_s", Float, |r| r.recoast_s),
+    // Why the flight computer gave the site up (model §13.4): empty when it did not.
+    col!("site_given_up", Text, |r| r.site_given_up.clone().unwrap_or_default()),
 ];
 
 /// Columns of `history_<I>.csv`, in order (SI units, radians).
