@@ -152,9 +152,9 @@ pub struct Target {
 impl Target {
     /// The time to go below which phase (a) flies the free-range problem, s:
     /// `site_horizon_s`, or the law's own. The flat law's fixed-downrange problem steers hard in
-    /// its last samples, and 40 s keeps its hover state soft; the optimal law's free-range finish
-    /// from 40 s leaves up to about 16 m at the hover point for starts that sink, and 60 s
-    /// holds it to a few metres (model §13.5).
+    /// its last samples, and 40 s keeps its hover state soft; with the optimal law 40 s leaves
+    /// |miss| p99 9 m (starts that sink) and 60 s 2 m, while longer horizons crash more often
+    /// (docs/site.md).
     pub fn horizon(&self, law: gnc_core::GuidanceLaw) -> f64 {
         self.site_horizon_s.unwrap_or(match law {
             gnc_core::GuidanceLaw::Flat => 40.0,
