@@ -225,8 +225,8 @@ const MAX_TURN: f64 = 20.0 * core::f64::consts::PI / 180.0;
 pub enum SiteAbandon {
     /// The latest-ignition rule fired during a coast: the start sinks.
     LatestIgnition,
-    /// The optimal law's arc to the site passed below the ignition floor (a stretched
-    /// minimum-time arc has no altitude constraint).
+    /// The optimal law's arc to the site passed more than 5 m below the hover point before its
+    /// end (a stretched minimum-time arc has no altitude constraint).
     ArcDives,
     /// At the mid-course coast's check, the site lay short of the reach by more than
     /// `recoast.max_short_m`.
@@ -471,10 +471,20 @@ impl FlightComputer {
     /// law's terminal manoeuvre binds before the next sample (the optimal law's terminal tilt
     /// limit, model §12: a re-solve on the cone's edge is ill-posed; never for the flat law).
     ///
+    /// With a landing site ([`FlightComputer::with_site`]) the samples solve the site problem
+    /// while more than `horizon` is to go (model §13.3: with the optimal law, to an aim point fed
+    /// back from the free-range finish's predicted miss, and with the checks that start that
+    /// finish early or give the site up). With the mid-course
+    /// coast ([`crate::ignition::RecoastParams`]) the samples before its check fly the
+    /// free-range problem, and the check's sample may return [`PhaseASample::Coast`].
+    ///
     /// Worst case: one solve of the law, at most [`FlightComputer::max_phase_a_evaluations`]
     /// residual/Jacobian evaluations ([`crate::FlatGuidance::solve`] lists the rest of its
     /// bounded work); a kept sample does constant work (the optimal law with a terminal tilt
     /// limit: at most one propagation of the extremal, [`crate::optimal::OptimalSolution::state`]).
+    /// A site sample of the optimal law adds a free-range solve and three propagations (the
+    /// finish's prediction and the dive check); the mid-course coast's check, one reach
+    /// prediction ([`predict_reach`]).
     pub fn phase_a_sample(&mut self, t: f64, m: &DescentMeasurement) -> Result<PhaseASample, GuidanceError> {
         if let Some(active) = self.active
             && (active.end_time() - t < self.target.dt
