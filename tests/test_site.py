@@ -90,3 +90,23 @@ def test_landing_dispersion_renders(pinpoint: pylander.Campaign, tmp_path: Path)
     assert len(fig.axes) == 6
     fig.savefig(tmp_path / "landing.png", dpi=50)
     assert (tmp_path / "landing.png").stat().st_size > 5000
+
+
+def test_the_mid_course_coast_under_the_error_budget(tmp_path: Path) -> None:
+    """configs/pinpoint-errors.toml after the error budget: every run coasts again once it has
+    measured its thrust (``recoast_s``), lands soft, and its history shows the second coast; a
+    run that keeps its site has no ``site_given_up``."""
+    root = Path(__file__).resolve().parents[1]
+    toml = tmp_path / "budget-site.toml"
+    toml.write_text((root / "configs" / "error-budget.toml").read_text()
+                    + (root / "configs" / "pinpoint-errors.toml").read_text())
+    cfg = pylander.Config.from_toml(toml)
+    assert cfg.target.recoast.check_s == 10.0
+    df = pylander.monte_carlo(cfg, runs=4, seed=1).to_pandas()
+    assert df["success"].all()
+    assert (df["recoast_s"] > 0.0).all() and (df["recoast_s"] < 20.0).all()
+    assert df["site_given_up"].isna().all()
+    run = pylander.simulate(cfg, seed=1, run_index=3)
+    phases = run.history_frame()["phase"].to_numpy()
+    changes = phases[np.r_[True, phases[1:] != phases[:-1]]]
+    assert list(changes) == [2, 0, 2, 0, 1]
