@@ -13,11 +13,11 @@ use crate::constants::{moon, vehicle};
 use crate::delay_estimation::{DelayEstimationParams, DelayEstimator, EngineCycle};
 use crate::error::{GncError, GuidanceError};
 use crate::ignition::{
-    CoastGuidance, IgnitionDecision, IgnitionParams, IgnitionReason, PREDICTION_STEPS, predict_reach,
+    CoastGuidance, IgnitionDecision, IgnitionParams, IgnitionReason, predict_reach, reach_solver,
 };
 use crate::math::AttitudeCommand;
 use crate::measurement::DescentMeasurement;
-use crate::optimal::{OptimalGuidance, OptimalSettings, OptimalSolution, TiltLimit};
+use crate::optimal::{OptimalSolution, TiltLimit};
 use crate::phase_a::{PhaseAGuidance, PhaseAParams, PhaseASite, PhaseASolution, PhaseATarget};
 use crate::pwm::{Pwm, PwmParams, PwmPulse};
 use crate::site_hold::{AlongTrackEstimator, AlongTrackParams, SiteHoldParams, reference_velocity};
@@ -530,10 +530,8 @@ impl FlightComputer {
         m: &DescentMeasurement,
     ) -> Result<Option<CoastGuidance>, GuidanceError> {
         let p = &target.ignition.recoast;
-        let settings = OptimalSettings { steps: PREDICTION_STEPS, ..OptimalSettings::default() };
         let problem = self.target.optimal_problem(m, TiltLimit::NONE);
-        let Ok(pred) = predict_reach(&OptimalGuidance::new(settings), &problem, None, self.target.radius)
-        else {
+        let Ok(pred) = predict_reach(&reach_solver(), &problem, None, self.target.radius) else {
             return Ok(None);
         };
         let excess = pred.site_excess(m.xi, target.site.xi_at(t), target.site.rate, self.target.radius);

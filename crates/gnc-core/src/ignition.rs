@@ -403,14 +403,19 @@ pub struct CoastGuidance {
 /// metre of reach with 64, model §12); the warm ones use the solver's `warm_steps`.
 pub const PREDICTION_STEPS: u32 = 64;
 
+/// The minimum-time solver of the reach predictions ([`predict_reach`]): the optimal law's
+/// defaults with [`PREDICTION_STEPS`] for a cold solve.
+pub fn reach_solver() -> OptimalGuidance {
+    OptimalGuidance::new(crate::optimal::OptimalSettings { steps: PREDICTION_STEPS, ..Default::default() })
+}
+
 impl CoastGuidance {
     /// The coast of a flight computer whose samples come every `dt` s from t = 0, with phase
     /// (a)'s hover altitude `hover_altitude`. Errors name the field ([`IgnitionScheduler::new`]).
     pub fn new(params: IgnitionParams, hover_altitude: f64, dt: f64) -> Result<Self, GncError> {
         let scheduler = IgnitionScheduler::new(params, hover_altitude, 0.0, dt)?;
-        let settings = crate::optimal::OptimalSettings { steps: PREDICTION_STEPS, ..Default::default() };
         Ok(CoastGuidance {
-            guidance: OptimalGuidance::new(settings),
+            guidance: reach_solver(),
             scheduler,
             hover_altitude,
             dt,

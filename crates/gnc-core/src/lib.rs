@@ -70,7 +70,7 @@ pub use flat_site::{
 };
 pub use ignition::{
     CoastGuidance, IgnitionDecision, IgnitionParams, IgnitionReason, IgnitionScheduler, ReachPrediction,
-    RecoastParams, coast, predict_reach,
+    RecoastParams, coast, predict_reach, reach_solver,
 };
 pub use math::AttitudeCommand;
 pub use measurement::DescentMeasurement;
