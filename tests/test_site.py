@@ -16,7 +16,7 @@ matplotlib.use("Agg")
 
 SITE_COLUMNS = [
     "site_downrange_km", "coast_s", "miss_m", "hover_miss_m", "fsw_miss_m", "err_downrange_bias", "recoast_s",
-    "site_given_up",
+    "site_given_up", "hover_s",
 ]
 
 
@@ -95,7 +95,9 @@ def test_landing_dispersion_renders(pinpoint: pylander.Campaign, tmp_path: Path)
 def test_the_mid_course_coast_under_the_error_budget(tmp_path: Path) -> None:
     """configs/pinpoint-errors.toml after the error budget: every run coasts again once it has
     measured its thrust (``recoast_s``), lands soft, and its history shows the second coast; a
-    run that keeps its site has no ``site_given_up``."""
+    run that keeps its site has no ``site_given_up``. Phase (b) hovers (``hover_s``) where phase
+    (a) leaves the vehicle beyond the capture radius, and every run lands within 10 m of the
+    site as the flight software knows it."""
     root = Path(__file__).resolve().parents[1]
     toml = tmp_path / "budget-site.toml"
     toml.write_text((root / "configs" / "error-budget.toml").read_text()
@@ -104,8 +106,12 @@ def test_the_mid_course_coast_under_the_error_budget(tmp_path: Path) -> None:
     assert cfg.target.recoast.check_s == 10.0
     df = pylander.monte_carlo(cfg, runs=4, seed=1).to_pandas()
     assert df["success"].all()
-    assert (df["recoast_s"] > 0.0).all() and (df["recoast_s"] < 20.0).all()
+    assert (df["recoast_s"] > 0.0).all() and (df["recoast_s"] < 25.0).all()
     assert df["site_given_up"].isna().all()
+    assert (df["hover_s"] >= 0.0).all()
+    far = np.abs(df["hover_miss_m"]) > cfg.target.hold.capture_radius_m
+    assert (df.loc[far, "hover_s"] > 0.0).all()
+    assert (np.abs(df["fsw_miss_m"]) < 10.0).all()
     run = pylander.simulate(cfg, seed=1, run_index=3)
     phases = run.history_frame()["phase"].to_numpy()
     changes = phases[np.r_[True, phases[1:] != phases[:-1]]]

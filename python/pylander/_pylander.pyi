@@ -624,6 +624,28 @@ class TargetHoldSection(Section):
     10 s, model §13.5); pursuing a site beyond it translates through the whole of phase (b),
     which starves the attitude loop (translation intervals apply no torque) and lands at the
     rate bound."""
+    hover_altitude_m: float
+    """Hover altitude, m (40; 0: off; else > ``taper_altitude_m`` and at most phase (a)'s hover
+    point): where phase (a) leaves more than a descent can correct, phase (b) first holds
+    its centre of mass at this altitude (``crate::BangOffBang::hover_command``) and
+    translates towards the site at up to ``hover_speed_m_s``; it descends once the error it
+    believes and the estimate's own sigma are within ``hover_release_m``, the body vertical
+    (R11 >= ``phase_b.r11_vertical``) and the along-track speed within ``max_speed_m_s`` (or
+    after ``hover_limit_s``). About 0.4 kg/s of main-engine propellant while it hovers
+    (m g / c_M)."""
+    hover_speed_m_s: float
+    """Largest |v_ref| while hovering, m/s (> 0; 5)."""
+    hover_braking_m_s2: float
+    """Deceleration the hover's v_ref asks for as it nears the site, m/s^2 (> 0; 0.25, half the
+    side jets' 0.54 m/s^2): |v_ref| <= sqrt(2 a |e|) (``hover_velocity``)."""
+    hover_range_m: float
+    """Largest |error| phase (b) hovers to, m (> 0; 1,000): beyond it the descent starts at once
+    (a site given up by kilometres is not worth minutes of hover)."""
+    hover_release_m: float
+    """|error| (and sigma of the along-track estimate) within which the hover ends and the
+    descent starts, m (> 0 and at most ``capture_radius_m``; 2)."""
+    hover_limit_s: float
+    """Longest hover, s (> 0; 240): then the descent starts wherever the vehicle is."""
 
 
 @final

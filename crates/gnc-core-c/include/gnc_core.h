@@ -486,6 +486,18 @@ typedef struct {
   double hold_touchdown_altitude_m;
   // `hold.capture_radius_m`, m.
   double hold_capture_radius_m;
+  // `hold.hover_altitude_m`, m.
+  double hold_hover_altitude_m;
+  // `hold.hover_speed_m_s`, m/s.
+  double hold_hover_speed_m_s;
+  // `hold.hover_braking_m_s2`, m/s^2.
+  double hold_hover_braking_m_s2;
+  // `hold.hover_range_m`, m.
+  double hold_hover_range_m;
+  // `hold.hover_release_m`, m.
+  double hold_hover_release_m;
+  // `hold.hover_limit_s`, s.
+  double hold_hover_limit_s;
   // `along_track.fix_noise_m`, m.
   double along_track_fix_noise_m;
   // `along_track.velocity_noise_m_s`, m/s.

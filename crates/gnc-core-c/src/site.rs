@@ -35,6 +35,18 @@ pub struct GncSiteTarget {
     pub hold_touchdown_altitude_m: f64,
     /// `hold.capture_radius_m`, m.
     pub hold_capture_radius_m: f64,
+    /// `hold.hover_altitude_m`, m.
+    pub hold_hover_altitude_m: f64,
+    /// `hold.hover_speed_m_s`, m/s.
+    pub hold_hover_speed_m_s: f64,
+    /// `hold.hover_braking_m_s2`, m/s^2.
+    pub hold_hover_braking_m_s2: f64,
+    /// `hold.hover_range_m`, m.
+    pub hold_hover_range_m: f64,
+    /// `hold.hover_release_m`, m.
+    pub hold_hover_release_m: f64,
+    /// `hold.hover_limit_s`, s.
+    pub hold_hover_limit_s: f64,
     /// `along_track.fix_noise_m`, m.
     pub along_track_fix_noise_m: f64,
     /// `along_track.velocity_noise_m_s`, m/s.
@@ -78,6 +90,12 @@ impl GncSiteTarget {
                 taper_altitude_m: self.hold_taper_altitude_m,
                 touchdown_altitude_m: self.hold_touchdown_altitude_m,
                 capture_radius_m: self.hold_capture_radius_m,
+                hover_altitude_m: self.hold_hover_altitude_m,
+                hover_speed_m_s: self.hold_hover_speed_m_s,
+                hover_braking_m_s2: self.hold_hover_braking_m_s2,
+                hover_range_m: self.hold_hover_range_m,
+                hover_release_m: self.hold_hover_release_m,
+                hover_limit_s: self.hold_hover_limit_s,
             },
             along_track: AlongTrackParams {
                 fix_noise_m: self.along_track_fix_noise_m,
@@ -193,6 +211,12 @@ pub unsafe extern "C" fn gnc_site_target_default(out: *mut GncSiteTarget) -> Gnc
             hold_taper_altitude_m: h.taper_altitude_m,
             hold_touchdown_altitude_m: h.touchdown_altitude_m,
             hold_capture_radius_m: h.capture_radius_m,
+            hold_hover_altitude_m: h.hover_altitude_m,
+            hold_hover_speed_m_s: h.hover_speed_m_s,
+            hold_hover_braking_m_s2: h.hover_braking_m_s2,
+            hold_hover_range_m: h.hover_range_m,
+            hold_hover_release_m: h.hover_release_m,
+            hold_hover_limit_s: h.hover_limit_s,
             along_track_fix_noise_m: a.fix_noise_m,
             along_track_velocity_noise_m_s: a.velocity_noise_m_s,
             along_track_initial_error_m: a.initial_error_m,

@@ -556,25 +556,9 @@ impl BangOffBang {
         let g = self.mu / (m.r * m.r);
         let h = m.r - self.surface_radius;
         let h_td = self.cm_height;
-        let dt = p.dt;
 
         // Step 1: coast (no propulsion, vertical) over [t_k, t_k+1].
-        let v_e1 = m.v_r - g * dt;
-        let h1 = h + m.v_r * dt - 0.5 * g * dt * dt;
-        // With known engine delays (model §11): the engine, commanded off over [t_k, t_k+1],
-        // still burns for shutdown_delay if it was on, and a burn commanded at t_k+1 starts
-        // ignition_delay later. (h1, v_e1) becomes the state at the start of that burn; with
-        // no delays it is the paper's coast, bit for bit.
-        let (h1, v_e1) = if p.ignition_delay == 0.0 && p.shutdown_delay == 0.0 {
-            (h1, v_e1)
-        } else {
-            let t_burn = if engine_was_on { p.shutdown_delay } else { 0.0 };
-            let a_burn = self.thrust / m.mass - g;
-            let h_b = h + m.v_r * t_burn + 0.5 * a_burn * t_burn * t_burn;
-            let v_b = m.v_r + a_burn * t_burn;
-            let t_coast = dt + p.ignition_delay - t_burn;
-            (h_b + v_b * t_coast - 0.5 * g * t_coast * t_coast, v_b - g * t_coast)
-        };
+        let (h1, v_e1) = self.step_1(m, engine_was_on, g, h);
 
         // Step 2: expected radial velocity at touchdown.
         let v_ef = if h1 <= h_td {
@@ -727,6 +711,95 @@ impl BangOffBang {
             debug_assert!(v_ef > 0.0 && !tilted);
             (false, MainEngineRule::Rule6d)
         }
+    }
+}
+
+impl BangOffBang {
+    /// Step 1: the coast (no propulsion, vertical) over [t_k, t_k+1], (h1, v_E1). With known
+    /// engine delays (model §11): the engine, commanded off over [t_k, t_k+1], still burns for
+    /// shutdown_delay if it was on, and a burn commanded at t_k+1 starts ignition_delay later;
+    /// (h1, v_E1) is then the state at the start of that burn. With no delays it is the paper's
+    /// coast, bit for bit.
+    fn step_1(&self, m: &DescentMeasurement, engine_was_on: bool, g: f64, h: f64) -> (f64, f64) {
+        let p = &self.params;
+        let dt = p.dt;
+        let v_e1 = m.v_r - g * dt;
+        let h1 = h + m.v_r * dt - 0.5 * g * dt * dt;
+        if p.ignition_delay == 0.0 && p.shutdown_delay == 0.0 {
+            (h1, v_e1)
+        } else {
+            let t_burn = if engine_was_on { p.shutdown_delay } else { 0.0 };
+            let a_burn = self.thrust / m.mass - g;
+            let h_b = h + m.v_r * t_burn + 0.5 * a_burn * t_burn * t_burn;
+            let v_b = m.v_r + a_burn * t_burn;
+            let t_coast = dt + p.ignition_delay - t_burn;
+            (h_b + v_b * t_coast - 0.5 * g * t_coast * t_coast, v_b - g * t_coast)
+        }
+    }
+
+    /// The hover of the site hold (model §13.5, [`crate::site_hold::SiteHoldParams`]): step 5
+    /// as in [`BangOffBang::command_with_reference`], and step 6 holding the centre of mass at
+    /// `hold_altitude` m instead of braking to touchdown. With (h1, v_E1) of step 1:
+    /// - the engine goes on when a burn from (h1, v_E1) would stop the descent below the hold
+    ///   altitude, h1 - v_E1^2 / (2 (T/m - g)) < h_hold with v_E1 < 0 (rule 6c);
+    /// - it goes off when a coast from there stays at or above it, h1 + max(v_E1, 0)^2 / (2 g)
+    ///   >= h_hold (rule 6a);
+    /// - else it keeps its state (6b on, 6d off);
+    ///
+    /// and, tilted (R11 < r11_attitude), the tilt rules of step 6 first (off while eta_M >= 0,
+    /// on while eta_M < 0). The 0.2 s decisions make a limit cycle of decimetres and a few
+    /// tenths of m/s about h_hold, the engine on for about g m / T of the time.
+    ///
+    /// Errors: those of [`BangOffBang::command_with_reference`], and `hold_altitude` not finite
+    /// and above the touchdown altitude. Worst case: constant work, no loop.
+    pub fn hover_command(
+        &self,
+        m: &DescentMeasurement,
+        engine_was_on: bool,
+        v_ref: f64,
+        hold_altitude: f64,
+    ) -> Result<BangOffBangCommand, GncError> {
+        m.validate()?;
+        GncError::finite("v_ref", v_ref)?;
+        GncError::finite("hold_altitude", hold_altitude)?;
+        if hold_altitude <= self.cm_height {
+            return Err(GncError {
+                name: "hold_altitude",
+                value: hold_altitude,
+                bound: "> the touchdown altitude",
+            });
+        }
+        let p = &self.params;
+        let g = self.mu / (m.r * m.r);
+        let h = m.r - self.surface_radius;
+        let (h1, v_e1) = self.step_1(m, engine_was_on, g, h);
+        let dpsi = m.psi - m.xi;
+        let (sin_d, cos_d) = (libm::sin(dpsi), libm::cos(dpsi));
+        let r11 = cos_d;
+        let v_t_rel = m.v_t - self.omega_moon * m.r;
+        let v_t_eta = if p.surface_relative_eta { v_t_rel } else { m.v_t };
+        let eta_m = m.v_r * cos_d + v_t_eta * sin_d;
+        if !(v_e1.is_finite() && eta_m.is_finite() && v_t_rel.is_finite()) {
+            return Err(GncError { name: "v_r", value: m.v_r, bound: "small enough for finite predictions" });
+        }
+        let (jets, jet_rule) = self.allocate_jets(r11, v_t_rel - v_ref, m.psi_dot);
+        let a_net = self.thrust / m.mass - g;
+        let tilted = r11 < p.r11_attitude;
+        let stops_below = v_e1 < 0.0 && (a_net <= 0.0 || h1 - v_e1 * v_e1 / (2.0 * a_net) < hold_altitude);
+        let coast_stays_above = h1 + v_e1.max(0.0) * v_e1.max(0.0) / (2.0 * g) >= hold_altitude;
+        let (main_engine_on, main_rule) = if tilted {
+            if eta_m >= 0.0 { (false, MainEngineRule::Rule6a) } else { (true, MainEngineRule::Rule6b) }
+        } else if stops_below {
+            (true, MainEngineRule::Rule6c)
+        } else if coast_stays_above {
+            (false, MainEngineRule::Rule6a)
+        } else if engine_was_on {
+            (true, MainEngineRule::Rule6b)
+        } else {
+            (false, MainEngineRule::Rule6d)
+        };
+        let v_ef = if main_engine_on { 0.0 } else { f64::INFINITY };
+        Ok(BangOffBangCommand { main_engine_on, main_rule, jets, jet_rule, v_e1, v_ef, r11, eta_m })
     }
 }
 

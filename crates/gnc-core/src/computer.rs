@@ -20,7 +20,9 @@ use crate::measurement::DescentMeasurement;
 use crate::optimal::{OptimalSolution, TiltLimit};
 use crate::phase_a::{PhaseAGuidance, PhaseAParams, PhaseASite, PhaseASolution, PhaseATarget};
 use crate::pwm::{Pwm, PwmParams, PwmPulse};
-use crate::site_hold::{AlongTrackEstimator, AlongTrackParams, SiteHoldParams, reference_velocity};
+use crate::site_hold::{
+    AlongTrackEstimator, AlongTrackParams, SiteHoldParams, hover_velocity, reference_velocity,
+};
 use crate::thrust_estimation::{ThrustEstimationParams, ThrustEstimator};
 
 /// What the flight software knows of its vehicle (the nominal values of its design).
@@ -176,6 +178,9 @@ pub struct FlightComputer {
     initial_mass: f64,
     /// The landing site (model §13), if any.
     site: Option<SiteTarget>,
+    /// The landing site phase (b) holds: that of `site`, kept when phase (a) gives it up
+    /// (phase (b) then pursues it within its capture radius or hover range only).
+    hold_site: Option<SiteTarget>,
     /// Phase (b)'s along-track estimate, from its first sample with a site.
     site_estimate: Option<SiteEstimate>,
     /// The coast before ignition, with a site.
@@ -249,6 +254,16 @@ impl SiteAbandon {
 struct SiteEstimate {
     estimator: AlongTrackEstimator,
     t: f64,
+    hover: Hover,
+}
+
+/// Phase (b)'s hover to the site ([`SiteHoldParams::hover_altitude_m`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Hover {
+    /// Hovering since `since`, s.
+    Holding { since: f64 },
+    /// Descending, after a hover of `duration` s (0: none).
+    Done { duration: f64 },
 }
 
 impl FlightComputer {
@@ -320,6 +335,7 @@ impl FlightComputer {
             inertia_zz: v.inertia_zz,
             initial_mass: v.mass,
             site: None,
+            hold_site: None,
             site_estimate: None,
             coast: None,
             aim_m: 0.0,
@@ -342,12 +358,20 @@ impl FlightComputer {
     pub fn with_site(mut self, target: SiteTarget) -> Result<Self, GncError> {
         GncError::non_negative("horizon", target.horizon)?;
         target.hold.validate()?;
+        let hover = self.target.x_f - self.target.radius;
+        if target.hold.hover_altitude_m > hover {
+            return Err(GncError {
+                name: "hold.hover_altitude_m",
+                value: target.hold.hover_altitude_m,
+                bound: "<= phase (a)'s hover altitude",
+            });
+        }
         target.along_track.validate()?;
         target.ignition.recoast.validate()?;
-        let hover = self.target.x_f - self.target.radius;
         self.coast = Some(CoastGuidance::new(target.ignition, hover, self.target.dt)?);
         self.recoast_pending = target.ignition.recoast.enabled();
         self.site = Some(target);
+        self.hold_site = Some(target);
         Ok(self)
     }
 
@@ -634,7 +658,7 @@ impl FlightComputer {
     ///
     /// Worst case: constant work, that of [`BangOffBang::command`] (no loop).
     pub fn phase_b_sample(&mut self, m: &DescentMeasurement) -> Result<BangOffBangCommand, GncError> {
-        self.phase_b_command(m, 0.0)
+        self.phase_b_command(m, 0.0, None)
     }
 
     /// Phase (b) guidance sample at time t: [`FlightComputer::phase_b_sample`], and with a
@@ -654,7 +678,7 @@ impl FlightComputer {
         t: f64,
         m: &DescentMeasurement,
     ) -> Result<BangOffBangCommand, GncError> {
-        let v_ref = match self.site {
+        let v_ref = match self.hold_site {
             None => 0.0,
             Some(target) => {
                 m.validate()?;
@@ -663,7 +687,15 @@ impl FlightComputer {
                 let fix = radius * (m.xi - target.site.xi_at(t));
                 let rate = radius * (m.v_t / m.r - target.site.rate);
                 let mut estimate = match self.site_estimate {
-                    None => SiteEstimate { estimator: AlongTrackEstimator::new(fix, target.along_track)?, t },
+                    None => SiteEstimate {
+                        estimator: AlongTrackEstimator::new(fix, target.along_track)?,
+                        t,
+                        hover: if target.hold.hovers() && libm::fabs(fix) <= target.hold.hover_range_m {
+                            Hover::Holding { since: t }
+                        } else {
+                            Hover::Done { duration: 0.0 }
+                        },
+                    },
                     Some(mut e) => {
                         if t < e.t {
                             return Err(GncError {
@@ -678,11 +710,36 @@ impl FlightComputer {
                     }
                 };
                 estimate.estimator.fix(fix)?;
+                let e = estimate.estimator.position();
+                let hold = &target.hold;
+                if let Hover::Holding { since } = estimate.hover
+                    && ((libm::fabs(e) <= hold.hover_release_m
+                        && estimate.estimator.sigma() <= hold.hover_release_m
+                        && libm::fabs(rate) <= hold.max_speed_m_s
+                        && libm::cos(m.psi - m.xi) >= self.bang_off_bang.params().r11_vertical)
+                        || t - since >= hold.hover_limit_s)
+                {
+                    estimate.hover = Hover::Done { duration: t - since };
+                }
                 self.site_estimate = Some(estimate);
-                reference_velocity(estimate.estimator.position(), m.r - radius, &target.hold)?
+                if let Hover::Holding { .. } = estimate.hover {
+                    let v_ref = hover_velocity(e, hold);
+                    return self.phase_b_command(m, v_ref, Some(hold.hover_altitude_m));
+                }
+                reference_velocity(e, m.r - radius, hold)?
             }
         };
-        self.phase_b_command(m, v_ref)
+        self.phase_b_command(m, v_ref, None)
+    }
+
+    /// How long phase (b) hovered to the site, s ([`SiteHoldParams::hover_altitude_m`]): 0
+    /// without a hover, the time so far while it hovers, `None` before phase (b) and without a
+    /// site.
+    pub fn hover_duration(&self, t: f64) -> Option<f64> {
+        self.site_estimate.map(|e| match e.hover {
+            Hover::Holding { since } => t - since,
+            Hover::Done { duration } => duration,
+        })
     }
 
     /// The downrange error the flight software believes, m (its position less the site's,
@@ -693,10 +750,12 @@ impl FlightComputer {
     }
 
     /// Phase (b)'s command with step 5 tracking `v_ref` ([`BangOffBang::command_with_reference`]).
+    /// With `hover` = Some(h), the hover at h m ([`BangOffBang::hover_command`]).
     fn phase_b_command(
         &mut self,
         m: &DescentMeasurement,
         v_ref: f64,
+        hover: Option<f64>,
     ) -> Result<BangOffBangCommand, GncError> {
         if self.thrust.enabled() {
             self.bang_off_bang.set_thrust(self.thrust.thrust())?;
@@ -705,7 +764,10 @@ impl FlightComputer {
             let (ignition, shutdown) = self.engine_delays();
             self.bang_off_bang.set_engine_delays(ignition, shutdown)?;
         }
-        let cmd = self.bang_off_bang.command_with_reference(m, self.engine_on, v_ref)?;
+        let cmd = match hover {
+            None => self.bang_off_bang.command_with_reference(m, self.engine_on, v_ref)?,
+            Some(h) => self.bang_off_bang.hover_command(m, self.engine_on, v_ref, h)?,
+        };
         self.engine_on = cmd.main_engine_on;
         Ok(cmd)
     }

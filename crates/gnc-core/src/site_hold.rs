@@ -39,6 +39,28 @@ pub struct SiteHoldParams {
     /// which starves the attitude loop (translation intervals apply no torque) and lands at the
     /// rate bound.
     pub capture_radius_m: f64,
+    /// Hover altitude, m (40; 0: off; else > `taper_altitude_m` and at most phase (a)'s hover
+    /// point): where phase (a) leaves more than a descent can correct, phase (b) first holds
+    /// its centre of mass at this altitude ([`crate::BangOffBang::hover_command`]) and
+    /// translates towards the site at up to `hover_speed_m_s`; it descends once the error it
+    /// believes and the estimate's own sigma are within `hover_release_m`, the body vertical
+    /// (R11 >= `phase_b.r11_vertical`) and the along-track speed within `max_speed_m_s` (or
+    /// after `hover_limit_s`). About 0.4 kg/s of main-engine propellant while it hovers
+    /// (m g / c_M).
+    pub hover_altitude_m: f64,
+    /// Largest |v_ref| while hovering, m/s (> 0; 5).
+    pub hover_speed_m_s: f64,
+    /// Deceleration the hover's v_ref asks for as it nears the site, m/s^2 (> 0; 0.25, half the
+    /// side jets' 0.54 m/s^2): |v_ref| <= sqrt(2 a |e|) ([`hover_velocity`]).
+    pub hover_braking_m_s2: f64,
+    /// Largest |error| phase (b) hovers to, m (> 0; 1,000): beyond it the descent starts at once
+    /// (a site given up by kilometres is not worth minutes of hover).
+    pub hover_range_m: f64,
+    /// |error| (and sigma of the along-track estimate) within which the hover ends and the
+    /// descent starts, m (> 0 and at most `capture_radius_m`; 2).
+    pub hover_release_m: f64,
+    /// Longest hover, s (> 0; 240): then the descent starts wherever the vehicle is.
+    pub hover_limit_s: f64,
 }
 
 impl Default for SiteHoldParams {
@@ -53,6 +75,12 @@ impl Default for SiteHoldParams {
             taper_altitude_m: 10.0,
             touchdown_altitude_m: crate::constants::vehicle::CM_HEIGHT,
             capture_radius_m: 15.0,
+            hover_altitude_m: 40.0,
+            hover_speed_m_s: 5.0,
+            hover_braking_m_s2: 0.25,
+            hover_range_m: 1000.0,
+            hover_limit_s: 240.0,
+            hover_release_m: 2.0,
         }
     }
 }
@@ -74,6 +102,35 @@ impl SiteHoldParams {
             self.taper_altitude_m,
             "> touchdown_altitude_m",
         );
+        GncError::check_non_negative(report, "hover_altitude_m", self.hover_altitude_m);
+        GncError::check_that(
+            report,
+            self.hover_altitude_m.is_nan()
+                || self.hover_altitude_m <= 0.0
+                || self.hover_altitude_m > self.taper_altitude_m,
+            "hover_altitude_m",
+            self.hover_altitude_m,
+            "0 (off) or > taper_altitude_m",
+        );
+        GncError::check_positive(report, "hover_speed_m_s", self.hover_speed_m_s);
+        GncError::check_positive(report, "hover_braking_m_s2", self.hover_braking_m_s2);
+        GncError::check_positive(report, "hover_range_m", self.hover_range_m);
+        GncError::check_positive(report, "hover_release_m", self.hover_release_m);
+        GncError::check_that(
+            report,
+            self.hover_release_m.is_nan()
+                || self.capture_radius_m.is_nan()
+                || self.hover_release_m <= self.capture_radius_m,
+            "hover_release_m",
+            self.hover_release_m,
+            "<= capture_radius_m",
+        );
+        GncError::check_positive(report, "hover_limit_s", self.hover_limit_s);
+    }
+
+    /// Whether phase (b) hovers to the site ([`SiteHoldParams::hover_altitude_m`] > 0).
+    pub fn hovers(&self) -> bool {
+        self.hover_altitude_m > 0.0
     }
 
     /// The first violation [`SiteHoldParams::check`] reports.
@@ -100,6 +157,20 @@ pub fn reference_velocity(error_m: f64, altitude_m: f64, params: &SiteHoldParams
         / (params.taper_altitude_m - params.touchdown_altitude_m))
         .clamp(0.0, 1.0);
     Ok(v * w)
+}
+
+/// The hover's reference relative horizontal velocity (m/s, positive downrange) for a downrange
+/// error `error_m` ([`SiteHoldParams::hover_altitude_m`]): -sign(e) min(|e| / tau, v_hover,
+/// sqrt(2 a_hover |e|)), tau `time_constant_s`, v_hover `hover_speed_m_s` and a_hover
+/// `hover_braking_m_s2`: the approach at the hover speed, a constant deceleration within the
+/// jets' authority towards the site, and the descent's linear law over the last metres.
+/// Parameters checked by the caller ([`SiteHoldParams::check`]).
+pub fn hover_velocity(error_m: f64, params: &SiteHoldParams) -> f64 {
+    let e = libm::fabs(error_m);
+    let speed = (e / params.time_constant_s)
+        .min(params.hover_speed_m_s)
+        .min(libm::sqrt(2.0 * params.hover_braking_m_s2 * e));
+    if error_m > 0.0 { -speed } else { speed }
 }
 
 /// Parameters of the along-track estimate: what the flight software assumes of its sensors.
@@ -241,6 +312,44 @@ mod tests {
         assert_eq!(reference_velocity(-15.0, 50.0, &p).unwrap(), 1.0);
         let bad = SiteHoldParams { capture_radius_m: f64::NAN, ..p };
         assert_eq!(bad.validate().unwrap_err().name, "capture_radius_m");
+    }
+
+    /// The hover's reference: towards the site, never above the hover speed, within
+    /// sqrt(2 a |e|) (a vehicle braking at a stops at the site) and the linear law's |e| / tau
+    /// near it; and a vehicle that tracks it with the jets' 0.54 m/s^2 comes from 300 m to rest
+    /// within 0.5 m of the site without passing it by more than 0.5 m. The hover's settings
+    /// are checked by name.
+    #[test]
+    fn hover_velocity_approaches_the_site_within_the_jets_authority() {
+        let p = SiteHoldParams::default();
+        for e in [-1e3, -300.0, -20.0, -1.0, 0.0, 1.0, 20.0, 300.0, 1e3] {
+            let v = hover_velocity(e, &p);
+            assert!(v * e <= 0.0 && v.abs() <= p.hover_speed_m_s, "{e}: {v}");
+            assert!(v.abs() <= libm::sqrt(2.0 * p.hover_braking_m_s2 * e.abs()) + 1e-12);
+            assert!(v.abs() <= e.abs() / p.time_constant_s + 1e-12);
+        }
+        assert_eq!(hover_velocity(1e3, &p), -p.hover_speed_m_s);
+        let (mut x, mut v, dt) = (300.0, 0.0, 0.01);
+        let mut closest = f64::INFINITY;
+        for _ in 0..20_000 {
+            let dv = hover_velocity(x, &p) - v;
+            v += dv.clamp(-0.54 * dt, 0.54 * dt);
+            x += v * dt;
+            closest = closest.min(x);
+        }
+        assert!(x.abs() < 0.5 && v.abs() < 0.05 && closest > -0.5, "{x} {v} {closest}");
+        for (bad, name) in [
+            (SiteHoldParams { hover_altitude_m: 5.0, ..p }, "hover_altitude_m"),
+            (SiteHoldParams { hover_altitude_m: -1.0, ..p }, "hover_altitude_m"),
+            (SiteHoldParams { hover_speed_m_s: 0.0, ..p }, "hover_speed_m_s"),
+            (SiteHoldParams { hover_braking_m_s2: f64::NAN, ..p }, "hover_braking_m_s2"),
+            (SiteHoldParams { hover_range_m: 0.0, ..p }, "hover_range_m"),
+            (SiteHoldParams { hover_release_m: 20.0, ..p }, "hover_release_m"),
+            (SiteHoldParams { hover_limit_s: -1.0, ..p }, "hover_limit_s"),
+        ] {
+            assert_eq!(bad.validate().unwrap_err().name, name);
+        }
+        assert!(p.hovers() && !SiteHoldParams { hover_altitude_m: 0.0, ..p }.hovers());
     }
 
     /// A vehicle that tracks v_ref with a first-order lag of 0.5 s while it descends from 50 m at

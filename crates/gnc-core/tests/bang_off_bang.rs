@@ -711,3 +711,58 @@ fn the_final_coast_keeps_the_engine_off_a_few_decimetres_up() {
     // Off by default: the same decision as without the rule, bit for bit.
     assert!(!BangOffBangParams::default().knowledge.final_coast);
 }
+
+// ---------------------------------------------------------------- the site hold's hover
+
+/// The hover of model §13.5 (`hover_command`) on a vertical body with the engine's 30 ms and
+/// 20 ms delays, flown on the exact vertical dynamics (constant g and mass, thrust T while the
+/// engine burns, the delays applied to each switch) at the 0.2 s decisions: from 50 m at rest it
+/// settles on the 40 m hold and stays within 1 m of it for two minutes, never below 38.5 m, the
+/// engine on for g m / T of the time (within 5%); tilted with eta_M >= 0 the engine stays off
+/// (step 6's tilt rule first); a hold at or below the touchdown altitude is refused by name.
+#[test]
+fn the_hover_holds_the_altitude_in_a_limit_cycle() {
+    let params = BangOffBangParams { ignition_delay: 0.03, shutdown_delay: 0.02, ..*bob().params() };
+    let b = BangOffBang::new(params, T, MU, R_M, H_TD, OMEGA).unwrap();
+    let hold = 40.0;
+    let (mut h, mut v, mut on) = (50.0, 0.0, false);
+    let g = g_at(hold);
+    let (dt, n) = (1e-3, 200);
+    let (mut burn, mut lowest, mut worst) = (0.0, f64::INFINITY, 0.0f64);
+    let mut thrusting = false;
+    for k in 0..900 {
+        let cmd = b.hover_command(&state(h, v, 0.0, 0.0, 0.0), on, 0.0, hold).unwrap();
+        let switch_at = if cmd.main_engine_on == on {
+            usize::MAX
+        } else if cmd.main_engine_on {
+            30
+        } else {
+            20
+        };
+        on = cmd.main_engine_on;
+        for i in 0..n {
+            if i == switch_at {
+                thrusting = on;
+            }
+            let a = if thrusting { T / MASS } else { 0.0 } - g;
+            h += v * dt + 0.5 * a * dt * dt;
+            v += a * dt;
+            if k >= 300 {
+                burn += if thrusting { dt } else { 0.0 };
+            }
+        }
+        lowest = lowest.min(h);
+        if k >= 300 {
+            worst = worst.max((h - hold).abs());
+        }
+    }
+    assert!(lowest > 38.5 && worst < 1.0, "lowest {lowest} m, worst {worst} m from the hold");
+    let duty = burn / (600.0 * 0.2);
+    let expected = g * MASS / T;
+    assert!((duty / expected - 1.0).abs() < 0.05, "duty {duty} vs {expected}");
+
+    let tilted = b.hover_command(&state(40.0, 0.0, 1.0, tilt_for(0.8), 0.0), true, 0.0, hold).unwrap();
+    assert!(tilted.eta_m >= 0.0 && !tilted.main_engine_on && tilted.main_rule == MainEngineRule::Rule6a);
+    let err = b.hover_command(&state(40.0, 0.0, 0.0, 0.0, 0.0), true, 0.0, H_TD).unwrap_err();
+    assert_eq!(err.name, "hold_altitude");
+}

@@ -509,6 +509,16 @@ impl Config {
         c.section("target.hold", |r| self.target.hold.check(r));
         c.section("target.along_track", |r| self.target.along_track.check(r));
         c.section("target.recoast", |r| self.target.recoast.check(r));
+        let hold = &self.target.hold;
+        c.require(
+            hold.hover_altitude_m <= a.hover_altitude || hold.hover_altitude_m.is_nan() || a.hover_altitude.is_nan(),
+            || {
+            format!(
+                "target.hold.hover_altitude_m = {}: must be <= phase_a.hover_altitude = {} (phase (b) hovers below phase (a)'s hover point)",
+                hold.hover_altitude_m, a.hover_altitude
+            )
+            },
+        );
         c.require(
             a.hover_altitude > v.cm_height || a.hover_altitude.is_nan() || v.cm_height.is_nan(),
             || {

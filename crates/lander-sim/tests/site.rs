@@ -127,7 +127,7 @@ fn sites_across_the_window_are_reached() {
     let (lo, hi) = (lo / 1e3, hi / 1e3);
     assert!((325.0..327.0).contains(&lo) && hi > 600.0, "{lo} {hi}");
     for km in [lo + 2.0, 0.5 * (lo + hi), hi - 5.0] {
-        for (cfg, bound) in [(with_site(km), 150.0), (optimal(with_site(km)), 5.0)] {
+        for (cfg, bound) in [(with_site(km), 2.0), (optimal(with_site(km)), 2.0)] {
             let r = fly(&cfg, 0, nominal, false).unwrap().record;
             assert!(r.success, "site {km} km, {:?}: {:?}", cfg.phase_a.guidance, r.failure);
             let miss = r.miss_m.unwrap();
@@ -234,6 +234,17 @@ fn bad_sites_and_ignition_settings_name_the_field_and_the_bound() {
         (Box::new(|c| c.target.hold.max_speed_m_s = 0.0), "target.hold.max_speed_m_s", "> 0"),
         (Box::new(|c| c.target.hold.capture_radius_m = f64::NAN), "target.hold.capture_radius_m", "finite"),
         (Box::new(|c| c.target.along_track.fix_noise_m = -1.0), "target.along_track.fix_noise_m", "> 0"),
+        (
+            Box::new(|c| c.target.hold.hover_altitude_m = 60.0),
+            "target.hold.hover_altitude_m",
+            "<= phase_a.hover_altitude",
+        ),
+        (
+            Box::new(|c| c.target.hold.hover_release_m = 20.0),
+            "target.hold.hover_release_m",
+            "<= capture_radius_m",
+        ),
+        (Box::new(|c| c.target.hold.hover_limit_s = 0.0), "target.hold.hover_limit_s", "> 0"),
     ];
     for (edit, field, bound) in cases {
         let mut cfg = Config::default();
@@ -282,12 +293,14 @@ fn the_cli_rejects_an_unreachable_site_and_prints_the_window() {
 }
 
 /// The site settings of configs/pinpoint-errors.toml on the nominal start, the optimal law, and
-/// of the error budget only a thrust error (1%, 1 sigma) with the budget's thrust estimator.
+/// of the error budget only a thrust error (1%, 1 sigma) with the budget's thrust estimator;
+/// phase (b)'s hover off, so that the miss is phase (a)'s.
 fn thrust_error_only() -> Config {
     let mut cfg =
         optimal(Config::from_toml_str(include_str!("../../../configs/pinpoint-errors.toml")).unwrap());
     cfg.actuators.thrust_bias_rel = 0.01;
     cfg.thrust_estimation.time_constant = 2.0;
+    cfg.target.hold.hover_altitude_m = 0.0;
     cfg
 }
 
@@ -301,11 +314,11 @@ fn run_with_thrust_error(cfg: &Config, pick: impl Fn(f64) -> bool) -> (u64, f64)
 }
 
 /// The mid-course coast (model §13.4) against a thrust the flight software does not know: it
-/// ignites with the site 11 km beyond the reach it predicts with its nominal thrust, measures
+/// ignites with the site 22 km beyond the reach it predicts with its nominal thrust, measures
 /// the thrust in its first 10 s of burn, and coasts again until the site is back in reach. A
-/// vehicle 1.5% stronger than it believes (the site then about 16 km beyond what it can fly) and
-/// one 1.5% weaker (about 6 km) both land within metres of the site. Without the mid-course
-/// coast the stronger one must stretch its arc by the whole excess, 16 km or more: it lands
+/// vehicle 1.5% stronger than it believes (the site then about 27 km beyond what it can fly) and
+/// one 1.5% weaker (about 17 km) both land within metres of the site. Without the mid-course
+/// coast the stronger one must stretch its arc by the whole excess, 27 km or more: it lands
 /// tens of metres to kilometres off the site (the stretched solve turns away and the free-range
 /// finish takes over), and burns more propellant.
 #[test]
@@ -320,7 +333,7 @@ fn the_mid_course_coast_brings_the_site_back_in_reach() {
         assert!(r.success, "thrust error {error}: {:?}", r.failure);
         let recoast = r.recoast_s.expect("a mid-course coast");
         // About 1.7 km of reach per second of coast.
-        let beyond = 11.0 + 330.0 * error;
+        let beyond = 22.0 + 330.0 * error;
         assert!((recoast - beyond / 1.67).abs() < 1.5, "thrust error {error}: coasted {recoast} s");
         assert!(r.miss_m.unwrap().abs() < 5.0, "thrust error {error}: miss {:?}", r.miss_m);
         // The history: coast, burn, coast again with the engine off, burn to the hover point.
@@ -364,4 +377,33 @@ fn the_mid_course_coast_is_off_by_default_and_checked() {
         let e = Config::from_toml_str(&toml).and_then(|c| c.validate().map(|_| c)).unwrap_err().to_string();
         assert!(e.contains(bound), "{field}: {e}");
     }
+}
+
+/// Phase (b)'s hover to the site (model §13.5): the flat law's free-range finish leaves the
+/// nominal start tens of metres from the shipped site, beyond what a descent corrects (the
+/// capture radius); the hover at 40 m translates it there and it lands within a metre, for the
+/// hover's main-engine propellant, m g / c_M per second of hover (within 10%: the slews and the
+/// limit cycle's excess add to it; the jets' translation is on top). Without the hover (`hover_altitude_m = 0`) the same run lands where phase (a) left it,
+/// to within the few metres a descent moves.
+#[test]
+fn the_hover_brings_the_vehicle_to_the_site() {
+    let cfg = with_site(395.0);
+    let nominal = InitialState::nominal(&cfg);
+    let with = fly(&cfg, 0, nominal, false).unwrap().record;
+    let mut off = cfg.clone();
+    off.target.hold.hover_altitude_m = 0.0;
+    let without = fly(&off, 0, nominal, false).unwrap().record;
+    assert!(with.success && without.success, "{:?} {:?}", with.failure, without.failure);
+    let left = with.hover_miss_m.unwrap();
+    assert!(left.abs() > cfg.target.hold.capture_radius_m, "phase (a) left {left} m");
+    assert!(with.miss_m.unwrap().abs() < 1.0, "miss {:?}", with.miss_m);
+    // The descent's own hold and the slew from the hover point's tilt move it a few metres.
+    assert!((without.miss_m.unwrap() - left).abs() < 6.0, "{:?} vs {left}", without.miss_m);
+    assert_eq!(without.hover_s, Some(0.0));
+    let hover = with.hover_s.unwrap();
+    let main = |r: &lander_sim::RunRecord| r.propellant_kg - r.jet_propellant_kg;
+    let cost = main(&with) - main(&without);
+    let mass = cfg.vehicle.mass - with.propellant_kg;
+    let rate = mass * 1.62 / cfg.vehicle.main_exhaust_velocity;
+    assert!(hover > 5.0 && (cost / (rate * hover) - 1.0).abs() < 0.1, "{hover} s, {cost} kg, {rate} kg/s");
 }

@@ -134,6 +134,10 @@ pub struct RunRecord {
     /// or `short_of_reach`; `None` when it did not (and without a site).
     #[serde(default)]
     pub site_given_up: Option<String>,
+    /// Phase (b)'s hover to the site (model §13.5): how long it hovered, s, up to touchdown or
+    /// the end of the run; 0 without a hover, `None` without a site or phase (b).
+    #[serde(default)]
+    pub hover_s: Option<f64>,
     /// The miss at touchdown, m: R_M (xi_td - xi_site(t_td)), signed, positive beyond the site
     /// (model §13).
     #[serde(default)]
@@ -213,6 +217,7 @@ impl RunRecord {
             coast_s: None,
             recoast_s: None,
             site_given_up: None,
+            hover_s: None,
             miss_m: None,
             hover_miss_m: None,
             fsw_miss_m: None,

@@ -142,6 +142,9 @@ pub static RUN_COLUMNS: &[Column<RunRecord>] = &[
     col!("recoast_s", Float, |r| r.recoast_s),
     // Why the flight computer gave the site up (model §13.4): empty when it did not.
     col!("site_given_up", Text, |r| r.site_given_up.clone().unwrap_or_default()),
+    // Phase (b)'s hover to the site (model §13.5): its duration, s; 0 without one, empty
+    // without a site or phase (b).
+    col!("hover_s", Float, |r| r.hover_s),
 ];
 
 /// Columns of `history_<I>.csv`, in order (SI units, radians).
