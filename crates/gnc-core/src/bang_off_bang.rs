@@ -593,16 +593,7 @@ impl BangOffBang {
             }
         };
 
-        // Step 3: R11 = x_b . r_hat_k.
-        let dpsi = m.psi - m.xi;
-        let (sin_d, cos_d) = (libm::sin(dpsi), libm::cos(dpsi));
-        let r11 = cos_d;
-
-        // Step 4: eta_M = x_b . v_k, v_k in (r_hat, t_hat), surface-relative by default.
-        let v_t_rel = m.v_t - self.omega_moon * m.r;
-        let v_t_eta = if p.surface_relative_eta { v_t_rel } else { m.v_t };
-        let eta_m = m.v_r * cos_d + v_t_eta * sin_d;
-
+        let (r11, eta_m, v_t_rel) = self.steps_3_4(m);
         if !(v_e1.is_finite() && !v_ef.is_nan() && eta_m.is_finite() && v_t_rel.is_finite()) {
             return Err(GncError { name: "v_r", value: m.v_r, bound: "small enough for finite predictions" });
         }
@@ -720,6 +711,17 @@ impl BangOffBang {
     /// shutdown_delay if it was on, and a burn commanded at t_k+1 starts ignition_delay later;
     /// (h1, v_E1) is then the state at the start of that burn. With no delays it is the paper's
     /// coast, bit for bit.
+    /// Steps 3 and 4: (R11, eta_M, v_t,R). R11 = x_b . r_hat_k = cos(psi - xi); eta_M = x_b . v_k
+    /// with v_k in (r_hat, t_hat), surface-relative by default (`surface_relative_eta`); v_t,R =
+    /// v_t - omega_M r, the horizontal velocity relative to the surface.
+    fn steps_3_4(&self, m: &DescentMeasurement) -> (f64, f64, f64) {
+        let dpsi = m.psi - m.xi;
+        let (sin_d, cos_d) = (libm::sin(dpsi), libm::cos(dpsi));
+        let v_t_rel = m.v_t - self.omega_moon * m.r;
+        let v_t_eta = if self.params.surface_relative_eta { v_t_rel } else { m.v_t };
+        (cos_d, m.v_r * cos_d + v_t_eta * sin_d, v_t_rel)
+    }
+
     fn step_1(&self, m: &DescentMeasurement, engine_was_on: bool, g: f64, h: f64) -> (f64, f64) {
         let p = &self.params;
         let dt = p.dt;
@@ -773,12 +775,7 @@ impl BangOffBang {
         let g = self.mu / (m.r * m.r);
         let h = m.r - self.surface_radius;
         let (h1, v_e1) = self.step_1(m, engine_was_on, g, h);
-        let dpsi = m.psi - m.xi;
-        let (sin_d, cos_d) = (libm::sin(dpsi), libm::cos(dpsi));
-        let r11 = cos_d;
-        let v_t_rel = m.v_t - self.omega_moon * m.r;
-        let v_t_eta = if p.surface_relative_eta { v_t_rel } else { m.v_t };
-        let eta_m = m.v_r * cos_d + v_t_eta * sin_d;
+        let (r11, eta_m, v_t_rel) = self.steps_3_4(m);
         if !(v_e1.is_finite() && eta_m.is_finite() && v_t_rel.is_finite()) {
             return Err(GncError { name: "v_r", value: m.v_r, bound: "small enough for finite predictions" });
         }
