@@ -15,9 +15,12 @@
 #     host check without std would prove nothing more;
 #   - clippy and `cargo test` build lander-sim with its `parquet` feature (the feature set that
 #     includes everything); the only code without it is the message of a binary built without
-#     Parquet support, linted and tested in the stage "lander-sim without parquet", which runs
+#     Parquet support, linted (the library and the binary) and tested in the stage "lander-sim
+#     without parquet", which runs
 #     first so that the `montecarlo` binary the Rust tests leave in target/debug has Parquet;
-#   - the benches are type-checked and linted by clippy (--all-targets). `cargo bench --no-run`
+#   - the benches are type-checked and linted by clippy (--all-targets), and `cargo test` leaves
+#     their crate out (it has no tests; its test build would only compile criterion once more).
+#     `cargo bench --no-run`
 #     would add only their release code generation and linking: pure Rust without a build script
 #     or foreign code, which cannot fail once the code type-checks, for the price of a release
 #     build of criterion and its dependencies. It is not run here;
@@ -124,7 +127,7 @@ IGNORED=()
 [ "$SLOW" = 1 ] && IGNORED=(--include-ignored)
 
 without_parquet() {
-    cargo clippy -p lander-sim --all-targets -- -D warnings
+    cargo clippy -p lander-sim --lib --bins -- -D warnings
     cargo test -p lander-sim --test resume parquet_without_the_feature
 }
 
@@ -149,7 +152,8 @@ stage "cargo clippy (workspace, all targets, lander-sim/parquet)" \
     cargo clippy --workspace --all-targets --features lander-sim/parquet -- -D warnings
 stage "gnc-core on bare metal ($BARE_METAL: Cortex-M4F/M7), without and with serde" bare_metal
 stage "lander-sim without parquet (clippy, the binary's message)" without_parquet
-stage "cargo test (lander-sim/parquet)" cargo test --features lander-sim/parquet -- "${IGNORED[@]}"
+stage "cargo test (lander-sim/parquet)" \
+    cargo test --workspace --exclude pylander --exclude lunar-benches --features lander-sim/parquet -- "${IGNORED[@]}"
 stage "C interface: examples/c/replay.c against libgnc_core_c.a" bash examples/c/build.sh
 stage "C interface under AddressSanitizer, UndefinedBehaviorSanitizer and valgrind" bash scripts/check_c.sh
 export PYLANDER_MONTECARLO="$TARGET_DIR/debug/montecarlo"

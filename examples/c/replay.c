@@ -269,6 +269,8 @@ static struct site_param {
     SITE("ignition.recoast.threshold_m", recoast_threshold_m),
     SITE("ignition.recoast.margin_m", recoast_margin_m),
     SITE("ignition.recoast.max_short_m", recoast_max_short_m),
+    SITE("ignition.raise_burn.max_s", raise_burn_max_s),
+    SITE("ignition.raise_burn.end_v_r_m_s", raise_burn_end_v_r_m_s),
 };
 #define N_SITE_PARAMS (sizeof site_params / sizeof site_params[0])
 

@@ -580,11 +580,12 @@ class TargetSection(Section):
     stretches its arc to a site still beyond the reach; a site more than 50 km beyond the
     reach there (or more than 5 km short of it at the first sample) is that run's failure
     ``site_unreachable``."""
-    ignition_margin_km: float
+    ignition_margin_km: float | None
     """Ignition margin, km: the flight computer ignites when the site is within the predicted
-    reach of the braking arc plus this margin (model §13; 0 serves the ideal world, where
-    thrust and mass are known; negative: the site short of the reach, which the targeting
-    shortens)."""
+    reach of the braking arc (the minimum-time arc) plus this margin (model §13; negative:
+    the site short of the reach, which the targeting shortens). Absent: the law's own for
+    the ideal world, where thrust and mass are known, ``Target::margin_km`` (1.5 km for the
+    flat law, 0 for the optimal law)."""
     ignition_floor_m: float
     """Latest-ignition floor, m: the flight computer ignites no later than when the predicted
     arc's lowest altitude falls to it (model §13), whatever the reach."""
@@ -604,6 +605,10 @@ class TargetSection(Section):
     def recoast(self) -> TargetRecoastSection:
         """The mid-course coast (``[target.recoast]``, gnc-core's section, model §13.4): off unless
         ``check_s`` > 0."""
+    @property
+    def raise_burn(self) -> TargetRaiseBurnSection:
+        """The raise of a latest ignition (``[target.raise_burn]``, gnc-core's section, model §13.4): on
+        unless ``max_s`` = 0."""
 
 
 @final
@@ -686,6 +691,18 @@ class TargetRecoastSection(Section):
     24 s, model §13.3, and the site problem's solve grows unreliable)."""
 
 
+@final
+class TargetRaiseBurnSection(Section):
+    """The raise's parameters (``[target.raise_burn]`` in a configuration, model §13.4)."""
+
+    max_s: float
+    """The longest raise, s (finite, >= 0; 0: no raise, a latest ignition gives the site up;
+    60: a sink of 200 m/s is arrested in about 55 s at the paper's thrust, 3.6 m/s^2 up)."""
+    end_v_r_m_s: float
+    """The raise ends at the first phase (a) sample whose measured radial velocity is at least
+    this, m/s (finite, >= 0; 0)."""
+
+
 __all__ += [
     "MoonSection",
     "VehicleSection",
@@ -709,6 +726,7 @@ __all__ += [
     "TargetHoldSection",
     "TargetAlongTrackSection",
     "TargetRecoastSection",
+    "TargetRaiseBurnSection",
 ]
 # END GENERATED SECTIONS
 

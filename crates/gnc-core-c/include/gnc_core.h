@@ -524,6 +524,10 @@ typedef struct {
   double recoast_margin_m;
   // `ignition.recoast.max_short_m`, m.
   double recoast_max_short_m;
+  // `ignition.raise_burn.max_s`, s (0: no raise).
+  double raise_burn_max_s;
+  // `ignition.raise_burn.end_v_r_m_s`, m/s.
+  double raise_burn_end_v_r_m_s;
 } GncSiteTarget;
 
 // A coast sample's result.

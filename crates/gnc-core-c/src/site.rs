@@ -6,8 +6,8 @@ use std::ffi::c_char;
 use gnc_core::flat_site::{FlatSiteGuidance, FlatSiteSettings};
 use gnc_core::phase_a::PhaseASite;
 use gnc_core::{
-    AlongTrackParams, IgnitionDecision, IgnitionParams, IgnitionReason, RecoastParams, SiteHoldParams,
-    SiteTarget,
+    AlongTrackParams, IgnitionDecision, IgnitionParams, IgnitionReason, RaiseParams, RecoastParams,
+    SiteHoldParams, SiteTarget,
 };
 
 use crate::computer::{GncControlOutput, GncFlightComputer, GncMeasurement, GncPhaseBOutput, handle};
@@ -73,6 +73,10 @@ pub struct GncSiteTarget {
     pub recoast_margin_m: f64,
     /// `ignition.recoast.max_short_m`, m.
     pub recoast_max_short_m: f64,
+    /// `ignition.raise_burn.max_s`, s (0: no raise).
+    pub raise_burn_max_s: f64,
+    /// `ignition.raise_burn.end_v_r_m_s`, m/s.
+    pub raise_burn_end_v_r_m_s: f64,
 }
 
 impl GncSiteTarget {
@@ -114,6 +118,10 @@ impl GncSiteTarget {
                     threshold_m: self.recoast_threshold_m,
                     margin_m: self.recoast_margin_m,
                     max_short_m: self.recoast_max_short_m,
+                },
+                raise_burn: RaiseParams {
+                    max_s: self.raise_burn_max_s,
+                    end_v_r_m_s: self.raise_burn_end_v_r_m_s,
                 },
             },
         }
@@ -230,6 +238,8 @@ pub unsafe extern "C" fn gnc_site_target_default(out: *mut GncSiteTarget) -> Gnc
             recoast_threshold_m: i.recoast.threshold_m,
             recoast_margin_m: i.recoast.margin_m,
             recoast_max_short_m: i.recoast.max_short_m,
+            raise_burn_max_s: i.raise_burn.max_s,
+            raise_burn_end_v_r_m_s: i.raise_burn.end_v_r_m_s,
         };
         // SAFETY: checked; the caller's contract.
         unsafe { write(out, target) };

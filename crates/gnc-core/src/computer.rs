@@ -20,6 +20,7 @@ use crate::measurement::DescentMeasurement;
 use crate::optimal::{OptimalSolution, TiltLimit};
 use crate::phase_a::{PhaseAGuidance, PhaseAParams, PhaseASite, PhaseASolution, PhaseATarget};
 use crate::pwm::{Pwm, PwmParams, PwmPulse};
+use crate::raise::RaiseSolution;
 use crate::site_hold::{
     AlongTrackEstimator, AlongTrackParams, SiteHoldParams, hover_velocity, reference_velocity,
 };
@@ -194,6 +195,13 @@ pub struct FlightComputer {
     ignited_at: Option<f64>,
     /// The mid-course coast's check is still to come.
     recoast_pending: bool,
+    /// The raise of a latest ignition in progress: when it started, s ([`crate::raise`]).
+    raise_started: Option<f64>,
+    /// The raises' burn time so far, s (those that ended), `None` before the first.
+    raised_s: Option<f64>,
+    /// Whether phase (a) has flown a braking arc (a law's solution): a latest ignition after
+    /// one (the coast that follows a mid-course coast's cut) does not raise.
+    braked: bool,
     /// Why the site was given up, if it was.
     abandoned: Option<SiteAbandon>,
 }
@@ -342,6 +350,9 @@ impl FlightComputer {
             site_finish: false,
             ignited_at: None,
             recoast_pending: false,
+            raise_started: None,
+            braked: false,
+            raised_s: None,
             abandoned: None,
         })
     }
@@ -368,6 +379,7 @@ impl FlightComputer {
         }
         target.along_track.validate()?;
         target.ignition.recoast.validate()?;
+        target.ignition.raise_burn.validate()?;
         self.coast = Some(CoastGuidance::new(target.ignition, hover, self.target.dt)?);
         self.recoast_pending = target.ignition.recoast.enabled();
         self.site = Some(target);
@@ -378,9 +390,12 @@ impl FlightComputer {
     /// A coast sample at time t, every dt_a from t = 0 until ignition (model §13.4): the reach
     /// of the braking arc predicted from this measurement with the flight software's models
     /// ([`CoastGuidance::sample`]), and the ignition rules' decision
-    /// ([`crate::ignition::IgnitionScheduler`]). A latest ignition gives the site up: phase (a)
-    /// then flies the free-range problem and phase (b) does not hold (an arc stretched to the
-    /// site from a start that sinks has no altitude constraint and dives into the ground).
+    /// ([`crate::ignition::IgnitionScheduler`]). A latest ignition with the site more than one
+    /// sample's advance of the reach beyond it (margin included), before any braking arc, starts
+    /// the raise ([`crate::raise`]: an arc stretched that far from a start that sinks has no
+    /// altitude constraint and dives into the ground); one closer keeps the site, its arc
+    /// guarded by the dive check. Without the raise (`max_s` = 0), or after a braking arc, a
+    /// latest ignition gives the site up: phase (a) then flies the free-range problem.
     ///
     /// Errors: no site (`site`), a measurement field out of its bound, named.
     ///
@@ -393,10 +408,15 @@ impl FlightComputer {
         GncError::finite("t", t)?;
         let problem = self.target.optimal_problem(m, TiltLimit::NONE);
         let decision = coast.sample(t, &problem, m.xi, site.site.xi_at(t), site.site.rate)?;
-        if let IgnitionDecision::IgniteAt { time, reason, .. } = decision {
+        if let IgnitionDecision::IgniteAt { time, reason, excess_m } = decision {
             self.ignited_at = Some(time);
             if reason == IgnitionReason::LatestIgnition {
-                self.abandon_site(SiteAbandon::LatestIgnition);
+                let raise = &site.ignition.raise_burn;
+                if !raise.enabled() || self.braked {
+                    self.abandon_site(SiteAbandon::LatestIgnition);
+                } else if excess_m - site.ignition.margin_m > site.ignition.coast_rate_m_s * self.target.dt {
+                    self.raise_started = Some(time);
+                }
             }
         }
         Ok(decision)
@@ -508,8 +528,13 @@ impl FlightComputer {
     /// limit: at most one propagation of the extremal, [`crate::optimal::OptimalSolution::state`]).
     /// A site sample of the optimal law adds a free-range solve and three propagations (the
     /// finish's prediction and the dive check); the mid-course coast's check, one reach
-    /// prediction ([`predict_reach`]).
+    /// prediction ([`predict_reach`]); a sample of the raise of a latest ignition
+    /// ([`crate::raise`]: phase (a) flies [`PhaseASolution::Raise`] until the sink is arrested,
+    /// then returns [`PhaseASample::Coast`]), one reach prediction and no solve.
     pub fn phase_a_sample(&mut self, t: f64, m: &DescentMeasurement) -> Result<PhaseASample, GuidanceError> {
+        if let Some(sample) = self.raise_sample(t, m)? {
+            return Ok(sample);
+        }
         if let Some(active) = self.active
             && (active.end_time() - t < self.target.dt
                 || active.solution.terminal_limit_binds(t + self.target.dt - active.t_k))
@@ -538,7 +563,61 @@ impl FlightComputer {
         };
         let active = ActiveSolution { solution, t_k: t, xi_k: m.xi };
         self.active = Some(active);
+        self.braked = true;
         Ok(PhaseASample::Solved(active))
+    }
+
+    /// A phase (a) sample of the raise of a latest ignition ([`crate::raise`]), while one is in
+    /// progress: the raise again from this measurement, or, the sink arrested
+    /// (v_r >= `end_v_r_m_s`), the coast that follows under the ignition rules of the first
+    /// ([`PhaseASample::Coast`]). A raise that has not arrested the sink after `max_s` gives the
+    /// site up, and this sample flies the free-range problem (`None`).
+    ///
+    /// Worst case: one [`predict_reach`] (the site's excess over the reach).
+    fn raise_sample(
+        &mut self,
+        t: f64,
+        m: &DescentMeasurement,
+    ) -> Result<Option<PhaseASample>, GuidanceError> {
+        let (Some(t0), Some(target)) = (self.raise_started, self.site) else {
+            self.raise_started = None;
+            return Ok(None);
+        };
+        let p = target.ignition.raise_burn;
+        m.validate()?;
+        // The reach advances at about the coast rate through the raise too: the site within
+        // one sample of the ignition margin ends it, the coast's first sample then scheduling
+        // the ignition.
+        let problem = self.target.optimal_problem(m, TiltLimit::NONE);
+        let near = match predict_reach(&reach_solver(), &problem, None, self.target.radius) {
+            Ok(pred) => {
+                let excess =
+                    pred.site_excess(m.xi, target.site.xi_at(t), target.site.rate, self.target.radius);
+                excess - target.ignition.margin_m <= target.ignition.coast_rate_m_s * self.target.dt
+            }
+            Err(GuidanceError::InvalidInput(e)) => return Err(e.into()),
+            Err(_) => false,
+        };
+        if (near && t > t0) || m.v_r >= p.end_v_r_m_s {
+            self.raise_started = None;
+            *self.raised_s.get_or_insert(0.0) += t - t0;
+            let hover = self.target.x_f - self.target.radius;
+            self.coast = Some(CoastGuidance::new(target.ignition, hover, self.target.dt)?);
+            self.active = None;
+            return Ok(Some(PhaseASample::Coast));
+        }
+        let left = p.max_s - (t - t0);
+        if left <= 0.0 {
+            self.raise_started = None;
+            *self.raised_s.get_or_insert(0.0) += t - t0;
+            self.abandon_site(SiteAbandon::LatestIgnition);
+            return Ok(None);
+        }
+        let g = self.target.mu / (m.r * m.r);
+        let raise = RaiseSolution::new(m, &p, self.target.thrust / m.mass, g, left, self.target.dt)?;
+        let active = ActiveSolution { solution: PhaseASolution::Raise(raise), t_k: t, xi_k: m.xi };
+        self.active = Some(active);
+        Ok(Some(PhaseASample::Solved(active)))
     }
 
     /// The mid-course coast's check (model §13.4, [`crate::ignition::RecoastParams`]): the
@@ -572,13 +651,14 @@ impl FlightComputer {
 
     /// A phase (a) sample to the site (model §13.3): the law's site problem to the aim point,
     /// the site shifted by the free-range finish's predicted miss ([`FlightComputer::finish_miss`],
-    /// fed back at every sample). With the optimal law:
+    /// fed back at every sample, with the optimal law). With either law, an arc that passes more
+    /// than [`DIP_TOLERANCE`] below the hover point before its end (a stretched arc has no
+    /// altitude constraint and may dive into the ground: the optimal law's extremal, the flat
+    /// law's closed form at [`crate::phase_a::DIVE_NODES`] times) gives the site up
+    /// ([`FlightComputer::abandon_site`]) and this sample flies the free-range problem. With the
+    /// optimal law:
     /// - a solution whose thrust turns by more than [`MAX_TURN`] from the previous one has jumped
     ///   to another extremal: the free-range finish starts;
-    /// - an arc that passes more than [`DIP_TOLERANCE`] below the hover point before its end (a
-    ///   stretched minimum-time arc has no altitude constraint and may dive into the ground)
-    ///   gives the site up ([`FlightComputer::abandon_site`]) and this sample flies the
-    ///   free-range problem;
     /// - a site solve that fails after one has converged (the fixed-downrange problem grows
     ///   ill-conditioned as the time to go shrinks: a primer that barely turns leaves the site
     ///   constraint nearly singular) starts the free-range finish early, its end then within
@@ -592,35 +672,31 @@ impl FlightComputer {
     ) -> Result<PhaseASolution, GuidanceError> {
         let aim = PhaseASite { xi_0: target.site.xi_0 + self.aim_m / self.target.radius, ..target.site };
         let solution = self.phase_a.solve_site(&self.target, &aim, t, m, warm)?;
-        let PhaseAGuidance::Optimal { .. } = self.phase_a else {
-            return Ok(solution);
-        };
-        match solution {
-            PhaseASolution::Optimal(s) => {
-                // A solve that lands on another extremal turns the thrust at once: where the
-                // problem grows singular its Newton iteration can end on one.
-                if let Some(PhaseASolution::Optimal(w)) = warm {
-                    let (a, b) = (s.thrust_direction(0.0), w.thrust_direction(0.0));
-                    if libm::atan2(a.0 * b.1 - a.1 * b.0, a.0 * b.0 + a.1 * b.1).abs() > MAX_TURN {
-                        self.site_finish = true;
-                        return self.phase_a.solve(&self.target, m, warm);
-                    }
-                }
-                if s.lowest_radius().0 < self.target.x_f - DIP_TOLERANCE {
-                    self.abandon_site(SiteAbandon::ArcDives);
-                    return self.phase_a.solve(&self.target, m, warm);
-                }
-                if let Some(d) = self.finish_miss(&s, t, m, target) {
-                    self.aim_m -= d;
-                }
-                Ok(solution)
-            }
-            _ if matches!(warm, Some(PhaseASolution::Optimal(_))) => {
+        let optimal_law = matches!(self.phase_a, PhaseAGuidance::Optimal { .. });
+        if optimal_law && let Some(PhaseASolution::Optimal(w)) = warm {
+            let PhaseASolution::Optimal(s) = solution else {
                 self.site_finish = true;
-                self.phase_a.solve(&self.target, m, warm)
+                return self.phase_a.solve(&self.target, m, warm);
+            };
+            // A solve that lands on another extremal turns the thrust at once: where the
+            // problem grows singular its Newton iteration can end on one.
+            let (a, b) = (s.thrust_direction(0.0), w.thrust_direction(0.0));
+            if libm::atan2(a.0 * b.1 - a.1 * b.0, a.0 * b.0 + a.1 * b.1).abs() > MAX_TURN {
+                self.site_finish = true;
+                return self.phase_a.solve(&self.target, m, warm);
             }
-            _ => Ok(solution),
         }
+        let lowest = self.phase_a.site_lowest_radius(&solution, &self.target, &aim, t, m);
+        if lowest.is_some_and(|r| r < self.target.x_f - DIP_TOLERANCE) {
+            self.abandon_site(SiteAbandon::ArcDives);
+            return self.phase_a.solve(&self.target, m, warm);
+        }
+        if let PhaseASolution::Optimal(s) = solution
+            && let Some(d) = self.finish_miss(&s, t, m, target)
+        {
+            self.aim_m -= d;
+        }
+        Ok(solution)
     }
 
     /// The miss at the hover point, surface m, of the free-range finish that follows `solution`
@@ -730,6 +806,15 @@ impl FlightComputer {
             }
         };
         self.phase_b_command(m, v_ref, None)
+    }
+
+    /// How long the raises of a latest ignition burned, s ([`crate::raise`]): the time so far
+    /// while one burns, `None` without a raise.
+    pub fn raise_duration(&self, t: f64) -> Option<f64> {
+        match (self.raised_s, self.raise_started) {
+            (done, Some(t0)) => Some(done.unwrap_or(0.0) + (t - t0)),
+            (done, None) => done,
+        }
     }
 
     /// How long phase (b) hovered to the site, s ([`SiteHoldParams::hover_altitude_m`]): 0

@@ -24,6 +24,7 @@
 use crate::error::{GncError, GuidanceError};
 use crate::math::AttitudeCommand;
 use crate::optimal::{OptimalGuess, OptimalGuidance, OptimalProblem, OptimalSolution};
+use crate::raise::RaiseParams;
 
 /// The ignition rules' parameters (`[target]` in a configuration).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -51,6 +52,8 @@ pub struct IgnitionParams {
     pub max_short_m: f64,
     /// The mid-course coast (`[target.recoast]`, model §13.4).
     pub recoast: RecoastParams,
+    /// The raise of a latest ignition (`[target.raise_burn]`, model §13.4).
+    pub raise_burn: RaiseParams,
 }
 
 /// The mid-course coast (`[target.recoast]` in a configuration, model §13.4): what the flight
@@ -121,6 +124,7 @@ impl Default for IgnitionParams {
             max_beyond_m: 50_000.0,
             max_short_m: 5_000.0,
             recoast: RecoastParams::default(),
+            raise_burn: RaiseParams::default(),
         }
     }
 }

@@ -12,6 +12,8 @@
 //!   frame (model §13): the bilinear tangent law in primer form, closed form in turned axes.
 //! - [`ignition`]: when to ignite for a landing site (model §13): the reach predicted by the
 //!   minimum-time solver, the coast rate between samples, the latest ignition, the coast limit.
+//! - [`raise`]: the raise of a latest ignition (model §13.4): the sink arrested by a vertical
+//!   burn, then the coast again.
 //! - [`bang_off_bang`]: phase (b), predictive bang-off-bang guidance of the main engine and
 //!   allocation of the side jets (paper Sect. 3.2).
 //! - [`site_hold`]: phase (b) holding a landing site (model §13): the bounded reference
@@ -49,6 +51,7 @@ mod newton;
 pub mod optimal;
 pub mod phase_a;
 pub mod pwm;
+pub mod raise;
 pub mod site_hold;
 pub mod thrust_estimation;
 
@@ -80,5 +83,6 @@ pub use optimal::{
 };
 pub use phase_a::{GuidanceLaw, PhaseAGuidance, PhaseAParams, PhaseASite, PhaseASolution, PhaseATarget};
 pub use pwm::{Pwm, PwmParams, PwmPulse};
+pub use raise::{RaiseParams, RaiseSolution};
 pub use site_hold::{AlongTrackEstimator, AlongTrackParams, SiteHoldParams, reference_velocity};
 pub use thrust_estimation::{ThrustEstimationParams, ThrustEstimator};

@@ -14,6 +14,12 @@ use crate::optimal::{
     OptimalGuess, OptimalGuidance, OptimalProblem, OptimalSettings, OptimalSite, OptimalSiteProblem,
     OptimalSolution, TiltLimit,
 };
+use crate::raise::RaiseSolution;
+
+/// Times of the fixed-downrange flat arc the dive check evaluates
+/// ([`PhaseAGuidance::site_lowest_radius`]): the arcs that dive pass kilometres below the hover
+/// point, over tens of seconds of a phase (a) of minutes.
+pub const DIVE_NODES: u32 = 8;
 
 /// Which law guides phase (a).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -168,6 +174,9 @@ pub enum PhaseASolution {
     /// A solution of the fixed-downrange flat law (model §13), or, flagged `free_range`, the
     /// free-range flat law's in primer form (its fallback).
     FlatSite(FlatSiteSolution),
+    /// The raise of a latest ignition (model §13.4, [`crate::raise`]): the thrust along the
+    /// local vertical, no law solved.
+    Raise(RaiseSolution),
 }
 
 /// The landing site as phase (a) targets it (model §13) and the fixed-downrange flat law
@@ -249,6 +258,7 @@ impl PhaseAGuidance {
                             t_go: s.t_go,
                         })
                     }),
+                    PhaseASolution::Raise(_) => None,
                 });
                 match optimal.solve(&problem, guess) {
                     Ok(s) => Ok(PhaseASolution::Optimal(s)),
@@ -328,9 +338,34 @@ impl PhaseAGuidance {
         warm: Option<PhaseASolution>,
     ) -> Result<PhaseASolution, GuidanceError> {
         let law = &site.flat_site;
-        let (a, thrust) =
-            law.settings.thrust_model(target.thrust, m.mass, target.main_exhaust_velocity, target.dt)?;
-        let problem = FlatSiteProblem {
+        let problem = Self::flat_site_problem(target, site, dxi, m)?;
+        let guess = match warm {
+            Some(PhaseASolution::FlatSite(s)) if !s.free_range => Some(s.guess()),
+            Some(PhaseASolution::Flat(s)) => Some(FlatSiteGuess::from_free_range(&s)),
+            _ => None,
+        };
+        let free_guess = match warm {
+            Some(PhaseASolution::Flat(s)) => Some(s.guess()),
+            _ => None,
+        };
+        law.solve_or_free_range(&problem, guess, flat, free_guess).map(PhaseASolution::FlatSite)
+    }
+
+    /// The fixed-downrange flat problem of measurement `m` to the site `dxi` rad ahead
+    /// (model §13.2), in the locally-flat frame of the sample.
+    fn flat_site_problem(
+        target: &PhaseATarget,
+        site: &PhaseASite,
+        dxi: f64,
+        m: &DescentMeasurement,
+    ) -> Result<FlatSiteProblem, GncError> {
+        let (a, thrust) = site.flat_site.settings.thrust_model(
+            target.thrust,
+            m.mass,
+            target.main_exhaust_velocity,
+            target.dt,
+        )?;
+        Ok(FlatSiteProblem {
             problem: FlatProblem {
                 x0: m.r,
                 vx0: m.v_r,
@@ -343,18 +378,30 @@ impl PhaseAGuidance {
             y_f: target.x_f * dxi,
             y_f_rate: target.x_f * site.rate,
             thrust,
-            curvature: law.settings.curvature,
-        };
-        let guess = match warm {
-            Some(PhaseASolution::FlatSite(s)) if !s.free_range => Some(s.guess()),
-            Some(PhaseASolution::Flat(s)) => Some(FlatSiteGuess::from_free_range(&s)),
+            curvature: site.flat_site.settings.curvature,
+        })
+    }
+
+    /// The lowest radius, m, of a site solution's arc before its end, where the law can predict
+    /// it: the optimal law's extremal ([`crate::optimal::OptimalSolution::lowest_radius`]) or
+    /// the fixed-downrange flat arc over [`DIVE_NODES`] times ([`FlatSiteProblem::lowest_radius`],
+    /// from the sample's measurement `m` at time `t`); `None` for a free-range solution.
+    pub fn site_lowest_radius(
+        &self,
+        solution: &PhaseASolution,
+        target: &PhaseATarget,
+        site: &PhaseASite,
+        t: f64,
+        m: &DescentMeasurement,
+    ) -> Option<f64> {
+        match solution {
+            PhaseASolution::Optimal(s) => Some(s.lowest_radius().0),
+            PhaseASolution::FlatSite(s) if !s.free_range => {
+                let problem = Self::flat_site_problem(target, site, site.xi_at(t) - m.xi, m).ok()?;
+                problem.lowest_radius(&s.guess(), DIVE_NODES).map(|(x, _)| x)
+            }
             _ => None,
-        };
-        let free_guess = match warm {
-            Some(PhaseASolution::Flat(s)) => Some(s.guess()),
-            _ => None,
-        };
-        law.solve_or_free_range(&problem, guess, flat, free_guess).map(PhaseASolution::FlatSite)
+        }
     }
 }
 
@@ -365,6 +412,7 @@ impl PhaseASolution {
             PhaseASolution::Flat(s) => s.t_go,
             PhaseASolution::Optimal(s) => s.t_f,
             PhaseASolution::FlatSite(s) => s.t_go,
+            PhaseASolution::Raise(s) => s.t_go,
         }
     }
 
@@ -374,6 +422,7 @@ impl PhaseASolution {
             PhaseASolution::Flat(s) => s.iterations,
             PhaseASolution::Optimal(s) => s.iterations,
             PhaseASolution::FlatSite(s) => s.iterations,
+            PhaseASolution::Raise(_) => 0,
         }
     }
 
@@ -384,6 +433,7 @@ impl PhaseASolution {
             PhaseASolution::Flat(s) => s.evaluations,
             PhaseASolution::Optimal(s) => s.evaluations,
             PhaseASolution::FlatSite(s) => s.evaluations,
+            PhaseASolution::Raise(_) => 0,
         }
     }
 
@@ -428,6 +478,8 @@ impl PhaseASolution {
                     ..*s
                 })
             }
+            // The raise ends at a sample, which re-plans it.
+            PhaseASolution::Raise(s) => PhaseASolution::Raise(*s),
         }
     }
 
@@ -435,7 +487,7 @@ impl PhaseASolution {
     /// law's terminal tilt limit ([`OptimalSolution::tilt_limit_binds`]); never for the flat law.
     pub fn terminal_limit_binds(&self, tau: f64) -> bool {
         match self {
-            PhaseASolution::Flat(_) | PhaseASolution::FlatSite(_) => false,
+            PhaseASolution::Flat(_) | PhaseASolution::FlatSite(_) | PhaseASolution::Raise(_) => false,
             PhaseASolution::Optimal(s) => s.tilt_limit_binds(tau),
         }
     }
@@ -447,6 +499,7 @@ impl PhaseASolution {
             PhaseASolution::Flat(s) => s.attitude_command(xi_k, tau),
             PhaseASolution::Optimal(s) => s.attitude_command(xi_k, tau),
             PhaseASolution::FlatSite(s) => s.attitude_command(xi_k, tau),
+            PhaseASolution::Raise(s) => s.attitude_command(xi_k, tau),
         }
     }
 
@@ -454,7 +507,7 @@ impl PhaseASolution {
     pub fn as_flat(&self) -> Option<&FlatSolution> {
         match self {
             PhaseASolution::Flat(s) => Some(s),
-            PhaseASolution::Optimal(_) | PhaseASolution::FlatSite(_) => None,
+            PhaseASolution::Optimal(_) | PhaseASolution::FlatSite(_) | PhaseASolution::Raise(_) => None,
         }
     }
 
@@ -462,7 +515,7 @@ impl PhaseASolution {
     pub fn as_flat_site(&self) -> Option<&FlatSiteSolution> {
         match self {
             PhaseASolution::FlatSite(s) => Some(s),
-            PhaseASolution::Flat(_) | PhaseASolution::Optimal(_) => None,
+            PhaseASolution::Flat(_) | PhaseASolution::Optimal(_) | PhaseASolution::Raise(_) => None,
         }
     }
 
@@ -470,7 +523,7 @@ impl PhaseASolution {
     pub fn as_optimal(&self) -> Option<&OptimalSolution> {
         match self {
             PhaseASolution::Optimal(s) => Some(s),
-            PhaseASolution::Flat(_) | PhaseASolution::FlatSite(_) => None,
+            PhaseASolution::Flat(_) | PhaseASolution::FlatSite(_) | PhaseASolution::Raise(_) => None,
         }
     }
 }

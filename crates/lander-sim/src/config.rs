@@ -11,7 +11,7 @@ use std::path::Path;
 use gnc_core::constants::{moon, vehicle};
 use gnc_core::{
     AlongTrackParams, BangOffBangParams, ControlParams, DelayEstimationParams, GncError, PhaseAParams,
-    PwmParams, RecoastParams, SiteHoldParams, ThrustEstimationParams,
+    PwmParams, RaiseParams, RecoastParams, SiteHoldParams, ThrustEstimationParams,
 };
 
 use crate::error::ConfigError;
@@ -127,10 +127,11 @@ pub struct Target {
     /// `site_unreachable`.
     pub coast_limit_s: f64,
     /// Ignition margin, km: the flight computer ignites when the site is within the predicted
-    /// reach of the braking arc plus this margin (model §13; 0 serves the ideal world, where
-    /// thrust and mass are known; negative: the site short of the reach, which the targeting
-    /// shortens).
-    pub ignition_margin_km: f64,
+    /// reach of the braking arc (the minimum-time arc) plus this margin (model §13; negative:
+    /// the site short of the reach, which the targeting shortens). Absent: the law's own for
+    /// the ideal world, where thrust and mass are known, [`Target::margin_km`] (1.5 km for the
+    /// flat law, 0 for the optimal law).
+    pub ignition_margin_km: Option<f64>,
     /// Latest-ignition floor, m: the flight computer ignites no later than when the predicted
     /// arc's lowest altitude falls to it (model §13), whatever the reach.
     pub ignition_floor_m: f64,
@@ -147,9 +148,25 @@ pub struct Target {
     /// The mid-course coast (`[target.recoast]`, gnc-core's section, model §13.4): off unless
     /// `check_s` > 0.
     pub recoast: RecoastParams,
+    /// The raise of a latest ignition (`[target.raise_burn]`, gnc-core's section, model §13.4): on
+    /// unless `max_s` = 0.
+    pub raise_burn: RaiseParams,
 }
 
 impl Target {
+    /// The ignition margin, km: `ignition_margin_km`, or the law's own. The flat law's arc is
+    /// not the minimum-time one: from the ignition state it ends 1.0-1.7 km beyond the predicted
+    /// reach, and a site at the reach would be met by a fixed-downrange arc shortened by that
+    /// much, which from a start that sinks dives (measured on the pinpoint scenario, 10,000 runs
+    /// of seed 1: 0 km, 14 arcs given up as diving, 1.5 km none; docs/site.md). The optimal
+    /// law's arc is the predicted one.
+    pub fn margin_km(&self, law: gnc_core::GuidanceLaw) -> f64 {
+        self.ignition_margin_km.unwrap_or(match law {
+            gnc_core::GuidanceLaw::Flat => 1.5,
+            gnc_core::GuidanceLaw::Optimal => 0.0,
+        })
+    }
+
     /// The time to go below which phase (a) flies the free-range problem, s:
     /// `site_horizon_s`, or the law's own. The flat law's fixed-downrange problem steers hard in
     /// its last samples, and 40 s keeps its hover state soft; with the optimal law 40 s leaves
@@ -168,12 +185,13 @@ impl Default for Target {
         Target {
             site_downrange_km: None,
             coast_limit_s: 200.0,
-            ignition_margin_km: 0.0,
+            ignition_margin_km: None,
             ignition_floor_m: 10.0,
             site_horizon_s: None,
             hold: SiteHoldParams::default(),
             along_track: AlongTrackParams::default(),
             recoast: RecoastParams::default(),
+            raise_burn: RaiseParams::default(),
         }
     }
 }
@@ -427,6 +445,13 @@ impl Config {
     /// configuration.
     pub fn to_toml_string(&self) -> String {
         let mut text = toml::to_string_pretty(self).expect("a Config always serialises to TOML");
+        if self.target.ignition_margin_km.is_none() {
+            text = text.replacen(
+                "[target]\n",
+                "[target]\n# ignition_margin_km: absent, the law's own (1.5 km flat, 0 optimal)\n",
+                1,
+            );
+        }
         if self.target.site_horizon_s.is_none() {
             text = text.replacen(
                 "[target]\n",
@@ -509,6 +534,7 @@ impl Config {
         c.section("target.hold", |r| self.target.hold.check(r));
         c.section("target.along_track", |r| self.target.along_track.check(r));
         c.section("target.recoast", |r| self.target.recoast.check(r));
+        c.section("target.raise_burn", |r| self.target.raise_burn.check(r));
         let hold = &self.target.hold;
         c.require(
             hold.hover_altitude_m <= a.hover_altitude || hold.hover_altitude_m.is_nan() || a.hover_altitude.is_nan(),
@@ -602,7 +628,9 @@ impl Config {
                 )
             },
         );
-        c.range("target.ignition_margin_km", t.ignition_margin_km, -50.0, 50.0);
+        if let Some(margin) = t.ignition_margin_km {
+            c.range("target.ignition_margin_km", margin, -50.0, 50.0);
+        }
         c.finite("target.ignition_floor_m", t.ignition_floor_m);
         if let Some(horizon) = t.site_horizon_s {
             c.range("target.site_horizon_s", horizon, 0.0, 300.0);

@@ -175,6 +175,24 @@ fn a_site_run_logs_format_3_and_replays() {
     }
 }
 
+/// A raise of a latest ignition (model §13.4): run 2499 of seed 1 of configs/pinpoint.toml, a
+/// start sinking at 139 m/s that raises for 40 s, coasts again and lands at the site. Its log
+/// holds the raise's phase (a) samples, the cut and the second coast, and replays bit for bit;
+/// a changed raise parameter is found.
+#[test]
+fn a_raise_logs_and_replays() {
+    let cfg = Config::from_toml_str(include_str!("../../../configs/pinpoint.toml")).unwrap();
+    let (flight, log) = fly_run_logged(&cfg, 1, 2499, 1.0).unwrap();
+    assert!(flight.record.raise_s.is_some_and(|s| s > 0.0), "{:?}", flight.record.raise_s);
+    let text = text(&log);
+    let summary = replay(&text).unwrap_or_else(|e| panic!("replay: {e}"));
+    assert_eq!(summary.calls.iter().sum::<usize>(), log.calls.len());
+    assert!(text.contains(",ignite,latest_ignition,") && text.contains(",coast,"), "no raise in the log");
+    let max_s = text.lines().find(|l| l.starts_with("#site,ignition.raise_burn.max_s,")).unwrap();
+    let e = replay(&text.replace(max_s, "#site,ignition.raise_burn.max_s,5")).unwrap_err();
+    assert!(e.contains("column"), "{e}");
+}
+
 /// `tests/data/fsw_log_recoast_3.csv`, the C program's log of a mid-course coast (model §13.4):
 /// run 3 of seed 1 with the error budget and the site settings of `configs/pinpoint-errors.toml`
 /// (the flat law, the C interface's), a fresh recording byte for byte. It holds a phase (a) sample that cuts the

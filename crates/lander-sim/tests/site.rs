@@ -30,7 +30,9 @@ fn the_flight_computer_ignites_when_the_site_comes_within_reach() {
     let nominal = InitialState::nominal(&base);
     for coast in [30.0, 62.5] {
         let reach = site::reach(&base, &nominal, coast).unwrap();
-        let cfg = with_site(reach / 1e3);
+        let mut cfg = with_site(reach / 1e3);
+        // The ignition at the predicted reach itself (the flat law's default margin is 1.5 km).
+        cfg.target.ignition_margin_km = Some(0.0);
         let flight = fly(&cfg, 0, nominal, true).unwrap();
         let r = flight.record;
         let t_ignition = r.coast_s.expect("a site run records its coast");
@@ -58,11 +60,13 @@ fn the_flight_computer_ignites_when_the_site_comes_within_reach() {
 /// The latest-ignition rule on a sinking start: 200 m/s down at 15 km, 80 m/s slow, and a site
 /// the reach rule alone would only ignite for after a coast longer than the fall to the ground.
 /// The flight computer must ignite while the vehicle is still kilometres up: before the reach
-/// rule would, and where the predicted arc still clears the floor; it then gives the site up
-/// (an arc stretched tens of km to it has no altitude constraint) and lands short of it, softly.
+/// rule would, and where the predicted arc still clears the floor. Without the raise
+/// (`[target.raise_burn] max_s = 0`) it then gives the site up (an arc stretched tens of km to it has
+/// no altitude constraint) and lands short of it, softly.
 #[test]
 fn a_sinking_start_ignites_no_later_than_the_floor_allows() {
-    let cfg = with_site(450.0);
+    let mut cfg = with_site(450.0);
+    cfg.target.raise_burn.max_s = 0.0;
     let nominal = InitialState::nominal(&cfg);
     let sinking = InitialState { v_r: -200.0, v_t: nominal.v_t - 80.0, ..nominal };
     // The reach rule would wait for about 75 s; the coast hits the ground before that.
@@ -82,6 +86,47 @@ fn a_sinking_start_ignites_no_later_than_the_floor_allows() {
     assert!(r.success, "{:?}", r.failure);
     let miss = r.miss_m.unwrap();
     assert!(miss < -10e3, "the free-range descent from an early ignition lands short: {miss}");
+    assert_eq!(r.site_given_up.as_deref(), Some("latest_ignition"));
+    assert_eq!(r.raise_s, None);
+}
+
+/// The raise of a latest ignition (model §13.4, on by default): the sinking start above, at
+/// its latest ignition, burns with the thrust along the local vertical (the body within a few
+/// degrees of it once slewed) until it no longer sinks, coasts again (phase 2) while the reach
+/// advances, ignites for the site and lands within 5 m of it. The raise's burn time is about
+/// the sink over the net vertical acceleration T/m - g + v_t^2 / r, rounded up to a sample.
+#[test]
+fn a_latest_ignition_raises_and_reaches_the_site() {
+    let cfg = with_site(450.0);
+    let nominal = InitialState::nominal(&cfg);
+    let sinking = InitialState { v_r: -200.0, v_t: nominal.v_t - 80.0, ..nominal };
+    let flight = fly(&cfg, 0, sinking, true).unwrap();
+    let r = flight.record;
+    assert!(r.success, "{:?}", r.failure);
+    assert_eq!(r.site_given_up, None);
+    let raise = r.raise_s.expect("the latest ignition raises");
+    let t_ignition = r.coast_s.unwrap();
+    let h = flight.history.unwrap();
+    let burn: Vec<_> = h.iter().filter(|row| row.t > t_ignition && row.t < t_ignition + raise).collect();
+    assert!(burn.iter().all(|row| row.main_engine && row.phase == 0));
+    let end = burn.last().unwrap();
+    assert!(end.v_r >= 0.0, "the raise ends once the vehicle no longer sinks: {end:?}");
+    // Slewed from the ignition attitude to the vertical within 15 s, held within 3 deg after.
+    let vertical = burn.iter().filter(|row| row.t > t_ignition + 15.0);
+    assert!(
+        vertical.clone().count() > 10
+            && vertical.clone().all(|row| (row.psi - row.xi).abs().to_degrees() < 3.0)
+    );
+    let start = burn.first().unwrap();
+    let a_thrust = cfg.vehicle.thrust / start.mass;
+    let r0 = cfg.moon.radius + start.altitude;
+    let a_up =
+        a_thrust - cfg.moon.mu / (r0 * r0) + (start.v_t_rel + cfg.moon.rotation_rate * r0).powi(2) / r0;
+    assert!(raise >= -start.v_r / a_up && raise <= -start.v_r / a_up + 15.0 + cfg.phase_a.dt, "{raise} s");
+    // A coast after the raise, then the braking arc to the site.
+    assert!(h.iter().any(|row| row.phase == 2 && row.t > t_ignition + raise - 1e-9));
+    assert!(r.recoast_s.unwrap() > 0.0);
+    assert!(r.miss_m.unwrap().abs() < 5.0, "{:?}", r.miss_m);
 }
 
 /// A start whose reach at the coast limit stays short of the site by more than the targeting
@@ -218,7 +263,7 @@ fn bad_sites_and_ignition_settings_name_the_field_and_the_bound() {
         ),
         (Box::new(|c| c.target.coast_limit_s = 0.0), "target.coast_limit_s", "[1, 1000]"),
         (Box::new(|c| c.target.coast_limit_s = 2000.0), "target.coast_limit_s", "[1, 1000]"),
-        (Box::new(|c| c.target.ignition_margin_km = 80.0), "target.ignition_margin_km", "[-50, 50]"),
+        (Box::new(|c| c.target.ignition_margin_km = Some(80.0)), "target.ignition_margin_km", "[-50, 50]"),
         (
             Box::new(|c| c.target.ignition_floor_m = -1.0),
             "target.ignition_floor_m",
@@ -387,7 +432,9 @@ fn the_mid_course_coast_is_off_by_default_and_checked() {
 /// to within the few metres a descent moves.
 #[test]
 fn the_hover_brings_the_vehicle_to_the_site() {
-    let cfg = with_site(395.0);
+    let mut cfg = with_site(395.0);
+    // Ignited at the predicted reach: phase (a) then leaves the flat law's 40 m.
+    cfg.target.ignition_margin_km = Some(0.0);
     let nominal = InitialState::nominal(&cfg);
     let with = fly(&cfg, 0, nominal, false).unwrap().record;
     let mut off = cfg.clone();
@@ -406,4 +453,26 @@ fn the_hover_brings_the_vehicle_to_the_site() {
     let mass = cfg.vehicle.mass - with.propellant_kg;
     let rate = mass * 1.62 / cfg.vehicle.main_exhaust_velocity;
     assert!(hover > 5.0 && (cost / (rate * hover) - 1.0).abs() < 0.1, "{hover} s, {cost} kg, {rate} kg/s");
+}
+
+/// The flat law's dive check (model §13.3): run 2916 of seed 1 of the pinpoint scenario, a start
+/// sinking at 95 m/s, ignited at the predicted reach (margin 0) with the flat law, whose own arc
+/// ends 1-2 km beyond it: the fixed-downrange arc shortened to the site passes hundreds of metres
+/// below the hover point. The check gives the site up at the first site sample and the
+/// free-range descent lands softly, beyond the site; without it the arc flies into the ground
+/// (a crash at orbital speed). With the flat law's own margin (1.5 km) the same start reaches the
+/// site.
+#[test]
+fn the_flat_law_gives_up_an_arc_that_dives() {
+    let mut cfg = with_site(395.0);
+    cfg.target.ignition_margin_km = Some(0.0);
+    let r = lander_sim::montecarlo::fly_run(&cfg, 1, 2916, 1.0, false).unwrap().record;
+    assert!(r.success, "{:?}", r.failure);
+    assert_eq!(r.site_given_up.as_deref(), Some("arc_dives"));
+    let miss = r.miss_m.unwrap();
+    assert!(miss > 500.0 && miss < 3_000.0, "{miss}");
+    cfg.target.ignition_margin_km = None;
+    let r = lander_sim::montecarlo::fly_run(&cfg, 1, 2916, 1.0, false).unwrap().record;
+    assert!(r.success && r.site_given_up.is_none(), "{:?} {:?}", r.failure, r.site_given_up);
+    assert!(r.miss_m.unwrap().abs() < 5.0, "{:?}", r.miss_m);
 }

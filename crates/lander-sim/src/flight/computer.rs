@@ -66,10 +66,11 @@ pub fn site_target(cfg: &Config) -> Option<SiteTarget> {
         hold: t.hold,
         along_track: t.along_track,
         ignition: IgnitionParams {
-            margin_m: t.ignition_margin_km * 1e3,
+            margin_m: t.margin_km(cfg.phase_a.guidance) * 1e3,
             floor_altitude_m: t.ignition_floor_m,
             max_coast_s: t.coast_limit_s,
             recoast: t.recoast,
+            raise_burn: t.raise_burn,
             ..IgnitionParams::default()
         },
     })

@@ -474,6 +474,7 @@ pub(crate) fn fly_validated(
         recoast_s,
         site_given_up: sim.fsw.site_abandoned().map(|w| w.name().to_string()),
         hover_s: sim.fsw.hover_duration(sim.t),
+        raise_s: sim.fsw.raise_duration(sim.t),
         miss_m: touchdown.and_then(|td| miss(sim.s.xi, td.time_of_flight_s)),
         hover_miss_m: phase_change.and_then(|pc| miss(pc.xi, pc.time)),
         // What the flight software believes at touchdown: phase (b)'s along-track estimate at

@@ -604,6 +604,8 @@ pub static SITE_PARAMS: &[SiteParam] = &[
     site_param!("ignition.recoast.threshold_m", ignition.recoast.threshold_m),
     site_param!("ignition.recoast.margin_m", ignition.recoast.margin_m),
     site_param!("ignition.recoast.max_short_m", ignition.recoast.max_short_m),
+    site_param!("ignition.raise_burn.max_s", ignition.raise_burn.max_s),
+    site_param!("ignition.raise_burn.end_v_r_m_s", ignition.raise_burn.end_v_r_m_s),
 ];
 
 impl FswLog {

@@ -126,8 +126,8 @@ pub struct RunRecord {
     /// The coast before ignition: the ignition time, s (model §13).
     #[serde(default)]
     pub coast_s: Option<f64>,
-    /// The mid-course coast (model §13.4): the engine-off time between its cut and its
-    /// ignition again, s; `None` when there is none.
+    /// The engine-off time between burns, s (model §13.4): a mid-course coast's, or the coast
+    /// after a raise; `None` when there is none.
     #[serde(default)]
     pub recoast_s: Option<f64>,
     /// Why the flight computer gave the site up (model §13.4): `latest_ignition`, `arc_dives`
@@ -138,6 +138,9 @@ pub struct RunRecord {
     /// the end of the run; 0 without a hover, `None` without a site or phase (b).
     #[serde(default)]
     pub hover_s: Option<f64>,
+    /// The raise of a latest ignition (model §13.4): how long it burned, s; `None` without one.
+    #[serde(default)]
+    pub raise_s: Option<f64>,
     /// The miss at touchdown, m: R_M (xi_td - xi_site(t_td)), signed, positive beyond the site
     /// (model §13).
     #[serde(default)]
@@ -218,6 +221,7 @@ impl RunRecord {
             recoast_s: None,
             site_given_up: None,
             hover_s: None,
+            raise_s: None,
             miss_m: None,
             hover_miss_m: None,
             fsw_miss_m: None,

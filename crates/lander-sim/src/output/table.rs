@@ -145,6 +145,7 @@ pub static RUN_COLUMNS: &[Column<RunRecord>] = &[
     // Phase (b)'s hover to the site (model §13.5): its duration, s; 0 without one, empty
     // without a site or phase (b).
     col!("hover_s", Float, |r| r.hover_s),
+    col!("raise_s", Float, |r| r.raise_s),
 ];
 
 /// Columns of `history_<I>.csv`, in order (SI units, radians).
