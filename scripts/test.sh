@@ -14,10 +14,11 @@
 #     item of std it used would be a resolution error on a target that has no std), and a
 #     host check without std would prove nothing more;
 #   - clippy and `cargo test` build lander-sim with its `parquet` feature (the feature set that
-#     includes everything); the only code without it is the message of a binary built without
-#     Parquet support, linted (the library and the binary) and tested in the stage "lander-sim
-#     without parquet", which runs
-#     first so that the `montecarlo` binary the Rust tests leave in target/debug has Parquet;
+#     includes everything); the only code without it returns the error of a binary built
+#     without Parquet support (`DirError::FormatUnavailable`, whose message and exit code exist
+#     and are tested in every build), linted with the library and the binary in the stage
+#     "lander-sim without parquet" (a test build without the feature would compile lander-sim
+#     and its tests a second time for that one line);
 #   - the benches are type-checked and linted by clippy (--all-targets), and `cargo test` leaves
 #     their crate out (it has no tests; its test build would only compile criterion once more).
 #     `cargo bench --no-run`
@@ -26,7 +27,11 @@
 #     build of criterion and its dependencies. It is not run here;
 #   - pytest runs that `montecarlo` (the test profile's, with `parquet`, through
 #     $PYLANDER_MONTECARLO): a release build of the binary would compile every dependency once
-#     more for no check the Rust tests and the release build of the Python extension do not make.
+#     more for no check the Rust tests do not make;
+#   - the Python extension is built in the profile `python-test` (the release profile at
+#     opt-level 1, without LTO: `MATURIN_PEP517_ARGS`), the same code as the release wheel for
+#     about two thirds of its build time; pytest's time is its plots and reports, not the
+#     extension's speed.
 # Each stage prints `== name` and `-- name: N s (C s CPU)`, its wall time and the CPU time of
 # its processes (user + system: what the stage costs whatever else the machine runs); a table of
 # the stage times ends the output (also when a stage fails).
@@ -128,7 +133,6 @@ IGNORED=()
 
 without_parquet() {
     cargo clippy -p lander-sim --lib --bins -- -D warnings
-    cargo test -p lander-sim --test resume parquet_without_the_feature
 }
 
 venv() {
@@ -151,12 +155,15 @@ stage "cargo fmt --check" cargo fmt --all --check
 stage "cargo clippy (workspace, all targets, lander-sim/parquet)" \
     cargo clippy --workspace --all-targets --features lander-sim/parquet -- -D warnings
 stage "gnc-core on bare metal ($BARE_METAL: Cortex-M4F/M7), without and with serde" bare_metal
-stage "lander-sim without parquet (clippy, the binary's message)" without_parquet
+stage "lander-sim without parquet (clippy: the library and the binary)" without_parquet
 stage "cargo test (lander-sim/parquet)" \
     cargo test --workspace --exclude pylander --exclude lunar-benches --features lander-sim/parquet -- "${IGNORED[@]}"
 stage "C interface: examples/c/replay.c against libgnc_core_c.a" bash examples/c/build.sh
 stage "C interface under AddressSanitizer, UndefinedBehaviorSanitizer and valgrind" bash scripts/check_c.sh
 export PYLANDER_MONTECARLO="$TARGET_DIR/debug/montecarlo"
 stage "python virtual environment ($VENV)" venv
-stage "python package (maturin, release)" "$PY" -m pip install -q ".[test]"
+python_package() {
+    MATURIN_PEP517_ARGS="--profile python-test" "$PY" -m pip install -q ".[test]"
+}
+stage "python package (maturin, profile python-test)" python_package
 stage "pytest${MARKERS:+ -m \"not slow\"}" "$PY" -m pytest -q "${MARKERS[@]}" tests

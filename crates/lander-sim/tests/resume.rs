@@ -165,6 +165,14 @@ fn parquet_campaigns_resume_to_the_same_files() {
     sigint_then_resume("parquet");
 }
 
+/// What a build without the `parquet` feature answers to `--format parquet`
+/// ([`DirError::FormatUnavailable`], a usage error of the binary: exit 2): how to build it.
+#[test]
+fn the_message_without_parquet_says_how_to_build_it() {
+    let e = lander_sim::campaign_dir::DirError::FormatUnavailable.to_string();
+    assert!(e.contains("--format parquet") && e.contains("--features parquet"), "{e}");
+}
+
 #[cfg(not(feature = "parquet"))]
 #[test]
 fn parquet_without_the_feature_is_exit_2_saying_how_to_build_it() {
