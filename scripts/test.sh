@@ -27,7 +27,11 @@
 #     build of criterion and its dependencies. It is not run here;
 #   - pytest runs that `montecarlo` (the test profile's, with `parquet`, through
 #     $PYLANDER_MONTECARLO): a release build of the binary would compile every dependency once
-#     more for no check the Rust tests and the release build of the Python extension do not make.
+#     more for no check the Rust tests do not make;
+#   - the Python extension is built in the profile `python-test` (the release profile at
+#     opt-level 1, without LTO: `MATURIN_PEP517_ARGS`), the same code as the release wheel for
+#     about 13% less build CPU (a minute of the stage on a 2-core machine); pytest's time is
+#     its plots and reports, not the extension's speed.
 # Each stage prints `== name` and `-- name: N s (C s CPU)`, its wall time and the CPU time of
 # its processes (user + system: what the stage costs whatever else the machine runs); a table of
 # the stage times ends the output (also when a stage fails).
@@ -158,5 +162,8 @@ stage "C interface: examples/c/replay.c against libgnc_core_c.a" bash examples/c
 stage "C interface under AddressSanitizer, UndefinedBehaviorSanitizer and valgrind" bash scripts/check_c.sh
 export PYLANDER_MONTECARLO="$TARGET_DIR/debug/montecarlo"
 stage "python virtual environment ($VENV)" venv
-stage "python package (maturin, release)" "$PY" -m pip install -q ".[test]"
+python_package() {
+    MATURIN_PEP517_ARGS="--profile python-test" "$PY" -m pip install -q ".[test]"
+}
+stage "python package (maturin, profile python-test)" python_package
 stage "pytest${MARKERS:+ -m \"not slow\"}" "$PY" -m pytest -q "${MARKERS[@]}" tests
