@@ -30,8 +30,8 @@
 #     more for no check the Rust tests do not make;
 #   - the Python extension is built in the profile `python-test` (the release profile at
 #     opt-level 1, without LTO: `MATURIN_PEP517_ARGS`), the same code as the release wheel for
-#     about 13% less build CPU (a minute of the stage on a 2-core machine); pytest's time is
-#     its plots and reports, not the extension's speed.
+#     7-13% less build CPU in clean runs on a 2-core machine (within the run-to-run noise of the
+#     stage's wall time); pytest's time is its plots and reports, not the extension's speed.
 # Each stage prints `== name` and `-- name: N s (C s CPU)`, its wall time and the CPU time of
 # its processes (user + system: what the stage costs whatever else the machine runs); a table of
 # the stage times ends the output (also when a stage fails).
