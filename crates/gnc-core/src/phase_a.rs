@@ -17,8 +17,8 @@ use crate::optimal::{
 use crate::raise::RaiseSolution;
 
 /// Times of the fixed-downrange flat arc the dive check evaluates
-/// ([`PhaseAGuidance::site_lowest_radius`]): the arcs that dive pass kilometres below the hover
-/// point, over tens of seconds of a phase (a) of minutes.
+/// ([`PhaseAGuidance::site_lowest_radius`]): the arcs that dive pass hundreds of metres below
+/// the hover point, over tens of seconds of a phase (a) of minutes.
 pub const DIVE_NODES: u32 = 8;
 
 /// Which law guides phase (a).
