@@ -11,7 +11,11 @@
  *       the landing site, the coast samples and control cycles before ignition, phase (b)
  *       holding the site), and tests/data/fsw_log_recoast_3.csv, run 3 of seed 1 with the error
  *       budget and configs/pinpoint-errors.toml (a mid-course coast: the phase (a) sample that
- *       cuts the engine, the coast again and the second ignition):
+ *       cuts the engine, the coast again and the second ignition), and
+ *       tests/data/fsw_log_raise_9461.csv, run 9461 of seed 1 with configs/pinpoint.toml (a
+ *       raise: the raise ahead's ignition, the vertical burn's samples, the cut at its end, the
+ *       coast again and the ignition for the site; every raise sample must be followed by a
+ *       sample no later than the raise's end, `ends_in_sample`):
  *       a fresh flight computer built from the parameters the log records is fed the recorded
  *       inputs in order, and every output must equal the recorded one bit for bit (the log's
  *       decimals are shortest round-trip, so strtod gives back the exact doubles).
@@ -33,6 +37,7 @@
 #define FSW_LOG_BUDGET "tests/data/fsw_log_budget_3.csv"
 #define FSW_LOG_SITE "tests/data/fsw_log_site_3.csv"
 #define FSW_LOG_RECOAST "tests/data/fsw_log_recoast_3.csv"
+#define FSW_LOG_RAISE "tests/data/fsw_log_raise_9461.csv"
 #define MAX_LINE 4096
 #define MAX_CELLS 64
 
@@ -422,7 +427,16 @@ static void same_text(int column, const char *name, const char *replayed) {
     }
 }
 
+/* The samples whose solution is a raise, and the end of the last one: the next phase (a)
+ * sample must come no later (the raise's end is a sample of its own). */
+static long raise_samples = 0;
+static double raise_end = -1.0;
+
 static void replay_phase_a(GncFlightComputer *fc, double t, const GncMeasurement *m) {
+    if (raise_end >= 0.0 && t > raise_end) {
+        fail("a raise's end is not a phase (a) sample", row_line, "the next sample comes later");
+    }
+    raise_end = -1.0;
     GncPhaseAOutput out;
     GncStatus st = gnc_fc_phase_a_sample(fc, t, m, &out);
     same_text(col.status, "status", gnc_status_name(st));
@@ -450,6 +464,10 @@ static void replay_phase_a(GncFlightComputer *fc, double t, const GncMeasurement
     if (st == GNC_STATUS_OK || st == GNC_STATUS_NO_CONVERGENCE) {
         same_int(col.a_iterations, "a_iterations", out.iterations);
         same_int(col.a_evaluations, "a_evaluations", out.evaluations);
+    }
+    if (st == GNC_STATUS_OK && out.ends_in_sample) {
+        raise_samples++;
+        raise_end = out.t_k + out.t_go;
     }
 }
 
@@ -650,7 +668,13 @@ int main(void) {
     int budget = replay_log(FSW_LOG_BUDGET);
     int site = replay_log(FSW_LOG_SITE);
     int recoast = replay_log(FSW_LOG_RECOAST);
-    if (flat && log && budget && site && recoast && failures == 0) {
+    int raise = replay_log(FSW_LOG_RAISE);
+    printf("raise: %ld phase (a) samples of a raise, each followed by a sample at its end or earlier\n",
+           raise_samples);
+    if (raise_samples == 0) {
+        fail(FSW_LOG_RAISE, 0, "no phase (a) sample of a raise");
+    }
+    if (flat && log && budget && site && recoast && raise && failures == 0) {
         printf("OK\n");
         return 0;
     }

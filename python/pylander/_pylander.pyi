@@ -607,7 +607,7 @@ class TargetSection(Section):
         ``check_s`` > 0."""
     @property
     def raise_burn(self) -> TargetRaiseBurnSection:
-        """The raise of a latest ignition (``[target.raise_burn]``, gnc-core's section, model §13.4): on
+        """The raise of a sinking start (``[target.raise_burn]``, gnc-core's section, model §13.4): on
         unless ``max_s`` = 0."""
 
 
@@ -699,8 +699,7 @@ class TargetRaiseBurnSection(Section):
     """The longest raise, s (finite, >= 0; 0: no raise, a latest ignition gives the site up;
     60: a sink of 200 m/s is arrested in about 55 s at the paper's thrust, 3.6 m/s^2 up)."""
     end_v_r_m_s: float
-    """The raise ends at the first phase (a) sample whose measured radial velocity is at least
-    this, m/s (finite, >= 0; 0)."""
+    """The raise ends once the radial velocity is at least this, m/s (finite, >= 0; 0)."""
 
 
 __all__ += [

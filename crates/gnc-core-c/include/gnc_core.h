@@ -154,6 +154,8 @@ enum GncIgnitionReason
   GNC_IGNITION_REASON_LATEST_IGNITION = 2,
   // The coast limit.
   GNC_IGNITION_REASON_COAST_LIMIT = 3,
+  // The raise ahead: a raise starts now (`gnc_core::IgnitionReason::Raise`).
+  GNC_IGNITION_REASON_RAISE = 4,
 };
 #ifndef __cplusplus
 #if __STDC_VERSION__ >= 202311L
@@ -378,6 +380,10 @@ typedef struct {
   // 1: the flat law's solution (`lambda1`, `lambda3` and `residual` are its); 0: another
   // law's (the fixed-downrange law to a site), whose unknowns these fields do not carry (0).
   uint8_t flat;
+  // 1: the solution's end, t_k + t_go, is a phase (a) sample of its own, not phase (b)'s
+  // start (a raise, model §13.4: call `gnc_fc_phase_a_sample` there, which cuts the engine
+  // or plans the raise on); 0 otherwise.
+  uint8_t ends_in_sample;
 } GncPhaseAOutput;
 
 // A phase (b) sample's command for the interval [t_k, t_k+1].
@@ -771,7 +777,7 @@ GncStatus gnc_fc_phase_b_sample_at(GncFlightComputer *fc,
 const char *gnc_ignition_decision_name(uint32_t decision);
 
 // The name of a `GncIgnitionReason` value (`"site_in_reach"`, `"latest_ignition"`,
-// `"coast_limit"`, the log's; `""` for `None`), `"unknown"` for any other value. A static
+// `"coast_limit"`, `"raise"`, the log's; `""` for `None`), `"unknown"` for any other value. A static
 // string.
 const char *gnc_ignition_reason_name(uint32_t reason);
 

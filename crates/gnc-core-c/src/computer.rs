@@ -67,6 +67,10 @@ pub struct GncPhaseAOutput {
     /// 1: the flat law's solution (`lambda1`, `lambda3` and `residual` are its); 0: another
     /// law's (the fixed-downrange law to a site), whose unknowns these fields do not carry (0).
     pub flat: u8,
+    /// 1: the solution's end, t_k + t_go, is a phase (a) sample of its own, not phase (b)'s
+    /// start (a raise, model §13.4: call `gnc_fc_phase_a_sample` there, which cuts the engine
+    /// or plans the raise on); 0 otherwise.
+    pub ends_in_sample: u8,
 }
 
 /// Which rule of step 6 decided the main engine.
@@ -378,6 +382,7 @@ pub unsafe extern "C" fn gnc_fc_phase_a_sample(
             evaluations: 0,
             solved: 0,
             flat: 0,
+            ends_in_sample: 0,
         };
         let (output, result) = match fc.phase_a_sample(t, &m) {
             Ok(PhaseASample::Coast) => (GncPhaseAOutput { solved: 2, ..zero }, Ok(())),
@@ -396,6 +401,7 @@ pub unsafe extern "C" fn gnc_fc_phase_a_sample(
                     evaluations: s.evaluations(),
                     solved,
                     flat: u8::from(flat.is_some()),
+                    ends_in_sample: u8::from(s.ends_in_sample()),
                 };
                 (output, Ok(()))
             }

@@ -152,6 +152,8 @@ pub enum GncIgnitionReason {
     LatestIgnition = 2,
     /// The coast limit.
     CoastLimit = 3,
+    /// The raise ahead: a raise starts now (`gnc_core::IgnitionReason::Raise`).
+    Raise = 4,
 }
 
 /// A coast sample's result.
@@ -186,6 +188,7 @@ impl From<IgnitionDecision> for GncCoastOutput {
                     IgnitionReason::SiteInReach => GncIgnitionReason::SiteInReach,
                     IgnitionReason::LatestIgnition => GncIgnitionReason::LatestIgnition,
                     IgnitionReason::CoastLimit => GncIgnitionReason::CoastLimit,
+                    IgnitionReason::Raise => GncIgnitionReason::Raise,
                 },
             },
             IgnitionDecision::Unreachable { excess_m } => GncCoastOutput {
@@ -372,7 +375,7 @@ pub extern "C" fn gnc_ignition_decision_name(decision: u32) -> *const c_char {
 }
 
 /// The name of a `GncIgnitionReason` value (`"site_in_reach"`, `"latest_ignition"`,
-/// `"coast_limit"`, the log's; `""` for `None`), `"unknown"` for any other value. A static
+/// `"coast_limit"`, `"raise"`, the log's; `""` for `None`), `"unknown"` for any other value. A static
 /// string.
 #[unsafe(no_mangle)]
 pub extern "C" fn gnc_ignition_reason_name(reason: u32) -> *const c_char {
@@ -381,6 +384,7 @@ pub extern "C" fn gnc_ignition_reason_name(reason: u32) -> *const c_char {
         1 => c"site_in_reach",
         2 => c"latest_ignition",
         3 => c"coast_limit",
+        4 => c"raise",
         _ => c"unknown",
     };
     name.as_ptr()

@@ -20,7 +20,7 @@ use crate::measurement::DescentMeasurement;
 use crate::optimal::{OptimalSolution, TiltLimit};
 use crate::phase_a::{PhaseAGuidance, PhaseAParams, PhaseASite, PhaseASolution, PhaseATarget};
 use crate::pwm::{Pwm, PwmParams, PwmPulse};
-use crate::raise::RaiseSolution;
+use crate::raise::{RaiseParams, RaiseSolution, raised};
 use crate::site_hold::{
     AlongTrackEstimator, AlongTrackParams, SiteHoldParams, hover_velocity, reference_velocity,
 };
@@ -195,7 +195,7 @@ pub struct FlightComputer {
     ignited_at: Option<f64>,
     /// The mid-course coast's check is still to come.
     recoast_pending: bool,
-    /// The raise of a latest ignition in progress: when it started, s ([`crate::raise`]).
+    /// The raise in progress: when it started, s ([`crate::raise`]).
     raise_started: Option<f64>,
     /// The raises' burn time so far, s (those that ended), `None` before the first.
     raised_s: Option<f64>,
@@ -390,12 +390,14 @@ impl FlightComputer {
     /// A coast sample at time t, every dt_a from t = 0 until ignition (model §13.4): the reach
     /// of the braking arc predicted from this measurement with the flight software's models
     /// ([`CoastGuidance::sample`]), and the ignition rules' decision
-    /// ([`crate::ignition::IgnitionScheduler`]). A latest ignition with the site more than one
-    /// sample's advance of the reach beyond it (margin included), before any braking arc, starts
-    /// the raise ([`crate::raise`]: an arc stretched that far from a start that sinks has no
-    /// altitude constraint and dives into the ground); one closer keeps the site, its arc
-    /// guarded by the dive check. Without the raise (`max_s` = 0), or after a braking arc, a
-    /// latest ignition gives the site up: phase (a) then flies the free-range problem.
+    /// ([`crate::ignition::IgnitionScheduler`]), with the raise ahead ([`CoastGuidance::sample`]:
+    /// [`IgnitionReason::Raise`] starts the raise, [`crate::raise`]). A latest ignition that
+    /// comes first, with the site more than one sample's advance of the reach beyond it
+    /// (margin included) and before any braking arc, starts the raise too (an arc stretched
+    /// to the site from a start that sinks has no altitude constraint and dives into the
+    /// ground); one closer keeps the site, its arc guarded by the dive check. Without the
+    /// raise (`max_s` = 0), or after a braking arc, a latest ignition gives the site up: phase
+    /// (a) then flies the free-range problem.
     ///
     /// Errors: no site (`site`), a measurement field out of its bound, named.
     ///
@@ -410,8 +412,10 @@ impl FlightComputer {
         let decision = coast.sample(t, &problem, m.xi, site.site.xi_at(t), site.site.rate)?;
         if let IgnitionDecision::IgniteAt { time, reason, excess_m } = decision {
             self.ignited_at = Some(time);
-            if reason == IgnitionReason::LatestIgnition {
-                let raise = &site.ignition.raise_burn;
+            let raise = &site.ignition.raise_burn;
+            if reason == IgnitionReason::Raise {
+                self.raise_started = Some(time);
+            } else if reason == IgnitionReason::LatestIgnition {
                 if !raise.enabled() || self.braked {
                     self.abandon_site(SiteAbandon::LatestIgnition);
                 } else if excess_m - site.ignition.margin_m > site.ignition.coast_rate_m_s * self.target.dt {
@@ -528,9 +532,10 @@ impl FlightComputer {
     /// limit: at most one propagation of the extremal, [`crate::optimal::OptimalSolution::state`]).
     /// A site sample of the optimal law adds a free-range solve and three propagations (the
     /// finish's prediction and the dive check); the mid-course coast's check, one reach
-    /// prediction ([`predict_reach`]); a sample of the raise of a latest ignition
-    /// ([`crate::raise`]: phase (a) flies [`PhaseASolution::Raise`] until the sink is arrested,
-    /// then returns [`PhaseASample::Coast`]), one reach prediction and no solve.
+    /// prediction ([`predict_reach`]); a sample of a raise ([`crate::raise`]: phase (a) flies
+    /// [`PhaseASolution::Raise`] until the sink is arrested, then returns
+    /// [`PhaseASample::Coast`]), two reach predictions, one [`crate::raise::raised`] and no
+    /// solve.
     pub fn phase_a_sample(&mut self, t: f64, m: &DescentMeasurement) -> Result<PhaseASample, GuidanceError> {
         if let Some(sample) = self.raise_sample(t, m)? {
             return Ok(sample);
@@ -567,13 +572,18 @@ impl FlightComputer {
         Ok(PhaseASample::Solved(active))
     }
 
-    /// A phase (a) sample of the raise of a latest ignition ([`crate::raise`]), while one is in
-    /// progress: the raise again from this measurement, or, the sink arrested
-    /// (v_r >= `end_v_r_m_s`), the coast that follows under the ignition rules of the first
-    /// ([`PhaseASample::Coast`]). A raise that has not arrested the sink after `max_s` gives the
-    /// site up, and this sample flies the free-range problem (`None`).
+    /// A phase (a) sample of a raise ([`crate::raise`]), while one is in progress: the raise
+    /// again from this measurement, planned to the sink's arrest ([`raised`]), or, where the
+    /// site's excess over the reach would fall first below the ignition margin plus one
+    /// sample's advance at the coast rate (the coast after the raise, for the slew to the
+    /// ignition attitude), to the instant it does (interpolated linearly between the excess
+    /// predicted now and at the arrest); the raise's end is a sample of its own. With the sink
+    /// arrested, at the planned end, or with the site within one control cycle's advance of
+    /// that, the coast that follows under the ignition rules of the first, without the raise
+    /// ahead ([`PhaseASample::Coast`]). A raise still in progress after `max_s` gives the site
+    /// up, and this sample flies the free-range problem (`None`).
     ///
-    /// Worst case: one [`predict_reach`] (the site's excess over the reach).
+    /// Worst case: two [`predict_reach`] (the excess now and at the arrest) and one [`raised`].
     fn raise_sample(
         &mut self,
         t: f64,
@@ -584,37 +594,55 @@ impl FlightComputer {
             return Ok(None);
         };
         let p = target.ignition.raise_burn;
+        // The raise leaves one sample's coast before the ignition, for the slew to its attitude.
+        let margin = target.ignition.margin_m + target.ignition.coast_rate_m_s * self.target.dt;
         m.validate()?;
-        // The reach advances at about the coast rate through the raise too: the site within
-        // one sample of the ignition margin ends it, the coast's first sample then scheduling
-        // the ignition.
         let problem = self.target.optimal_problem(m, TiltLimit::NONE);
-        let near = match predict_reach(&reach_solver(), &problem, None, self.target.radius) {
-            Ok(pred) => {
-                let excess =
-                    pred.site_excess(m.xi, target.site.xi_at(t), target.site.rate, self.target.radius);
-                excess - target.ignition.margin_m <= target.ignition.coast_rate_m_s * self.target.dt
-            }
+        let solver = reach_solver();
+        let excess_now = match predict_reach(&solver, &problem, None, self.target.radius) {
+            Ok(pred) => pred.site_excess(m.xi, target.site.xi_at(t), target.site.rate, self.target.radius),
             Err(GuidanceError::InvalidInput(e)) => return Err(e.into()),
-            Err(_) => false,
+            Err(_) => f64::INFINITY,
         };
-        if (near && t > t0) || m.v_r >= p.end_v_r_m_s {
+        let cycle = self.pwm.duty_cycle;
+        let planned_end = match self.active {
+            Some(a) if t > t0 && a.solution.ends_in_sample() => Some(a.end_time()),
+            _ => None,
+        };
+        let left = p.max_s - (t - t0);
+        let at_margin = excess_now - margin <= target.ignition.coast_rate_m_s * cycle;
+        let ended = m.v_r >= p.end_v_r_m_s
+            || (t > t0 && at_margin)
+            || (left > 1e-9 && planned_end.is_some_and(|end| t >= end - 1e-9));
+        if ended {
             self.raise_started = None;
             *self.raised_s.get_or_insert(0.0) += t - t0;
             let hover = self.target.x_f - self.target.radius;
-            self.coast = Some(CoastGuidance::new(target.ignition, hover, self.target.dt)?);
+            let params = target.ignition.without_raise_ahead();
+            self.coast = Some(CoastGuidance::new(params, hover, self.target.dt)?);
             self.active = None;
             return Ok(Some(PhaseASample::Coast));
         }
-        let left = p.max_s - (t - t0);
-        if left <= 0.0 {
+        if left <= 1e-9 {
             self.raise_started = None;
             *self.raised_s.get_or_insert(0.0) += t - t0;
             self.abandon_site(SiteAbandon::LatestIgnition);
             return Ok(None);
         }
-        let g = self.target.mu / (m.r * m.r);
-        let raise = RaiseSolution::new(m, &p, self.target.thrust / m.mass, g, left, self.target.dt)?;
+        let plan = raised(&problem, &RaiseParams { max_s: left, ..p }).map(|end| {
+            let excess_end = predict_reach(&solver, &end.problem, None, self.target.radius).map(|pred| {
+                let site_xi = target.site.xi_at(t + end.duration);
+                pred.site_excess(m.xi + end.dxi, site_xi, target.site.rate, self.target.radius)
+            });
+            match excess_end {
+                Ok(e) if e < margin && excess_now.is_finite() && excess_now > e => {
+                    end.duration * (excess_now - margin) / (excess_now - e)
+                }
+                _ => end.duration,
+            }
+        });
+        let t_go = plan.unwrap_or(left).clamp(cycle, left.max(cycle));
+        let raise = RaiseSolution::new(m, t_go)?;
         let active = ActiveSolution { solution: PhaseASolution::Raise(raise), t_k: t, xi_k: m.xi };
         self.active = Some(active);
         Ok(Some(PhaseASample::Solved(active)))
@@ -639,7 +667,8 @@ impl FlightComputer {
         };
         let excess = pred.site_excess(m.xi, target.site.xi_at(t), target.site.rate, self.target.radius);
         if excess > p.threshold_m {
-            let params = IgnitionParams { margin_m: p.margin_m, ..target.ignition };
+            // No raise after a braking arc (a latest ignition then gives the site up).
+            let params = IgnitionParams { margin_m: p.margin_m, ..target.ignition }.without_raise_ahead();
             let hover = self.target.x_f - self.target.radius;
             return Ok(Some(CoastGuidance::new(params, hover, self.target.dt)?));
         }

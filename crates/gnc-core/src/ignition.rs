@@ -24,7 +24,7 @@
 use crate::error::{GncError, GuidanceError};
 use crate::math::AttitudeCommand;
 use crate::optimal::{OptimalGuess, OptimalGuidance, OptimalProblem, OptimalSolution};
-use crate::raise::RaiseParams;
+use crate::raise::{RaiseParams, raised};
 
 /// The ignition rules' parameters (`[target]` in a configuration).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -52,7 +52,8 @@ pub struct IgnitionParams {
     pub max_short_m: f64,
     /// The mid-course coast (`[target.recoast]`, model §13.4).
     pub recoast: RecoastParams,
-    /// The raise of a latest ignition (`[target.raise_burn]`, model §13.4).
+    /// The raise of a sinking start (`[target.raise_burn]`, model §13.4; its start is the raise
+    /// ahead of [`CoastGuidance::sample`], or a latest ignition).
     pub raise_burn: RaiseParams,
 }
 
@@ -154,6 +155,12 @@ impl IgnitionParams {
     pub fn validate(&self, hover_altitude: f64) -> Result<(), GncError> {
         GncError::first(|report| self.check(hover_altitude, report))
     }
+
+    /// The same rules without the raise ahead ([`CoastGuidance::sample`]): the coast after a
+    /// raise (the site then within two samples) and after a braking arc.
+    pub fn without_raise_ahead(self) -> Self {
+        IgnitionParams { raise_burn: RaiseParams { max_s: 0.0, ..self.raise_burn }, ..self }
+    }
 }
 
 /// The braking arc that would start now.
@@ -245,6 +252,9 @@ pub enum IgnitionReason {
     LatestIgnition,
     /// The coast limit.
     CoastLimit,
+    /// The raise ahead ([`CoastGuidance::sample`]): the coast would reach the floor before the
+    /// site comes within reach, and a raise started now leaves it there at its end.
+    Raise,
 }
 
 /// What the scheduler decides at a sample.
@@ -401,6 +411,9 @@ pub struct CoastGuidance {
     predicted: [Option<(f64, f64)>; 2],
     /// Whether the last prediction's arc dips below the hover altitude.
     dipped: bool,
+    /// Whether the raise ahead found the arc at the reach's ignition not to dip at all (no more
+    /// checks).
+    coast_clears: bool,
 }
 
 /// RK4 steps of a cold reach prediction (a cold solve from the flat guess is good to about a
@@ -427,6 +440,7 @@ impl CoastGuidance {
             attitude: None,
             predicted: [None, None],
             dipped: false,
+            coast_clears: false,
         })
     }
 
@@ -449,7 +463,8 @@ impl CoastGuidance {
     /// the wait). Errors: a problem or a value out of its bound, named.
     ///
     /// Worst case: three [`predict_reach`] (a warm start that fails is retried cold) and one
-    /// [`coast`] of `dt`.
+    /// [`coast`] of `dt`; while the vehicle sinks, the raise ahead's four more (two
+    /// predictions, each retried cold), one [`coast`] of at most 600 s and one [`raised`].
     pub fn sample(
         &mut self,
         t: f64,
@@ -487,7 +502,70 @@ impl CoastGuidance {
         } else {
             None
         };
-        self.scheduler.update(t, excess, pred.lowest_altitude, lowest_next)
+        let decision = self.scheduler.update(t, excess, pred.lowest_altitude, lowest_next)?;
+        if decision == IgnitionDecision::Coast
+            && let Some(raise) = self.raise_ahead(t, problem, xi, site_xi, site_rate, excess)
+        {
+            return Ok(raise);
+        }
+        Ok(decision)
+    }
+
+    /// The raise ahead ([`crate::raise`]), at a sample that coasts on while the vehicle sinks
+    /// (v_r below the raise's `end_v_r_m_s`, the raise on): the arc from the state coasted to
+    /// one sample after the reach's ignition ([`coast`]; the site's `excess` over the reach
+    /// falling at the rate of the last two predictions, `coast_rate_m_s` before two) has its
+    /// lowest point at or below the floor, so a latest ignition would come first, and a raise
+    /// started now ([`raised`]) leaves the site within two samples' advance beyond the reach
+    /// plus the margin at its end: ignite now for the raise ([`IgnitionReason::Raise`]; the
+    /// coast after it slews to the ignition attitude). Once that arc does not dip at all (at a
+    /// measured rate), no more checks.
+    ///
+    /// Worst case: two [`predict_reach`] (each warm, then cold), one [`coast`], one [`raised`].
+    fn raise_ahead(
+        &mut self,
+        t: f64,
+        problem: &OptimalProblem,
+        xi: f64,
+        site_xi: f64,
+        site_rate: f64,
+        excess: f64,
+    ) -> Option<IgnitionDecision> {
+        let p = self.scheduler.params;
+        let raise = p.raise_burn;
+        if !raise.enabled() || self.coast_clears || problem.v_r0 >= raise.end_v_r_m_s {
+            return None;
+        }
+        let radius = problem.radius;
+        let (guidance, warm) = (&self.guidance, self.warm);
+        let solve = |pr: &OptimalProblem| {
+            predict_reach(guidance, pr, warm, radius)
+                .or_else(|_| predict_reach(guidance, pr, None, radius))
+                .ok()
+        };
+        let (rate, measured) = match self.predicted {
+            [Some((t1, e1)), Some((t0, e0))] if t1 > t0 && e0 > e1 => ((e0 - e1) / (t1 - t0), true),
+            _ => (p.coast_rate_m_s, false),
+        };
+        // The arc one sample after the reach's ignition: the dip starts abruptly, and the
+        // reach's time is an estimate.
+        let limit = self.scheduler.t0 + p.max_coast_s - t;
+        let to_reach = ((excess - p.margin_m) / rate + self.dt).min(limit);
+        let (ahead, _) = coast(problem, to_reach);
+        let lowest = solve(&ahead)?.lowest_altitude;
+        if lowest > p.floor_altitude_m {
+            // An arc that does not dip at all there, at the measured rate: no more checks.
+            self.coast_clears = measured && lowest >= self.hover_altitude - 0.01;
+            return None;
+        }
+        let end = raised(problem, &raise)?;
+        let pred = solve(&end.problem)?;
+        let left = pred.site_excess(xi + end.dxi, site_xi + site_rate * end.duration, site_rate, radius);
+        (left - p.margin_m <= 2.0 * rate * self.dt).then_some(IgnitionDecision::IgniteAt {
+            time: t,
+            reason: IgnitionReason::Raise,
+            excess_m: excess,
+        })
     }
 
     /// The attitude command at time `t` of the coast: the first thrust direction of the last
@@ -630,6 +708,60 @@ mod tests {
         let (ri, vri, vti, _) = coast(r, vr, vt, t2);
         let arc = predict_reach(&gd, &problem(ri, vri, vti), None, R_M).unwrap();
         assert!(arc.lowest_altitude < 0.0, "{}", arc.lowest_altitude);
+    }
+
+    /// Flies the coast guidance from a start (the coast by integration, a sample every 5 s,
+    /// default thrust and mass): its first decision other than coasting.
+    fn fly_coast(r: f64, v_r: f64, v_t: f64, site_m: f64, params: IgnitionParams) -> IgnitionDecision {
+        let mut coast_guidance = CoastGuidance::new(params, 50.0, 5.0).unwrap();
+        for k in 0..200 {
+            let t = 5.0 * f64::from(k);
+            let (rk, vrk, vtk, xik) = coast(r, v_r, v_t, t);
+            let site_now = site_m / R_M + OMEGA * t;
+            let d = coast_guidance.sample(t, &problem(rk, vrk, vtk), xik, site_now, OMEGA).unwrap();
+            if d != IgnitionDecision::Coast {
+                return d;
+            }
+        }
+        panic!("never decided");
+    }
+
+    /// The raise ahead on the sinking start of the latest-ignition test: the coast would reach
+    /// the floor about 50 s in with the site still more than 10 km beyond the reach, so the
+    /// raise starts earlier, at the first sample where a raise started then leaves the site
+    /// within two samples' advance beyond the reach at its end (checked against the prediction
+    /// one sample earlier, which leaves it farther). Without the raise (`max_s` = 0) the same
+    /// coast ends in the latest ignition; a start that does not sink never raises.
+    #[test]
+    fn the_raise_ahead_starts_the_raise_before_the_latest_ignition() {
+        let (r, vr, vt) = (R_M + 6_000.0, -60.0, 1692.0);
+        let gd = OptimalGuidance::default();
+        let site = predict_reach(&gd, &problem(r, vr, vt), None, R_M).unwrap().dxi * R_M + 110_000.0;
+        let params = IgnitionParams { floor_altitude_m: 25.0, ..IgnitionParams::default() };
+        let off = IgnitionParams { raise_burn: RaiseParams { max_s: 0.0, ..params.raise_burn }, ..params };
+        let IgnitionDecision::IgniteAt { time: latest, reason, .. } = fly_coast(r, vr, vt, site, off) else {
+            panic!()
+        };
+        assert_eq!(reason, IgnitionReason::LatestIgnition);
+        let d = fly_coast(r, vr, vt, site, params);
+        let IgnitionDecision::IgniteAt { time, reason, .. } = d else { panic!("{d:?}") };
+        assert_eq!(reason, IgnitionReason::Raise, "{d:?}");
+        assert!(
+            time > 0.0 && time < latest && time % 5.0 == 0.0,
+            "{time} against the latest ignition at {latest}"
+        );
+        std::println!("raise ahead at {time} s, the latest ignition at {latest:.2} s");
+        // The site's excess at the end of a raise started at a sample.
+        let left_at = |t: f64| {
+            let (rk, vrk, vtk, xik) = coast(r, vr, vt, t);
+            let end = raised(&problem(rk, vrk, vtk), &params.raise_burn).unwrap();
+            let pred = predict_reach(&gd, &end.problem, None, R_M).unwrap();
+            pred.site_excess(xik + end.dxi, site / R_M + OMEGA * (t + end.duration), OMEGA, R_M)
+        };
+        let threshold = params.margin_m + 2.0 * 5.0 * params.coast_rate_m_s;
+        assert!(left_at(time) <= threshold && left_at(time - 5.0) > threshold, "{}", left_at(time));
+        let level = fly_coast(R_M + 15_000.0, 0.0, 1692.338352097378, 327_442.0 + 30.0 * 1672.0, params);
+        assert!(matches!(level, IgnitionDecision::IgniteAt { reason: IgnitionReason::SiteInReach, .. }));
     }
 
     #[test]

@@ -12,7 +12,7 @@
 //!   frame (model §13): the bilinear tangent law in primer form, closed form in turned axes.
 //! - [`ignition`]: when to ignite for a landing site (model §13): the reach predicted by the
 //!   minimum-time solver, the coast rate between samples, the latest ignition, the coast limit.
-//! - [`raise`]: the raise of a latest ignition (model §13.4): the sink arrested by a vertical
+//! - [`raise`]: the raise of a sinking start (model §13.4): the sink arrested by a vertical
 //!   burn, then the coast again.
 //! - [`bang_off_bang`]: phase (b), predictive bang-off-bang guidance of the main engine and
 //!   allocation of the side jets (paper Sect. 3.2).

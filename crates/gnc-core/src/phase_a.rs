@@ -174,7 +174,7 @@ pub enum PhaseASolution {
     /// A solution of the fixed-downrange flat law (model §13), or, flagged `free_range`, the
     /// free-range flat law's in primer form (its fallback).
     FlatSite(FlatSiteSolution),
-    /// The raise of a latest ignition (model §13.4, [`crate::raise`]): the thrust along the
+    /// The raise of a sinking start (model §13.4, [`crate::raise`]): the thrust along the
     /// local vertical, no law solved.
     Raise(RaiseSolution),
 }
@@ -416,6 +416,13 @@ impl PhaseASolution {
         }
     }
 
+    /// Whether the end of this solution is a phase (a) sample of its own rather than phase (b)'s
+    /// start: a raise's ([`crate::raise`]: the flight computer decides there whether to coast,
+    /// ignite for the site or go on).
+    pub fn ends_in_sample(&self) -> bool {
+        matches!(self, PhaseASolution::Raise(_))
+    }
+
     /// Iterations the solve took.
     pub fn iterations(&self) -> u32 {
         match self {
@@ -478,7 +485,7 @@ impl PhaseASolution {
                     ..*s
                 })
             }
-            // The raise ends at a sample, which re-plans it.
+            // Every sample of a raise re-plans it.
             PhaseASolution::Raise(s) => PhaseASolution::Raise(*s),
         }
     }

@@ -148,7 +148,7 @@ pub struct Target {
     /// The mid-course coast (`[target.recoast]`, gnc-core's section, model §13.4): off unless
     /// `check_s` > 0.
     pub recoast: RecoastParams,
-    /// The raise of a latest ignition (`[target.raise_burn]`, gnc-core's section, model §13.4): on
+    /// The raise of a sinking start (`[target.raise_burn]`, gnc-core's section, model §13.4): on
     /// unless `max_s` = 0.
     pub raise_burn: RaiseParams,
 }

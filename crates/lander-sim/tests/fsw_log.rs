@@ -229,6 +229,37 @@ fn the_committed_recoast_log_is_a_fresh_recording() {
     replay(&committed).unwrap();
 }
 
+/// `tests/data/fsw_log_raise_9461.csv`, the C program's log of a raise (model §13.4): run 9461
+/// of seed 1 with `configs/pinpoint.toml`, a start sinking at 110 m/s whose coast would reach
+/// the floor before the site, a fresh recording byte for byte. It holds the raise ahead's
+/// ignition, the raise's phase (a) samples (the last at the raise's end, between the grid's),
+/// the cut, the second coast and the ignition for the site.
+#[test]
+fn the_committed_raise_log_is_a_fresh_recording() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data/fsw_log_raise_9461.csv");
+    let committed = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("reading {path}: {e}"));
+    let cfg = Config::from_toml_str(include_str!("../../../configs/pinpoint.toml")).unwrap();
+    let (flight, log) = fly_run_logged(&cfg, 1, 9461, 1.0).unwrap();
+    let r = &flight.record;
+    assert!(r.success && r.raise_s.is_some() && r.miss_m.is_some_and(|m| m.abs() < 5.0), "{r:?}");
+    let fresh = text(&log);
+    if committed != fresh {
+        let line = committed.lines().zip(fresh.lines()).position(|(a, b)| a != b);
+        panic!(
+            "tests/data/fsw_log_raise_9461.csv no longer matches a fresh recording (first difference \
+             at line {}). If the change is intended, regenerate the log and commit it:\n  cargo run \
+             --release --bin montecarlo -- --config configs/pinpoint.toml --run-index 9461 --seed 1 \
+             --fsw-log --quiet --out target/fsw && cp target/fsw/fsw_log_9461.csv \
+             tests/data/fsw_log_raise_9461.csv",
+            line.map_or_else(|| "the end".to_string(), |l| (l + 1).to_string())
+        );
+    }
+    assert!(committed.contains(",ignite,raise,") && committed.contains(",ignite,site_in_reach,"));
+    let cut = committed.lines().filter(|l| l.starts_with("phase_a,") && l.contains(",ok,coast,")).count();
+    assert_eq!(cut, 1, "one phase (a) sample, the raise's end, cuts the engine");
+    replay(&committed).unwrap();
+}
+
 /// `tests/data/fsw_log_site_3.csv`, the format-3 log the C program replays (the site target,
 /// the coast before ignition, phase (b) at its time), is a fresh recording of run 3 of seed 1
 /// with `configs/pinpoint.toml`, byte for byte.

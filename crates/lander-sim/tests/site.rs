@@ -90,13 +90,16 @@ fn a_sinking_start_ignites_no_later_than_the_floor_allows() {
     assert_eq!(r.raise_s, None);
 }
 
-/// The raise of a latest ignition (model §13.4, on by default): the sinking start above, at
-/// its latest ignition, burns with the thrust along the local vertical (the body within a few
-/// degrees of it once slewed) until it no longer sinks, coasts again (phase 2) while the reach
-/// advances, ignites for the site and lands within 5 m of it. The raise's burn time is about
-/// the sink over the net vertical acceleration T/m - g + v_t^2 / r, rounded up to a sample.
+/// The raise (model §13.4, on by default): the sinking start above would reach the floor long
+/// before the site comes within reach, so the raise ahead starts the raise at the first sample
+/// (coast 0 s). The vehicle burns with the thrust along the local vertical (the body within a
+/// few degrees of it once slewed) until the sink is arrested (as the flight software predicts
+/// it: v_r within 0.5 m/s of 0 in truth, the slew's first seconds off the vertical), coasts
+/// again (phase 2) for at least one sample while the reach advances, ignites for the site and
+/// lands within 5 m of it. The burn time is at least the sink over the net vertical
+/// acceleration T/m - g + v_t^2 / r at the start and at most 15 s (the slew) more.
 #[test]
-fn a_latest_ignition_raises_and_reaches_the_site() {
+fn a_sinking_start_raises_and_reaches_the_site() {
     let cfg = with_site(450.0);
     let nominal = InitialState::nominal(&cfg);
     let sinking = InitialState { v_r: -200.0, v_t: nominal.v_t - 80.0, ..nominal };
@@ -104,13 +107,14 @@ fn a_latest_ignition_raises_and_reaches_the_site() {
     let r = flight.record;
     assert!(r.success, "{:?}", r.failure);
     assert_eq!(r.site_given_up, None);
-    let raise = r.raise_s.expect("the latest ignition raises");
+    let raise = r.raise_s.expect("the sinking start raises");
     let t_ignition = r.coast_s.unwrap();
+    assert_eq!(t_ignition, 0.0, "the raise ahead fires at the first sample");
     let h = flight.history.unwrap();
     let burn: Vec<_> = h.iter().filter(|row| row.t > t_ignition && row.t < t_ignition + raise).collect();
     assert!(burn.iter().all(|row| row.main_engine && row.phase == 0));
     let end = burn.last().unwrap();
-    assert!(end.v_r >= 0.0, "the raise ends once the vehicle no longer sinks: {end:?}");
+    assert!(end.v_r > -0.5, "the raise ends once the vehicle no longer sinks: {end:?}");
     // Slewed from the ignition attitude to the vertical within 15 s, held within 3 deg after.
     let vertical = burn.iter().filter(|row| row.t > t_ignition + 15.0);
     assert!(
@@ -122,10 +126,10 @@ fn a_latest_ignition_raises_and_reaches_the_site() {
     let r0 = cfg.moon.radius + start.altitude;
     let a_up =
         a_thrust - cfg.moon.mu / (r0 * r0) + (start.v_t_rel + cfg.moon.rotation_rate * r0).powi(2) / r0;
-    assert!(raise >= -start.v_r / a_up && raise <= -start.v_r / a_up + 15.0 + cfg.phase_a.dt, "{raise} s");
-    // A coast after the raise, then the braking arc to the site.
+    assert!(raise >= -start.v_r / a_up && raise <= -start.v_r / a_up + 15.0, "{raise} s");
+    // A coast of at least one sample after the raise, then the braking arc to the site.
     assert!(h.iter().any(|row| row.phase == 2 && row.t > t_ignition + raise - 1e-9));
-    assert!(r.recoast_s.unwrap() > 0.0);
+    assert!(r.recoast_s.unwrap() > cfg.phase_a.dt, "{:?}", r.recoast_s);
     assert!(r.miss_m.unwrap().abs() < 5.0, "{:?}", r.miss_m);
 }
 

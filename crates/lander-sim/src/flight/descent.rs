@@ -504,6 +504,8 @@ fn descend(
     let dt_b = cfg.phase_b.dt;
     let mut phase_start = t_ignition;
     let mut phase_end = f64::INFINITY;
+    // The active solution's end is a phase (a) sample (a raise's), not phase (b)'s start.
+    let mut sample_at_end = false;
     let mut j: u64 = 0;
     let mut main_on = true;
     let mut jets = JetAllocation::Attitude;
@@ -535,8 +537,12 @@ fn descend(
                         counters.guidance_fallbacks += 1;
                     }
                     phase_end = a.end_time();
+                    sample_at_end = a.solution.ends_in_sample();
                 }
-                Ok(PhaseASample::Kept(a)) => phase_end = a.end_time(),
+                Ok(PhaseASample::Kept(a)) => {
+                    phase_end = a.end_time();
+                    sample_at_end = a.solution.ends_in_sample();
+                }
                 Ok(PhaseASample::Coast) => return Stop::Recoast(t_c),
                 Err(e) => {
                     if let GuidanceError::NoConvergence { iterations, evaluations, .. } = e {
@@ -586,6 +592,14 @@ fn descend(
                     break;
                 }
             }
+        }
+        if !phase_b && cycle_end >= phase_end && sample_at_end {
+            // The phase (a) grid restarts at the raise's end, with a sample there.
+            phase_start = phase_end;
+            phase_end = f64::INFINITY;
+            sample_at_end = false;
+            j = 0;
+            continue;
         }
         if !phase_b && cycle_end >= phase_end {
             *phase_change = Some(sim.phase_change());

@@ -394,7 +394,7 @@ fn kind_name(kind: FswKind) -> &'static str {
 }
 
 /// A coast sample's decision: `coast`, `ignite` (with its rule: `site_in_reach`,
-/// `latest_ignition`, `coast_limit`), `unreachable`; the ignition time and the site's distance
+/// `latest_ignition`, `coast_limit`, `raise`), `unreachable`; the ignition time and the site's distance
 /// beyond the reach.
 fn coast_cells(c: &mut [Cell; COLUMNS.len()], d: &IgnitionDecision) {
     match *d {
@@ -405,6 +405,7 @@ fn coast_cells(c: &mut [Cell; COLUMNS.len()], d: &IgnitionDecision) {
                 IgnitionReason::SiteInReach => "site_in_reach",
                 IgnitionReason::LatestIgnition => "latest_ignition",
                 IgnitionReason::CoastLimit => "coast_limit",
+                IgnitionReason::Raise => "raise",
             });
             c[39] = Cell::F64(time);
             c[40] = Cell::F64(excess_m);

@@ -138,7 +138,8 @@ pub struct RunRecord {
     /// the end of the run; 0 without a hover, `None` without a site or phase (b).
     #[serde(default)]
     pub hover_s: Option<f64>,
-    /// The raise of a latest ignition (model §13.4): how long it burned, s; `None` without one.
+    /// The raise (model §13.4: a vertical burn that arrests the sink of a start that would reach
+    /// the latest-ignition floor first): how long it burned, s; `None` without one.
     #[serde(default)]
     pub raise_s: Option<f64>,
     /// The miss at touchdown, m: R_M (xi_td - xi_site(t_td)), signed, positive beyond the site
