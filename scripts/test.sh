@@ -29,9 +29,9 @@
 #     $PYLANDER_MONTECARLO): a release build of the binary would compile every dependency once
 #     more for no check the Rust tests do not make;
 #   - the Python extension is built in the profile `python-test` (the release profile at
-#     opt-level 1, without LTO: `MATURIN_PEP517_ARGS`), the same code as the release wheel for
-#     7-13% less build CPU in clean runs on a 2-core machine (within the run-to-run noise of the
-#     stage's wall time); pytest's time is its plots and reports, not the extension's speed.
+#     opt-level 0, without LTO: `MATURIN_PEP517_ARGS`), the same code as the release wheel
+#     unoptimised: on a 2-core machine a clean build in 104 s against 272 s at opt-level 1, for
+#     pytest in 150 s against 120-131 s (its time is mostly its plots and reports).
 # Each stage prints `== name` and `-- name: N s (C s CPU)`, its wall time and the CPU time of
 # its processes (user + system: what the stage costs whatever else the machine runs); a table of
 # the stage times ends the output (also when a stage fails).
