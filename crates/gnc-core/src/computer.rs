@@ -615,8 +615,7 @@ impl FlightComputer {
             || (t > t0 && at_margin)
             || (left > 1e-9 && planned_end.is_some_and(|end| t >= end - 1e-9));
         if ended {
-            self.raise_started = None;
-            *self.raised_s.get_or_insert(0.0) += t - t0;
+            self.end_raise(t, t0);
             let hover = self.target.x_f - self.target.radius;
             let params = target.ignition.without_raise_ahead();
             self.coast = Some(CoastGuidance::new(params, hover, self.target.dt)?);
@@ -624,8 +623,7 @@ impl FlightComputer {
             return Ok(Some(PhaseASample::Coast));
         }
         if left <= 1e-9 {
-            self.raise_started = None;
-            *self.raised_s.get_or_insert(0.0) += t - t0;
+            self.end_raise(t, t0);
             self.abandon_site(SiteAbandon::LatestIgnition);
             return Ok(None);
         }
@@ -646,6 +644,12 @@ impl FlightComputer {
         let active = ActiveSolution { solution: PhaseASolution::Raise(raise), t_k: t, xi_k: m.xi };
         self.active = Some(active);
         Ok(Some(PhaseASample::Solved(active)))
+    }
+
+    /// Ends the raise started at `t0` at time t, adding its burn to `raised_s`.
+    fn end_raise(&mut self, t: f64, t0: f64) {
+        self.raise_started = None;
+        *self.raised_s.get_or_insert(0.0) += t - t0;
     }
 
     /// The mid-course coast's check (model §13.4, [`crate::ignition::RecoastParams`]): the

@@ -481,10 +481,7 @@ impl CoastGuidance {
         {
             return Ok(IgnitionDecision::Coast);
         }
-        // A warm start from a prediction several samples old may not converge: then cold.
-        let pred = match predict_reach(&self.guidance, problem, self.warm, radius)
-            .or_else(|_| predict_reach(&self.guidance, problem, None, radius))
-        {
+        let pred = match self.predict(problem) {
             Ok(p) => p,
             Err(GuidanceError::InvalidInput(e)) => return Err(e),
             Err(_) => return Ok(IgnitionDecision::Coast),
@@ -509,6 +506,13 @@ impl CoastGuidance {
             return Ok(raise);
         }
         Ok(decision)
+    }
+
+    /// The reach predicted from `problem`, warm from the last sample's arc; a warm start from a
+    /// prediction several samples old may not converge, and the solve is then retried cold.
+    fn predict(&self, problem: &OptimalProblem) -> Result<ReachPrediction, GuidanceError> {
+        predict_reach(&self.guidance, problem, self.warm, problem.radius)
+            .or_else(|_| predict_reach(&self.guidance, problem, None, problem.radius))
     }
 
     /// The raise ahead ([`crate::raise`]), at a sample that coasts on while the vehicle sinks
@@ -537,12 +541,6 @@ impl CoastGuidance {
             return None;
         }
         let radius = problem.radius;
-        let (guidance, warm) = (&self.guidance, self.warm);
-        let solve = |pr: &OptimalProblem| {
-            predict_reach(guidance, pr, warm, radius)
-                .or_else(|_| predict_reach(guidance, pr, None, radius))
-                .ok()
-        };
         let (rate, measured) = match self.predicted {
             [Some((t1, e1)), Some((t0, e0))] if t1 > t0 && e0 > e1 => ((e0 - e1) / (t1 - t0), true),
             _ => (p.coast_rate_m_s, false),
@@ -552,14 +550,14 @@ impl CoastGuidance {
         let limit = self.scheduler.t0 + p.max_coast_s - t;
         let to_reach = ((excess - p.margin_m) / rate + self.dt).min(limit);
         let (ahead, _) = coast(problem, to_reach);
-        let lowest = solve(&ahead)?.lowest_altitude;
+        let lowest = self.predict(&ahead).ok()?.lowest_altitude;
         if lowest > p.floor_altitude_m {
             // An arc that does not dip at all there, at the measured rate: no more checks.
             self.coast_clears = measured && lowest >= self.hover_altitude - 0.01;
             return None;
         }
         let end = raised(problem, &raise)?;
-        let pred = solve(&end.problem)?;
+        let pred = self.predict(&end.problem).ok()?;
         let left = pred.site_excess(xi + end.dxi, site_xi + site_rate * end.duration, site_rate, radius);
         (left - p.margin_m <= 2.0 * rate * self.dt).then_some(IgnitionDecision::IgniteAt {
             time: t,

@@ -59,6 +59,20 @@ fn a_replay_finds_a_changed_output_or_parameter() {
     assert!(replay(&missing).unwrap_err().contains("control.gamma"));
 }
 
+/// Panics unless `committed` (the file `file` of the repository) equals `fresh`, a recording of
+/// the same run now: the first line that differs, and the command that regenerates the file.
+fn assert_is_fresh(file: &str, committed: &str, fresh: &str, regenerate: &str) {
+    if committed != fresh {
+        let line = committed.lines().zip(fresh.lines()).position(|(a, b)| a != b);
+        panic!(
+            "{file} no longer matches a fresh recording (first difference at line {}): the flight \
+             software or the simulator behaves differently. If the change is intended, regenerate \
+             the log and commit it:\n  {regenerate}",
+            line.map_or_else(|| "the end".to_string(), |l| (l + 1).to_string())
+        );
+    }
+}
+
 /// `tests/data/fsw_log_7.csv`, the log the C program replays, is a fresh recording of run 7 of
 /// the paper's campaign (seed 1, this project's default configuration), byte for byte.
 #[test]
@@ -67,17 +81,12 @@ fn the_committed_log_is_a_fresh_recording() {
     let committed = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("reading {path}: {e}"));
     let (_, log) = fly_run_logged(&Config::default(), 1, 7, 1.0).unwrap();
     let fresh = text(&log);
-    if committed != fresh {
-        let line = committed.lines().zip(fresh.lines()).position(|(a, b)| a != b);
-        panic!(
-            "tests/data/fsw_log_7.csv no longer matches a fresh recording of run 7 of seed 1 (first \
-             difference at line {}): the flight software or the simulator behaves differently. If \
-             the change is intended, regenerate the log and commit it:\n  cargo run --release --bin \
-             montecarlo -- --run-index 7 --seed 1 --fsw-log --quiet --out target/fsw && cp \
-             target/fsw/fsw_log_7.csv tests/data/fsw_log_7.csv",
-            line.map_or_else(|| "the end".to_string(), |l| (l + 1).to_string())
-        );
-    }
+    assert_is_fresh(
+        "tests/data/fsw_log_7.csv",
+        &committed,
+        &fresh,
+        "cargo run --release --bin montecarlo -- --run-index 7 --seed 1 --fsw-log --quiet --out target/fsw && cp target/fsw/fsw_log_7.csv tests/data/fsw_log_7.csv",
+    );
     replay(&committed).unwrap();
 }
 
@@ -91,17 +100,12 @@ fn the_committed_budget_log_is_a_fresh_recording() {
     let cfg = Config::from_toml_file(std::path::Path::new(budget)).unwrap();
     let (_, log) = fly_run_logged(&cfg, 1, 3, 1.0).unwrap();
     let fresh = text(&log);
-    if committed != fresh {
-        let line = committed.lines().zip(fresh.lines()).position(|(a, b)| a != b);
-        panic!(
-            "tests/data/fsw_log_budget_3.csv no longer matches a fresh recording (first difference \
-             at line {}). If the change is intended, regenerate the log and commit it:\n  cargo run \
-             --release --bin montecarlo -- --config configs/error-budget.toml --run-index 3 --seed 1 \
-             --fsw-log --quiet --out target/fsw && cp target/fsw/fsw_log_3.csv \
-             tests/data/fsw_log_budget_3.csv",
-            line.map_or_else(|| "the end".to_string(), |l| (l + 1).to_string())
-        );
-    }
+    assert_is_fresh(
+        "tests/data/fsw_log_budget_3.csv",
+        &committed,
+        &fresh,
+        "cargo run --release --bin montecarlo -- --config configs/error-budget.toml --run-index 3 --seed 1 --fsw-log --quiet --out target/fsw && cp target/fsw/fsw_log_3.csv tests/data/fsw_log_budget_3.csv",
+    );
     assert!(committed.starts_with(fsw_log::TITLE_2));
     replay(&committed).unwrap();
 }
@@ -210,18 +214,12 @@ fn the_committed_recoast_log_is_a_fresh_recording() {
     let (flight, log) = fly_run_logged(&cfg, 1, 3, 1.0).unwrap();
     assert!(flight.record.recoast_s.is_some() && flight.record.success, "{:?}", flight.record);
     let fresh = text(&log);
-    if committed != fresh {
-        let line = committed.lines().zip(fresh.lines()).position(|(a, b)| a != b);
-        panic!(
-            "tests/data/fsw_log_recoast_3.csv no longer matches a fresh recording (first difference \
-             at line {}). If the change is intended, regenerate the log and commit it:\n  cat \
-             configs/error-budget.toml configs/pinpoint-errors.toml > target/recoast.toml && cargo \
-             run --release --bin montecarlo -- --config target/recoast.toml --run-index 3 --seed 1 \
-             --fsw-log --quiet --out target/fsw && cp target/fsw/fsw_log_3.csv \
-             tests/data/fsw_log_recoast_3.csv",
-            line.map_or_else(|| "the end".to_string(), |l| (l + 1).to_string())
-        );
-    }
+    assert_is_fresh(
+        "tests/data/fsw_log_recoast_3.csv",
+        &committed,
+        &fresh,
+        "cat configs/error-budget.toml configs/pinpoint-errors.toml > target/recoast.toml && cargo run --release --bin montecarlo -- --config target/recoast.toml --run-index 3 --seed 1 --fsw-log --quiet --out target/fsw && cp target/fsw/fsw_log_3.csv tests/data/fsw_log_recoast_3.csv",
+    );
     let phase_a_coast =
         committed.lines().filter(|l| l.starts_with("phase_a,") && l.contains(",ok,coast,")).count();
     assert_eq!(phase_a_coast, 1, "one phase (a) sample cuts the engine");
@@ -243,17 +241,12 @@ fn the_committed_raise_log_is_a_fresh_recording() {
     let r = &flight.record;
     assert!(r.success && r.raise_s.is_some() && r.miss_m.is_some_and(|m| m.abs() < 5.0), "{r:?}");
     let fresh = text(&log);
-    if committed != fresh {
-        let line = committed.lines().zip(fresh.lines()).position(|(a, b)| a != b);
-        panic!(
-            "tests/data/fsw_log_raise_9461.csv no longer matches a fresh recording (first difference \
-             at line {}). If the change is intended, regenerate the log and commit it:\n  cargo run \
-             --release --bin montecarlo -- --config configs/pinpoint.toml --run-index 9461 --seed 1 \
-             --fsw-log --quiet --out target/fsw && cp target/fsw/fsw_log_9461.csv \
-             tests/data/fsw_log_raise_9461.csv",
-            line.map_or_else(|| "the end".to_string(), |l| (l + 1).to_string())
-        );
-    }
+    assert_is_fresh(
+        "tests/data/fsw_log_raise_9461.csv",
+        &committed,
+        &fresh,
+        "cargo run --release --bin montecarlo -- --config configs/pinpoint.toml --run-index 9461 --seed 1 --fsw-log --quiet --out target/fsw && cp target/fsw/fsw_log_9461.csv tests/data/fsw_log_raise_9461.csv",
+    );
     assert!(committed.contains(",ignite,raise,") && committed.contains(",ignite,site_in_reach,"));
     let cut = committed.lines().filter(|l| l.starts_with("phase_a,") && l.contains(",ok,coast,")).count();
     assert_eq!(cut, 1, "one phase (a) sample, the raise's end, cuts the engine");
@@ -270,17 +263,12 @@ fn the_committed_site_log_is_a_fresh_recording() {
     let cfg = Config::from_toml_str(include_str!("../../../configs/pinpoint.toml")).unwrap();
     let (_, log) = fly_run_logged(&cfg, 1, 3, 1.0).unwrap();
     let fresh = text(&log);
-    if committed != fresh {
-        let line = committed.lines().zip(fresh.lines()).position(|(a, b)| a != b);
-        panic!(
-            "tests/data/fsw_log_site_3.csv no longer matches a fresh recording (first difference at \
-             line {}). If the change is intended, regenerate the log and commit it:\n  cargo run \
-             --release --bin montecarlo -- --config configs/pinpoint.toml --run-index 3 --seed 1 \
-             --fsw-log --quiet --out target/fsw && cp target/fsw/fsw_log_3.csv \
-             tests/data/fsw_log_site_3.csv",
-            line.map_or_else(|| "the end".to_string(), |l| (l + 1).to_string())
-        );
-    }
+    assert_is_fresh(
+        "tests/data/fsw_log_site_3.csv",
+        &committed,
+        &fresh,
+        "cargo run --release --bin montecarlo -- --config configs/pinpoint.toml --run-index 3 --seed 1 --fsw-log --quiet --out target/fsw && cp target/fsw/fsw_log_3.csv tests/data/fsw_log_site_3.csv",
+    );
     assert!(committed.starts_with(fsw_log::TITLE_3));
     replay(&committed).unwrap();
 }
