@@ -22,7 +22,8 @@
 //! - Range model ([`ThrustModel`], [`FlatSiteProblem::curvature`]): the paper's constant a
 //!   (Eq. 20) and constant g, or the mass depletion of a constant-thrust engine,
 //!   a(t) = a_k c / (c - a_k t), flown on equal segments each at the exact mean of a(t) over it
-//!   (Richardson-extrapolated over n and 2n segments), with gravity relieved by the curvature of
+//!   (Richardson-extrapolated over n and 2n segments, evaluated as the 2n segments with weights:
+//!   [`FlatSiteProblem::segment_weights`]), with gravity relieved by the curvature of
 //!   the flight (g - v_y^2 / x0, v_y linear over the arc). Why: Eq. 20's a is the thrust
 //!   acceleration of the next 5 s and a burn that halves the mass ends at nearly twice it, and
 //!   at orbital speed the centrifugal relief is about g itself; from the nominal periselenium the
@@ -34,8 +35,8 @@
 //!   (mass depletion and curvature), and the predicted arc flown open loop in central gravity
 //!   misses the site by 210 km, 17.2 km and 3.1 km. In closed loop (test `site_closed_loop`: a
 //!   point mass with J2, the law re-solved every 5 s) the flat law takes 365.0 s and 575.4 kg
-//!   with this model against 389.0 s and 613.3 kg with Eq. 20's (the optimal law: 361.3 s,
-//!   569.6 kg), both at the site within 1 m.
+//!   with this model against 389.0 s and 613.3 kg with Eq. 20's (the optimal law: 360.9 s,
+//!   569.0 kg), both at the site within 1 m.
 //! - Solver: the globalised Newton method of both phase (a) laws (model §10) on four equations;
 //!   starts: the warm start, then the free-range flat solution of the same state (l2 = 0),
 //!   then a continuation in the site from that solution ([`FlatSiteSettings::continuation_steps`]
@@ -55,7 +56,7 @@ use crate::flat::{FlatGuidance, FlatProblem, FlatSolution, mean_thrust_accelerat
 use crate::math::AttitudeCommand;
 use crate::newton;
 
-use closed_form::{Arc, Segment, segment, segment_of, segment_values, thrust_direction};
+use closed_form::{Arc, Line, Segment, line, segment_of, segment_on, segment_values, thrust_direction};
 
 /// How the thrust acceleration evolves over the arc (the flat law's range model).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -68,7 +69,8 @@ pub enum ThrustModel {
     /// exact mean of a(t) over it (`-(c / h) ln(1 - a_j h / c)` with a_j = a(t_j), Eq. 20's
     /// formula on each segment), and again on twice as many, and the two are combined by
     /// Richardson's extrapolation ((4 D_2n - D_n) / 3: the piecewise-constant model's leading
-    /// error goes as 1/n^2).
+    /// error goes as 1/n^2), which is evaluated as the 2n segments alone with weighted
+    /// accelerations ([`FlatSiteProblem::segment_weights`]).
     MassDepletion {
         /// Effective exhaust velocity c, m/s (> 0).
         exhaust_velocity: f64,
@@ -119,6 +121,7 @@ pub struct FlatSiteProblem {
 }
 
 /// Gravity's share of the state (see `FlatSiteProblem::gravity`).
+#[derive(Debug, Clone, Copy)]
 struct Gravity {
     pos: f64,
     vel: f64,
@@ -151,7 +154,7 @@ pub struct FlatSiteSettings {
     /// The range model (`"mass_depletion"`; `"eq20"`: the paper's constant a).
     pub range_model: RangeModel,
     /// Segments of the mass-depletion model, n (1: Richardson's extrapolation over 1 and 2
-    /// segments, three closed forms per evaluation). Measured in closed loop (test
+    /// segments, two closed forms per evaluation). Measured in closed loop (test
     /// `site_closed_loop`, a site 2 km beyond the free-range end): n = 1 flies phase (a) in
     /// 364.97 s and 575.4 kg, n = 2 and 4 in 364.75 s and 575.1 kg, all within 3 cm of the site.
     pub segments: u32,
@@ -219,8 +222,9 @@ pub struct FlatSiteState {
     pub vy: f64,
 }
 
-/// Segments a [`Stage`] keeps: the default range model's (1 segment, extrapolated with 2).
-const STAGED_SEGMENTS: usize = 3;
+/// Segments a [`Stage`] keeps: the default range model's (1 segment extrapolated with 2, flown
+/// as 2 weighted segments).
+const STAGED_SEGMENTS: usize = 2;
 
 /// One segment of an evaluation without the Jacobian, kept for it: the closed form's values,
 /// the primer at the segment's start, the mean thrust acceleration and its t-derivative.
@@ -239,9 +243,13 @@ pub(crate) struct Stage {
     /// The point, and (sin phi, cos phi) of its primer.
     u: FlatSiteGuess,
     primer: (f64, f64),
+    /// Gravity's share at t_go (with its t_go derivatives).
+    gravity: Gravity,
+    /// The primer's line in its turned axes, where the segments are kept.
+    line: Option<Line>,
     /// Whether every segment fitted (otherwise the Jacobian is evaluated afresh).
     complete: bool,
-    /// Segment j of the n-segment grid at j, of the 2n-segment one at n + j.
+    /// Segment j of the flown grid ([`FlatSiteProblem::flown_segments`]) at j.
     segments: [Option<StagedSegment>; STAGED_SEGMENTS],
 }
 
@@ -250,13 +258,15 @@ impl Stage {
     pub(crate) const EMPTY: Stage = Stage {
         u: FlatSiteGuess { phi: f64::NAN, l1: f64::NAN, l2: f64::NAN, t_go: f64::NAN },
         primer: (f64::NAN, f64::NAN),
+        gravity: Gravity { pos: f64::NAN, vel: f64::NAN, dpos: f64::NAN, dvel: f64::NAN },
+        line: None,
         complete: false,
         segments: [None; STAGED_SEGMENTS],
     };
 
-    /// The segments of `stage` from `first` on, where it keeps them.
-    fn kept(stage: Option<&mut Stage>, first: usize) -> Option<&mut [Option<StagedSegment>]> {
-        stage.filter(|st| st.complete).map(|st| &mut st.segments[first..])
+    /// `stage`, where it keeps the segments.
+    fn kept(stage: Option<&mut Stage>) -> Option<&mut Stage> {
+        stage.filter(|st| st.complete)
     }
 }
 
@@ -328,35 +338,54 @@ impl FlatSiteProblem {
         t: f64,
         mut stage: Option<&mut Stage>,
     ) -> Option<([f64; 4], [[f64; 4]; 4])> {
-        let n = self.thrust.segments();
         let primer = libm::sincos(u.phi);
-        let runs = if self.thrust == ThrustModel::Constant { n } else { 3 * n };
+        let flown = self.flown_segments();
         if let Some(st) = stage.as_deref_mut() {
             st.primer = primer;
-            st.complete = runs as usize <= STAGED_SEGMENTS;
+            st.complete = flown as usize <= STAGED_SEGMENTS;
         }
-        let (f1, j1) = self.thrust_arc_on::<JAC>(u, primer, t, n, Stage::kept(stage.as_deref_mut(), 0))?;
-        if self.thrust == ThrustModel::Constant {
-            return Some((f1, j1));
-        }
-        // Richardson: the piecewise-constant model's error goes as 1/n^2.
-        let (f2, j2) = self.thrust_arc_on::<JAC>(u, primer, t, 2 * n, Stage::kept(stage, n as usize))?;
-        let f = core::array::from_fn(|i| richardson(f1[i], f2[i]));
-        if !JAC {
-            return Some((f, j1));
-        }
-        Some((f, core::array::from_fn(|i| core::array::from_fn(|k| richardson(j1[i][k], j2[i][k])))))
+        self.thrust_arc_on::<JAC>(u, primer, t, flown, Stage::kept(stage))
     }
 
-    /// [`FlatSiteProblem::thrust_arc`] on `n` equal segments, `(sin phi, cos phi)` = `primer`;
-    /// without `JAC`, segment j kept in `kept[j]` where given.
+    /// Segments the closed form is evaluated on: n for a constant a, 2n for the mass depletion
+    /// (its extrapolation weighs the 2n segments, [`FlatSiteProblem::segment_weights`]).
+    fn flown_segments(&self) -> u32 {
+        match self.thrust {
+            ThrustModel::Constant => 1,
+            ThrustModel::MassDepletion { segments, .. } => 2 * segments,
+        }
+    }
+
+    /// The weights (and their t-derivatives) of segments `j` and `j + 1` (`j` even) of the
+    /// `flown` equal segments of an arc of `t` seconds; `None` where the engine would burn out
+    /// first.
+    ///
+    /// A constant a weighs every segment by a. The mass depletion's Richardson extrapolation
+    /// (4 D_2n - D_n) / 3 is linear in the segments' accelerations, and segment i of the n-grid
+    /// is segments 2i and 2i + 1 of the 2n-grid flown at the mean of their two accelerations
+    /// (the exact mean of a(t) over segment i), so the extrapolation is the 2n-grid flown at
+    /// w_k = (4 a_k - b_k) / 3, b_k that mean: 2n closed forms per evaluation, not 3n.
+    #[inline(always)]
+    fn segment_weights(&self, j: u32, flown: u32, t: f64) -> Option<[(f64, f64); 2]> {
+        if self.thrust == ThrustModel::Constant {
+            return Some([(self.problem.a, 0.0); 2]);
+        }
+        let (a0, da0) = self.segment_acceleration(j, flown, t)?;
+        let (a1, da1) = self.segment_acceleration(j + 1, flown, t)?;
+        let (b, db) = (0.5 * (a0 + a1), 0.5 * (da0 + da1));
+        Some([(richardson(b, a0), richardson(db, da0)), (richardson(b, a1), richardson(db, da1))])
+    }
+
+    /// [`FlatSiteProblem::thrust_arc`] on `n` equal segments ([`FlatSiteProblem::flown_segments`]),
+    /// `(sin phi, cos phi)` = `primer`; without `JAC`, the line and segment j kept in `kept` where
+    /// given.
     fn thrust_arc_on<const JAC: bool>(
         &self,
         u: &FlatSiteGuess,
         primer: (f64, f64),
         t: f64,
         n: u32,
-        mut kept: Option<&mut [Option<StagedSegment>]>,
+        mut kept: Option<&mut Stage>,
     ) -> Option<([f64; 4], [[f64; 4]; 4])> {
         let (sp, cp) = primer;
         let a0 = [sp, cp];
@@ -365,25 +394,37 @@ impl FlatSiteProblem {
         let h = t / nf;
         let mut out = [0.0; 4];
         let mut jac = [[0.0; 4]; 4];
+        let mut weights = [(0.0, 0.0); 2];
+        // Every segment is on the same line; each starts where the last ended (its L3 and
+        // sqrt(1 + L3^2) are the last one's end values).
+        let line = line(a0, b)?;
+        if let Some(st) = kept.as_deref_mut() {
+            st.line = Some(line);
+        }
+        let (mut l3, mut rho0) = (line.l3, None);
         for j in 0..n {
             let jf = f64::from(j);
             let tj = h * jf;
             let start = [a0[0] - b[0] * tj, a0[1] - b[1] * tj];
             let lever = h * (nf - jf - 1.0);
-            // The mean acceleration first: its log1p does not wait on the closed form's chain.
-            let (dp, dv, aj) = if JAC {
-                let (aj, daj) = self.segment_acceleration(j, n, t)?;
-                let s = segment(start, b, h)?;
+            // The weights first: their log1p do not wait on the closed form's chain.
+            if j % 2 == 0 {
+                weights = self.segment_weights(j, n, t)?;
+            }
+            let (aj, daj) = weights[(j % 2) as usize];
+            let arc = if JAC {
+                let (arc, s) = segment_on(&line, l3, rho0, start, h)?;
                 add_segment_jacobian(&mut jac, &s, primer, b, (aj, daj), j, n, h);
-                (s.dp, s.dv, aj)
+                arc
             } else {
-                let (aj, daj) = self.segment_acceleration(j, n, t)?;
-                let arc = segment_values(start, b, h)?;
-                if let Some(kept) = kept.as_deref_mut() {
-                    kept[j as usize] = Some(StagedSegment { arc, start, aj, daj });
+                let arc = segment_values(&line, l3, rho0, h)?;
+                if let Some(st) = kept.as_deref_mut() {
+                    st.segments[j as usize] = Some(StagedSegment { arc, start, aj, daj });
                 }
-                (arc.dp, arc.dv, aj)
+                arc
             };
+            (l3, rho0) = arc.end();
+            let (dp, dv) = (arc.dp, arc.dv);
             for i in 0..2 {
                 out[i] += aj * (dp[i] + dv[i] * lever);
                 out[2 + i] += aj * dv[i];
@@ -396,7 +437,8 @@ impl FlatSiteProblem {
     /// analytic Jacobian (columns phi, l1, l2, t_go). `None` where the closed form is not
     /// defined (the primer's line through the origin, or the engine burnt out).
     ///
-    /// Worst case: one kernel of [`crate::flat`] per segment of the range model.
+    /// Worst case: one kernel of [`crate::flat`] per flown segment of the range model
+    /// ([`FlatSiteProblem::flown_segments`]: 2 by default).
     pub fn residuals_and_jacobian(&self, u: &FlatSiteGuess) -> Option<([f64; 4], [[f64; 4]; 4])> {
         let t = u.t_go;
         let (d, mut j) = self.thrust_arc::<true>(u, t, None)?;
@@ -429,17 +471,20 @@ impl FlatSiteProblem {
         if !self.curvature {
             return Gravity { pos: -0.5 * g * t * t, vel: -g * t, dpos: -g * t, dvel: -g };
         }
+        const THIRD: f64 = 1.0 / 3.0;
         let v0 = self.problem.vy0;
-        let k = (self.problem.vy_f - v0) / t_go;
+        let it_go = 1.0 / t_go;
+        let k = (self.problem.vy_f - v0) * it_go;
         let ir = 1.0 / self.problem.x0;
         let (t2, t3) = (t * t, t * t * t);
-        let vel = -g * t + (v0 * v0 * t + v0 * k * t2 + k * k * t3 / 3.0) * ir;
-        let pos = -0.5 * g * t2 + (0.5 * v0 * v0 * t2 + v0 * k * t3 / 3.0 + k * k * t2 * t2 / 12.0) * ir;
+        let vel = -g * t + (v0 * v0 * t + v0 * k * t2 + k * k * t3 * THIRD) * ir;
+        let pos =
+            -0.5 * g * t2 + (0.5 * v0 * v0 * t2 + v0 * k * t3 * THIRD + 0.25 * THIRD * k * k * t2 * t2) * ir;
         let g_eff = g - (v0 + k * t) * (v0 + k * t) * ir;
         // d/dt_go at t = t_go: the partial in t, plus the partial in k times dk/dt_go = -k / t_go.
-        let dk = -k / t_go;
-        let dvel = -g_eff + (v0 * t2 + 2.0 * k * t3 / 3.0) * ir * dk;
-        let dpos = vel + (v0 * t3 / 3.0 + k * t2 * t2 / 6.0) * ir * dk;
+        let dk = -k * it_go;
+        let dvel = -g_eff + (v0 * t2 + 2.0 * THIRD * k * t3) * ir * dk;
+        let dpos = vel + (v0 * t3 * THIRD + 0.5 * THIRD * k * t2 * t2) * ir * dk;
         Gravity { pos, vel, dpos, dvel }
     }
 
@@ -455,8 +500,9 @@ impl FlatSiteProblem {
     pub(crate) fn residuals_kept(&self, u: &FlatSiteGuess, stage: &mut Stage) -> Option<[f64; 4]> {
         let t = u.t_go;
         stage.u = *u;
+        stage.gravity = self.gravity(t, t);
         let (d, _) = self.thrust_arc::<false>(u, t, Some(stage))?;
-        Some(self.targets(t, &d, &self.gravity(t, t)))
+        Some(self.targets(t, &d, &stage.gravity))
     }
 
     /// The Jacobian of [`FlatSiteProblem::residuals_and_jacobian`] at `u`, to the same bits, from
@@ -472,25 +518,16 @@ impl FlatSiteProblem {
         let t = u.t_go;
         let primer = stage.primer;
         let b = [u.l1, u.l2];
-        let n = self.thrust.segments();
-        let on = |first: usize, n: u32| -> Option<[[f64; 4]; 4]> {
-            let h = t / f64::from(n);
-            let mut jac = [[0.0; 4]; 4];
-            for j in 0..n {
-                let k = stage.segments[first + j as usize]?;
-                let s = segment_of(&k.arc, k.start, b, h)?;
-                add_segment_jacobian(&mut jac, &s, primer, b, (k.aj, k.daj), j, n, h);
-            }
-            Some(jac)
-        };
-        let j1 = on(0, n)?;
-        let mut j = if self.thrust == ThrustModel::Constant {
-            j1
-        } else {
-            let j2 = on(n as usize, 2 * n)?;
-            core::array::from_fn(|i| core::array::from_fn(|k| richardson(j1[i][k], j2[i][k])))
-        };
-        let gr = self.gravity(t, t);
+        let n = self.flown_segments();
+        let h = t / f64::from(n);
+        let line = stage.line?;
+        let mut j = [[0.0; 4]; 4];
+        for (i, kept) in (0..n).zip(&stage.segments) {
+            let k = kept.as_ref()?;
+            let s = segment_of(&line, &k.arc, k.start, h)?;
+            add_segment_jacobian(&mut j, &s, primer, b, (k.aj, k.daj), i, n, h);
+        }
+        let gr = stage.gravity;
         j[0][3] += self.problem.vx0 + gr.dpos;
         j[1][3] += self.problem.vy0 - self.y_f_rate;
         j[2][3] += gr.dvel;
@@ -544,8 +581,9 @@ impl FlatSiteProblem {
     }
 }
 
-/// Richardson's extrapolation of a range model's value on n and 2n segments: the
-/// piecewise-constant model's error goes as 1/n^2.
+/// Richardson's extrapolation of a range model's value on n and 2n segments (or of the share of
+/// one segment of the 2n-grid, [`FlatSiteProblem::segment_weights`]): the piecewise-constant
+/// model's error goes as 1/n^2.
 #[inline]
 fn richardson(on_n: f64, on_2n: f64) -> f64 {
     (4.0 * on_2n - on_n) / 3.0
@@ -766,11 +804,17 @@ impl FlatSiteSolution {
 
     /// Warm start for a sample `elapsed` seconds later (principle of optimality): the primer
     /// re-based at `elapsed` and rescaled to unit length, `t_go - elapsed` (may be <= 0: not a
-    /// valid guess). With a primer that vanishes there, the same unknowns with t_go shifted.
+    /// valid guess). With a primer that vanishes there, or that reverses within `elapsed`
+    /// (p(0) . p(elapsed) < 0: the thrust turns by more than 90 deg, as for a site barely within
+    /// the law's reach, whose every solution turns the thrust in its first seconds), the same
+    /// unknowns with t_go shifted: the next solution turns the same way after its own sample,
+    /// and the re-based primer lies past the turn (test
+    /// `a_primer_that_turns_within_the_sample_warm_starts_unshifted`).
     pub fn shifted(&self, elapsed: f64) -> FlatSiteGuess {
         let p = self.primer(elapsed);
         let n = libm::hypot(p[0], p[1]);
-        if !(n > 0.0 && n.is_finite()) {
+        let p0 = self.primer(0.0);
+        if !(n > 0.0 && n.is_finite()) || p[0] * p0[0] + p[1] * p0[1] < 0.0 {
             return FlatSiteGuess { t_go: self.t_go - elapsed, ..self.guess() };
         }
         FlatSiteGuess {

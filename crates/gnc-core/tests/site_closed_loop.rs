@@ -93,12 +93,12 @@ fn fly(
     (t, miss, y[0] - R_M - 50.0, y[2].abs(), (y[3] - OMEGA * y[0]).abs(), 1283.0 - y[4], fallbacks)
 }
 
-/// Measured (printed): the optimal law (with the flight problem's terminal tilt limit) 361.29 s,
-/// miss 0.00 m, 569.6 kg (model §13 without the tilt limit: 360.41 s, 0.06 m; one sample fell
-/// back to the flat law); the flat law with the default range model (mass depletion and the
+/// Measured (printed): the optimal law (with the flight problem's terminal tilt limit) 360.89 s,
+/// miss 0.00 m, 569.0 kg, no sample falling back to the flat law (model §13 without the tilt
+/// limit: 360.41 s, 0.06 m); the flat law with the default range model (mass depletion and the
 /// curvature term, 1 segment) 364.97 s, 0.03 m, 575.4 kg; with Eq. 20's constant a and constant
 /// g 388.97 s, 0.54 m, 613.3 kg (model §13: 388.4 s). The range model saves the flat law 24 s
-/// and 38 kg and brings it within 3.7 s and 6 kg of the optimal law.
+/// and 38 kg and brings it within 4.1 s and 6.4 kg of the optimal law.
 #[test]
 fn both_laws_reach_a_site_two_km_beyond_the_free_range_end() {
     let default = FlatSiteSettings::default();

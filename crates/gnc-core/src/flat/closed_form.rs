@@ -136,11 +136,17 @@ impl Kernel {
     /// Evaluates the kernel. Finite for finite inputs with |L3|, |L3 - L1 t| < ~1e150.
     #[inline]
     pub(crate) fn new(l1: f64, l3: f64, t: f64) -> Kernel {
+        Kernel::with_rho0(l1, l3, t, libm::sqrt(1.0 + l3 * l3))
+    }
+
+    /// [`Kernel::new`] with `rho0` = sqrt(1 + L3^2) already known (the previous arc's `rhot`
+    /// where this arc starts at its end).
+    #[inline(always)]
+    pub(crate) fn with_rho0(l1: f64, l3: f64, t: f64, rho0: f64) -> Kernel {
         let c = l3;
         let s = l3 - l1 * t;
         let c2 = c * c;
         let s2 = s * s;
-        let rho0 = libm::sqrt(1.0 + c2);
         let rhot = libm::sqrt(1.0 + s2);
         let cs = c * s;
         let pp = rho0 * rhot; // cosh(phi0) cosh(phit)

@@ -92,15 +92,9 @@ pub(super) fn thrust_direction(p: V2) -> Option<V2> {
 /// values of a [`Segment`], and what its derivatives are formed from.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Arc {
-    /// |A|, |B|.
+    /// |A| at the arc's start.
     na: f64,
-    lam: f64,
-    /// The turned axes and c = A . e2 > 0.
-    e1: V2,
-    e2: V2,
-    c: f64,
-    /// The linear tangent law on the turned axes: L1, L3.
-    l1: f64,
+    /// L3 at the arc's start.
     l3: f64,
     k: Kernel,
     /// Position along e1 and e2, velocity along e1 and e2.
@@ -113,10 +107,33 @@ pub(super) struct Arc {
     pub dv: V2,
 }
 
-/// [`Arc`] of `dt` seconds under the primer `a - b tau`; `None` where the primer's line passes
-/// through the origin or the primer vanishes.
+/// The primer's line a - b tau in the turned axes, shared by every segment of one arc (B is
+/// along e1, so c = p(tau) . e2 is the same all along it and only L3 moves, by -L1 tau).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Line {
+    /// |B|.
+    lam: f64,
+    /// The turned axes and c = A . e2 > 0.
+    e1: V2,
+    e2: V2,
+    c: f64,
+    /// L1, and L3 at tau = 0.
+    l1: f64,
+    pub l3: f64,
+}
+
+impl Arc {
+    /// L3 and sqrt(1 + L3^2) at the arc's end, where the next arc on the same line starts.
+    #[inline(always)]
+    pub(super) fn end(&self) -> (f64, Option<f64>) {
+        (self.k.s, Some(self.k.rhot))
+    }
+}
+
+/// [`Line`] of the primer `a - b tau`; `None` where it passes through the origin (c = 0: the
+/// thrust reverses) or `a` vanishes.
 #[inline(always)]
-fn arc(a: V2, b: V2, dt: f64) -> Option<Arc> {
+pub(super) fn line(a: V2, b: V2) -> Option<Line> {
     let na = norm(a);
     let lam = norm(b);
     if !(na > 0.0 && na.is_finite() && lam.is_finite()) {
@@ -133,26 +150,57 @@ fn arc(a: V2, b: V2, dt: f64) -> Option<Arc> {
     if c.is_nan() || c <= 0.0 {
         return None;
     }
-    let l3 = dot(a, e1) / c;
-    let l1 = lam / c;
-    let k = Kernel::new(l1, l3, dt);
+    Some(Line { lam, e1, e2, c, l1: lam / c, l3: dot(a, e1) / c })
+}
+
+/// [`Arc`] of `dt` seconds along `line` from its point where L3 = `l3`, `rho0` = sqrt(1 + l3^2)
+/// where known (the previous arc's end); |p| there is c rho0.
+#[inline(always)]
+fn arc_on(line: &Line, l3: f64, rho0: Option<f64>, dt: f64) -> Arc {
+    let Line { e1, e2, c, l1, .. } = *line;
+    let k = match rho0 {
+        Some(r) => Kernel::with_rho0(l1, l3, dt, r),
+        None => Kernel::new(l1, l3, dt),
+    };
     let (dx1, dv1, dv2) = unit_thrust_displacement(&k, dt);
     let dx2 = unit_thrust_cross_displacement(&k, dt);
     let turn = |p: f64, q: f64| [p * e1[0] + q * e2[0], p * e1[1] + q * e2[1]];
     let dp = turn(dx1, dx2);
     let dv = turn(dv1, dv2);
-    Some(Arc { na, lam, e1, e2, c, l1, l3, k, dx1, dx2, dv1, dv2, dp, dv })
+    Arc { na: c * k.rho0, l3, k, dx1, dx2, dv1, dv2, dp, dv }
 }
 
-/// The values of [`segment`] (its `dp`, `dv`, to the same bits) without its derivatives, which
-/// [`segment_of`] completes; `None` where the primer's line passes through the origin, the
-/// primer vanishes or a value is not finite.
+/// [`Arc`] of `dt` seconds under the primer `a - b tau`; `None` where the primer's line passes
+/// through the origin or the primer vanishes.
+#[cfg(test)]
+fn arc(a: V2, b: V2, dt: f64) -> Option<(Line, Arc)> {
+    let line = line(a, b)?;
+    Some((line, arc_on(&line, line.l3, None, dt)))
+}
+
+/// The values of [`segment`] (its `dp`, `dv`) on `line` from its point where L3 = `l3` (`rho0`
+/// as [`arc_on`]'s), without its derivatives, which [`segment_of`] completes; `None` where a
+/// value is not finite.
 ///
 /// Worst case: one kernel of [`crate::flat`] and a few multiplications.
-pub(super) fn segment_values(a: V2, b: V2, dt: f64) -> Option<Arc> {
-    let s = arc(a, b, dt)?;
-    thrust_direction([a[0] - b[0] * dt, a[1] - b[1] * dt])?;
-    all_finite(&[s.dp, s.dv]).then_some(s)
+pub(super) fn segment_values(line: &Line, l3: f64, rho0: Option<f64>, dt: f64) -> Option<Arc> {
+    let s = arc_on(line, l3, rho0, dt);
+    all_finite(&[s.dp, s.dv, end_direction(line, &s)]).then_some(s)
+}
+
+/// [`segment`] on `line` from its point where L3 = `l3` (see [`segment_values`]); the arc's
+/// start primer is `a`.
+pub(super) fn segment_on(line: &Line, l3: f64, rho0: Option<f64>, a: V2, dt: f64) -> Option<(Arc, Segment)> {
+    let s = arc_on(line, l3, rho0, dt);
+    Some((s, segment_of(line, &s, a, dt)?))
+}
+
+/// The thrust direction at the end of the arc, -p(dt) / |p(dt)|: with p(dt) = c (s e1 + e2)
+/// in the turned axes (c > 0), -(s e1 + e2) / sqrt(1 + s^2), from the kernel's values.
+#[inline(always)]
+fn end_direction(line: &Line, s: &Arc) -> V2 {
+    let (sk, rho, e1, e2) = (s.k.s, s.k.rhot, line.e1, line.e2);
+    [-(sk * e1[0] + e2[0]) / rho, -(sk * e1[1] + e2[1]) / rho]
 }
 
 /// One arc of `dt` seconds under the primer `a - b tau` ([`Segment`]). `None` where the primer's
@@ -160,14 +208,17 @@ pub(super) fn segment_values(a: V2, b: V2, dt: f64) -> Option<Arc> {
 ///
 /// Worst case: one kernel of [`crate::flat`] (four `sqrt`, one `log1p`, two 17-term
 /// polynomials) and a few dozen multiplications.
+#[cfg(test)]
 pub(super) fn segment(a: V2, b: V2, dt: f64) -> Option<Segment> {
-    segment_of(&arc(a, b, dt)?, a, b, dt)
+    let (line, s) = arc(a, b, dt)?;
+    segment_of(&line, &s, a, dt)
 }
 
 /// [`segment`] from the [`Arc`] of the same `a`, `b`, `dt` ([`segment_values`]).
 #[inline(always)]
-pub(super) fn segment_of(s: &Arc, a: V2, b: V2, dt: f64) -> Option<Segment> {
-    let Arc { na, lam, e1, e2, c, l1, l3, k, dx1, dx2, dv1, dv2, dp, dv } = *s;
+pub(super) fn segment_of(line: &Line, s: &Arc, a: V2, dt: f64) -> Option<Segment> {
+    let Line { lam, e1, e2, c, l1, .. } = *line;
+    let Arc { na, l3, k, dx1, dx2, dv1, dv2, dp, dv } = *s;
     let sens = unit_thrust_sensitivity(&k, dt);
     let (dx2_dl1, dx2_dl3) = unit_thrust_cross_sensitivity(&k, dt, &sens);
     // (d/dL1, d/dL3) of the turned components: position along e1, e2; velocity along e1, e2.
@@ -195,7 +246,7 @@ pub(super) fn segment_of(s: &Arc, a: V2, b: V2, dt: f64) -> Option<Segment> {
         let scaled = |k: f64| [[proj[0][0] * k, proj[0][1] * k], [proj[1][0] * k, proj[1][1] * k]];
         (scaled(dt * dt * dt / (6.0 * na)), scaled(dt * dt / (2.0 * na)))
     };
-    let u_end = thrust_direction([a[0] - b[0] * dt, a[1] - b[1] * dt])?;
+    let u_end = end_direction(line, s);
     let all = [dp, dv, u_end, dp_da[0], dp_da[1], dp_db[0], dp_db[1], dv_da[0], dv_da[1], dv_db[0], dv_db[1]];
     all_finite(&all).then_some(Segment { dp, dv, dp_da, dp_db, dv_da, dv_db, u_end })
 }

@@ -558,3 +558,53 @@ fn robust_over_a_sweep_of_states_and_sites() {
     assert_eq!(total, 1024);
     assert!(fails[0] + fails[1] <= 4, "{fails:?}");
 }
+
+/// A site barely within the flat law's reach from a start that sank (pinpoint scenario, run 18
+/// of seed 1, t = 125.75 s): the solution's primer passes close to the origin in the first
+/// second, its thrust turning through about 180 deg there, and each sample's solution does the
+/// same. The warm start keeps the primer as it is relative to the sample
+/// ([`FlatSiteSolution::shifted`]); the primer re-based past its turn (the principle of
+/// optimality) lies on the other side of it, and Newton's way back costs many times the
+/// evaluations (measured: 10 against 31).
+#[test]
+fn a_primer_that_turns_within_the_sample_warm_starts_unshifted() {
+    let p = FlatSiteProblem {
+        problem: FlatProblem {
+            x0: 1741074.4323780548,
+            vx0: -46.317274837657926,
+            vy0: 1403.3756021358931,
+            g: 1.6173704620268206,
+            a: 4.1574189533514145,
+            x_f: 1737450.0,
+            vy_f: 4.6244375799999995,
+        },
+        y_f: 211015.3930506756,
+        y_f_rate: 4.624570664999999,
+        thrust: ThrustModel::MassDepletion { exhaust_velocity: 3000.0, segments: 1 },
+        curvature: true,
+    };
+    let gd = FlatSiteGuidance::default();
+    let s = gd.solve(&p, None).unwrap();
+    let (p0, p5) = (s.primer(0.0), s.primer(5.0));
+    assert!(p0[0] * p5[0] + p0[1] * p5[1] < 0.0, "the primer reverses within the sample: {p0:?} {p5:?}");
+    // The sample 5 s later, from the state the arc reaches there.
+    let st = s.state(&p, 5.0).unwrap();
+    let mass = 4730.0 / p.problem.a - 4730.0 / 3000.0 * 5.0;
+    let next = FlatSiteProblem {
+        problem: FlatProblem { x0: st.x, vx0: st.vx, vy0: st.vy, a: 4730.0 / mass, ..p.problem },
+        y_f: p.y_f - st.y,
+        ..p
+    };
+    let warm = s.shifted(5.0);
+    assert_eq!((warm.phi, warm.l1, warm.l2), (s.phi, s.l1, s.l2));
+    assert_eq!(warm.t_go, s.t_go - 5.0);
+    let unshifted = gd.solve(&next, Some(warm)).unwrap();
+    let pr = s.primer(5.0);
+    let n = libm::hypot(pr[0], pr[1]);
+    let rebased =
+        FlatSiteGuess { phi: libm::atan2(pr[0], pr[1]), l1: s.l1 / n, l2: s.l2 / n, t_go: s.t_go - 5.0 };
+    let far = gd.solve(&next, Some(rebased)).unwrap();
+    std::println!("unshifted: {} evaluations, re-based: {}", unshifted.evaluations, far.evaluations);
+    assert!(!unshifted.free_range && unshifted.residual <= 1e-8);
+    assert!(unshifted.evaluations * 2 < far.evaluations, "{} vs {}", unshifted.evaluations, far.evaluations);
+}
