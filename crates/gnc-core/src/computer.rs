@@ -687,7 +687,7 @@ impl FlightComputer {
     /// fed back at every sample, with the optimal law). With either law, an arc that passes more
     /// than [`DIP_TOLERANCE`] below the hover point before its end (a stretched arc has no
     /// altitude constraint and may dive into the ground: the optimal law's extremal, the flat
-    /// law's closed form at [`crate::phase_a::DIVE_NODES`] times) gives the site up
+    /// law's closed form at the inner ends of [`crate::phase_a::DIVE_NODES`] intervals) gives the site up
     /// ([`FlightComputer::abandon_site`]) and this sample flies the free-range problem. With the
     /// optimal law:
     /// - a solution whose thrust turns by more than [`MAX_TURN`] from the previous one has jumped

@@ -547,15 +547,17 @@ impl FlatSiteProblem {
         })
     }
 
-    /// The lowest x (radius, m) of the arc of `u` and when, `(x_min, t)`, over `nodes` equally
-    /// spaced times of (0, t_go] and x0 at t_k: the dive check of model §13.3 (an arc stretched
-    /// to a far site from a start that sinks has no altitude constraint and may dive below the
-    /// hover point before its end). `None` where the closed form is not defined.
+    /// The lowest x (radius, m) of the arc of `u` before its end and when, `(x_min, t)`, over the
+    /// `nodes - 1` times t_go i / nodes inside (0, t_go) and x0 at t_k: the dive check of model
+    /// §13.3 (an arc stretched to a far site from a start that sinks has no altitude constraint
+    /// and may dive below the hover point before its end; the end of a solution is the hover
+    /// point, within the solver's tolerance, and is not evaluated). `None` where the closed form
+    /// is not defined.
     ///
-    /// Worst case: `nodes` evaluations of [`FlatSiteProblem::state`].
+    /// Worst case: `nodes - 1` evaluations of [`FlatSiteProblem::state`].
     pub fn lowest_radius(&self, u: &FlatSiteGuess, nodes: u32) -> Option<(f64, f64)> {
         let mut best = (self.problem.x0, 0.0);
-        for i in 1..=nodes {
+        for i in 1..nodes {
             let t = u.t_go * f64::from(i) / f64::from(nodes);
             let x = self.state(u, t)?.x;
             if x < best.0 {

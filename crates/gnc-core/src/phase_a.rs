@@ -16,9 +16,9 @@ use crate::optimal::{
 };
 use crate::raise::RaiseSolution;
 
-/// Times of the fixed-downrange flat arc the dive check evaluates
-/// ([`PhaseAGuidance::site_lowest_radius`]): the arcs that dive pass hundreds of metres below
-/// the hover point, over tens of seconds of a phase (a) of minutes.
+/// Equal intervals of the fixed-downrange flat arc at whose `DIVE_NODES - 1` inner ends the dive
+/// check evaluates it ([`PhaseAGuidance::site_lowest_radius`]): the arcs that dive pass hundreds
+/// of metres below the hover point, over tens of seconds of a phase (a) of minutes.
 pub const DIVE_NODES: u32 = 8;
 
 /// Which law guides phase (a).
@@ -384,7 +384,7 @@ impl PhaseAGuidance {
 
     /// The lowest radius, m, of a site solution's arc before its end, where the law can predict
     /// it: the optimal law's extremal ([`crate::optimal::OptimalSolution::lowest_radius`]) or
-    /// the fixed-downrange flat arc over [`DIVE_NODES`] times ([`FlatSiteProblem::lowest_radius`],
+    /// the fixed-downrange flat arc at [`DIVE_NODES`] - 1 times ([`FlatSiteProblem::lowest_radius`],
     /// from the sample's measurement `m` at time `t`); `None` for a free-range solution.
     pub fn site_lowest_radius(
         &self,

@@ -106,6 +106,15 @@ impl OptimalSolution {
     ///
     /// Worst case: `steps` RK4 steps.
     pub fn lowest_radius(&self) -> (f64, f64) {
+        self.lowest_radius_and_end().0
+    }
+
+    /// [`OptimalSolution::lowest_radius`] and the state at t_f from the same propagation over the
+    /// shooting's grid (without a terminal tilt window, [`OptimalSolution::state`] at t_f to the
+    /// bit).
+    ///
+    /// Worst case: `steps` RK4 steps.
+    pub fn lowest_radius_and_end(&self) -> ((f64, f64), OptimalState) {
         let p = &self.problem;
         let (s, c) = libm::sincos(self.angle);
         let mut y = [p.r0, p.v_r0, p.v_t0, p.m0, self.lambda_r0, c, s, 0.0];
@@ -125,7 +134,17 @@ impl OptimalSolution {
                 }
             }
         }
-        best
+        let end = OptimalState {
+            r: y[0],
+            dxi: y[7],
+            v_r: y[1],
+            v_t: y[2],
+            m: y[3],
+            lambda_r: y[4],
+            lambda_vr: y[5],
+            lambda_vt: y[6],
+        };
+        (best, end)
     }
 
     /// Whether the terminal tilt limit binds `t` seconds after the start (the thrust on the edge
