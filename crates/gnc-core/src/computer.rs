@@ -171,6 +171,9 @@ pub struct FlightComputer {
     jet_thrust0: f64,
     jet_tau: f64,
     active: Option<ActiveSolution>,
+    /// (sin phi, cos phi) of the active solution where it is the flat law's site solution, for
+    /// its attitude commands ([`crate::flat_site::FlatSiteSolution::attitude_command_from`]).
+    primer0: (f64, f64),
     thrust: ThrustEstimator,
     delays: DelayEstimator,
     engine_on: bool,
@@ -331,6 +334,7 @@ impl FlightComputer {
             jet_thrust0: v.jet_thrust,
             jet_tau: v.jet_blowdown_time,
             active: None,
+            primer0: (0.0, 1.0),
             thrust: ThrustEstimator::new(&p.thrust_estimation, v.thrust, p.pwm.duty_cycle),
             delays: DelayEstimator::new(
                 &p.delay_estimation,
@@ -567,7 +571,7 @@ impl FlightComputer {
             _ => self.phase_a.solve(&self.target, m, warm)?,
         };
         let active = ActiveSolution { solution, t_k: t, xi_k: m.xi };
-        self.active = Some(active);
+        self.activate(active);
         self.braked = true;
         Ok(PhaseASample::Solved(active))
     }
@@ -642,7 +646,7 @@ impl FlightComputer {
         let t_go = plan.unwrap_or(left).clamp(cycle, left.max(cycle));
         let raise = RaiseSolution::new(m, t_go)?;
         let active = ActiveSolution { solution: PhaseASolution::Raise(raise), t_k: t, xi_k: m.xi };
-        self.active = Some(active);
+        self.activate(active);
         Ok(Some(PhaseASample::Solved(active)))
     }
 
@@ -890,12 +894,24 @@ impl FlightComputer {
         Ok(cmd)
     }
 
+    /// Makes `active` the solution in force (with the flat law's site solution, its primer's
+    /// (sin phi, cos phi) for the attitude commands).
+    fn activate(&mut self, active: ActiveSolution) {
+        if let PhaseASolution::FlatSite(s) = active.solution {
+            self.primer0 = libm::sincos(s.phi);
+        }
+        self.active = Some(active);
+    }
+
     /// Commanded attitude at time t: the phase (a) closed form in its frozen frame, or vertical in
     /// phase (b) (psi_c = xi, psi_c' = v_t / r, psi_c'' = 0).
     ///
     /// Worst case: constant work, one `atan` (Eq. 15) and no loop.
     pub fn attitude_command(&self, t: f64, m: &DescentMeasurement, phase_b: bool) -> AttitudeCommand {
         match (phase_b, self.active) {
+            (false, Some(ActiveSolution { solution: PhaseASolution::FlatSite(s), t_k, xi_k })) => {
+                s.attitude_command_from(self.primer0, xi_k, t - t_k)
+            }
             (false, Some(active)) => active.solution.attitude_command(active.xi_k, t - active.t_k),
             _ => AttitudeCommand { psi: m.xi, psi_dot: m.v_t / m.r, psi_ddot: 0.0 },
         }

@@ -866,9 +866,17 @@ impl FlatSiteSolution {
     /// Worst case: constant work, one `sincos`, one `sqrt` and one `atan2` (the primer formed
     /// once for the angle and its derivatives; twice where it vanishes at `t`).
     pub fn attitude_command(&self, xi_k: f64, t: f64) -> AttitudeCommand {
-        let p = self.primer(t);
-        let u =
-            thrust_direction(p).or_else(|| thrust_direction(self.primer(t - 1e-9))).unwrap_or([0.0, -1.0]);
+        self.attitude_command_from(libm::sincos(self.phi), xi_k, t)
+    }
+
+    /// [`FlatSiteSolution::attitude_command`] with p(0) = `primer0`, (sin phi, cos phi) computed
+    /// once for the solution (the flight computer's control cycles between two samples): the
+    /// same command to the bit.
+    pub fn attitude_command_from(&self, primer0: (f64, f64), xi_k: f64, t: f64) -> AttitudeCommand {
+        let (sp, cp) = primer0;
+        let primer = |t: f64| [sp - self.l1 * t, cp - self.l2 * t];
+        let p = primer(t);
+        let u = thrust_direction(p).or_else(|| thrust_direction(primer(t - 1e-9))).unwrap_or([0.0, -1.0]);
         // theta in (0, 2 pi], pi for thrust against v_y.
         let th = core::f64::consts::PI + libm::atan2(-u[0], -u[1]);
         // theta' = w / |p|^2 and theta'' = 2 w (p . l) / |p|^4, w = p_x l2 - p_y l1.

@@ -389,9 +389,12 @@ impl IgnitionScheduler {
 /// predicted only while the vehicle sinks (measured v_r < 0) or the arc already dips below the
 /// hover altitude (by more than 1 cm): from a state that does not sink the arc descends to the
 /// hover point without a lower point, so the floor cannot come within one sample, and the
-/// scheduler extrapolates from the last two samples.
+/// scheduler extrapolates from the last two samples. Nor is it predicted for a sinking vehicle
+/// once the raise ahead has found the arc one sample after the reach's ignition not to dip at
+/// all: the arcs before it dip no deeper.
 ///
-/// For the same reason, while the vehicle does not sink and the arc does not dip, a sample whose
+/// For the same reason, while the floor cannot come (the vehicle does not sink, or that arc does
+/// not dip) and the arc does not dip, a sample whose
 /// site excess, extrapolated from the last two predictions at their coast rate, leaves the
 /// ignition more than two samples away (and the coast limit too) is not predicted: it coasts
 /// on (the reach advances at a nearly constant rate over a coast, about 1.672 km per second,
@@ -487,7 +490,7 @@ impl CoastGuidance {
         site_rate: f64,
     ) -> Result<IgnitionDecision, GncError> {
         let radius = problem.radius;
-        if problem.v_r0 >= 0.0
+        if self.floor_clear(problem)
             && !self.dipped
             && t + 2.0 * self.dt < self.scheduler.params.max_coast_s
             && self.extrapolated(t).is_some()
@@ -506,7 +509,7 @@ impl CoastGuidance {
         let dips = pred.lowest_altitude < self.hover_altitude - 0.01;
         self.dipped = dips;
         self.predicted = [Some((t, excess)), self.predicted[0]];
-        let lowest_next = if problem.v_r0 < 0.0 || dips {
+        let lowest_next = if !self.floor_clear(problem) || dips {
             let (ahead, _) = coast(problem, self.dt);
             predict_reach(&self.guidance, &ahead, self.warm_at(t + self.dt), radius)
                 .ok()
@@ -521,6 +524,15 @@ impl CoastGuidance {
             return Ok(raise);
         }
         Ok(decision)
+    }
+
+    /// Whether no arc of this coast before the ignition can come down to the floor: the vehicle
+    /// does not sink (the arc then descends to the hover point without a lower point), or the raise
+    /// ahead found the arc one sample after the reach's ignition not to dip at all (the arc of a
+    /// sinking coast only dips deeper as the coast goes on: the lowest altitude stays at the hover
+    /// point's until the dip starts, then falls, model §13.4).
+    fn floor_clear(&self, problem: &OptimalProblem) -> bool {
+        problem.v_r0 >= 0.0 || self.coast_clears
     }
 
     /// The reach predicted from `problem`, warm from `warm`; a warm start that does not converge
@@ -904,5 +916,40 @@ mod tests {
         }
         let evals = |g| predict_reach(&reach_solver(), &at(10.0), Some(g), R_M).unwrap().solution.evaluations;
         assert!(evals(extrapolated) <= evals(last), "{} {}", evals(extrapolated), evals(last));
+    }
+
+    /// A start that sinks (10 m/s at 15 km) towards a site about 60 s of coast beyond its reach:
+    /// once the raise ahead has found the arc after the reach's ignition not to dip, the coast
+    /// skips its samples as one that does not sink (no prediction, no look-ahead) until two
+    /// samples before the ignition, which comes where the rules flown at every sample with the
+    /// look-ahead put it (within 30 ms, 50 m of reach).
+    #[test]
+    fn a_sinking_coast_whose_arcs_do_not_dip_skips_its_samples() {
+        let (r, vr, vt) = (R_M + 15_000.0, -10.0, 1692.0);
+        let gd = OptimalGuidance::default();
+        let site = predict_reach(&gd, &problem(r, vr, vt), None, R_M).unwrap().dxi * R_M + 100_000.0;
+        let mut cg = CoastGuidance::new(IgnitionParams::default(), 50.0, 5.0).unwrap();
+        let (mut skipped, mut decision) = (0, IgnitionDecision::Coast);
+        for k in 0..200 {
+            let t = 5.0 * f64::from(k);
+            let (rk, vrk, vtk, xik) = coast(r, vr, vt, t);
+            assert!(vrk < 0.0, "the start sinks throughout the coast");
+            decision = cg.sample(t, &problem(rk, vrk, vtk), xik, site / R_M + OMEGA * t, OMEGA).unwrap();
+            if cg.predicted[0].is_some_and(|(tp, _)| tp != t) {
+                skipped += 1;
+            }
+            if decision != IgnitionDecision::Coast {
+                break;
+            }
+        }
+        assert!(cg.coast_clears);
+        assert!(skipped >= 5, "{skipped} samples skipped");
+        let IgnitionDecision::IgniteAt { time, reason, .. } = decision else { panic!("{decision:?}") };
+        assert_eq!(reason, IgnitionReason::SiteInReach);
+        let IgnitionDecision::IgniteAt { time: every, .. } = fly(r, vr, vt, site, IgnitionParams::default())
+        else {
+            panic!()
+        };
+        assert!((time - every).abs() < 0.03, "ignition at {time} s, {every} s predicting every sample");
     }
 }

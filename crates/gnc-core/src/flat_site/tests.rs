@@ -608,3 +608,24 @@ fn a_primer_that_turns_within_the_sample_warm_starts_unshifted() {
     assert!(!unshifted.free_range && unshifted.residual <= 1e-8);
     assert!(unshifted.evaluations * 2 < far.evaluations, "{} vs {}", unshifted.evaluations, far.evaluations);
 }
+
+/// The attitude command from p(0) computed once for the solution is the command itself, to the
+/// bit, along a primer that reverses (its line passes 0.034 from the origin 0.44 s after the
+/// sample, as those of the reversing solutions of docs/site.md).
+#[test]
+fn the_attitude_command_from_a_kept_primer_is_the_same_command() {
+    let s = FlatSiteSolution {
+        phi: 2.1,
+        l1: 1.9,
+        l2: -1.2,
+        t_go: 339.0,
+        iterations: 0,
+        evaluations: 0,
+        residual: 0.0,
+        free_range: false,
+    };
+    let primer0 = libm::sincos(s.phi);
+    for t in [0.0, 0.1, 0.45, 0.9, 2.5, 100.0, 338.9] {
+        assert_eq!(s.attitude_command_from(primer0, 0.3, t), s.attitude_command(0.3, t), "t = {t}");
+    }
+}
