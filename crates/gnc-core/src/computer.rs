@@ -13,11 +13,12 @@ use crate::constants::{moon, vehicle};
 use crate::delay_estimation::{DelayEstimationParams, DelayEstimator, EngineCycle};
 use crate::error::{GncError, GuidanceError};
 use crate::ignition::{
-    CoastGuidance, IgnitionDecision, IgnitionParams, IgnitionReason, predict_reach, reach_solver,
+    CoastGuidance, IgnitionDecision, IgnitionParams, IgnitionReason, PREDICTION_TOLERANCE, predict_reach,
+    reach_solver,
 };
 use crate::math::AttitudeCommand;
 use crate::measurement::DescentMeasurement;
-use crate::optimal::{OptimalSolution, TiltLimit};
+use crate::optimal::{OptimalGuess, OptimalGuidance, OptimalSettings, OptimalSolution, TiltLimit};
 use crate::phase_a::{PhaseAGuidance, PhaseAParams, PhaseASite, PhaseASolution, PhaseATarget};
 use crate::pwm::{Pwm, PwmParams, PwmPulse};
 use crate::raise::{RaiseParams, RaiseSolution, raised};
@@ -192,6 +193,9 @@ pub struct FlightComputer {
     /// Where phase (a) aims, m of surface downrange of the site (model §13.3): the free-range
     /// finish's predicted miss, fed back.
     aim_m: f64,
+    /// The unknowns of the last prediction of the free-range finish ([`FlightComputer::finish_miss`]),
+    /// the warm start of the next.
+    finish_warm: Option<OptimalGuess>,
     /// Phase (a) flies the free-range finish from now on (the site problem failed late).
     site_finish: bool,
     /// The last ignition time, s (from the coast's decision).
@@ -351,6 +355,7 @@ impl FlightComputer {
             site_estimate: None,
             coast: None,
             aim_m: 0.0,
+            finish_warm: None,
             site_finish: false,
             ignited_at: None,
             recoast_pending: false,
@@ -738,9 +743,13 @@ impl FlightComputer {
 
     /// The miss at the hover point, surface m, of the free-range finish that follows `solution`
     /// (solved at time t from `m`): its state `target.horizon` before its end, and the
-    /// free-range problem solved from there. `None` when it cannot be predicted.
+    /// free-range problem solved from there, warm from the last sample's prediction (its start,
+    /// `target.horizon` before the end, moves little from sample to sample), else from the
+    /// solution's own costates there, with residuals within [`PREDICTION_TOLERANCE`] (a
+    /// millimetre at the hover point moves the predicted miss by about as much). `None` when it
+    /// cannot be predicted.
     fn finish_miss(
-        &self,
+        &mut self,
         s: &OptimalSolution,
         t: f64,
         m: &DescentMeasurement,
@@ -757,7 +766,16 @@ impl FlightComputer {
         let mh =
             DescentMeasurement { r: st.r, v_r: st.v_r, v_t: st.v_t, mass: st.m, xi: m.xi + st.dxi, ..*m };
         let problem = self.target.optimal_problem(&mh, optimal.settings.tilt_limit());
-        let free = optimal.solve(&problem, Some(s.shifted(tau))).ok()?;
+        let optimal =
+            OptimalGuidance::new(OptimalSettings { tolerance: PREDICTION_TOLERANCE, ..optimal.settings });
+        let free = match self.finish_warm {
+            Some(w) => {
+                optimal.solve(&problem, Some(w)).or_else(|_| optimal.solve(&problem, Some(s.shifted(tau))))
+            }
+            None => optimal.solve(&problem, Some(s.shifted(tau))),
+        }
+        .ok()?;
+        self.finish_warm = Some(free.guess());
         let end = free.state(free.t_f);
         let d = self.target.radius * (mh.xi + end.dxi - target.site.xi_at(t + tau + free.t_f));
         d.is_finite().then_some(d)
