@@ -29,6 +29,23 @@ pub struct OptimalState {
     pub lambda_vt: f64,
 }
 
+impl OptimalState {
+    /// The state of the shooting's vector y = (r, v_r, v_t, m, lambda_r, lambda_vr, lambda_vt,
+    /// xi - xi(0)).
+    fn of(y: &[f64; 8]) -> Self {
+        OptimalState {
+            r: y[0],
+            dxi: y[7],
+            v_r: y[1],
+            v_t: y[2],
+            m: y[3],
+            lambda_r: y[4],
+            lambda_vr: y[5],
+            lambda_vt: y[6],
+        }
+    }
+}
+
 /// A converged extremal: the problem it solves and its unknowns.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OptimalSolution {
@@ -68,8 +85,7 @@ impl OptimalSolution {
     /// Worst case: ceil(t steps / t_f) RK4 steps (`t` is clamped to [0, t_f]).
     pub fn state(&self, t: f64) -> OptimalState {
         let p = &self.problem;
-        let (s, c) = libm::sincos(self.angle);
-        let mut y = [p.r0, p.v_r0, p.v_t0, p.m0, self.lambda_r0, c, s, 0.0];
+        let mut y = self.initial_state();
         let t = self.clamp_time(t);
         let (n1, n2, t_w) = self.grid();
         let lxi = self.lxi();
@@ -89,16 +105,15 @@ impl OptimalSolution {
         if n2 > 0 && t > d1 {
             propagate(d1, t - d1, t_w, n2);
         }
-        OptimalState {
-            r: y[0],
-            dxi: y[7],
-            v_r: y[1],
-            v_t: y[2],
-            m: y[3],
-            lambda_r: y[4],
-            lambda_vr: y[5],
-            lambda_vt: y[6],
-        }
+        OptimalState::of(&y)
+    }
+
+    /// The shooting's vector at the start: the problem's state, lambda_r(0) and lambda_v(0) =
+    /// (cos angle, sin angle), xi - xi(0) = 0.
+    fn initial_state(&self) -> [f64; 8] {
+        let p = &self.problem;
+        let (s, c) = libm::sincos(self.angle);
+        [p.r0, p.v_r0, p.v_t0, p.m0, self.lambda_r0, c, s, 0.0]
     }
 
     /// The lowest radius along the extremal and when: `(r_min, t)`, over the shooting's grid
@@ -116,8 +131,7 @@ impl OptimalSolution {
     /// Worst case: `steps` RK4 steps.
     pub fn lowest_radius_and_end(&self) -> ((f64, f64), OptimalState) {
         let p = &self.problem;
-        let (s, c) = libm::sincos(self.angle);
-        let mut y = [p.r0, p.v_r0, p.v_t0, p.m0, self.lambda_r0, c, s, 0.0];
+        let mut y = self.initial_state();
         let (n1, n2, t_w) = self.grid();
         let lxi = self.lxi();
         let mut best = (p.r0, 0.0);
@@ -134,17 +148,7 @@ impl OptimalSolution {
                 }
             }
         }
-        let end = OptimalState {
-            r: y[0],
-            dxi: y[7],
-            v_r: y[1],
-            v_t: y[2],
-            m: y[3],
-            lambda_r: y[4],
-            lambda_vr: y[5],
-            lambda_vt: y[6],
-        };
-        (best, end)
+        (best, OptimalState::of(&y))
     }
 
     /// Whether the terminal tilt limit binds `t` seconds after the start (the thrust on the edge
