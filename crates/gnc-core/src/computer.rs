@@ -18,7 +18,9 @@ use crate::ignition::{
 };
 use crate::math::AttitudeCommand;
 use crate::measurement::DescentMeasurement;
-use crate::optimal::{OptimalGuess, OptimalGuidance, OptimalSettings, OptimalSolution, TiltLimit};
+use crate::optimal::{
+    NearJacobian, OptimalGuess, OptimalGuidance, OptimalSettings, OptimalSolution, TiltLimit,
+};
 use crate::phase_a::{PhaseAGuidance, PhaseAParams, PhaseASite, PhaseASolution, PhaseATarget};
 use crate::pwm::{Pwm, PwmParams, PwmPulse};
 use crate::raise::{RaiseParams, RaiseSolution, raised};
@@ -193,9 +195,9 @@ pub struct FlightComputer {
     /// Where phase (a) aims, m of surface downrange of the site (model §13.3): the free-range
     /// finish's predicted miss, fed back.
     aim_m: f64,
-    /// The unknowns of the last prediction of the free-range finish ([`FlightComputer::finish_miss`]),
-    /// the warm start of the next.
-    finish_warm: Option<OptimalGuess>,
+    /// The unknowns and the Jacobian of the last prediction of the free-range finish
+    /// ([`FlightComputer::finish_miss`]), the warm start of the next.
+    finish_warm: Option<(OptimalGuess, NearJacobian)>,
     /// Phase (a) flies the free-range finish from now on (the site problem failed late).
     site_finish: bool,
     /// The last ignition time, s (from the coast's decision).
@@ -696,7 +698,8 @@ impl FlightComputer {
     /// fed back at every sample, with the optimal law). With either law, an arc that passes more
     /// than [`DIP_TOLERANCE`] below the hover point before its end (a stretched arc has no
     /// altitude constraint and may dive into the ground: the optimal law's extremal, the flat
-    /// law's closed form at the inner ends of [`crate::phase_a::DIVE_NODES`] intervals) gives the site up
+    /// law's arc by its bound or else its closed form at the inner ends of
+    /// [`crate::phase_a::DIVE_NODES`] intervals, [`PhaseAGuidance::site_arc_dips`]) gives the site up
     /// ([`FlightComputer::abandon_site`]) and this sample flies the free-range problem. With the
     /// optimal law:
     /// - a solution whose thrust turns by more than [`MAX_TURN`] from the previous one has jumped
@@ -728,8 +731,8 @@ impl FlightComputer {
                 return self.phase_a.solve(&self.target, m, warm);
             }
         }
-        let lowest = self.phase_a.site_lowest_radius(&solution, &self.target, &aim, t, m);
-        if lowest.is_some_and(|r| r < self.target.x_f - DIP_TOLERANCE) {
+        let floor = self.target.x_f - DIP_TOLERANCE;
+        if self.phase_a.site_arc_dips(&solution, &self.target, &aim, t, m, floor) {
             self.abandon_site(SiteAbandon::ArcDives);
             return self.phase_a.solve(&self.target, m, warm);
         }
@@ -743,8 +746,9 @@ impl FlightComputer {
 
     /// The miss at the hover point, surface m, of the free-range finish that follows `solution`
     /// (solved at time t from `m`): its state `target.horizon` before its end, and the
-    /// free-range problem solved from there, warm from the last sample's prediction (its start,
-    /// `target.horizon` before the end, moves little from sample to sample), else from the
+    /// free-range problem solved from there, warm from the last sample's prediction and on its
+    /// Jacobian (its start, `target.horizon` before the end, moves little from sample to
+    /// sample: [`OptimalGuidance::solve_near`]), else from the
     /// solution's own costates there, with residuals within [`PREDICTION_TOLERANCE`] (a
     /// millimetre at the hover point moves the predicted miss by about as much). `None` when it
     /// cannot be predicted.
@@ -768,14 +772,14 @@ impl FlightComputer {
         let problem = self.target.optimal_problem(&mh, optimal.settings.tilt_limit());
         let optimal =
             OptimalGuidance::new(OptimalSettings { tolerance: PREDICTION_TOLERANCE, ..optimal.settings });
-        let free = match self.finish_warm {
-            Some(w) => {
-                optimal.solve(&problem, Some(w)).or_else(|_| optimal.solve(&problem, Some(s.shifted(tau))))
-            }
-            None => optimal.solve(&problem, Some(s.shifted(tau))),
+        let (free, jacobian) = match self.finish_warm {
+            Some((w, j)) => optimal
+                .solve_near(&problem, Some(w), Some(j))
+                .or_else(|_| optimal.solve_near(&problem, Some(s.shifted(tau)), None)),
+            None => optimal.solve_near(&problem, Some(s.shifted(tau)), None),
         }
         .ok()?;
-        self.finish_warm = Some(free.guess());
+        self.finish_warm = Some((free.guess(), jacobian));
         let end = free.state(free.t_f);
         let d = self.target.radius * (mh.xi + end.dxi - target.site.xi_at(t + tau + free.t_f));
         d.is_finite().then_some(d)

@@ -46,8 +46,11 @@
 //! - Fallback: [`FlatSiteGuidance::solve_or_free_range`] returns the free-range law's solution
 //!   (in primer form, flagged) when the fixed-range problem has none.
 
+mod clearance;
 mod closed_form;
 mod solver;
+
+pub use clearance::{CLEARANCE_INTERVALS, CLEARANCE_SUBINTERVALS};
 
 use core::f64::consts::FRAC_PI_2;
 
@@ -147,7 +150,10 @@ pub struct FlatSiteGuess {
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct FlatSiteSettings {
-    /// Convergence tolerance on the max-abs residual (m and m/s) (1e-9, as the free-range law).
+    /// Convergence tolerance on the max-abs residual (m and m/s) (1e-3: the flat model's end
+    /// state to a millimetre, far below the range model's own error, the arc re-solved at the
+    /// next sample; test `site_closed_loop` flies the same phase (a), miss and propellant to the
+    /// figures above as at the free-range law's 1e-9, and the polishing Newton step is spared).
     pub tolerance: f64,
     /// Maximum Newton iterations per start (50).
     pub max_iterations: u32,
@@ -166,11 +172,11 @@ pub struct FlatSiteSettings {
 }
 
 impl Default for FlatSiteSettings {
-    /// Tolerance 1e-9 m and m/s, 50 iterations, the mass-depletion range model on 1 segment
+    /// Tolerance 1e-3 m and m/s, 50 iterations, the mass-depletion range model on 1 segment
     /// (extrapolated with 2) with the curvature term, a continuation of 8 steps.
     fn default() -> Self {
         FlatSiteSettings {
-            tolerance: 1e-9,
+            tolerance: 1e-3,
             max_iterations: 50,
             range_model: RangeModel::MassDepletion,
             segments: 1,

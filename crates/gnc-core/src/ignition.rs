@@ -23,7 +23,7 @@
 
 use crate::error::{GncError, GuidanceError};
 use crate::math::AttitudeCommand;
-use crate::optimal::{OptimalGuess, OptimalGuidance, OptimalProblem, OptimalSolution};
+use crate::optimal::{NearJacobian, OptimalGuess, OptimalGuidance, OptimalProblem, OptimalSolution};
 use crate::raise::{RaiseParams, raised};
 
 /// The ignition rules' parameters (`[target]` in a configuration).
@@ -175,6 +175,9 @@ pub struct ReachPrediction {
     pub t_f: f64,
     /// Lowest altitude along the arc, m (radius less `radius`).
     pub lowest_altitude: f64,
+    /// The Jacobian the solve last stepped on: the first of the next prediction's
+    /// ([`predict_reach_near`]).
+    pub jacobian: NearJacobian,
 }
 
 impl ReachPrediction {
@@ -205,11 +208,26 @@ pub fn predict_reach(
     guess: Option<OptimalGuess>,
     radius: f64,
 ) -> Result<ReachPrediction, GuidanceError> {
+    predict_reach_near(guidance, problem, guess, None, radius)
+}
+
+/// [`predict_reach`] near a prediction before it: warm from `guess` and, where given, with its
+/// Jacobian `near` ([`OptimalGuidance::solve_near`]: the first Newton step without a shooting in
+/// dual numbers).
+///
+/// Worst case: that of [`predict_reach`].
+pub fn predict_reach_near(
+    guidance: &OptimalGuidance,
+    problem: &OptimalProblem,
+    guess: Option<OptimalGuess>,
+    near: Option<NearJacobian>,
+    radius: f64,
+) -> Result<ReachPrediction, GuidanceError> {
     GncError::positive("radius", radius)?;
-    let solution = guidance.solve(problem, guess)?;
+    let (solution, jacobian) = guidance.solve_near(problem, guess, near)?;
     let ((r_min, _), end) = solution.lowest_radius_and_end();
     let dxi = end.dxi;
-    Ok(ReachPrediction { solution, dxi, t_f: solution.t_f, lowest_altitude: r_min - radius })
+    Ok(ReachPrediction { solution, dxi, t_f: solution.t_f, lowest_altitude: r_min - radius, jacobian })
 }
 
 /// The measured state `dt` seconds of coast ahead (the engine off): model §12's point mass with
@@ -409,6 +427,8 @@ pub struct CoastGuidance {
     /// The last two predictions' unknowns with their times, the latest first: the warm starts
     /// of the next predictions ([`CoastGuidance::warm_at`]).
     warm: [Option<(f64, OptimalGuess)>; 2],
+    /// The Jacobian of the last prediction: the first of the next ones' (warm) Newton steps.
+    jacobian: Option<NearJacobian>,
     /// The last arc's first thrust direction: psi at its sample, the sample's time and the
     /// local frame's rate v_t / r.
     attitude: Option<(f64, f64, f64)>,
@@ -453,6 +473,7 @@ impl CoastGuidance {
             hover_altitude,
             dt,
             warm: [None, None],
+            jacobian: None,
             attitude: None,
             predicted: [None, None],
             dipped: false,
@@ -503,6 +524,7 @@ impl CoastGuidance {
             Err(_) => return Ok(IgnitionDecision::Coast),
         };
         self.warm = [Some((t, pred.guess())), self.warm[0]];
+        self.jacobian = Some(pred.jacobian);
         self.attitude = Some((pred.solution.attitude_command(xi, 0.0).psi, t, problem.v_t0 / problem.r0));
         let excess = pred.site_excess(xi, site_xi, site_rate, radius);
         // Below the hover point by more than the solver's terminal tolerance.
@@ -511,7 +533,7 @@ impl CoastGuidance {
         self.predicted = [Some((t, excess)), self.predicted[0]];
         let lowest_next = if !self.floor_clear(problem) || dips {
             let (ahead, _) = coast(problem, self.dt);
-            predict_reach(&self.guidance, &ahead, self.warm_at(t + self.dt), radius)
+            predict_reach_near(&self.guidance, &ahead, self.warm_at(t + self.dt), self.jacobian, radius)
                 .ok()
                 .map(|p| p.lowest_altitude)
         } else {
@@ -535,14 +557,15 @@ impl CoastGuidance {
         problem.v_r0 >= 0.0 || self.coast_clears
     }
 
-    /// The reach predicted from `problem`, warm from `warm`; a warm start that does not converge
-    /// (from a prediction several samples old, or across the onset of a dip) is retried cold.
+    /// The reach predicted from `problem`, warm from `warm` with the last prediction's Jacobian;
+    /// a warm start that does not converge (from a prediction several samples old, or across the
+    /// onset of a dip) is retried cold.
     fn predict(
         &self,
         problem: &OptimalProblem,
         warm: Option<OptimalGuess>,
     ) -> Result<ReachPrediction, GuidanceError> {
-        predict_reach(&self.guidance, problem, warm, problem.radius)
+        predict_reach_near(&self.guidance, problem, warm, self.jacobian, problem.radius)
             .or_else(|_| predict_reach(&self.guidance, problem, None, problem.radius))
     }
 
@@ -842,7 +865,8 @@ mod tests {
 
     /// The reach solver (16 RK4 steps, residuals within 1e-3) against a fine grid (256 steps,
     /// 1e-8) from the nominal periselenium and from starts that sink: the reach within 2 cm
-    /// (1.3 cm measured: RK4 on steps of 22 to 25 s), t_f within 1e-5 s, cold and warm; the
+    /// (1.3 cm measured: RK4 on steps of 22 to 25 s), t_f within 1e-5 s, cold, warm, and warm on
+    /// a neighbouring prediction's Jacobian ([`predict_reach_near`]); the
     /// lowest altitude of an arc that does not dip is its end, and that of an arc that dips (the
     /// last start, 822 m below the hover point) the lowest of the 16 nodes, within 7 m of the
     /// 256 nodes'.
@@ -861,7 +885,12 @@ mod tests {
             let f = predict_reach(&fine, &p, None, R_M).unwrap();
             let cold = predict_reach(&reach_solver(), &p, None, R_M).unwrap();
             let warm = predict_reach(&reach_solver(), &p, Some(f.guess()), R_M).unwrap();
-            for c in [cold, warm] {
+            // Warm on the Jacobian of a neighbouring prediction (from 5 s of coast on).
+            let neighbour = predict_reach(&reach_solver(), &super::coast(&p, 5.0).0, None, R_M).unwrap();
+            let near =
+                predict_reach_near(&reach_solver(), &p, Some(f.guess()), Some(neighbour.jacobian), R_M)
+                    .unwrap();
+            for c in [cold, warm, near] {
                 let reach = (c.dxi - f.dxi) * R_M;
                 assert!(reach.abs() < 0.02, "v_r {v_r}: reach off by {reach} m");
                 assert!((c.t_f - f.t_f).abs() < 1e-5, "v_r {v_r}: t_f off by {} s", c.t_f - f.t_f);

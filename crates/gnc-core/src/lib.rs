@@ -78,8 +78,8 @@ pub use ignition::{
 pub use math::AttitudeCommand;
 pub use measurement::DescentMeasurement;
 pub use optimal::{
-    OptimalGuess, OptimalGuidance, OptimalProblem, OptimalSettings, OptimalSite, OptimalSiteGuess,
-    OptimalSiteProblem, OptimalSolution, OptimalState,
+    NearJacobian, OptimalGuess, OptimalGuidance, OptimalProblem, OptimalSettings, OptimalSite,
+    OptimalSiteGuess, OptimalSiteProblem, OptimalSolution, OptimalState,
 };
 pub use phase_a::{GuidanceLaw, PhaseAGuidance, PhaseAParams, PhaseASite, PhaseASolution, PhaseATarget};
 pub use pwm::{Pwm, PwmParams, PwmPulse};

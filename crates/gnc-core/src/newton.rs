@@ -20,6 +20,9 @@
 //!   ones, the line search's trial points then being evaluated without their Jacobian
 //!   ([`Equations::residuals`]).
 //! - Restarts: the law's starts in its order ([`solve`]), each run until it converges or fails.
+//!   With Broyden's update the first start may bring a Jacobian near it (a neighbouring solve's,
+//!   [`solve_near`]): the start is then evaluated without its own, and the iteration steps on
+//!   that one as on an update (its exact Jacobian where a step on it fails).
 //!
 //! Every loop has a constant bound ([`Method::max_evaluations`]); no allocation, no recursion.
 
@@ -208,6 +211,9 @@ pub(crate) struct Converged<const N: usize> {
     pub iterations: u32,
     /// Evaluations spent, failed starts included.
     pub evaluations: u32,
+    /// The Jacobian the last step was taken on (exact or updated): a start's Jacobian for a
+    /// solve near this one ([`solve_near`]).
+    pub jacobian: Mat<N>,
 }
 
 /// A failed solve.
@@ -244,22 +250,38 @@ pub(crate) fn solve<E: Equations<N>, const N: usize>(
     eq: &mut E,
     method: &Method,
     max_iterations: u32,
+    start: impl FnMut(u32) -> Option<[f64; N]>,
+) -> Result<Converged<N>, Failure> {
+    solve_near(eq, method, max_iterations, None, start)
+}
+
+/// [`solve`], the first start with `jacobian` where given and the method updates by Broyden's
+/// formula (otherwise ignored): a Jacobian near the first start, that of a neighbouring solve
+/// ([`Converged::jacobian`]), which the first step is taken on in place of the exact one.
+pub(crate) fn solve_near<E: Equations<N>, const N: usize>(
+    eq: &mut E,
+    method: &Method,
+    max_iterations: u32,
+    jacobian: Option<Mat<N>>,
     mut start: impl FnMut(u32) -> Option<[f64; N]>,
 ) -> Result<Converged<N>, Failure> {
     let mut solver = Solver::new(eq, method, max_iterations);
     let mut total = 0u32;
     let mut best = f64::INFINITY;
     let mut any_start = false;
+    let broyden = matches!(method.jacobian, JacobianUpdate::Broyden { .. });
     for idx in 0..method.max_starts {
         let Some(u) = start(idx) else { continue };
         any_start = true;
-        match solver.run(u) {
+        let near = if idx == 0 && broyden { jacobian.filter(all_finite) } else { None };
+        match solver.run(u, near) {
             Ok((pt, it)) => {
                 return Ok(Converged {
                     u: pt.u,
                     residual: max_abs(&pt.f),
                     iterations: total + it,
                     evaluations: solver.evaluations,
+                    jacobian: pt.j,
                 });
             }
             Err((it, res)) => {
@@ -503,10 +525,15 @@ impl<'a, E: Equations<N>, const N: usize> Solver<'a, E, N> {
         None
     }
 
-    /// One start. Ok((point, iterations)) or Err((iterations, best max-abs residual)).
-    fn run(&mut self, start: [f64; N]) -> Result<(Point<N>, u32), (u32, f64)> {
+    /// One start, on `near` for its first Jacobian where given (then not exact) and on its
+    /// exact one otherwise. Ok((point, iterations)) or Err((iterations, best max-abs residual)).
+    fn run(&mut self, start: [f64; N], near: Option<Mat<N>>) -> Result<(Point<N>, u32), (u32, f64)> {
         self.eq.begin_start(&start);
-        let Some(mut pt) = self.eval(start) else {
+        let first = match near {
+            Some(j) => self.eval_value(&start).map(|(f, m)| Point { u: start, f, j, exact: false, m }),
+            None => self.eval(start),
+        };
+        let Some(mut pt) = first else {
             return Err((0, f64::INFINITY));
         };
         let mut lambda = self.method.damping.start;
@@ -542,7 +569,7 @@ impl<'a, E: Equations<N>, const N: usize> Solver<'a, E, N> {
     /// One start run alone (the bound of one start's work is tested on it).
     #[cfg(test)]
     pub fn run_start(&mut self, start: [f64; N]) -> Result<u32, (u32, f64)> {
-        self.run(start).map(|(_, it)| it)
+        self.run(start, None).map(|(_, it)| it)
     }
 }
 

@@ -96,4 +96,29 @@ impl OptimalGuidance {
         }
         solver::solve(self, p, guess)
     }
+
+    /// [`OptimalGuidance::solve`] for a problem near one solved before: warm from `guess`, the
+    /// first Newton step on that solve's Jacobian `near` ([`NearJacobian`]) in place of the exact
+    /// one, which spares a shooting in dual numbers where the guess is good (the exact Jacobian
+    /// is evaluated where a step on it fails; `near` is not used without a guess). Returns the
+    /// solution with the Jacobian for the next solve. Errors as [`OptimalGuidance::solve`].
+    pub fn solve_near(
+        &self,
+        p: &OptimalProblem,
+        guess: Option<OptimalGuess>,
+        near: Option<NearJacobian>,
+    ) -> Result<(OptimalSolution, NearJacobian), GuidanceError> {
+        p.validate()?;
+        self.settings.validate()?;
+        if let Some(g) = &guess {
+            g.validate()?;
+        }
+        solver::solve_near(self, p, guess, near.map(|j| j.0)).map(|(s, j)| (s, NearJacobian(j)))
+    }
 }
+
+/// The Jacobian of the shooting residuals in the unknowns (angle, lambda_r0, t_f) that a solve
+/// last stepped on, exact or updated by Broyden's formula: the first Jacobian of a solve near
+/// it ([`OptimalGuidance::solve_near`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NearJacobian(crate::newton::M3);

@@ -17,8 +17,9 @@ use crate::optimal::{
 use crate::raise::RaiseSolution;
 
 /// Equal intervals of the fixed-downrange flat arc at whose `DIVE_NODES - 1` inner ends the dive
-/// check evaluates it ([`PhaseAGuidance::site_lowest_radius`]): the arcs that dive pass hundreds
-/// of metres below the hover point, over tens of seconds of a phase (a) of minutes.
+/// check evaluates an arc its bound does not clear ([`PhaseAGuidance::site_arc_dips`]): the
+/// arcs that dive pass hundreds of metres below the hover point, over tens of seconds of a
+/// phase (a) of minutes.
 pub const DIVE_NODES: u32 = 8;
 
 /// Which law guides phase (a).
@@ -382,25 +383,33 @@ impl PhaseAGuidance {
         })
     }
 
-    /// The lowest radius, m, of a site solution's arc before its end, where the law can predict
-    /// it: the optimal law's extremal ([`crate::optimal::OptimalSolution::lowest_radius`]) or
-    /// the fixed-downrange flat arc at [`DIVE_NODES`] - 1 times ([`FlatSiteProblem::lowest_radius`],
-    /// from the sample's measurement `m` at time `t`); `None` for a free-range solution.
-    pub fn site_lowest_radius(
+    /// Whether a site solution's arc passes below `floor` (a radius, m) before its end, where
+    /// the law can predict it (the dive check of model §13.3): the optimal law's extremal
+    /// ([`crate::optimal::OptimalSolution::lowest_radius`]); the fixed-downrange flat arc, from
+    /// the sample's measurement `m` at time `t`, cleared by its bound
+    /// ([`FlatSiteProblem::clears`]) or else evaluated at [`DIVE_NODES`] - 1 times
+    /// ([`FlatSiteProblem::lowest_radius`]). `false` for a free-range solution and where the arc
+    /// cannot be evaluated.
+    pub fn site_arc_dips(
         &self,
         solution: &PhaseASolution,
         target: &PhaseATarget,
         site: &PhaseASite,
         t: f64,
         m: &DescentMeasurement,
-    ) -> Option<f64> {
+        floor: f64,
+    ) -> bool {
         match solution {
-            PhaseASolution::Optimal(s) => Some(s.lowest_radius().0),
+            PhaseASolution::Optimal(s) => s.lowest_radius().0 < floor,
             PhaseASolution::FlatSite(s) if !s.free_range => {
-                let problem = Self::flat_site_problem(target, site, site.xi_at(t) - m.xi, m).ok()?;
-                problem.lowest_radius(&s.guess(), DIVE_NODES).map(|(x, _)| x)
+                let Ok(problem) = Self::flat_site_problem(target, site, site.xi_at(t) - m.xi, m) else {
+                    return false;
+                };
+                let u = s.guess();
+                !problem.clears(&u, floor)
+                    && problem.lowest_radius(&u, DIVE_NODES).is_some_and(|(x, _)| x < floor)
             }
-            _ => None,
+            _ => false,
         }
     }
 }

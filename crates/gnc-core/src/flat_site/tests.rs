@@ -25,6 +25,52 @@ fn problem_of(c: &serde_json::Value) -> FlatSiteProblem {
     }
 }
 
+/// The solver's tolerance where a test compares solutions with the vectors' or an
+/// integration's digits (the flight software's default, [`FlatSiteSettings::tolerance`], is a
+/// millimetre).
+const TIGHT: f64 = 1e-9;
+
+/// A start of the sweeps: h above R_M, v_x, v_y, 1,200 kg, the hover target of the shipped
+/// scenario, the site turning at 4.62 m/s; with the downrange of its free-range end and that
+/// arc's t_go (a site `beyond` it: y_f = y_end + beyond - y_f_rate t_go). `None` where the
+/// free-range law has no solution.
+pub(super) fn sweep_start(
+    settings: &FlatSiteSettings,
+    h: f64,
+    vx: f64,
+    vy: f64,
+) -> Option<(FlatSiteProblem, f64, f64)> {
+    let x0 = 1_737_400.0 + h;
+    let (a, thrust) = settings.thrust_model(4730.0, 1200.0, 3000.0, 5.0).unwrap();
+    let base = FlatSiteProblem {
+        problem: FlatProblem {
+            x0,
+            vx0: vx,
+            vy0: vy,
+            g: 4.902800066e12 / (x0 * x0),
+            a,
+            x_f: 1_737_450.0,
+            vy_f: 4.6244375799999995,
+        },
+        y_f: 0.0,
+        y_f_rate: 4.62,
+        thrust,
+        curvature: settings.curvature,
+    };
+    let free = FlatGuidance::default().solve(&base.free_range(), None).ok()?;
+    let end = base.state(&FlatSiteGuess::from_free_range(&free), free.t_go)?;
+    Some((base, end.y, free.t_go))
+}
+
+/// The fixed-downrange law with Eq. 20's range model, solving to [`TIGHT`].
+fn eq20_tight() -> FlatSiteGuidance {
+    FlatSiteGuidance::new(FlatSiteSettings {
+        range_model: RangeModel::Eq20,
+        tolerance: TIGHT,
+        ..Default::default()
+    })
+}
+
 fn nominal() -> FlatSiteProblem {
     problem_of(&vectors()["cases"][2])
 }
@@ -37,7 +83,7 @@ fn nominal() -> FlatSiteProblem {
 #[test]
 fn shared_vectors_primer_and_paper_scaling() {
     let v = vectors();
-    let gd = FlatSiteGuidance::new(FlatSiteSettings { range_model: RangeModel::Eq20, ..Default::default() });
+    let gd = eq20_tight();
     for c in v["cases"].as_array().unwrap() {
         let name = c["name"].as_str().unwrap();
         let p = problem_of(c);
@@ -82,10 +128,7 @@ fn free_range_limit() {
         let free = FlatGuidance::default().solve(&p.free_range(), None).unwrap();
         let g = FlatSiteGuess::from_free_range(&free);
         p.y_f = p.state(&g, free.t_go).unwrap().y;
-        let s =
-            FlatSiteGuidance::new(FlatSiteSettings { range_model: RangeModel::Eq20, ..Default::default() })
-                .solve(&p, None)
-                .unwrap();
+        let s = eq20_tight().solve(&p, None).unwrap();
         assert!((s.t_go - free.t_go).abs() < 1e-9, "{} vs {}", s.t_go, free.t_go);
         assert!(s.l2.abs() * s.t_go < 1e-9, "l2 {}", s.l2);
         let (l1, l2, l3) = s.guess().paper_scaling().unwrap();
@@ -136,10 +179,7 @@ fn integrate(p: &FlatSiteProblem, s: &FlatSiteSolution, t: f64, n: u32, exact_de
 fn closed_form_matches_integration_with_step_halving() {
     for c in vectors()["cases"].as_array().unwrap() {
         let p = problem_of(c);
-        let s =
-            FlatSiteGuidance::new(FlatSiteSettings { range_model: RangeModel::Eq20, ..Default::default() })
-                .solve(&p, None)
-                .unwrap();
+        let s = eq20_tight().solve(&p, None).unwrap();
         let cf = s.state(&p, s.t_go).unwrap();
         let cf = [cf.x, cf.y, cf.vx, cf.vy];
         let runs: Vec<[f64; 4]> =
@@ -254,7 +294,7 @@ fn residuals_alone_are_those_with_the_jacobian() {
 /// and taking the rate out moves the arrival by about y_f_rate t_go (2.3 km at periselenium).
 #[test]
 fn the_turning_site_is_met_at_arrival() {
-    let gd = FlatSiteGuidance::new(FlatSiteSettings { range_model: RangeModel::Eq20, ..Default::default() });
+    let gd = eq20_tight();
     let rate = 1_737_450.0 * 2.6617e-6;
     let p = FlatSiteProblem { y_f_rate: rate, y_f: nominal().y_f - 2000.0, ..nominal() };
     let s = gd.solve(&p, None).unwrap();
@@ -358,7 +398,7 @@ fn open_loop(settings: FlatSiteSettings, curvature: bool) -> (f64, [f64; 4]) {
 /// shrinks; the range model's bias is what the early samples act on.
 #[test]
 fn range_models_measured_open_loop() {
-    let eq20 = FlatSiteSettings { range_model: RangeModel::Eq20, ..Default::default() };
+    let eq20 = FlatSiteSettings { range_model: RangeModel::Eq20, tolerance: TIGHT, ..Default::default() };
     let depl = FlatSiteSettings::default();
     let cases =
         [("eq20", eq20, false), ("mass depletion", depl, false), ("mass depletion + curvature", depl, true)];
@@ -504,38 +544,20 @@ fn robust_over_a_sweep_of_states_and_sites() {
         for h in [15_000.0, 10_000.0, 5_000.0, 2_000.0] {
             for vx in [-60.0, -20.0, 0.0, 20.0] {
                 for vy in [1700.0, 1200.0, 600.0, 200.0] {
-                    let x0 = 1_737_400.0 + h;
-                    let (a, thrust) = settings.thrust_model(4730.0, 1200.0, 3000.0, 5.0).unwrap();
-                    let base = FlatSiteProblem {
-                        problem: FlatProblem {
-                            x0,
-                            vx0: vx,
-                            vy0: vy,
-                            g: 4.902800066e12 / (x0 * x0),
-                            a,
-                            x_f: 1_737_450.0,
-                            vy_f: 4.6244375799999995,
-                        },
-                        y_f: 0.0,
-                        y_f_rate: 4.62,
-                        thrust,
-                        curvature: settings.curvature,
-                    };
-                    let Ok(free) = FlatGuidance::default().solve(&base.free_range(), None) else { continue };
-                    let g = FlatSiteGuess::from_free_range(&free);
-                    let Some(end) = base.state(&g, free.t_go) else { continue };
+                    let Some((base, end_y, t_go)) = sweep_start(settings, h, vx, vy) else { continue };
                     for frac in [-5000.0, -1000.0, -300.0, 0.0, 300.0, 2000.0, 10_000.0, 30_000.0] {
-                        let p = FlatSiteProblem { y_f: end.y + frac - base.y_f_rate * free.t_go, ..base };
+                        let p = FlatSiteProblem { y_f: end_y + frac - base.y_f_rate * t_go, ..base };
                         total += 1;
                         match gd.solve(&p, None) {
                             Ok(s) => {
                                 let e = s.state(&p, s.t_go).unwrap();
+                                let tol = settings.tolerance.max(1e-6);
                                 assert!(
-                                    (e.x - p.problem.x_f).abs() < 1e-6 && e.vx.abs() < 1e-6,
+                                    (e.x - p.problem.x_f).abs() < tol && e.vx.abs() < tol,
                                     "{h} {vx} {vy} {frac}"
                                 );
                                 assert!(
-                                    (e.y - p.y_f - p.y_f_rate * s.t_go).abs() < 1e-6,
+                                    (e.y - p.y_f - p.y_f_rate * s.t_go).abs() < tol,
                                     "{h} {vx} {vy} {frac}"
                                 );
                                 assert!(u64::from(s.evaluations) <= gd.settings.max_evaluations());
@@ -583,7 +605,7 @@ fn a_primer_that_turns_within_the_sample_warm_starts_unshifted() {
         thrust: ThrustModel::MassDepletion { exhaust_velocity: 3000.0, segments: 1 },
         curvature: true,
     };
-    let gd = FlatSiteGuidance::default();
+    let gd = FlatSiteGuidance::new(FlatSiteSettings { tolerance: TIGHT, ..Default::default() });
     let s = gd.solve(&p, None).unwrap();
     let (p0, p5) = (s.primer(0.0), s.primer(5.0));
     assert!(p0[0] * p5[0] + p0[1] * p5[1] < 0.0, "the primer reverses within the sample: {p0:?} {p5:?}");

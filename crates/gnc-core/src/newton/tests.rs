@@ -129,6 +129,44 @@ fn jacobians_where_needed_give_the_same_iterates() {
     }
 }
 
+/// A start near a solved neighbour, on the neighbour's Jacobian: the same root with no exact
+/// Jacobian where the neighbour's serves (the start evaluated without its own), the exact one
+/// where a step on it fails (a Jacobian of the wrong sign), the Jacobian ignored by a method
+/// without Broyden's update and by the starts after the first, and a non-finite one ignored.
+#[test]
+fn a_start_near_a_neighbour_steps_on_its_jacobian() {
+    let mut eq = Toy::new(3.0);
+    let neighbour = solve(&mut eq, &BROYDEN, 30, |i| (i == 0).then_some([1.9, 1.9, 2.9])).unwrap();
+    let start = |i: u32| (i == 0).then_some([2.01, 2.0, 3.02]);
+    let root = |c: &Converged<3>| c.u.iter().zip([2.0, 2.0, 3.0]).all(|(u, r)| (u - r).abs() < 1e-12);
+    let mut near = Toy::new(3.0);
+    let c = solve_near(&mut near, &BROYDEN, 30, Some(neighbour.jacobian), start).unwrap();
+    assert!(root(&c), "{:?}", c.u);
+    assert_eq!(near.exact.get(), 0, "no exact Jacobian: {} values", near.values.get());
+    let mut cold = Toy::new(3.0);
+    let exact = solve(&mut cold, &BROYDEN, 30, start).unwrap();
+    assert!(root(&exact) && cold.exact.get() >= 1);
+    // A Jacobian of the wrong sign: its step raises the merit, the exact one is evaluated there.
+    let mut wrong = Toy::new(3.0);
+    let flipped = neighbour.jacobian.map(|row| row.map(|v| -v));
+    let c = solve_near(&mut wrong, &BROYDEN, 30, Some(flipped), start).unwrap();
+    assert!(root(&c) && wrong.exact.get() >= 1, "{:?}", c.u);
+    for (method, jacobian) in [(EXACT, Some(neighbour.jacobian)), (BROYDEN, Some([[f64::NAN; 3]; 3]))] {
+        let mut a = Toy::new(3.0);
+        let ca = solve_near(&mut a, &method, 30, jacobian, start).unwrap();
+        let mut b = Toy::new(3.0);
+        let cb = solve(&mut b, &method, 30, start).unwrap();
+        assert_eq!((ca.u, ca.evaluations, a.exact.get()), (cb.u, cb.evaluations, b.exact.get()));
+    }
+    // The second start gets its exact Jacobian.
+    let mut second = Toy::new(3.0);
+    let c = solve_near(&mut second, &BROYDEN, 30, Some(flipped), |i| (i == 1).then_some([2.01, 2.0, 3.02]))
+        .unwrap();
+    let mut plain = Toy::new(3.0);
+    let p = solve(&mut plain, &BROYDEN, 30, |i| (i == 1).then_some([2.01, 2.0, 3.02])).unwrap();
+    assert_eq!((c.u, c.evaluations), (p.u, p.evaluations));
+}
+
 /// The Newton step from t = 1 towards t = 0.001 is cut where the duration reaches a quarter of
 /// itself, and so is every later step: the iteration needs five steps to get there.
 #[test]

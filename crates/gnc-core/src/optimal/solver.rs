@@ -96,6 +96,17 @@ pub(super) fn solve(
     p: &OptimalProblem,
     warm: Option<OptimalGuess>,
 ) -> Result<OptimalSolution, GuidanceError> {
+    solve_near(g, p, warm, None).map(|(s, _)| s)
+}
+
+/// [`solve`], the warm start's first step on `jacobian` where given (a neighbouring solve's,
+/// [`newton::solve_near`]); with the Jacobian the last step was taken on.
+pub(super) fn solve_near(
+    g: &OptimalGuidance,
+    p: &OptimalProblem,
+    warm: Option<OptimalGuess>,
+    jacobian: Option<M3>,
+) -> Result<(OptimalSolution, M3), GuidanceError> {
     let steps = if warm.is_some() { g.settings.warm_steps } else { g.settings.steps };
     let mut eq = ShootingEquations { p, steps, grid: (steps, 0, 0.0), tol: g.settings.tolerance };
     let mut flat: Option<Option<OptimalGuess>> = None;
@@ -110,19 +121,23 @@ pub(super) fn solve(
         };
         start.map(|s| [s.angle, s.lambda_r0, s.t_f])
     };
-    match newton::solve(&mut eq, &METHOD, g.settings.max_iterations, start) {
-        Ok(c) => Ok(OptimalSolution {
-            problem: *p,
-            angle: libm::remainder(c.u[0], core::f64::consts::TAU),
-            lambda_r0: c.u[1],
-            t_f: c.u[2],
-            lambda_xi: 0.0,
-            steps,
-            window_steps: eq.grid.1,
-            iterations: c.iterations,
-            evaluations: c.evaluations,
-            residual: c.residual,
-        }),
+    let jacobian = jacobian.filter(|_| warm.is_some());
+    match newton::solve_near(&mut eq, &METHOD, g.settings.max_iterations, jacobian, start) {
+        Ok(c) => Ok((
+            OptimalSolution {
+                problem: *p,
+                angle: libm::remainder(c.u[0], core::f64::consts::TAU),
+                lambda_r0: c.u[1],
+                t_f: c.u[2],
+                lambda_xi: 0.0,
+                steps,
+                window_steps: eq.grid.1,
+                iterations: c.iterations,
+                evaluations: c.evaluations,
+                residual: c.residual,
+            },
+            c.jacobian,
+        )),
         Err(failure) => Err(failure.into_error("no usable first guess for the optimal law")),
     }
 }

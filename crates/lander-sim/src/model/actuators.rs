@@ -62,6 +62,13 @@ pub struct Actuators {
 impl Actuators {
     /// Everything off (a coasting arc).
     pub const COAST: Actuators = Actuators { main_engine: false, jets: Jets::Off };
+
+    /// Whether the state's forces depend on the attitude: the main engine burns or the side
+    /// jets translate (a torque couple and a coast apply no force).
+    #[inline]
+    pub fn has_force(self) -> bool {
+        self.main_engine || matches!(self.jets, Jets::Translation(_))
+    }
 }
 
 /// Forces in the (r_hat, t_hat) frame, torque about the centre of mass and mass flow of an

@@ -106,16 +106,23 @@ impl Model {
     /// Time derivative of the state (paper Eq. 1 with J2, Eq. 2 with J_z = I_zz,0 m / m0).
     #[inline]
     pub fn derivative(&self, t: f64, s: &State, act: Actuators) -> State {
-        self.derivative_with(s, act, self.actuators.blowdown_if_firing(t, act))
+        let blowdown = self.actuators.blowdown_if_firing(t, act);
+        if act.has_force() {
+            self.derivative_with::<true>(s, act, blowdown)
+        } else {
+            self.derivative_with::<false>(s, act, blowdown)
+        }
     }
 
     /// [`Model::derivative`] with the side jets' blow-down factor of the instant given
     /// ([`ActuatorModel::blowdown_if_firing`](crate::model::actuators::ActuatorModel::blowdown_if_firing)).
     #[inline]
-    fn derivative_with(&self, s: &State, act: Actuators, blowdown: f64) -> State {
+    fn derivative_with<const FORCE: bool>(&self, s: &State, act: Actuators, blowdown: f64) -> State {
         let inv_r = 1.0 / s.r;
         let inv_r2 = inv_r * inv_r;
-        let (sin_d, cos_d) = libm::sincos(s.psi - s.xi);
+        // The attitude relative to the local vertical only turns forces: without `FORCE` (a
+        // coast or a torque couple, [`Actuators::has_force`] false) the loads add no term of it.
+        let (sin_d, cos_d) = if FORCE { libm::sincos(s.psi - s.xi) } else { (0.0, 0.0) };
         let loads = self.actuators.loads_with(act, sin_d, cos_d, blowdown);
         let (f_r, f_t, torque) = (loads.f_r, loads.f_t, loads.torque);
         let inv_m = 1.0 / s.m;
@@ -151,11 +158,22 @@ impl Model {
         } else {
             (a.blowdown(t), a.blowdown(t + 0.5 * h), a.blowdown(t + h))
         };
-        let k1 = self.derivative_with(s, act, b0);
-        let k2 = self.derivative_with(&(*s + k1 * (0.5 * h)), act, b_mid);
-        let k3 = self.derivative_with(&(*s + k2 * (0.5 * h)), act, b_mid);
-        let k4 = self.derivative_with(&(*s + k3 * h), act, b1);
-        (*s + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0), [b0, b1])
+        let next = if act.has_force() {
+            self.rk4_stages::<true>(s, act, h, [b0, b_mid, b1])
+        } else {
+            self.rk4_stages::<false>(s, act, h, [b0, b_mid, b1])
+        };
+        (next, [b0, b1])
+    }
+
+    /// The four stages of [`Model::rk4`] with the blow-down factors at t, t + h/2 and t + h.
+    #[inline(always)]
+    fn rk4_stages<const FORCE: bool>(&self, s: &State, act: Actuators, h: f64, b: [f64; 3]) -> State {
+        let k1 = self.derivative_with::<FORCE>(s, act, b[0]);
+        let k2 = self.derivative_with::<FORCE>(&(*s + k1 * (0.5 * h)), act, b[1]);
+        let k3 = self.derivative_with::<FORCE>(&(*s + k2 * (0.5 * h)), act, b[1]);
+        let k4 = self.derivative_with::<FORCE>(&(*s + k3 * h), act, b[2]);
+        *s + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0)
     }
 
     /// Specific mechanical energy with the J2 potential (equatorial plane), J/kg: conserved on
