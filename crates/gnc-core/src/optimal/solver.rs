@@ -121,7 +121,7 @@ pub(super) fn solve_near(
         };
         start.map(|s| [s.angle, s.lambda_r0, s.t_f])
     };
-    let jacobian = jacobian.filter(|_| warm.is_some());
+    // The Jacobian goes to the first start, the warm one (none without it).
     match newton::solve_near(&mut eq, &METHOD, g.settings.max_iterations, jacobian, start) {
         Ok(c) => Ok((
             OptimalSolution {

@@ -243,6 +243,31 @@ mod tests {
         assert!((tr.psi_dot + jdot * s.psi_dot / j).abs() < 1e-12);
     }
 
+    /// Without a force (a coast, a torque couple) the derivative skips the attitude's sine and
+    /// cosine and is the one with them to the bit; the main engine and translating jets have a
+    /// force.
+    #[test]
+    fn a_state_without_force_skips_the_attitude_to_the_bit() {
+        let m = model();
+        let s = State { psi: 0.3, ..start() };
+        for act in [Actuators::COAST, Actuators { main_engine: false, jets: Jets::Torque(-1) }] {
+            assert!(!act.has_force());
+            let (with, without) =
+                (m.derivative_with::<true>(&s, act, 0.8), m.derivative_with::<false>(&s, act, 0.8));
+            assert_eq!(format!("{with:?}"), format!("{without:?}"));
+            assert_eq!(
+                m.derivative(0.0, &s, act),
+                m.derivative_with::<true>(&s, act, m.actuators.blowdown_if_firing(0.0, act))
+            );
+        }
+        for act in [
+            Actuators { main_engine: true, jets: Jets::Off },
+            Actuators { main_engine: false, jets: Jets::Translation(1) },
+        ] {
+            assert!(act.has_force());
+        }
+    }
+
     #[test]
     fn main_engine_thrusts_along_the_body_axis() {
         let m = model();
