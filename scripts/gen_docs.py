@@ -5,7 +5,7 @@ One definition per parameter and per column: the references are made from the co
 written by hand.
 
 - ``docs/configuration.md``: every key of every section of the configuration, found as
-  ``scripts/gen_stubs.py`` finds them (``pub struct Config`` in ``crates/lander-sim/src/config.rs``,
+  ``scripts/gen_stubs.py`` finds them (``pub struct Config`` in ``crates/lander-sim/src/config/mod.rs``,
   its fields the sections, nested structs the sub-sections). A key's meaning is its ``///``
   comment, its unit the comment's ("Initial mass m0, kg.") or its name's (``_deg``, ``_deg_s``),
   its default (and, where it differs, the value under ``--paper-rules``) what ``montecarlo

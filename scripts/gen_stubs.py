@@ -3,7 +3,7 @@
 
 One definition per parameter: a configuration field is declared once, with its doc comment, in
 the Rust struct of its section, and this script carries it to the Python type stubs. Starting
-from ``pub struct Config`` in ``crates/lander-sim/src/config.rs``, every field ``<section>:
+from ``pub struct Config`` in ``crates/lander-sim/src/config/mod.rs``, every field ``<section>:
 <Type>`` is a section; ``pub struct <Type>`` is looked up in ``crates/*/src/**/*.rs`` and becomes
 a class ``<Section>Section`` (the section's path in CamelCase: ``phase_a`` -> ``PhaseASection``,
 ``phase_a.flat`` -> ``PhaseAFlatSection``; the runtime, ``crates/pylander/src/config.rs``, names
@@ -39,7 +39,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-CONFIG_RS = Path("crates/lander-sim/src/config.rs")
+CONFIG_RS = Path("crates/lander-sim/src/config/mod.rs")
 STUB = Path("python/pylander/_pylander.pyi")
 SOURCES = "crates/*/src/**/*.rs"
 

@@ -1,40 +1,15 @@
 #!/usr/bin/env bash
-# The whole test suite: formatting, lints, the no_std builds (bare metal), the Rust tests, the C
-# program of the C interface (examples/c/build.sh), then the Python package (built in release
-# mode and installed into the virtual environment .venv, created here when absent; $PYLANDER_VENV
-# chooses another directory) and its tests.
+# The whole test suite: formatting, lints, the layout of the sources, the no_std builds (bare
+# metal), the Rust tests, the C program of the C interface, then the Python package (built and
+# installed into the virtual environment .venv, created when absent; $PYLANDER_VENV chooses
+# another) and its tests. docs/testing.md says what each stage checks and why it is built so.
 #
 #   bash scripts/test.sh          the default tier (what CI runs)
 #   bash scripts/test.sh --slow   the default tier and the slow tier: the Rust tests marked
 #                                 #[ignore] (with their reason) and the pytest tests marked slow
 #
-# Every build is made once per profile and feature set, and no test runs twice:
-#   - the no_std builds of gnc-core are `cargo check` for a bare-metal target (without and with
-#     serde): an rlib's code generation adds nothing to what proves it builds without std (every
-#     item of std it used would be a resolution error on a target that has no std), and a
-#     host check without std would prove nothing more;
-#   - clippy and `cargo test` build lander-sim with its `parquet` feature (the feature set that
-#     includes everything); the only code without it returns the error of a binary built
-#     without Parquet support (`DirError::FormatUnavailable`, whose message and exit code exist
-#     and are tested in every build), linted with the library and the binary in the stage
-#     "lander-sim without parquet" (a test build without the feature would compile lander-sim
-#     and its tests a second time for that one line);
-#   - the benches are type-checked and linted by clippy (--all-targets), and `cargo test` leaves
-#     their crate out (it has no tests; its test build would only compile criterion once more).
-#     `cargo bench --no-run`
-#     would add only their release code generation and linking: pure Rust without a build script
-#     or foreign code, which cannot fail once the code type-checks, for the price of a release
-#     build of criterion and its dependencies. It is not run here;
-#   - pytest runs that `montecarlo` (the test profile's, with `parquet`, through
-#     $PYLANDER_MONTECARLO): a release build of the binary would compile every dependency once
-#     more for no check the Rust tests do not make;
-#   - the Python extension is built in the profile `python-test` (the release profile at
-#     opt-level 0, without LTO: `MATURIN_PEP517_ARGS`), the same code as the release wheel
-#     unoptimised: on a 2-core machine a clean build in 104 s against 272 s at opt-level 1, for
-#     pytest in 150 s against 120-131 s (its time is mostly its plots and reports).
 # Each stage prints `== name` and `-- name: N s (C s CPU)`, its wall time and the CPU time of
-# its processes (user + system: what the stage costs whatever else the machine runs); a table of
-# the stage times ends the output (also when a stage fails).
+# its processes; a table of the stage times ends the output (also when a stage fails).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -43,7 +18,7 @@ for arg in "$@"; do
     case "$arg" in
     --slow) SLOW=1 ;;
     -h | --help)
-        sed -n '2,10p' "$0" | sed 's/^# \{0,1\}//'
+        sed -n '2,9p' "$0" | sed 's/^# \{0,1\}//'
         exit 0
         ;;
     *)
@@ -152,6 +127,7 @@ MARKERS=(-m "not slow")
 [ "$SLOW" = 1 ] && MARKERS=()
 
 stage "cargo fmt --check" cargo fmt --all --check
+stage "layout of the sources (files within 900 lines, no import circle)" python3 scripts/check_layout.py
 stage "cargo clippy (workspace, all targets, lander-sim/parquet)" \
     cargo clippy --workspace --all-targets --features lander-sim/parquet -- -D warnings
 stage "gnc-core on bare metal ($BARE_METAL: Cortex-M4F/M7), without and with serde" bare_metal

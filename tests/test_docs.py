@@ -165,3 +165,43 @@ def test_no_document_or_source_speaks_of_the_history_of_the_work() -> None:
 )
 def test_the_readme_links_each_document(doc: str) -> None:
     assert f"docs/{doc}" in README.read_text(encoding="utf-8"), f"README.md does not link docs/{doc}"
+
+
+def test_no_file_cites_a_document_outside_the_repository() -> None:
+    """The repository is read on its own: no tracked file cites the specification it was built
+    from (its sections are docs/model.md's, cited as "model §n" or "docs/model.md §n")."""
+    name = "SP" + "EC"  # spelled apart, so that this file does not cite it either
+    pattern = re.compile(rf"\b{name}\b")
+    files = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True, check=True).stdout
+    citing = []
+    for rel in files.split():
+        path = ROOT / rel
+        if path.suffix in {".png", ".parquet", ".a", ".so"} or not path.is_file():
+            continue
+        try:
+            text = path.read_text(encoding="utf-8")
+        except UnicodeDecodeError:
+            continue
+        citing += [f"{rel}:{i}" for i, line in enumerate(text.splitlines(), 1) if pattern.search(line)]
+    assert not citing, citing
+
+
+def test_the_layout_check_finds_a_circle_and_a_long_file(tmp_path: Path) -> None:
+    """scripts/check_layout.py (a stage of scripts/test.sh, over this repository) on a small crate: two files that use each other (one inline, one by a
+    `use` tree) and a file of 901 lines fail it; a child using its parent does not."""
+    src = tmp_path / "crates" / "demo" / "src"
+    (src / "a").mkdir(parents=True)
+    (src / "lib.rs").write_text("pub mod a;\npub mod b;\npub mod c;\n")
+    (src / "a.rs").write_text("mod child;\n// crate::c is only named in a comment\npub fn f() { crate::b::g() }\n")
+    (src / "a" / "child.rs").write_text("use super::f;\n")
+    (src / "b.rs").write_text("use crate::{a::{self, f}, c as other};\npub fn g() {}\n")
+    (src / "c.rs").write_text("\n" * 901)
+    script = ROOT / "scripts" / "check_layout.py"
+    proc = subprocess.run([sys.executable, str(script), "--root", str(tmp_path)], capture_output=True, text=True)
+    assert proc.returncode == 1
+    assert "import circle between a, b" in proc.stderr, proc.stderr
+    assert "crates/demo/src/c.rs: 901 lines" in proc.stderr, proc.stderr
+    (src / "b.rs").write_text("pub fn g() {}\n")
+    (src / "c.rs").write_text("use crate::a::child;\n")
+    proc = subprocess.run([sys.executable, str(script), "--root", str(tmp_path)], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr

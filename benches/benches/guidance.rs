@@ -11,8 +11,8 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use gnc_core::flat::{FlatGuess, FlatGuidance, FlatProblem, mean_thrust_acceleration};
 use gnc_core::{DescentMeasurement, GuidanceLaw, PhaseAGuidance, PhaseAParams, PhaseATarget};
+use gnc_core::{FlatGuess, FlatGuidance, FlatProblem, mean_thrust_acceleration};
 
 const MU: f64 = 4.902800066e12;
 const R_M: f64 = 1_737_400.0;

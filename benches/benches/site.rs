@@ -15,9 +15,9 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use gnc_core::flat::FlatProblem;
-use gnc_core::flat_site::{FlatSiteGuidance, FlatSiteProblem, FlatSiteSettings, RangeModel};
-use gnc_core::optimal::{OptimalGuidance, OptimalProblem, OptimalSettings, OptimalSite, OptimalSiteProblem};
+use gnc_core::FlatProblem;
+use gnc_core::{FlatSiteGuidance, FlatSiteProblem, FlatSiteSettings, RangeModel};
+use gnc_core::{OptimalGuidance, OptimalProblem, OptimalSettings, OptimalSite, OptimalSiteProblem};
 
 const MU: f64 = 4.902800066e12;
 const R_M: f64 = 1_737_400.0;

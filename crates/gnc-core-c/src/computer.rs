@@ -2,11 +2,11 @@
 
 use std::ffi::c_char;
 
-use gnc_core::computer::{ControlOutput, PhaseASample};
 use gnc_core::{
     BangOffBangCommand, DescentMeasurement, FlightComputer, GuidanceError, JetAllocation, JetRule,
     MainEngineRule,
 };
+use gnc_core::{ControlOutput, PhaseASample};
 
 use crate::params::{GncParams, flight_computer};
 use crate::status::{Failure, GncStatus, check_pointer, guarded, read, write};

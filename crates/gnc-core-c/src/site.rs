@@ -3,12 +3,12 @@
 
 use std::ffi::c_char;
 
-use gnc_core::flat_site::{FlatSiteGuidance, FlatSiteSettings};
-use gnc_core::phase_a::PhaseASite;
+use gnc_core::PhaseASite;
 use gnc_core::{
     AlongTrackParams, IgnitionDecision, IgnitionParams, IgnitionReason, RaiseParams, RecoastParams,
     SiteHoldParams, SiteTarget,
 };
+use gnc_core::{FlatSiteGuidance, FlatSiteSettings};
 
 use crate::computer::{GncControlOutput, GncFlightComputer, GncMeasurement, GncPhaseBOutput, handle};
 use crate::status::{Failure, GncStatus, check_pointer, guarded, read, write};

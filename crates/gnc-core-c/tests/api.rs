@@ -4,7 +4,7 @@
 use std::ffi::CStr;
 use std::ptr::{null, null_mut};
 
-use gnc_core::computer::PhaseASample;
+use gnc_core::PhaseASample;
 use gnc_core::{DescentMeasurement, FlatGuidance, FlatProblem, FlightComputer, FlightComputerParams};
 use gnc_core_c::*;
 
@@ -334,9 +334,9 @@ fn the_flat_solver_reports_every_outcome() {
 /// (b) at its time give gnc-core's bits.
 #[test]
 fn the_site_gives_gnc_cores_bits() {
-    use gnc_core::flat_site::{FlatSiteGuidance, FlatSiteSettings};
-    use gnc_core::phase_a::PhaseASite;
+    use gnc_core::PhaseASite;
     use gnc_core::{AlongTrackParams, IgnitionDecision, IgnitionParams, SiteHoldParams, SiteTarget};
+    use gnc_core::{FlatSiteGuidance, FlatSiteSettings};
     let mut site = std::mem::MaybeUninit::<GncSiteTarget>::uninit();
     // SAFETY: a writable GncSiteTarget.
     assert_eq!(unsafe { gnc_site_target_default(site.as_mut_ptr()) }, GncStatus::Ok);

@@ -1,6 +1,6 @@
 //! Adaptive attitude tracking, paper Eqs. 21-24 (model §4).
 
-use gnc_core::adaptive::lyapunov_p;
+use gnc_core::control::adaptive::lyapunov_p;
 use gnc_core::{AdaptiveAttitude, AdaptiveGains, AttitudeCommand};
 use std::f64::consts::PI;
 

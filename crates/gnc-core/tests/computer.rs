@@ -1,7 +1,7 @@
 //! The flight computer: sample scheduling rules of phase (a), the hysteresis memory of phase (b),
 //! and the control cycle (adaptive torque, PWM with the modelled blow-down).
 
-use gnc_core::computer::PhaseASample;
+use gnc_core::PhaseASample;
 use gnc_core::{
     BangOffBangParams, ControlParams, DescentMeasurement, FlightComputer, FlightComputerParams,
     MainEngineRule, PhaseAParams, Pwm, PwmParams, VehicleModel,
@@ -237,9 +237,9 @@ fn bad_parameters_are_named() {
 
 /// A flight computer with a site 5 m short of a vehicle hovering vertical at 30 m (model §13.5).
 fn site_hold_case() -> (FlightComputer, DescentMeasurement) {
-    use gnc_core::flat_site::{FlatSiteGuidance, FlatSiteSettings};
-    use gnc_core::phase_a::PhaseASite;
+    use gnc_core::PhaseASite;
     use gnc_core::{AlongTrackParams, SiteHoldParams, SiteTarget};
+    use gnc_core::{FlatSiteGuidance, FlatSiteSettings};
     let omega = gnc_core::constants::moon::ROTATION_RATE;
     let r = R_M + 30.0;
     let m = DescentMeasurement { r, xi: 0.0, v_r: -1.0, v_t: omega * r, psi: 0.0, psi_dot: 0.0, mass: 700.0 };
@@ -297,4 +297,38 @@ fn phase_b_without_a_site_ignores_the_time() {
     let bob = gnc_core::BangOffBang::default();
     assert_eq!(bob.command(&m, true).unwrap(), bob.command_with_reference(&m, true, 0.0).unwrap());
     assert_eq!(bob.command_with_reference(&m, true, f64::NAN).unwrap_err().name, "v_ref");
+}
+
+/// The modes of the descent's timeline (`gnc_core::computer`): phase (a) from the start without
+/// a site, the coast with one; phase (b)'s first sample with a site 5 m off hovers, and the
+/// hover ends once the estimate, its sigma and the rate relative to the site are within their
+/// bounds with the body vertical; without a site phase (b) never hovers.
+#[test]
+fn the_modes_follow_the_timeline() {
+    use gnc_core::Mode;
+    let mut free = FlightComputer::new(&FlightComputerParams::default()).unwrap();
+    assert_eq!(free.mode(), Mode::PhaseA);
+    assert!(matches!(free.phase_a_sample(0.0, &periselenium()).unwrap(), PhaseASample::Solved(_)));
+    assert_eq!(free.mode(), Mode::PhaseA);
+    let (mut fc, m) = site_hold_case();
+    free.phase_b_sample_at(0.0, &m).unwrap();
+    assert_eq!(free.mode(), Mode::PhaseB);
+    assert_eq!(fc.mode(), Mode::Coast);
+    fc.phase_b_sample_at(0.0, &m).unwrap();
+    assert_eq!((fc.mode(), fc.hover_duration(0.0)), (Mode::Hover, Some(0.0)));
+    // At rest over the site (the Moon's rotation), vertical: the fixes pull the estimate in.
+    let omega = gnc_core::constants::moon::ROTATION_RATE;
+    let mut t = 0.0;
+    while fc.mode() == Mode::Hover && t < 60.0 {
+        t += 0.2;
+        let over = DescentMeasurement { xi: -5.0 / R_M + omega * t, ..m };
+        fc.phase_b_sample_at(t, &over).unwrap();
+    }
+    assert_eq!(fc.mode(), Mode::PhaseB, "still hovering after {t} s");
+    let hovered = fc.hover_duration(t).unwrap();
+    assert!(hovered > 0.0 && hovered < 60.0, "{hovered}");
+    assert_eq!(
+        [Mode::Coast, Mode::Raise, Mode::PhaseA, Mode::Hover, Mode::PhaseB].map(Mode::name),
+        ["coast", "raise", "phase_a", "hover", "phase_b"]
+    );
 }

@@ -1,7 +1,7 @@
 //! Phase (a) locally-flat guidance (model §3.1, 10; paper Eqs. 15-20).
 
 use gnc_core::GuidanceError;
-use gnc_core::flat::{
+use gnc_core::{
     FlatGuess, FlatGuidance, FlatProblem, FlatSolution, FlatSolverSettings, mean_thrust_acceleration,
 };
 use proptest::prelude::*;

@@ -2,7 +2,7 @@
 //! `tests/data/optimal_phase_a.json` (indirect shooting with an adaptive 8th-order integrator at
 //! rtol 1e-11, the nominal case also checked by a direct transcription: 360.1128 s).
 
-use gnc_core::optimal::{OptimalGuess, OptimalGuidance, OptimalProblem, OptimalSettings, TiltLimit};
+use gnc_core::{OptimalGuess, OptimalGuidance, OptimalProblem, OptimalSettings, TiltLimit};
 use serde::Deserialize;
 
 #[derive(Debug, Deserialize)]

@@ -3,8 +3,8 @@
 //! state with the site turning with the Moon, the last solution flown to its end (model §3.1).
 //! From the nominal periselenium, a site 2 km beyond the free-range optimum's end.
 
-use gnc_core::flat_site::{FlatSiteGuidance, FlatSiteSettings, RangeModel};
 use gnc_core::{DescentMeasurement, GuidanceLaw, PhaseAGuidance, PhaseAParams, PhaseASite, PhaseATarget};
+use gnc_core::{FlatSiteGuidance, FlatSiteSettings, RangeModel};
 
 const MU: f64 = 4.902800066e12;
 const R_M: f64 = 1_737_400.0;

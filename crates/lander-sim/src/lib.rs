@@ -19,6 +19,7 @@ pub mod error;
 pub mod flight;
 pub mod model;
 pub mod output;
+pub mod validation;
 
 // The crate's modules at their flat paths (`lander_sim::montecarlo`, `lander_sim::sim`, ...), so
 // that code written against them keeps compiling.

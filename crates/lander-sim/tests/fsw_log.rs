@@ -3,7 +3,9 @@
 //! paper's campaign (replayed by the C program `examples/c/replay.c`) is still what this build
 //! records.
 
-use lander_sim::fsw_log::{self, FswLog, replay, write_fsw_log};
+use lander_sim::fsw_log::{
+    self, COLUMN_TYPES, COLUMNS, ColumnType, FswLog, LogCell, log_rows, replay, write_fsw_log,
+};
 use lander_sim::{Config, fly_run, fly_run_logged};
 
 fn text(log: &FswLog) -> String {
@@ -271,4 +273,32 @@ fn the_committed_site_log_is_a_fresh_recording() {
     );
     assert!(committed.starts_with(fsw_log::TITLE_3));
     replay(&committed).unwrap();
+}
+
+#[test]
+fn every_cell_of_a_logged_run_has_its_columns_type() {
+    let mut cfg = Config::default();
+    cfg.thrust_estimation.time_constant = 0.5; // accelerometer calls too (format 2)
+    let (_, log) = fly_run_logged(&cfg, 1, 0, 1.0).unwrap();
+    // A descent to a site: the coast samples (format 3).
+    cfg.target.site_downrange_km = Some(395.0);
+    let (_, site_log) = fly_run_logged(&cfg, 1, 0, 1.0).unwrap();
+    let mut seen = [false; COLUMNS.len()];
+    for row in log_rows(&log).chain(log_rows(&site_log)) {
+        for (j, cell) in row.iter().enumerate() {
+            let ok = match (cell, COLUMN_TYPES[j]) {
+                (LogCell::F64(_), ColumnType::Float)
+                | (LogCell::Int(_), ColumnType::Int)
+                | (LogCell::Text(_), ColumnType::Text) => true,
+                (LogCell::Empty, _) => continue,
+                _ => false,
+            };
+            assert!(ok, "column {}: {cell:?}", COLUMNS[j]);
+            seen[j] = true;
+        }
+    }
+    assert_eq!(log_rows(&log).count(), log.calls.len());
+    assert_eq!(log_rows(&site_log).count(), site_log.calls.len());
+    let unseen: Vec<_> = COLUMNS.iter().zip(seen).filter(|(_, s)| !s).map(|(c, _)| *c).collect();
+    assert!(unseen.is_empty(), "never written: {unseen:?}");
 }

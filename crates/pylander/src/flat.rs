@@ -1,4 +1,4 @@
-//! Phase (a) flat guidance (gnc_core::flat): `solve_flat_guidance`, `FlatSolution`,
+//! Phase (a) flat guidance (gnc_core::guidance::phase_a::flat): `solve_flat_guidance`, `FlatSolution`,
 //! `mean_thrust_acceleration`.
 
 use pyo3::prelude::*;

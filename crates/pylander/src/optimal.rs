@@ -3,7 +3,7 @@
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use gnc_core::optimal::{OptimalGuidance, OptimalSettings};
+use gnc_core::{OptimalGuidance, OptimalSettings};
 use lander_sim::InitialState;
 use lander_sim::optimality::{REFERENCE_STEPS, reference_problem};
 

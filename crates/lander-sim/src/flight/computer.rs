@@ -2,8 +2,8 @@
 //! software's own sections of a [`Config`] (`phase_a`, `phase_b`, `control`, `pwm`, embedded as
 //! gnc-core defines them) and its models of the vehicle and the Moon, field for field.
 
-use gnc_core::flat_site::{FlatSiteGuidance, FlatSiteSettings};
-use gnc_core::phase_a::PhaseASite;
+use gnc_core::PhaseASite;
+use gnc_core::{FlatSiteGuidance, FlatSiteSettings};
 use gnc_core::{
     FlightComputer, FlightComputerParams, GncError, IgnitionParams, MoonModel, SiteTarget, VehicleModel,
 };
@@ -11,7 +11,7 @@ use gnc_core::{
 use crate::config::Config;
 
 pub use gnc_core::DescentMeasurement as Measurement;
-pub use gnc_core::computer::{ActiveSolution, ControlOutput, PhaseASample};
+pub use gnc_core::{ActiveSolution, ControlOutput, PhaseASample};
 
 /// The parameters of the flight computer of `cfg`.
 pub fn flight_computer_params(cfg: &Config) -> FlightComputerParams {

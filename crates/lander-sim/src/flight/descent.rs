@@ -11,7 +11,7 @@
 //! its navigation instants and the accelerometer's estimators start at ignition. Without a site
 //! none of this runs: ignition is at t = 0.
 
-use gnc_core::math::wrap_pi;
+use gnc_core::wrap_pi;
 use gnc_core::{FlightComputer, GuidanceError, IgnitionDecision, JetAllocation};
 
 use crate::model::site::Site;
@@ -21,9 +21,8 @@ use crate::error::{ConfigError, FailureReason};
 use crate::flight::computer::{Measurement, PhaseASample, flight_computer};
 use crate::flight::envelope::{EnvelopeMisses, check_envelope};
 use crate::flight::fsw_log::{FswCall, FswLog};
-use crate::flight::record::{
-    Flight, GuidanceWork, HistoryRow, PadVelocity, PhaseChange, RunRecord, Touchdown,
-};
+use crate::flight::record::{Flight, GuidanceWork, HistoryRow, PhaseChange, RunRecord};
+use crate::flight::touchdown::{PadVelocity, Touchdown};
 use crate::model::actuators::{Actuators, CycleSegments, Jets, MainEngine};
 use crate::model::draws::RunDraws;
 use crate::model::dynamics::{Model, State};

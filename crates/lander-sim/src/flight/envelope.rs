@@ -3,7 +3,7 @@
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 use crate::config::Config;
-use crate::flight::record::Touchdown;
+use crate::flight::touchdown::Touchdown;
 
 /// The bounds of the envelope, each named by the `runs.csv` column of the value it bounds:
 /// the centre of mass's `v_r` and `v_t_rel`, each pad's (`pad1_v_r` ... `pad4_v_t_rel`), the
@@ -106,7 +106,7 @@ pub fn check_envelope(cfg: &Config, td: &Touchdown) -> Result<(), (String, Envel
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::flight::record::PadVelocity;
+    use crate::flight::touchdown::PadVelocity;
 
     fn soft() -> Touchdown {
         let pad = PadVelocity { v_r: -0.6, v_t_rel: 0.0 };

@@ -22,11 +22,11 @@
 use std::fmt::Write as _;
 use std::io::{self, Write};
 
-use gnc_core::computer::{ControlOutput, PhaseASample};
 use gnc_core::{
     BangOffBangCommand, FlightComputer, FlightComputerParams, GncError, GuidanceError, GuidanceLaw,
     IgnitionDecision, IgnitionReason, SiteTarget,
 };
+use gnc_core::{ControlOutput, PhaseASample};
 
 use crate::flight::computer::Measurement;
 
@@ -784,38 +784,4 @@ pub fn replay(text: &str) -> Result<ReplaySummary, String> {
         summary.calls[input.kind as usize] += 1;
     }
     Ok(summary)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::config::Config;
-
-    #[test]
-    fn every_cell_of_a_logged_run_has_its_columns_type() {
-        let mut cfg: Config = Config::default();
-        cfg.thrust_estimation.time_constant = 0.5; // accelerometer calls too (format 2)
-        let (_, log) = crate::campaign::montecarlo::fly_run_logged(&cfg, 1, 0, 1.0).unwrap();
-        // A descent to a site: the coast samples (format 3).
-        cfg.target.site_downrange_km = Some(395.0);
-        let (_, site_log) = crate::campaign::montecarlo::fly_run_logged(&cfg, 1, 0, 1.0).unwrap();
-        let mut seen = [false; COLUMNS.len()];
-        for row in log_rows(&log).chain(log_rows(&site_log)) {
-            for (j, cell) in row.iter().enumerate() {
-                let ok = match (cell, COLUMN_TYPES[j]) {
-                    (LogCell::F64(_), ColumnType::Float)
-                    | (LogCell::Int(_), ColumnType::Int)
-                    | (LogCell::Text(_), ColumnType::Text) => true,
-                    (LogCell::Empty, _) => continue,
-                    _ => false,
-                };
-                assert!(ok, "column {}: {cell:?}", COLUMNS[j]);
-                seen[j] = true;
-            }
-        }
-        assert_eq!(log_rows(&log).count(), log.calls.len());
-        assert_eq!(log_rows(&site_log).count(), site_log.calls.len());
-        let unseen: Vec<_> = COLUMNS.iter().zip(seen).filter(|(_, s)| !s).map(|(c, _)| *c).collect();
-        assert!(unseen.is_empty(), "never written: {unseen:?}");
-    }
 }

@@ -10,12 +10,14 @@ pub mod fsw_log;
 pub mod optimality;
 pub mod record;
 pub mod reference;
+pub mod touchdown;
 
 pub use computer::{
     ActiveSolution, ControlOutput, Measurement, PhaseASample, flight_computer, flight_computer_params,
 };
 pub use descent::fly;
 pub use envelope::{EnvelopeMisses, check_envelope};
-pub use record::{Flight, GuidanceWork, HistoryRow, PadVelocity, PhaseChange, RunRecord, Touchdown};
+pub use record::{Flight, GuidanceWork, HistoryRow, PhaseChange, RunRecord};
+pub use touchdown::{PadVelocity, Touchdown};
 
 pub use crate::model::initial::InitialState;

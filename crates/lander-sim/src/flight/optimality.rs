@@ -1,13 +1,13 @@
 //! The optimality gap of a run (model §12): the minimum time of phase (a) from the run's initial
 //! state and initial mass to the hover target, a point mass with the truth model's gravity (J2
-//! radial term), thrust and mass depletion, solved by [`gnc_core::optimal`], and
+//! radial term), thrust and mass depletion, solved by [`gnc_core::guidance::phase_a::optimal`], and
 //! `optimality_gap = phase_a_duration_s / phase_a_optimal_s - 1`.
 //!
 //! Asked for with `--optimality` (CLI), `CampaignOptions::optimality`, `optimality=True`
 //! (Python); without it the fields stay `None` (empty in runs.csv, NaN in pandas) and nothing
 //! is computed.
 
-use gnc_core::optimal::{OptimalGuidance, OptimalProblem, OptimalSettings, TiltLimit};
+use gnc_core::{OptimalGuidance, OptimalProblem, OptimalSettings, TiltLimit};
 
 use crate::config::Config;
 use crate::flight::record::RunRecord;

@@ -7,11 +7,11 @@
 //! positive beyond the site.
 //!
 //! The reach of a start after a coast of t_c seconds is where the true minimum-time braking arc
-//! (model §12, [`gnc_core::optimal`]) from the coasted state ends, in surface coordinates: the
+//! (model §12, [`gnc_core::guidance::phase_a::optimal`]) from the coasted state ends, in surface coordinates: the
 //! site a vehicle igniting at t_c reaches at no extra cost. The window of a start is the reach
 //! between no coast and the coast limit.
 
-use gnc_core::optimal::{OptimalGuidance, OptimalProblem, OptimalSettings, TiltLimit};
+use gnc_core::{OptimalGuidance, OptimalProblem, OptimalSettings, TiltLimit};
 
 use crate::config::Config;
 use crate::model::actuators::{Actuators, Jets};

@@ -1,0 +1,65 @@
+//! The landing site as the flight computer targets it (model §13), and why it gives it up.
+
+use crate::estimation::along_track::AlongTrackParams;
+use crate::guidance::coast::ignition::IgnitionParams;
+use crate::guidance::phase_a::PhaseASite;
+use crate::guidance::phase_b::site_hold::SiteHoldParams;
+
+use super::FlightComputer;
+
+/// A landing site as the flight computer targets it (model §13): phase (a) to it, phase (b)
+/// holding it on its own along-track estimate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SiteTarget {
+    /// The site and the site laws of phase (a).
+    pub site: PhaseASite,
+    /// Phase (a) targets the site while the solution in force has more than this to go, s; the
+    /// last samples fly the free-range problem to the hover point.
+    pub horizon: f64,
+    /// Phase (b)'s reference velocity (model §13.5).
+    pub hold: SiteHoldParams,
+    /// Phase (b)'s along-track estimate (model §13.5).
+    pub along_track: AlongTrackParams,
+    /// The ignition rules of the coast (model §13.4).
+    pub ignition: IgnitionParams,
+}
+
+/// Why the flight computer gave its landing site up (model §13.4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SiteAbandon {
+    /// The latest-ignition rule fired during a coast: the start sinks.
+    LatestIgnition,
+    /// The optimal law's arc to the site passed more than 5 m below the hover point before its
+    /// end (a stretched minimum-time arc has no altitude constraint).
+    ArcDives,
+    /// At the mid-course coast's check, the site lay short of the reach by more than
+    /// `recoast.max_short_m`.
+    ShortOfReach,
+}
+
+impl SiteAbandon {
+    /// Its name in the records: `latest_ignition`, `arc_dives`, `short_of_reach`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            SiteAbandon::LatestIgnition => "latest_ignition",
+            SiteAbandon::ArcDives => "arc_dives",
+            SiteAbandon::ShortOfReach => "short_of_reach",
+        }
+    }
+}
+
+impl FlightComputer {
+    /// Gives the site up: phase (a) flies the free-range problem from now on and phase (b) does
+    /// not hold (model §13: a start ignited by the latest-ignition rule, or whose site arc
+    /// dives, lands short of the site rather than fly an arc without an altitude constraint).
+    pub fn abandon_site(&mut self, why: SiteAbandon) {
+        if self.site.take().is_some() {
+            self.abandoned = Some(why);
+        }
+    }
+
+    /// Why the flight computer gave its landing site up, if it did.
+    pub fn site_abandoned(&self) -> Option<SiteAbandon> {
+        self.abandoned
+    }
+}
