@@ -341,6 +341,7 @@ _OUTCOME_COLORS: dict[str, Any] = {
     "non_finite": (0.65, 0.34, 0.16),
     "mass_depleted": (0.97, 0.51, 0.75),
     "site_unreachable": (0.12, 0.47, 0.71),
+    "stalled": (0.40, 0.40, 0.00),
     "panic": (0.0, 0.0, 0.0),
 }
 

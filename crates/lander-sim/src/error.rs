@@ -62,6 +62,14 @@ pub enum FailureReason {
     /// stretches at `target.coast_limit_s`); the time of the sample that gave up, s, and the
     /// site's distance beyond the reach, m (negative: short of it).
     SiteUnreachable(f64, f64),
+    /// The event loop took more control cycles than the time limit allows (a loop that stopped
+    /// advancing in time, a defect of this software): the time, s, and the budget of cycles.
+    Stalled {
+        /// Simulation time of the cycle past the budget, s.
+        t: f64,
+        /// The budget: `integrator.time_limit / pwm.duty_cycle` plus the restarts allowed.
+        cycles: u64,
+    },
     /// The run panicked (a defect of this software, caught at the run boundary so that the rest
     /// of the campaign is unaffected); the panic's message.
     Panic(String),
@@ -69,7 +77,7 @@ pub enum FailureReason {
 
 impl FailureReason {
     /// A short machine-readable code: crash, time_limit, guidance, non_finite, mass_depleted,
-    /// invalid_initial, site_unreachable, panic.
+    /// invalid_initial, site_unreachable, stalled, panic.
     pub fn code(&self) -> &'static str {
         match self {
             FailureReason::Crash(_) => "crash",
@@ -79,6 +87,7 @@ impl FailureReason {
             FailureReason::MassDepleted(_) => "mass_depleted",
             FailureReason::InvalidInitial(_) => "invalid_initial",
             FailureReason::SiteUnreachable(..) => "site_unreachable",
+            FailureReason::Stalled { .. } => "stalled",
             FailureReason::Panic(_) => "panic",
         }
     }
@@ -98,6 +107,11 @@ impl fmt::Display for FailureReason {
                 "site_unreachable: at t = {t:.3} s the site lies {:.1} km {} the braking arc's reach",
                 excess.abs() / 1e3,
                 if *excess < 0.0 { "short of" } else { "beyond" }
+            ),
+            FailureReason::Stalled { t, cycles } => write!(
+                f,
+                "stalled: at t = {t:.3} s the event loop had taken its {cycles} control cycles \
+                 (integrator.time_limit / pwm.duty_cycle and the phases' restarts)"
             ),
             FailureReason::Panic(message) => write!(f, "panic: {message}"),
         }

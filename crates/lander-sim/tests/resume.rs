@@ -1,7 +1,7 @@
 //! Crash-safe, resumable campaign directories (`montecarlo --resume`): a campaign killed with
 //! SIGKILL or interrupted with SIGINT part-way and resumed has the same runs file, byte for byte,
 //! and the same summary (but for the wall time) as an uninterrupted one; a resume that does not
-//! match the manifest is exit 2 naming what differs.
+//! match the manifest is exit 2 naming what differs; SIGTERM stops a campaign within a second.
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
@@ -156,6 +156,29 @@ fn a_campaign_killed_part_way_and_resumed_equals_an_uninterrupted_one() {
 #[test]
 fn a_campaign_interrupted_by_sigint_exits_130_and_resumes_to_the_same_files() {
     sigint_then_resume("csv");
+}
+
+/// A site campaign at dispersion scale 3 (its runs the hardest to end: long coasts, raises and
+/// sites given up) stops within a second of SIGTERM, exit 130, with its finished runs
+/// committed.
+#[test]
+fn sigterm_ends_a_site_campaign_at_dispersion_scale_3_within_a_second() {
+    let d = tmp("sigterm-site");
+    let config = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/pinpoint.toml");
+    let mut args = campaign_args(&d, "csv", 2000);
+    args.extend(["--dispersion-scale", "3", "--config", config.to_str().unwrap()].map(String::from));
+    let child = start_and_wait(&args, &d, 10);
+    let sent = Instant::now();
+    let kill = Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap();
+    assert!(kill.success());
+    let out = child.wait_with_output().unwrap();
+    let took = sent.elapsed();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{stderr}");
+    assert!(took < Duration::from_secs(1), "SIGTERM took {took:?} to end the campaign");
+    let done = next_run(&d);
+    assert!((10..2000).contains(&done), "stopped after {done} runs");
+    std::fs::remove_dir_all(&d).ok();
 }
 
 #[cfg(feature = "parquet")]

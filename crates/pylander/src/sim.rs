@@ -109,7 +109,8 @@ impl Run {
     fn success(&self) -> bool {
         self.flight.record.success
     }
-    /// Failure code (crash, time_limit, guidance, non_finite, mass_depleted) or ``None``.
+    /// Failure code (crash, time_limit, guidance, non_finite, mass_depleted, invalid_initial,
+    /// site_unreachable, stalled, panic) or ``None``.
     #[getter]
     fn failure(&self) -> Option<&'static str> {
         self.flight.record.failure.as_ref().map(|f| f.code())

@@ -64,8 +64,10 @@ impl FlightComputer {
             return Ok(Some(PhaseASample::Coast));
         }
         if left <= 1e-9 {
+            // The raise's solution ends now: this sample solves the free-range problem afresh.
             self.end_raise(t, t0);
             self.abandon_site(SiteAbandon::LatestIgnition);
+            self.active = None;
             return Ok(None);
         }
         let plan = raised(&problem, &RaiseParams { max_s: left, ..p }).map(|end| {

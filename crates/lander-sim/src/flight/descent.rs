@@ -80,6 +80,40 @@ struct Sim<'a> {
     fsw_log: Option<&'a mut FswLog>,
     /// The landing site, if any.
     site: Option<Site>,
+    /// The control cycles this run may still take.
+    cycles: CycleBudget,
+}
+
+/// The bound of a run's work, enforced: the control cycles of its event loops (the coast's and
+/// the descent's), at most `time_limit / duty_cycle` of them plus [`CycleBudget::RESTARTS`]
+/// (the cycles of no length where a phase's grid restarts: a phase change, a raise's end, a
+/// mid-course coast). A cycle past the budget is the run's failure
+/// ([`FailureReason::Stalled`]): a loop that stops advancing in time (a defect) ends the run
+/// instead of spinning.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct CycleBudget {
+    left: u64,
+    max: u64,
+}
+
+impl CycleBudget {
+    /// Cycles of no length a run may take beside its time limit's.
+    pub(crate) const RESTARTS: u64 = 1000;
+
+    /// The budget of a run of `cfg`.
+    pub(crate) fn of(cfg: &Config) -> Self {
+        let max = (cfg.integrator.time_limit / cfg.pwm.duty_cycle).ceil() as u64 + Self::RESTARTS;
+        CycleBudget { left: max, max }
+    }
+
+    /// One control cycle at time t: its failure past the budget.
+    pub(crate) fn spend(&mut self, t: f64) -> Result<(), FailureReason> {
+        if self.left == 0 {
+            return Err(FailureReason::Stalled { t, cycles: self.max });
+        }
+        self.left -= 1;
+        Ok(())
+    }
 }
 
 /// What the event loop counts besides the state.
@@ -238,6 +272,7 @@ impl Sim<'_> {
         let mut j: u64 = 0;
         loop {
             let t_c = t0 + j as f64 * dc;
+            self.cycles.spend(t_c).map_err(Stop::Failed)?;
             self.t = t_c;
             let navigation = j.is_multiple_of(n_a);
             let m = self.sensors.measure(&self.s, navigation);
@@ -393,6 +428,7 @@ pub(crate) fn fly_validated(
         jet_propellant: 0.0,
         fsw_log,
         site: Site::of(cfg),
+        cycles: CycleBudget::of(cfg),
     };
     let mut counters = Counters::default();
     let mut phase_change = None;
@@ -513,6 +549,9 @@ fn descend(
     loop {
         let phase_b = sim.phase == Phase::B;
         let t_c = phase_start + j as f64 * dc;
+        if let Err(stalled) = sim.cycles.spend(t_c) {
+            return Stop::Failed(stalled);
+        }
         sim.t = t_c;
         // Truth -> sensors (the altimeter and the velocimeter at the navigation instants: the
         // guidance samples of phase (a), every cycle of phase (b)).
@@ -608,5 +647,26 @@ fn descend(
             continue;
         }
         j += 1;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The budget is time_limit / duty_cycle cycles and the restarts; the cycle past it is the
+    /// run's `stalled` failure, at that cycle's time.
+    #[test]
+    fn a_run_past_its_cycle_budget_stalls() {
+        let mut cfg = Config::default();
+        cfg.integrator.time_limit = 1.0;
+        let mut budget = CycleBudget::of(&cfg);
+        let max = 10 + CycleBudget::RESTARTS;
+        assert_eq!(budget, CycleBudget { left: max, max });
+        for k in 0..max {
+            budget.spend(k as f64 * 0.1).unwrap();
+        }
+        assert_eq!(budget.spend(7.5), Err(FailureReason::Stalled { t: 7.5, cycles: max }));
+        assert_eq!(FailureReason::Stalled { t: 7.5, cycles: max }.code(), "stalled");
     }
 }
