@@ -20,7 +20,15 @@
  *       inputs in order, and every output must equal the recorded one bit for bit (the log's
  *       decimals are shortest round-trip, so strtod gives back the exact doubles).
  *
- * Exits 0 only if all of that holds. Build and run: bash examples/c/build.sh.
+ *   (c) replays tests/data/fsw_log_site_3.csv again with faults injected: before each of its
+ *       calls, the same call with a time the flight computer must refuse (NaN, +-inf, 1e300,
+ *       negative, before the last call's), and before the site is set, a site with a NaN angle
+ *       and one with an infinite rate; each must be INVALID_ARGUMENT naming its field, and the
+ *       recorded calls that follow must still give the recorded outputs bit for bit.
+ *
+ * Exits 0 only if all of that holds. With arguments, `replay LOG...` replays each log given
+ * instead (exit 0 when all are bit for bit); an option is refused with exit 2.
+ * Build and run: bash examples/c/build.sh.
  */
 #include <errno.h>
 #include <math.h>
@@ -427,6 +435,43 @@ static void same_text(int column, const char *name, const char *replayed) {
     }
 }
 
+/* Fault injection (a replay with `inject` set): before each timed call of the log, the same
+ * call with a time the flight computer must refuse (NaN, +inf, -inf, 1e300, negative, and
+ * before the last call's), each INVALID_ARGUMENT naming `t`; the recorded call that follows must
+ * still give the recorded outputs bit for bit: a refused call leaves the flight computer as it
+ * was. `refused` counts the refusals. */
+static int inject = 0;
+static long refused = 0;
+static double last_t = -1.0;
+
+enum call_kind { CALL_PHASE_A, CALL_PHASE_B, CALL_CONTROL, CALL_COAST, CALL_COAST_CONTROL };
+
+static void refuse_times(GncFlightComputer *fc, enum call_kind kind, const GncMeasurement *m, uint8_t phase_b) {
+    double bad[7] = {NAN, INFINITY, -INFINITY, 1e300, -1.0, last_t - 1e-3, 0.0};
+    size_t n = last_t > 0.0 ? 6 : 5;
+    for (size_t i = 0; i < n; i++) {
+        GncStatus st = GNC_STATUS_OK;
+        GncPhaseAOutput a;
+        GncPhaseBOutput b;
+        GncControlOutput c;
+        GncCoastOutput k;
+        switch (kind) {
+        case CALL_PHASE_A: st = gnc_fc_phase_a_sample(fc, bad[i], m, &a); break;
+        case CALL_PHASE_B: st = gnc_fc_phase_b_sample_at(fc, bad[i], m, &b); break;
+        case CALL_CONTROL: st = gnc_fc_control_cycle(fc, bad[i], m, phase_b, &c); break;
+        case CALL_COAST: st = gnc_fc_coast_sample(fc, bad[i], m, &k); break;
+        case CALL_COAST_CONTROL: st = gnc_fc_coast_control_cycle(fc, bad[i], m, &c); break;
+        }
+        if (st != GNC_STATUS_INVALID_ARGUMENT || strcmp(gnc_last_error_field(), "t") != 0) {
+            char detail[128];
+            snprintf(detail, sizeof detail, "t = %g: status %s, field `%s`", bad[i], gnc_status_name(st),
+                     gnc_last_error_field());
+            fail("a bad time was not refused", row_line, detail);
+        }
+        refused++;
+    }
+}
+
 /* The samples whose solution is a raise, and the end of the last one: the next phase (a)
  * sample must come no later (the raise's end is a sample of its own). */
 static long raise_samples = 0;
@@ -437,6 +482,10 @@ static void replay_phase_a(GncFlightComputer *fc, double t, const GncMeasurement
         fail("a raise's end is not a phase (a) sample", row_line, "the next sample comes later");
     }
     raise_end = -1.0;
+    if (inject) {
+        refuse_times(fc, CALL_PHASE_A, m, 0);
+    }
+    last_t = t;
     GncPhaseAOutput out;
     GncStatus st = gnc_fc_phase_a_sample(fc, t, m, &out);
     same_text(col.status, "status", gnc_status_name(st));
@@ -472,6 +521,10 @@ static void replay_phase_a(GncFlightComputer *fc, double t, const GncMeasurement
 }
 
 static void replay_phase_b(GncFlightComputer *fc, double t, const GncMeasurement *m) {
+    if (inject) {
+        refuse_times(fc, CALL_PHASE_B, m, 0);
+    }
+    last_t = t;
     GncPhaseBOutput out;
     GncStatus st = gnc_fc_phase_b_sample_at(fc, t, m, &out);
     same_text(col.status, "status", gnc_status_name(st));
@@ -491,6 +544,10 @@ static void replay_phase_b(GncFlightComputer *fc, double t, const GncMeasurement
 }
 
 static void replay_coast(GncFlightComputer *fc, double t, const GncMeasurement *m) {
+    if (inject) {
+        refuse_times(fc, CALL_COAST, m, 0);
+    }
+    last_t = t;
     GncCoastOutput out;
     GncStatus st = gnc_fc_coast_sample(fc, t, m, &out);
     same_text(col.status, "status", gnc_status_name(st));
@@ -510,11 +567,19 @@ static void replay_coast(GncFlightComputer *fc, double t, const GncMeasurement *
 static void same_control(GncStatus st, const GncControlOutput *out);
 
 static void replay_control(GncFlightComputer *fc, double t, const GncMeasurement *m, uint8_t phase_b) {
+    if (inject) {
+        refuse_times(fc, CALL_CONTROL, m, phase_b);
+    }
+    last_t = t;
     GncControlOutput out;
     same_control(gnc_fc_control_cycle(fc, t, m, phase_b, &out), &out);
 }
 
 static void replay_coast_control(GncFlightComputer *fc, double t, const GncMeasurement *m) {
+    if (inject) {
+        refuse_times(fc, CALL_COAST_CONTROL, m, 0);
+    }
+    last_t = t;
     GncControlOutput out;
     same_control(gnc_fc_coast_control_cycle(fc, t, m, &out), &out);
 }
@@ -535,6 +600,7 @@ static void same_control(GncStatus st, const GncControlOutput *out) {
 static int replay_log(const char *path) {
     log_path = path;
     compared = 0;
+    last_t = -1.0;
     for (size_t i = 0; i < N_PARAMS; i++) {
         params[i].seen = 0;
     }
@@ -600,6 +666,22 @@ static int replay_log(const char *path) {
                     fail("site parameter missing from the log", 0, site_params[i].name);
                 }
             }
+            if (has_site && inject) {
+                /* A site with a non-finite angle or rate is refused, naming it. */
+                GncSiteTarget bad = site;
+                bad.site_xi_0 = NAN;
+                if (gnc_fc_set_site(fc, &bad) != GNC_STATUS_INVALID_ARGUMENT ||
+                    strcmp(gnc_last_error_field(), "site.site_xi_0") != 0) {
+                    fail("a NaN site_xi_0 was not refused", lineno, gnc_last_error_field());
+                }
+                bad = site;
+                bad.site_rate = INFINITY;
+                if (gnc_fc_set_site(fc, &bad) != GNC_STATUS_INVALID_ARGUMENT ||
+                    strcmp(gnc_last_error_field(), "site.site_rate") != 0) {
+                    fail("an infinite site_rate was not refused", lineno, gnc_last_error_field());
+                }
+                refused += 2;
+            }
             if (has_site && gnc_fc_set_site(fc, &site) != GNC_STATUS_OK) {
                 fail("gnc_fc_set_site", lineno, gnc_last_error_message());
                 break;
@@ -662,7 +744,32 @@ static int replay_log(const char *path) {
     return good;
 }
 
-int main(void) {
+static int usage(void) {
+    fprintf(stderr,
+            "usage: replay              the flat-guidance vectors and the committed logs, the site log\n"
+            "                           also with refused calls injected before each of its calls\n"
+            "       replay LOG...       each flight-software log given (fsw_log_<I>.csv), bit for bit\n");
+    return 2;
+}
+
+int main(int argc, char **argv) {
+    if (argc > 1) {
+        int good = 1;
+        for (int i = 1; i < argc; i++) {
+            if (argv[i][0] == '-') {
+                return usage();
+            }
+        }
+        for (int i = 1; i < argc; i++) {
+            good = replay_log(argv[i]) && good;
+        }
+        if (good && failures == 0) {
+            printf("OK\n");
+            return 0;
+        }
+        printf("FAILED (%d failures)\n", failures);
+        return 1;
+    }
     int flat = flat_vectors();
     int log = replay_log(FSW_LOG);
     int budget = replay_log(FSW_LOG_BUDGET);
@@ -674,7 +781,15 @@ int main(void) {
     if (raise_samples == 0) {
         fail(FSW_LOG_RAISE, 0, "no phase (a) sample of a raise");
     }
-    if (flat && log && budget && site && recoast && raise && failures == 0) {
+    inject = 1;
+    int injected = replay_log(FSW_LOG_SITE);
+    inject = 0;
+    printf("faults: %ld refused calls injected into the replay of %s, which stayed bit for bit\n", refused,
+           FSW_LOG_SITE);
+    if (refused == 0) {
+        fail(FSW_LOG_SITE, 0, "no refused call injected");
+    }
+    if (flat && log && budget && site && recoast && raise && injected && failures == 0) {
         printf("OK\n");
         return 0;
     }

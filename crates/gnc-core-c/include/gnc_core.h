@@ -602,7 +602,8 @@ GncStatus gnc_fc_accelerometer_sample(GncFlightComputer *fc,
 // problem of `*m` warm-started from the solution in force, or keeps it with less than dt_a to
 // go. Worst case: `gnc_fc_max_phase_a_evaluations` evaluations of the closed form.
 //
-// Status: `OK`; `INVALID_ARGUMENT` naming the measurement field (`m.mass`, ...);
+// Status: `OK`; `INVALID_ARGUMENT` naming the measurement field (`m.mass`, ...) or `t` (not
+// finite, outside [0, 1e7] s or before the last call's; the flight computer unchanged);
 // `NO_CONVERGENCE`, `DIVERGED` (the solution in force is unchanged); `NULL_POINTER`.
 //
 // # Safety
@@ -630,7 +631,9 @@ GncStatus gnc_fc_phase_b_sample(GncFlightComputer *fc,
 // torque and its PWM pulse. Constant work. As in gnc-core, a non-finite measurement gives no
 // torque and no pulse rather than an error.
 //
-// Status: `OK`; `INVALID_ARGUMENT` for `phase_b` other than 0 or 1; `NULL_POINTER`.
+// Status: `OK`; `INVALID_ARGUMENT` for `phase_b` other than 0 or 1, or naming `t` (not
+// finite, outside [0, 1e7] s or before the last call's; the flight computer unchanged);
+// `NULL_POINTER`.
 //
 // # Safety
 // `fc` must be a live handle, `m` must point to a readable `GncMeasurement` and `out` to
@@ -721,8 +724,9 @@ GncStatus gnc_site_target_default(GncSiteTarget *out);
 // until its coast samples decide to ignite, phase (a) targets the site and phase (b) holds it.
 // Call it before the first sample.
 //
-// Status: `OK`; `INVALID_ARGUMENT` naming the field (`site.horizon`, `site.max_speed_m_s`, ...;
-// the flight computer is unchanged); `NULL_POINTER`.
+// Status: `OK`; `INVALID_ARGUMENT` naming the field (`site.site_xi_0` and `site.site_rate`
+// not finite, `site.horizon`, `site.max_speed_m_s`, ...; the flight computer is unchanged);
+// `NULL_POINTER`.
 //
 // # Safety
 // `fc` must be a live handle and `site` must point to a readable `GncSiteTarget`.
@@ -733,8 +737,9 @@ GncStatus gnc_fc_set_site(GncFlightComputer *fc,
 // (`FlightComputer::coast_sample`, model §13.4): the reach of the braking arc predicted from
 // `*m` and the ignition rules' decision. A latest ignition gives the site up.
 //
-// Status: `OK`; `INVALID_ARGUMENT` naming the field (`fc.site` without a site, `m.mass`, ...);
-// `NULL_POINTER`.
+// Status: `OK`; `INVALID_ARGUMENT` naming the field (`fc.site` without a site, `m.mass`, ...,
+// `t`: not finite, outside [0, 1e7] s or before the last call's; the flight computer
+// unchanged); `NULL_POINTER`.
 //
 // # Safety
 // `fc` must be a live handle, `m` must point to a readable `GncMeasurement` and `out` to
@@ -747,7 +752,8 @@ GncStatus gnc_fc_coast_sample(GncFlightComputer *fc,
 // One control cycle of the coast at time `t` (`FlightComputer::coast_control_cycle`): towards
 // the ignition attitude of the last coast sample. Constant work.
 //
-// Status: `OK`; `NULL_POINTER`.
+// Status: `OK`; `INVALID_ARGUMENT` naming `t` (not finite, outside [0, 1e7] s or before the
+// last call's; the flight computer unchanged); `NULL_POINTER`.
 //
 // # Safety
 // `fc` must be a live handle, `m` must point to a readable `GncMeasurement` and `out` to
@@ -761,8 +767,8 @@ GncStatus gnc_fc_coast_control_cycle(GncFlightComputer *fc,
 // step 5 tracks the site hold's reference velocity on the along-track estimate; without one it
 // is `gnc_fc_phase_b_sample`, bit for bit. Constant work.
 //
-// Status: `OK`; `INVALID_ARGUMENT` naming the field (`m.mass`, `m.t`: time before the previous
-// sample's); `NULL_POINTER`.
+// Status: `OK`; `INVALID_ARGUMENT` naming the field (`m.mass`, ..., `t`: not finite, outside
+// [0, 1e7] s or before the last call's; the flight computer unchanged); `NULL_POINTER`.
 //
 // # Safety
 // `fc` must be a live handle, `m` must point to a readable `GncMeasurement` and `out` to

@@ -248,6 +248,13 @@ pub(crate) unsafe fn handle<'a>(fc: *mut GncFlightComputer) -> Result<&'a mut Fl
     Ok(unsafe { &mut (*fc).fc })
 }
 
+/// The time `t` of a call checked by the flight computer (`FlightComputer::check_time`: finite,
+/// within [0, 1e7] s, not before the last call's), refused as `INVALID_ARGUMENT` naming `t`
+/// before the call changes anything.
+pub(crate) fn check_time(fc: &FlightComputer, t: f64) -> Result<(), Failure> {
+    fc.check_time(t).map_err(|e| Failure::gnc("", &e))
+}
+
 /// Creates a flight computer from `*params` (validated: `GNC_STATUS_INVALID_ARGUMENT` names the
 /// field, `phase_b.pad_lever`, `vehicle.thrust`, ...) in its initial state, and writes its
 /// handle to `*out` (NULL on failure). Free it with `gnc_fc_destroy`.
@@ -353,7 +360,8 @@ pub unsafe extern "C" fn gnc_fc_accelerometer_sample(
 /// problem of `*m` warm-started from the solution in force, or keeps it with less than dt_a to
 /// go. Worst case: `gnc_fc_max_phase_a_evaluations` evaluations of the closed form.
 ///
-/// Status: `OK`; `INVALID_ARGUMENT` naming the measurement field (`m.mass`, ...);
+/// Status: `OK`; `INVALID_ARGUMENT` naming the measurement field (`m.mass`, ...) or `t` (not
+/// finite, outside [0, 1e7] s or before the last call's; the flight computer unchanged);
 /// `NO_CONVERGENCE`, `DIVERGED` (the solution in force is unchanged); `NULL_POINTER`.
 ///
 /// # Safety
@@ -371,6 +379,7 @@ pub unsafe extern "C" fn gnc_fc_phase_a_sample(
         // SAFETY (handle, read): the caller's contract; NULL and alignment are checked.
         let m = unsafe { read(m, "m") }?.to_rust();
         let fc = unsafe { handle(fc) }?;
+        check_time(fc, t)?;
         let zero = GncPhaseAOutput {
             t_k: 0.0,
             xi_k: 0.0,
@@ -469,7 +478,9 @@ pub unsafe extern "C" fn gnc_fc_phase_b_sample(
 /// torque and its PWM pulse. Constant work. As in gnc-core, a non-finite measurement gives no
 /// torque and no pulse rather than an error.
 ///
-/// Status: `OK`; `INVALID_ARGUMENT` for `phase_b` other than 0 or 1; `NULL_POINTER`.
+/// Status: `OK`; `INVALID_ARGUMENT` for `phase_b` other than 0 or 1, or naming `t` (not
+/// finite, outside [0, 1e7] s or before the last call's; the flight computer unchanged);
+/// `NULL_POINTER`.
 ///
 /// # Safety
 /// `fc` must be a live handle, `m` must point to a readable `GncMeasurement` and `out` to
@@ -497,6 +508,7 @@ pub unsafe extern "C" fn gnc_fc_control_cycle(
                 ));
             }
         };
+        check_time(fc, t)?;
         let output = GncControlOutput::from(fc.control_cycle(t, &m, phase_b));
         // SAFETY: checked; the caller's contract.
         unsafe { write(out, output) };

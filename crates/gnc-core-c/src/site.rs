@@ -10,7 +10,9 @@ use gnc_core::{
 };
 use gnc_core::{FlatSiteGuidance, FlatSiteSettings};
 
-use crate::computer::{GncControlOutput, GncFlightComputer, GncMeasurement, GncPhaseBOutput, handle};
+use crate::computer::{
+    GncControlOutput, GncFlightComputer, GncMeasurement, GncPhaseBOutput, check_time, handle,
+};
 use crate::status::{Failure, GncStatus, check_pointer, guarded, read, write};
 
 /// A flight computer's landing site (`gnc_core::SiteTarget`), field for field; the site laws'
@@ -254,8 +256,9 @@ pub unsafe extern "C" fn gnc_site_target_default(out: *mut GncSiteTarget) -> Gnc
 /// until its coast samples decide to ignite, phase (a) targets the site and phase (b) holds it.
 /// Call it before the first sample.
 ///
-/// Status: `OK`; `INVALID_ARGUMENT` naming the field (`site.horizon`, `site.max_speed_m_s`, ...;
-/// the flight computer is unchanged); `NULL_POINTER`.
+/// Status: `OK`; `INVALID_ARGUMENT` naming the field (`site.site_xi_0` and `site.site_rate`
+/// not finite, `site.horizon`, `site.max_speed_m_s`, ...; the flight computer is unchanged);
+/// `NULL_POINTER`.
 ///
 /// # Safety
 /// `fc` must be a live handle and `site` must point to a readable `GncSiteTarget`.
@@ -277,8 +280,9 @@ pub unsafe extern "C" fn gnc_fc_set_site(
 /// (`FlightComputer::coast_sample`, model §13.4): the reach of the braking arc predicted from
 /// `*m` and the ignition rules' decision. A latest ignition gives the site up.
 ///
-/// Status: `OK`; `INVALID_ARGUMENT` naming the field (`fc.site` without a site, `m.mass`, ...);
-/// `NULL_POINTER`.
+/// Status: `OK`; `INVALID_ARGUMENT` naming the field (`fc.site` without a site, `m.mass`, ...,
+/// `t`: not finite, outside [0, 1e7] s or before the last call's; the flight computer
+/// unchanged); `NULL_POINTER`.
 ///
 /// # Safety
 /// `fc` must be a live handle, `m` must point to a readable `GncMeasurement` and `out` to
@@ -295,8 +299,9 @@ pub unsafe extern "C" fn gnc_fc_coast_sample(
         // SAFETY (handle, read): the caller's contract; NULL and alignment are checked.
         let m = unsafe { read(m, "m") }?.to_rust();
         let fc = unsafe { handle(fc) }?;
+        check_time(fc, t)?;
         let d = fc.coast_sample(t, &m).map_err(|e| {
-            let prefix = if e.name == "site" || e.name == "t" { "fc." } else { "m." };
+            let prefix = if e.name == "site" { "fc." } else { "m." };
             Failure::gnc(prefix, &e)
         })?;
         // SAFETY: checked; the caller's contract.
@@ -308,7 +313,8 @@ pub unsafe extern "C" fn gnc_fc_coast_sample(
 /// One control cycle of the coast at time `t` (`FlightComputer::coast_control_cycle`): towards
 /// the ignition attitude of the last coast sample. Constant work.
 ///
-/// Status: `OK`; `NULL_POINTER`.
+/// Status: `OK`; `INVALID_ARGUMENT` naming `t` (not finite, outside [0, 1e7] s or before the
+/// last call's; the flight computer unchanged); `NULL_POINTER`.
 ///
 /// # Safety
 /// `fc` must be a live handle, `m` must point to a readable `GncMeasurement` and `out` to
@@ -325,6 +331,7 @@ pub unsafe extern "C" fn gnc_fc_coast_control_cycle(
         // SAFETY (handle, read): the caller's contract; NULL and alignment are checked.
         let m = unsafe { read(m, "m") }?.to_rust();
         let fc = unsafe { handle(fc) }?;
+        check_time(fc, t)?;
         let output = GncControlOutput::from(fc.coast_control_cycle(t, &m));
         // SAFETY: checked; the caller's contract.
         unsafe { write(out, output) };
@@ -336,8 +343,8 @@ pub unsafe extern "C" fn gnc_fc_coast_control_cycle(
 /// step 5 tracks the site hold's reference velocity on the along-track estimate; without one it
 /// is `gnc_fc_phase_b_sample`, bit for bit. Constant work.
 ///
-/// Status: `OK`; `INVALID_ARGUMENT` naming the field (`m.mass`, `m.t`: time before the previous
-/// sample's); `NULL_POINTER`.
+/// Status: `OK`; `INVALID_ARGUMENT` naming the field (`m.mass`, ..., `t`: not finite, outside
+/// [0, 1e7] s or before the last call's; the flight computer unchanged); `NULL_POINTER`.
 ///
 /// # Safety
 /// `fc` must be a live handle, `m` must point to a readable `GncMeasurement` and `out` to
@@ -354,6 +361,7 @@ pub unsafe extern "C" fn gnc_fc_phase_b_sample_at(
         // SAFETY (handle, read): the caller's contract; NULL and alignment are checked.
         let m = unsafe { read(m, "m") }?.to_rust();
         let fc = unsafe { handle(fc) }?;
+        check_time(fc, t)?;
         let cmd = fc.phase_b_sample_at(t, &m).map_err(|e| Failure::gnc("m.", &e))?;
         // SAFETY: checked; the caller's contract.
         unsafe { write(out, GncPhaseBOutput::from(cmd)) };

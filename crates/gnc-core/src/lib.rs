@@ -54,8 +54,8 @@ pub mod measurement;
 pub mod numerics;
 
 pub use computer::{
-    ActiveSolution, ControlOutput, FlightComputer, FlightComputerParams, Mode, MoonModel, PhaseASample,
-    SiteAbandon, SiteTarget, VehicleModel,
+    ActiveSolution, ControlOutput, FlightComputer, FlightComputerParams, MAX_TIME, Mode, MoonModel,
+    PhaseASample, SiteAbandon, SiteTarget, VehicleModel,
 };
 pub use control::adaptive::{AdaptiveAttitude, AdaptiveGains, ControlParams};
 pub use control::pwm::{Pwm, PwmParams, PwmPulse};

@@ -235,27 +235,29 @@ fn bad_parameters_are_named() {
     assert_eq!(FlightComputerParams { phase_b: p.phase_b, control: p.control, ..paper }, p);
 }
 
-/// A flight computer with a site 5 m short of a vehicle hovering vertical at 30 m (model §13.5).
-fn site_hold_case() -> (FlightComputer, DescentMeasurement) {
-    use gnc_core::PhaseASite;
-    use gnc_core::{AlongTrackParams, SiteHoldParams, SiteTarget};
-    use gnc_core::{FlatSiteGuidance, FlatSiteSettings};
-    let omega = gnc_core::constants::moon::ROTATION_RATE;
-    let r = R_M + 30.0;
-    let m = DescentMeasurement { r, xi: 0.0, v_r: -1.0, v_t: omega * r, psi: 0.0, psi_dot: 0.0, mass: 700.0 };
+/// A site 5 m short of xi = 0 at t = 0, turning with the Moon, with the default site laws.
+fn site_target() -> gnc_core::SiteTarget {
+    use gnc_core::{AlongTrackParams, FlatSiteGuidance, FlatSiteSettings, PhaseASite, SiteHoldParams};
     let site = PhaseASite {
         xi_0: -5.0 / R_M,
-        rate: omega,
+        rate: gnc_core::constants::moon::ROTATION_RATE,
         flat_site: FlatSiteGuidance::new(FlatSiteSettings::default()),
     };
-    let target = SiteTarget {
+    gnc_core::SiteTarget {
         site,
         horizon: 40.0,
         hold: SiteHoldParams::default(),
         along_track: AlongTrackParams::default(),
         ignition: gnc_core::IgnitionParams::default(),
-    };
-    let fc = FlightComputer::new(&FlightComputerParams::default()).unwrap().with_site(target).unwrap();
+    }
+}
+
+/// A flight computer with a site 5 m short of a vehicle hovering vertical at 30 m (model §13.5).
+fn site_hold_case() -> (FlightComputer, DescentMeasurement) {
+    let omega = gnc_core::constants::moon::ROTATION_RATE;
+    let r = R_M + 30.0;
+    let m = DescentMeasurement { r, xi: 0.0, v_r: -1.0, v_t: omega * r, psi: 0.0, psi_dot: 0.0, mass: 700.0 };
+    let fc = FlightComputer::new(&FlightComputerParams::default()).unwrap().with_site(site_target()).unwrap();
     (fc, m)
 }
 
@@ -282,21 +284,71 @@ fn phase_b_with_a_site_translates_towards_it() {
     assert_eq!(fc.phase_b_sample_at(f64::NAN, &m).unwrap_err().name, "t");
 }
 
-/// Without a site, `phase_b_sample_at` is `phase_b_sample`, whatever the time; and a reference
-/// of 0 is the paper's step 5 bit for bit.
+/// Without a site, `phase_b_sample_at` commands as `phase_b_sample`, at any time the clock
+/// accepts; and a reference of 0 is the paper's step 5 bit for bit.
 #[test]
-fn phase_b_without_a_site_ignores_the_time() {
+fn phase_b_without_a_site_commands_as_phase_b_sample() {
     let (_, m) = site_hold_case();
     let mut a = FlightComputer::new(&FlightComputerParams::default()).unwrap();
     let mut b = a.clone();
     for (i, v_t) in [0.0, 0.2, -0.3, 1.0].into_iter().enumerate() {
         let m = DescentMeasurement { v_t: m.v_t + v_t, psi: 0.01 * i as f64, ..m };
-        assert_eq!(a.phase_b_sample(&m).unwrap(), b.phase_b_sample_at(1e6 - i as f64, &m).unwrap());
+        assert_eq!(a.phase_b_sample(&m).unwrap(), b.phase_b_sample_at(1e6 + i as f64, &m).unwrap());
     }
     assert_eq!(b.site_error_estimate(), None);
     let bob = gnc_core::BangOffBang::default();
     assert_eq!(bob.command(&m, true).unwrap(), bob.command_with_reference(&m, true, 0.0).unwrap());
     assert_eq!(bob.command_with_reference(&m, true, f64::NAN).unwrap_err().name, "v_ref");
+}
+
+/// Every timed sample refuses a time that is not finite, negative, past `MAX_TIME` (1e300
+/// would turn the site by 1e294 rad) or before the last call's, naming `t`, and a refused call
+/// leaves the flight computer as it was: the samples after it are those of a computer that
+/// never saw it, to the bit. A site with a non-finite angle or rate is refused naming the field.
+#[test]
+fn a_refused_time_leaves_the_flight_computer_as_it_was() {
+    use gnc_core::{MAX_TIME, PhaseASite, SiteTarget};
+    let (site_fc, m) = site_hold_case();
+    let mut clean = FlightComputer::new(&FlightComputerParams::default()).unwrap();
+    let mut poked = clean.clone();
+    let p = periselenium();
+    let bad = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 1e300, MAX_TIME * 2.0, -1.0];
+    let mut last = None;
+    for t in [0.0, 5.0, 10.0] {
+        for b in bad.into_iter().chain(last.map(|l: f64| l - 1e-3)) {
+            match poked.phase_a_sample(b, &p) {
+                Err(gnc_core::GuidanceError::InvalidInput(e)) => assert_eq!(e.name, "t", "{b}"),
+                other => panic!("t = {b}: {other:?}"),
+            }
+        }
+        assert_eq!(poked.phase_a_sample(t, &p).unwrap(), clean.phase_a_sample(t, &p).unwrap());
+        last = Some(t);
+    }
+    // The site path: the coast, phase (b) with its estimate.
+    let mut clean = site_fc.clone();
+    let mut poked = site_fc;
+    let mut last = None;
+    for t in [0.0, 0.2, 0.4] {
+        for b in bad.into_iter().chain(last.map(|l: f64| l - 0.1)) {
+            assert_eq!(poked.phase_b_sample_at(b, &m).unwrap_err().name, "t", "{b}");
+        }
+        assert_eq!(poked.phase_b_sample_at(t, &m).unwrap(), clean.phase_b_sample_at(t, &m).unwrap());
+        assert_eq!(poked.site_error_estimate(), clean.site_error_estimate());
+        last = Some(t);
+    }
+    let mut coast = site_hold_case().0;
+    for b in bad {
+        assert_eq!(coast.coast_sample(b, &p).unwrap_err().name, "t", "{b}");
+    }
+    coast.coast_sample(5.0, &p).unwrap();
+    assert_eq!(coast.coast_sample(4.0, &p).unwrap_err().name, "t");
+    let target = |xi_0: f64, rate: f64| SiteTarget {
+        site: PhaseASite { xi_0, rate, ..site_target().site },
+        ..site_target()
+    };
+    let fresh = || FlightComputer::new(&FlightComputerParams::default()).unwrap();
+    assert_eq!(fresh().with_site(target(f64::NAN, 0.0)).unwrap_err().name, "site_xi_0");
+    assert_eq!(fresh().with_site(target(0.0, f64::INFINITY)).unwrap_err().name, "site_rate");
 }
 
 /// The modes of the descent's timeline (`gnc_core::computer`): phase (a) from the start without

@@ -25,6 +25,7 @@ impl FlightComputer {
     /// phase (b) (psi_c = xi, psi_c' = v_t / r, psi_c'' = 0).
     ///
     /// Worst case: constant work, one `atan` (Eq. 15) and no loop.
+    #[inline]
     pub fn attitude_command(&self, t: f64, m: &DescentMeasurement, phase_b: bool) -> AttitudeCommand {
         match (phase_b, self.active) {
             (false, Some(ActiveSolution { solution: PhaseASolution::FlatSite(s), t_k, xi_k })) => {
@@ -41,6 +42,7 @@ impl FlightComputer {
     ///
     /// Worst case: constant work, no loop: [`FlightComputer::attitude_command`], one `exp`
     /// (blow-down), [`AdaptiveAttitude::step_with_limit`] (two `fmod`) and [`Pwm::modulate`].
+    #[inline]
     pub fn control_cycle(&mut self, t: f64, m: &DescentMeasurement, phase_b: bool) -> ControlOutput {
         let command = self.attitude_command(t, m, phase_b);
         self.control_cycle_to(t, m, command)
@@ -55,6 +57,10 @@ impl FlightComputer {
         m: &DescentMeasurement,
         command: AttitudeCommand,
     ) -> ControlOutput {
+        // The clock follows the cycles (the C interface checks their time first, `check_time`).
+        if t > self.clock && t <= super::MAX_TIME {
+            self.clock = t;
+        }
         let jet_thrust = self.jet_thrust0 * libm::exp(-t / self.jet_tau);
         if self.control.projects_inertia() {
             let (lo, hi) = self.control.inertia_bounds(self.inertia_zz * m.mass / self.initial_mass);

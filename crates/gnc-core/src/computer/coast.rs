@@ -27,15 +27,17 @@ impl FlightComputer {
     /// raise (`max_s` = 0), or after a braking arc, a latest ignition gives the site up: phase
     /// (a) then flies the free-range problem.
     ///
-    /// Errors: no site (`site`), a measurement field out of its bound, named.
+    /// Errors: no site (`site`), a measurement field out of its bound, or `t` refused by
+    /// [`FlightComputer::check_time`], named; a refused call changes nothing.
     ///
     /// Worst case: that of [`CoastGuidance::sample`].
     pub fn coast_sample(&mut self, t: f64, m: &DescentMeasurement) -> Result<IgnitionDecision, GncError> {
+        m.validate()?;
+        self.check_time(t)?;
         let (Some(site), Some(coast)) = (self.site, self.coast.as_mut()) else {
             return Err(GncError { name: "site", value: f64::NAN, bound: "set (FlightComputer::with_site)" });
         };
-        m.validate()?;
-        GncError::finite("t", t)?;
+        self.clock = t;
         let problem = self.target.optimal_problem(m, TiltLimit::NONE);
         let decision = coast.sample(t, &problem, m.xi, site.site.xi_at(t), site.site.rate)?;
         if let IgnitionDecision::IgniteAt { time, reason, excess_m } = decision {

@@ -132,6 +132,8 @@ pub struct FlightComputer {
     abandoned: Option<SiteAbandon>,
     /// The mode of the last guidance sample.
     mode: Mode,
+    /// The time of the last timed call, s (-inf before the first).
+    clock: f64,
 }
 
 impl FlightComputer {
@@ -217,6 +219,7 @@ impl FlightComputer {
             raised_s: None,
             abandoned: None,
             mode: Mode::PhaseA,
+            clock: f64::NEG_INFINITY,
         })
     }
 
@@ -227,9 +230,12 @@ impl FlightComputer {
     /// state the fixed-downrange problem's terminal steering does not disturb. Phase (b) holds
     /// the site ([`FlightComputer::phase_b_sample_at`]). Before them the vehicle coasts and the
     /// flight computer decides when to ignite ([`FlightComputer::coast_sample`]). Errors name
-    /// the field out of its bound (`horizon` finite and >= 0, and those of
+    /// the field out of its bound (`site_xi_0` and `site_rate` finite, `horizon` finite and >= 0,
+    /// and those of
     /// [`SiteHoldParams::check`], [`AlongTrackParams::check`] and [`IgnitionParams::check`]).
     pub fn with_site(mut self, target: SiteTarget) -> Result<Self, GncError> {
+        GncError::finite("site_xi_0", target.site.xi_0)?;
+        GncError::finite("site_rate", target.site.rate)?;
         GncError::non_negative("horizon", target.horizon)?;
         target.hold.validate()?;
         let hover = self.target.x_f - self.target.radius;
@@ -255,4 +261,23 @@ impl FlightComputer {
     pub fn mode(&self) -> Mode {
         self.mode
     }
+
+    /// Checks the time `t` of a call, s from t = 0 (periselenium): finite, within
+    /// [0, [`MAX_TIME`]], and not before the last timed call's. The error names `t`; nothing
+    /// changes. Every timed sample checks its time so; a refused call leaves the flight computer
+    /// as it was.
+    #[inline]
+    pub fn check_time(&self, t: f64) -> Result<(), GncError> {
+        if !(0.0..=MAX_TIME).contains(&t) {
+            return Err(GncError { name: "t", value: t, bound: "finite, >= 0 and <= 1e7 s" });
+        }
+        if t < self.clock {
+            return Err(GncError { name: "t", value: t, bound: ">= the last call's time" });
+        }
+        Ok(())
+    }
 }
+
+/// The largest time a call of the flight computer may carry, s (about 116 days from t = 0; a
+/// descent takes minutes).
+pub const MAX_TIME: f64 = 1e7;

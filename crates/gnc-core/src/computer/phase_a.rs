@@ -68,6 +68,9 @@ impl FlightComputer {
     /// coast ([`crate::guidance::coast::ignition::RecoastParams`]) the samples before its check fly the
     /// free-range problem, and the check's sample may return [`PhaseASample::Coast`].
     ///
+    /// Errors: a measurement field out of its bound, or `t` refused by
+    /// [`FlightComputer::check_time`] (named; the flight computer unchanged); the law's errors.
+    ///
     /// Worst case: one solve of the law, at most [`FlightComputer::max_phase_a_evaluations`]
     /// residual/Jacobian evaluations ([`crate::FlatGuidance::solve`] lists the rest of its
     /// bounded work); a kept sample does constant work (the optimal law with a terminal tilt
@@ -79,6 +82,9 @@ impl FlightComputer {
     /// [`PhaseASample::Coast`]), two reach predictions, one [`crate::guidance::coast::raise::raised`] and no
     /// solve.
     pub fn phase_a_sample(&mut self, t: f64, m: &DescentMeasurement) -> Result<PhaseASample, GuidanceError> {
+        m.validate()?;
+        self.check_time(t)?;
+        self.clock = t;
         if let Some(sample) = self.raise_sample(t, m)? {
             self.mode = if sample == PhaseASample::Coast { Mode::Coast } else { Mode::Raise };
             return Ok(sample);

@@ -41,10 +41,10 @@ impl FlightComputer {
     /// previous sample on the measured velocity, de/dt = R_M (v_t / r - omega_M), and updated by
     /// this sample's fix R_M (xi - xi_site(t)) ([`AlongTrackEstimator`]); step 5 then tracks
     /// v_ref = [`reference_velocity`] of the estimate at the measured altitude. Without a site
-    /// it is [`FlightComputer::phase_b_sample`], bit for bit.
+    /// its command is [`FlightComputer::phase_b_sample`]'s, bit for bit.
     ///
-    /// Errors: those of [`FlightComputer::phase_b_sample`], and `t` not finite or before the
-    /// previous sample's (named).
+    /// Errors: those of [`FlightComputer::phase_b_sample`], and `t` refused by
+    /// [`FlightComputer::check_time`] (named; the flight computer unchanged).
     ///
     /// Worst case: constant work, [`FlightComputer::phase_b_sample`]'s and a scalar filter step.
     pub fn phase_b_sample_at(
@@ -52,11 +52,12 @@ impl FlightComputer {
         t: f64,
         m: &DescentMeasurement,
     ) -> Result<BangOffBangCommand, GncError> {
+        m.validate()?;
+        self.check_time(t)?;
+        self.clock = t;
         let v_ref = match self.hold_site {
             None => 0.0,
             Some(target) => {
-                m.validate()?;
-                GncError::finite("t", t)?;
                 let radius = self.target.radius;
                 let fix = radius * (m.xi - target.site.xi_at(t));
                 let rate = radius * (m.v_t / m.r - target.site.rate);
@@ -67,13 +68,6 @@ impl FlightComputer {
                         hover: Hover::at_first_sample(t, fix, &target.hold),
                     },
                     Some(mut e) => {
-                        if t < e.t {
-                            return Err(GncError {
-                                name: "t",
-                                value: t,
-                                bound: ">= the previous phase (b) sample's time",
-                            });
-                        }
                         e.estimator.propagate(rate, t - e.t)?;
                         e.t = t;
                         e

@@ -524,6 +524,7 @@ impl PhaseASolution {
 
     /// Commanded attitude and its derivatives `tau` seconds after the sample, in the frame of
     /// the sample at right ascension `xi_k`.
+    #[inline]
     pub fn attitude_command(&self, xi_k: f64, tau: f64) -> AttitudeCommand {
         match self {
             PhaseASolution::Flat(s) => s.attitude_command(xi_k, tau),
