@@ -4,4 +4,5 @@
 pub mod batch;
 pub mod montecarlo;
 pub mod site_window;
+pub mod sketch;
 pub mod stats;

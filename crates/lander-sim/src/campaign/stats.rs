@@ -4,6 +4,7 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
+use crate::campaign::sketch::QuantileSketch;
 use crate::flight::record::RunRecord;
 
 /// Mean, sample standard deviation, extremes and count of a sample.
@@ -36,7 +37,7 @@ pub const FAILED_RUNS_CAP: usize = 10_000;
 
 /// f64 fields serialised as their IEEE-754 bit patterns (u64), so that a saved accumulator
 /// (a campaign checkpoint) comes back bit for bit, infinities and NaN included.
-mod f64_bits {
+pub(crate) mod f64_bits {
     use serde::{Deserialize, Deserializer, Serializer};
 
     pub fn serialize<S: Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
@@ -154,7 +155,9 @@ pub struct PhaseChangeStats {
     pub tilt_deg: Option<Stats>,
 }
 
-/// The percentiles of |miss_m| over the runs that touched down (nearest rank), m.
+/// The percentiles of |miss_m| over the runs that touched down (nearest rank), m: in a summary,
+/// from a quantile sketch, each within 1% (or 0.5 mm) of the exact one, the largest exact
+/// ([`crate::campaign::sketch`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct MissPercentiles {
     /// Median.
@@ -184,6 +187,19 @@ impl MissPercentiles {
             p99: rank(0.99),
             p99_7: rank(0.997),
             max: values[n - 1],
+        })
+    }
+
+    /// The percentiles of a sketch's values (within its bound of the exact ones, the largest
+    /// exact), `None` without values.
+    pub fn of_sketch(sketch: &QuantileSketch) -> Option<Self> {
+        let q = |p| sketch.quantile(p);
+        Some(MissPercentiles {
+            p50: q(0.5)?,
+            p95: q(0.95)?,
+            p99: q(0.99)?,
+            p99_7: q(0.997)?,
+            max: sketch.max()?,
         })
     }
 }
@@ -322,16 +338,41 @@ pub struct SummaryAccumulator {
     site: Option<SiteAccumulator>,
 }
 
-/// The site statistics of [`SummaryAccumulator`]: every |miss| kept (as bits) for the
-/// percentiles, 16 bytes a run.
+/// The site statistics of [`SummaryAccumulator`]: the percentiles of |miss| from quantile
+/// sketches ([`QuantileSketch`]), a few kilobytes whatever the number of runs.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 struct SiteAccumulator {
     #[serde(with = "f64_bits")]
     site_downrange_km: f64,
     /// coast_s, miss_m, hover_miss_m, fsw_miss_m.
     stats: [StatsAccumulator; 4],
-    abs_miss_bits: Vec<u64>,
-    abs_fsw_miss_bits: Vec<u64>,
+    /// |miss_m|.
+    abs_miss: QuantileSketch,
+    /// |fsw_miss_m|.
+    abs_fsw_miss: QuantileSketch,
+}
+
+impl SiteAccumulator {
+    /// Adds one run's coast, miss, hover miss and flight-software miss.
+    fn push(
+        &mut self,
+        coast_s: Option<f64>,
+        miss_m: Option<f64>,
+        hover_miss_m: Option<f64>,
+        fsw_miss_m: Option<f64>,
+    ) {
+        for (a, x) in self.stats.iter_mut().zip([coast_s, miss_m, hover_miss_m, fsw_miss_m]) {
+            if let Some(x) = x {
+                a.push(x);
+            }
+        }
+        if let Some(x) = miss_m {
+            self.abs_miss.push(x.abs());
+        }
+        if let Some(x) = fsw_miss_m {
+            self.abs_fsw_miss.push(x.abs());
+        }
+    }
 }
 
 impl SummaryAccumulator {
@@ -379,17 +420,7 @@ impl SummaryAccumulator {
             let site = self
                 .site
                 .get_or_insert_with(|| SiteAccumulator { site_downrange_km: km, ..Default::default() });
-            for (a, x) in site.stats.iter_mut().zip([r.coast_s, r.miss_m, r.hover_miss_m, r.fsw_miss_m]) {
-                if let Some(x) = x {
-                    a.push(x);
-                }
-            }
-            if let Some(x) = r.miss_m {
-                site.abs_miss_bits.push(x.abs().to_bits());
-            }
-            if let Some(x) = r.fsw_miss_m {
-                site.abs_fsw_miss_bits.push(x.abs().to_bits());
-            }
+            site.push(r.coast_s, r.miss_m, r.hover_miss_m, r.fsw_miss_m);
         }
     }
 
@@ -425,8 +456,8 @@ impl SummaryAccumulator {
                 ..Default::default()
             });
             a.stats.iter_mut().zip(&b.stats).for_each(|(a, b)| a.merge(b));
-            a.abs_miss_bits.extend_from_slice(&b.abs_miss_bits);
-            a.abs_fsw_miss_bits.extend_from_slice(&b.abs_fsw_miss_bits);
+            a.abs_miss.merge(&b.abs_miss);
+            a.abs_fsw_miss.merge(&b.abs_fsw_miss);
         }
     }
 
@@ -484,15 +515,14 @@ impl SummaryAccumulator {
             optimality_gap: self.optimality_gap.stats(),
             site: self.site.map(|s| {
                 let [coast_s, miss_m, hover_miss_m, fsw_miss_m] = s.stats.map(|a| a.stats());
-                let values = |bits: Vec<u64>| bits.into_iter().map(f64::from_bits).collect();
                 SiteStats {
                     site_downrange_km: s.site_downrange_km,
                     coast_s,
                     miss_m,
                     hover_miss_m,
                     fsw_miss_m,
-                    abs_miss_m: MissPercentiles::of(values(s.abs_miss_bits)),
-                    abs_fsw_miss_m: MissPercentiles::of(values(s.abs_fsw_miss_bits)),
+                    abs_miss_m: MissPercentiles::of_sketch(&s.abs_miss),
+                    abs_fsw_miss_m: MissPercentiles::of_sketch(&s.abs_fsw_miss),
                 }
             }),
         }
@@ -559,5 +589,29 @@ mod tests {
         assert!((lo - 0.963_01).abs() < 1e-5 && hi == 1.0, "{lo} {hi}");
         let [lo, hi] = wilson_interval(95, 100, 1.959_963_984_540_054);
         assert!((lo - 0.888_250).abs() < 1e-6 && (hi - 0.978_456).abs() < 1e-6, "{lo} {hi}");
+    }
+
+    #[test]
+    fn a_site_accumulator_of_a_million_runs_is_within_10_kb() {
+        let mut acc = SummaryAccumulator::default();
+        let mut site = SiteAccumulator { site_downrange_km: 395.0, ..Default::default() };
+        let (misses, fsw) = (
+            crate::campaign::sketch::tests::misses(1_000_000, 30.0),
+            crate::campaign::sketch::tests::misses(1_000_000, 3.0),
+        );
+        for (m, f) in misses.iter().zip(&fsw) {
+            site.push(Some(20.0), Some(*m), Some(2.0 * m), Some(*f));
+        }
+        acc.runs = misses.len();
+        acc.soft = misses.len();
+        let without = serde_json::to_vec(&acc).unwrap().len();
+        acc.site = Some(site);
+        let with = serde_json::to_vec(&acc).unwrap().len();
+        assert!(with <= 10_000, "{with} bytes with a site ({without} without)");
+        let p = acc.finish(1, 1.0, 0.0).site.unwrap().abs_miss_m.unwrap();
+        let exact = MissPercentiles::of(misses).unwrap();
+        assert!((p.p99 - exact.p99).abs() <= 0.01 * exact.p99 * (1.0 + 1e-9), "{p:?} {exact:?}");
+        assert_eq!(p.max, exact.max);
+        eprintln!("accumulator of 10^6 site runs: {with} bytes ({without} without a site)");
     }
 }
