@@ -643,9 +643,19 @@ def outputs_md(src: Sources) -> str:
         "|---|---|---|---|",
     ]
     lines += [f"| `{c.name}` | {c.kind} | {cell(c.unit)} | {c.meaning} |" for c in history]
+    # The members a sealed file adds to its struct's (crates/lander-sim/src/output/sealed.rs).
+    checksum = "The file's checksum: CRC-32C of its other members in canonical JSON (compact, numbers as they read back)."
+    seal = ("crc32c", "integer", checksum)
+    in_dir = " (in a campaign directory; not in the summary of a campaign held in memory)."
+    of_manifest = ("manifest_crc32c", "integer", "The checksum of the manifest.json whose campaign this is" + in_dir)
+    sealed = {
+        "summary.json": [of_manifest, ("crc32c", "integer", checksum[:-1] + in_dir)],
+        "manifest.json": [seal],
+        "checkpoint.json": [seal],
+    }
     for title, item in [("summary.json", summary), ("manifest.json", manifest), ("checkpoint.json", checkpoint)]:
         lines += ["", f"## {title}", "", md_paragraphs(item.doc), "", "| key | type | meaning |", "|---|---|---|"]
-        lines += [f"| `{k}` | {t} | {d} |" for k, t, d in keys_doc(src, item)]
+        lines += [f"| `{k}` | {t} | {d} |" for k, t, d in keys_doc(src, item) + sealed[title]]
     lines += ["", "A *statistics* value is an object:", "", "| key | type | meaning |", "|---|---|---|"]
     lines += [f"| `{k}` | {t} | {d} |" for k, t, d in keys_doc(src, stats)]
     lines += [

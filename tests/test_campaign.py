@@ -27,6 +27,8 @@ def without_timing(summary: dict) -> dict:
 
 def test_summary_equals_the_cli_summary_json(campaign: pylander.Campaign, cli_campaign_dir: Path) -> None:
     cli = json.loads((cli_campaign_dir / "summary.json").read_text())
+    # A campaign directory's summary.json also carries its checksum and its manifest's.
+    assert isinstance(cli.pop("crc32c"), int) and isinstance(cli.pop("manifest_crc32c"), int)
     ours = campaign.summary
     assert set(ours) == set(cli)
     # The CLI's campaign is a directory with runs.csv; the in-memory campaign has no runs file.

@@ -19,7 +19,7 @@ from common import CLI_RUNS, CLI_SEED, require
 
 TIMING = {"wall_time_s", "runs_per_s"}
 # Keys a campaign directory's summary has beyond the in-memory one's values.
-DIR_KEYS = TIMING | {"format"}
+DIR_KEYS = TIMING | {"format", "crc32c", "manifest_crc32c"}
 
 
 def assert_same_runs(a: dict[str, np.ndarray], b: dict[str, np.ndarray]) -> None:

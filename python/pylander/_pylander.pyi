@@ -978,11 +978,13 @@ def merge_accumulators(chunks: list[bytes]) -> bytes:
 def finish_campaign_dir(out: str | os.PathLike[str], chunks: list[bytes], wall_time_s: float) -> str:
     """Reduces the chunk accumulators into the summary, writes ``out/summary.json``, returns it."""
 
-def verify_campaign(path: str | os.PathLike[str]) -> dict[str, int]:
+def verify_campaign(path: str | os.PathLike[str]) -> dict[str, Any]:
     """Checks the campaign directory ``path`` without writing anything: ``runs``,
-    ``committed_runs``, ``uncommitted_bytes``, ``complete`` (0 or 1); ``ValueError`` naming the
-    damaged file (a truncated or changed runs file, a missing or altered part, a manifest or
-    checkpoint that does not parse)."""
+    ``committed_runs``, ``uncommitted_bytes``, ``complete`` (0 or 1), ``busy`` (a campaign is
+    writing it now), ``parts`` (the committed parts of runs.parquet) and the checked manifest's
+    ``seed``, ``dispersion_scale`` and ``error_scale``; ``ValueError`` naming the damaged file (a
+    file whose checksum does not match or that does not parse, a summary of another campaign, a
+    truncated or changed runs file, a missing, altered or stray part, runs nothing commits)."""
 
 @final
 class CampaignDirLock:

@@ -275,6 +275,7 @@ def _monte_carlo_to_dir(
             accumulators = []
         wall = time.perf_counter() - started
         _pylander.finish_campaign_dir(out_dir, merged, wall)
-        return read_campaign(out_dir)
     finally:
         lock.release()
+    # Opened once the lock is released: read_campaign refuses a directory being written.
+    return read_campaign(out_dir)

@@ -37,24 +37,36 @@ class StoredCampaign:
     def __init__(self, path: str | os.PathLike[str]) -> None:
         self.path = Path(path)
         summary_path = self.path / "summary.json"
-        if not summary_path.exists():
-            raise FileNotFoundError(f"{summary_path}: not a campaign directory (no summary.json)")
-        if (self.path / "manifest.json").exists():
-            # Damage (a truncated or changed runs file, a missing or altered part, a manifest or
-            # checkpoint that does not parse) is a ValueError naming the file.
-            self.verified: dict[str, int] | None = verify_campaign(str(self.path))
-        else:
-            self.verified = None
-        self._summary: dict[str, Any] = json.loads(summary_path.read_text())
         manifest_path = self.path / "manifest.json"
+        self.verified: dict[str, Any] | None = None
+        if manifest_path.exists():
+            # Damage (a file whose checksum does not match, a summary of another campaign, a
+            # truncated or changed runs file, a missing, altered or stray part, runs that nothing
+            # commits) is a ValueError naming the file.
+            self.verified = verify_campaign(str(self.path))
+            if self.verified["busy"]:
+                raise ValueError(
+                    f"{self.path}: being written by a campaign now (its lock {self.path / '.lock'} is "
+                    "held): open it once the campaign has ended"
+                )
+        if not summary_path.exists():
+            why = " (the campaign did not finish: `montecarlo --resume` completes it)" if self.verified else ""
+            raise FileNotFoundError(f"{summary_path}: not a campaign directory (no summary.json){why}")
+        self._summary: dict[str, Any] = json.loads(summary_path.read_text())
         self.manifest: dict[str, Any] | None = (
-            json.loads(manifest_path.read_text()) if manifest_path.exists() else None
+            json.loads(manifest_path.read_text()) if self.verified is not None else None
         )
-        fmt = self._summary.get("format") or (self.manifest or {}).get("format")
+        fmt = (self.manifest or {}).get("format") or self._summary.get("format")
         if fmt is None:
             fmt = "parquet" if (self.path / "runs.parquet").exists() else "csv"
         self.format: str = fmt
         self._frame: Any = None
+
+    def _recorded(self, name: str, default: Any = None) -> Any:
+        """What the checked manifest records (``seed``, a scale), else ``summary.json``'s."""
+        if self.verified is not None:
+            return self.verified[name]
+        return self._summary.get(name, default)
 
     @property
     def summary(self) -> dict[str, Any]:
@@ -72,20 +84,19 @@ class StoredCampaign:
 
     @property
     def seed(self) -> int:
-        """Campaign seed."""
-        return int(self._summary["seed"])
+        """Campaign seed (the checked manifest's; ``summary.json``'s in a directory without one)."""
+        return int(self._recorded("seed"))
 
     @property
     def dispersion_scale(self) -> float:
-        """Dispersion scale factor."""
-        return float(self._summary["dispersion_scale"])
+        """Dispersion scale factor (the checked manifest's, as :attr:`seed`)."""
+        return float(self._recorded("dispersion_scale"))
 
     @property
     def error_scale(self) -> float:
-        """Error-model scale factor the campaign was flown with (``summary.json``, or the
-        manifest; 1 for a directory that records none)."""
-        recorded = self._summary.get("error_scale", (self.manifest or {}).get("error_scale", 1.0))
-        return float(recorded)
+        """Error-model scale factor the campaign was flown with (the checked manifest's, as
+        :attr:`seed`; 1 for a directory that records none)."""
+        return float(self._recorded("error_scale", 1.0))
 
     @property
     def config(self) -> Config:
@@ -124,8 +135,19 @@ class StoredCampaign:
                 elif name in frame.columns:
                     frame[name] = frame[name].astype(_CSV_DTYPES[kind])
             frame = frame.sort_values("index", kind="stable").reset_index(drop=True)
+            self._check_rows(frame)
             self._frame = frame
         return self._frame
+
+    def _check_rows(self, frame: pd.DataFrame) -> None:
+        """``ValueError`` naming the runs file when its rows are not runs 0..n-1 of the summary,
+        each once (a row or a part that the directory does not commit)."""
+        runs_file = self.path / ("runs.parquet" if self.format == "parquet" else "runs.csv")
+        repeated = frame["index"][frame["index"].duplicated()]
+        if len(repeated):
+            raise ValueError(f"{runs_file}: run {int(repeated.iloc[0])} appears more than once")
+        if len(frame) != int(self._summary["runs"]):
+            raise ValueError(f"{runs_file}: holds {len(frame)} runs, its summary.json {self._summary['runs']}")
 
     @property
     def runs(self) -> dict[str, np.ndarray]:

@@ -132,13 +132,15 @@ fn paper_rules_start_from_the_papers_literal_rules() {
     std::fs::remove_dir_all(&d).ok();
 }
 
-/// A failed write is exit 1 naming the file and the OS error, never a silent success.
+/// A failed write is exit 1 naming the file and the OS error, never a silent success. (The
+/// temporary files of the checkpoint and the summary, which a new campaign does not remove, are
+/// made /dev/full; runs.csv is filled on a tmpfs in tests/integrity.rs.)
 #[cfg(target_os = "linux")]
 #[test]
 fn a_failed_write_exits_1_naming_the_file() {
     for (file, args) in [
-        ("runs.csv", vec!["--runs", "2"]),
-        ("summary.json", vec!["--runs", "2"]),
+        (".checkpoint.json.tmp", vec!["--runs", "2"]),
+        (".summary.json.tmp", vec!["--runs", "2"]),
         ("history_1.csv", vec!["--run-index", "1"]),
     ] {
         let d = tmp(&format!("full-{file}"));

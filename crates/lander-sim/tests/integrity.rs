@@ -121,20 +121,28 @@ fn a_checkpoint_or_manifest_that_does_not_parse_is_exit_2_naming_it() {
 }
 
 #[test]
-fn verify_reports_an_intact_directory_and_the_block_in_flight() {
+fn verify_reports_an_intact_directory_and_refuses_a_row_appended_to_a_finished_one() {
     let d = tmp("verify");
     assert!(campaign(&d, "csv", &[]).status.success());
     let v = bin().arg("--verify").arg(&d).output().unwrap();
     assert!(v.status.success(), "{}", stderr(&v));
     let text = String::from_utf8_lossy(&v.stdout).into_owned();
     assert!(text.contains("intact; 12 of 12 runs committed"), "{text}");
-    // Bytes past the committed prefix are a block in flight, not damage; a resume drops them.
+    // A finished campaign has no block in flight: bytes past its runs are damage, which neither
+    // --verify nor --resume accepts (the resume of a finished campaign included).
+    let row = fs::read_to_string(d.join("runs.csv")).unwrap().lines().nth(3).unwrap().to_string() + "\n";
     let mut f = fs::OpenOptions::new().append(true).open(d.join("runs.csv")).unwrap();
-    std::io::Write::write_all(&mut f, b"7,partial row").unwrap();
+    std::io::Write::write_all(&mut f, row.as_bytes()).unwrap();
     drop(f);
+    let before = snapshot(&d);
     let v = bin().arg("--verify").arg(&d).output().unwrap();
-    assert!(v.status.success(), "{}", stderr(&v));
-    assert!(String::from_utf8_lossy(&v.stdout).contains("13 bytes past the committed runs"));
+    assert_eq!(v.status.code(), Some(2), "{}", stderr(&v));
+    let past = format!("runs.csv: {} bytes past the 12 committed runs of a finished campaign", row.len());
+    assert!(stderr(&v).contains(&past), "{}", stderr(&v));
+    let out = resume(&d, "csv");
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(stderr(&out).contains(&past), "{}", stderr(&out));
+    assert_eq!(snapshot(&d), before, "a refused resume wrote into the directory");
     let missing = bin().arg("--verify").arg(d.join("nowhere")).output().unwrap();
     assert_eq!(missing.status.code(), Some(2));
     fs::remove_dir_all(&d).ok();
@@ -156,6 +164,7 @@ fn a_second_campaign_on_a_directory_being_written_is_exit_2() {
         std::thread::sleep(Duration::from_millis(20));
     }
     let second = bin().args(["--runs", "5", "--seed", "2", "--quiet", "--out"]).arg(&d).output().unwrap();
+    let busy = bin().arg("--verify").arg(&d).output().unwrap();
     first.kill().unwrap();
     first.wait().unwrap();
     assert_eq!(second.status.code(), Some(2), "{}", stderr(&second));
@@ -163,10 +172,26 @@ fn a_second_campaign_on_a_directory_being_written_is_exit_2() {
     let manifest: serde_json::Value =
         serde_json::from_slice(&fs::read(d.join("manifest.json")).unwrap()).unwrap();
     assert_eq!(manifest["seed"], 1, "the second campaign wrote the manifest");
-    // The killed campaign's lock went with its process: the directory resumes.
+    assert!(busy.status.success(), "{}", stderr(&busy));
+    let text = String::from_utf8_lossy(&busy.stdout).into_owned();
+    assert!(text.contains("intact so far") && text.contains("being written by a campaign now"), "{text}");
+    // The killed campaign's lock went with its process: the directory verifies, bytes past its
+    // commit being the block in flight.
+    let mut f = fs::OpenOptions::new().append(true).open(d.join("runs.csv")).unwrap();
+    std::io::Write::write_all(&mut f, b"7,partial row").unwrap();
+    drop(f);
     let out = bin().arg("--verify").arg(&d).output().unwrap();
     assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(text.contains("13 bytes past the committed runs") && text.contains("incomplete"), "{text}");
+    // A new campaign does not replace an unfinished one unless asked to.
+    let before = snapshot(&d);
     let fresh = bin().args(["--runs", "3", "--seed", "2", "--quiet", "--out"]).arg(&d).output().unwrap();
+    assert_eq!(fresh.status.code(), Some(2), "{}", stderr(&fresh));
+    assert!(stderr(&fresh).contains("holds an unfinished campaign") && stderr(&fresh).contains("--force"));
+    assert_eq!(snapshot(&d), before, "a refused campaign wrote into the directory");
+    let fresh =
+        bin().args(["--runs", "3", "--seed", "2", "--quiet", "--force", "--out"]).arg(&d).output().unwrap();
     assert!(fresh.status.success(), "no stale lock after kill -9: {}", stderr(&fresh));
     fs::remove_dir_all(&d).ok();
 }
@@ -294,6 +319,8 @@ fn full_disk_then_resume(format: &str, runs_file: &str) {
         let o = s.as_object_mut().unwrap();
         o.remove("wall_time_s");
         o.remove("runs_per_s");
+        // The checksum covers the wall time.
+        o.remove("crc32c");
         s
     };
     assert_eq!(summary(&d), summary(&whole));
@@ -348,5 +375,152 @@ fn from_dir_re_flies_a_run_with_the_manifests_parameters() {
     assert!(text.contains("error scale 3") && text.contains("FAILED"), "{text}");
     let clash = bin().args(["--run-index", "0", "--seed", "2", "--from"]).arg(&d).output().unwrap();
     assert_eq!(clash.status.code(), Some(2), "--from takes the seed from the manifest");
+    fs::remove_dir_all(&d).ok();
+}
+
+/// Rewrites the JSON file at `path` with `edit` applied, its checksum left as it was: what a
+/// hand edit or a flipped bit does.
+fn edit_json(path: &Path, edit: impl FnOnce(&mut serde_json::Value)) {
+    let mut v: serde_json::Value = serde_json::from_slice(&fs::read(path).unwrap()).unwrap();
+    edit(&mut v);
+    fs::write(path, serde_json::to_vec(&v).unwrap()).unwrap();
+}
+
+/// `--verify` and `--resume` (with the campaign's own arguments) of `dir` are exit 2 naming
+/// `file` and saying `what`, and write nothing.
+fn refused(dir: &Path, format: &str, file: &str, what: &str) {
+    let before = snapshot(dir);
+    let v = bin().arg("--verify").arg(dir).output().unwrap();
+    assert_eq!(v.status.code(), Some(2), "--verify: {}", stderr(&v));
+    assert!(stderr(&v).contains(file) && stderr(&v).contains(what), "--verify: {}", stderr(&v));
+    let out = resume(dir, format);
+    assert_eq!(out.status.code(), Some(2), "--resume: {}", stderr(&out));
+    assert!(stderr(&out).contains(file) && stderr(&out).contains(what), "--resume: {}", stderr(&out));
+    assert_eq!(snapshot(dir), before, "a refused resume wrote into the directory");
+}
+
+const EDITED: &str = "changed after it was written";
+
+#[test]
+fn an_edited_checkpoint_manifest_or_summary_is_refused_naming_it() {
+    type Edit = fn(&mut serde_json::Value);
+    let cases: [(&str, &str, Edit, &str); 7] = [
+        ("next_run", "checkpoint.json", |v| v["next_run"] = 8.into(), EDITED),
+        ("soft", "checkpoint.json", |v| v["accumulator"]["soft"] = 11.into(), EDITED),
+        (
+            "crc-field",
+            "checkpoint.json",
+            |v| drop(v.as_object_mut().unwrap().remove("runs_file_crc32c")),
+            EDITED,
+        ),
+        (
+            "seal",
+            "checkpoint.json",
+            |v| drop(v.as_object_mut().unwrap().remove("crc32c")),
+            "has no \"crc32c\"",
+        ),
+        ("seed", "manifest.json", |v| v["seed"] = 4.into(), EDITED),
+        ("site", "manifest.json", |v| v["config"]["target"]["site_downrange_km"] = 400.0.into(), EDITED),
+        ("mean", "summary.json", |v| v["touchdown"]["v_r"]["mean"] = (-0.6795).into(), EDITED),
+    ];
+    for (name, file, edit, what) in cases {
+        let d = tmp(&format!("edit-{name}"));
+        assert!(campaign(&d, "csv", &[]).status.success());
+        edit_json(&d.join(file), edit);
+        refused(&d, "csv", file, what);
+        fs::remove_dir_all(&d).ok();
+    }
+}
+
+#[test]
+fn a_manifest_whose_configuration_does_not_deserialize_is_refused() {
+    use lander_sim::output::sealed::Sealed;
+    let d = tmp("bad-config");
+    assert!(campaign(&d, "csv", &[]).status.success());
+    let path = d.join("manifest.json");
+    let mut v: serde_json::Value = serde_json::from_slice(&fs::read(&path).unwrap()).unwrap();
+    let o = v.as_object_mut().unwrap();
+    o.remove("crc32c");
+    o["config"]["vehicle"]["thrust"] = "strong".into();
+    // Sealed again: the checksum matches, the content is what is wrong.
+    fs::write(&path, Sealed::of(&v).unwrap().to_bytes(true)).unwrap();
+    let out = bin().arg("--verify").arg(&d).output().unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(stderr(&out).contains("manifest.json: its config is not a configuration"), "{}", stderr(&out));
+    fs::remove_dir_all(&d).ok();
+}
+
+#[test]
+fn a_deleted_checkpoint_is_damage_not_zero_runs_committed() {
+    let d = tmp("no-checkpoint");
+    assert!(campaign(&d, "csv", &[]).status.success());
+    fs::remove_file(d.join("checkpoint.json")).unwrap();
+    refused(&d, "csv", "checkpoint.json", "missing, while runs.csv holds");
+    fs::remove_dir_all(&d).ok();
+}
+
+/// Campaign A (seed 3) finished, then campaign B (seed 4) in the same directory: A's summary is
+/// never taken for B's, and B killed before its summary is written resumes to its own.
+#[test]
+fn an_old_summary_never_passes_for_the_new_campaigns() {
+    let d = tmp("old-summary");
+    assert!(campaign(&d, "csv", &[]).status.success());
+    let a = fs::read(d.join("summary.json")).unwrap();
+    let b_args = ["--seed", "4"];
+    let b = |extra: &[&str]| {
+        let mut c = bin();
+        c.args(["--runs", "12", "--threads", "1", "--quiet", "--block-runs", "4"]).args(b_args).args(extra);
+        c.arg("--out").arg(&d).output().unwrap()
+    };
+    assert!(b(&[]).status.success());
+    let b_summary = fs::read(d.join("summary.json")).unwrap();
+    // A's summary where B's should be: another campaign's.
+    fs::write(d.join("summary.json"), &a).unwrap();
+    let v = bin().arg("--verify").arg(&d).output().unwrap();
+    assert_eq!(v.status.code(), Some(2), "{}", stderr(&v));
+    assert!(stderr(&v).contains("summary.json: the summary of another campaign"), "{}", stderr(&v));
+    let out = b(&["--resume"]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    // B killed as it writes its summary: no summary.json (a new campaign removes the old one
+    // first, and the summary is renamed into place whole), a partial temporary file.
+    fs::remove_file(d.join("summary.json")).unwrap();
+    fs::write(d.join(".summary.json.tmp"), &b_summary[..40]).unwrap();
+    let v = bin().arg("--verify").arg(&d).output().unwrap();
+    assert!(v.status.success(), "{}", stderr(&v));
+    assert!(String::from_utf8_lossy(&v.stdout).contains("no summary.json yet"));
+    assert!(b(&["--resume"]).status.success());
+    let summary = |bytes: &[u8]| -> serde_json::Value {
+        let v: serde_json::Value = serde_json::from_slice(bytes).unwrap();
+        v["touchdown"]["v_r"].clone()
+    };
+    assert_eq!(summary(&fs::read(d.join("summary.json")).unwrap()), summary(&b_summary));
+    assert_ne!(summary(&a), summary(&b_summary));
+    fs::remove_dir_all(&d).ok();
+}
+
+#[test]
+fn a_new_campaign_leaves_nothing_of_the_old_one_and_out_must_be_a_directory() {
+    let d = tmp("switch");
+    assert!(campaign(&d, "csv", &[]).status.success());
+    assert!(campaign(&d, "parquet", &[]).status.success());
+    assert!(!d.join("runs.csv").exists(), "the CSV campaign's runs left beside the Parquet one's");
+    // The other format's runs beside the campaign's are damage.
+    fs::write(d.join("runs.csv"), b"index\n0\n").unwrap();
+    refused(&d, "parquet", "runs.csv", "another campaign's runs");
+    let file = d.join("runs.csv");
+    let out = bin().args(["--runs", "1", "--quiet", "--out"]).arg(&file).output().unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(stderr(&out).contains("runs.csv: not a directory"), "{}", stderr(&out));
+    fs::remove_dir_all(&d).ok();
+}
+
+#[cfg(feature = "parquet")]
+#[test]
+fn a_stray_parquet_part_is_refused_naming_it() {
+    let d = tmp("stray");
+    assert!(campaign(&d, "parquet", &[]).status.success());
+    let parts = d.join("runs.parquet");
+    fs::copy(parts.join("part-0000000004.parquet"), parts.join("copy-of-4.parquet")).unwrap();
+    refused(&d, "parquet", "copy-of-4.parquet", "not a part its checkpoint commits");
     fs::remove_dir_all(&d).ok();
 }

@@ -78,6 +78,8 @@ fn summary_without_timing(dir: &Path) -> serde_json::Value {
     let o = v.as_object_mut().unwrap();
     o.remove("wall_time_s");
     o.remove("runs_per_s");
+    // The checksum covers the wall time.
+    o.remove("crc32c");
     v
 }
 

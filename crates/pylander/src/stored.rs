@@ -4,36 +4,22 @@
 //! lander_sim::campaign_dir's (`manifest.json`, `runs.parquet/part-<start>.parquet`,
 //! `summary.json`), plus `chunks/<start>-<end>.json`, the accumulator of each finished chunk.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use pyo3::prelude::*;
-use pyo3::types::PyBytes;
-
-use serde::{Deserialize, Serialize};
+use pyo3::types::{PyBytes, PyDict};
 
 use lander_sim::campaign_dir::{DirError, Manifest, RunsFormat, verify, write_atomically};
-use lander_sim::output::integrity::{Committed, DirLock, PartEntry, check_parts};
+use lander_sim::output::chunks::ChunkFile;
+use lander_sim::output::integrity::DirLock;
+use lander_sim::output::summary_file;
 use lander_sim::parquet_runs::write_part_entry;
-use lander_sim::report::write_summary;
 use lander_sim::{CampaignOptions, SummaryAccumulator};
 
 use crate::args::{RUNS, opt_threads, run_range};
 use crate::config::Config;
 use crate::convert::{IntRange, arg_u64};
 use crate::errors::{Error, PyLResult};
-
-fn accumulator_path(out: &Path, start: u64, end: u64) -> PathBuf {
-    out.join("chunks").join(format!("{start:010}-{end:010}.json"))
-}
-
-/// A finished chunk's file `chunks/<start>-<end>.json`: its summary accumulator (the fields at
-/// the top level, so that it reads as one) and what it committed of runs.parquet.
-#[derive(Serialize, Deserialize)]
-struct ChunkFile {
-    #[serde(flatten)]
-    accumulator: SummaryAccumulator,
-    part: PartEntry,
-}
 
 /// The exclusive lock of a campaign directory (``DIR/.lock``), held by the client of a
 /// distributed campaign from its manifest to its summary: a second campaign on the directory
@@ -60,47 +46,29 @@ pub fn lock_campaign_dir(out: PathBuf) -> PyLResult<CampaignDirLock> {
 }
 
 /// Checks the campaign directory ``path`` without writing anything and returns what it
-/// commits (``runs``, ``committed_runs``, ``uncommitted_bytes``, ``complete``): a ``montecarlo
-/// --out`` directory against its checkpoint (the length and CRC-32C of runs.csv's committed
-/// prefix, or each Parquet part's), a distributed one against its chunk files (each finished
-/// chunk's part, its length and CRC-32C). ``ValueError`` naming the file and what is wrong when
-/// the directory is damaged (a manifest or checkpoint that does not parse, a runs file shorter
-/// than committed, a changed committed byte, a missing or altered part).
+/// commits: ``runs``, ``committed_runs``, ``uncommitted_bytes``, ``complete``, ``busy`` (a
+/// campaign is writing it now), ``parts`` (the committed parts of runs.parquet, in run order)
+/// and the checked manifest's ``seed``, ``dispersion_scale`` and ``error_scale``. A ``montecarlo
+/// --out`` directory is checked against its checkpoint, a distributed one against its chunk
+/// files; the manifest, checkpoint, chunk files and summary against their checksums and one
+/// another. ``ValueError`` naming the file and what is wrong when the directory is damaged (a
+/// file that does not parse or whose checksum does not match, a runs file shorter than
+/// committed, a changed committed byte, a missing, altered or stray part, bytes past a finished
+/// campaign's runs, runs that nothing commits, a summary of another campaign).
 #[pyfunction]
-pub fn verify_campaign(
-    py: Python<'_>,
-    path: PathBuf,
-) -> PyLResult<std::collections::BTreeMap<&'static str, u64>> {
-    py.detach(|| -> PyLResult<_> {
-        let v = verify(&path)?;
-        let mut committed_runs = v.committed_runs;
-        let chunks = path.join("chunks");
-        if !path.join("checkpoint.json").exists() && chunks.is_dir() {
-            committed_runs = 0;
-            for entry in std::fs::read_dir(&chunks)? {
-                let file = entry?.path();
-                if file.extension().is_none_or(|e| e != "json") {
-                    continue;
-                }
-                let chunk: ChunkFile = serde_json::from_slice(&std::fs::read(&file)?).map_err(|e| {
-                    Error::Directory(format!(
-                        "damaged campaign directory: {}: not a chunk file: {e}",
-                        file.display()
-                    ))
-                })?;
-                let committed = Committed { len: 1, crc32c: None, parts: vec![chunk.part] };
-                check_parts(&path.join("runs.parquet"), &committed)
-                    .map_err(|e| Error::Directory(format!("damaged campaign directory: {e}")))?;
-                committed_runs += chunk.accumulator.runs() as u64;
-            }
-        }
-        Ok(std::collections::BTreeMap::from([
-            ("runs", v.manifest.runs),
-            ("committed_runs", committed_runs),
-            ("uncommitted_bytes", v.uncommitted_bytes),
-            ("complete", u64::from(committed_runs == v.manifest.runs)),
-        ]))
-    })
+pub fn verify_campaign(py: Python<'_>, path: PathBuf) -> PyLResult<Bound<'_, PyDict>> {
+    let v = py.detach(|| verify(&path))?;
+    let d = PyDict::new(py);
+    d.set_item("runs", v.manifest.runs)?;
+    d.set_item("committed_runs", v.committed_runs)?;
+    d.set_item("uncommitted_bytes", v.uncommitted_bytes)?;
+    d.set_item("complete", u64::from(v.complete()))?;
+    d.set_item("busy", v.busy)?;
+    d.set_item("parts", v.parts.iter().map(|p| p.name.clone()).collect::<Vec<_>>())?;
+    d.set_item("seed", v.manifest.seed)?;
+    d.set_item("dispersion_scale", v.manifest.dispersion_scale)?;
+    d.set_item("error_scale", v.manifest.error_scale)?;
+    Ok(d)
 }
 
 /// Prepares the campaign directory ``out`` of a distributed campaign: writes its
@@ -171,20 +139,19 @@ pub fn run_chunk_to_dir<'py>(
     let seed = arg_u64(seed, "seed", IntRange::U64)?;
     let (start, end) = run_range(start, end)?;
     let threads = opt_threads(threads, "threads")?;
-    let acc_path = accumulator_path(&out, start, end);
+    let acc_path = ChunkFile::path(&out, start, end);
     let bytes = py.detach(|| -> PyLResult<Vec<u8>> {
-        let done = |path: &Path| -> Option<Vec<u8>> {
-            let bytes = std::fs::read(path).ok()?;
-            serde_json::from_slice::<ChunkFile>(&bytes).is_ok().then_some(bytes)
+        let done = || -> PyLResult<Option<Vec<u8>>> {
+            Ok(ChunkFile::read(&acc_path).map_err(DirError::from)?.map(|(_, bytes)| bytes))
         };
-        if let Some(bytes) = done(&acc_path) {
+        if let Some(bytes) = done()? {
             return Ok(bytes);
         }
         // One writer per part: a second task of the same chunk (a retry, another client) waits
         // for the first and then finds its chunk file.
         std::fs::create_dir_all(out.join("chunks"))?;
         let _lock = DirLock::wait(&out.join("chunks").join(format!(".{start:010}-{end:010}.lock")))?;
-        if let Some(bytes) = done(&acc_path) {
+        if let Some(bytes) = done()? {
             return Ok(bytes);
         }
         let opts = CampaignOptions { dispersion_scale, error_scale, threads, ..CampaignOptions::default() };
@@ -197,8 +164,7 @@ pub fn run_chunk_to_dir<'py>(
         })
         .map_err(Error::Campaign)?;
         let part = write_part_entry(&out.join("runs.parquet"), start, &records)?;
-        let json = serde_json::to_vec(&ChunkFile { accumulator: acc, part })
-            .expect("a chunk file always serialises");
+        let json = ChunkFile { accumulator: acc, part }.to_bytes()?;
         write_atomically(&acc_path, &json)?;
         Ok(json)
     })?;
@@ -217,7 +183,7 @@ pub fn finish_campaign_dir(
     chunks: Vec<Vec<u8>>,
     wall_time_s: f64,
 ) -> PyLResult<String> {
-    let manifest = Manifest::read(&out)?;
+    let (manifest, manifest_crc32c) = Manifest::read_checked(&out)?;
     py.detach(|| -> PyLResult<String> {
         let acc = merge(&chunks)?;
         if acc.runs() as u64 != manifest.runs {
@@ -229,7 +195,7 @@ pub fn finish_campaign_dir(
         let mut summary = acc.finish(manifest.seed, manifest.dispersion_scale, wall_time_s);
         summary.error_scale = manifest.error_scale;
         summary.format = Some(RunsFormat::Parquet.name().to_string());
-        write_summary(&out, &summary)?;
+        summary_file::write(&out, &summary, manifest_crc32c)?;
         Ok(serde_json::to_string_pretty(&summary).expect("a Summary always serialises") + "\n")
     })
 }

@@ -1,7 +1,8 @@
 //! `montecarlo`: fly the paper's Monte Carlo campaign (or any other) and print Tables 1 and 2.
 //!
 //! Exit codes: 0 done, 1 an output file could not be written, 2 bad arguments or configuration
-//! (or a `--resume` that does not match the directory's manifest), 130 interrupted (SIGINT,
+//! (or a `--resume` that does not match the directory's manifest, a damaged directory, a new
+//! campaign over an unfinished one without `--force`), 130 interrupted (SIGINT,
 //! SIGTERM: the finished runs are written and `summary.json` says `"complete": false`).
 //! The campaign streams: the runs file grows block by block as the runs complete, so memory does
 //! not grow with `--runs`, and the directory is checkpointed after every block
@@ -79,15 +80,20 @@ struct Args {
     /// TOML and exit.
     #[arg(long)]
     print_config: bool,
-    /// Check the campaign directory DIR without flying anything: its manifest and checkpoint
-    /// parse, and its runs file holds every committed run as committed (length and CRC-32C).
-    /// Exit 0 when intact, 2 naming the damaged file and what is wrong.
+    /// Check the campaign directory DIR without flying anything: its manifest, checkpoint and
+    /// summary match their checksums and one another, and its runs file holds every committed
+    /// run as committed (length and CRC-32C) and nothing else. Exit 0 when intact, 2 naming the
+    /// damaged file and what is wrong.
     #[arg(long, value_name = "DIR")]
     verify: Option<PathBuf>,
     /// Continue the campaign in --out (killed or interrupted), skipping every run already
     /// written; the arguments must match its manifest.json (exit 2 naming what differs).
     #[arg(long)]
     resume: bool,
+    /// Without --resume: replace an unfinished or damaged campaign in --out (without it, that
+    /// is exit 2; a finished campaign is replaced either way).
+    #[arg(long, conflicts_with = "resume")]
+    force: bool,
     /// Runs per checkpoint block of a new campaign directory (and per file of runs.parquet):
     /// what a kill can lose at most. The runs do not depend on it; a resumed campaign keeps the
     /// blocks of its manifest.
@@ -186,9 +192,9 @@ fn main() -> ExitCode {
             Ok(m) => m,
             Err(e) => return usage_error(format!("--from {}: {e}", dir.display())),
         };
-        let stored: Config = match serde_json::from_value(manifest.config.clone()) {
+        let stored = match manifest.configuration() {
             Ok(c) => c,
-            Err(e) => return usage_error(format!("--from {}: manifest.json's config: {e}", dir.display())),
+            Err(e) => return usage_error(format!("--from {}: manifest.json: {e}", dir.display())),
         };
         if index >= manifest.runs {
             return usage_error(format!(
@@ -232,7 +238,7 @@ fn main() -> ExitCode {
         );
     }
     let resume = if args.resume { Resume::Yes } else { Resume::No };
-    let dir_opts = DirOptions { format, resume, block_runs: args.block_runs };
+    let dir_opts = DirOptions { format, resume, block_runs: args.block_runs, replace: args.force };
     let summary = match run_in_dir(&cfg, args.seed, args.runs, &opts, &args.out, &dir_opts) {
         Ok(s) => s,
         Err(DirError::Campaign(CampaignError::Config(e))) => return usage_error(e),
@@ -240,6 +246,8 @@ fn main() -> ExitCode {
         Err(
             e @ (DirError::Mismatch { .. }
             | DirError::NothingToResume(_)
+            | DirError::Occupied { .. }
+            | DirError::NotADirectory(_)
             | DirError::FormatUnavailable
             | DirError::Damaged(_)
             | DirError::Locked(_)),
@@ -286,19 +294,35 @@ fn verify_dir(dir: &std::path::Path) -> ExitCode {
             } else {
                 "incomplete (resume with --resume)".into()
             };
+            let busy = if v.busy { " so far" } else { "" };
             println!(
-                "{}: intact; {} of {} runs committed (seed {}, {}), {state}",
+                "{}: intact{busy}; {} of {} runs committed (seed {}, {}), {state}",
                 dir.display(),
                 v.committed_runs,
                 m.runs,
                 m.seed,
                 m.format.file_name()
             );
+            if v.busy {
+                println!(
+                    "being written by a campaign now (its lock {} is held): what it commits next is \
+                     not checked",
+                    dir.join(".lock").display()
+                );
+            } else if v.summary.is_none() {
+                println!("no summary.json yet (--resume writes it)");
+            }
             if v.uncommitted_bytes > 0 {
                 println!(
                     "{} bytes past the committed runs: the block in flight when the campaign stopped \
                      (--resume drops them)",
                     v.uncommitted_bytes
+                );
+            }
+            if !v.uncommitted_parts.is_empty() {
+                println!(
+                    "parts written past the committed runs: {} (the block in flight; --resume drops them)",
+                    v.uncommitted_parts.join(", ")
                 );
             }
             ExitCode::SUCCESS

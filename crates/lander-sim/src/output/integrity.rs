@@ -220,6 +220,21 @@ impl DirLock {
         Ok(DirLock { _file: file })
     }
 
+    /// Whether a campaign holds the lock of `dir` now (without creating or taking it).
+    pub fn is_held(dir: &Path) -> io::Result<bool> {
+        let lock = dir.join(LOCK_FILE);
+        let file = match File::open(&lock) {
+            Ok(f) => f,
+            Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(false),
+            Err(e) => return Err(path_error(&lock)(e)),
+        };
+        match file.try_lock_shared() {
+            Ok(()) => Ok(false),
+            Err(TryLockError::WouldBlock) => Ok(true),
+            Err(TryLockError::Error(e)) => Err(path_error(&lock)(e)),
+        }
+    }
+
     /// Takes the exclusive lock of `dir` (created if needed) without waiting.
     pub fn acquire(dir: &Path) -> Result<DirLock, LockError> {
         fs::create_dir_all(dir).map_err(path_error(dir))?;
@@ -293,10 +308,13 @@ mod tests {
     #[test]
     fn the_lock_is_exclusive_and_released_on_drop() {
         let d = tmp("lock");
+        assert!(!DirLock::is_held(&d).unwrap());
         let held = DirLock::acquire(&d).unwrap();
+        assert!(DirLock::is_held(&d).unwrap());
         let e = DirLock::acquire(&d).unwrap_err().to_string();
         assert!(e.contains("is being written by another campaign"), "{e}");
         drop(held);
+        assert!(!DirLock::is_held(&d).unwrap());
         DirLock::acquire(&d).unwrap();
         fs::remove_dir_all(&d).ok();
     }

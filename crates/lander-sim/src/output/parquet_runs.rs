@@ -115,10 +115,7 @@ pub fn runs_parquet_bytes(records: &[RunRecord]) -> io::Result<Vec<u8>> {
     Ok(buf)
 }
 
-/// The name of the part of a runs.parquet data set whose first run is `first`.
-pub fn part_name(first: u64) -> String {
-    format!("part-{first:010}.parquet")
-}
+pub use crate::output::runs_file::part_name;
 
 /// Writes `records` (runs `first..`) as the part `dir/part-<first>.parquet`, atomically.
 pub fn write_part(dir: &Path, first: u64, records: &[RunRecord]) -> io::Result<PathBuf> {

@@ -49,6 +49,18 @@ impl RunsFormat {
     }
 }
 
+/// The header line of runs.csv.
+pub fn csv_header() -> Vec<u8> {
+    let mut header = Vec::new();
+    write_csv_header(&mut header, RUN_COLUMNS).expect("writing to memory cannot fail");
+    header
+}
+
+/// The name of the part of a runs.parquet data set whose first run is `first`.
+pub fn part_name(first: u64) -> String {
+    format!("part-{first:010}.parquet")
+}
+
 /// The runs file of a campaign directory as it grows.
 pub(crate) trait RunsWriter: Send {
     /// Appends a block of records (runs `first..first + records.len()`).
@@ -80,10 +92,8 @@ impl CsvRuns {
             }
             None => {
                 let file = fs::File::create(&path).map_err(e)?;
-                let mut header = Vec::new();
-                write_csv_header(&mut header, RUN_COLUMNS)?;
                 let mut csv = CsvRuns { out: BufWriter::new(file), path, crc32c: 0 };
-                csv.append(&header)?;
+                csv.append(&csv_header())?;
                 Ok(csv)
             }
         }
