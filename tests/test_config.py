@@ -303,3 +303,12 @@ def test_json_pickle_and_copies() -> None:
     assert cfg != pylander.Config()
     paper = pylander.Config.paper_rules()
     assert pickle.loads(pickle.dumps(paper)) == paper
+
+
+@pytest.mark.parametrize("value", [float("nan"), float("inf"), -float("inf")])
+def test_an_unset_optional_number_given_a_non_finite_value_names_its_bound(value: float) -> None:
+    """``target.site_downrange_km`` is absent by default: a NaN or an infinity for it is the
+    configuration error naming the key and its bound, not a JSON error."""
+    with pytest.raises(ValueError, match=r"target\.site_downrange_km = (NaN|-?inf): must be finite"):
+        pylander.Config.from_dict({"target": {"site_downrange_km": value}})
+    assert pylander.Config.from_dict({"target": {"site_downrange_km": 395}}).target.site_downrange_km == 395.0

@@ -17,6 +17,8 @@ use gnc_core::{
 use crate::error::ConfigError;
 use crate::model::error_model::{ActuatorErrors, MassProperties, Navigation};
 
+mod messages;
+
 /// Moon constants (model §1).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -333,6 +335,12 @@ impl Check<'_> {
             self.errors.push(format!("{name} = {v}: must be >= 0"));
         }
     }
+    /// A finite `v` above `hi` (a non-finite one is another check's).
+    fn at_most(&mut self, name: &str, v: f64, hi: f64, why: &str) {
+        if v.is_finite() && v > hi {
+            self.errors.push(format!("{name} = {v}: must be <= {hi} {why}"));
+        }
+    }
     fn range(&mut self, name: &str, v: f64, lo: f64, hi: f64) {
         if self.finite(name, v) && !(lo..=hi).contains(&v) {
             self.errors.push(format!("{name} = {v}: must be in [{lo}, {hi}]"));
@@ -533,6 +541,17 @@ impl Config {
         c.section("delay_estimation", |r| self.delay_estimation.check(r));
         c.section("target.hold", |r| self.target.hold.check(r));
         c.section("target.along_track", |r| self.target.along_track.check(r));
+        // The filter squares these (variances): beyond the Moon's size its estimate overflows.
+        let along = &self.target.along_track;
+        let moon = "(the Moon's circumference is 1.09e7 m)";
+        c.at_most("target.along_track.initial_error_m", along.initial_error_m, 1e7, moon);
+        c.at_most("target.along_track.fix_noise_m", along.fix_noise_m, 1e7, moon);
+        c.at_most(
+            "target.along_track.velocity_noise_m_s",
+            along.velocity_noise_m_s,
+            1e3,
+            "(an orbit is 1.7e3 m/s)",
+        );
         c.section("target.recoast", |r| self.target.recoast.check(r));
         c.section("target.raise_burn", |r| self.target.raise_burn.check(r));
         let hold = &self.target.hold;
@@ -670,7 +689,7 @@ impl Config {
         {
             errors.push(why);
         }
-        if errors.is_empty() { Ok(()) } else { Err(ConfigError::Invalid(errors)) }
+        if errors.is_empty() { Ok(()) } else { Err(ConfigError::Invalid(messages::tidy(errors))) }
     }
 
     /// The surface-relative speed at the nominal periselenium, v_t - omega_M r_p, m/s: what
@@ -758,7 +777,7 @@ impl Config {
         }
         let mut errors = Vec::new();
         self.check_delays(&mut Check { errors: &mut errors }, error_scale);
-        if errors.is_empty() { Ok(()) } else { Err(ConfigError::Invalid(errors)) }
+        if errors.is_empty() { Ok(()) } else { Err(ConfigError::Invalid(messages::tidy(errors))) }
     }
 
     /// The nominal periselenium speed from vis-viva, m/s.
@@ -773,6 +792,23 @@ impl Config {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn huge_and_non_finite_values_have_one_readable_message_each() {
+        let mut cfg = Config::default();
+        cfg.target.along_track.initial_error_m = 1e300;
+        cfg.target.along_track.velocity_noise_m_s = 1e300;
+        let e = cfg.validate().unwrap_err().to_string();
+        assert!(e.contains("target.along_track.initial_error_m = 1e300: must be <= 10000000"), "{e}");
+        assert!(e.contains("target.along_track.velocity_noise_m_s = 1e300: must be <= 1000"), "{e}");
+        let mut cfg = Config::default();
+        cfg.vehicle.dry_mass = f64::INFINITY;
+        cfg.vehicle.cm_height = 1e300;
+        let e = cfg.validate().unwrap_err().to_string();
+        assert_eq!(e.matches("vehicle.dry_mass").count(), 1, "{e}");
+        assert!(e.contains("vehicle.dry_mass = inf: must be finite"), "{e}");
+        assert!(e.contains("vehicle.cm_height = 1e300") && !e.contains("0000000000"), "{e}");
+    }
 
     #[test]
     fn paper_config_is_valid_and_round_trips_through_toml() {

@@ -333,10 +333,17 @@ fn the_cli_rejects_an_unreachable_site_and_prints_the_window() {
         err.contains("target.site_downrange_km = 5000") && err.contains("nominal start reaches"),
         "{err}"
     );
+    // The window is printed rounded inward: both printed ends are sites the configuration takes.
+    let window = err.split_once("must be in [").and_then(|(_, w)| w.split_once("] km")).unwrap().0;
+    for end in window.split(", ") {
+        std::fs::write(&far, format!("[target]\nsite_downrange_km = {end}\n")).unwrap();
+        let out = montecarlo(&["--config", far.to_str().unwrap(), "--print-config"]);
+        assert_eq!(out.status.code(), Some(0), "{end}: {}", String::from_utf8_lossy(&out.stderr));
+    }
     let out = montecarlo(&["--site-window", "--runs", "50", "--seed", "1"]);
     assert_eq!(out.status.code(), Some(0));
     let text = String::from_utf8_lossy(&out.stdout);
-    assert!(text.contains("nominal start: 325.8 .. 660.0"), "{text}");
+    assert!(text.contains("nominal start: 325.777 .. 659.951"), "{text}");
     assert!(text.contains("99.9% of 50 dispersed starts (seed 1):"), "{text}");
     std::fs::remove_dir_all(&dir).ok();
 }

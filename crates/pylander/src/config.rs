@@ -22,7 +22,7 @@ use std::path::PathBuf;
 
 use pyo3::exceptions::PyAttributeError;
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyCFunction, PyDict, PyString, PyTuple, PyType};
+use pyo3::types::{PyBool, PyCFunction, PyDict, PyFloat, PyInt, PyString, PyTuple, PyType};
 use serde::Deserialize;
 use serde_json::Value;
 
@@ -70,6 +70,15 @@ fn type_name(obj: &Bound<'_, PyAny>) -> String {
 /// The JSON value of a Python value for a field whose current value is `current`, with the type
 /// checks of [`extract_field`]: floats take ints too (never bools) and must be finite (a JSON
 /// number is: every float parameter is bound to be finite), ints take ints only, bools bools only.
+/// A float field's value: finite (a NaN or an infinity is the configuration error naming it).
+fn finite_number(value: &Bound<'_, PyAny>, name: &str) -> PyLResult<Value> {
+    let v: f64 = extract_field(value, name)?;
+    if !v.is_finite() {
+        return Err(lander_sim::ConfigError::Invalid(vec![format!("{name} = {v}: must be finite")]).into());
+    }
+    Ok(Value::from(v))
+}
+
 fn json_value(current: &Value, value: &Bound<'_, PyAny>, name: &str) -> PyLResult<Value> {
     // None: JSON null, which serde accepts for an optional field only (`target.site_downrange_km`).
     if value.is_none() {
@@ -82,15 +91,7 @@ fn json_value(current: &Value, value: &Bound<'_, PyAny>, name: &str) -> PyLResul
     }
     Ok(match current {
         Value::Bool(_) => Value::Bool(extract_field::<bool>(value, name)?),
-        Value::Number(n) if n.is_f64() => {
-            let v: f64 = extract_field(value, name)?;
-            if !v.is_finite() {
-                return Err(
-                    lander_sim::ConfigError::Invalid(vec![format!("{name} = {v}: must be finite")]).into()
-                );
-            }
-            Value::from(v)
-        }
+        Value::Number(n) if n.is_f64() => finite_number(value, name)?,
         Value::Number(_) => {
             // An int, or what `operator.index` makes one of (a numpy integer scalar; not an
             // array, whose `__index__` raises).
@@ -117,6 +118,14 @@ fn json_value(current: &Value, value: &Bound<'_, PyAny>, name: &str) -> PyLResul
             return Err(Error::Type(format!(
                 "`{name}` is a section: set its fields, or give a dict to from_dict/update"
             )));
+        }
+        // An optional number that is unset (`target.site_downrange_km`): a number is checked as
+        // the field's own value.
+        Value::Null
+            if value.is_instance_of::<PyFloat>()
+                || value.is_instance_of::<PyInt>() && !value.is_instance_of::<PyBool>() =>
+        {
+            finite_number(value, name)?
         }
         // Anything else (no field has such a type): whatever JSON the value has, checked by serde.
         Value::Null | Value::Array(_) => {

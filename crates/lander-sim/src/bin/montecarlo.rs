@@ -18,6 +18,7 @@ use clap::Parser;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use lander_sim::campaign_dir::{DirError, DirOptions, Manifest, Resume, RunsFormat, run_in_dir, verify};
+use lander_sim::model::site::inward_km;
 use lander_sim::montecarlo::{BLOCK, MAX_THREADS};
 use lander_sim::report::{tables, write_fsw_log_file, write_history};
 use lander_sim::{CampaignError, CampaignOptions, Config, MAX_RUNS, Scales, fly_run, fly_run_logged};
@@ -164,15 +165,17 @@ fn main() -> ExitCode {
         else {
             return usage_error("--site-window: the nominal start's reach could not be solved");
         };
+        let (lo, hi) = inward_km(w.nominal.0, w.nominal.1);
         let mut text = format!(
             "Landing sites reached, km of surface downrange of the start's ground point at t = 0 \
-             (no coast to target.coast_limit_s = {} s):\n  nominal start: {:.1} .. {:.1}\n",
-            cfg.target.coast_limit_s, w.nominal.0, w.nominal.1
+             (no coast to target.coast_limit_s = {} s; rounded inward to the metre):\n  nominal start: \
+             {lo:.3} .. {hi:.3}\n",
+            cfg.target.coast_limit_s
         );
-        match w.dispersed {
+        match w.dispersed.map(|(a, b)| inward_km(a, b)) {
             Some((a, b)) => {
                 text += &format!(
-                    "  99.9% of {} dispersed starts (seed {}): {a:.1} .. {b:.1}\n",
+                    "  99.9% of {} dispersed starts (seed {}): {a:.3} .. {b:.3}\n",
                     w.starts, args.seed
                 )
             }

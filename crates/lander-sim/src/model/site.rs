@@ -129,13 +129,28 @@ pub fn unreachable_site(cfg: &Config) -> Option<String> {
     };
     let (lo, hi) = ((lo - SHORT_OF_REACH) / 1e3, hi / 1e3);
     (!(lo..=hi).contains(&site)).then(|| {
+        let (a, b) = inward_km(lo, hi);
         format!(
-            "target.site_downrange_km = {site}: the nominal start reaches [{lo:.1}, {hi:.1}] km \
-             (from {short} km short of its no-coast reach to its reach after target.coast_limit_s = {} s)",
+            "target.site_downrange_km = {site}: must be in [{a:.3}, {b:.3}] km, the sites the nominal \
+             start reaches (from {short} km short of its no-coast reach to its reach after \
+             target.coast_limit_s = {} s; rounded inward to the metre)",
             cfg.target.coast_limit_s,
             short = SHORT_OF_REACH / 1e3,
         )
     })
+}
+
+/// The interval `[lo, hi]` km rounded inward to the metre: every value printed within it (with
+/// 3 decimals) lies in `[lo, hi]`.
+pub fn inward_km(lo: f64, hi: f64) -> (f64, f64) {
+    let (mut a, mut b) = (libm::ceil(lo * 1e3) / 1e3, libm::floor(hi * 1e3) / 1e3);
+    if a < lo {
+        a += 1e-3;
+    }
+    if b > hi {
+        b -= 1e-3;
+    }
+    (a, b)
 }
 
 #[cfg(test)]
