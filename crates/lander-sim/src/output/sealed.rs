@@ -100,7 +100,7 @@ impl Unsealed {
                 path,
                 format!(
                     "has no \"{CHECKSUM_KEY}\" checksum: {what} of an older layout (or edited), which \
-                     cannot be verified; fly the campaign again into an empty directory"
+                     cannot be verified; fly the campaign again (--force replaces it)"
                 ),
             )
             .into());
