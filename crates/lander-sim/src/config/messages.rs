@@ -18,10 +18,30 @@ pub(super) fn tidy(errors: Vec<String>) -> Vec<String> {
         .iter()
         .filter(|e| {
             let keys = non_finite_keys(e);
-            e.contains("must be finite") || keys.is_empty() || !keys.iter().all(|k| not_finite.contains(k))
+            e.contains("must be finite")
+                || !(keys.is_empty() || keys.iter().all(|k| not_finite.contains(k)))
+                || keys.is_empty() && !not_finite.iter().any(|k| names_in_bound(e, k))
         })
         .cloned()
         .collect()
+}
+
+/// Whether `msg` (`section.key = value: must be ...`) compares with the key `other` of its own
+/// section by its short name (gnc-core's messages: `must be > taper_altitude_m`).
+fn names_in_bound(msg: &str, other: &str) -> bool {
+    let Some((section, name)) = other.rsplit_once('.') else {
+        return false;
+    };
+    let Some((subject, bound)) = msg.split_once(": ") else {
+        return false;
+    };
+    subject.starts_with(&format!("{section}."))
+        && bound.match_indices(name).any(|(at, _)| {
+            let before = bound[..at].chars().next_back();
+            let after = bound[at + name.len()..].chars().next();
+            let word = |c: Option<char>| c.is_none_or(|c| !(c.is_alphanumeric() || c == '_' || c == '.'));
+            word(before) && word(after)
+        })
 }
 
 /// The keys a message gives a non-finite value (`key = inf`, `key = -inf`, `key = NaN`).
@@ -82,6 +102,13 @@ mod tests {
         ];
         // The periselenium altitude's own message is not among them: the comparison stays.
         assert_eq!(tidy(errors.clone()), [&errors[0], &errors[2], &errors[3]].map(String::clone));
+        // gnc-core names the other key of its section without its value.
+        let hold = vec![
+            "target.hold.taper_altitude_m = inf: must be finite".to_string(),
+            "target.hold.hover_altitude_m = 40: must be 0 (off) or > taper_altitude_m".to_string(),
+            "target.hold.hover_release_m = 2: must be <= capture_radius_m".to_string(),
+        ];
+        assert_eq!(tidy(hold.clone()), [&hold[0], &hold[2]].map(String::clone));
         let only = vec!["a.b = inf: must be < c".to_string()];
         assert_eq!(tidy(only.clone()), only);
     }
