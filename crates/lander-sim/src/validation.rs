@@ -6,6 +6,7 @@
 use std::path::Path;
 
 use crate::config::Config;
+use crate::config::messages::tidy;
 use crate::error::ConfigError;
 use crate::model::site::unreachable_site;
 
@@ -19,7 +20,7 @@ impl Config {
         {
             errors.push(why);
         }
-        if errors.is_empty() { Ok(()) } else { Err(ConfigError::Invalid(errors)) }
+        if errors.is_empty() { Ok(()) } else { Err(ConfigError::Invalid(tidy(errors))) }
     }
 
     /// Validates the configuration with its error sigmas and delays multiplied by
@@ -34,7 +35,7 @@ impl Config {
             });
         }
         let errors = self.delay_errors(error_scale);
-        if errors.is_empty() { Ok(()) } else { Err(ConfigError::Invalid(errors)) }
+        if errors.is_empty() { Ok(()) } else { Err(ConfigError::Invalid(tidy(errors))) }
     }
 
     /// Parses a TOML document; absent fields take the default values. The result is validated.

@@ -28,6 +28,12 @@ impl Check<'_> {
             self.errors.push(format!("{name} = {v}: must be >= 0"));
         }
     }
+    /// A finite `v` above `hi` (a non-finite one is another check's).
+    fn at_most(&mut self, name: &str, v: f64, hi: f64, why: &str) {
+        if v.is_finite() && v > hi {
+            self.errors.push(format!("{name} = {v}: must be <= {hi} {why}"));
+        }
+    }
     fn range(&mut self, name: &str, v: f64, lo: f64, hi: f64) {
         if self.finite(name, v) && !(lo..=hi).contains(&v) {
             self.errors.push(format!("{name} = {v}: must be in [{lo}, {hi}]"));
@@ -112,6 +118,17 @@ impl Config {
         c.section("delay_estimation", |r| self.delay_estimation.check(r));
         c.section("target.hold", |r| self.target.hold.check(r));
         c.section("target.along_track", |r| self.target.along_track.check(r));
+        // The filter squares these (variances): beyond the Moon's size its estimate overflows.
+        let along = &self.target.along_track;
+        let moon = "(the Moon's circumference is 1.09e7 m)";
+        c.at_most("target.along_track.initial_error_m", along.initial_error_m, 1e7, moon);
+        c.at_most("target.along_track.fix_noise_m", along.fix_noise_m, 1e7, moon);
+        c.at_most(
+            "target.along_track.velocity_noise_m_s",
+            along.velocity_noise_m_s,
+            1e3,
+            "(an orbit is 1.7e3 m/s)",
+        );
         c.section("target.recoast", |r| self.target.recoast.check(r));
         c.section("target.raise_burn", |r| self.target.raise_burn.check(r));
         let hold = &self.target.hold;

@@ -14,6 +14,7 @@ use gnc_core::{
 };
 
 mod checks;
+pub(crate) mod messages;
 
 use crate::error::ConfigError;
 use crate::model::error_model::{ActuatorErrors, MassProperties, Navigation};

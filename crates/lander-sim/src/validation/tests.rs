@@ -5,6 +5,23 @@ use super::*;
 use crate::config::Moon;
 
 #[test]
+fn huge_and_non_finite_values_have_one_readable_message_each() {
+    let mut cfg = Config::default();
+    cfg.target.along_track.initial_error_m = 1e300;
+    cfg.target.along_track.velocity_noise_m_s = 1e300;
+    let e = cfg.validate().unwrap_err().to_string();
+    assert!(e.contains("target.along_track.initial_error_m = 1e300: must be <= 10000000"), "{e}");
+    assert!(e.contains("target.along_track.velocity_noise_m_s = 1e300: must be <= 1000"), "{e}");
+    let mut cfg = Config::default();
+    cfg.vehicle.dry_mass = f64::INFINITY;
+    cfg.vehicle.cm_height = 1e300;
+    let e = cfg.validate().unwrap_err().to_string();
+    assert_eq!(e.matches("vehicle.dry_mass").count(), 1, "{e}");
+    assert!(e.contains("vehicle.dry_mass = inf: must be finite"), "{e}");
+    assert!(e.contains("vehicle.cm_height = 1e300") && !e.contains("0000000000"), "{e}");
+}
+
+#[test]
 fn paper_config_is_valid_and_round_trips_through_toml() {
     let cfg = Config::default();
     cfg.validate().unwrap();
