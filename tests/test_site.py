@@ -16,7 +16,7 @@ matplotlib.use("Agg")
 
 SITE_COLUMNS = [
     "site_downrange_km", "coast_s", "miss_m", "hover_miss_m", "fsw_miss_m", "err_downrange_bias", "recoast_s",
-    "site_given_up", "hover_s", "raise_s",
+    "site_given_up", "hover_s", "raise_s", "site_given_up_s", "site_given_up_m",
 ]
 
 

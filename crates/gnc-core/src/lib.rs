@@ -55,7 +55,7 @@ pub mod numerics;
 
 pub use computer::{
     ActiveSolution, ControlOutput, FlightComputer, FlightComputerParams, MAX_TIME, Mode, MoonModel,
-    PhaseASample, SiteAbandon, SiteTarget, VehicleModel,
+    PhaseASample, SiteAbandon, SiteGivenUp, SiteTarget, VehicleModel,
 };
 pub use control::adaptive::{AdaptiveAttitude, AdaptiveGains, ControlParams};
 pub use control::pwm::{Pwm, PwmParams, PwmPulse};

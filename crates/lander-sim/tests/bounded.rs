@@ -59,6 +59,10 @@ fn run_162_of_seed_1_at_dispersion_scale_3_with_the_site_ends() {
     let flight = fly_within(&cfg, 1, 162, 3.0, Duration::from_secs(120));
     assert_bounded(&cfg, &flight);
     assert_eq!(flight.record.site_given_up.as_deref(), Some("latest_ignition"));
+    // At the raise's longest burn (`raise_burn.max_s`).
+    let raise = cfg.target.raise_burn.max_s;
+    let given_up = flight.record.site_given_up_s.unwrap();
+    assert!((given_up - flight.record.coast_s.unwrap() - raise).abs() < 1e-6, "{given_up}");
     let free = fly_within(&Config::default(), 1, 162, 3.0, Duration::from_secs(120));
     assert!(free.record.success, "{:?}", free.record.failure);
     assert!(flight.record.success, "{:?}", flight.record.failure);

@@ -87,6 +87,9 @@ fn a_sinking_start_ignites_no_later_than_the_floor_allows() {
     let miss = r.miss_m.unwrap();
     assert!(miss < -10e3, "the free-range descent from an early ignition lands short: {miss}");
     assert_eq!(r.site_given_up.as_deref(), Some("latest_ignition"));
+    // Given up at the ignition's coast sample, the site then far beyond the reach.
+    assert_eq!(r.site_given_up_s, Some(t_ignition));
+    assert!(r.site_given_up_m.is_some_and(|m| m > 10e3), "{:?}", r.site_given_up_m);
     assert_eq!(r.raise_s, None);
 }
 
@@ -473,10 +476,16 @@ fn the_flat_law_gives_up_an_arc_that_dives() {
     let r = lander_sim::montecarlo::fly_run(&cfg, 1, 2916, 1.0, false).unwrap().record;
     assert!(r.success, "{:?}", r.failure);
     assert_eq!(r.site_given_up.as_deref(), Some("arc_dives"));
+    // At the first site sample, the ignition's: the arc predicted hundreds of metres below the
+    // hover point (more than the 5 m it may dip).
+    assert_eq!(r.site_given_up_s, r.coast_s);
+    let dip = r.site_given_up_m.unwrap();
+    assert!((-2_000.0..-100.0).contains(&dip), "{dip}");
     let miss = r.miss_m.unwrap();
     assert!(miss > 500.0 && miss < 3_000.0, "{miss}");
     cfg.target.ignition_margin_km = None;
     let r = lander_sim::montecarlo::fly_run(&cfg, 1, 2916, 1.0, false).unwrap().record;
     assert!(r.success && r.site_given_up.is_none(), "{:?} {:?}", r.failure, r.site_given_up);
+    assert_eq!((r.site_given_up_s, r.site_given_up_m), (None, None));
     assert!(r.miss_m.unwrap().abs() < 5.0, "{:?}", r.miss_m);
 }

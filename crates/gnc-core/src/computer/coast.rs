@@ -12,7 +12,7 @@ use crate::guidance::phase_a::optimal::TiltLimit;
 use crate::measurement::DescentMeasurement;
 use crate::numerics::math::AttitudeCommand;
 
-use super::{ControlOutput, FlightComputer, SiteAbandon, SiteTarget};
+use super::{ControlOutput, FlightComputer, SiteAbandon, SiteGivenUp, SiteTarget};
 
 impl FlightComputer {
     /// A coast sample at time t, every dt_a from t = 0 until ignition (model §13.4): the reach
@@ -47,7 +47,8 @@ impl FlightComputer {
                 self.raise_started = Some(time);
             } else if reason == IgnitionReason::LatestIgnition {
                 if !raise.enabled() || self.braked {
-                    self.abandon_site(SiteAbandon::LatestIgnition);
+                    let reason = SiteAbandon::LatestIgnition;
+                    self.abandon_site(SiteGivenUp { reason, t, measure_m: excess_m });
                 } else if excess_m - site.ignition.margin_m > site.ignition.coast_rate_m_s * self.target.dt {
                     self.raise_started = Some(time);
                 }
@@ -92,7 +93,7 @@ impl FlightComputer {
             return Ok(Some(CoastGuidance::new(params, hover, self.target.dt)?));
         }
         if excess < -p.max_short_m {
-            self.abandon_site(SiteAbandon::ShortOfReach);
+            self.abandon_site(SiteGivenUp { reason: SiteAbandon::ShortOfReach, t, measure_m: excess });
         }
         Ok(None)
     }

@@ -37,7 +37,7 @@ mod site;
 pub use attitude::ControlOutput;
 pub use params::{FlightComputerParams, MoonModel, VehicleModel};
 pub use phase_a::{ActiveSolution, PhaseASample};
-pub use site::{SiteAbandon, SiteTarget};
+pub use site::{SiteAbandon, SiteGivenUp, SiteTarget};
 
 use crate::control::adaptive::{AdaptiveAttitude, ControlParams};
 use crate::control::pwm::Pwm;
@@ -129,7 +129,7 @@ pub struct FlightComputer {
     /// one (the coast that follows a mid-course coast's cut) does not raise.
     braked: bool,
     /// Why the site was given up, if it was.
-    abandoned: Option<SiteAbandon>,
+    abandoned: Option<SiteGivenUp>,
     /// The mode of the last guidance sample.
     mode: Mode,
     /// The time of the last timed call, s (-inf before the first).

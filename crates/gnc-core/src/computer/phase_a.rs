@@ -9,7 +9,7 @@ use crate::guidance::phase_a::optimal::{OptimalGuidance, OptimalSettings, Optima
 use crate::guidance::phase_a::{PhaseAGuidance, PhaseASite, PhaseASolution};
 use crate::measurement::DescentMeasurement;
 
-use super::{FlightComputer, Mode, SiteAbandon, SiteTarget};
+use super::{FlightComputer, Mode, SiteAbandon, SiteGivenUp, SiteTarget};
 
 /// How far below the hover point a site arc may pass before its end, m: lower, it dives
 /// (model §13.3).
@@ -129,7 +129,7 @@ impl FlightComputer {
     /// than [`DIP_TOLERANCE`] below the hover point before its end (a stretched arc has no
     /// altitude constraint and may dive into the ground: the optimal law's extremal, the flat
     /// law's arc by its bound or else its closed form at the inner ends of
-    /// [`crate::guidance::phase_a::DIVE_NODES`] intervals, [`PhaseAGuidance::site_arc_dips`]) gives the site up
+    /// [`crate::guidance::phase_a::DIVE_NODES`] intervals, [`PhaseAGuidance::site_arc_dip`]) gives the site up
     /// ([`FlightComputer::abandon_site`]) and this sample flies the free-range problem. With the
     /// optimal law:
     /// - a solution whose thrust turns by more than [`MAX_TURN`] from the previous one has jumped
@@ -162,8 +162,9 @@ impl FlightComputer {
             }
         }
         let floor = self.target.x_f - DIP_TOLERANCE;
-        if self.phase_a.site_arc_dips(&solution, &self.target, &aim, t, m, floor) {
-            self.abandon_site(SiteAbandon::ArcDives);
+        if let Some(lowest) = self.phase_a.site_arc_dip(&solution, &self.target, &aim, t, m, floor) {
+            let measure_m = lowest - self.target.x_f;
+            self.abandon_site(SiteGivenUp { reason: SiteAbandon::ArcDives, t, measure_m });
             return self.phase_a.solve(&self.target, m, warm);
         }
         if let PhaseASolution::Optimal(s) = solution

@@ -10,7 +10,7 @@ use crate::guidance::phase_a::PhaseASolution;
 use crate::guidance::phase_a::optimal::TiltLimit;
 use crate::measurement::DescentMeasurement;
 
-use super::{ActiveSolution, FlightComputer, PhaseASample, SiteAbandon};
+use super::{ActiveSolution, FlightComputer, PhaseASample, SiteAbandon, SiteGivenUp};
 
 impl FlightComputer {
     /// A phase (a) sample of a raise ([`crate::guidance::coast::raise`]), while one is in progress: the raise
@@ -66,7 +66,8 @@ impl FlightComputer {
         if left <= 1e-9 {
             // The raise's solution ends now: this sample solves the free-range problem afresh.
             self.end_raise(t, t0);
-            self.abandon_site(SiteAbandon::LatestIgnition);
+            let reason = SiteAbandon::LatestIgnition;
+            self.abandon_site(SiteGivenUp { reason, t, measure_m: excess_now });
             self.active = None;
             return Ok(None);
         }

@@ -48,18 +48,38 @@ impl SiteAbandon {
     }
 }
 
+/// When, why and by how much the flight computer gave its landing site up (model §13.4).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SiteGivenUp {
+    /// Why.
+    pub reason: SiteAbandon,
+    /// The time of the sample that gave it up, s (a coast sample's or a phase (a) sample's).
+    pub t: f64,
+    /// The reason's measure, m: with [`SiteAbandon::LatestIgnition`] and
+    /// [`SiteAbandon::ShortOfReach`] the site's distance beyond the braking arc's predicted
+    /// reach at that sample (negative: short of it); with [`SiteAbandon::ArcDives`] the arc's
+    /// predicted lowest altitude relative to the hover point (negative: below it).
+    pub measure_m: f64,
+}
+
 impl FlightComputer {
-    /// Gives the site up: phase (a) flies the free-range problem from now on and phase (b) does
-    /// not hold (model §13: a start ignited by the latest-ignition rule, or whose site arc
-    /// dives, lands short of the site rather than fly an arc without an altitude constraint).
-    pub fn abandon_site(&mut self, why: SiteAbandon) {
+    /// Gives the site up (`given_up` says when, why and by how much): phase (a) flies the
+    /// free-range problem from now on and phase (b) does not hold (model §13: a start ignited
+    /// by the latest-ignition rule, or whose site arc dives, lands short of the site rather
+    /// than fly an arc without an altitude constraint).
+    pub fn abandon_site(&mut self, given_up: SiteGivenUp) {
         if self.site.take().is_some() {
-            self.abandoned = Some(why);
+            self.abandoned = Some(given_up);
         }
     }
 
     /// Why the flight computer gave its landing site up, if it did.
     pub fn site_abandoned(&self) -> Option<SiteAbandon> {
+        self.abandoned.map(|g| g.reason)
+    }
+
+    /// When, why and by how much the flight computer gave its landing site up, if it did.
+    pub fn site_given_up(&self) -> Option<SiteGivenUp> {
         self.abandoned
     }
 }

@@ -107,6 +107,16 @@ pub struct RunRecord {
     /// or `short_of_reach`; `None` when it did not (and without a site).
     #[serde(default)]
     pub site_given_up: Option<String>,
+    /// When the flight computer gave the site up: the time of the sample that did, s; `None`
+    /// when it did not.
+    #[serde(default)]
+    pub site_given_up_s: Option<f64>,
+    /// By how much it gave the site up, m: with `latest_ignition` and `short_of_reach` the site's
+    /// distance beyond the braking arc's predicted reach at that sample (negative: short of
+    /// it); with `arc_dives` the arc's predicted lowest altitude relative to the hover point
+    /// (negative: below it); `None` when it did not.
+    #[serde(default)]
+    pub site_given_up_m: Option<f64>,
     /// Phase (b)'s hover to the site (model §13.5): how long it hovered, s, up to touchdown or
     /// the end of the run; 0 without a hover, `None` without a site or phase (b).
     #[serde(default)]
@@ -194,6 +204,8 @@ impl RunRecord {
             coast_s: None,
             recoast_s: None,
             site_given_up: None,
+            site_given_up_s: None,
+            site_given_up_m: None,
             hover_s: None,
             raise_s: None,
             miss_m: None,

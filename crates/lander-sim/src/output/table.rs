@@ -146,6 +146,10 @@ pub static RUN_COLUMNS: &[Column<RunRecord>] = &[
     // without a site or phase (b).
     col!("hover_s", Float, |r| r.hover_s),
     col!("raise_s", Float, |r| r.raise_s),
+    // When and by how much the flight computer gave the site up (model §13.4): empty when it
+    // did not.
+    col!("site_given_up_s", Float, |r| r.site_given_up_s),
+    col!("site_given_up_m", Float, |r| r.site_given_up_m),
 ];
 
 /// Columns of `history_<I>.csv`, in order (SI units, radians).

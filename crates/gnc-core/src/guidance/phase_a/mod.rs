@@ -31,7 +31,7 @@ use crate::measurement::DescentMeasurement;
 use crate::numerics::math::AttitudeCommand;
 
 /// Equal intervals of the fixed-downrange flat arc at whose `DIVE_NODES - 1` inner ends the dive
-/// check evaluates an arc its bound does not clear ([`PhaseAGuidance::site_arc_dips`]): the
+/// check evaluates an arc its bound does not clear ([`PhaseAGuidance::site_arc_dip`]): the
 /// arcs that dive pass hundreds of metres below the hover point, over tens of seconds of a
 /// phase (a) of minutes.
 pub const DIVE_NODES: u32 = 8;
@@ -397,14 +397,15 @@ impl PhaseAGuidance {
         })
     }
 
-    /// Whether a site solution's arc passes below `floor` (a radius, m) before its end, where
+    /// The lowest radius, m, of a site solution's arc where it passes below `floor` (a radius,
+    /// m) before its end (`None` where it does not), where
     /// the law can predict it (the dive check of model §13.3): the optimal law's extremal
     /// ([`crate::guidance::phase_a::optimal::OptimalSolution::lowest_radius`]); the fixed-downrange flat arc, from
     /// the sample's measurement `m` at time `t`, cleared by its bound
     /// ([`FlatSiteProblem::clears`]) or else evaluated at [`DIVE_NODES`] - 1 times
-    /// ([`FlatSiteProblem::lowest_radius`]). `false` for a free-range solution and where the arc
+    /// ([`FlatSiteProblem::lowest_radius`]). `None` for a free-range solution and where the arc
     /// cannot be evaluated.
-    pub fn site_arc_dips(
+    pub fn site_arc_dip(
         &self,
         solution: &PhaseASolution,
         target: &PhaseATarget,
@@ -412,18 +413,18 @@ impl PhaseAGuidance {
         t: f64,
         m: &DescentMeasurement,
         floor: f64,
-    ) -> bool {
+    ) -> Option<f64> {
         match solution {
-            PhaseASolution::Optimal(s) => s.lowest_radius().0 < floor,
+            PhaseASolution::Optimal(s) => Some(s.lowest_radius().0).filter(|&x| x < floor),
             PhaseASolution::FlatSite(s) if !s.free_range => {
-                let Ok(problem) = Self::flat_site_problem(target, site, site.xi_at(t) - m.xi, m) else {
-                    return false;
-                };
+                let problem = Self::flat_site_problem(target, site, site.xi_at(t) - m.xi, m).ok()?;
                 let u = s.guess();
-                !problem.clears(&u, floor)
-                    && problem.lowest_radius(&u, DIVE_NODES).is_some_and(|(x, _)| x < floor)
+                if problem.clears(&u, floor) {
+                    return None;
+                }
+                problem.lowest_radius(&u, DIVE_NODES).map(|(x, _)| x).filter(|&x| x < floor)
             }
-            _ => false,
+            _ => None,
         }
     }
 }
