@@ -472,7 +472,7 @@ fn the_hover_brings_the_vehicle_to_the_site() {
 /// The flat law's dive check (model §13.3): run 2916 of seed 1 of the pinpoint scenario, a start
 /// sinking at 95 m/s, ignited at the predicted reach (margin 0) with the flat law, whose own arc
 /// ends 1-2 km beyond it: the fixed-downrange arc shortened to the site passes hundreds of metres
-/// below the hover point. The check gives the site up at the first site sample and the
+/// below the hover point. The check gives the site up at its second site sample and the
 /// free-range descent lands softly, beyond the site; without it the arc flies into the ground
 /// (a crash at orbital speed). With the flat law's own margin (1.5 km) the same start reaches the
 /// site.
@@ -483,9 +483,9 @@ fn the_flat_law_gives_up_an_arc_that_dives() {
     let r = lander_sim::montecarlo::fly_run(&cfg, 1, 2916, 1.0, false).unwrap().record;
     assert!(r.success, "{:?}", r.failure);
     assert_eq!(r.site_given_up.as_deref(), Some("arc_dives"));
-    // At the first site sample, the ignition's: the arc predicted hundreds of metres below the
-    // hover point (more than the 5 m it may dip).
-    assert_eq!(r.site_given_up_s, r.coast_s);
+    // At the second site sample, one dt_a after the ignition's: the arc predicted hundreds of
+    // metres below the hover point (more than the 5 m it may dip).
+    assert_eq!(r.site_given_up_s, r.coast_s.map(|t| t + cfg.phase_a.dt));
     let dip = r.site_given_up_m.unwrap();
     assert!((-2_000.0..-100.0).contains(&dip), "{dip}");
     let miss = r.miss_m.unwrap();
