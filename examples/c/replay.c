@@ -7,9 +7,10 @@
  *   (b) replays tests/data/fsw_log_7.csv, every flight-computer call of run 7 of the paper's
  *       campaign, and tests/data/fsw_log_budget_3.csv, run 3 of seed 1 with the error budget
  *       (format 2: the accelerometer samples, the flight software's error-budget parameters),
- *       and tests/data/fsw_log_site_3.csv, run 3 of seed 1 with configs/pinpoint.toml (format 3:
- *       the landing site, the coast samples and control cycles before ignition, phase (b)
- *       holding the site), and tests/data/fsw_log_recoast_3.csv, run 3 of seed 1 with the error
+ *       and tests/data/fsw_log_site_3.csv, run 3 of seed 1 with configs/pinpoint.toml (format 4:
+ *       the landing site, the coast samples and control cycles before ignition, the problem
+ *       each phase (a) sample solved, phase (b) holding the site; a log of format 3, without
+ *       `a_problem`, replays too), and tests/data/fsw_log_recoast_3.csv, run 3 of seed 1 with the error
  *       budget and configs/pinpoint-errors.toml (a mid-course coast: the phase (a) sample that
  *       cuts the engine, the coast again and the second ignition), and
  *       tests/data/fsw_log_raise_9461.csv, run 9461 of seed 1 with configs/pinpoint.toml (a
@@ -347,8 +348,9 @@ static struct {
     int b_engine_on, b_main_rule, b_jets, b_attitude_fraction, b_direction, b_jet_rule, b_v_e1,
         b_v_ef, b_r11, b_eta_m;
     int c_psi_c, c_psi_c_dot, c_psi_c_ddot, c_torque, c_on_time, c_sign;
-    int specific_force; /* formats 2 and 3, else -1 */
-    int i_decision, i_reason, i_time, i_excess; /* format 3 only, else -1 */
+    int specific_force; /* formats 2, 3 and 4, else -1 */
+    int i_decision, i_reason, i_time, i_excess; /* formats 3 and 4, else -1 */
+    int a_problem;                              /* format 4 only, else -1 */
 } col;
 
 /* The log being replayed. */
@@ -389,6 +391,7 @@ static int find_columns(char **cells, size_t n) {
         {"i_reason", &col.i_reason},
         {"i_time", &col.i_time},
         {"i_excess", &col.i_excess},
+        {"a_problem", &col.a_problem},
     };
     for (size_t w = 0; w < sizeof optional / sizeof optional[0]; w++) {
         *optional[w].index = -1;
@@ -513,6 +516,10 @@ static void replay_phase_a(GncFlightComputer *fc, double t, const GncMeasurement
     if (st == GNC_STATUS_OK || st == GNC_STATUS_NO_CONVERGENCE) {
         same_int(col.a_iterations, "a_iterations", out.iterations);
         same_int(col.a_evaluations, "a_evaluations", out.evaluations);
+    }
+    if (col.a_problem >= 0) {
+        static const char *problems[] = {"free_range", "site", "raise"};
+        same_text(col.a_problem, "a_problem", st == GNC_STATUS_OK && out.problem <= 2 ? problems[out.problem] : "");
     }
     if (st == GNC_STATUS_OK && out.ends_in_sample) {
         raise_samples++;
@@ -692,13 +699,16 @@ static int replay_log(const char *path) {
         row_line = lineno;
         GncMeasurement m;
         double t;
-        long long phase_b;
+        long long phase_b = 0;
         int ok = parse_f64(cells[col.t], &t) && parse_f64(cells[col.r], &m.r) &&
                  parse_f64(cells[col.xi], &m.xi) && parse_f64(cells[col.v_r], &m.v_r) &&
                  parse_f64(cells[col.v_t], &m.v_t) && parse_f64(cells[col.psi], &m.psi) &&
                  parse_f64(cells[col.psi_dot], &m.psi_dot) && parse_f64(cells[col.mass], &m.mass) &&
                  parse_i64(cells[col.phase_b], &phase_b) && (phase_b == 0 || phase_b == 1);
-        size_t columns = col.i_decision >= 0 ? 41 : col.specific_force < 0 ? 36 : 37;
+        size_t columns = col.a_problem >= 0    ? 42
+                         : col.i_decision >= 0 ? 41
+                         : col.specific_force < 0 ? 36
+                                                  : 37;
         if (n != columns || !ok) {
             fail(path, lineno, "unreadable inputs");
             continue;

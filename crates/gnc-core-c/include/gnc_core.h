@@ -384,6 +384,10 @@ typedef struct {
   // start (a raise, model §13.4: call `gnc_fc_phase_a_sample` there, which cuts the engine
   // or plans the raise on); 0 otherwise.
   uint8_t ends_in_sample;
+  // The problem the solution solves (`PhaseASolution::problem`): 0 the free-range descent, 1
+  // the landing site's (model §13), 2 a raise's vertical burn (model §13.4); 0 when `solved`
+  // is 2 or the sample failed.
+  uint8_t problem;
 } GncPhaseAOutput;
 
 // A phase (b) sample's command for the interval [t_k, t_k+1].

@@ -6,7 +6,7 @@ use gnc_core::{
     BangOffBangCommand, DescentMeasurement, FlightComputer, GuidanceError, JetAllocation, JetRule,
     MainEngineRule,
 };
-use gnc_core::{ControlOutput, PhaseASample};
+use gnc_core::{ControlOutput, PhaseAProblem, PhaseASample};
 
 use crate::params::{GncParams, flight_computer};
 use crate::status::{Failure, GncStatus, check_pointer, guarded, read, write};
@@ -71,6 +71,10 @@ pub struct GncPhaseAOutput {
     /// start (a raise, model §13.4: call `gnc_fc_phase_a_sample` there, which cuts the engine
     /// or plans the raise on); 0 otherwise.
     pub ends_in_sample: u8,
+    /// The problem the solution solves (`PhaseASolution::problem`): 0 the free-range descent, 1
+    /// the landing site's (model §13), 2 a raise's vertical burn (model §13.4); 0 when `solved`
+    /// is 2 or the sample failed.
+    pub problem: u8,
 }
 
 /// Which rule of step 6 decided the main engine.
@@ -392,6 +396,7 @@ pub unsafe extern "C" fn gnc_fc_phase_a_sample(
             solved: 0,
             flat: 0,
             ends_in_sample: 0,
+            problem: 0,
         };
         let (output, result) = match fc.phase_a_sample(t, &m) {
             Ok(PhaseASample::Coast) => (GncPhaseAOutput { solved: 2, ..zero }, Ok(())),
@@ -411,6 +416,11 @@ pub unsafe extern "C" fn gnc_fc_phase_a_sample(
                     solved,
                     flat: u8::from(flat.is_some()),
                     ends_in_sample: u8::from(s.ends_in_sample()),
+                    problem: match s.problem() {
+                        PhaseAProblem::FreeRange => 0,
+                        PhaseAProblem::Site => 1,
+                        PhaseAProblem::Raise => 2,
+                    },
                 };
                 (output, Ok(()))
             }

@@ -81,7 +81,7 @@ pub use guidance::phase_a::optimal::{
     OptimalSiteGuess, OptimalSiteProblem, OptimalSolution, OptimalState, TiltLimit,
 };
 pub use guidance::phase_a::{
-    GuidanceLaw, PhaseAGuidance, PhaseAParams, PhaseASite, PhaseASolution, PhaseATarget,
+    GuidanceLaw, PhaseAGuidance, PhaseAParams, PhaseAProblem, PhaseASite, PhaseASolution, PhaseATarget,
 };
 pub use guidance::phase_b::bang_off_bang::{
     BangOffBang, BangOffBangCommand, BangOffBangParams, JetAllocation, JetRule, KnowledgeMargin,

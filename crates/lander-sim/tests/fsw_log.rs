@@ -151,11 +151,13 @@ fn a_run_with_the_error_budget_logs_format_2_and_replays() {
 }
 
 /// A descent to a landing site (configs/pinpoint.toml, with the reference error budget and with
-/// the optimal law) logs format 3: its `#site` lines, the coast samples and control cycles
-/// before ignition, and the site hold of phase (b); it replays bit for bit. A changed site
-/// parameter is found.
+/// the optimal law) logs format 4: its `#site` lines, the coast samples and control cycles
+/// before ignition, the problem each phase (a) sample solved (the site's, then the free-range
+/// finish within the site horizon), and the site hold of phase (b); it replays bit for bit. A
+/// changed site parameter is found, and so is a sample said to solve another problem; the same
+/// log cut to format 3 still replays.
 #[test]
-fn a_site_run_logs_format_3_and_replays() {
+fn a_site_run_logs_format_4_and_replays() {
     let pinpoint = Config::from_toml_str(include_str!("../../../configs/pinpoint.toml")).unwrap();
     let budget = include_str!("../../../configs/error-budget.toml");
     let with_budget =
@@ -163,12 +165,36 @@ fn a_site_run_logs_format_3_and_replays() {
             .unwrap();
     let mut optimal = pinpoint.clone();
     optimal.phase_a.guidance = gnc_core::GuidanceLaw::Optimal;
+    let mut finishes = 0;
     for cfg in [pinpoint, with_budget, optimal] {
         let (flight, log) = fly_run_logged(&cfg, 1, 3, 1.0).unwrap();
         assert_eq!(flight.record, fly_run(&cfg, 1, 3, 1.0, false).unwrap().record, "logging changes nothing");
         let text = text(&log);
-        assert!(text.starts_with(fsw_log::TITLE_3), "{}", &text[..80]);
+        assert!(text.starts_with(fsw_log::TITLE_4), "{}", &text[..80]);
         let summary = replay(&text).unwrap_or_else(|e| panic!("replay: {e}"));
+        let problems: Vec<&str> = text
+            .lines()
+            .filter(|l| l.starts_with("phase_a,") && l.contains(",ok,"))
+            .map(|l| l.rsplit(',').next().unwrap())
+            .collect();
+        let first_free = problems.iter().position(|&p| p == "free_range").unwrap_or(problems.len());
+        assert!(first_free > 0 && problems[..first_free].iter().all(|&p| p == "site"), "{problems:?}");
+        assert!(problems[first_free..].iter().all(|&p| p == "free_range"), "{problems:?}");
+        finishes += usize::from(first_free < problems.len());
+        let line = text.lines().find(|l| l.starts_with("phase_a,") && l.ends_with(",site")).unwrap();
+        let e =
+            replay(&text.replacen(line, &format!("{},free_range", &line[..line.len() - 5]), 1)).unwrap_err();
+        assert!(e.contains("column `a_problem` recorded `free_range`, replayed `site`"), "{e}");
+        let format_3: String = text
+            .lines()
+            .map(|l| match l {
+                l if l == fsw_log::TITLE_4 => fsw_log::TITLE_3.to_string(),
+                l if l.starts_with('#') => l.to_string(),
+                l => l[..l.rfind(',').unwrap()].to_string(),
+            })
+            .map(|l| l + "\n")
+            .collect();
+        assert_eq!(replay(&format_3).unwrap().calls, summary.calls, "a log of format 3 replays");
         assert_eq!(summary.calls.iter().sum::<usize>(), log.calls.len());
         // Coast samples every 5 s until ignition, and a control cycle every 0.1 s of it.
         let coast = flight.record.coast_s.unwrap();
@@ -179,6 +205,10 @@ fn a_site_run_logs_format_3_and_replays() {
         let e = replay(&text.replace(xi_0, "#site,site.xi_0,0.25")).unwrap_err();
         assert!(e.contains("column"), "{e}");
     }
+    // The ideal world's flat and optimal laws finish free range within the site horizon (with
+    // the budget's errors and the site alone, the last site solve, 40 s before the hover point,
+    // diverges: no free-range sample).
+    assert_eq!(finishes, 2);
 }
 
 /// A raise of a latest ignition (model §13.4): run 2499 of seed 1 of configs/pinpoint.toml, a
@@ -271,7 +301,7 @@ fn the_committed_site_log_is_a_fresh_recording() {
         &fresh,
         "cargo run --release --bin montecarlo -- --config configs/pinpoint.toml --run-index 3 --seed 1 --fsw-log --quiet --out target/fsw && cp target/fsw/fsw_log_3.csv tests/data/fsw_log_site_3.csv",
     );
-    assert!(committed.starts_with(fsw_log::TITLE_3));
+    assert!(committed.starts_with(fsw_log::TITLE_4));
     replay(&committed).unwrap();
 }
 

@@ -46,11 +46,20 @@ pub const TITLE_2: &str = "# gnc-core flight-software log, format 2";
 /// outputs in the last four columns.
 pub const TITLE_3: &str = "# gnc-core flight-software log, format 3";
 
+/// First line of a log of format 4, what a flight with a landing site writes: format 3 with the
+/// problem each phase (a) sample's solution solves in the last column, `a_problem`
+/// ([`gnc_core::PhaseAProblem::name`]: `site`, `free_range`, `raise`). A log of format 3 still
+/// replays (its 41 columns are checked).
+pub const TITLE_4: &str = "# gnc-core flight-software log, format 4";
+
 /// Columns of format 1: the first 36.
 pub const FORMAT_1_COLUMNS: usize = 36;
 
 /// Columns of format 2: the first 37.
 pub const FORMAT_2_COLUMNS: usize = 37;
+
+/// Columns of format 3: the first 41.
+pub const FORMAT_3_COLUMNS: usize = 41;
 
 /// Prefix of a landing-site parameter line (format 3).
 const SITE_PREFIX: &str = "#site,";
@@ -62,7 +71,7 @@ const INPUT_COLUMNS: usize = 10;
 const PARAM_PREFIX: &str = "#param,";
 
 /// The columns of a log line, in order.
-pub const COLUMNS: [&str; 41] = [
+pub const COLUMNS: [&str; 42] = [
     "kind",
     "t",
     "r",
@@ -104,6 +113,7 @@ pub const COLUMNS: [&str; 41] = [
     "i_reason",
     "i_time",
     "i_excess",
+    "a_problem",
 ];
 
 /// The type of a log column's values (an empty cell is a value of none).
@@ -118,11 +128,11 @@ pub enum ColumnType {
 }
 
 /// The type of each column of [`COLUMNS`], in order.
-pub const COLUMN_TYPES: [ColumnType; 41] = {
+pub const COLUMN_TYPES: [ColumnType; 42] = {
     use ColumnType::{Float as F, Int as I, Text as T};
     [
         T, F, F, F, F, F, F, F, F, I, T, T, F, F, F, F, F, I, I, F, I, T, T, F, F, T, F, F, F, F, F, F, F, F,
-        F, I, F, T, T, F, F,
+        F, I, F, T, T, F, F, T,
     ]
 };
 
@@ -140,7 +150,7 @@ pub enum LogCell {
 }
 
 /// The log as a table: one row of [`COLUMNS`] per call, in order (the lines of
-/// [`write_fsw_log`], every column of format 3, as values).
+/// [`write_fsw_log`], every column of format 4, as values).
 pub fn log_rows(log: &FswLog) -> impl Iterator<Item = [LogCell; COLUMNS.len()]> + '_ {
     log.calls.iter().map(|c| c.cells().map(LogCell::from))
 }
@@ -379,6 +389,7 @@ fn phase_a_cells(c: &mut [Cell; COLUMNS.len()], result: &Result<PhaseASample, Gu
     c[17] = Cell::Int(i64::from(s.iterations()));
     c[18] = Cell::Int(i64::from(s.evaluations()));
     c[19] = flat.map_or(Cell::Empty, |f| Cell::F64(f.residual));
+    c[41] = Cell::Text(s.problem().name());
 }
 
 /// The `kind` text of an entry point.
@@ -625,7 +636,7 @@ impl FswLog {
 pub fn write_fsw_log<W: Write>(out: &mut W, log: &FswLog) -> io::Result<()> {
     let format_2 = log.calls.iter().any(|c| matches!(c, FswCall::Accelerometer { .. }));
     let (title, columns) = match (log.site.is_some(), format_2) {
-        (true, _) => (TITLE_3, COLUMNS.len()),
+        (true, _) => (TITLE_4, COLUMNS.len()),
         (false, true) => (TITLE_2, FORMAT_2_COLUMNS),
         (false, false) => (TITLE, FORMAT_1_COLUMNS),
     };
@@ -749,10 +760,10 @@ pub fn replay(text: &str) -> Result<ReplaySummary, String> {
     {
         return Err(format!("site parameter `{}` is missing", SITE_PARAMS[i].name));
     }
-    let columns = [FORMAT_1_COLUMNS, FORMAT_2_COLUMNS, COLUMNS.len()]
+    let columns = [FORMAT_1_COLUMNS, FORMAT_2_COLUMNS, FORMAT_3_COLUMNS, COLUMNS.len()]
         .into_iter()
         .find(|&n| header == COLUMNS[..n].join(","))
-        .ok_or(format!("the header is not the columns of format 1, 2 or 3: `{header}`"))?;
+        .ok_or(format!("the header is not the columns of format 1, 2, 3 or 4: `{header}`"))?;
     let mut fc = FlightComputer::new(&params).map_err(|e| format!("the parameters: {e}"))?;
     if let Some(target) = site {
         fc = fc.with_site(target).map_err(|e| format!("the site parameters: {e}"))?;

@@ -194,6 +194,29 @@ pub enum PhaseASolution {
     Raise(RaiseSolution),
 }
 
+/// The problem a phase (a) solution solves ([`PhaseASolution::problem`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PhaseAProblem {
+    /// The minimum-time descent to the hover point with the final downrange free (paper Eqs.
+    /// 3-20, model §12).
+    FreeRange,
+    /// The descent to the hover point above the landing site (model §13).
+    Site,
+    /// A raise: the thrust along the local vertical, no law solved (model §13.4).
+    Raise,
+}
+
+impl PhaseAProblem {
+    /// Its name in the flight software's log: `free_range`, `site`, `raise`.
+    pub fn name(self) -> &'static str {
+        match self {
+            PhaseAProblem::FreeRange => "free_range",
+            PhaseAProblem::Site => "site",
+            PhaseAProblem::Raise => "raise",
+        }
+    }
+}
+
 /// The landing site as phase (a) targets it (model §13) and the fixed-downrange flat law
 /// (`[phase_a.flat_site]`).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -445,6 +468,21 @@ impl PhaseASolution {
     /// ignite for the site or go on).
     pub fn ends_in_sample(&self) -> bool {
         matches!(self, PhaseASolution::Raise(_))
+    }
+
+    /// The problem this solution solves: the site's (the fixed-downrange flat law's, or the
+    /// optimal law's with the site's costate lambda_xi, model §13), the free-range one (the
+    /// flat law's, the optimal law's without a site, or the fixed-downrange law's free-range
+    /// fallback), or a raise's vertical burn (model §13.4).
+    pub fn problem(&self) -> PhaseAProblem {
+        match self {
+            PhaseASolution::FlatSite(s) if !s.free_range => PhaseAProblem::Site,
+            PhaseASolution::Optimal(s) if s.lambda_xi != 0.0 => PhaseAProblem::Site,
+            PhaseASolution::Raise(_) => PhaseAProblem::Raise,
+            PhaseASolution::Flat(_) | PhaseASolution::FlatSite(_) | PhaseASolution::Optimal(_) => {
+                PhaseAProblem::FreeRange
+            }
+        }
     }
 
     /// Iterations the solve took.
