@@ -81,3 +81,52 @@ def test_bad_optimal_settings_name_the_field() -> None:
     else:
         raise AssertionError("no error")
     assert not math.isnan(pylander.optimal_phase_a(samples=2)["t_f"])
+
+
+def _site_cases() -> list[dict]:
+    import json
+
+    return json.loads((Path(__file__).parent / "data" / "optimal_site.json").read_text())["cases"]
+
+
+def test_optimal_phase_a_to_a_site_matches_the_shared_vectors() -> None:
+    """tests/data/optimal_site.json (model §13; an independent DOP853 shooting): the minimum time
+    to a site 2 km and 5 km beyond the free-range end, from the nominal start and a dispersed one.
+    The vectors' site is the hover point's inertial angle at t_f; on the turning Moon that is the
+    site ``(site_xi_f - omega_M site_t_f) R_M`` downrange at t = 0. With the site ignored the
+    free-range minimum time is 0.30 s and 1.23 s shorter: far outside the tolerance."""
+    cfg = pylander.Config()
+    radius, omega = cfg.moon.radius, cfg.moon.rotation_rate
+    for case in _site_cases():
+        i = case["initial"]
+        start = {"r": i["r"], "v_r": i["v_r"], "v_t": i["v_t"], "xi": 0.0, "psi": -math.pi / 2, "psi_dot": 0.0}
+        km = (case["site_xi_f"] - omega * case["site_t_f"]) * radius / 1e3
+        opt = pylander.optimal_phase_a(cfg, initial=start, samples=3, site_downrange_km=km)
+        # 64 RK4 steps: t_f within 1 us of the vectors' (gnc-core's own test of the same solve).
+        assert abs(opt["t_f"] - case["site_t_f"]) < 1e-6, (opt["t_f"], case["site_t_f"])
+        assert abs(opt["miss_m"]) < 1e-3 and opt["site_downrange_km"] == km
+        free = pylander.optimal_phase_a(cfg, initial=start, samples=3)
+        assert abs(free["t_f"] - case["free_t_f"]) < 1e-5 and free["site_downrange_km"] is None
+        assert case["site_t_f"] - free["t_f"] > 0.25, "the site costs time: ignoring it is seen"
+
+
+def test_optimal_phase_a_takes_the_configurations_site_and_checks_the_start() -> None:
+    cfg = pylander.Config.from_toml(str(Path(__file__).parents[1] / "configs" / "pinpoint.toml"))
+    with_site = pylander.optimal_phase_a(cfg, samples=3)
+    assert with_site["site_downrange_km"] == cfg.target.site_downrange_km
+    assert abs(with_site["miss_m"]) < 1e-3
+    free = pylander.optimal_phase_a(samples=3)
+    assert with_site["t_f"] > free["t_f"] + 1.0  # 395 km is ~70 km beyond the free-range end
+    # A site the nominal start cannot reach but a higher, faster start can: refused for the
+    # nominal start (naming its window), solved for the other.
+    import pytest
+
+    with pytest.raises(ValueError, match=r"site_downrange_km.*the sites this start reaches"):
+        pylander.optimal_phase_a(samples=3, site_downrange_km=700.0)
+    far = pylander.optimal_phase_a(
+        samples=3, site_downrange_km=316.0,
+        initial={"r": 1752400.0, "xi": 0.0, "v_r": 0.0, "v_t": 1660.0, "psi": -math.pi / 2, "psi_dot": 0.0},
+    )
+    assert abs(far["miss_m"]) < 1e-3
+    with pytest.raises(ValueError, match="site_downrange_km"):
+        pylander.optimal_phase_a(samples=3, site_downrange_km=float("nan"))

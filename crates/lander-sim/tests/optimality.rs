@@ -125,3 +125,35 @@ fn optimal_settings_are_validated() {
     let e = cfg.validate().unwrap_err().to_string();
     assert!(e.contains("optimal.terminal_tilt_rate_deg_s"), "{e}");
 }
+
+/// With a landing site the reference is the minimum time to the site from the state at
+/// ignition (model §13): the optimal law's site solve from the start coasted to the run's
+/// ignition, the site's hover point reached (its miss at t_f within a millimetre), longer than
+/// the free-range minimum time from the same state (the site lies beyond that arc's end, and
+/// the free-range reference, which this replaced, ignored it). The optimal law flown to the
+/// site is within 0.5% of it: against the free-range reference its gap would include the site's
+/// cost.
+#[test]
+fn with_a_site_the_reference_is_the_minimum_time_to_the_site() {
+    use lander_sim::model::site::{Site, coasted};
+    use lander_sim::optimality::solve_to_site;
+    let mut cfg = Config::from_toml_str(include_str!("../../../configs/pinpoint.toml")).unwrap();
+    cfg.phase_a.guidance = GuidanceLaw::Optimal;
+    let site = Site::of(&cfg).unwrap();
+    for index in [3, 5] {
+        let mut r = fly_run(&cfg, 1, index, 1.0, false).unwrap().record;
+        assert!(r.success && r.site_given_up.is_none(), "{r:?}");
+        annotate(&cfg, &mut r);
+        let ignition = r.coast_s.unwrap();
+        let s = coasted(&cfg, &r.initial, ignition);
+        let start = InitialState { r: s.r, xi: s.xi, v_r: s.v_r, v_t: s.v_t, ..r.initial };
+        let sol = solve_to_site(&cfg, &start, &site, ignition).unwrap();
+        assert_eq!(r.phase_a_optimal_s, Some(sol.t_f));
+        let arrival = start.xi + sol.state(sol.t_f).dxi;
+        assert!(site.miss(arrival, ignition + sol.t_f).abs() < 1e-3, "run {index}: the site reached");
+        let free = minimum_time(&cfg, &start).unwrap();
+        assert!(sol.t_f > free, "run {index}: {} against the free range's {free}", sol.t_f);
+        let gap = r.optimality_gap.unwrap();
+        assert!((0.0..0.005).contains(&gap), "run {index}: gap {gap}");
+    }
+}
