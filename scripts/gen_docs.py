@@ -520,7 +520,10 @@ def columns_doc(src: Sources, static: str) -> tuple[Item, list[ColumnDoc]]:
             meaning = f"{context}: {meaning[:1].lower()}{meaning[1:]}"
         path = ".".join(seg for _, seg in chain)
         if "to_degrees" in expr:
-            meaning += " Written in degrees."
+            # The field is in radians, the column in degrees: the meaning names the column's unit.
+            meaning, n = re.subn(r", rad(/s)?\b", lambda m: ", deg" + (m.group(1) or ""), meaning, count=1)
+            if not n:
+                meaning += " Written in degrees."
         unit = unit_of(name, md_text(member.doc), degrees="to_degrees" in expr, rust_type=KIND_TYPES[kind], relative=False)
         out.append(ColumnDoc(name, KINDS[kind], unit, meaning, path))
     return row, out

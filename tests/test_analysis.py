@@ -326,6 +326,9 @@ def test_wilson_interval() -> None:
     assert analysis.wilson_interval(100, 100) == pytest.approx((0.963, 1.0), abs=5e-4)  # the README's validation
     lo, hi = analysis.wilson_interval(9715, 10000)
     assert (lo, hi) == pytest.approx((0.9681, 0.9746), abs=5e-5)  # docs/results.md, 3x
+    # All (none) successful: the end is 1 (0) exactly, as summary.json's success_ci95.
+    for n in range(1, 1001):
+        assert analysis.wilson_interval(n, n)[1] == 1.0 and analysis.wilson_interval(0, n)[0] == 0.0, n
 
 
 # ---------------------------------------------------------------------------------------------

@@ -223,8 +223,14 @@ def test_timeline_draws_the_flight_softwares_view_and_the_failure(error_scale_di
     (line,) = [ln for ln in main_axes[4].get_lines() if ln.get_label() == "predicted v_Ef"]
     plotted = np.asarray(line.get_ydata(), float)
     assert plotted.tolist() == v_ef[np.isfinite(v_ef) & (b["t"].to_numpy(float) >= line.get_xdata()[0])].tolist()
+    # A stored run re-flown carries its log: one call from the directory to the picture, the same
+    # log as simulate(..., fsw_log=True); without the log the timeline says what it needs.
+    rerun = stored.rerun(worst[0])
+    assert rerun.fsw_log is not None and rerun.fsw_log.equals(log)
+    assert plots.timeline(rerun)._suptitle.get_text() == fig._suptitle.get_text()
+    assert stored.rerun(worst[0], fsw_log=False).fsw_log is None
     with pytest.raises(ValueError, match="fsw_log"):
-        plots.timeline(stored.rerun(worst[0]))
+        plots.timeline(stored.rerun(worst[0], fsw_log=False))
 
 
 def test_report_draws_the_timelines_of_the_worst_runs_and_takes_error_scale(tmp_path: Path) -> None:

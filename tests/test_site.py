@@ -34,7 +34,7 @@ def test_the_site_is_none_by_default_and_settable() -> None:
 @pytest.mark.parametrize(
     ("field", "value", "message"),
     [
-        ("site_downrange_km", -1.0, ">= 0"),
+        ("site_downrange_km", -1.0, "> 0"),
         ("site_downrange_km", 5000.0, "nominal start reaches"),
         ("coast_limit_s", 0.0, "[1, 1000]"),
         ("ignition_margin_km", 80.0, "[-50, 50]"),

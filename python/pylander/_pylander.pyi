@@ -842,8 +842,11 @@ def optimal_phase_a(
     *,
     initial: dict[str, float] | None = None,
     samples: int = 200,
+    site_downrange_km: float | None = None,
 ) -> dict[str, Any]:
-    """The minimum-time phase (a) from ``initial`` (model §12): ``t_f`` and sampled lists."""
+    """The minimum-time phase (a) from ``initial`` (model §12): ``t_f`` and sampled lists; with a
+    landing site (``site_downrange_km`` or the configuration's), the minimum time to it from that
+    start (model §13), with ``miss_m``."""
 
 def dispersed_initial(
     config: _ConfigLike = None,
@@ -881,7 +884,7 @@ class Campaign:
     def record(self, index: int) -> dict[str, Any]: ...
     def touchdown(self, index: int) -> dict[str, Any]: ...
     def initial(self, index: int) -> dict[str, float]: ...
-    def rerun(self, index: int, *, record: bool = True) -> Run: ...
+    def rerun(self, index: int, *, record: bool = True, fsw_log: bool = True) -> Run: ...
     def __len__(self) -> int: ...
 
 def monte_carlo(

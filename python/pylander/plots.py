@@ -37,6 +37,7 @@ from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 
 from ._pylander import Campaign, Run, optimal_phase_a
 
@@ -263,8 +264,10 @@ def touchdown_dispersion(campaign: Campaign, *, figsize: tuple[float, float] = (
 def landing_dispersion(campaign: Campaign, *, figsize: tuple[float, float] = (11.0, 7.0)) -> Figure:
     """The miss of a campaign to a landing site (model §13: the signed surface distance of the
     touchdown point from the site, positive beyond it): its histogram, with the miss the flight
-    software believed and the hover point's, and the miss against the initial altitude, radial
-    and transverse velocity offsets and the coast before ignition.
+    software believed and the hover point's (over the touchdowns' misses to 4 interquartile
+    ranges beyond their quartiles; each curve counts the runs beyond the axis), and the miss
+    against the initial altitude, radial and transverse velocity, attitude and the coast before
+    ignition.
 
     Raises ``ValueError`` for a campaign without a site (``target.site_downrange_km`` None) or
     without a touchdown."""
@@ -281,27 +284,40 @@ def landing_dispersion(campaign: Campaign, *, figsize: tuple[float, float] = (11
     axes = fig.subplots(2, 3)
     ax = axes[0, 0]
     bins = min(60, max(10, int(np.sqrt(landed.sum()))))
+    # The histogram spans the touchdowns' misses up to 4 interquartile ranges beyond the
+    # quartiles (6 sigma of a Gaussian): a few runs kilometres off would crush a metre-wide
+    # distribution into one bar. Each curve counts what lies beyond the axis.
+    x = miss[landed]
+    q1, q3 = np.quantile(x, [0.25, 0.75])
+    lo, hi = max(float(x.min()), q1 - 4.0 * (q3 - q1)), min(float(x.max()), q3 + 4.0 * (q3 - q1))
+    pad = max(0.05 * (hi - lo), 0.05)
+    span = (lo - pad, hi + pad)
     for key, label, color in [
         ("miss_m", "touchdown (truth)", "tab:blue"),
         ("fsw_miss_m", "flight software's belief", "tab:orange"),
         ("hover_miss_m", "hover point", "tab:green"),
     ]:
         x = runs[key][np.isfinite(runs[key])]
-        ax.hist(x, bins=bins, histtype="step", lw=1.5, color=color, label=label)
+        outside = int(((x < span[0]) | (x > span[1])).sum())
+        if outside:
+            label += f" ({outside} beyond the axis)"
+        ax.hist(x, bins=bins, range=span, histtype="step", lw=1.5, color=color, label=label)
+    ax.set_xlim(*span)
     ax.axvline(0.0, color="k", lw=0.5)
     ax.set_xlabel("miss (m, + beyond the site)")
     ax.set_ylabel("runs")
     ax.legend(loc="upper left", fontsize="small")
     ax.grid(True, alpha=0.3)
     panels = [
-        (axes[0, 1], "r0", "initial radius $r_0$", "km", 1e-3),
+        (axes[0, 1], "r0", "initial altitude $r_0 - R_M$", "km", 1e-3),
         (axes[0, 2], "v_r0", "initial radial velocity $v_{r,0}$", "m/s", 1.0),
         (axes[1, 0], "v_t0", "initial transverse velocity $v_{t,0}$", "m/s", 1.0),
         (axes[1, 1], "coast_s", "coast before ignition", "s", 1.0),
         (axes[1, 2], "psi0", "initial attitude $\\psi_0$", "deg", 180.0 / np.pi),
     ]
+    radius = float(campaign.config.moon.radius)
     for ax, key, label, unit, k in panels:
-        x = runs[key] * k
+        x = (runs[key] - radius if key == "r0" else runs[key]) * k
         ax.scatter(x[soft], miss[soft], s=8, color="tab:blue", alpha=0.7, label="soft")
         bad = landed & ~soft
         if bad.any():
@@ -309,6 +325,7 @@ def landing_dispersion(campaign: Campaign, *, figsize: tuple[float, float] = (11
         ax.axhline(0.0, color="k", lw=0.5)
         ax.set_xlabel(f"{label} ({unit})")
         ax.set_ylabel("miss (m)")
+        ax.xaxis.set_major_locator(MaxNLocator(nbins=4))  # labels that do not overlap
         ax.grid(True, alpha=0.3)
     p = campaign.summary.get("site", {}).get("abs_miss_m") or {}
     worst = f", |miss| p99.7 {p['p99_7']:.3g} m, max {p['max']:.3g} m" if p else ""
@@ -506,14 +523,21 @@ def gap_vs_attitude_error(campaign: Campaign, *, figsize: tuple[float, float] = 
 
 
 def worst_runs(campaign: Any, n: int = 3) -> list[int]:
-    """The ``n`` runs of a campaign (in memory or stored) furthest from a soft touchdown: the
-    failed runs first (in index order), then the soft ones by their worst pad's v_r (the
-    lowest first)."""
+    """The ``n`` runs of a campaign (in memory or stored) furthest from their goal: the failed
+    runs first (in index order), then the soft ones by their worst pad's v_r (the lowest
+    first). In a campaign to a landing site, the failed runs but ``site_unreachable`` first (by
+    the miss, those without a touchdown first), then the others by the miss (the largest
+    |miss_m| first; a start that could not reach the site, which never ignites, last)."""
     df = campaign.to_pandas()
-    pads = df[[f"pad{i}_v_r" for i in range(1, 5)]].min(axis=1)
-    order = df.assign(_soft=df["success"].astype(bool), _pad=pads.fillna(-np.inf)).sort_values(
-        ["_soft", "_pad", "index"], kind="stable"
-    )
+    failed = ~df["success"].astype(bool)
+    if "miss_m" in df.columns and df["miss_m"].notna().any():
+        first = failed & (df["failure"] != "site_unreachable")
+        size = df["miss_m"].abs()
+        key = (-size.fillna(np.inf)).where(first, -size.fillna(-np.inf))
+    else:
+        first = failed
+        key = df[[f"pad{i}_v_r" for i in range(1, 5)]].min(axis=1).fillna(-np.inf)
+    order = df.assign(_later=~first, _key=key).sort_values(["_later", "_key", "index"], kind="stable")
     return [int(i) for i in order["index"].head(max(n, 0))]
 
 
@@ -522,8 +546,9 @@ def timeline(run: Run, *, start: float | None = None, figsize: tuple[float, floa
     default: 2 s before the phase change). ``run`` is flown with ``record=True`` and
     ``fsw_log=True`` (``pylander.simulate(campaign, run_index=i, fsw_log=True)``):
 
-    1. the main engine: the command of each guidance sample (phase (a) burns throughout) and the
-       engine's actual state (the delays show between them);
+    1. the main engine: the command of each guidance sample (phase (a) burns but where a sample
+       cuts the engine for a mid-course coast, the coast's samples are off until an ignition)
+       and the engine's actual state (the delays show between them);
     2. the side jets: the mode of the history (0 off, +/-1 torque pair, +/-2 translation) and the
        PWM pulse of each control cycle (on-time, signed);
     3. altitude, true and measured;
@@ -532,7 +557,10 @@ def timeline(run: Run, *, start: float | None = None, figsize: tuple[float, floa
        (+inf drawn at the top edge) and v_E1, against the window [phase_b.v_r_threshold, 0] of
        rules 6(a)/6(b) (without the margins of ``phase_b.knowledge``), each sample's rule named;
 
-    with the end of the run marked in every panel and its failure in the title.
+    6. with a landing site: the distance to the site along track (history ``site_downrange``);
+
+    with the end of the run marked in every panel and its failure in the title (with a site, its
+    miss and, when the flight software gave the site up, when, why and by how much).
     """
     h = _history(run)
     log = run.fsw_log
@@ -546,17 +574,16 @@ def timeline(run: Run, *, start: float | None = None, figsize: tuple[float, floa
     if not t0 < t_end:
         raise ValueError(f"invalid argument `start` = {start}: must be before the end of the run ({t_end:.3f} s)")
     keep = t >= t0
+    site = run.record.get("site_downrange_km")
     fig = Figure(figsize=figsize, layout="constrained")
-    axes = fig.subplots(5, 1, sharex=True)
+    axes = fig.subplots(6 if site is not None else 5, 1, sharex=True)
     lt = log["t"].to_numpy(float)
     b = log[(log["kind"] == "phase_b") & (lt >= t0)]
-    a = log[(log["kind"] == "phase_a") & (lt >= t0)]
     c = log[(log["kind"] == "control") & (lt >= t0)]
 
     ax = axes[0]
     ax.step(t[keep], h["main_engine"][keep].astype(float), where="post", color="k", label="engine state (truth)")
-    cmd_t = np.concatenate([a["t"].to_numpy(float), b["t"].to_numpy(float)])
-    cmd = np.concatenate([np.ones(len(a)), b["b_engine_on"].astype(float).to_numpy()])
+    cmd_t, cmd = _engine_commands(log, t0)
     if len(cmd_t):
         ax.step(cmd_t, cmd, where="post", color="tab:orange", ls="--", label="engine command (guidance)")
     ax.set_yticks([0, 1], ["off", "on"])
@@ -601,15 +628,64 @@ def timeline(run: Run, *, start: float | None = None, figsize: tuple[float, floa
         for i in np.flatnonzero(np.r_[True, rules[1:] != rules[:-1]]):
             ax.annotate(str(rules[i]), (bt[i], top), fontsize="x-small", xytext=(0, -10), textcoords="offset points")
     ax.set_ylabel("step 6 (m/s)")
-    ax.set_xlabel("time from periselenium (s)")
     ax.legend(loc="lower left", fontsize="small")
+
+    if site is not None:
+        ax = axes[5]
+        ax.plot(t[keep], h["site_downrange"][keep], color="k", label="true (+ beyond the site)")
+        ax.axhline(0.0, color="tab:green", lw=0.8, label=f"site ({site:g} km)")
+        ax.set_ylabel("distance to the site (m)")
+        ax.legend(loc="best", fontsize="small")
+    axes[-1].set_xlabel("time from periselenium (s)")
 
     failure = run.touchdown.get("failure_detail") or None
     for ax in axes:
         ax.axvline(t_end, color="tab:red" if failure else "tab:green", lw=1.0)
         ax.grid(True, alpha=0.3)
     outcome = f"FAILED: {failure}" if failure else "soft touchdown"
-    if len(outcome) > 140:
-        outcome = outcome[:137] + "..."
-    fig.suptitle(f"Run {run.index}: {outcome} (end at {t_end:.2f} s, red/green line)", fontsize="medium")
+    if len(outcome) > 110:  # the figure's width
+        outcome = outcome[:107] + "..."
+    title = f"Run {run.index}: {outcome} (end at {t_end:.2f} s, red/green line)"
+    if site is not None:
+        title += "\n" + _site_outcome(run.record, site)
+    fig.suptitle(title, fontsize="medium")
     return fig
+
+
+def _site_outcome(record: dict[str, Any], site: float) -> str:
+    """The miss of a run to a landing site, and when and why it gave the site up."""
+    miss = record.get("miss_m")
+    text = f"miss {miss:+.2f} m from the {site:g} km site" if miss is not None else f"no touchdown ({site:g} km site)"
+    reason = record.get("site_given_up")
+    if reason:
+        at, by = record.get("site_given_up_s"), record.get("site_given_up_m")
+        text += f"; site given up ({reason}" + (f" at t = {at:.1f} s" if at is not None else "")
+        text += (f", {by:+.0f} m" if by is not None else "") + ")"
+    return text
+
+
+def _engine_commands(log: Any, t0: float) -> tuple[np.ndarray[Any, Any], np.ndarray[Any, Any]]:
+    """The main engine's command from the flight software's log, from ``t0``: on at each phase (a)
+    sample but one that cuts the engine (``a_sample`` = ``coast``: a mid-course coast or a
+    raise's end), off at each coast sample but at an ignition (on from ``i_time``), and step 6's
+    command at each phase (b) sample."""
+    kinds = log["kind"]
+    times: list[np.ndarray[Any, Any]] = []
+    values: list[np.ndarray[Any, Any]] = []
+    a = log[kinds == "phase_a"]
+    times.append(a["t"].to_numpy(float))
+    values.append((a["a_sample"] != "coast").to_numpy(float))
+    c = log[kinds == "coast"]
+    off = c[c["i_decision"] != "ignite"]
+    on = c[c["i_decision"] == "ignite"]
+    times += [off["t"].to_numpy(float), on["t"].to_numpy(float), on["i_time"].to_numpy(float)]
+    values += [np.zeros(len(off)), np.zeros(len(on)), np.ones(len(on))]
+    b = log[kinds == "phase_b"]
+    times.append(b["t"].to_numpy(float))
+    values.append(b["b_engine_on"].astype(float).to_numpy())
+    t = np.concatenate(times)
+    v = np.concatenate(values)
+    order = np.argsort(t, kind="stable")
+    t, v = t[order], v[order]
+    keep = t >= t0
+    return t[keep], v[keep]

@@ -162,9 +162,11 @@ class StoredCampaign:
                 out[name] = col.to_numpy(dtype=float) if col.dtype.kind == "f" else col.to_numpy()
         return out
 
-    def rerun(self, index: int, *, record: bool = True) -> Run:
-        """Re-flies run ``index`` alone (with its history when ``record``), with every parameter
-        the directory records: configuration, seed, dispersion and error scales."""
+    def rerun(self, index: int, *, record: bool = True, fsw_log: bool = True) -> Run:
+        """Re-flies run ``index`` alone, with every parameter the directory records
+        (configuration, seed, dispersion and error scales, and ``--optimality``): the same
+        descent as in the campaign, with its history when ``record`` and its flight software's
+        log when ``fsw_log`` (both by default: ``plots.timeline(stored.rerun(i))`` draws)."""
         runs = int(self._summary["runs"])
         if isinstance(index, bool) or not isinstance(index, int) or not 0 <= index < runs:
             raise ValueError(f"invalid argument `index` = {index!r}: must be an integer in [0, {runs - 1}]")
@@ -175,6 +177,8 @@ class StoredCampaign:
             record=record,
             dispersion_scale=self.dispersion_scale,
             error_scale=self.error_scale,
+            optimality=self._summary.get("optimality_gap") is not None,
+            fsw_log=fsw_log,
         )
 
     def __len__(self) -> int:

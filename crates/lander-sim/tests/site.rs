@@ -251,7 +251,7 @@ fn the_flight_software_miss_carries_the_along_track_error() {
 fn bad_sites_and_ignition_settings_name_the_field_and_the_bound() {
     type Edit = Box<dyn Fn(&mut Config)>;
     let cases: Vec<(Edit, &str, &str)> = vec![
-        (Box::new(|c| c.target.site_downrange_km = Some(-1.0)), "target.site_downrange_km", ">= 0"),
+        (Box::new(|c| c.target.site_downrange_km = Some(-1.0)), "target.site_downrange_km", "> 0"),
         (Box::new(|c| c.target.site_downrange_km = Some(f64::NAN)), "target.site_downrange_km", "finite"),
         (
             Box::new(|c| c.target.site_downrange_km = Some(f64::INFINITY)),

@@ -104,17 +104,35 @@ impl Campaign {
     fn initial<'py>(&self, py: Python<'py>, index: &Bound<'py, PyAny>) -> PyLResult<Bound<'py, PyDict>> {
         Ok(initial_dict(py, &self.get(index)?.initial)?)
     }
-    /// Re-flies run ``index`` alone (with its history when ``record``): the same descent as in
-    /// the campaign.
-    #[pyo3(signature = (index, *, record = true))]
-    fn rerun(&self, py: Python<'_>, index: &Bound<'_, PyAny>, record: bool) -> PyLResult<crate::sim::Run> {
+    /// Re-flies run ``index`` alone: the same descent as in the campaign, with its history when
+    /// ``record`` and its flight software's log when ``fsw_log`` (both by default, what
+    /// ``plots.timeline`` draws).
+    #[pyo3(signature = (index, *, record = true, fsw_log = true))]
+    fn rerun(
+        &self,
+        py: Python<'_>,
+        index: &Bound<'_, PyAny>,
+        record: bool,
+        fsw_log: bool,
+    ) -> PyLResult<crate::sim::Run> {
         let idx = self.get(index)?.index.into_bound_py_any(py)?;
         let cfg = Config { inner: self.config.clone() }.into_bound_py_any(py)?;
         let seed = self.summary.seed.into_bound_py_any(py)?;
         let s = &self.summary;
         let (dispersion, errors, optimality) =
             (s.dispersion_scale, s.error_scale, s.optimality_gap.is_some());
-        simulate(py, Some(&cfg), Some(&seed), Some(&idx), None, record, dispersion, errors, optimality, false)
+        simulate(
+            py,
+            Some(&cfg),
+            Some(&seed),
+            Some(&idx),
+            None,
+            record,
+            dispersion,
+            errors,
+            optimality,
+            fsw_log,
+        )
     }
     fn __len__(&self) -> usize {
         self.records.len()

@@ -405,6 +405,9 @@ fn single_run(args: &Args, cfg: &Config, seed: u64, scales: Scales, index: u64) 
             td.time_of_flight_s, td.v_r, td.v_t_rel, td.tilt_deg, td.rate_deg_s, td.propellant_kg
         );
     }
+    if let Some(km) = r.site_downrange_km {
+        text += &site_line(r, km);
+    }
     if let (Some(t), Some(g)) = (r.phase_a_optimal_s, r.optimality_gap) {
         text += &format!("  phase (a) minimum time {t:.3} s, optimality gap {:.3}%\n", 100.0 * g);
     }
@@ -416,4 +419,41 @@ fn single_run(args: &Args, cfg: &Config, seed: u64, scales: Scales, index: u64) 
         text += &format!("wrote {} ({calls} flight-computer calls)\n", p.display());
     }
     print_report(text)
+}
+
+/// The landing site's lines of the one-run summary: the miss, the coast and the powered descent,
+/// and when and why the site was given up.
+fn site_line(r: &lander_sim::RunRecord, km: f64) -> String {
+    let mut text = format!("  site {km} km downrange: ");
+    match (r.miss_m, r.touchdown) {
+        (Some(m), Some(td)) => {
+            text += &format!("miss {m:+.3} m (+ beyond the site)");
+            if let Some(h) = r.hover_miss_m {
+                text += &format!(", hover point {h:+.2} m");
+            }
+            if let Some(f) = r.fsw_miss_m {
+                text += &format!(", the flight software's miss {f:+.3} m");
+            }
+            let coast = r.coast_s.unwrap_or(0.0);
+            text += &format!("; coast {coast:.2} s, powered descent {:.2} s", td.time_of_flight_s - coast);
+        }
+        _ => text += "no touchdown",
+    }
+    text += "\n";
+    if let Some(reason) = &r.site_given_up {
+        text += &format!("  site given up: {reason}");
+        if let Some(t) = r.site_given_up_s {
+            text += &format!(" at t = {t:.2} s");
+        }
+        if let Some(m) = r.site_given_up_m {
+            let what = if reason == "arc_dives" {
+                "the arc's predicted lowest altitude relative to the hover point"
+            } else {
+                "the site beyond the predicted reach"
+            };
+            text += &format!(" ({what}: {m:+.1} m)");
+        }
+        text += "\n";
+    }
+    text
 }

@@ -208,7 +208,21 @@ pub struct SiteStats {
     pub abs_miss_m: Option<MissPercentiles>,
     /// Percentiles of |fsw_miss_m|.
     pub abs_fsw_miss_m: Option<MissPercentiles>,
+    /// The powered descent: the time of flight from ignition to touchdown, s (the paper's t_f;
+    /// `time_of_flight_s` counts the coast too).
+    #[serde(default)]
+    pub powered_descent_s: Option<Stats>,
+    /// Touchdowns within 50 m of the site (|miss_m| <= 50 m, [`SITE_MISS_BOUND_M`]).
+    #[serde(default)]
+    pub within_50_m: usize,
+    /// Runs that gave the site up, counted by reason (`site_given_up`: `latest_ignition`,
+    /// `arc_dives`, `short_of_reach`).
+    #[serde(default)]
+    pub given_up: BTreeMap<String, usize>,
 }
+
+/// The miss a site campaign counts its touchdowns within (`within_50_m`), m.
+pub const SITE_MISS_BOUND_M: f64 = 50.0;
 
 fn unit_scale() -> f64 {
     1.0
@@ -288,7 +302,11 @@ pub fn wilson_interval(k: usize, n: usize, z: f64) -> [f64; 2] {
     let denom = 1.0 + z2 / n_f;
     let centre = (p + z2 / (2.0 * n_f)) / denom;
     let half = z * (p * (1.0 - p) / n_f + z2 / (4.0 * n_f * n_f)).sqrt() / denom;
-    [(centre - half).max(0.0), (centre + half).min(1.0)]
+    // At k = 0 (k = n) the lower (upper) end is 0 (1) exactly; the rounding of centre -/+ half
+    // would print 1e-17 (0.9999999999999998).
+    let lo = if k == 0 { 0.0 } else { (centre - half).max(0.0) };
+    let hi = if k >= n { 1.0 } else { (centre + half).min(1.0) };
+    [lo, hi]
 }
 
 impl Summary {
@@ -337,11 +355,32 @@ struct SiteAccumulator {
     abs_miss: QuantileSketch,
     /// |fsw_miss_m|.
     abs_fsw_miss: QuantileSketch,
+    /// Time of flight from ignition to touchdown.
+    #[serde(default)]
+    powered_s: StatsAccumulator,
+    /// Touchdowns with |miss_m| <= [`SITE_MISS_BOUND_M`].
+    #[serde(default)]
+    within_bound: usize,
+    /// Given-up runs by reason.
+    #[serde(default)]
+    given_up: BTreeMap<String, usize>,
 }
 
 impl SiteAccumulator {
+    /// Adds one run's coast, miss, hover miss, flight-software miss, powered descent and the
+    /// reason it gave the site up.
+    fn push(&mut self, r: &RunRecord) {
+        self.push_misses(r.coast_s, r.miss_m, r.hover_miss_m, r.fsw_miss_m);
+        if let Some(t) = &r.touchdown {
+            self.powered_s.push(t.time_of_flight_s - r.coast_s.unwrap_or(0.0));
+        }
+        if let Some(reason) = &r.site_given_up {
+            *self.given_up.entry(reason.clone()).or_insert(0) += 1;
+        }
+    }
+
     /// Adds one run's coast, miss, hover miss and flight-software miss.
-    fn push(
+    fn push_misses(
         &mut self,
         coast_s: Option<f64>,
         miss_m: Option<f64>,
@@ -355,9 +394,22 @@ impl SiteAccumulator {
         }
         if let Some(x) = miss_m {
             self.abs_miss.push(x.abs());
+            self.within_bound += usize::from(x.abs() <= SITE_MISS_BOUND_M);
         }
         if let Some(x) = fsw_miss_m {
             self.abs_fsw_miss.push(x.abs());
+        }
+    }
+
+    /// Adds another accumulator's runs.
+    fn merge(&mut self, other: &SiteAccumulator) {
+        self.stats.iter_mut().zip(&other.stats).for_each(|(a, b)| a.merge(b));
+        self.abs_miss.merge(&other.abs_miss);
+        self.abs_fsw_miss.merge(&other.abs_fsw_miss);
+        self.powered_s.merge(&other.powered_s);
+        self.within_bound += other.within_bound;
+        for (k, v) in &other.given_up {
+            *self.given_up.entry(k.clone()).or_insert(0) += v;
         }
     }
 }
@@ -407,7 +459,7 @@ impl SummaryAccumulator {
             let site = self
                 .site
                 .get_or_insert_with(|| SiteAccumulator { site_downrange_km: km, ..Default::default() });
-            site.push(r.coast_s, r.miss_m, r.hover_miss_m, r.fsw_miss_m);
+            site.push(r);
         }
     }
 
@@ -442,9 +494,7 @@ impl SummaryAccumulator {
                 site_downrange_km: b.site_downrange_km,
                 ..Default::default()
             });
-            a.stats.iter_mut().zip(&b.stats).for_each(|(a, b)| a.merge(b));
-            a.abs_miss.merge(&b.abs_miss);
-            a.abs_fsw_miss.merge(&b.abs_fsw_miss);
+            a.merge(b);
         }
     }
 
@@ -510,6 +560,9 @@ impl SummaryAccumulator {
                     fsw_miss_m,
                     abs_miss_m: MissPercentiles::of_sketch(&s.abs_miss),
                     abs_fsw_miss_m: MissPercentiles::of_sketch(&s.abs_fsw_miss),
+                    powered_descent_s: s.powered_s.stats(),
+                    within_50_m: s.within_bound,
+                    given_up: s.given_up,
                 }
             }),
         }
@@ -593,6 +646,12 @@ mod tests {
         assert!((lo - 0.963_01).abs() < 1e-5 && hi == 1.0, "{lo} {hi}");
         let [lo, hi] = wilson_interval(95, 100, 1.959_963_984_540_054);
         assert!((lo - 0.888_250).abs() < 1e-6 && (hi - 0.978_456).abs() < 1e-6, "{lo} {hi}");
+        // Every run soft (none soft): the upper (lower) end is 1 (0) exactly, whatever the
+        // rounding of centre +/- half (10/10 gives 0.9999999999999999 without the special case).
+        for n in 1..=2_000 {
+            assert_eq!(wilson_interval(n, n, 1.959_963_984_540_054)[1], 1.0, "{n}/{n}");
+            assert_eq!(wilson_interval(0, n, 1.959_963_984_540_054)[0], 0.0, "0/{n}");
+        }
     }
 
     #[test]
@@ -604,7 +663,7 @@ mod tests {
             crate::campaign::sketch::tests::misses(1_000_000, 3.0),
         );
         for (m, f) in misses.iter().zip(&fsw) {
-            site.push(Some(20.0), Some(*m), Some(2.0 * m), Some(*f));
+            site.push_misses(Some(20.0), Some(*m), Some(2.0 * m), Some(*f));
         }
         acc.runs = misses.len();
         acc.soft = misses.len();

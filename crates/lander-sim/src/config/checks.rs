@@ -208,7 +208,7 @@ impl Config {
 
         let t = &self.target;
         if let Some(site) = t.site_downrange_km {
-            c.non_negative("target.site_downrange_km", site);
+            c.positive("target.site_downrange_km", site);
         }
         c.range("target.coast_limit_s", t.coast_limit_s, 1.0, 1000.0);
         // Only with a site: a free-range descent never coasts.

@@ -7,7 +7,7 @@ use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use crate::campaign::montecarlo::Campaign;
-use crate::campaign::stats::{Stats, Summary};
+use crate::campaign::stats::{SITE_MISS_BOUND_M, SiteStats, Stats, Summary};
 use crate::flight::fsw_log::{FswLog, write_fsw_log};
 use crate::flight::record::{HistoryRow, RunRecord};
 use crate::output::fs::{ignore_unsupported_sync, path_error};
@@ -43,13 +43,19 @@ pub const FAILED_RUNS_SHOWN: usize = 10;
 pub fn tables(summary: &Summary) -> String {
     let mut out = String::new();
     let t = &summary.touchdown;
-    let ours = [t.v_r, t.v_t_rel, t.tilt_deg, t.rate_deg_s, t.time_of_flight_s];
+    // With a site the paper's t_f is the powered descent, from ignition (the coast is apart).
+    let t_f = summary.site.as_ref().map_or(t.time_of_flight_s, |s| s.powered_descent_s);
+    let ours = [t.v_r, t.v_t_rel, t.tilt_deg, t.rate_deg_s, t_f];
     let _ = writeln!(
         out,
         "Table 1: touchdown statistics, {} of {} runs touched down ({} soft)",
         summary.touchdowns, summary.runs, summary.soft_touchdowns
     );
     let _ = writeln!(out, "(\"paper\": the paper's Table 1, for the paper's vehicle and scenario)");
+    if summary.site.is_some() {
+        let _ =
+            writeln!(out, "(with the landing site, t_f is the powered descent, from ignition to touchdown)");
+    }
     let _ = writeln!(
         out,
         "{:<12}{:>7} {:>10} {:>10} {:>10} {:>10} {:>10} {:>10}",
@@ -91,6 +97,9 @@ pub fn tables(summary: &Summary) -> String {
         "\nsoft touchdowns: {}/{} (95% Wilson interval on P(soft): [{lo:.4}, {hi:.4}])",
         summary.soft_touchdowns, summary.runs
     );
+    if let Some(site) = &summary.site {
+        site_lines(&mut out, site, summary.touchdown.time_of_flight_s);
+    }
     if let Some(p) = summary.touchdown.propellant_kg {
         let _ = writeln!(out, "propellant: {:.1} +/- {:.1} kg", p.mean, p.std);
     }
@@ -113,6 +122,58 @@ pub fn tables(summary: &Summary) -> String {
     }
     let _ = writeln!(out, "wall time {:.3} s, {:.1} runs/s", summary.wall_time_s, summary.runs_per_s);
     out
+}
+
+/// The landing site's lines of [`tables`]: the miss, its percentiles, the touchdowns within
+/// [`SITE_MISS_BOUND_M`], the hover point's and the believed miss, the coast and the powered
+/// descent, and the runs that gave the site up.
+fn site_lines(out: &mut String, site: &SiteStats, time_of_flight: Option<Stats>) {
+    let km = site.site_downrange_km;
+    match site.miss_m {
+        Some(m) => {
+            let _ = writeln!(
+                out,
+                "landing site {km} km downrange: miss {:+.3} +/- {:.3} m (min {:+.3}, max {:+.3}; + beyond \
+                 the site), {} of {} touchdowns within {SITE_MISS_BOUND_M} m",
+                m.mean, m.std, m.min, m.max, site.within_50_m, m.count
+            );
+        }
+        None => {
+            let _ = writeln!(out, "landing site {km} km downrange: no touchdown");
+        }
+    }
+    if let Some(p) = site.abs_miss_m {
+        let _ = writeln!(
+            out,
+            "  |miss|: p50 {:.3} m, p95 {:.3} m, p99 {:.3} m, p99.7 {:.3} m, max {:.3} m",
+            p.p50, p.p95, p.p99, p.p99_7, p.max
+        );
+    }
+    if let (Some(h), Some(f)) = (site.hover_miss_m, site.fsw_miss_m) {
+        let _ = writeln!(
+            out,
+            "  hover point miss {:+.2} +/- {:.2} m; the flight software's miss at touchdown {:+.3} +/- {:.3} m",
+            h.mean, h.std, f.mean, f.std
+        );
+    }
+    if let Some(c) = site.coast_s {
+        let mut line = format!("  coast before ignition {:.2} +/- {:.2} s", c.mean, c.std);
+        if let Some(p) = site.powered_descent_s {
+            line += &format!(", powered descent {:.2} +/- {:.2} s", p.mean, p.std);
+        }
+        if let Some(t) = time_of_flight {
+            line += &format!(", time of flight from periselenium {:.2} +/- {:.2} s", t.mean, t.std);
+        }
+        let _ = writeln!(out, "{line}");
+    }
+    let given_up: usize = site.given_up.values().sum();
+    if given_up == 0 {
+        let _ = writeln!(out, "  no run gave the site up");
+    } else {
+        let reasons = site.given_up.iter().map(|(k, v)| format!("{k} {v}")).collect::<Vec<_>>().join(", ");
+        let runs = if given_up == 1 { "run" } else { "runs" };
+        let _ = writeln!(out, "  {given_up} {runs} gave the site up ({reasons}; site_given_up* in runs.csv)");
+    }
 }
 
 /// Writes `summary.json` into `dir` (created if needed).
