@@ -305,10 +305,16 @@ def test_json_pickle_and_copies() -> None:
     assert pickle.loads(pickle.dumps(paper)) == paper
 
 
+@pytest.mark.parametrize("field", ["site_downrange_km", "ignition_margin_km", "site_horizon_s"])
 @pytest.mark.parametrize("value", [float("nan"), float("inf"), -float("inf")])
-def test_an_unset_optional_number_given_a_non_finite_value_names_its_bound(value: float) -> None:
-    """``target.site_downrange_km`` is absent by default: a NaN or an infinity for it is the
-    configuration error naming the key and its bound, not a JSON error."""
-    with pytest.raises(ValueError, match=r"target\.site_downrange_km = (NaN|-?inf): must be finite"):
-        pylander.Config.from_dict({"target": {"site_downrange_km": value}})
+def test_an_unset_optional_number_given_a_non_finite_value_names_its_bound(field: str, value: float) -> None:
+    """The optional ``[target]`` numbers are absent by default: a NaN or an infinity for one, in
+    a dict or set on the section, is the configuration error naming the key and its bound, not
+    a JSON or type error."""
+    with pytest.raises(ValueError, match=rf"target\.{field} = (NaN|-?inf): must be finite"):
+        pylander.Config.from_dict({"target": {field: value}})
+    cfg = pylander.Config()
+    with pytest.raises(ValueError, match=rf"target\.{field} = (NaN|-?inf): must be finite"):
+        setattr(cfg.target, field, value)
+    assert cfg == pylander.Config()
     assert pylander.Config.from_dict({"target": {"site_downrange_km": 395}}).target.site_downrange_km == 395.0
