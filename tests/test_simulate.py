@@ -76,9 +76,10 @@ def test_history_columns_and_frame(reruns: list[pylander.Run]) -> None:
     assert list(h) == pylander.HISTORY_COLUMNS
     assert pylander.HISTORY_COLUMNS == [
         "t", "phase", "altitude", "v_r", "v_t_rel", "psi", "psi_c", "rate", "torque", "main_engine",
-        "jet_mode", "mass", "xi", "measured_altitude", "measured_v_r", "site_downrange",
+        "jet_mode", "mass", "xi", "measured_altitude", "measured_v_r", "site_downrange", "site_given_up",
     ]
     assert np.isnan(h["site_downrange"]).all(), "no site: the column is NaN"
+    assert (h["site_given_up"] == 0).all() and h["site_given_up"].dtype == np.int64
     n = len(h["t"])
     assert n > 1000 and all(v.shape == (n,) for v in h.values())
     assert h["t"].dtype == np.float64 and h["phase"].dtype == np.int64

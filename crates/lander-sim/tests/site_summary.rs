@@ -74,3 +74,35 @@ fn the_site_summary_counts_what_the_records_hold() {
     assert_eq!((merged.given_up, merged.within_50_m), (site.given_up.clone(), site.within_50_m));
     assert_eq!(merged.powered_descent_s.unwrap().count, p.count);
 }
+
+/// The history says from when the site was given up: `site_given_up` 0 until the guidance
+/// sample that gave it up (its time the record's `site_given_up_s`), 1 from it to the end; 0
+/// throughout for a run that kept its site.
+#[test]
+fn the_history_marks_the_site_given_up_from_its_sample() {
+    let cfg = giving_up();
+    let opts = CampaignOptions { error_scale: 2.0, ..CampaignOptions::default() };
+    let c = run_campaign(&cfg, 1, 60, &opts).unwrap();
+    let given = c.records.iter().find(|r| r.site_given_up.is_some()).expect("a run gives the site up");
+    let kept = c.records.iter().find(|r| r.site_given_up.is_none() && r.success).unwrap();
+    let scales = lander_sim::Scales { dispersion: 1.0, error: 2.0 };
+    for (r, gives_up) in [(given, true), (kept, false)] {
+        let flight = lander_sim::montecarlo::fly_run(&cfg, 1, r.index, scales, true).unwrap();
+        assert_eq!(&flight.record, r, "the re-flown run is the campaign's");
+        let h = flight.history.unwrap();
+        let first = h.iter().position(|row| row.site_given_up == 1);
+        if !gives_up {
+            assert_eq!(first, None, "run {}", r.index);
+            continue;
+        }
+        let first = first.expect("the history marks it");
+        let at = r.site_given_up_s.unwrap();
+        assert!(
+            h[first].t >= at && (first == 0 || h[first - 1].t <= at),
+            "run {}: {} vs {at}",
+            r.index,
+            h[first].t
+        );
+        assert!(h[first..].iter().all(|row| row.site_given_up == 1), "run {}: marked to the end", r.index);
+    }
+}

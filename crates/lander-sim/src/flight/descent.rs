@@ -154,6 +154,7 @@ impl Sim<'_> {
                 measured_altitude: self.measured.r - self.model.radius,
                 measured_v_r: self.measured.v_r,
                 site_downrange: self.site.map(|site| site.miss(s.xi, self.t)),
+                site_given_up: i8::from(self.fsw.site_given_up().is_some()),
             });
         }
     }

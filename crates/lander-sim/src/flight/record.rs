@@ -254,6 +254,10 @@ pub struct HistoryRow {
     /// model §13; `None` without a site).
     #[serde(default)]
     pub site_downrange: Option<f64>,
+    /// 1 once the flight computer has given the site up (from the guidance sample that did,
+    /// the runs.csv column `site_given_up_s`), 0 before and without a site.
+    #[serde(default)]
+    pub site_given_up: i8,
 }
 
 /// A flown run: its record, and its history when asked for.

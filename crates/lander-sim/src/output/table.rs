@@ -170,6 +170,7 @@ pub static HISTORY_COLUMNS: &[Column<HistoryRow>] = &[
     col!("measured_altitude", Float, |h| Some(h.measured_altitude)),
     col!("measured_v_r", Float, |h| Some(h.measured_v_r)),
     col!("site_downrange", Float, |h| h.site_downrange),
+    col!("site_given_up", Int, |h| h.site_given_up),
 ];
 
 fn push_cell(line: &mut String, cell: &Cell) {
