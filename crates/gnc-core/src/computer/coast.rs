@@ -25,7 +25,11 @@ impl FlightComputer {
     /// to the site from a start that sinks has no altitude constraint and dives into the
     /// ground); one closer keeps the site, its arc guarded by the dive check. Without the
     /// raise (`max_s` = 0), or after a braking arc, a latest ignition gives the site up: phase
-    /// (a) then flies the free-range problem.
+    /// (a) then flies the free-range problem. So does an ignition with the site short of the
+    /// reach by more than `recoast.max_short_m` (a start that reaches the coast's first sample
+    /// already beyond the site: the arc shortened by kilometres dives, and its free-range finish
+    /// crashes), unless the mid-course coast's check is still to come, which decides it on the
+    /// measured thrust ([`FlightComputer::recoast_probe`]).
     ///
     /// Errors: no site (`site`), a measurement field out of its bound, or `t` refused by
     /// [`FlightComputer::check_time`], named; a refused call changes nothing.
@@ -52,6 +56,11 @@ impl FlightComputer {
                 } else if excess_m - site.ignition.margin_m > site.ignition.coast_rate_m_s * self.target.dt {
                     self.raise_started = Some(time);
                 }
+            } else if !self.recoast_pending && excess_m < -site.ignition.recoast.max_short_m {
+                // A site this far short of the reach needs an arc shortened by kilometres,
+                // which dives and ends in a state neither law's free-range finish recovers.
+                let reason = SiteAbandon::ShortOfReach;
+                self.abandon_site(SiteGivenUp { reason, t, measure_m: excess_m });
             }
         }
         Ok(decision)
