@@ -603,8 +603,8 @@ class TargetSection(Section):
         §13.5): what the flight software assumes of its position fixes and velocimeter."""
     @property
     def recoast(self) -> TargetRecoastSection:
-        """The mid-course coast (``[target.recoast]``, gnc-core's section, model §13.4): off unless
-        ``check_s`` > 0."""
+        """The mid-course coast (``[target.recoast]``, gnc-core's ``RecoastParams`` with the margin
+        the law's own when absent, model §13.4): off unless ``check_s`` > 0."""
     @property
     def raise_burn(self) -> TargetRaiseBurnSection:
         """The raise of a sinking start (``[target.raise_burn]``, gnc-core's section, model §13.4): on
@@ -682,9 +682,11 @@ class TargetRecoastSection(Section):
     threshold_m: float
     """The site's distance beyond the reach at the check that starts a mid-course coast, m
     (finite, >= 0; 300)."""
-    margin_m: float
+    margin_m: float | None
     """The mid-course coast ends (the engine ignites again) when the site lies no more than this
-    beyond the reach, m (finite; 0)."""
+    beyond the reach, m (finite). Absent: the law's own, ``Recoast::margin_m_for`` (1,500 m for
+    the flat law, 0 for the optimal law: the ignition margins of the ideal world, the
+    thrust then measured; docs/site.md, "The margins of another vehicle")."""
     max_short_m: float
     """At the check, a site short of the reach by more than this is given up and phase (a)
     flies the free-range problem, m (finite, >= 0; 2,000: 2 km short costs about 1 s, 5 km

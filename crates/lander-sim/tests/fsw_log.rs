@@ -150,17 +150,17 @@ fn a_run_with_the_error_budget_logs_format_2_and_replays() {
     assert!(e.contains("column `a_"), "{e}");
 }
 
-/// A descent to a landing site (configs/pinpoint.toml, with the reference error budget and with
-/// the optimal law) logs format 3: its `#site` lines, the coast samples and control cycles
+/// A descent to a landing site (configs/pinpoint.toml, with the reference error budget (its
+/// `[target]` replaced by configs/pinpoint.toml's: one coast) and with the optimal law) logs
+/// format 3: its `#site` lines, the coast samples and control cycles
 /// before ignition, and the site hold of phase (b); it replays bit for bit. A changed site
 /// parameter is found.
 #[test]
 fn a_site_run_logs_format_3_and_replays() {
     let pinpoint = Config::from_toml_str(include_str!("../../../configs/pinpoint.toml")).unwrap();
     let budget = include_str!("../../../configs/error-budget.toml");
-    let with_budget =
-        Config::from_toml_str(&format!("{budget}\n{}", include_str!("../../../configs/pinpoint.toml")))
-            .unwrap();
+    let mut with_budget = Config::from_toml_str(budget).unwrap();
+    with_budget.target = pinpoint.target.clone();
     let mut optimal = pinpoint.clone();
     optimal.phase_a.guidance = gnc_core::GuidanceLaw::Optimal;
     for cfg in [pinpoint, with_budget, optimal] {
@@ -200,7 +200,7 @@ fn a_raise_logs_and_replays() {
 }
 
 /// `tests/data/fsw_log_recoast_3.csv`, the C program's log of a mid-course coast (model §13.4):
-/// run 3 of seed 1 with the error budget and the site settings of `configs/pinpoint-errors.toml`
+/// run 3 of seed 1 with the error budget, its site settings and the site of `configs/pinpoint-errors.toml`
 /// (the flat law, the C interface's), a fresh recording byte for byte. It holds a phase (a) sample that cuts the
 /// engine, the coast samples that follow and the second ignition.
 #[test]

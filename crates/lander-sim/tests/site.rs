@@ -351,12 +351,15 @@ fn the_cli_rejects_an_unreachable_site_and_prints_the_window() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
-/// The site settings of configs/pinpoint-errors.toml on the nominal start, the optimal law, and
-/// of the error budget only a thrust error (1%, 1 sigma) with the budget's thrust estimator;
-/// phase (b)'s hover off, so that the miss is phase (a)'s.
+/// The site settings of configs/error-budget.toml at the site of configs/pinpoint-errors.toml on
+/// the nominal start, the optimal law, and of the error budget only a thrust error (1%, 1 sigma)
+/// with the budget's thrust estimator; phase (b)'s hover off, so that the miss is phase (a)'s.
 fn thrust_error_only() -> Config {
-    let mut cfg =
-        optimal(Config::from_toml_str(include_str!("../../../configs/pinpoint-errors.toml")).unwrap());
+    let budget = Config::from_toml_str(include_str!("../../../configs/error-budget.toml")).unwrap();
+    assert_eq!(budget.target.site_downrange_km, None, "the budget alone has no site");
+    let mut cfg = optimal(with_site(395.0));
+    cfg.target = lander_sim::config::Target { site_downrange_km: Some(395.0), ..budget.target };
+    cfg.validate().unwrap();
     cfg.actuators.thrust_bias_rel = 0.01;
     cfg.thrust_estimation.time_constant = 2.0;
     cfg.target.hold.hover_altitude_m = 0.0;
@@ -430,6 +433,7 @@ fn the_mid_course_coast_is_off_by_default_and_checked() {
         ("check_s", -1.0, "target.recoast.check_s = -1: must be finite and >= 0"),
         ("threshold_m", f64::NAN, "target.recoast.threshold_m = NaN: must be"),
         ("max_short_m", -5.0, "target.recoast.max_short_m = -5: must be finite and >= 0"),
+        ("margin_m", f64::NAN, "target.recoast.margin_m = NaN: must be finite"),
     ] {
         let toml = format!("[target]\nsite_downrange_km = 395.0\n[target.recoast]\n{field} = {value}\n")
             .replace("NaN", "nan");
@@ -495,4 +499,54 @@ fn the_flat_law_gives_up_an_arc_that_dives() {
     assert!(r.success && r.site_given_up.is_none(), "{:?} {:?}", r.failure, r.site_given_up);
     assert_eq!((r.site_given_up_s, r.site_given_up_m), (None, None));
     assert!(r.miss_m.unwrap().abs() < 5.0, "{:?}", r.miss_m);
+}
+
+/// The mid-course coast's margin (`[target.recoast] margin_m`) absent is the law's own, as the
+/// ignition margin's is: 1,500 m for the flat law, 0 for the optimal law; set, it is used by both.
+/// The reference budget leaves it absent, and its other site settings are read only with a site.
+#[test]
+fn the_mid_course_coast_margin_is_the_law_s_own_unless_set() {
+    use gnc_core::GuidanceLaw::{Flat, Optimal};
+    let budget = Config::from_toml_str(include_str!("../../../configs/error-budget.toml")).unwrap();
+    let t = &budget.target;
+    assert_eq!((t.site_downrange_km, t.recoast.margin_m, t.recoast.check_s), (None, None, 10.0));
+    assert_eq!((t.recoast_params(Flat).margin_m, t.recoast_params(Optimal).margin_m), (1_500.0, 0.0));
+    let set = Config::from_toml_str("[target.recoast]\nmargin_m = 700.0\n").unwrap();
+    assert_eq!(set.target.recoast_params(Flat).margin_m, 700.0);
+    assert_eq!(set.target.recoast_params(Optimal).margin_m, 700.0);
+    // The flight computer is given the law's margin: its log's parameter line.
+    let site = [
+        include_str!("../../../configs/error-budget.toml"),
+        include_str!("../../../configs/pinpoint-errors.toml"),
+    ]
+    .concat();
+    for (law, margin) in [("flat", "1500"), ("optimal", "0")] {
+        let cfg = Config::from_toml_str(&format!("{site}\n[phase_a]\nguidance = \"{law}\"\n")).unwrap();
+        assert_eq!(cfg.target.site_downrange_km, Some(395.0));
+        let (_, log) = lander_sim::montecarlo::fly_run_logged(&cfg, 1, 0, 1.0).unwrap();
+        let mut text = Vec::new();
+        lander_sim::fsw_log::write_fsw_log(&mut text, &log).unwrap();
+        let line = format!("#site,ignition.recoast.margin_m,{margin}\n");
+        assert!(String::from_utf8(text).unwrap().contains(&line), "{law}: {line}");
+    }
+}
+
+/// The reference budget with the shipped site set alone (configs/error-budget.toml, then
+/// configs/pinpoint-errors.toml: `site_downrange_km = 395.0`), flat law, 10,000 runs of seed 1:
+/// P(soft) >= 0.999 and at least 99.7% of the runs within 50 m of the site (docs/site.md, "Under
+/// errors": measured 10,000 soft, all within 50 m, max 38.6 m).
+#[test]
+#[ignore = "slow: 10,000 runs under the error budget"]
+fn the_budget_with_the_shipped_site_lands_at_it() {
+    let text = [
+        include_str!("../../../configs/error-budget.toml"),
+        include_str!("../../../configs/pinpoint-errors.toml"),
+    ]
+    .concat();
+    let cfg = Config::from_toml_str(&text).unwrap();
+    let c = run_campaign(&cfg, 1, 10_000, &CampaignOptions::default()).unwrap();
+    let soft = c.records.iter().filter(|r| r.success).count();
+    let near = c.records.iter().filter(|r| r.miss_m.is_some_and(|m| m.abs() <= 50.0)).count();
+    assert!(soft >= 9_990, "{soft} soft of 10,000");
+    assert!(near >= 9_970, "{near} of 10,000 within 50 m");
 }

@@ -129,7 +129,7 @@ impl Config {
             1e3,
             "(an orbit is 1.7e3 m/s)",
         );
-        c.section("target.recoast", |r| self.target.recoast.check(r));
+        c.section("target.recoast", |r| self.target.recoast_params(self.phase_a.guidance).check(r));
         c.section("target.raise_burn", |r| self.target.raise_burn.check(r));
         let hold = &self.target.hold;
         c.require(

@@ -147,9 +147,9 @@ pub struct Target {
     /// Phase (b)'s along-track estimate (`[target.along_track]`, gnc-core's section, model
     /// §13.5): what the flight software assumes of its position fixes and velocimeter.
     pub along_track: AlongTrackParams,
-    /// The mid-course coast (`[target.recoast]`, gnc-core's section, model §13.4): off unless
-    /// `check_s` > 0.
-    pub recoast: RecoastParams,
+    /// The mid-course coast (`[target.recoast]`, gnc-core's [`RecoastParams`] with the margin
+    /// the law's own when absent, model §13.4): off unless `check_s` > 0.
+    pub recoast: Recoast,
     /// The raise of a sinking start (`[target.raise_burn]`, gnc-core's section, model §13.4): on
     /// unless `max_s` = 0.
     pub raise_burn: RaiseParams,
@@ -169,6 +169,18 @@ impl Target {
         })
     }
 
+    /// The mid-course coast's parameters for `law` (gnc-core's [`RecoastParams`]): those of
+    /// `[target.recoast]`, its margin the law's own where absent ([`Recoast::margin_m_for`]).
+    pub fn recoast_params(&self, law: gnc_core::GuidanceLaw) -> RecoastParams {
+        let r = &self.recoast;
+        RecoastParams {
+            check_s: r.check_s,
+            threshold_m: r.threshold_m,
+            margin_m: r.margin_m_for(law),
+            max_short_m: r.max_short_m,
+        }
+    }
+
     /// The time to go below which phase (a) flies the free-range problem, s:
     /// `site_horizon_s`, or the law's own. The flat law's fixed-downrange problem steers hard in
     /// its last samples, and 40 s keeps its hover state soft; with the optimal law 40 s leaves
@@ -178,6 +190,59 @@ impl Target {
         self.site_horizon_s.unwrap_or(match law {
             gnc_core::GuidanceLaw::Flat => 40.0,
             gnc_core::GuidanceLaw::Optimal => 60.0,
+        })
+    }
+}
+
+/// The mid-course coast (`[target.recoast]` in a configuration, model §13.4): what the flight
+/// computer does once it has measured its thrust. At ignition it predicts the reach with the
+/// thrust it assumes; thrust, mass and exhaust-velocity errors move the arc's end by kilometres
+/// (3.7 km, 1 sigma, with the reference budget), which no steering of a constant-thrust arc
+/// corrects safely (a stretched minimum-time arc dives, a shortened one costs tens of seconds).
+/// With an ignition margin that keeps the site beyond the reach, `check_s` after ignition it
+/// predicts the reach again and, the site still beyond it by more than `threshold_m`, cuts the
+/// engine and coasts until the site is `margin_m` beyond the reach.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Recoast {
+    /// When the reach is predicted again, s after ignition (finite, >= 0; 0: never, the
+    /// default). Phase (a) flies the free-range problem until then.
+    pub check_s: f64,
+    /// The site's distance beyond the reach at the check that starts a mid-course coast, m
+    /// (finite, >= 0; 300).
+    pub threshold_m: f64,
+    /// The mid-course coast ends (the engine ignites again) when the site lies no more than this
+    /// beyond the reach, m (finite). Absent: the law's own, [`Recoast::margin_m_for`] (1,500 m for
+    /// the flat law, 0 for the optimal law: the ignition margins of the ideal world, the
+    /// thrust then measured; docs/site.md, "The margins of another vehicle").
+    pub margin_m: Option<f64>,
+    /// At the check, a site short of the reach by more than this is given up and phase (a)
+    /// flies the free-range problem, m (finite, >= 0; 2,000: 2 km short costs about 1 s, 5 km
+    /// 24 s, model §13.3, and the site problem's solve grows unreliable).
+    pub max_short_m: f64,
+}
+
+impl Default for Recoast {
+    /// gnc-core's [`RecoastParams::default`], the margin the law's own.
+    fn default() -> Self {
+        let p = RecoastParams::default();
+        Recoast { check_s: p.check_s, threshold_m: p.threshold_m, margin_m: None, max_short_m: p.max_short_m }
+    }
+}
+
+impl Recoast {
+    /// The margin of the mid-course coast, m: `margin_m`, or the law's own. After the check the
+    /// flight software knows its thrust to what the estimator leaves (the reach it predicts then
+    /// within 0.40 km, 1 sigma, under the reference budget), and the ignition that ends the
+    /// coast is that of the ideal world: the flat law's arc ends 1.0-1.7 km beyond the predicted
+    /// reach, so its site lies 1.5 km beyond it (with 0, 3 of 2,000 runs of seed 1 at a 410 km
+    /// site under the budget land 1.2 to 1.9 km long); the optimal law's arc is the predicted
+    /// one, and a margin only stretches it (with 1,500 m, 11 of the same 2,000 runs beyond 50 m,
+    /// its stretched arcs given up as diving, against 3 with 0; docs/site.md).
+    pub fn margin_m_for(&self, law: gnc_core::GuidanceLaw) -> f64 {
+        self.margin_m.unwrap_or(match law {
+            gnc_core::GuidanceLaw::Flat => 1_500.0,
+            gnc_core::GuidanceLaw::Optimal => 0.0,
         })
     }
 }
@@ -192,7 +257,7 @@ impl Default for Target {
             site_horizon_s: None,
             hold: SiteHoldParams::default(),
             along_track: AlongTrackParams::default(),
-            recoast: RecoastParams::default(),
+            recoast: Recoast::default(),
             raise_burn: RaiseParams::default(),
         }
     }
@@ -384,6 +449,13 @@ impl Config {
             text = text.replacen(
                 "[target]\n",
                 "[target]\n# ignition_margin_km: absent, the law's own (1.5 km flat, 0 optimal)\n",
+                1,
+            );
+        }
+        if self.target.recoast.margin_m.is_none() {
+            text = text.replacen(
+                "[target.recoast]\n",
+                "[target.recoast]\n# margin_m: absent, the law's own (1500 m flat, 0 optimal)\n",
                 1,
             );
         }

@@ -69,7 +69,7 @@ pub fn site_target(cfg: &Config) -> Option<SiteTarget> {
             margin_m: t.margin_km(cfg.phase_a.guidance) * 1e3,
             floor_altitude_m: t.ignition_floor_m,
             max_coast_s: t.coast_limit_s,
-            recoast: t.recoast,
+            recoast: t.recoast_params(cfg.phase_a.guidance),
             raise_burn: t.raise_burn,
             ..IgnitionParams::default()
         },
