@@ -29,7 +29,7 @@ impl FlightComputer {
     /// reach by more than `recoast.max_short_m` (a start that reaches the coast's first sample
     /// already beyond the site: the arc shortened by kilometres dives, and its free-range finish
     /// crashes), unless the mid-course coast's check is still to come, which decides it on the
-    /// measured thrust ([`FlightComputer::recoast_probe`]).
+    /// measured thrust (the mid-course coast's check).
     ///
     /// Errors: no site (`site`), a measurement field out of its bound, or `t` refused by
     /// [`FlightComputer::check_time`], named; a refused call changes nothing.

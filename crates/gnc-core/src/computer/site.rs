@@ -33,7 +33,8 @@ pub enum SiteAbandon {
     /// end (a stretched minimum-time arc has no altitude constraint).
     ArcDives,
     /// At the mid-course coast's check, the site lay short of the reach by more than
-    /// `recoast.max_short_m`.
+    /// `recoast.max_short_m`; without the check, so it did at ignition (a start whose first
+    /// coast sample finds itself already beyond the site).
     ShortOfReach,
 }
 

@@ -236,7 +236,7 @@ impl Recoast {
     /// within 0.40 km, 1 sigma, under the reference budget), and the ignition that ends the
     /// coast is that of the ideal world: the flat law's arc ends 1.0-1.7 km beyond the predicted
     /// reach, so its site lies 1.5 km beyond it (with 0, 3 of 2,000 runs of seed 1 at a 410 km
-    /// site under the budget land 1.2 to 1.9 km long); the optimal law's arc is the predicted
+    /// site under the budget land 1.0 to 1.9 km long); the optimal law's arc is the predicted
     /// one, and a margin only stretches it (with 1,500 m, 11 of the same 2,000 runs beyond 50 m,
     /// its stretched arcs given up as diving, against 3 with 0; docs/site.md).
     pub fn margin_m_for(&self, law: gnc_core::GuidanceLaw) -> f64 {
