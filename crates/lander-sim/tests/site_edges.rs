@@ -141,3 +141,14 @@ fn sites_at_the_window_edges_are_safe_under_errors_1000_runs() {
     let counts = check_edges(&budget_site(), 1000);
     eprintln!("(soft, site_unreachable, given up, beyond 50 m) per site: {counts:?}");
 }
+
+/// 1,000 runs at each end and in the middle of the accepted window, ideal world, the optimal law
+/// (its free-range campaign the reference).
+#[test]
+#[ignore = "slow: 6,000 runs of the optimal law"]
+fn sites_at_the_window_edges_are_safe_with_the_optimal_law_1000_runs() {
+    let mut cfg = pinpoint();
+    cfg.phase_a.guidance = gnc_core::GuidanceLaw::Optimal;
+    let counts = check_edges(&cfg, 1000);
+    eprintln!("(soft, site_unreachable, given up, beyond 50 m) per site: {counts:?}");
+}
