@@ -65,7 +65,7 @@ fn run_index_writes_the_full_history_of_that_run() {
     let header = text.lines().next().unwrap();
     assert_eq!(
         header,
-        "t,phase,altitude,v_r,v_t_rel,psi,psi_c,rate,torque,main_engine,jet_mode,mass,xi,measured_altitude,measured_v_r,site_downrange"
+        "t,phase,altitude,v_r,v_t_rel,psi,psi_c,rate,torque,main_engine,jet_mode,mass,xi,measured_altitude,measured_v_r,site_downrange,site_given_up"
     );
     assert!(text.lines().count() > 5000);
     std::fs::remove_dir_all(&d).ok();
