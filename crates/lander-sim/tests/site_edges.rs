@@ -152,3 +152,22 @@ fn sites_at_the_window_edges_are_safe_with_the_optimal_law_1000_runs() {
     let counts = check_edges(&cfg, 1000);
     eprintln!("(soft, site_unreachable, given up, beyond 50 m) per site: {counts:?}");
 }
+
+/// Run 2953 of seed 1 at the window's lower end (ideal world, flat law) ignites at once with the
+/// site less than `recoast.max_short_m` short of its reach, keeps it, and its phase (a) ends
+/// about 1 km beyond it: farther than phase (b) hovers to (`hold.hover_range_m`), so phase (b)
+/// lands where phase (a) left it. The flight computer records that as the site given up
+/// (`out_of_range`, at phase (b)'s first sample, by the fix there): the run is not one of
+/// those that land beyond 50 m without a reason.
+#[test]
+fn a_phase_b_that_cannot_pursue_its_site_gives_it_up() {
+    let cfg = at(&pinpoint(), Some(edges(&pinpoint())[0]));
+    let r = fly_run(&cfg, 1, 2953, 1.0, false).unwrap().record;
+    assert!(r.success, "{:?}", r.failure);
+    assert_eq!(r.site_given_up.as_deref(), Some("out_of_range"));
+    let (at, fix, miss) = (r.site_given_up_s.unwrap(), r.site_given_up_m.unwrap(), r.miss_m.unwrap());
+    assert_eq!(Some(at), r.phase_change.map(|p| p.time), "at phase (b)'s first sample");
+    assert!(fix > cfg.target.hold.hover_range_m, "{fix}");
+    assert_eq!(r.hover_s, Some(0.0), "no hover");
+    assert!((miss - fix).abs() < 20.0, "lands where phase (a) left it: {miss} against {fix}");
+}

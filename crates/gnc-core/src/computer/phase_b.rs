@@ -10,6 +10,7 @@ use crate::guidance::phase_b::site_hold::{hover_velocity, reference_velocity};
 use crate::measurement::DescentMeasurement;
 
 use super::hover::Hover;
+use super::site::{SiteAbandon, SiteGivenUp};
 use super::{FlightComputer, Mode};
 
 /// Phase (b)'s along-track estimate of the downrange error and the time it was last updated.
@@ -62,11 +63,15 @@ impl FlightComputer {
                 let fix = radius * (m.xi - target.site.xi_at(t));
                 let rate = radius * (m.v_t / m.r - target.site.rate);
                 let mut estimate = match self.site_estimate {
-                    None => SiteEstimate {
-                        estimator: AlongTrackEstimator::new(fix, target.along_track)?,
-                        t,
-                        hover: Hover::at_first_sample(t, fix, &target.hold),
-                    },
+                    None => {
+                        let estimator = AlongTrackEstimator::new(fix, target.along_track)?;
+                        if !target.hold.pursues(fix) && self.abandoned.is_none() {
+                            // Phase (b) lands where phase (a) left it: the site is given up here.
+                            let reason = SiteAbandon::OutOfRange;
+                            self.abandoned = Some(SiteGivenUp { reason, t, measure_m: fix });
+                        }
+                        SiteEstimate { estimator, t, hover: Hover::at_first_sample(t, fix, &target.hold) }
+                    }
                     Some(mut e) => {
                         e.estimator.propagate(rate, t - e.t)?;
                         e.t = t;

@@ -36,15 +36,21 @@ pub enum SiteAbandon {
     /// `recoast.max_short_m`; without the check, so it did at ignition (a start whose first
     /// coast sample finds itself already beyond the site).
     ShortOfReach,
+    /// At phase (b)'s first sample the site lay farther than phase (b) pursues
+    /// (`hold.hover_range_m`; `hold.capture_radius_m` without the hover): the vehicle lands
+    /// where phase (a) left it. Recorded only: the flight is the same.
+    OutOfRange,
 }
 
 impl SiteAbandon {
-    /// Its name in the records: `latest_ignition`, `arc_dives`, `short_of_reach`.
+    /// Its name in the records: `latest_ignition`, `arc_dives`, `short_of_reach`,
+    /// `out_of_range`.
     pub const fn name(self) -> &'static str {
         match self {
             SiteAbandon::LatestIgnition => "latest_ignition",
             SiteAbandon::ArcDives => "arc_dives",
             SiteAbandon::ShortOfReach => "short_of_reach",
+            SiteAbandon::OutOfRange => "out_of_range",
         }
     }
 }
@@ -59,7 +65,9 @@ pub struct SiteGivenUp {
     /// The reason's measure, m: with [`SiteAbandon::LatestIgnition`] and
     /// [`SiteAbandon::ShortOfReach`] the site's distance beyond the braking arc's predicted
     /// reach at that sample (negative: short of it); with [`SiteAbandon::ArcDives`] the arc's
-    /// predicted lowest altitude relative to the hover point (negative: below it).
+    /// predicted lowest altitude relative to the hover point (negative: below it); with
+    /// [`SiteAbandon::OutOfRange`] the site fix at phase (b)'s first sample, the position less
+    /// the site's (positive beyond it).
     pub measure_m: f64,
 }
 

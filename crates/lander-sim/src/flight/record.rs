@@ -103,8 +103,9 @@ pub struct RunRecord {
     /// after a raise; `None` when there is none.
     #[serde(default)]
     pub recoast_s: Option<f64>,
-    /// Why the flight computer gave the site up (model §13.4): `latest_ignition`, `arc_dives`
-    /// or `short_of_reach`; `None` when it did not (and without a site).
+    /// Why the flight computer gave the site up (model §13.4): `latest_ignition`, `arc_dives`,
+    /// `short_of_reach` or `out_of_range` (phase (b) began farther from the site than it
+    /// pursues); `None` when it did not (and without a site).
     #[serde(default)]
     pub site_given_up: Option<String>,
     /// When the flight computer gave the site up: the time of the sample that did, s; `None`
@@ -114,7 +115,8 @@ pub struct RunRecord {
     /// By how much it gave the site up, m: with `latest_ignition` and `short_of_reach` the site's
     /// distance beyond the braking arc's predicted reach at that sample (negative: short of
     /// it); with `arc_dives` the arc's predicted lowest altitude relative to the hover point
-    /// (negative: below it); `None` when it did not.
+    /// (negative: below it); with `out_of_range` the site fix at phase (b)'s first sample
+    /// (positive beyond it); `None` when it did not.
     #[serde(default)]
     pub site_given_up_m: Option<f64>,
     /// Phase (b)'s hover to the site (model §13.5): how long it hovered, s, up to touchdown or

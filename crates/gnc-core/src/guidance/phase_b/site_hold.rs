@@ -131,6 +131,14 @@ impl SiteHoldParams {
         self.hover_altitude_m > 0.0
     }
 
+    /// Whether phase (b), starting `fix_m` from the site, goes after it: within `hover_range_m`
+    /// with the hover, within `capture_radius_m` without (beyond, v_ref is 0 and the vehicle
+    /// lands where phase (a) left it).
+    pub fn pursues(&self, fix_m: f64) -> bool {
+        let range = if self.hovers() { self.hover_range_m } else { self.capture_radius_m };
+        libm::fabs(fix_m) <= range
+    }
+
     /// The first violation [`SiteHoldParams::check`] reports.
     pub fn validate(&self) -> Result<(), GncError> {
         GncError::first(|report| self.check(report))
