@@ -176,14 +176,26 @@ fn a_second_campaign_on_a_directory_being_written_is_exit_2() {
     let text = String::from_utf8_lossy(&busy.stdout).into_owned();
     assert!(text.contains("intact so far") && text.contains("being written by a campaign now"), "{text}");
     // The killed campaign's lock went with its process: the directory verifies, bytes past its
-    // commit being the block in flight.
+    // commit being the block in flight. The kill may land between a block's rows and its
+    // commit, so those bytes are counted first: 13 more bytes are 13 more past the commit.
+    let past = |text: &str| -> u64 {
+        text.split(" bytes past the committed runs")
+            .next()
+            .filter(|head| head.len() < text.len())
+            .and_then(|head| head.rsplit(|c: char| !c.is_ascii_digit()).next())
+            .map_or(0, |n| n.parse().unwrap())
+    };
+    let out = bin().arg("--verify").arg(&d).output().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let in_flight = past(&String::from_utf8_lossy(&out.stdout));
     let mut f = fs::OpenOptions::new().append(true).open(d.join("runs.csv")).unwrap();
     std::io::Write::write_all(&mut f, b"7,partial row").unwrap();
     drop(f);
     let out = bin().arg("--verify").arg(&d).output().unwrap();
     assert!(out.status.success(), "{}", stderr(&out));
     let text = String::from_utf8_lossy(&out.stdout).into_owned();
-    assert!(text.contains("13 bytes past the committed runs") && text.contains("incomplete"), "{text}");
+    assert_eq!(past(&text), in_flight + 13, "{text}");
+    assert!(text.contains("incomplete"), "{text}");
     // A new campaign does not replace an unfinished one unless asked to.
     let before = snapshot(&d);
     let fresh = bin().args(["--runs", "3", "--seed", "2", "--quiet", "--out"]).arg(&d).output().unwrap();
