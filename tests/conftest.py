@@ -1,5 +1,5 @@
-"""Shared fixtures: a small campaign, the Rust CLI's output for the same seed, re-flown runs, and
-the session's Dask cluster."""
+"""Shared fixtures: a small campaign, the Rust CLI's output for the same seed, re-flown runs, the
+session's Dask cluster, and a headless Chromium for the report pages."""
 
 from __future__ import annotations
 
@@ -17,6 +17,7 @@ import pytest
 matplotlib.use("Agg")
 
 import pylander  # noqa: E402
+from browser import Chromium, find_chromium  # noqa: E402
 from common import CLI_RUNS, CLI_SEED, require, skip_or_fail  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -88,3 +89,15 @@ def client() -> Iterator[Any]:
         n_workers=2, processes=True, threads_per_worker=1, dashboard_address=":0", silence_logs=50
     ) as cluster, distributed.Client(cluster) as c:
         yield c
+
+
+@pytest.fixture(scope="module")
+def browser() -> Iterator[Chromium]:
+    """Headless Chromium with one page open (Debian's ``chromium``; skipped without it, a failure
+    in CI)."""
+    exe = find_chromium()
+    if exe is None:
+        skip_or_fail("headless Chromium is not installed (apt-get install chromium)")
+    with Chromium(exe) as b:
+        b.open_page()
+        yield b

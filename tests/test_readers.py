@@ -28,8 +28,8 @@ from typing import Any
 import pytest
 
 import pylander
-from browser import Chromium, find_chromium
-from common import require, skip_or_fail
+from browser import Chromium
+from common import require
 
 ROOT = Path(__file__).resolve().parents[1]
 # The error budget (the err_* columns vary), with a time limit near the median time of flight
@@ -168,16 +168,6 @@ def report(tmp_path_factory: pytest.TempPathFactory) -> Path:
     )
     assert proc.returncode == 0, proc.stderr
     return out / "report.html"
-
-
-@pytest.fixture(scope="module")
-def browser() -> Any:
-    exe = find_chromium()
-    if exe is None:
-        skip_or_fail("headless Chromium is not installed (apt-get install chromium)")
-    with Chromium(exe) as b:
-        b.open_page()
-        yield b
 
 
 def test_the_report_loads_in_chromium_with_every_image_and_table(report: Path, browser: Chromium) -> None:

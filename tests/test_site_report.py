@@ -18,8 +18,7 @@ import pandas as pd
 import pytest
 
 import pylander
-from browser import Chromium, find_chromium
-from common import skip_or_fail
+from browser import Chromium
 from pylander import plots
 
 matplotlib.use("Agg")
@@ -212,16 +211,6 @@ def test_report_from_takes_no_campaign_arguments(site_dir: tuple[Path, str], tmp
     from pylander.__main__ import main
 
     assert main(["report", "--from", str(site_dir[0]), "--runs", "5", "--out", str(tmp_path), "--quiet"]) == 2
-
-
-@pytest.fixture(scope="module")
-def browser() -> Any:
-    exe = find_chromium()
-    if exe is None:
-        skip_or_fail("headless Chromium is not installed (apt-get install chromium)")
-    with Chromium(exe) as b:
-        b.open_page()
-        yield b
 
 
 def _fmt(v: float) -> str:
