@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
 import matplotlib
 import numpy as np
+import pytest
 from matplotlib.figure import Figure
 
 import pylander
@@ -84,8 +86,6 @@ def test_bad_optimal_settings_name_the_field() -> None:
 
 
 def _site_cases() -> list[dict]:
-    import json
-
     return json.loads((Path(__file__).parent / "data" / "optimal_site.json").read_text())["cases"]
 
 
@@ -119,8 +119,6 @@ def test_optimal_phase_a_takes_the_configurations_site_and_checks_the_start() ->
     assert with_site["t_f"] > free["t_f"] + 1.0  # 395 km is ~70 km beyond the free-range end
     # A site the nominal start cannot reach but a higher, faster start can: refused for the
     # nominal start (naming its window), solved for the other.
-    import pytest
-
     with pytest.raises(ValueError, match=r"site_downrange_km.*the sites this start reaches"):
         pylander.optimal_phase_a(samples=3, site_downrange_km=700.0)
     far = pylander.optimal_phase_a(

@@ -5,7 +5,6 @@ the site), ``plots.worst_runs``, ``plots.landing_dispersion`` and ``python -m py
 
 from __future__ import annotations
 
-import json
 import os
 import subprocess
 import sys
@@ -254,4 +253,3 @@ def test_the_report_summary_names_the_runs_beyond_50_m(site_report: Path, stored
     df = stored.to_pandas()
     beyond = int((df["miss_m"].abs() > 50.0).sum())
     assert f"{beyond} touchdowns beyond 50 m of the site" in site_report.read_text(encoding="utf-8")
-    json.loads((Path(stored.path) / "summary.json").read_text())

@@ -65,10 +65,10 @@ impl FlightComputer {
                 let mut estimate = match self.site_estimate {
                     None => {
                         let estimator = AlongTrackEstimator::new(fix, target.along_track)?;
-                        if !target.hold.pursues(fix) && self.abandoned.is_none() {
+                        if !target.hold.pursues(fix) {
                             // Phase (b) lands where phase (a) left it: the site is given up here.
                             let reason = SiteAbandon::OutOfRange;
-                            self.abandoned = Some(SiteGivenUp { reason, t, measure_m: fix });
+                            self.record_site_given_up(SiteGivenUp { reason, t, measure_m: fix });
                         }
                         SiteEstimate { estimator, t, hover: Hover::at_first_sample(t, fix, &target.hold) }
                     }

@@ -82,6 +82,12 @@ impl FlightComputer {
         }
     }
 
+    /// Records the site as given up where the flight goes on unchanged (phase (b) that does not
+    /// pursue it, [`SiteAbandon::OutOfRange`]); the first give-up is the one kept.
+    pub(super) fn record_site_given_up(&mut self, given_up: SiteGivenUp) {
+        self.abandoned.get_or_insert(given_up);
+    }
+
     /// Why the flight computer gave its landing site up, if it did.
     pub fn site_abandoned(&self) -> Option<SiteAbandon> {
         self.abandoned.map(|g| g.reason)
