@@ -660,7 +660,8 @@ def _site_outcome(record: dict[str, Any], site: float) -> str:
     if reason:
         at, by = record.get("site_given_up_s"), record.get("site_given_up_m")
         text += f"; site given up ({reason}" + (f" at t = {at:.1f} s" if at is not None else "")
-        text += (f", {by:+.0f} m" if by is not None else "") + ")"
+        unit = "deg" if reason == "finish_turns" else "m"
+        text += (f", {by:+.0f} {unit}" if by is not None else "") + ")"
     return text
 
 

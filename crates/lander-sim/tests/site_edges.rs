@@ -54,10 +54,15 @@ fn failed(r: &RunRecord) -> bool {
 /// same runs without a site; checks every run against the requirement and returns, per site,
 /// (soft, site_unreachable, given up, beyond 50 m).
 fn check_edges(cfg: &Config, runs: u64) -> Vec<(u64, u64, u64, u64)> {
+    check_sites(cfg, runs, &edges(cfg))
+}
+
+/// [`check_edges`] at the sites `sites_km`.
+fn check_sites(cfg: &Config, runs: u64, sites_km: &[f64]) -> Vec<(u64, u64, u64, u64)> {
     let opts = CampaignOptions::default();
     let free = run_campaign(&at(cfg, None), 1, runs, &opts).unwrap().records;
     let mut counts = Vec::new();
-    for km in edges(cfg) {
+    for &km in sites_km {
         let c = run_campaign(&at(cfg, Some(km)), 1, runs, &opts).unwrap().records;
         let mut n = (0, 0, 0, 0);
         for (r, f) in c.iter().zip(&free) {
@@ -153,16 +158,56 @@ fn sites_at_the_window_edges_are_safe_with_the_optimal_law_1000_runs() {
     eprintln!("(soft, site_unreachable, given up, beyond 50 m) per site: {counts:?}");
 }
 
-/// Run 2953 of seed 1 at the window's lower end (ideal world, flat law) ignites at once with the
-/// site less than `recoast.max_short_m` short of its reach, keeps it, and its phase (a) ends
-/// about 1 km beyond it: farther than phase (b) hovers to (`hold.hover_range_m`), so phase (b)
-/// lands where phase (a) left it. The flight computer records that as the site given up
-/// (`out_of_range`, at phase (b)'s first sample, by the fix there): the run is not one of
-/// those that land beyond 50 m without a reason.
+/// 10,000 runs at the window's lower end, ideal world, each law: the campaign where the arcs that
+/// hand a dive to their finish appear (1 flat and 4 optimal runs in 10,000 crashed or diverged
+/// without the finish check).
+#[test]
+#[ignore = "slow: 40,000 runs, a quarter of them of the optimal law"]
+fn the_window_lower_end_is_safe_10000_runs() {
+    let flat = pinpoint();
+    let mut optimal = flat.clone();
+    optimal.phase_a.guidance = gnc_core::GuidanceLaw::Optimal;
+    for cfg in [flat, optimal] {
+        let counts = check_sites(&cfg, 10_000, &edges(&cfg)[..1]);
+        eprintln!("{:?}: (soft, site_unreachable, given up, beyond 50 m): {counts:?}", cfg.phase_a.guidance);
+    }
+}
+
+/// Run 9526 of seed 1 at the window's lower end ignites at once, its attitude 90 deg from the
+/// ignition attitude, with the site 1.05 km short of its reach: its arc to the site dives (3.6 km
+/// up, sinking at 98 m/s, over the site), and the free-range finish it hands over to (40 s before
+/// the end with the flat law, 60 s with the optimal law) first thrusts down (a turn of about 110 deg from the arc's thrust): the flat law's
+/// finish crashed it (v_r -111 m/s) and the optimal law's diverged. The finish check sees the
+/// turn about 100 s before the handover and gives the site up there (`finish_turns`, by the
+/// turn in deg); the free-range descent from that sample lands soft, kilometres past the site.
+#[test]
+fn an_arc_that_hands_a_dive_to_its_finish_gives_the_site_up() {
+    let flat = at(&pinpoint(), Some(edges(&pinpoint())[0]));
+    let mut optimal = flat.clone();
+    optimal.phase_a.guidance = gnc_core::GuidanceLaw::Optimal;
+    for cfg in [flat, optimal] {
+        let r = fly_run(&cfg, 1, 9526, 1.0, false).unwrap().record;
+        let law = cfg.phase_a.guidance;
+        assert!(r.success, "{law:?}: {:?}", r.failure);
+        assert_eq!(r.site_given_up.as_deref(), Some("finish_turns"), "{law:?}");
+        let (at, turn) = (r.site_given_up_s.unwrap(), r.site_given_up_m.unwrap());
+        assert!(turn.abs() > 45.0 && turn.abs() <= 180.0, "{law:?}: {turn} deg");
+        let handover = r.phase_change.unwrap().time - cfg.target.horizon(law);
+        assert!((5.0..=120.0).contains(&(handover - at)), "{law:?}: given up at {at} s");
+        assert!(r.miss_m.unwrap() > 1e3, "{law:?}: lands past the site: {:?}", r.miss_m);
+    }
+}
+
+/// Run 272 of seed 1 at the window's lower end (ideal world, flat law) ends its phase (a) about
+/// 300 m beyond the site. With phase (b) hovering to sites within 200 m only
+/// (`hold.hover_range_m`), phase (b) lands where phase (a) left it; the flight computer
+/// records that as the site given up (`out_of_range`, at phase (b)'s first sample, by the fix
+/// there): the run is not one of those that land beyond 50 m without a reason.
 #[test]
 fn a_phase_b_that_cannot_pursue_its_site_gives_it_up() {
-    let cfg = at(&pinpoint(), Some(edges(&pinpoint())[0]));
-    let r = fly_run(&cfg, 1, 2953, 1.0, false).unwrap().record;
+    let mut cfg = at(&pinpoint(), Some(edges(&pinpoint())[0]));
+    cfg.target.hold.hover_range_m = 200.0;
+    let r = fly_run(&cfg, 1, 272, 1.0, false).unwrap().record;
     assert!(r.success, "{:?}", r.failure);
     assert_eq!(r.site_given_up.as_deref(), Some("out_of_range"));
     let (at, fix, miss) = (r.site_given_up_s.unwrap(), r.site_given_up_m.unwrap(), r.miss_m.unwrap());

@@ -113,7 +113,7 @@ pub struct FlightComputer {
     /// finish's predicted miss, fed back.
     aim_m: f64,
     /// The unknowns and the Jacobian of the last prediction of the free-range finish
-    /// ([`FlightComputer::finish_miss`]), the warm start of the next.
+    /// ([`FlightComputer::predict_finish`]), the warm start of the next.
     finish_warm: Option<(OptimalGuess, NearJacobian)>,
     /// Phase (a) flies the free-range finish from now on (the site problem failed late).
     site_finish: bool,

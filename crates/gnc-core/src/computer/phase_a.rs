@@ -21,6 +21,36 @@ const DIP_TOLERANCE: f64 = 5.0;
 /// extremal, which the attitude loop cannot follow.
 const MAX_TURN: f64 = 20.0 * core::f64::consts::PI / 180.0;
 
+/// The largest turn of the thrust direction from a site arc to the free-range finish it hands
+/// over to, rad (45 deg; the finishes that follow the arcs a dispersed start flies turn it by
+/// under 20 deg): more, and the arc reaches the finish diving, high and slow, where the
+/// minimum-time finish first thrusts down (model §13.3); the attitude loop cannot follow a
+/// turn of a right angle with the engine on and the vehicle crashes.
+const MAX_FINISH_TURN: f64 = 45.0 * core::f64::consts::PI / 180.0;
+
+/// How long before the handover to the free-range finish the finish check applies, s: the
+/// flat law's prediction of the handover state is its locally flat closed form, which is close
+/// only over the last minutes of the arc (the arcs that dive are caught 90 to 105 s before it).
+/// It applies from one guidance interval before the handover: nearer, the next sample starts
+/// the finish whatever the check says, and a flat site arc's direction within a second of the
+/// handover is that of its terminal turn, not the one the finish starts from.
+const FINISH_CHECK_WINDOW: f64 = 120.0;
+
+/// The angle from thrust direction `a` to `b`, each (u_r, u_t) (or (sin theta, cos theta)),
+/// rad in (-pi, pi].
+fn turn(a: (f64, f64), b: (f64, f64)) -> f64 {
+    libm::atan2(a.0 * b.1 - a.1 * b.0, a.0 * b.0 + a.1 * b.1)
+}
+
+/// What a site sample predicts of the free-range finish its arc hands over to.
+#[derive(Debug, Clone, Copy)]
+struct Finish {
+    /// The turn of the thrust direction at the handover, rad ([`turn`]).
+    turn: f64,
+    /// Its miss at the hover point, surface m (the optimal law's aim-point feedback).
+    miss_m: Option<f64>,
+}
+
 /// The phase (a) solution in force, with the frame it was solved in.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ActiveSolution {
@@ -124,7 +154,7 @@ impl FlightComputer {
     }
 
     /// A phase (a) sample to the site (model §13.3): the law's site problem to the aim point,
-    /// the site shifted by the free-range finish's predicted miss ([`FlightComputer::finish_miss`],
+    /// the site shifted by the free-range finish's predicted miss ([`FlightComputer::predict_finish`],
     /// fed back at every sample, with the optimal law). With either law, an arc that passes more
     /// than [`DIP_TOLERANCE`] below the hover point before its end (a stretched arc has no
     /// altitude constraint and may dive into the ground: the optimal law's extremal, the flat
@@ -155,8 +185,7 @@ impl FlightComputer {
             };
             // A solve that lands on another extremal turns the thrust at once: where the
             // problem grows singular its Newton iteration can end on one.
-            let (a, b) = (s.thrust_direction(0.0), w.thrust_direction(0.0));
-            if libm::atan2(a.0 * b.1 - a.1 * b.0, a.0 * b.0 + a.1 * b.1).abs() > MAX_TURN {
+            if turn(s.thrust_direction(0.0), w.thrust_direction(0.0)).abs() > MAX_TURN {
                 self.site_finish = true;
                 return self.phase_a.solve(&self.target, m, warm);
             }
@@ -167,29 +196,45 @@ impl FlightComputer {
             self.abandon_site(SiteGivenUp { reason: SiteAbandon::ArcDives, t, measure_m });
             return self.phase_a.solve(&self.target, m, warm);
         }
-        if let PhaseASolution::Optimal(s) = solution
-            && let Some(d) = self.finish_miss(&s, t, m, target)
+        let dt = self.target.dt;
+        let in_window = |to_handover: f64| (dt..=FINISH_CHECK_WINDOW).contains(&to_handover);
+        let finish = match solution {
+            PhaseASolution::Optimal(s) => self.predict_finish(&s, t, m, target),
+            PhaseASolution::FlatSite(s) if in_window(s.t_go - target.horizon) => self
+                .phase_a
+                .flat_site_handover(&s, &self.target, &aim, t, m, target.horizon)
+                .map(|(a, b)| Finish { turn: turn(a, b), miss_m: None }),
+            PhaseASolution::FlatSite(_) | PhaseASolution::Flat(_) | PhaseASolution::Raise(_) => None,
+        };
+        if let Some(f) = finish
+            && f.turn.abs() > MAX_FINISH_TURN
+            && in_window(solution.t_go() - target.horizon)
         {
+            let measure_m = f.turn.to_degrees();
+            self.abandon_site(SiteGivenUp { reason: SiteAbandon::FinishTurns, t, measure_m });
+            return self.phase_a.solve(&self.target, m, warm);
+        }
+        if let Some(d) = finish.and_then(|f| f.miss_m) {
             self.aim_m -= d;
         }
         Ok(solution)
     }
 
-    /// The miss at the hover point, surface m, of the free-range finish that follows `solution`
-    /// (solved at time t from `m`): its state `target.horizon` before its end, and the
-    /// free-range problem solved from there, warm from the last sample's prediction and on its
-    /// Jacobian (its start, `target.horizon` before the end, moves little from sample to
-    /// sample: [`OptimalGuidance::solve_near`]), else from the
-    /// solution's own costates there, with residuals within [`PREDICTION_TOLERANCE`] (a
-    /// millimetre at the hover point moves the predicted miss by about as much). `None` when it
-    /// cannot be predicted.
-    fn finish_miss(
+    /// The free-range finish that follows the optimal law's site `solution` (solved at time t
+    /// from `m`): its state `target.horizon` before its end, and the free-range problem solved
+    /// from there, warm from the last sample's prediction and on its Jacobian (its start,
+    /// `target.horizon` before the end, moves little from sample to sample:
+    /// [`OptimalGuidance::solve_near`]), else from the solution's own costates there, with
+    /// residuals within [`PREDICTION_TOLERANCE`] (a millimetre at the hover point moves the
+    /// predicted miss by about as much): the turn of the thrust direction at the handover and the
+    /// miss at the hover point. `None` when the finish cannot be predicted.
+    fn predict_finish(
         &mut self,
         s: &OptimalSolution,
         t: f64,
         m: &DescentMeasurement,
         target: &SiteTarget,
-    ) -> Option<f64> {
+    ) -> Option<Finish> {
         let PhaseAGuidance::Optimal { optimal, .. } = &self.phase_a else {
             return None;
         };
@@ -213,7 +258,8 @@ impl FlightComputer {
         self.finish_warm = Some((free.guess(), jacobian));
         let end = free.state(free.t_f);
         let d = self.target.radius * (mh.xi + end.dxi - target.site.xi_at(t + tau + free.t_f));
-        d.is_finite().then_some(d)
+        let turn = turn(s.thrust_direction(tau), free.thrust_direction(0.0));
+        Some(Finish { turn, miss_m: d.is_finite().then_some(d) })
     }
 
     /// Makes `active` the solution in force (with the flat law's site solution, its primer's

@@ -36,6 +36,10 @@ pub enum SiteAbandon {
     /// `recoast.max_short_m`; without the check, so it did at ignition (a start whose first
     /// coast sample finds itself already beyond the site).
     ShortOfReach,
+    /// The free-range finish the site arc hands over to (`horizon` before its end) would turn
+    /// the thrust by more than 45 deg: the arc reaches it diving, high and slow, where the
+    /// minimum-time finish thrusts down first (model §13.3).
+    FinishTurns,
     /// At phase (b)'s first sample the site lay farther than phase (b) pursues
     /// (`hold.hover_range_m`; `hold.capture_radius_m` without the hover): the vehicle lands
     /// where phase (a) left it. Recorded only: the flight is the same.
@@ -44,12 +48,13 @@ pub enum SiteAbandon {
 
 impl SiteAbandon {
     /// Its name in the records: `latest_ignition`, `arc_dives`, `short_of_reach`,
-    /// `out_of_range`.
+    /// `finish_turns`, `out_of_range`.
     pub const fn name(self) -> &'static str {
         match self {
             SiteAbandon::LatestIgnition => "latest_ignition",
             SiteAbandon::ArcDives => "arc_dives",
             SiteAbandon::ShortOfReach => "short_of_reach",
+            SiteAbandon::FinishTurns => "finish_turns",
             SiteAbandon::OutOfRange => "out_of_range",
         }
     }
@@ -66,6 +71,7 @@ pub struct SiteGivenUp {
     /// [`SiteAbandon::ShortOfReach`] the site's distance beyond the braking arc's predicted
     /// reach at that sample (negative: short of it); with [`SiteAbandon::ArcDives`] the arc's
     /// predicted lowest altitude relative to the hover point (negative: below it); with
+    /// [`SiteAbandon::FinishTurns`] the predicted turn, deg (not m); with
     /// [`SiteAbandon::OutOfRange`] the site fix at phase (b)'s first sample, the position less
     /// the site's (positive beyond it).
     pub measure_m: f64,

@@ -446,12 +446,13 @@ fn site_line(r: &lander_sim::RunRecord, km: f64) -> String {
             text += &format!(" at t = {t:.2} s");
         }
         if let Some(m) = r.site_given_up_m {
-            let what = if reason == "arc_dives" {
-                "the arc's predicted lowest altitude relative to the hover point"
-            } else {
-                "the site beyond the predicted reach"
+            let (what, unit) = match reason.as_str() {
+                "arc_dives" => ("the arc's predicted lowest altitude relative to the hover point", "m"),
+                "finish_turns" => ("the free-range finish's predicted turn of the thrust", "deg"),
+                "out_of_range" => ("the site fix at phase (b)'s first sample, beyond the site", "m"),
+                _ => ("the site beyond the predicted reach", "m"),
             };
-            text += &format!(" ({what}: {m:+.1} m)");
+            text += &format!(" ({what}: {m:+.1} {unit})");
         }
         text += "\n";
     }

@@ -216,7 +216,7 @@ pub struct SiteStats {
     #[serde(default)]
     pub within_50_m: usize,
     /// Runs that gave the site up, counted by reason (`site_given_up`: `latest_ignition`,
-    /// `arc_dives`, `short_of_reach`, `out_of_range`).
+    /// `arc_dives`, `short_of_reach`, `finish_turns`, `out_of_range`).
     #[serde(default)]
     pub given_up: BTreeMap<String, usize>,
 }

@@ -420,6 +420,43 @@ impl PhaseAGuidance {
         })
     }
 
+    /// The free-range finish a flat site solution `s` (solved at time t from `m`) hands over to
+    /// (model §13.3): the arc's state `horizon` seconds before its end (the closed form,
+    /// [`FlatSiteProblem::state`], with the mass the flight software's thrust model has burned
+    /// by then), the free-range flat problem solved from there (cold, from the paper's guess),
+    /// and the two thrust directions at the handover, `(site arc's, finish's)`, each
+    /// (sin theta, cos theta) in the flat frame. `None` where the arc ends within `horizon`,
+    /// the closed form is not defined, or the finish has no solution.
+    ///
+    /// Worst case: one evaluation of the closed form, one `log1p` (Eq. 20) and one free-range
+    /// solve ([`FlatGuidance::solve`]).
+    pub fn flat_site_handover(
+        &self,
+        s: &FlatSiteSolution,
+        target: &PhaseATarget,
+        site: &PhaseASite,
+        t: f64,
+        m: &DescentMeasurement,
+        horizon: f64,
+    ) -> Option<((f64, f64), (f64, f64))> {
+        let PhaseAGuidance::Flat(flat) = self else {
+            return None;
+        };
+        let tau = s.t_go - horizon;
+        if s.free_range || tau.is_nan() || tau <= 0.0 {
+            return None;
+        }
+        let problem = Self::flat_site_problem(target, site, site.xi_at(t) - m.xi, m).ok()?;
+        let st = problem.state(&s.guess(), tau)?;
+        let mass = m.mass - tau * target.thrust / target.main_exhaust_velocity;
+        let a =
+            mean_thrust_acceleration(target.thrust, mass, target.main_exhaust_velocity, target.dt).ok()?;
+        let g = target.mu / (st.x * st.x);
+        let finish = FlatProblem::new(st.x, st.vx, st.vy, g, a, target.x_f, target.vy_f).ok()?;
+        let free = flat.solve(&finish, None).ok()?;
+        Some((s.thrust_direction(tau), free.thrust_direction(0.0)))
+    }
+
     /// The lowest radius, m, of a site solution's arc where it passes below `floor` (a radius,
     /// m) before its end (`None` where it does not), where
     /// the law can predict it (the dive check of model §13.3): the optimal law's extremal
