@@ -45,6 +45,7 @@ use crate::error::GncError;
 use crate::estimation::delays::DelayEstimator;
 use crate::estimation::thrust::ThrustEstimator;
 use crate::guidance::coast::ignition::CoastGuidance;
+use crate::guidance::phase_a::flat::FlatGuess;
 use crate::guidance::phase_a::optimal::{NearJacobian, OptimalGuess};
 use crate::guidance::phase_a::{PhaseAGuidance, PhaseATarget};
 use crate::guidance::phase_b::bang_off_bang::BangOffBang;
@@ -115,6 +116,9 @@ pub struct FlightComputer {
     /// The unknowns and the Jacobian of the last prediction of the free-range finish
     /// ([`FlightComputer::predict_finish`]), the warm start of the next.
     finish_warm: Option<(OptimalGuess, NearJacobian)>,
+    /// The flat law's last prediction of the free-range finish
+    /// ([`PhaseAGuidance::flat_site_handover`]), the warm start of the next.
+    flat_finish_warm: Option<FlatGuess>,
     /// Phase (a) flies the free-range finish from now on (the site problem failed late).
     site_finish: bool,
     /// The last ignition time, s (from the coast's decision).
@@ -211,6 +215,7 @@ impl FlightComputer {
             coast: None,
             aim_m: 0.0,
             finish_warm: None,
+            flat_finish_warm: None,
             site_finish: false,
             ignited_at: None,
             recoast_pending: false,

@@ -200,10 +200,13 @@ impl FlightComputer {
         let in_window = |to_handover: f64| (dt..=FINISH_CHECK_WINDOW).contains(&to_handover);
         let finish = match solution {
             PhaseASolution::Optimal(s) => self.predict_finish(&s, t, m, target),
-            PhaseASolution::FlatSite(s) if in_window(s.t_go - target.horizon) => self
-                .phase_a
-                .flat_site_handover(&s, &self.target, &aim, t, m, target.horizon)
-                .map(|(a, b)| Finish { turn: turn(a, b), miss_m: None }),
+            PhaseASolution::FlatSite(s) if in_window(s.t_go - target.horizon) => {
+                let warm = self.flat_finish_warm;
+                let handover =
+                    self.phase_a.flat_site_handover(&s, &self.target, &aim, t, m, target.horizon, warm);
+                self.flat_finish_warm = handover.map(|h| h.2);
+                handover.map(|(a, b, _)| Finish { turn: turn(a, b), miss_m: None })
+            }
             PhaseASolution::FlatSite(_) | PhaseASolution::Flat(_) | PhaseASolution::Raise(_) => None,
         };
         if let Some(f) = finish

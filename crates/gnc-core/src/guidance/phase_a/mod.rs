@@ -18,7 +18,7 @@ use crate::constants::scenario;
 use crate::error::{GncError, GuidanceError};
 use crate::guidance::coast::raise::RaiseSolution;
 use crate::guidance::phase_a::flat::{
-    FlatGuidance, FlatProblem, FlatSolution, FlatSolverSettings, mean_thrust_acceleration,
+    FlatGuess, FlatGuidance, FlatProblem, FlatSolution, FlatSolverSettings, mean_thrust_acceleration,
 };
 use crate::guidance::phase_a::flat_site::{
     FlatSiteGuess, FlatSiteGuidance, FlatSiteProblem, FlatSiteSolution,
@@ -424,12 +424,15 @@ impl PhaseAGuidance {
     /// (model §13.3): the arc's state `horizon` seconds before its end (the closed form,
     /// [`FlatSiteProblem::state`], with the mass the flight software's thrust model has burned
     /// by then), the free-range flat problem solved from there (cold, from the paper's guess),
-    /// and the two thrust directions at the handover, `(site arc's, finish's)`, each
-    /// (sin theta, cos theta) in the flat frame. `None` where the arc ends within `horizon`,
-    /// the closed form is not defined, or the finish has no solution.
+    /// warm from `warm` (the last sample's finish: the handover moves little from sample to
+    /// sample) or else from the paper's guess, and the two thrust directions at the handover,
+    /// `(site arc's, finish's)`, each (sin theta, cos theta) in the flat frame, with the
+    /// finish's solution (the next sample's warm start). `None` where the arc ends within
+    /// `horizon`, the closed form is not defined, or the finish has no solution.
     ///
     /// Worst case: one evaluation of the closed form, one `log1p` (Eq. 20) and one free-range
     /// solve ([`FlatGuidance::solve`]).
+    #[allow(clippy::too_many_arguments)]
     pub fn flat_site_handover(
         &self,
         s: &FlatSiteSolution,
@@ -438,7 +441,8 @@ impl PhaseAGuidance {
         t: f64,
         m: &DescentMeasurement,
         horizon: f64,
-    ) -> Option<((f64, f64), (f64, f64))> {
+        warm: Option<FlatGuess>,
+    ) -> Option<((f64, f64), (f64, f64), FlatGuess)> {
         let PhaseAGuidance::Flat(flat) = self else {
             return None;
         };
@@ -453,8 +457,8 @@ impl PhaseAGuidance {
             mean_thrust_acceleration(target.thrust, mass, target.main_exhaust_velocity, target.dt).ok()?;
         let g = target.mu / (st.x * st.x);
         let finish = FlatProblem::new(st.x, st.vx, st.vy, g, a, target.x_f, target.vy_f).ok()?;
-        let free = flat.solve(&finish, None).ok()?;
-        Some((s.thrust_direction(tau), free.thrust_direction(0.0)))
+        let free = flat.solve(&finish, warm).ok()?;
+        Some((s.thrust_direction(tau), free.thrust_direction(0.0), free.guess()))
     }
 
     /// The lowest radius, m, of a site solution's arc where it passes below `floor` (a radius,
