@@ -204,8 +204,8 @@ impl FlightComputer {
                 let warm = self.flat_finish_warm;
                 let handover =
                     self.phase_a.flat_site_handover(&s, &self.target, &aim, t, m, target.horizon, warm);
-                self.flat_finish_warm = handover.map(|h| h.2);
-                handover.map(|(a, b, _)| Finish { turn: turn(a, b), miss_m: None })
+                self.flat_finish_warm = handover.map(|h| h.guess);
+                handover.map(|h| Finish { turn: turn(h.arc, h.finish), miss_m: None })
             }
             PhaseASolution::FlatSite(_) | PhaseASolution::Flat(_) | PhaseASolution::Raise(_) => None,
         };

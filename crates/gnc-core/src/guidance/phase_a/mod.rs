@@ -36,6 +36,18 @@ use crate::numerics::math::AttitudeCommand;
 /// phase (a) of minutes.
 pub const DIVE_NODES: u32 = 8;
 
+/// What [`PhaseAGuidance::flat_site_handover`] predicts at a flat site arc's handover to its
+/// free-range finish.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlatHandover {
+    /// The site arc's thrust direction there, (sin theta, cos theta) in the flat frame.
+    pub arc: (f64, f64),
+    /// The finish's first thrust direction, in the same frame.
+    pub finish: (f64, f64),
+    /// The finish's unknowns: the next sample's warm start.
+    pub guess: FlatGuess,
+}
+
 /// Which law guides phase (a).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -425,9 +437,8 @@ impl PhaseAGuidance {
     /// [`FlatSiteProblem::state`], with the mass the flight software's thrust model has burned
     /// by then), the free-range flat problem solved from there (cold, from the paper's guess),
     /// warm from `warm` (the last sample's finish: the handover moves little from sample to
-    /// sample) or else from the paper's guess, and the two thrust directions at the handover,
-    /// `(site arc's, finish's)`, each (sin theta, cos theta) in the flat frame, with the
-    /// finish's solution (the next sample's warm start). `None` where the arc ends within
+    /// sample) or else from the paper's guess, and the two thrust directions at the handover
+    /// ([`FlatHandover`]). `None` where the arc ends within
     /// `horizon`, the closed form is not defined, or the finish has no solution.
     ///
     /// Worst case: one evaluation of the closed form, one `log1p` (Eq. 20) and one free-range
@@ -442,7 +453,7 @@ impl PhaseAGuidance {
         m: &DescentMeasurement,
         horizon: f64,
         warm: Option<FlatGuess>,
-    ) -> Option<((f64, f64), (f64, f64), FlatGuess)> {
+    ) -> Option<FlatHandover> {
         let PhaseAGuidance::Flat(flat) = self else {
             return None;
         };
@@ -458,7 +469,11 @@ impl PhaseAGuidance {
         let g = target.mu / (st.x * st.x);
         let finish = FlatProblem::new(st.x, st.vx, st.vy, g, a, target.x_f, target.vy_f).ok()?;
         let free = flat.solve(&finish, warm).ok()?;
-        Some((s.thrust_direction(tau), free.thrust_direction(0.0), free.guess()))
+        Some(FlatHandover {
+            arc: s.thrust_direction(tau),
+            finish: free.thrust_direction(0.0),
+            guess: free.guess(),
+        })
     }
 
     /// The lowest radius, m, of a site solution's arc where it passes below `floor` (a radius,
