@@ -26,7 +26,7 @@ pub mod validation;
 pub use campaign::{batch, montecarlo, stats};
 pub use flight as sim;
 pub use flight::{fsw_log, optimality, reference};
-pub use model::{actuators, draws, dynamics, error_model, sampling, sensors};
+pub use model::{actuators, draws, dynamics, error_model, sampling, sensors, settling};
 #[cfg(feature = "parquet")]
 pub use output::parquet_runs;
 pub use output::{campaign_dir, report, table};
