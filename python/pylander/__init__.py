@@ -73,6 +73,7 @@ from ._pylander import (
     monte_carlo,
     optimal_phase_a,
     solve_flat_guidance,
+    touchdown_outcome,
 )
 from .stored import StoredCampaign, read_campaign, simulate
 
@@ -134,4 +135,5 @@ __all__ = [
     "optimal_phase_a",
     "simulate",
     "solve_flat_guidance",
+    "touchdown_outcome",
 ]

@@ -41,6 +41,7 @@ __all__ = [
     "simulate",
     "solve_flat_guidance",
     "summarize",
+    "touchdown_outcome",
     "verify_campaign",
 ]
 
@@ -849,6 +850,19 @@ def optimal_phase_a(
     """The minimum-time phase (a) from ``initial`` (model §12): ``t_f`` and sampled lists; with a
     landing site (``site_downrange_km`` or the configuration's), the minimum time to it from that
     start (model §13), with ``miss_m``."""
+
+def touchdown_outcome(
+    config: _ConfigLike = None,
+    *,
+    slope_deg: float,
+    v_tangential: float,
+    v_normal: float,
+    tilt_deg: float = 0.0,
+    rate_deg_s: float = 0.0,
+    pad_catches: bool = True,
+) -> dict[str, Any]:
+    """Does it stay up after the first pad contact on a slope (docs/terrain.md): ``tipped``,
+    ``resting_tilt_deg`` and the energy method's ``tip_margin``."""
 
 def dispersed_initial(
     config: _ConfigLike = None,

@@ -5,6 +5,7 @@
 //! - [`flat`]: phase (a) flat guidance, `solve_flat_guidance`, `mean_thrust_acceleration`.
 //! - [`optimal`]: the minimum-time phase (a) of one start, `optimal_phase_a` (model §12).
 //! - [`sim`]: one descent, `simulate` and `Run`.
+//! - [`settling`]: does it stay up after the first pad contact, `touchdown_outcome`.
 //! - [`campaign`]: Monte Carlo campaigns, `monte_carlo`, `Campaign`, `run_chunk`, `summarize`.
 //! - [`batch`]: descents from given starts in parallel, `fly_batch`.
 //! - [`stored`]: campaign directories of distributed campaigns, `prepare_campaign_dir`,
@@ -22,6 +23,7 @@ pub mod errors;
 pub mod flat;
 pub mod interrupt;
 pub mod optimal;
+pub mod settling;
 pub mod sim;
 pub mod stored;
 
@@ -41,6 +43,7 @@ fn _pylander(m: &Bound<'_, PyModule>) -> PyResult<()> {
     batch::register(m)?;
     stored::register(m)?;
     optimal::register(m)?;
+    settling::register(m)?;
     m.add("HISTORY_COLUMNS", convert::column_names(HISTORY_COLUMNS))?;
     m.add("RUN_COLUMNS", convert::column_names(RUN_COLUMNS))?;
     m.add("RUN_COLUMN_KINDS", convert::column_kinds(RUN_COLUMNS))?;
