@@ -28,6 +28,17 @@ def test_the_paper_vehicle_aligned_with_a_slope_tips_above_the_critical_speed() 
     assert fast["tip_margin"] > 1.0
 
 
+def test_upright_at_30_deg_the_paper_vehicle_tips_at_rest() -> None:
+    """Upright on a 30 deg slope the uphill pad touches first; the fall onto the downhill pad,
+    which catches, is enough to tip it, where the energy method (no speed) gives a margin of 0.
+    On 20 deg it stays up, resting at the slope."""
+    out = pylander.touchdown_outcome(slope_deg=30.0, v_tangential=0.0, v_normal=0.0, tilt_deg=0.0)
+    assert out["tipped"] is True and out["tip_margin"] == 0.0
+    rest = pylander.touchdown_outcome(slope_deg=20.0, v_tangential=0.0, v_normal=0.0, tilt_deg=0.0)
+    assert rest["tipped"] is False
+    assert rest["resting_tilt_deg"] == pytest.approx(20.0, abs=0.1)
+
+
 def test_a_pad_that_does_not_catch_slides_and_stays_up() -> None:
     """Flat, 3 m/s, friction 0.6 at both pads: no catch, no tip (the energy method, were the pad
     to catch, says it would tip)."""

@@ -139,9 +139,9 @@ fn the_contact_simulation_gives_the_table_critical_speeds_to_five_percent() {
 }
 
 /// With speed into the terrain the energy method is optimistic for the squat paper vehicle: flat,
-/// w = 1 m/s, the contact simulation tips below the energy method's 3.03 m/s (the uphill pad takes
-/// part of the vertical impulse, and its torque about the catching pad tips). This model
-/// measures 2.96 m/s.
+/// w = 1 m/s, the contact simulation tips from 2.64 m/s (docs/model.md §14), below the energy
+/// method's 3.03 m/s: both pads take the vertical impulse, and the uphill pad's share tips about
+/// the catching one.
 #[test]
 fn speed_into_the_terrain_the_energy_method_is_optimistic() {
     let model = ContactModel::default();
@@ -149,29 +149,33 @@ fn speed_into_the_terrain_the_energy_method_is_optimistic() {
     let u = contact_critical(&PAPER, &contact, &model);
     let energy = critical_speed(&PAPER, gravity(), 0.0, 1.0, true);
     println!("paper flat, w = 1 m/s: contact {u:.3} m/s, energy {energy:.3} m/s");
-    assert!(u < 0.99 * energy, "contact {u} m/s against the energy method's {energy}");
-    assert!(rel(u, 2.96) < 0.01, "contact {u} m/s");
+    assert!(rel(energy, 3.03) < 0.01, "energy {energy} m/s");
+    assert!(rel(u, 2.64) < 0.05, "contact {u} m/s");
+    assert!(u < 0.95 * energy, "contact {u} m/s against the energy method's {energy}");
     let dry = contact_critical(&PAPER, &aligned(0.0, 1.0), &model);
     assert!(u > dry, "w = 1 m/s: {u}, w = 0: {dry}");
 }
 
-/// Upright on a slope the uphill pad touches first and skids; the catch comes at the downhill
-/// pad. The diagonal at 20 deg (static tip angle 36.7 deg) tips with no speed at all: the fall
-/// onto the downhill pad is enough. Below the slope where that happens an upright lander needs
-/// speed to tip, of the order of the aligned critical speed.
+/// Upright (tilt 0 from the local vertical) on a slope the uphill pad touches first and skids;
+/// the catch comes at the downhill pad after the fall onto it, and the aligned numbers apply to
+/// an upright touchdown too (within 10%). At 30 deg the paper's vehicle tips with no speed at
+/// all (the fall onto the downhill pad is enough), as does the diagonal at 20 deg (static tip
+/// angle 36.7 deg); the energy method, which sees no speed, gives them a margin of 0.
 #[test]
 fn an_upright_lander_on_a_slope_falls_onto_its_downhill_pad() {
     let model = ContactModel::default();
     let g = gravity();
-    let o = settle(&DIAGONAL, g, &upright(20.0, 0.0, 0.0), &model).unwrap();
-    assert!(o.tipped, "{o:?}");
-    assert!(o.resting_tilt_deg > DIAGONAL.static_tip_angle().to_degrees(), "{o:?}");
-    assert_eq!(o.tip_margin, 0.0, "the energy method sees no speed: {o:?}");
+    for (name, geom, slope) in [("paper", PAPER, 30.0), ("diagonal", DIAGONAL, 20.0)] {
+        let o = settle(&geom, g, &upright(slope, 0.0, 0.0), &model).unwrap();
+        assert!(o.tipped, "{name} upright at {slope} deg at rest: {o:?}");
+        assert!(o.resting_tilt_deg > geom.static_tip_angle().to_degrees(), "{o:?}");
+        assert_eq!(o.tip_margin, 0.0, "{o:?}");
+    }
     for slope in [0.0, 10.0, 20.0] {
         let up = contact_critical(&PAPER, &upright(slope, 1.0, 0.0), &model);
         let al = contact_critical(&PAPER, &aligned(slope, 1.0), &model);
         println!("paper upright {slope:4.0} deg: {up:.3} m/s (aligned {al:.3})");
-        assert!(up >= 0.99 * al && up < 1.25 * al, "upright {up}, aligned {al} at {slope} deg");
+        assert!(rel(up, al) < 0.1, "upright {up}, aligned {al} at {slope} deg");
         let rest = settle(&PAPER, g, &upright(slope, 0.0, 0.0), &model).unwrap();
         assert!(!rest.tipped, "{rest:?}");
         assert!((rest.resting_tilt_deg - slope).abs() < 0.1, "at {slope} deg: {rest:?}");

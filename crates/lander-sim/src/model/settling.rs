@@ -120,15 +120,21 @@ pub fn tip_margin(geom: &Geometry, gravity: f64, slope: f64, v_tangential: f64, 
     0.5 * moment * moment / (geom.inertia_per_mass + a * a + h * h) / barrier
 }
 
-/// The contact model of the settling simulation (docs/terrain.md): a spring-damper normal force at
-/// each pad that penetrates the terrain, regularised Coulomb friction, fixed-step semi-implicit
-/// Euler integration.
+/// The contact model of the settling simulation (docs/terrain.md): at each pad that penetrates
+/// the terrain a normal force, stiff up to the leg's preload and soft beyond it (the leg strokes),
+/// with a damper; regularised Coulomb friction; fixed-step semi-implicit Euler integration.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ContactModel {
-    /// Natural frequency of one pad's normal spring with the vehicle's whole mass on it, Hz: the
-    /// stiffness is m (2 pi f)^2 per pad.
+    /// Natural frequency of one pad's stiff contact with the vehicle's whole mass on it, Hz: the
+    /// stiffness is m (2 pi f)^2 per pad up to the preload.
     pub pad_frequency_hz: f64,
-    /// Damping ratio of the normal spring-damper (with the whole mass): c = 2 zeta m (2 pi f).
+    /// The force of one pad at which its leg begins to stroke, in units of the vehicle's weight
+    /// m g.
+    pub leg_preload: f64,
+    /// Natural frequency of a stroking leg with the vehicle's whole mass on it, Hz: beyond the
+    /// preload the force grows by m (2 pi f)^2 per metre.
+    pub leg_frequency_hz: f64,
+    /// Damping ratio of the leg's damper at the stroke's frequency: c = 2 zeta m (2 pi f_leg).
     pub damping_ratio: f64,
     /// Friction coefficient of a catching pad (a pad held by a rock, a crater rim or a berm).
     pub catch_friction: f64,
@@ -147,6 +153,8 @@ impl Default for ContactModel {
     fn default() -> Self {
         ContactModel {
             pad_frequency_hz: 20.0,
+            leg_preload: 1.0,
+            leg_frequency_hz: 0.75,
             damping_ratio: 0.5,
             catch_friction: 5.0,
             slip_friction: 0.6,
@@ -165,6 +173,7 @@ impl ContactModel {
     pub fn check(&self) -> Result<(), ConfigError> {
         let positive = [
             ("pad_frequency_hz", self.pad_frequency_hz),
+            ("leg_frequency_hz", self.leg_frequency_hz),
             ("damping_ratio", self.damping_ratio),
             ("slip_speed", self.slip_speed),
             ("step", self.step),
@@ -180,6 +189,9 @@ impl ContactModel {
             if !(value.is_finite() && value >= 0.0) {
                 return Err(argument(name, value, "must be finite and >= 0"));
             }
+        }
+        if self.leg_frequency_hz > self.pad_frequency_hz {
+            return Err(argument("leg_frequency_hz", self.leg_frequency_hz, "must be <= pad_frequency_hz"));
         }
         if self.step * 2.0 * std::f64::consts::PI * self.pad_frequency_hz > 0.1 {
             return Err(argument("step", self.step, "must be <= 0.1 / (2 pi pad_frequency_hz)"));
@@ -346,8 +358,20 @@ impl Body {
 /// The contact simulation: (tipped, tilt from the local vertical, rad, positive downhill).
 fn simulate(geom: &Geometry, gravity: f64, td: &FirstContact, model: &ContactModel) -> (bool, f64) {
     let slope = td.slope_deg.to_radians();
-    let omega_n = 2.0 * std::f64::consts::PI * model.pad_frequency_hz;
-    let (stiffness, damping) = (omega_n * omega_n, 2.0 * model.damping_ratio * omega_n);
+    let two_pi = 2.0 * std::f64::consts::PI;
+    let stiffness = (two_pi * model.pad_frequency_hz).powi(2);
+    let leg_stiffness = (two_pi * model.leg_frequency_hz).powi(2);
+    let damping = 2.0 * model.damping_ratio * two_pi * model.leg_frequency_hz;
+    let preload = model.leg_preload * gravity;
+    let preload_depth = preload / stiffness;
+    // Per unit mass: stiff up to the preload, the leg's stroke beyond.
+    let spring = |depth: f64| {
+        if depth < preload_depth {
+            stiffness * depth
+        } else {
+            preload + leg_stiffness * (depth - preload_depth)
+        }
+    };
     let (sin_t, cos_t) = libm::sincos(slope);
     let weight = (gravity * sin_t, -gravity * cos_t);
     let leading = if td.v_tangential >= 0.0 { 1.0 } else { -1.0 };
@@ -381,7 +405,7 @@ fn simulate(geom: &Geometry, gravity: f64, td: &FirstContact, model: &ContactMod
             }
             contacts += 1;
             let (pvx, pvz) = (b.vx - b.omega * rz, b.vz + b.omega * rx);
-            let normal = (stiffness * depth - damping * pvz).max(0.0);
+            let normal = (spring(depth) - damping * pvz).max(0.0);
             // Regularised Coulomb friction, implicit in the pad's speed: a viscous law of
             // coefficient mu N / slip_speed, stepped so that it cannot reverse the pad's slip in one
             // step (the pad's effective mass along the terrain: 1 / (1 + rz^2 / (J/m))), capped
