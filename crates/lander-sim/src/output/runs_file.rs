@@ -1,6 +1,6 @@
 //! The runs file of a campaign directory: its formats, and the writer that appends blocks of
 //! records and commits them (the CSV writer here; the Parquet one in
-//! [`crate::output::parquet_runs`]).
+//! `crate::output::parquet_runs`, with the `parquet` feature).
 
 use std::fs;
 use std::io::{self, BufWriter, Seek, SeekFrom, Write};
