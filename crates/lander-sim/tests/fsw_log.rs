@@ -205,10 +205,11 @@ fn a_site_run_logs_format_4_and_replays() {
         let e = replay(&text.replace(xi_0, "#site,site.xi_0,0.25")).unwrap_err();
         assert!(e.contains("column"), "{e}");
     }
-    // The ideal world's flat and optimal laws finish free range within the site horizon (with
-    // the budget's errors and the site alone, the last site solve, 40 s before the hover point,
-    // diverges: no free-range sample).
-    assert_eq!(finishes, 2);
+    // The ideal world's flat and optimal laws finish free range within the site horizon; with
+    // the budget's errors and the site alone the finish check gives the site up at 285.6 s (the
+    // finish would turn the thrust by 107 deg: without the check the run diverges at 405.6 s)
+    // and phase (a) flies free range from there.
+    assert_eq!(finishes, 3);
 }
 
 /// A raise of a latest ignition (model §13.4): run 2499 of seed 1 of configs/pinpoint.toml, a
