@@ -198,6 +198,25 @@ fn an_arc_that_hands_a_dive_to_its_finish_gives_the_site_up() {
     }
 }
 
+/// Run 222 of seed 1 under the reference error budget without the flight software's site
+/// settings (configs/error-budget.toml's `[target.*]` sections left out, the site of
+/// configs/pinpoint.toml alone): its flat-law arc passes over the site 5.2 km up, sinking at
+/// 102 m/s, and reaches the handover with its speed along track spent, where the free-range
+/// flat law has no solution ("v_y0 <= v_y,f cannot be reached"): the run diverged there. The
+/// finish check counts a finish that cannot start as a full turn (180 deg) and gives the site
+/// up before it; the run lands soft, kilometres past the site.
+#[test]
+fn a_finish_that_cannot_start_gives_the_site_up() {
+    let mut cfg = Config::from_toml_str(include_str!("../../../configs/error-budget.toml")).unwrap();
+    cfg.target = pinpoint().target;
+    cfg.validate().unwrap();
+    let r = fly_run(&cfg, 1, 222, 1.0, false).unwrap().record;
+    assert!(r.success, "{:?}", r.failure);
+    assert_eq!(r.site_given_up.as_deref(), Some("finish_turns"));
+    assert_eq!(r.site_given_up_m, Some(180.0), "a finish with no solution");
+    assert!(r.miss_m.unwrap() > 1e3, "{:?}", r.miss_m);
+}
+
 /// Run 272 of seed 1 at the window's lower end (ideal world, flat law) ends its phase (a) about
 /// 300 m beyond the site. With phase (b) hovering to sites within 200 m only
 /// (`hold.hover_range_m`), phase (b) lands where phase (a) left it; the flight computer

@@ -3,6 +3,8 @@
 //! point while more than the horizon is to go (model §13.3), with the checks that give the site
 //! up or start the free-range finish early.
 
+use core::f64::consts::PI;
+
 use crate::error::GuidanceError;
 use crate::guidance::coast::ignition::PREDICTION_TOLERANCE;
 use crate::guidance::phase_a::optimal::{OptimalGuidance, OptimalSettings, OptimalSolution};
@@ -204,8 +206,9 @@ impl FlightComputer {
                 let warm = self.flat_finish_warm;
                 let handover =
                     self.phase_a.flat_site_handover(&s, &self.target, &aim, t, m, target.horizon, warm);
-                self.flat_finish_warm = handover.map(|h| h.guess);
-                handover.map(|h| Finish { turn: turn(h.arc, h.finish), miss_m: None })
+                self.flat_finish_warm = handover.and_then(|h| h.guess);
+                // A finish that has no solution from the handover cannot start: a full turn.
+                handover.map(|h| Finish { turn: h.finish.map_or(PI, |b| turn(h.arc, b)), miss_m: None })
             }
             PhaseASolution::FlatSite(_) | PhaseASolution::Flat(_) | PhaseASolution::Raise(_) => None,
         };
@@ -251,13 +254,16 @@ impl FlightComputer {
         let problem = self.target.optimal_problem(&mh, optimal.settings.tilt_limit());
         let optimal =
             OptimalGuidance::new(OptimalSettings { tolerance: PREDICTION_TOLERANCE, ..optimal.settings });
-        let (free, jacobian) = match self.finish_warm {
+        let solved = match self.finish_warm {
             Some((w, j)) => optimal
                 .solve_near(&problem, Some(w), Some(j))
                 .or_else(|_| optimal.solve_near(&problem, Some(s.shifted(tau)), None)),
             None => optimal.solve_near(&problem, Some(s.shifted(tau)), None),
-        }
-        .ok()?;
+        };
+        let Ok((free, jacobian)) = solved else {
+            // No finish from the handover: it cannot start (a full turn).
+            return Some(Finish { turn: PI, miss_m: None });
+        };
         self.finish_warm = Some((free.guess(), jacobian));
         let end = free.state(free.t_f);
         let d = self.target.radius * (mh.xi + end.dxi - target.site.xi_at(t + tau + free.t_f));

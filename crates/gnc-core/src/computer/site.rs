@@ -37,8 +37,9 @@ pub enum SiteAbandon {
     /// coast sample finds itself already beyond the site).
     ShortOfReach,
     /// The free-range finish the site arc hands over to (`horizon` before its end) would turn
-    /// the thrust by more than 45 deg: the arc reaches it diving, high and slow, where the
-    /// minimum-time finish thrusts down first (model §13.3).
+    /// the thrust by more than 45 deg, or has no solution there: the arc reaches it diving,
+    /// high and slow, where the minimum-time finish thrusts down first or cannot start
+    /// (model §13.3).
     FinishTurns,
     /// At phase (b)'s first sample the site lay farther than phase (b) pursues
     /// (`hold.hover_range_m`; `hold.capture_radius_m` without the hover): the vehicle lands
@@ -71,7 +72,8 @@ pub struct SiteGivenUp {
     /// [`SiteAbandon::ShortOfReach`] the site's distance beyond the braking arc's predicted
     /// reach at that sample (negative: short of it); with [`SiteAbandon::ArcDives`] the arc's
     /// predicted lowest altitude relative to the hover point (negative: below it); with
-    /// [`SiteAbandon::FinishTurns`] the predicted turn, deg (not m); with
+    /// [`SiteAbandon::FinishTurns`] the predicted turn, deg (not m; 180 for a finish with no
+    /// solution); with
     /// [`SiteAbandon::OutOfRange`] the site fix at phase (b)'s first sample, the position less
     /// the site's (positive beyond it).
     pub measure_m: f64,

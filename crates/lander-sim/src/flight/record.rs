@@ -105,7 +105,7 @@ pub struct RunRecord {
     pub recoast_s: Option<f64>,
     /// Why the flight computer gave the site up (model §13.4): `latest_ignition`, `arc_dives`,
     /// `short_of_reach`, `finish_turns` (the free-range finish the site arc hands over to would
-    /// turn the thrust by more than 45 deg, model §13.3) or `out_of_range` (phase (b) began
+    /// turn the thrust by more than 45 deg, or has no solution there, model §13.3) or `out_of_range` (phase (b) began
     /// farther from the site than it pursues); `None` when it did not (and without a site).
     #[serde(default)]
     pub site_given_up: Option<String>,
@@ -117,7 +117,7 @@ pub struct RunRecord {
     /// distance beyond the braking arc's predicted reach at that sample (negative: short of
     /// it); with `arc_dives` the arc's predicted lowest altitude relative to the hover point
     /// (negative: below it); with `finish_turns` the predicted turn of the thrust, in deg (not
-    /// m); with `out_of_range` the site fix at phase (b)'s first sample (positive beyond it);
+    /// m; 180 for a finish with no solution from the handover); with `out_of_range` the site fix at phase (b)'s first sample (positive beyond it);
     /// `None` when it did not.
     #[serde(default)]
     pub site_given_up_m: Option<f64>,

@@ -42,10 +42,12 @@ pub const DIVE_NODES: u32 = 8;
 pub struct FlatHandover {
     /// The site arc's thrust direction there, (sin theta, cos theta) in the flat frame.
     pub arc: (f64, f64),
-    /// The finish's first thrust direction, in the same frame.
-    pub finish: (f64, f64),
+    /// The finish's first thrust direction, in the same frame; `None` where the free-range
+    /// problem has no solution from the handover state (a finish that cannot start: its
+    /// horizontal speed there already spent, for instance).
+    pub finish: Option<(f64, f64)>,
     /// The finish's unknowns: the next sample's warm start.
-    pub guess: FlatGuess,
+    pub guess: Option<FlatGuess>,
 }
 
 /// Which law guides phase (a).
@@ -438,8 +440,8 @@ impl PhaseAGuidance {
     /// by then), the free-range flat problem solved from there (cold, from the paper's guess),
     /// warm from `warm` (the last sample's finish: the handover moves little from sample to
     /// sample) or else from the paper's guess, and the two thrust directions at the handover
-    /// ([`FlatHandover`]). `None` where the arc ends within
-    /// `horizon`, the closed form is not defined, or the finish has no solution.
+    /// ([`FlatHandover`], the finish's `None` where it has no solution). `None` where the arc
+    /// ends within `horizon` or the closed form is not defined.
     ///
     /// Worst case: one evaluation of the closed form, one `log1p` (Eq. 20) and one free-range
     /// solve ([`FlatGuidance::solve`]).
@@ -468,11 +470,11 @@ impl PhaseAGuidance {
             mean_thrust_acceleration(target.thrust, mass, target.main_exhaust_velocity, target.dt).ok()?;
         let g = target.mu / (st.x * st.x);
         let finish = FlatProblem::new(st.x, st.vx, st.vy, g, a, target.x_f, target.vy_f).ok()?;
-        let free = flat.solve(&finish, warm).ok()?;
+        let free = flat.solve(&finish, warm).ok();
         Some(FlatHandover {
             arc: s.thrust_direction(tau),
-            finish: free.thrust_direction(0.0),
-            guess: free.guess(),
+            finish: free.map(|f| f.thrust_direction(0.0)),
+            guess: free.map(|f| f.guess()),
         })
     }
 
