@@ -21,18 +21,19 @@ const DIP_TOLERANCE: f64 = 5.0;
 /// shifted to its sample, rad (20 deg; re-solves 5 s apart differ by a fraction of a degree,
 /// under the reference error budget by a few): more, and the solve has jumped to another
 /// extremal, which the attitude loop cannot follow.
-const MAX_TURN: f64 = 20.0 * core::f64::consts::PI / 180.0;
+const MAX_TURN: f64 = 20.0 * PI / 180.0;
 
 /// The largest turn of the thrust direction from a site arc to the free-range finish it hands
-/// over to, rad (45 deg; the finishes that follow the arcs a dispersed start flies turn it by
-/// under 20 deg): more, and the arc reaches the finish diving, high and slow, where the
+/// over to, rad (45 deg; at the pinpoint scenario's site no run of 10,000 crosses it, and the
+/// arcs that cross it at the accepted window's lower end turn it by 46 to 121 deg): more, and
+/// the arc reaches the finish diving, high and slow, where the
 /// minimum-time finish first thrusts down (model §13.3); the attitude loop cannot follow a
 /// turn of a right angle with the engine on and the vehicle crashes.
-const MAX_FINISH_TURN: f64 = 45.0 * core::f64::consts::PI / 180.0;
+const MAX_FINISH_TURN: f64 = 45.0 * PI / 180.0;
 
 /// How long before the handover to the free-range finish the finish check applies, s: the
 /// flat law's prediction of the handover state is its locally flat closed form, which is close
-/// only over the last minutes of the arc (the arcs that dive are caught 90 to 105 s before it).
+/// only over the last minutes of the arc (the arcs that dive are caught 88 to 106 s before it).
 /// It applies from one guidance interval before the handover: nearer, the next sample starts
 /// the finish whatever the check says, and a flat site arc's direction within a second of the
 /// handover is that of its terminal turn, not the one the finish starts from.
@@ -233,7 +234,8 @@ impl FlightComputer {
     /// [`OptimalGuidance::solve_near`]), else from the solution's own costates there, with
     /// residuals within [`PREDICTION_TOLERANCE`] (a millimetre at the hover point moves the
     /// predicted miss by about as much): the turn of the thrust direction at the handover and the
-    /// miss at the hover point. `None` when the finish cannot be predicted.
+    /// miss at the hover point. `None` where the arc ends within the horizon; a full turn (pi, no
+    /// miss) where the free-range problem has no solution from the handover.
     fn predict_finish(
         &mut self,
         s: &OptimalSolution,
